@@ -13,7 +13,7 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass, field
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 
@@ -111,7 +111,7 @@ class Isotropic:
         return {"type": "isotropic"}
 
 
-PhaseFunction = Union[HenyeyGreenstein, Isotropic]
+PhaseFunction = HenyeyGreenstein | Isotropic
 
 
 def phase_from_dict(data: dict[str, Any]) -> PhaseFunction:
@@ -140,8 +140,12 @@ class Medium:
     phase: PhaseFunction = field(default_factory=lambda: HenyeyGreenstein(0.9))
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "absorption", check_finite_nonnegative("absorption", self.absorption, "1/mm"))
-        object.__setattr__(self, "scattering", check_finite_nonnegative("scattering", self.scattering, "1/mm"))
+        object.__setattr__(
+            self, "absorption", check_finite_nonnegative("absorption", self.absorption, "1/mm")
+        )
+        object.__setattr__(
+            self, "scattering", check_finite_nonnegative("scattering", self.scattering, "1/mm")
+        )
         if not isinstance(self.phase, (HenyeyGreenstein, Isotropic)):
             raise ValueError(
                 f"phase = {self.phase!r} is not a phase function; valid: HenyeyGreenstein(g) or Isotropic()"
@@ -261,7 +265,8 @@ class Tank:
         limit = min(self.width, self.height) / 2
         if self.beam.radius > limit:
             raise ValueError(
-                f"beam radius = {self.beam.radius!r} mm does not fit the entry face; valid range: 0 to {limit} mm"
+                f"beam radius = {self.beam.radius!r} mm does not fit the entry face; "
+                f"valid range: 0 to {limit} mm"
             )
 
     @property

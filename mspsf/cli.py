@@ -1,0 +1,175 @@
+"""The ``mspsf`` command: the closed-form model table, one Monte Carlo tank, and the validation run."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from mspsf.backend import BackendUnavailable
+from mspsf.scene import HenyeyGreenstein, Isotropic, Medium, PhaseFunction
+
+DEFAULT_DISTANCES = (10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0, 184.0)
+
+
+def _positive_float(text: str) -> float:
+    """Parse numbers such as ``1e6`` for argparse."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+
+
+def _add_medium_arguments(parser: argparse.ArgumentParser, scattering_default: float | None) -> None:
+    parser.add_argument("--absorption", "-a", type=float, default=0.0003, help="absorption a in 1/mm")
+    parser.add_argument(
+        "--scattering",
+        "-b",
+        type=float,
+        default=scattering_default,
+        required=scattering_default is None,
+        help="scattering b in 1/mm",
+    )
+    parser.add_argument("--g", type=float, default=0.9, help="Henyey-Greenstein mean cosine g (-1 < g < 1)")
+    parser.add_argument("--isotropic", action="store_true", help="isotropic phase function instead of HG")
+
+
+def _medium(args: argparse.Namespace) -> Medium:
+    phase: PhaseFunction = Isotropic() if args.isotropic else HenyeyGreenstein(args.g)
+    return Medium(args.absorption, args.scattering, phase)
+
+
+def _command_model(args: argparse.Namespace) -> int:
+    from mspsf import model
+
+    medium = _medium(args)
+    distances = np.asarray(args.distances, dtype=np.float64)
+    theta2 = model.mean_square_angle(medium.phase)
+    w_corrected = np.sqrt(model.spread_variance(distances, medium))
+    w_raw = np.sqrt(model.spread_variance(distances, medium, correction=1.0))
+    fwhm = model.spread_fwhm(distances, medium, shift=args.shift)
+    short = np.sqrt(model.tessendorf_short_limit(distances, medium))
+    long = np.sqrt(model.tessendorf_long_limit(distances, medium))
+    print(
+        f"medium: a = {medium.absorption:g} /mm, b = {medium.scattering:g} /mm, {medium.phase!r}, "
+        f"<theta^2> = {theta2:.5f} (eq. 2), shift = {args.shift:g}/b = "
+        f"{args.shift / medium.scattering if medium.scattering > 0 else float('inf'):.4g} mm"
+    )
+    header = ("S [mm]", "w eq.1 [mm]", "w 2/3 [mm]", "FWHM shifted", "w Tess. short", "w Tess. long")
+    print("".join(f"{h:>15}" for h in header))
+    for row in zip(distances, w_raw, w_corrected, fwhm, short, long, strict=True):
+        print("".join(f"{value:>15.5g}" for value in row))
+    print("w: std of the beam cross-section in one lateral coordinate; FWHM = 2.35482 w(S - shift/b).")
+    return 0
+
+
+def _command_mc(args: argparse.Namespace) -> int:
+    from mspsf.mc import simulate
+    from mspsf.scene import Beam, Tank
+
+    tank = Tank(
+        _medium(args),
+        length=args.length,
+        width=args.width,
+        height=args.height,
+        beam=Beam(args.beam_radius),
+    )
+    result = simulate(
+        tank,
+        photons=args.photons,
+        seed=args.seed,
+        tallies=args.tallies,
+        max_angle=None if args.max_angle <= 0 else args.max_angle,
+        backend=args.backend,
+        progress=not args.quiet,
+    )
+    out = Path(args.out or f"mc_b{args.scattering:g}_seed{args.seed}.nc")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    result.to_dataset().to_netcdf(out, engine="h5netcdf")
+    print(
+        f"{int(args.photons):,} photons, {result.events:,} scattering events in {result.seconds:.1f} s "
+        f"({result.events / max(result.seconds, 1e-9) / 1e6:.1f} M events/s); saved {out}"
+    )
+    return 0
+
+
+def _command_validate(args: argparse.Namespace) -> int:
+    from mspsf.runs.validation import main_validate
+
+    return main_validate(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``mspsf`` command."""
+    from mspsf.scene import DEFAULT_TANK_HEIGHT, DEFAULT_TANK_WIDTH
+
+    parser = argparse.ArgumentParser(
+        prog="mspsf",
+        description="Validate the closed-form multiple-scattering PSF model (Premoze et al. 2004) "
+        "against photon Monte Carlo. Lengths in mm, coefficients in 1/mm.",
+    )
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    model = commands.add_parser("model", help="table of the closed-form spread width vs distance")
+    _add_medium_arguments(model, scattering_default=0.2)
+    model.add_argument("--distances", "-S", type=float, nargs="+", default=list(DEFAULT_DISTANCES), help="mm")
+    model.add_argument("--shift", type=float, default=8.0, help="onset shift in mean free paths (default 8)")
+    model.set_defaults(handler=_command_model)
+
+    mc = commands.add_parser("mc", help="run the photon Monte Carlo for one tank and save its dataset")
+    _add_medium_arguments(mc, scattering_default=None)
+    mc.add_argument("--photons", "-n", type=_positive_float, default=1e6, help="photons to launch (e.g. 1e6)")
+    mc.add_argument("--seed", type=int, default=0, help="random seed (integer >= 0)")
+    mc.add_argument("--length", type=float, default=184.0, help="tank length along the beam, mm")
+    mc.add_argument("--width", type=float, default=DEFAULT_TANK_WIDTH, help="tank extent in y, mm")
+    mc.add_argument("--height", type=float, default=DEFAULT_TANK_HEIGHT, help="tank extent in z, mm")
+    mc.add_argument("--beam-radius", type=float, default=0.0, help="beam radius, mm (0: pencil beam)")
+    mc.add_argument(
+        "--tallies",
+        nargs="+",
+        default=["slice", "fluence", "axis", "escape"],
+        help="any of: slice fluence axis escape side_view",
+    )
+    mc.add_argument("--max-angle", type=float, default=5.0, help="slice direction filter, degrees (0: none)")
+    mc.add_argument(
+        "--backend", choices=["llvm", "cuda"], default=None, help="default: $MSPSF_BACKEND or llvm"
+    )
+    mc.add_argument("--out", "-o", default=None, help="NetCDF file to write")
+    mc.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    mc.set_defaults(handler=_command_mc)
+
+    try:
+        from mspsf.runs.validation import add_validate_arguments
+    except ImportError:
+        add_validate_arguments = None
+    if add_validate_arguments is not None:
+        validate = commands.add_parser(
+            "validate", help="the validation run: MC vs model, report and tolerances"
+        )
+        add_validate_arguments(validate)
+        validate.set_defaults(handler=_command_validate)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``mspsf`` command; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args))
+    except BackendUnavailable as error:
+        print(f"mspsf: {error}", file=sys.stderr)
+        return 3
+    except ValueError as error:
+        print(f"mspsf: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("mspsf: interrupted; finished pieces are kept in the store", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,124 @@
+"""Analysis of Monte Carlo tallies: profiles -> widths -> fits -> tolerances (arrays in, numbers out).
+
+Pure numpy/scipy/xarray; never imports Dr.Jit or Mitsuba. Lengths are in mm, coefficients in 1/mm,
+the shift s0 in mean free paths (1/b). Modules, one job each:
+
+* :mod:`~mspsf.validate.estimate` - :class:`Estimate`, a value with its interval and a reason when NaN;
+* :mod:`~mspsf.validate.profiles` - cross-section profiles of a (z, x) tally at given distances;
+* :mod:`~mspsf.validate.widths` - FWHM, Gaussian-fit sigma, rms width, missed fraction of one profile;
+* :mod:`~mspsf.validate.bootstrap` - bootstrap over seed batches and the plain standard error;
+* :mod:`~mspsf.validate.fits` - the shift/factor fit of FWHM(S) and the c_eff fit of the axial decay;
+* :mod:`~mspsf.validate.batched` - the above over batched arrays, with bootstrap intervals;
+* :mod:`~mspsf.validate.dataset` - thin wrappers taking a Monte Carlo run's xarray dataset;
+* :mod:`~mspsf.validate.quantities` - names of checked quantities (``"s0[b=0.4611]"``);
+* :mod:`~mspsf.validate.tolerances` - tolerance files and the regression check;
+* :mod:`~mspsf.validate.examples` - a small synthetic dataset with known answers, for examples.
+
+Bad data (an empty profile, too few points, a distance outside the tally) gives NaN with a reason,
+never an exception; programmer errors (wrong shapes or dims) raise ValueError naming the parameter.
+"""
+
+from mspsf.validate.batched import (
+    WIDTH_STATISTICS,
+    attenuation_from_batches,
+    shift_factor_from_profiles,
+    width_quantities,
+    width_table,
+)
+from mspsf.validate.bootstrap import (
+    bootstrap,
+    bootstrap_replicates,
+    bootstrap_vector,
+    estimate_from_replicates,
+    standard_error,
+)
+from mspsf.validate.dataset import (
+    attenuation_from_dataset,
+    default_distances,
+    medium_from_dataset,
+    profiles_from_dataset,
+    shift_factor_from_dataset,
+    widths_from_dataset,
+)
+from mspsf.validate.estimate import Estimate
+from mspsf.validate.examples import example_dataset
+from mspsf.validate.fits import (
+    AttenuationFit,
+    ShiftFactorFit,
+    attenuation_range,
+    fit_attenuation,
+    fit_shift_factor,
+    fwhm_model,
+)
+from mspsf.validate.profiles import Profile, bin_edges, cross_section, cross_sections, subtract_uncollided
+from mspsf.validate.quantities import collect_quantities, quantity_name
+from mspsf.validate.tolerances import (
+    CheckResult,
+    Source,
+    Tolerance,
+    all_passed,
+    check,
+    load_tolerances,
+    summarize,
+    tolerances_from_measured,
+    write_tolerances,
+)
+from mspsf.validate.widths import (
+    GAUSSIAN_FWHM,
+    GaussianFit,
+    fwhm,
+    gaussian_fit,
+    missed_fraction,
+    peak_height,
+    rms_width,
+)
+
+__all__ = [
+    "GAUSSIAN_FWHM",
+    "WIDTH_STATISTICS",
+    "AttenuationFit",
+    "CheckResult",
+    "Estimate",
+    "GaussianFit",
+    "Profile",
+    "ShiftFactorFit",
+    "Source",
+    "Tolerance",
+    "all_passed",
+    "attenuation_from_batches",
+    "attenuation_from_dataset",
+    "attenuation_range",
+    "bin_edges",
+    "bootstrap",
+    "bootstrap_replicates",
+    "bootstrap_vector",
+    "check",
+    "collect_quantities",
+    "cross_section",
+    "cross_sections",
+    "default_distances",
+    "estimate_from_replicates",
+    "example_dataset",
+    "fit_attenuation",
+    "fit_shift_factor",
+    "fwhm",
+    "fwhm_model",
+    "gaussian_fit",
+    "load_tolerances",
+    "medium_from_dataset",
+    "missed_fraction",
+    "peak_height",
+    "profiles_from_dataset",
+    "quantity_name",
+    "rms_width",
+    "shift_factor_from_dataset",
+    "shift_factor_from_profiles",
+    "standard_error",
+    "subtract_uncollided",
+    "summarize",
+    "tolerances_from_measured",
+    "width_quantities",
+    "width_table",
+    "widths_from_dataset",
+    "write_tolerances",
+]

@@ -1,0 +1,432 @@
+"""Batched analysis: tallies with a leading seed-batch axis in, estimates with bootstrap intervals out.
+
+The combined estimate of a tally is its mean over batches; every statistic (width, fitted parameter)
+is computed from that mean, and its bootstrap interval from the same statistic of resampled means
+(:mod:`mspsf.validate.bootstrap`). All resampling in one call uses one set of batch indices, drawn
+from ``numpy.random.default_rng(seed)``, so the widths and the fits see the same replicates.
+
+Fits inside the bootstrap keep the central fit's range and weights fixed (the range rule and the
+weights are not re-derived per replicate), which keeps replicates comparable and cheap.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import replace
+
+import numpy as np
+import xarray as xr
+from numpy.typing import ArrayLike, NDArray
+
+from mspsf.validate.bootstrap import (
+    DEFAULT_RESAMPLES,
+    DEFAULT_SEED,
+    MIN_FINITE_SHARE,
+    BootstrapMethod,
+    estimate_from_replicates,
+    resample_indices,
+)
+from mspsf.validate.estimate import Estimate
+from mspsf.validate.fits import (
+    DEFAULT_DECADES,
+    DEFAULT_MIN_MFP,
+    AttenuationFit,
+    ShiftFactorFit,
+    W1Squared,
+    fit_attenuation,
+    fit_shift_factor,
+)
+from mspsf.validate.profiles import check_axis
+from mspsf.validate.quantities import FWHM, quantity_name
+from mspsf.validate.widths import DEFAULT_FLOOR, PeakMethod, fwhm, gaussian_fit, rms_width
+
+__all__ = [
+    "WIDTH_STATISTICS",
+    "attenuation_from_batches",
+    "shift_factor_from_profiles",
+    "width_quantities",
+    "width_table",
+]
+
+WIDTH_STATISTICS = ("fwhm", "gaussian_sigma", "rms_width", "missed_fraction")
+"""Statistics :func:`width_table` can compute; units mm, mm, mm and dimensionless."""
+_UNITS = {"fwhm": "mm", "gaussian_sigma": "mm", "rms_width": "mm", "missed_fraction": "1"}
+
+
+def _with_batch_axis(array: ArrayLike, name: str, core_ndim: int) -> NDArray[np.float64]:
+    a = np.asarray(array, dtype=np.float64)
+    if a.ndim == core_ndim:
+        return a[np.newaxis]
+    if a.ndim == core_ndim + 1 and a.shape[0] >= 1:
+        return a
+    raise ValueError(
+        f"{name} has shape {a.shape}; expected {core_ndim} axes, or {core_ndim + 1} with batches first"
+    )
+
+
+def _replicate_means(
+    batches: NDArray[np.float64], n_resamples: int, seed: int
+) -> Iterator[NDArray[np.float64]]:
+    """Yield the mean over each bootstrap resample of the batches."""
+    for idx in resample_indices(batches.shape[0], n_resamples, seed):
+        yield batches[idx].mean(axis=0)
+
+
+def _width_values(
+    z: NDArray[np.float64],
+    profile: NDArray[np.float64],
+    statistics: Sequence[str],
+    *,
+    floor: float,
+    peak: PeakMethod,
+    rms_window: float | None,
+    center: float | None,
+) -> list[Estimate]:
+    out: list[Estimate] = []
+    fit = None
+    for stat in statistics:
+        if stat == "fwhm":
+            out.append(fwhm(z, profile, peak=peak))
+        elif stat == "rms_width":
+            out.append(rms_width(z, profile, window=rms_window, center=center))
+        else:
+            if fit is None:
+                fit = gaussian_fit(z, profile, floor=floor, peak=peak, center=center)
+            out.append(fit.sigma if stat == "gaussian_sigma" else fit.missed_fraction)
+    return out
+
+
+def width_table(
+    z: ArrayLike,
+    profiles: ArrayLike,
+    distances: ArrayLike,
+    *,
+    reasons: Sequence[str] | None = None,
+    statistics: Sequence[str] = WIDTH_STATISTICS,
+    floor: float = DEFAULT_FLOOR,
+    peak: PeakMethod = "quadratic",
+    rms_window: float | None = None,
+    center: float | None = None,
+    n_resamples: int = DEFAULT_RESAMPLES,
+    level: float = 0.95,
+    method: BootstrapMethod = "percentile",
+    seed: int = DEFAULT_SEED,
+) -> xr.Dataset:
+    """Widths of cross-section profiles at several distances, with bootstrap intervals over batches.
+
+    Parameters
+    ----------
+    z : array_like, shape (nz,)
+        Lateral bin centres, mm.
+    profiles : array_like, shape (n_batches, n_distances, nz) or (n_distances, nz)
+        Profiles per batch (see :func:`mspsf.validate.profiles.cross_sections`).
+    distances : array_like, shape (n_distances,)
+        Distances along the beam, mm (the ``distance`` coordinate of the result).
+    reasons : sequence of str, optional
+        Per-distance reasons a profile is NaN (from ``cross_sections``); they replace the generic ones.
+    statistics : sequence of str
+        Any of ``"fwhm"``, ``"gaussian_sigma"``, ``"rms_width"``, ``"missed_fraction"`` (default all).
+        The Gaussian fit is the slow one (about 1-2 ms per profile per replicate).
+    floor, peak : see :func:`mspsf.validate.widths.gaussian_fit`.
+    rms_window, center : see :func:`mspsf.validate.widths.rms_width` (``center`` also fixes the
+        Gaussian centre when given).
+    n_resamples, level, method, seed : see :func:`mspsf.validate.bootstrap.bootstrap`.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimension ``distance``. For each statistic ``s``: ``s`` (value of the batch mean), ``s_low``,
+        ``s_high``, ``s_stderr`` (bootstrap standard deviation) and ``s_reason`` (empty string when
+        fine); attributes give units, the confidence level, the method, the batch count and the
+        settings. With one batch the intervals are NaN and the reason says so.
+
+    Examples
+    --------
+    >>> z = np.linspace(-10, 10, 81)
+    >>> rng = np.random.default_rng(0)
+    >>> batches = rng.normal(np.exp(-(z**2) / 8), 0.01, size=(20, 1, z.size))  # sigma = 2 mm
+    >>> t = width_table(z, batches, [30.0], statistics=["fwhm"], n_resamples=200)
+    >>> bool(abs(t.fwhm.item() - 2.35482 * 2) < 0.05), t.fwhm.attrs["units"]
+    (True, 'mm')
+    """
+    zz = check_axis("z", z, min_size=3)
+    d = np.asarray(distances, dtype=np.float64)
+    if d.ndim != 1:
+        raise ValueError(f"distances has shape {d.shape}; expected a 1-D array in mm")
+    p = _with_batch_axis(profiles, "profiles", 2)
+    if p.shape[1:] != (d.size, zz.size):
+        raise ValueError(
+            f"profiles has shape {p.shape}; expected (n_batches, {d.size}, {zz.size}) for "
+            f"{d.size} distances and {zz.size} z bins"
+        )
+    unknown = [s for s in statistics if s not in WIDTH_STATISTICS]
+    if unknown or not statistics:
+        raise ValueError(f"statistics = {list(statistics)!r} is not valid; choose from {WIDTH_STATISTICS}")
+    if reasons is not None and len(reasons) != d.size:
+        raise ValueError(f"reasons has {len(reasons)} entries; expected one per distance ({d.size})")
+    settings = {"floor": floor, "peak": peak, "rms_window": rms_window, "center": center}
+
+    def stats_of(mean: NDArray[np.float64]) -> list[list[Estimate]]:
+        return [_width_values(zz, mean[i], statistics, **settings) for i in range(d.size)]
+
+    central = stats_of(p.mean(axis=0))
+    nb = p.shape[0]
+    reps = None
+    if nb >= 2:
+        reps = np.array(
+            [[[e.value for e in row] for row in stats_of(m)] for m in _replicate_means(p, n_resamples, seed)]
+        )
+    data: dict[str, tuple[str, np.ndarray, dict]] = {}
+    for j, stat in enumerate(statistics):
+        ests = []
+        for i in range(d.size):
+            est = central[i][j]
+            if reps is not None:
+                est = estimate_from_replicates(
+                    est.value, reps[:, i, j], n_batches=nb, level=level, method=method, reason=est.reason
+                )
+            elif est.ok:
+                est = Estimate(est.value, reason="one batch: the bootstrap needs >= 2 independent batches")
+            if reasons is not None and reasons[i]:
+                est = Estimate.failed(reasons[i])
+            ests.append(est)
+        unit = _UNITS[stat]
+        data[stat] = ("distance", np.array([e.value for e in ests]), {"units": unit})
+        data[f"{stat}_low"] = ("distance", np.array([e.low for e in ests]), {"units": unit})
+        data[f"{stat}_high"] = ("distance", np.array([e.high for e in ests]), {"units": unit})
+        data[f"{stat}_stderr"] = ("distance", np.array([e.stderr for e in ests]), {"units": unit})
+        data[f"{stat}_reason"] = ("distance", np.array([e.reason for e in ests], dtype=object), {})
+    return xr.Dataset(
+        {name: xr.Variable(*spec) for name, spec in data.items()},
+        coords={"distance": ("distance", d, {"units": "mm", "long_name": "distance from the entry face"})},
+        attrs={
+            "confidence_level": level,
+            "interval_method": f"bootstrap-{method}" if nb >= 2 else "none",
+            "n_batches": nb,
+            "n_resamples": n_resamples if nb >= 2 else 0,
+            "seed": seed,
+            "gaussian_floor": floor,
+            "peak": peak,
+            "rms_window_mm": "none" if rms_window is None else rms_window,
+            "center_mm": "fitted" if center is None else center,
+        },
+    )
+
+
+def width_quantities(
+    table: xr.Dataset, *, scattering: float, statistic: str = "fwhm", name: str = FWHM
+) -> dict[str, Estimate]:
+    """``{"fwhm[b=...,x=...]": Estimate}`` from a :func:`width_table`, for the tolerance check.
+
+    >>> t = xr.Dataset({"fwhm": ("distance", [2.0]), "fwhm_low": ("distance", [1.9]),
+    ...                 "fwhm_high": ("distance", [2.1]), "fwhm_stderr": ("distance", [0.05]),
+    ...                 "fwhm_reason": ("distance", [""])}, coords={"distance": [50.0]},
+    ...                attrs={"confidence_level": 0.95, "interval_method": "bootstrap-percentile"})
+    >>> list(width_quantities(t, scattering=0.4611))
+    ['fwhm[b=0.4611,x=50]']
+    """
+    if statistic not in table:
+        raise ValueError(f"statistic = {statistic!r} is not in the table; it has {sorted(table.data_vars)}")
+    level = float(table.attrs.get("confidence_level", math.nan))
+    method = str(table.attrs.get("interval_method", ""))
+    out = {}
+    for i, x in enumerate(table["distance"].values):
+        value = float(table[statistic].values[i])
+        reason = str(table[f"{statistic}_reason"].values[i]) if f"{statistic}_reason" in table else ""
+        low = float(table[f"{statistic}_low"].values[i]) if f"{statistic}_low" in table else math.nan
+        high = float(table[f"{statistic}_high"].values[i]) if f"{statistic}_high" in table else math.nan
+        stderr = float(table[f"{statistic}_stderr"].values[i]) if f"{statistic}_stderr" in table else math.nan
+        has = math.isfinite(low) and math.isfinite(high)
+        est = Estimate(
+            value,
+            low,
+            high,
+            stderr=stderr,
+            level=level if has else math.nan,
+            method=method if has else "",
+            reason=reason if reason else ("" if math.isfinite(value) else "value is NaN"),
+        )
+        out[quantity_name(name, b=scattering, x=float(x))] = est
+    return out
+
+
+def shift_factor_from_profiles(
+    distance: ArrayLike,
+    z: ArrayLike,
+    profiles: ArrayLike,
+    *,
+    scattering: float,
+    w1_squared: W1Squared | None = None,
+    absorption: float | None = None,
+    theta2: float | None = None,
+    fit_range: tuple[float, float] | None = None,
+    min_mfp: float = DEFAULT_MIN_MFP,
+    peak: PeakMethod = "quadratic",
+    weighted: bool = True,
+    n_resamples: int = DEFAULT_RESAMPLES,
+    level: float = 0.95,
+    method: BootstrapMethod = "percentile",
+    seed: int = DEFAULT_SEED,
+) -> ShiftFactorFit:
+    """FWHM of batched profiles at each distance, the s0/k fit, and its bootstrap over batches.
+
+    The FWHM at each distance is that of the batch-mean profile; with >= 2 batches its bootstrap
+    standard deviation weights the fit (``weighted=True``), and the whole chain (mean profile ->
+    FWHM -> fit) is repeated for each bootstrap resample to give ``s0_bootstrap`` and ``k_bootstrap``.
+    See :func:`mspsf.validate.fits.fit_shift_factor` for the model, the parameters and the default
+    fit range.
+
+    Parameters
+    ----------
+    distance : array_like, shape (n_distances,)
+        Distances along the beam, mm.
+    z : array_like, shape (nz,)
+        Lateral bin centres, mm.
+    profiles : array_like, shape (n_batches, n_distances, nz) or (n_distances, nz)
+        Cross-section profiles per batch.
+
+    Returns
+    -------
+    ShiftFactorFit
+        With ``s0_bootstrap`` / ``k_bootstrap`` (NaN interval and a reason for a single batch).
+
+    Examples
+    --------
+    >>> from mspsf.validate.examples import example_dataset
+    >>> from mspsf.validate.profiles import cross_sections
+    >>> ds = example_dataset()
+    >>> x, z = ds.x.values, ds.z.values
+    >>> profiles, _ = cross_sections(ds.slice.values, x, z, x, window=0.0)
+    >>> w1sq = lambda s: 0.4611 * 0.2433 * s**3 / (16 * (1 + s**2 * 0.0003 * 0.4611 * 0.2433 / 12))
+    >>> fit = shift_factor_from_profiles(x, z, profiles, scattering=0.4611, w1_squared=w1sq, n_resamples=50)
+    >>> round(fit.s0.value, 1), round(fit.k.value, 2), fit.n_points
+    (8.0, 0.67, 38)
+    """
+    zz = check_axis("z", z, min_size=3)
+    s = np.asarray(distance, dtype=np.float64)
+    p = _with_batch_axis(profiles, "profiles", 2)
+    if s.ndim != 1 or p.shape[1:] != (s.size, zz.size):
+        raise ValueError(
+            f"profiles has shape {p.shape}; expected (n_batches, {s.size}, {zz.size}) for distance "
+            f"of shape {s.shape} and {zz.size} z bins"
+        )
+    nb = p.shape[0]
+
+    def widths(mean: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.array([fwhm(zz, mean[i], peak=peak).value for i in range(s.size)])
+
+    central_fwhm = widths(p.mean(axis=0))
+    kwargs = {
+        "scattering": scattering,
+        "w1_squared": w1_squared,
+        "absorption": absorption,
+        "theta2": theta2,
+        "min_mfp": min_mfp,
+        "level": level,
+    }
+    if nb < 2:
+        fit = fit_shift_factor(s, central_fwhm, None, fit_range=fit_range, **kwargs)
+        reason = fit.reason or "one batch: the bootstrap needs >= 2 independent batches"
+        return replace(
+            fit,
+            s0_bootstrap=Estimate(fit.s0.value, reason=reason),
+            k_bootstrap=Estimate(fit.k.value, reason=reason),
+        )
+    reps = np.array([widths(m) for m in _replicate_means(p, n_resamples, seed)])
+    finite = np.isfinite(reps)
+    err = np.full(s.size, np.nan)
+    enough = finite.sum(axis=0) >= max(2, MIN_FINITE_SHARE * n_resamples)
+    for i in np.flatnonzero(enough):
+        err[i] = float(np.std(reps[finite[:, i], i], ddof=1))
+    fit = fit_shift_factor(s, central_fwhm, err if weighted else None, fit_range=fit_range, **kwargs)
+    if not fit.ok:
+        return fit
+    boot = np.array(
+        [
+            (f.s0.value, f.k.value)
+            for f in (
+                fit_shift_factor(s, row, err if weighted else None, fit_range=fit.fit_range, **kwargs)
+                for row in reps
+            )
+        ]
+    )
+    common = {"n_batches": nb, "level": level, "method": method}
+    return replace(
+        fit,
+        s0_bootstrap=estimate_from_replicates(fit.s0.value, boot[:, 0], **common),
+        k_bootstrap=estimate_from_replicates(fit.k.value, boot[:, 1], **common),
+    )
+
+
+def attenuation_from_batches(
+    distance: ArrayLike,
+    energy: ArrayLike,
+    *,
+    extinction: float,
+    scattering: float | None = None,
+    start: float | None = None,
+    decades: float = DEFAULT_DECADES,
+    fit_range: tuple[float, float] | None = None,
+    weighted: bool = True,
+    n_resamples: int = DEFAULT_RESAMPLES,
+    level: float = 0.95,
+    method: BootstrapMethod = "percentile",
+    seed: int = DEFAULT_SEED,
+) -> AttenuationFit:
+    """The c_eff fit of the batch-mean axial energy density, with its bootstrap over batches.
+
+    With >= 2 batches the fit is weighted by the standard error of the mean at each distance
+    (``std / sqrt(n_batches)``) and each bootstrap resample is refitted over the central fit's range.
+    See :func:`mspsf.validate.fits.fit_attenuation` for the model, the parameters and the range rule.
+
+    Parameters
+    ----------
+    distance : array_like, shape (nx,)
+        Distances along the beam, mm.
+    energy : array_like, shape (n_batches, nx) or (nx,)
+        Axial energy density (or fluence) per batch.
+
+    Returns
+    -------
+    AttenuationFit
+
+    Examples
+    --------
+    >>> x = np.arange(0.0, 60.0)
+    >>> rng = np.random.default_rng(3)
+    >>> e = np.exp(-0.2 * x) * rng.normal(1.0, 0.02, size=(16, x.size))
+    >>> fit = attenuation_from_batches(x, e, extinction=0.4614, n_resamples=200)
+    >>> bool(fit.c_eff_bootstrap.low < 0.2 < fit.c_eff_bootstrap.high)
+    True
+    """
+    x = np.asarray(distance, dtype=np.float64)
+    e = _with_batch_axis(energy, "energy", 1)
+    if x.ndim != 1 or e.shape[1:] != x.shape:
+        raise ValueError(f"energy has shape {e.shape}; expected (n_batches, {x.size}) matching distance")
+    nb = e.shape[0]
+    kwargs = {"extinction": extinction, "scattering": scattering, "level": level}
+    mean = e.mean(axis=0)
+    if nb < 2:
+        fit = fit_attenuation(x, mean, None, start=start, decades=decades, fit_range=fit_range, **kwargs)
+        reason = fit.reason or "one batch: the bootstrap needs >= 2 independent batches"
+        return replace(
+            fit,
+            c_eff_bootstrap=Estimate(fit.c_eff.value, reason=reason),
+            ratio_bootstrap=Estimate(fit.ratio.value, reason=reason),
+        )
+    err = e.std(axis=0, ddof=1) / math.sqrt(nb)
+    fit = fit_attenuation(
+        x, mean, err if weighted else None, start=start, decades=decades, fit_range=fit_range, **kwargs
+    )
+    if not fit.ok:
+        return fit
+    c_eff = np.array(
+        [
+            fit_attenuation(x, m, err if weighted else None, fit_range=fit.fit_range, **kwargs).c_eff.value
+            for m in _replicate_means(e, n_resamples, seed)
+        ]
+    )
+    boot = estimate_from_replicates(fit.c_eff.value, c_eff, n_batches=nb, level=level, method=method)
+    c = float(extinction)
+    return replace(fit, c_eff_bootstrap=boot, ratio_bootstrap=boot.scaled(1.0 / c))

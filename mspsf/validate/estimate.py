@@ -1,0 +1,150 @@
+"""The value every analysis step returns: a number, its interval, and why it is NaN when it is.
+
+Analysis of Monte Carlo tallies must not crash a whole validation run on one empty profile or one
+fit with too few points. Such cases return an :class:`Estimate` whose ``value`` is NaN and whose
+``reason`` says, in words, what went wrong. Programmer errors (wrong shapes, wrong dimension names)
+still raise :class:`ValueError` naming the parameter.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from scipy import stats
+
+__all__ = ["Estimate", "t_quantile"]
+
+NAN = float("nan")
+
+
+def t_quantile(level: float, dof: float) -> float:
+    """Two-sided Student-t quantile for a central interval of probability ``level``.
+
+    ``dof`` = inf gives the normal quantile (1.96 for level 0.95).
+
+    >>> round(t_quantile(0.95, math.inf), 3)
+    1.96
+    """
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"level = {level!r} is outside the valid range 0 < level < 1")
+    if not dof > 0:
+        raise ValueError(f"dof = {dof!r} is not positive; need at least one degree of freedom")
+    q = 0.5 + level / 2.0
+    return float(stats.norm.ppf(q)) if math.isinf(dof) else float(stats.t.ppf(q, dof))
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A measured number with a central interval ``[low, high]`` at probability ``level``.
+
+    Attributes
+    ----------
+    value : float
+        The estimate (NaN when it could not be computed; ``reason`` then says why). Its unit is the
+        unit of the quantity (mm for widths, mean free paths for the shift, 1/mm for coefficients).
+    low, high : float
+        Interval bounds (NaN when there is no interval, e.g. a single batch).
+    stderr : float
+        Standard error (covariance, bootstrap standard deviation, or standard error across batches).
+    level : float
+        Probability content of ``[low, high]`` (NaN when there is no interval).
+    method : str
+        How the interval was made: ``"covariance"``, ``"bootstrap-percentile"``,
+        ``"bootstrap-basic"``, ``"standard-error"`` or ``""`` (no interval).
+    reason : str
+        Why ``value`` (or the interval) is NaN; empty when everything could be computed.
+    note : str
+        A non-fatal remark (e.g. bootstrap replicates that failed and were dropped).
+
+    Examples
+    --------
+    >>> e = Estimate(2.0, 1.5, 2.5, stderr=0.25, level=0.95, method="covariance")
+    >>> e.ok, e.half_width
+    (True, 0.5)
+    >>> bad = Estimate.failed("profile has no signal (all zeros)")
+    >>> bad.ok, bad.reason
+    (False, 'profile has no signal (all zeros)')
+    """
+
+    value: float
+    low: float = NAN
+    high: float = NAN
+    stderr: float = NAN
+    level: float = NAN
+    method: str = ""
+    reason: str = ""
+    note: str = ""
+
+    def __post_init__(self) -> None:
+        for name in ("value", "low", "high", "stderr", "level"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+
+    @classmethod
+    def failed(cls, reason: str, note: str = "") -> Estimate:
+        """An all-NaN estimate carrying ``reason``."""
+        return cls(NAN, reason=reason, note=note)
+
+    @property
+    def ok(self) -> bool:
+        """True when ``value`` is finite."""
+        return math.isfinite(self.value)
+
+    @property
+    def has_interval(self) -> bool:
+        """True when both interval bounds are finite."""
+        return math.isfinite(self.low) and math.isfinite(self.high)
+
+    @property
+    def half_width(self) -> float:
+        """Half the interval length (NaN without an interval)."""
+        return (self.high - self.low) / 2.0 if self.has_interval else NAN
+
+    def with_interval(
+        self, low: float, high: float, *, stderr: float, level: float, method: str, note: str = ""
+    ) -> Estimate:
+        """A copy with another interval (e.g. a bootstrap interval on a fitted value)."""
+        return Estimate(
+            self.value, low, high, stderr=stderr, level=level, method=method, reason=self.reason, note=note
+        )
+
+    def scaled(self, factor: float) -> Estimate:
+        """The estimate of ``value * factor`` (interval scaled too; ``factor`` > 0).
+
+        >>> Estimate(0.2, 0.1, 0.3, stderr=0.05).scaled(2.0).high
+        0.6
+        """
+        if not factor > 0:
+            raise ValueError(f"factor = {factor!r} is not positive")
+        return Estimate(
+            self.value * factor,
+            self.low * factor,
+            self.high * factor,
+            stderr=self.stderr * factor,
+            level=self.level,
+            method=self.method,
+            reason=self.reason,
+            note=self.note,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain fields (floats may be NaN), for JSON or NetCDF attributes."""
+        return asdict(self)
+
+    def __format__(self, spec: str) -> str:
+        spec = spec or ".4g"
+        if not self.ok:
+            return f"nan ({self.reason})" if self.reason else "nan"
+        if not self.has_interval:
+            return format(self.value, spec)
+        return f"{self.value:{spec}} [{self.low:{spec}}, {self.high:{spec}}]"
+
+
+def as_estimate(value: Any) -> Estimate:
+    """``value`` as an :class:`Estimate` (a float becomes one without an interval)."""
+    if isinstance(value, Estimate):
+        return value
+    number = float(np.asarray(value, dtype=np.float64))
+    return Estimate(number) if math.isfinite(number) else Estimate.failed("value is NaN")

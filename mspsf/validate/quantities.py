@@ -1,0 +1,65 @@
+"""Names of the checked quantities, shared by the fits, the width tables and the tolerance files.
+
+A quantity is named ``"<name>[<label>=<value>,...]"``, e.g. ``"s0[b=0.4611]"`` (fitted shift for
+scattering coefficient b = 0.4611 /mm) or ``"fwhm[b=0.4611,x=50]"`` (FWHM at x = 50 mm). Numbers are
+written with ``:g`` (6 significant digits), so the same float always gives the same name.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["C_EFF", "C_EFF_RATIO", "FWHM", "S0", "K", "collect_quantities", "quantity_name"]
+
+S0 = "s0"
+"""Fitted shift of the model curve, mean free paths (the paper: 8)."""
+K = "k"
+"""Fitted factor on the raw eq. 1 variance (the paper: 2/3)."""
+C_EFF = "c_eff"
+"""Effective axial attenuation coefficient, 1/mm."""
+C_EFF_RATIO = "c_eff_over_c"
+"""c_eff / c (the paper: about 0.45 for c = 0.4614 /mm)."""
+FWHM = "fwhm"
+"""FWHM of the cross-section at a distance x (mm), in mm."""
+
+
+def quantity_name(name: str, **labels: float | str) -> str:
+    """The canonical name of a quantity with labels, in the order given.
+
+    >>> quantity_name("s0", b=0.4611)
+    's0[b=0.4611]'
+    >>> quantity_name("fwhm", b=0.4611, x=50.0)
+    'fwhm[b=0.4611,x=50]'
+    >>> quantity_name("k")
+    'k'
+    """
+    if not name or any(ch in name for ch in "[],="):
+        raise ValueError(f"name = {name!r} is not valid; expected a non-empty name without '[],='")
+    if not labels:
+        return name
+    parts = [
+        f"{key}={value:g}" if isinstance(value, (int, float)) else f"{key}={value}"
+        for key, value in labels.items()
+    ]
+    return f"{name}[{','.join(parts)}]"
+
+
+def collect_quantities(*parts: Any, interval: str = "bootstrap") -> dict[str, Any]:
+    """Merge measured quantities into one ``{name: Estimate}`` dict for the tolerance check.
+
+    Each part is a mapping of names to estimates (e.g. from
+    :func:`mspsf.validate.batched.width_quantities`) or a fit result with a ``quantities(interval)``
+    method (:class:`~mspsf.validate.fits.ShiftFactorFit`, :class:`~mspsf.validate.fits.AttenuationFit`).
+    A name given twice raises ValueError.
+
+    >>> collect_quantities({"s0[b=0.1]": 8.0}, {"k[b=0.1]": 0.66})
+    {'s0[b=0.1]': 8.0, 'k[b=0.1]': 0.66}
+    """
+    out: dict[str, Any] = {}
+    for part in parts:
+        items = part.quantities(interval) if hasattr(part, "quantities") else part
+        for name, value in dict(items).items():
+            if name in out:
+                raise ValueError(f"quantity {name!r} is given twice")
+            out[name] = value
+    return out

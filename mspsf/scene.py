@@ -233,8 +233,8 @@ class Beam:
         return {"radius": self.radius}
 
 
-DEFAULT_TANK_WIDTH = 1000.0  # mm, see Tank's docstring for how it was chosen
-DEFAULT_TANK_HEIGHT = 1000.0  # mm
+DEFAULT_TANK_WIDTH = 1000.0  # mm; measured: doubling it changes no reported FWHM by > 0.02 % (see Tank)
+DEFAULT_TANK_HEIGHT = 1000.0  # mm; chosen together with the width (see Tank)
 
 
 @dataclass(frozen=True, eq=False)
@@ -243,7 +243,31 @@ class Tank:
 
     The walls are index-matched: a photon that leaves the box is gone. With ``density`` given, the
     medium is heterogeneous with local coefficients ``medium.absorption * rho`` and
-    ``medium.scattering * rho`` (1/mm), the grid spanning the whole box.
+    ``medium.scattering * rho`` (1/mm), the grid spanning the whole box (the Monte Carlo engine
+    simulates it exactly, by delta tracking).
+
+    The default cross-section, 1000 x 1000 mm, was chosen by measurement
+    (``benchmarks/tank_size.py``, engine of :mod:`mspsf.mc`): for a = 0.0003 /mm, HG g = 0.9,
+    b in {0.05, 0.1, 0.2, 0.4611} /mm and length 184 mm, the FWHM of the z profiles of the
+    ``slice`` tally (max_angle 5 deg, |y| < 1 mm, 5 mm z bins, x averaged over +-5 mm) and of the
+    scattered fluence at x = 60, 120, 180 mm, 2e7 photons per tank (4 seeds), were compared with a
+    2000 x 2000 mm tank. With the same seeds (common random numbers, which resolve the wall's
+    effect far below the statistical error) doubling changed no FWHM by more than 0.011 % (the
+    largest: scattered fluence, b = 0.05, x = 180 mm, -0.011 +- 0.011 %; all others <= 0.001 %).
+    With independent seeds the scattered-fluence FWHM differences are all within 1.7 standard
+    errors: at x = 60 / 120 / 180 mm, b = 0.4611: 82.1 / 163.4 / 194.2 mm in the default tank vs
+    83.0 / 161.0 / 191.3 mm doubled (+1.0 +- 0.6 %, -1.5 +- 0.9 %, -1.5 +- 2.2 %); b = 0.2:
+    39.5 / 142.9 / 188.5 vs 39.0 / 144.4 / 193.3 mm; b = 0.1: 9.85 / 75.8 / 150.5 vs
+    9.81 / 75.4 / 150.4 mm; b = 0.05: 6.59 / 11.7 / 50.1 vs 6.59 / 11.8 / 52.7 mm (+5 +- 3 %).
+    The slice FWHM is 5.13 / 5.73 / 7.03 mm at b = 0.05 (doubled, other seeds: 5.13 / 5.74 /
+    6.98 mm); for the denser media the slice (a sparse tally: few photons within 5 deg of +x far
+    from the entry, plus a sharp core) gives an FWHM whose statistical scatter at 2e7 photons is
+    10-30 %, too large for an independent-seed comparison, while the same-seed one shows 0.000 %.
+    The weight leaving
+    through the side walls of the default tank is 2.4e-2 (b = 0.05), 1.2e-2 (0.1), 3.7e-3 (0.2)
+    and 6.7e-4 (0.4611) of the launched power. For comparison, doubling a 500 mm tank changes the
+    scattered-fluence FWHM by up to 0.8 % and doubling a 250 mm tank by up to 22 % (b = 0.4611,
+    x = 180 mm), so 1000 mm leaves a wide margin.
     """
 
     medium: Medium

@@ -1,0 +1,571 @@
+"""The photon Monte Carlo engine: one Dr.Jit kernel per batch of photons.
+
+The walk (lengths in mm, coefficients in 1/mm): a photon enters at x = 0 (uniformly on the beam
+disk) travelling along +x with weight 1; it flies an exponential distance with the extinction
+``c = a + b`` (in a heterogeneous tank, with the majorant ``c_max = (C_abs + C_sca) max rho`` and
+delta tracking: a tentative collision at x is real with probability ``rho(x) / max rho``, else the
+photon flies on unchanged); a photon whose flight crosses a wall is gone (index-matched walls) and
+is recorded by that face. At a real collision the weight is multiplied by the albedo ``b / c`` (the
+rest is absorbed) and the direction is drawn from the phase function. Below the roulette weight a
+photon survives with probability ``w / roulette`` and weight ``roulette`` (unbiased Russian
+roulette). A photon still walking after ``max_events`` scattering events is stopped, counted as
+truncated, and its weight reported.
+
+Kernel structure: a symbolic ``dr.while_loop`` over a fixed set of lanes; a lane whose photon ends
+takes the next photon of the batch from an atomic counter and starts it in the same loop, so the
+SIMD packets (LLVM) or warps (CUDA) stay busy however unequal the photons' walks are. Each
+photon's random stream is seeded from its index in the batch and the batch's key (a hash of
+``(seed, batch)``), so which lane walks which photon does not matter. Tallies are accumulated in
+64-bit fixed point (``value * 2**32`` rounded, summed as unsigned integers): integer sums do not
+depend on the order of the atomic updates, so the same seed gives bit-identical tallies on the same
+backend, and nothing saturates the way float32 sums do. Each batch's integers are converted to
+float64 and summed on the host.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import time
+import warnings
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mspsf.backend import require_backend
+from mspsf.mc.tallies import FACES, ResolvedGrid, TallyGrid, parse_tallies
+from mspsf.scene import HenyeyGreenstein, Isotropic, Tank, check_finite_nonnegative
+
+__all__ = ["DEFAULT_BATCH", "DEFAULT_MAX_EVENTS", "DEFAULT_ROULETTE", "TruncationWarning", "simulate"]
+
+DEFAULT_MAX_EVENTS = 100_000
+"""Scattering events after which a photon is stopped and counted as truncated. The densest
+validation medium (b = 0.4611 /mm, HG g = 0.9, 184 mm tank) needs about 210 events per photon on
+average and under 5000 for the longest of 10^6 photons."""
+
+DEFAULT_ROULETTE = 1e-2
+"""Weight below which Russian roulette is played (0 disables roulette)."""
+
+DEFAULT_BATCH = 1 << 22
+"""Photons per batch (one kernel launch). Memory does not depend on it (the lanes are fixed);
+it bounds the 64-bit fixed-point sums and sets how often progress is reported."""
+
+MAX_BATCH = 1 << 24
+
+FIXED = float(2**32)
+"""Fixed-point scale of the weight tallies: a contribution w is added as round(w * 2**32)."""
+
+VIEW_FIXED = float(2**28)
+"""Fixed-point scale of the side view (its contributions carry a phase-function factor up to ~15/sr
+for g = 0.9, so fewer fractional bits leave more headroom)."""
+
+# Slots of the per-batch accumulator (UInt64).
+ACC_EVENTS = 0
+ACC_FACE = 1  # 1..6: weight escaped through FACES[i - 1]
+ACC_KILLED = 7  # weight removed by roulette
+ACC_GAINED = 8  # weight added to roulette survivors
+ACC_ABSORBED = 9
+ACC_TRUNC_N = 10
+ACC_TRUNC_W = 11
+ACC_DONE = 12  # photons finished (sanity check)
+ACC_SIZE = 16
+
+
+class TruncationWarning(UserWarning):
+    """Some photons hit the ``max_events`` guard; the result reports how many and their weight."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything the kernel needs besides the tank: validated parameters of one run."""
+
+    tallies: frozenset[str]
+    grid: ResolvedGrid
+    cos_max: float | None
+    max_events: int
+    roulette: float
+    batch_size: int
+    lanes: int
+    backend: str
+
+
+def _check_photons(photons: Any) -> int:
+    valid = "a positive integer (an integral float such as 1e6 is accepted)"
+    if isinstance(photons, bool) or not isinstance(photons, numbers.Real):
+        raise ValueError(f"photons = {photons!r} is not a number; valid: {valid}")
+    value = float(photons)
+    if not math.isfinite(value) or value != math.floor(value):
+        raise ValueError(f"photons = {photons!r} is not an integer; valid: {valid}")
+    if value <= 0:
+        raise ValueError(f"photons = {photons!r} is not positive; valid: {valid}")
+    return int(photons)
+
+
+def _check_seed(seed: Any) -> int:
+    valid = "an integer with 0 <= seed < 2**63"
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
+        raise ValueError(f"seed = {seed!r} is not an integer; valid: {valid}")
+    if not 0 <= int(seed) < 2**63:
+        raise ValueError(f"seed = {seed!r} is out of range; valid: {valid}")
+    return int(seed)
+
+
+def _check_max_angle(max_angle: Any) -> float | None:
+    if max_angle is None:
+        return None
+    valid = "0 < max_angle <= 180 degrees, or None for no direction filter"
+    try:
+        value = float(max_angle)
+    except (TypeError, ValueError):
+        raise ValueError(f"max_angle = {max_angle!r} is not a number; valid: {valid}") from None
+    if not (math.isfinite(value) and 0 < value <= 180):
+        raise ValueError(f"max_angle = {max_angle!r} degrees is out of range; valid: {valid}")
+    return value
+
+
+def _check_int(name: str, value: Any, low: int, high: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not low <= int(value) <= high:
+        raise ValueError(f"{name} = {value!r} is not valid; valid range: an integer {low} to {high}")
+    return int(value)
+
+
+def _default_lanes(backend: str) -> int:
+    if backend == "cuda":
+        return 1 << 18
+    import drjit as dr
+
+    return max(1, dr.thread_count()) * (1 << 14)
+
+
+def simulate(
+    tank: Tank,
+    photons: int | float,
+    seed: int,
+    tallies: Iterable[str] | None = None,
+    max_angle: float | None = 5.0,
+    backend: str | None = None,
+    progress: bool = True,
+    *,
+    grid: TallyGrid | None = None,
+    max_events: int = DEFAULT_MAX_EVENTS,
+    roulette: float = DEFAULT_ROULETTE,
+    batch_size: int = DEFAULT_BATCH,
+    lanes: int | None = None,
+):
+    """Shine ``photons`` photons into ``tank`` and return the requested tallies as a TankResult.
+
+    Parameters
+    ----------
+    tank : Tank
+        The scene (lengths in mm, coefficients in 1/mm); with a density grid the medium is
+        simulated exactly by delta tracking.
+    photons : int
+        Number of photons launched (>= 1; an integral float such as ``1e6`` is accepted).
+    seed : int
+        Non-negative integer; the same seed on the same backend gives bit-identical tallies.
+        Batch ``i`` uses keys hashed from ``(seed, i)``.
+    tallies : collection of str, optional
+        Names from ``"slice", "fluence", "axis", "escape", "side_view"`` (see
+        :class:`mspsf.mc.TankResult`); default: all but ``"side_view"``. A run computes only these.
+        Event and truncation counts are always recorded.
+    max_angle : float or None
+        The ``slice`` tally keeps a scattering event only when the photon arrived with a direction
+        within this angle (degrees, 0 < max_angle <= 180) of +x; None keeps every event.
+    backend : {"llvm", "cuda"} or None
+        Dr.Jit backend; None: ``$MSPSF_BACKEND``, else ``"llvm"``.
+    progress : bool
+        Show a tqdm bar over batches (photons done and events/s).
+    grid : TallyGrid, optional
+        Bin sizes and extents (mm); default ``TallyGrid()`` (1 mm bins, 2 mm laser plane).
+    max_events : int
+        Guard: a photon is stopped after this many scattering events and counted as truncated.
+    roulette : float
+        Russian-roulette weight (0 <= roulette < 1; 0 disables roulette).
+    batch_size : int
+        Photons per kernel launch (at most 2**24); memory does not depend on it.
+    lanes : int, optional
+        Photons walked concurrently (default 16384 per CPU thread on LLVM, 2**18 on CUDA).
+
+    Returns
+    -------
+    TankResult
+
+    Raises
+    ------
+    ValueError
+        For any invalid argument, before any kernel runs.
+    mspsf.backend.BackendUnavailable
+        When the requested Dr.Jit backend cannot run here.
+
+    Examples
+    --------
+    >>> from mspsf.scene import Medium, Tank
+    >>> tank = Tank(Medium(0.0003, 0.05), length=20.0, width=40.0, height=40.0)
+    >>> result = simulate(tank, 10_000, seed=1, tallies=["escape"], progress=False)
+    >>> abs(sum(result.escaped.values()) + result.absorbed + result.roulette_balance - 1) < 1e-5
+    True
+    """
+    if not isinstance(tank, Tank):
+        raise ValueError(f"tank = {tank!r} is not a mspsf.scene.Tank")
+    photons = _check_photons(photons)
+    seed = _check_seed(seed)
+    names = parse_tallies(tallies)
+    max_angle = _check_max_angle(max_angle)
+    grid = TallyGrid() if grid is None else grid
+    if not isinstance(grid, TallyGrid):
+        raise ValueError(f"grid = {grid!r} is not a mspsf.mc.TallyGrid")
+    resolved = grid.resolve(tank)
+    max_events = _check_int("max_events", max_events, 1, 2**31 - 1)
+    roulette = check_finite_nonnegative("roulette", roulette)
+    if roulette >= 1:
+        raise ValueError(f"roulette = {roulette!r} is not valid; valid range: 0 <= roulette < 1 (0: off)")
+    batch_size = _check_int("batch_size", batch_size, 1, MAX_BATCH)
+    if lanes is not None:
+        lanes = _check_int("lanes", lanes, 1, 1 << 24)
+    name = require_backend(backend)
+    config = RunConfig(
+        tallies=names,
+        grid=resolved,
+        cos_max=None if max_angle is None else math.cos(math.radians(max_angle)),
+        max_events=max_events,
+        roulette=roulette,
+        batch_size=batch_size,
+        lanes=lanes if lanes is not None else _default_lanes(name),
+        backend=name,
+    )
+    return _run(tank, photons, seed, max_angle, config, progress)
+
+
+def _run(tank: Tank, photons: int, seed: int, max_angle: float | None, config: RunConfig, progress: bool):
+    from mspsf.mc.result import TankResult
+    from mspsf.mc.sampling import seed_key
+
+    kernel = _Kernel(tank, config)
+    totals: dict[str, np.ndarray] = {}
+    batches = -(-photons // config.batch_size)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=photons, unit="photon", unit_scale=True, desc="mspsf mc")
+    start = time.perf_counter()
+    events = 0
+    try:
+        for batch in range(batches):
+            count = min(config.batch_size, photons - batch * config.batch_size)
+            out = kernel.run(count, seed_key(seed, batch))
+            for key, value in out.items():
+                if key in totals:
+                    totals[key] += value
+                else:
+                    totals[key] = value
+            events += int(out["acc"][ACC_EVENTS])
+            if bar is not None:
+                elapsed = time.perf_counter() - start
+                bar.update(count)
+                bar.set_postfix(events_per_s=f"{events / max(elapsed, 1e-9):.3g}")
+    finally:
+        if bar is not None:
+            bar.close()
+    seconds = time.perf_counter() - start
+    result = TankResult.from_sums(tank, photons, seed, max_angle, config, totals, seconds, kernel.c_major)
+    if result.truncated_photons > 0:
+        warnings.warn(
+            f"{result.truncated_photons} of {photons} photons reached max_events = {config.max_events} "
+            f"(weight {result.truncated_weight:.3g} per launched photon); raise max_events",
+            TruncationWarning,
+            stacklevel=3,
+        )
+    return result
+
+
+class _Kernel:
+    """Builds and launches the walk of one batch; holds the constants of a run."""
+
+    def __init__(self, tank: Tank, config: RunConfig) -> None:
+        import drjit as dr
+
+        if config.backend == "cuda":
+            import drjit.cuda as m
+        else:
+            import drjit.llvm as m
+        self.dr, self.m = dr, m
+        self.tank, self.config = tank, config
+        medium = tank.medium
+        extinction = medium.absorption + medium.scattering
+        self.albedo = medium.scattering / extinction if extinction > 0 else 0.0
+        if tank.density is None:
+            self.c_major = extinction
+            self.density = None
+        else:
+            rho = np.asarray(tank.density.values, dtype=np.float64)
+            rho_max = float(rho.max())
+            self.c_major = extinction * rho_max
+            if self.c_major > 0:
+                norm = rho / rho_max
+                gx, gy, gz = rho.shape
+                self.density = m.Float(np.ascontiguousarray(norm, dtype=np.float32).ravel())
+                # Optical depth (in units of rho / rho_max times mm) from the top (+y) face of
+                # each voxel to the +y wall, for the side view's transmittance.
+                step = tank.width / gy
+                above = np.cumsum(norm[:, ::-1, :], axis=1)[:, ::-1, :] - norm
+                self.above = m.Float(np.ascontiguousarray(above * step, dtype=np.float32).ravel())
+                self.grid_shape = (gx, gy, gz)
+            else:
+                self.density = None
+        phase = medium.phase
+        if not isinstance(phase, (HenyeyGreenstein, Isotropic)):
+            raise ValueError(f"phase = {phase!r} is not supported")
+        self.phase = phase
+        self.expand = config.backend == "llvm"
+
+    def _mode(self, size: int):
+        dr = self.dr
+        if not self.expand:
+            return dr.ReduceMode.Auto
+        # Per-thread copies (no atomics) while they stay small, else packet-local pre-reduction.
+        if size * 8 * max(1, dr.thread_count()) <= (1 << 30):
+            return dr.ReduceMode.Expand
+        return dr.ReduceMode.Local
+
+    def run(self, count: int, key: tuple[int, int]) -> dict[str, np.ndarray]:
+        """Walk ``count`` photons of the batch with keys ``key``; return float64 sums per tally."""
+        dr, m = self.dr, self.m
+        from mspsf.mc.sampling import free_flight, phase_pdf, sample_direction, tea
+
+        cfg, tank, grid = self.config, self.tank, self.config.grid
+        names = cfg.tallies
+        lanes = min(cfg.lanes, count)
+        Float, UInt32, UInt64, Bool, PCG32 = m.Float, m.UInt32, m.UInt64, m.Bool, m.PCG32
+        length, half_w, half_h = tank.length, tank.width / 2, tank.height / 2
+        beam_r = tank.beam.radius
+        c_major, albedo = self.c_major, self.albedo
+        inv_c = 1.0 / c_major if c_major > 0 else math.inf
+        hetero = self.density is not None and c_major > 0
+        use_escape = "escape" in names
+        roulette = cfg.roulette if (albedo < 1.0 and albedo > 0.0) else 0.0
+
+        k0 = dr.opaque(UInt32, key[0])
+        k1 = dr.opaque(UInt32, key[1])
+        total = dr.opaque(UInt32, count)
+        counter = dr.opaque(UInt32, lanes, 1)
+
+        acc = dr.zeros(UInt64, ACC_SIZE)
+        targets: dict[str, Any] = {}
+        nplane = grid.nz * grid.nx
+        if "slice" in names:
+            targets["slice"] = dr.zeros(UInt64, nplane)
+        if "fluence" in names:
+            targets["fluence"] = dr.zeros(UInt64, 2 * nplane)
+        if "axis" in names:
+            targets["axis"] = dr.zeros(UInt64, 2 * grid.nx)
+        if "side_view" in names:
+            targets["side_view"] = dr.zeros(UInt64, grid.nvz * grid.nvx)
+        modes = {k: self._mode(dr.width(v)) for k, v in targets.items()}
+        acc_mode = self._mode(ACC_SIZE)
+
+        def fixed(value, scale=FIXED):
+            return UInt64(dr.fma(value, scale, 0.5))
+
+        def new_photon(index):
+            """Seeded RNG and entry point of photon ``index`` of the batch."""
+            v0, v1 = tea(index, k0)
+            rng = PCG32()
+            rng.seed(UInt64(v0) | (UInt64(k1) << 32), UInt64(v1))
+            if beam_r > 0:
+                r = dr.sqrt(rng.next_float32()) * beam_r
+                s, c = dr.sincos(rng.next_float32() * (2 * math.pi))
+                y, z = r * c, r * s
+            else:
+                y = dr.zeros(Float, dr.width(index))
+                z = dr.zeros(Float, dr.width(index))
+            return rng, y, z
+
+        lane = dr.arange(UInt32, lanes)
+        rng0, y0, z0 = new_photon(lane)
+        zeros = dr.zeros(Float, lanes)
+        state: dict[str, Any] = {
+            "px": Float(zeros),
+            "py": Float(y0),
+            "pz": Float(z0),
+            "dx": zeros + 1.0,
+            "dy": Float(zeros),
+            "dz": Float(zeros),
+            "w": zeros + 1.0,
+            "n": dr.zeros(UInt32, lanes),
+            "rng": rng0,
+            "alive": dr.full(Bool, True, lanes),
+        }
+        if use_escape:
+            state["absorbed"] = Float(zeros)
+
+        def body(s):
+            s = dict(s)
+            rng = s["rng"]
+            px, py, pz, dx, dy, dz, w, n = (s[k] for k in ("px", "py", "pz", "dx", "dy", "dz", "w", "n"))
+            # Free flight and the distance to the wall along the direction of flight.
+            if c_major > 0:
+                t = free_flight(rng.next_float32(), inv_c)
+            else:
+                t = dr.full(Float, math.inf, lanes)
+            tx = dr.select(dx >= 0, length - px, px) / dr.maximum(dr.abs(dx), 1e-30)
+            ty = (half_w - dr.mulsign(py, dy)) / dr.maximum(dr.abs(dy), 1e-30)
+            tz = (half_h - dr.mulsign(pz, dz)) / dr.maximum(dr.abs(dz), 1e-30)
+            t_exit = dr.minimum(tx, dr.minimum(ty, tz))
+            escape = t >= t_exit
+            collide = ~escape
+            px, py, pz = dr.fma(dx, t, px), dr.fma(dy, t, py), dr.fma(dz, t, pz)
+
+            if hetero:
+                gx, gy, gz = self.grid_shape
+                ix = dr.clip(m.Int32(px * (gx / length)), 0, gx - 1)
+                iy = dr.clip(m.Int32((py + half_w) * (gy / tank.width)), 0, gy - 1)
+                iz = dr.clip(m.Int32((pz + half_h) * (gz / tank.height)), 0, gz - 1)
+                voxel = UInt32((ix * gy + iy) * gz + iz)
+                rho = dr.gather(Float, self.density, voxel, collide)
+                real = collide & (rng.next_float32() < rho)
+            else:
+                real = collide
+
+            # Laser-plane and axis tallies at every (tentative) collision: weight / c_major.
+            if "fluence" in names or "slice" in names:
+                bx = UInt32(px * (1.0 / grid.dx))
+                bzf = dr.floor((pz - grid.z0) * (1.0 / grid.dz))
+                in_plane = (
+                    collide & (dr.abs(py) < grid.dy / 2) & (bzf >= 0) & (bzf < grid.nz) & (bx < grid.nx)
+                )
+                cell = UInt32(bzf) * grid.nx + bx
+                if "fluence" in names:
+                    offset = dr.select(n > 0, nplane, 0)
+                    dr.scatter_add(
+                        targets["fluence"], fixed(w), cell + offset, in_plane, mode=modes["fluence"]
+                    )
+            if "axis" in names:
+                bx_axis = UInt32(px * (1.0 / grid.dx))
+                on_axis = collide & (dr.fma(py, py, pz * pz) < grid.axis_radius**2) & (bx_axis < grid.nx)
+                offset = dr.select(n > 0, grid.nx, 0)
+                dr.scatter_add(targets["axis"], fixed(w), bx_axis + offset, on_axis, mode=modes["axis"])
+
+            w_scattered = w * albedo
+            if use_escape:
+                s["absorbed"] = dr.select(real, s["absorbed"] + (w - w_scattered), s["absorbed"])
+            if albedo > 0:
+                # Scattering events: the paper's slice estimator and the side view, then a new direction.
+                if "slice" in names:
+                    keep = in_plane & real
+                    if cfg.cos_max is not None:
+                        keep &= dx >= cfg.cos_max
+                    dr.scatter_add(targets["slice"], fixed(w_scattered), cell, keep, mode=modes["slice"])
+                if "side_view" in names:
+                    vx = UInt32(px * (1.0 / grid.view_dx))
+                    vzf = dr.floor((pz - grid.view_z0) * (1.0 / grid.view_dz))
+                    seen = real & (vzf >= 0) & (vzf < grid.nvz) & (vx < grid.nvx)
+                    if hetero:
+                        top = (m.Float(iy) + 1.0) * (tank.width / gy) - half_w
+                        depth = dr.fma(rho, top - py, dr.gather(Float, self.above, voxel, seen)) * c_major
+                    else:
+                        depth = (half_w - py) * c_major
+                    radiance = w_scattered * phase_pdf(self.phase, dy) * dr.exp(-depth)
+                    pixel = UInt32(vzf) * grid.nvx + vx
+                    dr.scatter_add(
+                        targets["side_view"],
+                        fixed(radiance, VIEW_FIXED),
+                        pixel,
+                        seen,
+                        mode=modes["side_view"],
+                    )
+                ndx, ndy, ndz = sample_direction(
+                    self.phase, (dx, dy, dz), rng.next_float32(), rng.next_float32()
+                )
+                dx, dy, dz = dr.select(real, ndx, dx), dr.select(real, ndy, dy), dr.select(real, ndz, dz)
+                w = dr.select(real, w_scattered, w)
+                n = dr.select(real, n + 1, n)
+                absorbed_all = dr.zeros(Bool, lanes)
+            else:
+                # No scattering (b = 0): a real collision absorbs the whole photon.
+                # (its weight was added to "absorbed" above, as w - w * albedo = w).
+                absorbed_all = Bool(real)
+                w = dr.select(real, 0.0, w)
+            s.update(px=px, py=py, pz=pz, dx=dx, dy=dy, dz=dz, w=w, n=n, rng=rng)
+
+            killed = dr.zeros(Bool, lanes)
+            if roulette > 0:
+                play = real & (w < roulette)
+
+                def roulette_fn(s, play):
+                    s = dict(s)
+                    survive = s["rng"].next_float32() * roulette < s["w"]
+                    gained = play & survive
+                    if use_escape:
+                        dr.scatter_add(acc, fixed(roulette - s["w"]), ACC_GAINED, gained, mode=acc_mode)
+                    s["w"] = dr.select(gained, roulette, s["w"])
+                    return s, play & ~survive
+
+                s, killed = dr.if_stmt(
+                    (s, play), play, roulette_fn, lambda s, play: (s, dr.zeros(Bool, lanes))
+                )
+
+            truncated = real & (s["n"] >= cfg.max_events) & ~killed
+            ended = escape | killed | truncated | absorbed_all
+
+            def finish(s):
+                """Record the photons that ended and start the next photons of the batch in their lanes."""
+                s = dict(s)
+                dr.scatter_add(acc, UInt64(s["n"]), ACC_EVENTS, ended, mode=acc_mode)
+                dr.scatter_add(acc, UInt64(1), ACC_DONE, ended, mode=acc_mode)
+                dr.scatter_add(acc, UInt64(1), ACC_TRUNC_N, truncated, mode=acc_mode)
+                dr.scatter_add(acc, fixed(s["w"]), ACC_TRUNC_W, truncated, mode=acc_mode)
+                if use_escape:
+                    face = dr.select(
+                        tx <= dr.minimum(ty, tz),
+                        dr.select(dx < 0, UInt32(0), UInt32(1)),
+                        dr.select(
+                            ty <= tz,
+                            dr.select(s["dy"] < 0, UInt32(2), UInt32(3)),
+                            dr.select(s["dz"] < 0, UInt32(4), UInt32(5)),
+                        ),
+                    )
+                    slot = dr.select(escape, face + ACC_FACE, UInt32(ACC_KILLED))
+                    dr.scatter_add(acc, fixed(s["w"]), slot, escape | killed, mode=acc_mode)
+                    dr.scatter_add(acc, fixed(s["absorbed"]), ACC_ABSORBED, ended, mode=acc_mode)
+                index = dr.scatter_inc(counter, UInt32(0), ended)
+                start = ended & (index < total)
+                rng, y, z = new_photon(index)
+                s["rng"].state = dr.select(start, rng.state, s["rng"].state)
+                s["rng"].inc = dr.select(start, rng.inc, s["rng"].inc)
+                s["px"] = dr.select(start, 0.0, s["px"])
+                s["py"] = dr.select(start, y, s["py"])
+                s["pz"] = dr.select(start, z, s["pz"])
+                s["dx"] = dr.select(start, 1.0, s["dx"])
+                s["dy"] = dr.select(start, 0.0, s["dy"])
+                s["dz"] = dr.select(start, 0.0, s["dz"])
+                s["w"] = dr.select(start, 1.0, s["w"])
+                s["n"] = dr.select(start, 0, s["n"])
+                if use_escape:
+                    s["absorbed"] = dr.select(start, 0.0, s["absorbed"])
+                s["alive"] = ~ended | start
+                return (s,)
+
+            (s,) = dr.if_stmt((s,), ended, finish, lambda s: (s,))
+            return (s,)
+
+        dr.while_loop((state,), lambda s: s["alive"], body)
+        out_vars = [acc, *targets.values()]
+        dr.eval(*out_vars)
+        out = {"acc": acc.numpy().astype(np.float64)}
+        for key_, value in targets.items():
+            out[key_] = value.numpy().astype(np.float64) / (VIEW_FIXED if key_ == "side_view" else FIXED)
+        # Counts are plain integers; weights are fixed point.
+        weights = [ACC_FACE + i for i in range(len(FACES))] + [
+            ACC_KILLED,
+            ACC_GAINED,
+            ACC_ABSORBED,
+            ACC_TRUNC_W,
+        ]
+        out["acc"][weights] /= FIXED
+        done = int(acc.numpy()[ACC_DONE])
+        if done != count:  # pragma: no cover - a kernel bug, never expected
+            raise RuntimeError(f"batch finished {done} photons of {count}")
+        return out

@@ -97,13 +97,14 @@ def _command_mc(args: argparse.Namespace) -> int:
 
 
 def _command_validate(args: argparse.Namespace) -> int:
-    from mspsf.runs.validation import main_validate
+    from mspsf.runs.validate_job import main_validate
 
     return main_validate(args)
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mspsf`` command."""
+    from mspsf.runs.validate_job import add_validate_arguments
     from mspsf.scene import DEFAULT_TANK_HEIGHT, DEFAULT_TANK_WIDTH
 
     parser = argparse.ArgumentParser(
@@ -141,16 +142,11 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     mc.set_defaults(handler=_command_mc)
 
-    try:
-        from mspsf.runs.validation import add_validate_arguments
-    except ImportError:
-        add_validate_arguments = None
-    if add_validate_arguments is not None:
-        validate = commands.add_parser(
-            "validate", help="the validation run: MC vs model, report and tolerances"
-        )
-        add_validate_arguments(validate)
-        validate.set_defaults(handler=_command_validate)
+    validate = commands.add_parser(
+        "validate", help="the main job: MC vs model for several b, fits, report and regression tolerances"
+    )
+    add_validate_arguments(validate)
+    validate.set_defaults(handler=_command_validate)
     return parser
 
 

@@ -1,0 +1,108 @@
+"""Monte Carlo runs split into independent seed batches, each cached in the store.
+
+A *run* is one tank simulated with ``photons`` photons in ``batches`` batches of equal size; batch
+``i`` uses the seed ``seed * SEED_STRIDE + i``. Every finished batch is saved to the store at once
+under a key made of everything that determines it, so an interrupted run resumes where it stopped
+and a repeated configuration costs nothing.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import xarray as xr
+
+from mspsf import __version__
+from mspsf.scene import Tank
+from mspsf.store import Store, content_key
+
+SEED_STRIDE = 1_000_003
+ENGINE_REVISION = 1
+"""Bump when the engine's physics or tally definitions change, so stored batches are recomputed."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One Monte Carlo run: tank, photons in total (split into ``batches``), seed, tallies, filter."""
+
+    tank: Tank
+    photons: int
+    batches: int
+    seed: int
+    tallies: tuple[str, ...]
+    max_angle: float | None
+    grid: object  # mspsf.mc.TallyGrid; typed loosely so this module does not import the engine
+
+    def __post_init__(self) -> None:
+        if self.batches < 1:
+            raise ValueError(f"batches = {self.batches!r} is not valid; expected >= 1")
+        if self.photons < self.batches:
+            raise ValueError(f"photons = {self.photons!r} is fewer than batches = {self.batches}")
+
+    @property
+    def photons_per_batch(self) -> int:
+        return math.ceil(self.photons / self.batches)
+
+    def batch_seed(self, index: int) -> int:
+        return self.seed * SEED_STRIDE + index
+
+    def batch_key(self, index: int) -> str:
+        """Content key of batch ``index``: scene, photons, seed, tallies, grid, engine revision."""
+        return content_key(
+            {
+                "tank": self.tank.to_dict(),
+                "photons": self.photons_per_batch,
+                "seed": self.batch_seed(index),
+                "tallies": sorted(self.tallies),
+                "max_angle": self.max_angle,
+                "grid": dataclasses.asdict(self.grid),  # type: ignore[call-overload]
+                "engine": [__version__, ENGINE_REVISION],
+            }
+        )
+
+
+def run_batches(
+    spec: RunSpec,
+    store: Store,
+    *,
+    backend: str | None = None,
+    on_batch: Callable[[xr.Dataset, bool], None] | None = None,
+) -> xr.Dataset:
+    """All batches of ``spec`` stacked along a new ``batch`` dimension (loaded from or saved to the store).
+
+    ``on_batch(dataset, cached)`` is called after each batch, e.g. to advance a progress bar.
+    """
+    from mspsf.mc import simulate
+
+    datasets = []
+    for index in range(spec.batches):
+        key = spec.batch_key(index)
+        cached = store.load("mc", key)
+        if cached is None:
+            result = simulate(
+                spec.tank,
+                spec.photons_per_batch,
+                spec.batch_seed(index),
+                tallies=spec.tallies,
+                max_angle=spec.max_angle,
+                backend=backend,
+                progress=False,
+                grid=spec.grid,
+            )
+            dataset = result.to_dataset()
+            store.save("mc", key, dataset, meta={"seed": spec.batch_seed(index)})
+        else:
+            dataset = cached
+        datasets.append(dataset)
+        if on_batch is not None:
+            on_batch(dataset, cached is not None)
+    stacked = xr.concat(datasets, dim="batch", compat="override", combine_attrs="override", coords="minimal")
+    stacked.attrs["photons"] = spec.photons_per_batch * spec.batches
+    stacked.attrs["batches"] = spec.batches
+    stacked.attrs["seed"] = spec.seed
+    stacked.attrs["seconds"] = float(sum(float(d.attrs["seconds"]) for d in datasets))
+    stacked.attrs["batch_seconds"] = [float(d.attrs["seconds"]) for d in datasets]
+    return stacked

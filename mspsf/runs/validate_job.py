@@ -1,0 +1,225 @@
+"""`mspsf validate`: run the validation, check the tolerances, write the report, print the summary.
+
+Tolerances (``tolerances.toml``) hold reference values from a high-photon run. A quick run has more
+noise than the reference, so ``--update-reference`` sets each quantity's tolerance to
+``max(REL_FLOOR * |reference|, SIGMAS * stderr_ref * sqrt(N_ref / N_quick))``: the reference run's
+bootstrap standard error scaled, by the 1/sqrt(N) law, to the quick default's photon count, times
+``SIGMAS``. A change of the physics or the analysis larger than that fails the check.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from mspsf import validate as va
+from mspsf.runs.validation import (
+    DEFAULT_TOLERANCES,
+    PAPER,
+    QUICK_PHOTONS,
+    ValidationConfig,
+    analyse,
+    simulate_all,
+)
+from mspsf.store import Store, content_key
+from mspsf.version import code_version
+
+SIGMAS = 4.0
+REL_FLOOR = {"s0": 0.02, "k": 0.02, "c_eff": 0.01, "c_eff_over_c": 0.01, "fwhm": 0.01, "missed": 0.02}
+
+
+def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``mspsf validate``."""
+    parser.add_argument("--photons", "-n", type=float, default=QUICK_PHOTONS, help="photons per b (e.g. 3e7)")
+    parser.add_argument("--batches", type=int, default=8, help="independent seed batches per run (>= 2)")
+    parser.add_argument("--seed", type=int, default=1, help="base random seed")
+    parser.add_argument("--scatterings", "-b", type=float, nargs="+", default=None, help="b values, 1/mm")
+    parser.add_argument("--max-angle", type=float, default=5.0, help="slice direction filter, deg (0: none)")
+    parser.add_argument("--store", default=None, help="result cache folder (default $MSPSF_STORE or ./store)")
+    parser.add_argument("--reports", default="reports", help="folder for reports/<run-id>/")
+    parser.add_argument("--tolerances", default=str(DEFAULT_TOLERANCES), help="tolerance file (TOML)")
+    parser.add_argument(
+        "--update-reference", action="store_true", help="rewrite the tolerance file from this run's values"
+    )
+    parser.add_argument("--backend", choices=["llvm", "cuda"], default=None)
+    parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+
+
+def config_from_args(args: argparse.Namespace) -> ValidationConfig:
+    kwargs: dict[str, Any] = {
+        "photons": int(args.photons),
+        "batches": args.batches,
+        "seed": args.seed,
+        "max_angle": None if args.max_angle <= 0 else args.max_angle,
+    }
+    if args.scatterings:
+        kwargs["scatterings"] = tuple(args.scatterings)
+    return ValidationConfig(**kwargs)
+
+
+def _paper_value(name: str) -> float | None:
+    base = name.split("[", 1)[0]
+    for key, value in PAPER.items():
+        if base == key or base.startswith(f"{key}_"):
+            return value
+    return None
+
+
+def _rel_floor(name: str) -> float:
+    base = name.split("[", 1)[0]
+    return next((v for k, v in REL_FLOOR.items() if base.startswith(k)), 0.02)
+
+
+def reference_tolerances(
+    measured: dict[str, va.Estimate], config: ValidationConfig, run_id: str
+) -> dict[str, va.Tolerance]:
+    """Tolerances with this run's values as references (see the module docstring for the rule)."""
+    source = va.Source(run_id, config.photons, dt.date.today().isoformat(), code_version())
+    scale = math.sqrt(config.photons / QUICK_PHOTONS)
+    out = {}
+    for name, estimate in measured.items():
+        if not estimate.ok:
+            continue
+        stderr = estimate.stderr if math.isfinite(estimate.stderr) else estimate.half_width / 1.96
+        abs_tol = SIGMAS * stderr * scale if math.isfinite(stderr) else 0.0
+        out[name] = va.Tolerance(
+            name,
+            estimate.value,
+            abs_tol=abs_tol,
+            rel_tol=_rel_floor(name),
+            source=source,
+            description=f"{SIGMAS:g} sigma of a {QUICK_PHOTONS:.0e}-photon run, scaled from the reference",
+        )
+    return out
+
+
+def _summary(
+    config: ValidationConfig,
+    run_id: str,
+    runs: dict,
+    measured: dict[str, va.Estimate],
+    checks: list[va.CheckResult],
+    sensitivity: list[dict],
+    seconds: float,
+    tolerance_note: str,
+) -> dict[str, Any]:
+    check_by_name = {c.name: c for c in checks}
+    rows = []
+    for name, estimate in measured.items():
+        result = check_by_name.get(name)
+        rows.append(
+            {
+                "quantity": name,
+                "value": estimate.value,
+                "low": estimate.low,
+                "high": estimate.high,
+                "paper": _paper_value(name),
+                "reference": None if result is None else result.reference,
+                "tolerance": None if result is None else result.tolerance,
+                "check": None if result is None or result.status == "unreferenced" else result.passed,
+                "note": estimate.reason or ("" if result is None else result.status),
+            }
+        )
+    run_rows = [
+        {
+            "run": f"{purpose} b={b:g} setting={setting}",
+            "photons": int(ds.attrs["photons"]),
+            "batches": int(ds.attrs["batches"]),
+            "seed": int(ds.attrs["seed"]),
+            "seconds": float(ds.attrs["seconds"]),
+            "events": int(ds["events"].sum()),
+            "truncated photons": int(ds["truncated_photons"].sum()),
+        }
+        for (purpose, b, setting), ds in runs.items()
+    ]
+    failures = [c for c in checks if c.status in ("fail", "nan", "missing")]
+    return {
+        "run_id": run_id,
+        "code_version": code_version(),
+        "created": dt.datetime.now().isoformat(timespec="seconds"),
+        "config": config.to_dict(),
+        "passed": not failures,
+        "failures": [c.message for c in failures],
+        "seconds": seconds,
+        "quantities": {name: estimate.to_dict() for name, estimate in measured.items()},
+        "sections": [
+            {
+                "title": "Fitted values against the paper and the regression tolerances",
+                "text": (
+                    "s0 in mean free paths, k dimensionless, c_eff in 1/mm, FWHM in mm at x mm; "
+                    f"intervals are 95 % bootstrap intervals over seed batches. {tolerance_note}"
+                ),
+                "columns": [
+                    "quantity",
+                    "value",
+                    "low",
+                    "high",
+                    "paper",
+                    "reference",
+                    "tolerance",
+                    "check",
+                    "note",
+                ],
+                "rows": rows,
+            },
+            {
+                "title": "Sensitivity of s0 and k to the direction filter and the tank cross-section",
+                "text": "Fits of the slice FWHM (unless stated), other max_angle filters and a wider tank",
+                "columns": list(sensitivity[0]) if sensitivity else [],
+                "rows": sensitivity,
+            },
+            {
+                "title": "Scene, photons, seeds and times",
+                "text": json.dumps(config.to_dict()),
+                "columns": list(run_rows[0]) if run_rows else [],
+                "rows": run_rows,
+            },
+        ],
+    }
+
+
+def _print_table(summary: dict[str, Any]) -> None:
+    rows = summary["sections"][0]["rows"]
+    print(f"{'quantity':<40}{'value':>11}{'95% interval':>24}{'paper':>9}{'check':>8}")
+    for row in rows:
+        interval = f"[{row['low']:.4g}, {row['high']:.4g}]" if math.isfinite(row["low"]) else ""
+        paper = "" if row["paper"] is None else f"{row['paper']:.3g}"
+        check = {None: "", True: "pass", False: "FAIL"}[row["check"]]
+        print(f"{row['quantity']:<40}{row['value']:>11.4g}{interval:>24}{paper:>9}{check:>8}")
+
+
+def main_validate(args: argparse.Namespace) -> int:
+    """Run ``mspsf validate``; returns 0 when every checked quantity is within its tolerance."""
+    from mspsf.reports.html import write_report
+
+    config = config_from_args(args)
+    store = Store(args.store)
+    run_id = f"{time.strftime('%Y%m%d-%H%M%S')}-{content_key(config.to_dict())[:8]}"
+    start = time.perf_counter()
+    runs = simulate_all(config, store, args.backend, progress=not args.quiet)
+    analysis, measured, sensitivity = analyse(config, runs)
+    tolerance_path = Path(args.tolerances)
+    if args.update_reference:
+        va.write_tolerances(tolerance_path, reference_tolerances(measured, config, run_id))
+        note = f"Reference values written to {tolerance_path} from this run."
+    elif not tolerance_path.exists():
+        note = f"No tolerance file at {tolerance_path}: nothing checked."
+    else:
+        note = f"Tolerances from {tolerance_path}."
+    checks = va.check(measured, tolerance_path) if tolerance_path.exists() else []
+    summary = _summary(config, run_id, runs, measured, checks, sensitivity, time.perf_counter() - start, note)
+    run_dir = Path(args.reports) / run_id
+    run_dir.mkdir(parents=True, exist_ok=True)
+    analysis.to_netcdf(run_dir / "analysis.nc", engine="h5netcdf")
+    report = write_report(run_dir, summary, analysis)
+    _print_table(summary)
+    for message in summary["failures"]:
+        print(message, file=sys.stderr)
+    print(f"{note}\nreport: {report}  ({summary['seconds']:.0f} s)")
+    return 0 if summary["passed"] else 1

@@ -1,0 +1,320 @@
+"""The validation run: Monte Carlo per scattering coefficient -> widths and fits -> report and tolerances.
+
+This module alone calls the engine and the analysis together. For each b it runs the tank in seed
+batches (cached in the store), measures the FWHM of the ``slice`` tally (the paper's estimator) and of
+the scattered fluence, fits the shift s0 and factor k of the model and the effective attenuation,
+repeats the fit for other direction filters and a doubled cross-section, and writes
+``reports/<run-id>/`` with ``index.html``, ``summary.json``, the figures and ``analysis.nc``
+(everything the figures are drawn from).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+from tqdm import tqdm
+
+from mspsf import model
+from mspsf import validate as va
+from mspsf.runs.mc_batches import RunSpec, run_batches
+from mspsf.scene import HenyeyGreenstein, Medium, Tank
+from mspsf.store import Store
+
+PAPER = {"s0": 8.0, "k": 2.0 / 3.0, "c_eff_over_c": 0.45}
+"""The paper's values: shift 8 mean free paths, factor 2/3, c_eff / c about 0.45 (densest medium)."""
+QUICK_PHOTONS = 10_000_000
+REFERENCE_PHOTONS = 30_000_000
+DEFAULT_TOLERANCES = Path(__file__).resolve().parents[2] / "tolerances.toml"
+WIDTH_TALLIES = {"slice": "slice (paper's estimator)", "fluence_scattered": "scattered fluence"}
+
+
+@dataclass(frozen=True)
+class ValidationConfig:
+    """What a validation run simulates and analyses. Lengths in mm, coefficients in 1/mm."""
+
+    scatterings: tuple[float, ...] = (0.05, 0.1, 0.2, 0.4611)
+    absorption: float = 0.0003
+    g: float = 0.9
+    length: float = 184.0
+    photons: int = QUICK_PHOTONS
+    batches: int = 8
+    seed: int = 1
+    max_angle: float | None = 5.0
+    max_angle_sweep: tuple[float | None, ...] = (2.0, 10.0, None)
+    sensitivity_fraction: float = 0.5
+    cross_section_factor: float = 2.0
+    check_distances: tuple[float, ...] = (60.0, 120.0, 180.0)
+    profile_distance: float = 120.0
+    dx: float = 4.0
+    dz: float = 1.0
+    dy: float = 4.0
+    n_resamples: int = 100
+    extra: dict[str, Any] = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        if not self.scatterings or any(not b > 0 for b in self.scatterings):
+            raise ValueError(f"scatterings = {self.scatterings!r} is not valid; expected values > 0 1/mm")
+        if self.batches < 2:
+            raise ValueError(f"batches = {self.batches!r} is not valid; the bootstrap needs >= 2")
+        if self.photons < self.batches:
+            raise ValueError(f"photons = {self.photons!r} is not valid; expected >= batches")
+        if not 0 < self.sensitivity_fraction <= 1:
+            raise ValueError(f"sensitivity_fraction = {self.sensitivity_fraction!r}; valid range (0, 1]")
+        for d in (*self.check_distances, self.profile_distance):
+            if not 0 < d <= self.length:
+                raise ValueError(f"distance {d!r} mm is outside the tank; valid range: (0, {self.length}] mm")
+
+    def medium(self, b: float) -> Medium:
+        return Medium(self.absorption, b, HenyeyGreenstein(self.g))
+
+    def tank(self, b: float, cross_section_factor: float = 1.0) -> Tank:
+        from mspsf.scene import DEFAULT_TANK_HEIGHT, DEFAULT_TANK_WIDTH
+
+        return Tank(
+            self.medium(b),
+            length=self.length,
+            width=DEFAULT_TANK_WIDTH * cross_section_factor,
+            height=DEFAULT_TANK_HEIGHT * cross_section_factor,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        data = dataclasses.asdict(self)
+        data.pop("extra")
+        return data
+
+
+def _grid(config: ValidationConfig) -> Any:
+    from mspsf.mc import TallyGrid
+
+    return TallyGrid(dx=config.dx, dz=config.dz, dy=config.dy)
+
+
+def _specs(config: ValidationConfig) -> dict[tuple[str, float, Any], RunSpec]:
+    """Every run of the validation, keyed by (purpose, b, setting)."""
+    grid = _grid(config)
+    sensitivity = max(config.batches, round(config.photons * config.sensitivity_fraction))
+    specs: dict[tuple[str, float, Any], RunSpec] = {}
+    for b in config.scatterings:
+        specs[("main", b, config.max_angle)] = RunSpec(
+            config.tank(b),
+            config.photons,
+            config.batches,
+            config.seed,
+            ("slice", "fluence", "axis", "escape"),
+            config.max_angle,
+            grid,
+        )
+        for angle in config.max_angle_sweep:
+            specs[("max_angle", b, angle)] = RunSpec(
+                config.tank(b), sensitivity, config.batches, config.seed + 1, ("slice",), angle, grid
+            )
+        specs[("cross_section", b, config.cross_section_factor)] = RunSpec(
+            config.tank(b, config.cross_section_factor),
+            sensitivity,
+            config.batches,
+            config.seed + 2,
+            ("slice", "fluence"),
+            config.max_angle,
+            grid,
+        )
+    return specs
+
+
+def simulate_all(config: ValidationConfig, store: Store, backend: str | None, progress: bool) -> dict:
+    """Run (or load) every batch of every run, with one progress bar over all batches."""
+    specs = _specs(config)
+    total = sum(spec.batches for spec in specs.values())
+    bar = tqdm(total=total, desc="Monte Carlo batches", unit="batch", disable=not progress, file=sys.stderr)
+
+    def advance(dataset: xr.Dataset, cached: bool) -> None:
+        bar.set_postfix_str("cached" if cached else f"{float(dataset.attrs['seconds']):.1f} s")
+        bar.update()
+
+    try:
+        return {
+            key: run_batches(spec, store, backend=backend, on_batch=advance) for key, spec in specs.items()
+        }
+    finally:
+        bar.close()
+
+
+def _fwhm_distances(ds: xr.Dataset) -> np.ndarray:
+    return va.default_distances(ds["x"].values)
+
+
+def _convergence(ds: xr.Dataset, distances: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Relative std of the slice FWHM (mean over ``distances``) for 1, 2, 4, ... batches combined.
+
+    Groups of m batches are averaged and the FWHM of each group measured; the spread over groups is
+    the uncertainty at m batches' photons. With one group left, the bootstrap std over all batches
+    is used instead.
+    """
+    n = ds.sizes["batch"]
+    sizes = [m for m in (1, 2, 4, 8, 16, 32, 64) if m <= n]
+    photons_per_batch = ds.attrs["photons"] / n
+    seconds_per_batch = ds.attrs["seconds"] / n
+    errors = []
+    for m in sizes:
+        groups = n // m
+        if groups >= 2:
+            fwhms = np.array(
+                [
+                    _group_fwhm(ds.isel(batch=slice(i * m, (i + 1) * m)).mean("batch"), distances)
+                    for i in range(groups)
+                ]
+            )
+            with warnings.catch_warnings():  # a distance with < 2 finite FWHMs gives NaN, as it should
+                warnings.simplefilter("ignore", RuntimeWarning)
+                rel = np.nanstd(fwhms, axis=0, ddof=1) / np.nanmean(fwhms, axis=0)
+        else:
+            table = va.widths_from_dataset(ds, distances, statistics=("fwhm",), n_resamples=100)
+            rel = table["fwhm_stderr"].values / table["fwhm"].values
+        errors.append(float(np.nanmean(rel)) if np.any(np.isfinite(rel)) else math.nan)
+    sizes_arr = np.array(sizes, dtype=float)
+    return sizes_arr * photons_per_batch, sizes_arr * seconds_per_batch, np.array(errors)
+
+
+def _group_fwhm(mean: xr.Dataset, distances: np.ndarray) -> np.ndarray:
+    profiles, _ = va.cross_sections(mean["slice"].values, mean["x"].values, mean["z"].values, distances)
+    return np.array([va.fwhm(mean["z"].values, p).value for p in profiles])
+
+
+def _estimate_row(quantity: str, b: float, estimate: va.Estimate, paper: float | None, **extra: Any) -> dict:
+    return {
+        "quantity": quantity,
+        "b [1/mm]": b,
+        "value": estimate.value,
+        "low": estimate.low,
+        "high": estimate.high,
+        "paper": paper,
+        "reason": estimate.reason,
+        **extra,
+    }
+
+
+def analyse(config: ValidationConfig, runs: dict) -> tuple[xr.Dataset, dict[str, va.Estimate], list[dict]]:
+    """The analysis dataset (for the figures), the checked quantities, and the sensitivity rows."""
+    measured: dict[str, va.Estimate] = {}
+    per_b: list[xr.Dataset] = []
+    sensitivity_rows: list[dict] = []
+    opts = {"n_resamples": config.n_resamples}
+    for b in config.scatterings:
+        main = runs[("main", b, config.max_angle)]
+        distances = _fwhm_distances(main)
+        medium = config.medium(b)
+        fits = {}
+        widths = {}
+        for variable in WIDTH_TALLIES:
+            widths[variable] = va.widths_from_dataset(
+                main, distances, variable=variable, statistics=("fwhm",), **opts
+            )
+            fits[variable] = va.shift_factor_from_dataset(main, distances, variable=variable, **opts)
+            check = va.widths_from_dataset(
+                main, list(config.check_distances), variable=variable, statistics=("fwhm",), **opts
+            )
+            for name, estimate in va.width_quantities(check, scattering=b).items():
+                measured[name.replace("fwhm[", f"fwhm_{variable}[")] = estimate
+            for name, estimate in fits[variable].quantities().items():
+                measured[name.replace("[", f"_{variable}[", 1)] = estimate
+        attenuation = va.attenuation_from_dataset(main, **opts)
+        measured.update(attenuation.quantities())
+        core = va.widths_from_dataset(
+            main,
+            list(config.check_distances),
+            variable="fluence_scattered",
+            statistics=("gaussian_sigma", "missed_fraction"),
+            n_resamples=min(50, config.n_resamples),
+        )
+        for i, x in enumerate(config.check_distances):
+            measured[va.quantity_name("missed_fraction", b=b, x=x)] = va.Estimate(
+                float(core["missed_fraction"].values[i]),
+                float(core["missed_fraction_low"].values[i]),
+                float(core["missed_fraction_high"].values[i]),
+                reason=str(core["missed_fraction_reason"].values[i]),
+            )
+        for angle in config.max_angle_sweep:
+            fit = va.shift_factor_from_dataset(runs[("max_angle", b, angle)], distances, **opts)
+            label = "none" if angle is None else f"{angle:g}"
+            sensitivity_rows.append(_sensitivity_row("max_angle [deg]", label, b, fit))
+        sensitivity_rows.append(
+            _sensitivity_row(
+                "max_angle [deg]",
+                "none" if config.max_angle is None else f"{config.max_angle:g}",
+                b,
+                fits["slice"],
+            )
+        )
+        wide = runs[("cross_section", b, config.cross_section_factor)]
+        for variable in WIDTH_TALLIES:
+            fit = va.shift_factor_from_dataset(wide, distances, variable=variable, **opts)
+            sensitivity_rows.append(
+                _sensitivity_row(f"cross-section x{config.cross_section_factor:g} ({variable})", "", b, fit)
+            )
+        per_b.append(_per_b_dataset(config, b, medium, main, widths, fits, attenuation))
+    analysis = xr.concat(per_b, dim="b", combine_attrs="override", coords="minimal", compat="override")
+    slice_b = min(config.scatterings, key=lambda b: abs(b - 0.2))
+    image = runs[("main", slice_b, config.max_angle)]["slice"].mean("batch")
+    analysis["slice_image"] = image.rename({"x": "x_image"}).assign_attrs(units="1/mm^3 per photon")
+    analysis["slice_b"] = slice_b
+    analysis.attrs.update(max_angle_deg="none" if config.max_angle is None else config.max_angle)
+    return analysis, measured, sensitivity_rows
+
+
+def _sensitivity_row(setting: str, value: str, b: float, fit: Any) -> dict:
+    return {
+        "setting": setting,
+        "value": value,
+        "b [1/mm]": b,
+        "s0 [mfp]": fit.s0.value,
+        "s0 low": fit.s0_bootstrap.low,
+        "s0 high": fit.s0_bootstrap.high,
+        "k": fit.k.value,
+        "k low": fit.k_bootstrap.low,
+        "k high": fit.k_bootstrap.high,
+        "reason": fit.reason,
+    }
+
+
+def _per_b_dataset(config, b, medium, main, widths, fits, attenuation) -> xr.Dataset:
+    """The figure data of one b on the common ``x`` (FWHM distances) and ``z`` coordinates."""
+    x = widths["slice"]["distance"].values
+    mean = main.mean("batch")
+    profiles, _ = va.cross_sections(
+        mean["fluence_scattered"].values, mean["x"].values, mean["z"].values, [config.profile_distance]
+    )
+    axis = mean["axis"].values
+    axis_x = mean["x"].values
+    normalised = axis / axis[0] if axis[0] > 0 else axis * np.nan
+    onset = config.profile_distance - 8.0 / b
+    profile_w = math.sqrt(float(model.spread_variance(onset, medium))) if onset > 0 else math.nan
+    data = {
+        "fwhm": ("x", widths["slice"]["fwhm"].values),
+        "fwhm_low": ("x", widths["slice"]["fwhm_low"].values),
+        "fwhm_high": ("x", widths["slice"]["fwhm_high"].values),
+        "fwhm_scattered": ("x", widths["fluence_scattered"]["fwhm"].values),
+        "fwhm_scattered_low": ("x", widths["fluence_scattered"]["fwhm_low"].values),
+        "fwhm_scattered_high": ("x", widths["fluence_scattered"]["fwhm_high"].values),
+        "model_fwhm_shifted": ("x", model.spread_fwhm(x, medium)),
+        "model_fwhm_unshifted": ("x", model.spread_fwhm(x, medium, shift=0.0)),
+        "axis": ("axis_x", normalised),
+        "profile": ("z", profiles[0]),
+        "profile_distance": config.profile_distance,
+        "profile_model_sigma": profile_w,
+        "extinction": medium.extinction,
+        "c_eff": attenuation.c_eff.value,
+        "s0": fits["slice"].s0.value,
+        "k": fits["slice"].k.value,
+    }
+    photons, seconds, errors = _convergence(main, np.array(config.check_distances))
+    data["convergence_rel_error"] = ("photons", errors)
+    data["convergence_seconds"] = ("photons", seconds)
+    ds = xr.Dataset(data, coords={"x": x, "axis_x": axis_x, "z": mean["z"].values, "photons": photons})
+    return ds.expand_dims(b=[b])

@@ -1,0 +1,96 @@
+"""The validation run end to end on a tiny configuration: report, caching, tolerance check."""
+
+import json
+
+import pytest
+import xarray as xr
+
+import mspsf.mc
+from mspsf.cli import build_parser
+from mspsf.reports.figures import ALL_FIGURES
+from mspsf.runs.validate_job import main_validate
+from mspsf.runs.validation import ValidationConfig
+from mspsf.validate import load_tolerances, write_tolerances
+
+
+def _args(tmp_path, *extra):
+    return build_parser().parse_args(
+        [
+            "validate",
+            "-q",
+            "-n",
+            "20000",
+            "--batches",
+            "2",
+            "-b",
+            "0.2",
+            "--store",
+            str(tmp_path / "store"),
+            "--reports",
+            str(tmp_path / "reports"),
+            "--tolerances",
+            str(tmp_path / "tolerances.toml"),
+            *extra,
+        ]
+    )
+
+
+@pytest.fixture(scope="module")
+def reference_run(tmp_path_factory):
+    """One tiny run that writes its own reference tolerances."""
+    tmp_path = tmp_path_factory.mktemp("validate")
+    status = main_validate(_args(tmp_path, "--update-reference"))
+    return tmp_path, status
+
+
+def test_report_has_every_figure_and_the_summary(reference_run):
+    tmp_path, status = reference_run
+    assert status == 0
+    (run_dir,) = (tmp_path / "reports").iterdir()
+    html = (run_dir / "index.html").read_text()
+    for name in ALL_FIGURES:
+        assert (run_dir / f"{name}.png").stat().st_size > 1000
+        assert f"alt='{name}'" in html
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert "s0_slice[b=0.2]" in summary["quantities"]
+    assert "c_eff_over_c[b=0.2]" in summary["quantities"]
+
+
+def test_figures_redraw_from_the_stored_analysis(reference_run):
+    tmp_path, _ = reference_run
+    (run_dir,) = (tmp_path / "reports").iterdir()
+    with xr.open_dataset(run_dir / "analysis.nc", engine="h5netcdf") as analysis:
+        for draw in ALL_FIGURES.values():
+            assert draw(analysis.load()) is not None
+
+
+def test_rerun_uses_the_store_and_passes_its_reference(reference_run, monkeypatch):
+    tmp_path, _ = reference_run
+
+    def fail(*args, **kwargs):
+        raise AssertionError("a cached batch was simulated again")
+
+    monkeypatch.setattr(mspsf.mc, "simulate", fail)
+    assert main_validate(_args(tmp_path)) == 0
+
+
+def test_perturbed_reference_fails_and_names_the_quantity(reference_run, capsys):
+    tmp_path, _ = reference_run
+    path = tmp_path / "tolerances.toml"
+    tolerances = load_tolerances(path)
+    name = "c_eff_over_c[b=0.2]"
+    t = tolerances[name]
+    tolerances[name] = type(t)(
+        name, t.reference + 10 * t.tolerance, abs_tol=t.abs_tol, rel_tol=t.rel_tol, source=t.source
+    )
+    perturbed = tmp_path / "perturbed.toml"
+    write_tolerances(perturbed, tolerances)
+    args = _args(tmp_path)
+    args.tolerances = str(perturbed)
+    assert main_validate(args) == 1
+    assert name in capsys.readouterr().err
+
+
+def test_distance_outside_the_tank_is_rejected_before_running():
+    with pytest.raises(ValueError, match="outside the tank"):
+        ValidationConfig(check_distances=(60.0, 300.0))

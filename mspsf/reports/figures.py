@@ -1,0 +1,151 @@
+"""The paper's Figures 3-5 and a convergence figure, drawn from a stored analysis dataset.
+
+Every function takes the analysis :class:`xarray.Dataset` written by :mod:`mspsf.runs.validation`
+(coordinates ``b`` in 1/mm, ``x`` and ``z`` in mm) and returns a matplotlib Figure; nothing here runs
+a simulation. Variables used are named in each docstring.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+from matplotlib.colors import LogNorm  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+
+def _b_label(b: float) -> str:
+    return f"b = {b:g} /mm"
+
+
+def figure_slice(analysis: xr.Dataset) -> Figure:
+    """Fig. 3: the MC slice in the laser plane on a log scale (``slice_image`` (z, x_image), ``slice_b``)."""
+    image = analysis["slice_image"]
+    values = image.values
+    positive = values[values > 0]
+    fig, ax = plt.subplots(figsize=(8, 4.2), layout="constrained")
+    if positive.size:
+        norm = LogNorm(vmin=max(positive.max() * 1e-5, positive.min()), vmax=positive.max())
+        mesh = ax.pcolormesh(image["x_image"], image["z"], np.where(values > 0, values, np.nan), norm=norm)
+        fig.colorbar(mesh, ax=ax, label=f"scattering-event density [{image.attrs.get('units', '')}]")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x, distance from the entry point [mm]")
+    ax.set_ylabel("z [mm]")
+    ax.set_title(
+        f"MC slice in the laser plane, {_b_label(float(analysis['slice_b']))}, "
+        f"direction filter {analysis.attrs.get('max_angle_deg', 'none')} deg"
+    )
+    return fig
+
+
+def figure_profiles_and_fwhm(analysis: xr.Dataset) -> Figure:
+    """Fig. 4: normalised profiles vs the model Gaussian, and FWHM vs distance for each b.
+
+    Uses ``profile`` (b, z), ``profile_distance`` (b), ``profile_model_sigma`` (b), ``fwhm``,
+    ``fwhm_low``, ``fwhm_high``, ``model_fwhm_shifted``, ``model_fwhm_unshifted`` (b, x).
+    """
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.6), layout="constrained")
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    z = analysis["z"].values
+    for i, b in enumerate(analysis["b"].values):
+        colour = colours[i % len(colours)]
+        profile = analysis["profile"].sel(b=b).values
+        peak = np.nanmax(profile) if np.any(np.isfinite(profile)) else np.nan
+        sigma = float(analysis["profile_model_sigma"].sel(b=b))
+        distance = float(analysis["profile_distance"].sel(b=b))
+        if np.isfinite(peak) and peak > 0:
+            left.plot(z, profile / peak, color=colour, label=f"MC, {_b_label(b)}, x = {distance:g} mm")
+        if np.isfinite(sigma) and sigma > 0:
+            left.plot(z, np.exp(-0.5 * (z / sigma) ** 2), "--", color=colour, lw=1, label="model Gaussian")
+        x = analysis["x"].values
+        right.fill_between(
+            x,
+            analysis["fwhm_low"].sel(b=b).values,
+            analysis["fwhm_high"].sel(b=b).values,
+            color=colour,
+            alpha=0.25,
+            lw=0,
+        )
+        right.plot(x, analysis["fwhm"].sel(b=b).values, color=colour, label=f"MC, {_b_label(b)}")
+        right.plot(x, analysis["model_fwhm_shifted"].sel(b=b).values, "--", color=colour, lw=1)
+        right.plot(x, analysis["model_fwhm_unshifted"].sel(b=b).values, ":", color=colour, lw=1)
+    left.set_xlabel("z [mm]")
+    left.set_ylabel("normalised profile")
+    left.set_title("cross-section profile vs the Gaussian of the predicted width")
+    left.legend(fontsize=7)
+    right.plot([], [], "k--", lw=1, label="model, 2/3 factor, shifted 8/b")
+    right.plot([], [], "k:", lw=1, label="model, 2/3 factor, unshifted")
+    right.set_xlabel("x, distance from the entry point [mm]")
+    right.set_ylabel("FWHM [mm]")
+    right.set_title("FWHM of the cross-section (band: 95 % bootstrap interval)")
+    right.legend(fontsize=7)
+    top = np.nanmax(analysis["fwhm_high"].values) if np.any(np.isfinite(analysis["fwhm_high"])) else 1.0
+    right.set_ylim(0, 1.3 * top)
+    return fig
+
+
+def figure_attenuation(analysis: xr.Dataset) -> Figure:
+    """Fig. 5: axial energy density, linear and log, with exp(-c s) and the fitted exp(-c_eff s).
+
+    Uses ``axis`` (b, axis_x) normalised to 1 at the first bin, ``extinction``, ``c_eff`` (b).
+    """
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    x = analysis["axis_x"].values
+    for i, b in enumerate(analysis["b"].values):
+        colour = colours[i % len(colours)]
+        energy = analysis["axis"].sel(b=b).values
+        c = float(analysis["extinction"].sel(b=b))
+        c_eff = float(analysis["c_eff"].sel(b=b))
+        for ax in axes:
+            ax.plot(x, energy, color=colour, label=f"MC, {_b_label(b)}")
+            ax.plot(x, np.exp(-c * x), ":", color=colour, lw=1)
+            if np.isfinite(c_eff):
+                ax.plot(x, np.exp(-c_eff * x), "--", color=colour, lw=1, label=f"exp(-{c_eff / c:.2f} c s)")
+    axes[0].plot([], [], "k:", lw=1, label="exp(-c s)")
+    axes[1].set_yscale("log")
+    positive = analysis["axis"].values[analysis["axis"].values > 0]
+    if positive.size:
+        axes[1].set_ylim(max(positive.min(), 1e-8), 2.0)
+    for ax, scale in zip(axes, ("linear", "log"), strict=True):
+        ax.set_xlabel("s, distance along the beam axis [mm]")
+        ax.set_ylabel("axial energy density (normalised)")
+        ax.set_title(f"attenuation along the axis ({scale})")
+    axes[0].legend(fontsize=7)
+    return fig
+
+
+def figure_convergence(analysis: xr.Dataset) -> Figure:
+    """FWHM uncertainty vs photons and vs seconds (``convergence_rel_error`` (b, photons),
+    ``convergence_seconds`` (b, photons)), with the 1/sqrt(N) slope for reference."""
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")
+    photons = analysis["photons"].values
+    for b in analysis["b"].values:
+        error = 100 * analysis["convergence_rel_error"].sel(b=b).values
+        seconds = analysis["convergence_seconds"].sel(b=b).values
+        left.loglog(photons, error, "o-", label=_b_label(b))
+        right.loglog(seconds, error, "o-", label=_b_label(b))
+    finite = np.isfinite(analysis["convergence_rel_error"].values)
+    if finite.any():
+        reference = 100 * np.nanmedian(analysis["convergence_rel_error"].values[:, 0])
+        left.loglog(photons, reference * np.sqrt(photons[0] / photons), "k:", label="1/sqrt(N)")
+    left.set_xlabel("photons")
+    right.set_xlabel("seconds of Monte Carlo")
+    for ax in (left, right):
+        ax.set_ylabel("relative std of the FWHM [%]")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("How many photons for a given FWHM tolerance (mean over the reported distances)")
+    return fig
+
+
+ALL_FIGURES = {
+    "fig3_slice": figure_slice,
+    "fig4_profiles_fwhm": figure_profiles_and_fwhm,
+    "fig5_attenuation": figure_attenuation,
+    "convergence": figure_convergence,
+}

@@ -31,7 +31,10 @@ from mspsf.store import Store, content_key
 from mspsf.version import code_version
 
 SIGMAS = 4.0
-REL_FLOOR = {"s0": 0.02, "k": 0.02, "c_eff": 0.01, "c_eff_over_c": 0.01, "fwhm": 0.01, "missed": 0.02}
+REL_FLOOR = {"s0": 0.10, "k": 0.25, "c_eff": 0.03, "fwhm": 0.05, "missed": 0.25}
+"""Relative tolerance floors, set from the scatter between independent runs: the bootstrap over 8
+batches understates it (k of the slice at b = 0.1 came out 0.51 and 0.80 in two 3e7-photon runs
+with seeds 1 and 7, each with a 95 % interval of about +-0.1)."""
 
 
 def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
@@ -73,7 +76,7 @@ def _paper_value(name: str) -> float | None:
 
 def _rel_floor(name: str) -> float:
     base = name.split("[", 1)[0]
-    return next((v for k, v in REL_FLOOR.items() if base.startswith(k)), 0.02)
+    return next((v for k, v in REL_FLOOR.items() if base.startswith(k)), 0.10)
 
 
 def reference_tolerances(

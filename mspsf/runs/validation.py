@@ -224,7 +224,7 @@ def analyse(config: ValidationConfig, runs: dict) -> tuple[xr.Dataset, dict[str,
                 measured[name.replace("fwhm[", f"fwhm_{variable}[")] = estimate
             for name, estimate in fits[variable].quantities().items():
                 measured[name.replace("[", f"_{variable}[", 1)] = estimate
-        attenuation = va.attenuation_from_dataset(main, **opts)
+        attenuation = va.attenuation_from_dataset(main, fit_range=attenuation_range(config, b), **opts)
         measured.update(attenuation.quantities())
         core = va.widths_from_dataset(
             main,
@@ -266,6 +266,18 @@ def analyse(config: ValidationConfig, runs: dict) -> tuple[xr.Dataset, dict[str,
     analysis["slice_b"] = slice_b
     analysis.attrs.update(max_angle_deg="none" if config.max_angle is None else config.max_angle)
     return analysis, measured, sensitivity_rows
+
+
+def attenuation_range(config: ValidationConfig, b: float) -> tuple[float, float]:
+    """The c_eff fit range in mm: from 3 to 23 mean free paths (1/c), ending 10 mm before the exit.
+
+    It starts where the uncollided beam has fallen to e^-3 of the launched power and spans 20 mean
+    free paths (two to three decades of the axial energy density for c_eff/c of 0.3-0.5). The range
+    is fixed by the scene, not by the data: a range that ends where the noisy tally first drops
+    below a threshold moved c_eff/c by 0.06 between independent 3e7-photon runs.
+    """
+    c = config.absorption + b
+    return 3.0 / c, min(23.0 / c, config.length - 10.0)
 
 
 def _sensitivity_row(setting: str, value: str, b: float, fit: Any) -> dict:

@@ -31,10 +31,11 @@ from mspsf.store import Store, content_key
 from mspsf.version import code_version
 
 SIGMAS = 4.0
-REL_FLOOR = {"s0": 0.10, "k": 0.25, "c_eff": 0.03, "fwhm": 0.05, "missed": 0.25}
-"""Relative tolerance floors, set from the scatter between independent runs: the bootstrap over 8
-batches understates it (k of the slice at b = 0.1 came out 0.51 and 0.80 in two 3e7-photon runs
-with seeds 1 and 7, each with a 95 % interval of about +-0.1)."""
+REL_FLOOR = {"s0": 0.6, "k": 0.6, "c_eff": 0.2, "fwhm": 0.1, "missed": 0.35}
+"""Relative tolerance floors, from the scatter measured between independent runs (seed 1 at 1e7 and
+seed 7 at 3e7 photons), which the bootstrap over 8 batches understates: k of the slice at b = 0.1
+came out 0.41 and 0.80, s0 of the scattered fluence at b = 0.4611 -2.65 and -1.75, c_eff/c at
+b = 0.2 0.59 and 0.53, each with a 95 % bootstrap interval far narrower than the difference."""
 
 
 def add_validate_arguments(parser: argparse.ArgumentParser) -> None:

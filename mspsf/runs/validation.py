@@ -14,7 +14,7 @@ import dataclasses
 import math
 import sys
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -57,7 +57,6 @@ class ValidationConfig:
     dz: float = 1.0
     dy: float = 4.0
     n_resamples: int = 100
-    extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
     def __post_init__(self) -> None:
         if not self.scatterings or any(not b > 0 for b in self.scatterings):
@@ -86,9 +85,7 @@ class ValidationConfig:
         )
 
     def to_dict(self) -> dict[str, Any]:
-        data = dataclasses.asdict(self)
-        data.pop("extra")
-        return data
+        return dataclasses.asdict(self)
 
 
 def _grid(config: ValidationConfig) -> Any:
@@ -185,19 +182,6 @@ def _convergence(ds: xr.Dataset, distances: np.ndarray) -> tuple[np.ndarray, np.
 def _group_fwhm(mean: xr.Dataset, distances: np.ndarray) -> np.ndarray:
     profiles, _ = va.cross_sections(mean["slice"].values, mean["x"].values, mean["z"].values, distances)
     return np.array([va.fwhm(mean["z"].values, p).value for p in profiles])
-
-
-def _estimate_row(quantity: str, b: float, estimate: va.Estimate, paper: float | None, **extra: Any) -> dict:
-    return {
-        "quantity": quantity,
-        "b [1/mm]": b,
-        "value": estimate.value,
-        "low": estimate.low,
-        "high": estimate.high,
-        "paper": paper,
-        "reason": estimate.reason,
-        **extra,
-    }
 
 
 def analyse(config: ValidationConfig, runs: dict) -> tuple[xr.Dataset, dict[str, va.Estimate], list[dict]]:

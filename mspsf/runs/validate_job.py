@@ -30,12 +30,13 @@ from mspsf.runs.validation import (
 from mspsf.store import Store, content_key
 from mspsf.version import code_version
 
-SIGMAS = 4.0
-REL_FLOOR = {"s0": 0.6, "k": 0.6, "c_eff": 0.2, "fwhm": 0.1, "missed": 0.35}
-"""Relative tolerance floors, from the scatter measured between independent runs (seed 1 at 1e7 and
-seed 7 at 3e7 photons), which the bootstrap over 8 batches understates: k of the slice at b = 0.1
-came out 0.41 and 0.80, s0 of the scattered fluence at b = 0.4611 -2.65 and -1.75, c_eff/c at
-b = 0.2 0.59 and 0.53, each with a 95 % bootstrap interval far narrower than the difference."""
+SIGMAS = 6.0
+"""Six, not the usual three or four: the bootstrap over 8 batches understates the scatter between
+independent runs for fits of a model that does not match the data's shape exactly. Between the
+quick default (seed 1, 1e7 photons) and the reference (seed 7, 3e7) the largest difference was 5.1
+scaled standard errors (s0 of the scattered fluence at b = 0.4611), k of the slice at b = 0.1 4.1."""
+REL_FLOOR = {"s0": 0.05, "k": 0.10, "c_eff": 0.02, "fwhm": 0.05, "missed": 0.10}
+"""Relative tolerance floors, for quantities whose reference interval is very narrow."""
 
 
 def add_validate_arguments(parser: argparse.ArgumentParser) -> None:

@@ -264,6 +264,7 @@ def shift_factor_from_profiles(
     min_mfp: float = DEFAULT_MIN_MFP,
     peak: PeakMethod = "quadratic",
     weighted: bool = True,
+    relative_error_floor: float = 0.0,
     n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
     method: BootstrapMethod = "percentile",
@@ -274,6 +275,9 @@ def shift_factor_from_profiles(
     The FWHM at each distance is that of the batch-mean profile; with >= 2 batches its bootstrap
     standard deviation weights the fit (``weighted=True``), and the whole chain (mean profile ->
     FWHM -> fit) is repeated for each bootstrap resample to give ``s0_bootstrap`` and ``k_bootstrap``.
+    ``relative_error_floor`` f adds a model error in quadrature, ``sqrt(err^2 + (f FWHM)^2)``: where
+    the model's shape does not fit the data exactly, it keeps the few most precise points (the
+    narrow profiles near the entry) from deciding the fit alone.
     See :func:`mspsf.validate.fits.fit_shift_factor` for the model, the parameters and the default
     fit range.
 
@@ -339,6 +343,9 @@ def shift_factor_from_profiles(
     enough = finite.sum(axis=0) >= max(2, MIN_FINITE_SHARE * n_resamples)
     for i in np.flatnonzero(enough):
         err[i] = float(np.std(reps[finite[:, i], i], ddof=1))
+    if relative_error_floor < 0:
+        raise ValueError(f"relative_error_floor = {relative_error_floor!r} is negative; valid range: >= 0")
+    err = np.hypot(err, relative_error_floor * central_fwhm)
     fit = fit_shift_factor(s, central_fwhm, err if weighted else None, fit_range=fit_range, **kwargs)
     if not fit.ok:
         return fit

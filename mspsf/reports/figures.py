@@ -42,13 +42,35 @@ def figure_slice(analysis: xr.Dataset) -> Figure:
     return fig
 
 
+def _fwhm_panel(ax: plt.Axes, analysis: xr.Dataset, variable: str, title: str) -> None:
+    """FWHM vs distance of ``variable`` (with ``_low``/``_high``) for each b, beside the model."""
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    x = analysis["x"].values
+    for i, b in enumerate(analysis["b"].values):
+        colour = colours[i % len(colours)]
+        low, high = analysis[f"{variable}_low"].sel(b=b).values, analysis[f"{variable}_high"].sel(b=b).values
+        ax.fill_between(x, low, high, color=colour, alpha=0.25, lw=0)
+        ax.plot(x, analysis[variable].sel(b=b).values, color=colour, label=f"MC, {_b_label(b)}")
+        ax.plot(x, analysis["model_fwhm_shifted"].sel(b=b).values, "--", color=colour, lw=1)
+        ax.plot(x, analysis["model_fwhm_unshifted"].sel(b=b).values, ":", color=colour, lw=1)
+    ax.plot([], [], "k--", lw=1, label="model, 2/3 factor, shifted 8/b")
+    ax.plot([], [], "k:", lw=1, label="model, 2/3 factor, unshifted")
+    ax.set_xlabel("x, distance from the entry point [mm]")
+    ax.set_ylabel("FWHM [mm]")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=7)
+    finite = np.isfinite(analysis[variable].values)
+    ax.set_ylim(0, 1.3 * (np.nanmax(analysis[variable].values) if finite.any() else 1.0))
+
+
 def figure_profiles_and_fwhm(analysis: xr.Dataset) -> Figure:
     """Fig. 4: normalised profiles vs the model Gaussian, and FWHM vs distance for each b.
 
-    Uses ``profile`` (b, z), ``profile_distance`` (b), ``profile_model_sigma`` (b), ``fwhm``,
-    ``fwhm_low``, ``fwhm_high``, ``model_fwhm_shifted``, ``model_fwhm_unshifted`` (b, x).
+    Uses ``profile`` (b, z) of the scattered fluence, ``profile_distance`` (b), ``profile_model_sigma``
+    (b), ``fwhm`` / ``fwhm_scattered`` with their ``_low`` / ``_high`` bounds, ``model_fwhm_shifted``
+    and ``model_fwhm_unshifted`` (b, x).
     """
-    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.6), layout="constrained")
+    fig, (left, middle, right) = plt.subplots(1, 3, figsize=(17, 4.8), layout="constrained")
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     z = analysis["z"].values
     for i, b in enumerate(analysis["b"].values):
@@ -61,30 +83,12 @@ def figure_profiles_and_fwhm(analysis: xr.Dataset) -> Figure:
             left.plot(z, profile / peak, color=colour, label=f"MC, {_b_label(b)}, x = {distance:g} mm")
         if np.isfinite(sigma) and sigma > 0:
             left.plot(z, np.exp(-0.5 * (z / sigma) ** 2), "--", color=colour, lw=1, label="model Gaussian")
-        x = analysis["x"].values
-        right.fill_between(
-            x,
-            analysis["fwhm_low"].sel(b=b).values,
-            analysis["fwhm_high"].sel(b=b).values,
-            color=colour,
-            alpha=0.25,
-            lw=0,
-        )
-        right.plot(x, analysis["fwhm"].sel(b=b).values, color=colour, label=f"MC, {_b_label(b)}")
-        right.plot(x, analysis["model_fwhm_shifted"].sel(b=b).values, "--", color=colour, lw=1)
-        right.plot(x, analysis["model_fwhm_unshifted"].sel(b=b).values, ":", color=colour, lw=1)
     left.set_xlabel("z [mm]")
     left.set_ylabel("normalised profile")
-    left.set_title("cross-section profile vs the Gaussian of the predicted width")
+    left.set_title("scattered-fluence profile vs the Gaussian of the predicted width", fontsize=10)
     left.legend(fontsize=7)
-    right.plot([], [], "k--", lw=1, label="model, 2/3 factor, shifted 8/b")
-    right.plot([], [], "k:", lw=1, label="model, 2/3 factor, unshifted")
-    right.set_xlabel("x, distance from the entry point [mm]")
-    right.set_ylabel("FWHM [mm]")
-    right.set_title("FWHM of the cross-section (band: 95 % bootstrap interval)")
-    right.legend(fontsize=7)
-    top = np.nanmax(analysis["fwhm_high"].values) if np.any(np.isfinite(analysis["fwhm_high"])) else 1.0
-    right.set_ylim(0, 1.3 * top)
+    _fwhm_panel(middle, analysis, "fwhm", "FWHM of the slice (paper's estimator; band: 95 % bootstrap)")
+    _fwhm_panel(right, analysis, "fwhm_scattered", "FWHM of the scattered fluence (no direction filter)")
     return fig
 
 

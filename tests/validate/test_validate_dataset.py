@@ -159,3 +159,20 @@ def test_width_table_survives_netcdf(tmp_path) -> None:
     with xr.open_dataset(path, engine="h5netcdf") as back:
         np.testing.assert_allclose(back.fwhm.values, table.fwhm.values)
         assert "outside" in str(back.fwhm_reason.values[1]) and back.attrs["n_batches"] == 2
+
+
+def test_model_error_floor_keeps_recovery_and_widens_intervals():
+    """A 5 % model-error floor on synthetic data of known s0 = 8, k = 2/3 still recovers them (to 1 %,
+    the binning bias of the example's widths) and can only widen the covariance interval."""
+    from mspsf.validate import shift_factor_from_dataset
+    from mspsf.validate.examples import example_dataset
+
+    ds = example_dataset()
+    plain = shift_factor_from_dataset(ds, window=1.0, n_resamples=50)
+    floored = shift_factor_from_dataset(ds, window=1.0, n_resamples=50, relative_error_floor=0.05)
+    for fit in (plain, floored):
+        assert fit.s0.value == pytest.approx(8.0, rel=0.01)
+        assert fit.k.value == pytest.approx(2 / 3, rel=0.01)
+    assert floored.k.half_width >= plain.k.half_width
+    with pytest.raises(ValueError, match="relative_error_floor"):
+        shift_factor_from_dataset(ds, window=1.0, n_resamples=5, relative_error_floor=-0.1)

@@ -68,7 +68,7 @@ def _command_model(args: argparse.Namespace) -> int:
 
 def _command_mc(args: argparse.Namespace) -> int:
     from mspsf.mc import simulate
-    from mspsf.scene import Beam, Tank
+    from mspsf.scene import Beam, DensityGrid, Tank
 
     tank = Tank(
         _medium(args),
@@ -76,6 +76,7 @@ def _command_mc(args: argparse.Namespace) -> int:
         width=args.width,
         height=args.height,
         beam=Beam(args.beam_radius),
+        density=None if args.density is None else DensityGrid(np.load(args.density)),
     )
     result = simulate(
         tank,
@@ -128,6 +129,11 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--width", type=float, default=DEFAULT_TANK_WIDTH, help="tank extent in y, mm")
     mc.add_argument("--height", type=float, default=DEFAULT_TANK_HEIGHT, help="tank extent in z, mm")
     mc.add_argument("--beam-radius", type=float, default=0.0, help="beam radius, mm (0: pencil beam)")
+    mc.add_argument(
+        "--density",
+        default=None,
+        help="heterogeneous tank: .npy array rho[ix, iy, iz] over the box (a and b become cross-sections)",
+    )
     mc.add_argument(
         "--tallies",
         nargs="+",

@@ -32,3 +32,19 @@ def test_bad_medium_is_one_line_error(capsys):
     assert main(["model", "-b", "0.2", "--g", "1.5"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "g = 1.5" in err
+
+
+def test_mc_writes_a_dataset_that_reloads(tmp_path, capsys):
+    import numpy as np
+    import xarray as xr
+
+    density = tmp_path / "rho.npy"
+    np.save(density, np.ones((4, 2, 2)))
+    out = tmp_path / "tank.nc"
+    args = ["mc", "-b", "0.1", "-n", "2000", "--length", "20", "--width", "20", "--height", "20", "-q"]
+    assert main([*args, "--density", str(density), "--out", str(out)]) == 0
+    assert "saved" in capsys.readouterr().out
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert int(ds.attrs["photons"]) == 2000
+        assert {"slice", "fluence_scattered", "axis", "escaped"} <= set(ds.data_vars)
+        assert ds["density"].shape == (4, 2, 2)

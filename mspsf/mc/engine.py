@@ -153,6 +153,7 @@ def simulate(
     roulette: float = DEFAULT_ROULETTE,
     batch_size: int = DEFAULT_BATCH,
     lanes: int | None = None,
+    engine: str = "custom",
 ):
     """Shine ``photons`` photons into ``tank`` and return the requested tallies as a TankResult.
 
@@ -187,6 +188,10 @@ def simulate(
         Photons per kernel launch (at most 2**24); memory does not depend on it.
     lanes : int, optional
         Photons walked concurrently (default 16384 per CPU thread on LLVM, 2**18 on CUDA).
+    engine : {"custom", "mitsuba"}
+        ``"custom"`` (default): this module's walk. ``"mitsuba"``: the independent light tracer on
+        Mitsuba 3's objects, :func:`mspsf.mc.mitsuba_ref.simulate_mitsuba` (same tallies and
+        normalisation; ``lanes`` does not apply, it walks one photon per lane per batch).
 
     Returns
     -------
@@ -207,6 +212,24 @@ def simulate(
     >>> abs(sum(result.escaped.values()) + result.absorbed + result.roulette_balance - 1) < 1e-5
     True
     """
+    if engine == "mitsuba":
+        from mspsf.mc.mitsuba_ref import simulate_mitsuba
+
+        return simulate_mitsuba(
+            tank,
+            photons,
+            seed,
+            tallies,
+            max_angle,
+            backend,
+            progress,
+            grid=grid,
+            max_events=max_events,
+            roulette=roulette,
+            batch_size=min(batch_size, 1 << 20),
+        )
+    if engine != "custom":
+        raise ValueError(f"engine = {engine!r} is not valid; valid: 'custom' or 'mitsuba'")
     if not isinstance(tank, Tank):
         raise ValueError(f"tank = {tank!r} is not a mspsf.scene.Tank")
     photons = _check_photons(photons)

@@ -1,0 +1,115 @@
+"""Comparing two Monte Carlo references bin by bin from independent seed batches (numpy/scipy only).
+
+Used by the agreement tests of the custom engine and the Mitsuba light tracer
+(``tests/mc/test_mitsuba_agreement.py``). Each engine contributes K independent seed batches of equal
+size; per bin, the difference of the batch means over its standard error from the batch-to-batch
+variances is Welch's t (Welch-Satterthwaite degrees of freedom), mapped to a standard normal score z
+with the same tail probability. Bins enter only when every batch of both engines scored in them and
+the pooled batch-to-batch coefficient of variation is below ``max_cv`` ("enough counts"); the
+selection uses the pooled batches only, so it does not depend on which engine produced which batch.
+
+Two tests, each at the confidence level ``1 - alpha``:
+
+* max |z| below the Bonferroni bound ``norm.isf(alpha / (2 n_bins))`` (family-wise false-alarm
+  probability <= alpha whatever the correlation between bins);
+* the chi-square summary ``sum z^2`` against its permutation distribution: if both engines simulate the
+  same physics the 2K batches are exchangeable, so the statistic over all ``C(2K, K) / 2`` relabellings
+  is its exact null distribution, correlated bins included; ``p_perm <= alpha`` is a disagreement
+  (the smallest attainable p is ``2 / C(2K, K)``: 1.6e-4 for K = 8).
+
+>>> rng = np.random.default_rng(0)
+>>> s = compare_batches(rng.normal(10, 1, (6, 40)), rng.normal(10, 1, (6, 40)))
+>>> s["agree"]
+True
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+import numpy as np
+from scipy import stats
+
+__all__ = ["batch_features", "compare_batches"]
+
+
+def batch_features(results: list[Any], tally: str) -> np.ndarray:
+    """(batches, values) of one tally of a list of TankResults.
+
+    ``tally``: ``"slice"`` (the laser-plane slice), ``"fluence"`` (scattered then uncollided laser-plane
+    fluence), ``"axis"``, ``"escape"`` (the six faces then the absorbed fraction) or ``"side_view"``.
+    """
+    rows = []
+    for r in results:
+        if tally == "slice":
+            rows.append(r.slice.ravel())
+        elif tally == "fluence":
+            rows.append(np.concatenate([r.fluence.scattered.ravel(), r.fluence.uncollided.ravel()]))
+        elif tally == "axis":
+            rows.append(np.asarray(r.axis))
+        elif tally == "escape":
+            rows.append(np.array([*r.escaped.values(), r.absorbed]))
+        elif tally == "side_view":
+            rows.append(r.side_view.ravel())
+        else:
+            raise ValueError(
+                f"tally = {tally!r} is not valid; valid: 'slice', 'fluence', 'axis', 'escape', 'side_view'"
+            )
+    return np.array(rows, dtype=np.float64)
+
+
+def _scores(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
+    ka, kb = len(a), len(b)
+    va, vb = a.var(axis=0, ddof=1) / ka, b.var(axis=0, ddof=1) / kb
+    se2 = va + vb
+    t = (a.mean(axis=0) - b.mean(axis=0)) / np.sqrt(se2)
+    nu = se2**2 / (va**2 / (ka - 1) + vb**2 / (kb - 1))
+    z = stats.norm.isf(stats.t.sf(t, nu))
+    return z, float(np.sum(z**2))
+
+
+def compare_batches(a: np.ndarray, b: np.ndarray, alpha: float = 1e-3, max_cv: float = 0.5) -> dict[str, Any]:
+    """Compare per-batch tallies ``a`` (Ka, bins) and ``b`` (Kb, bins), Ka, Kb >= 3.
+
+    Returns a dict: ``bins`` (used), ``chi2_dof`` (sum z^2 / bins), ``max_abs_z``, ``z_bound``
+    (Bonferroni), ``p_perm`` (permutation p-value of the chi-square), ``agree`` (both tests pass at
+    ``1 - alpha``) and the pooled means ``mean_a``, ``mean_b`` of the bins used.
+    """
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1] or min(len(a), len(b)) < 3:
+        raise ValueError(f"batches of shapes {a.shape} and {b.shape} are not valid; need (K >= 3, bins) each")
+    pooled = np.vstack([a, b])
+    mean = pooled.mean(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cv = pooled.std(axis=0, ddof=1) / mean
+    keep = np.all(pooled > 0, axis=0) & (cv < max_cv)
+    if not np.any(keep):
+        raise ValueError("no bin has enough counts in every batch; use more photons or larger bins")
+    a, b, pooled = a[:, keep], b[:, keep], pooled[:, keep]
+    z, chi2 = _scores(a, b)
+    n, ka = len(pooled), len(a)
+    perms = []
+    for group in itertools.combinations(range(1, n), ka - 1):
+        mask = np.zeros(n, dtype=bool)
+        mask[[0, *group]] = True
+        perms.append(_scores(pooled[mask], pooled[~mask])[1])
+    if len(a) != len(b):  # splits with index 0 in either group are distinct then
+        for group in itertools.combinations(range(1, n), len(b) - 1):
+            mask = np.zeros(n, dtype=bool)
+            mask[[0, *group]] = True
+            perms.append(_scores(pooled[~mask], pooled[mask])[1])
+    perms_arr = np.array(perms)
+    p_perm = float(np.mean(perms_arr >= chi2 * (1 - 1e-9)))
+    bound = float(stats.norm.isf(alpha / (2 * z.size)))
+    max_z = float(np.abs(z).max())
+    return {
+        "bins": int(z.size),
+        "chi2_dof": chi2 / z.size,
+        "max_abs_z": max_z,
+        "z_bound": bound,
+        "p_perm": p_perm,
+        "agree": bool(max_z < bound and p_perm > alpha),
+        "mean_a": a.mean(axis=0),
+        "mean_b": b.mean(axis=0),
+    }

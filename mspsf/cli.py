@@ -66,11 +66,25 @@ def _command_model(args: argparse.Namespace) -> int:
     return 0
 
 
-def _command_mc(args: argparse.Namespace) -> int:
-    from mspsf.mc import simulate
+def _add_tank_arguments(parser: argparse.ArgumentParser) -> None:
+    from mspsf.scene import DEFAULT_TANK_HEIGHT, DEFAULT_TANK_WIDTH
+
+    _add_medium_arguments(parser, scattering_default=None)
+    parser.add_argument("--length", type=float, default=184.0, help="tank length along the beam, mm")
+    parser.add_argument("--width", type=float, default=DEFAULT_TANK_WIDTH, help="tank extent in y, mm")
+    parser.add_argument("--height", type=float, default=DEFAULT_TANK_HEIGHT, help="tank extent in z, mm")
+    parser.add_argument("--beam-radius", type=float, default=0.0, help="beam radius, mm (0: pencil beam)")
+    parser.add_argument(
+        "--density",
+        default=None,
+        help="heterogeneous tank: .npy array rho[ix, iy, iz] over the box (a and b become cross-sections)",
+    )
+
+
+def _tank(args: argparse.Namespace):
     from mspsf.scene import Beam, DensityGrid, Tank
 
-    tank = Tank(
+    return Tank(
         _medium(args),
         length=args.length,
         width=args.width,
@@ -78,14 +92,20 @@ def _command_mc(args: argparse.Namespace) -> int:
         beam=Beam(args.beam_radius),
         density=None if args.density is None else DensityGrid(np.load(args.density)),
     )
+
+
+def _command_mc(args: argparse.Namespace) -> int:
+    from mspsf.mc import simulate
+
     result = simulate(
-        tank,
+        _tank(args),
         photons=args.photons,
         seed=args.seed,
         tallies=args.tallies,
         max_angle=None if args.max_angle <= 0 else args.max_angle,
         backend=args.backend,
         progress=not args.quiet,
+        engine=args.engine,
     )
     out = Path(args.out or f"mc_b{args.scattering:g}_seed{args.seed}.nc")
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -94,6 +114,17 @@ def _command_mc(args: argparse.Namespace) -> int:
         f"{int(args.photons):,} photons, {result.events:,} scattering events in {result.seconds:.1f} s "
         f"({result.events / max(result.seconds, 1e-9) / 1e6:.1f} M events/s); saved {out}"
     )
+    return 0
+
+
+def _command_export_scene(args: argparse.Namespace) -> int:
+    from mspsf.backend import require_backend
+    from mspsf.mc.mitsuba_ref import write_scene_xml
+
+    tank = _tank(args)
+    require_backend("llvm")
+    path = write_scene_xml(tank, args.out, resolution=args.resolution, spp=args.spp)
+    print(f"wrote {path} (render it with: mitsuba {path})")
     return 0
 
 
@@ -106,7 +137,6 @@ def _command_validate(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mspsf`` command."""
     from mspsf.runs.validate_job import add_validate_arguments
-    from mspsf.scene import DEFAULT_TANK_HEIGHT, DEFAULT_TANK_WIDTH
 
     parser = argparse.ArgumentParser(
         prog="mspsf",
@@ -122,18 +152,9 @@ def build_parser() -> argparse.ArgumentParser:
     model.set_defaults(handler=_command_model)
 
     mc = commands.add_parser("mc", help="run the photon Monte Carlo for one tank and save its dataset")
-    _add_medium_arguments(mc, scattering_default=None)
+    _add_tank_arguments(mc)
     mc.add_argument("--photons", "-n", type=_positive_float, default=1e6, help="photons to launch (e.g. 1e6)")
     mc.add_argument("--seed", type=int, default=0, help="random seed (integer >= 0)")
-    mc.add_argument("--length", type=float, default=184.0, help="tank length along the beam, mm")
-    mc.add_argument("--width", type=float, default=DEFAULT_TANK_WIDTH, help="tank extent in y, mm")
-    mc.add_argument("--height", type=float, default=DEFAULT_TANK_HEIGHT, help="tank extent in z, mm")
-    mc.add_argument("--beam-radius", type=float, default=0.0, help="beam radius, mm (0: pencil beam)")
-    mc.add_argument(
-        "--density",
-        default=None,
-        help="heterogeneous tank: .npy array rho[ix, iy, iz] over the box (a and b become cross-sections)",
-    )
     mc.add_argument(
         "--tallies",
         nargs="+",
@@ -146,7 +167,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     mc.add_argument("--out", "-o", default=None, help="NetCDF file to write")
     mc.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    mc.add_argument(
+        "--engine", choices=["custom", "mitsuba"], default="custom", help="Monte Carlo reference to run"
+    )
     mc.set_defaults(handler=_command_mc)
+
+    export = commands.add_parser("export-scene", help="write the tank as a Mitsuba 3 XML scene")
+    _add_tank_arguments(export)
+    export.add_argument("--out", "-o", default="tank.xml", help="XML file to write")
+    export.add_argument("--resolution", type=int, default=256, help="film size of the side camera, pixels")
+    export.add_argument("--spp", type=int, default=64, help="samples per pixel of the exported integrator")
+    export.set_defaults(handler=_command_export_scene)
 
     validate = commands.add_parser(
         "validate", help="the main job: MC vs model for several b, fits, report and regression tolerances"

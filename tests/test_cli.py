@@ -48,3 +48,17 @@ def test_mc_writes_a_dataset_that_reloads(tmp_path, capsys):
         assert int(ds.attrs["photons"]) == 2000
         assert {"slice", "fluence_scattered", "axis", "escaped"} <= set(ds.data_vars)
         assert ds["density"].shape == (4, 2, 2)
+
+
+def test_export_scene_writes_xml_that_mitsuba_loads(tmp_path, capsys):
+    import mitsuba as mi
+    import numpy as np
+
+    density = tmp_path / "rho.npy"
+    np.save(density, np.linspace(0.5, 1.5, 8).reshape(2, 2, 2))
+    out = tmp_path / "tank.xml"
+    args = ["export-scene", "-b", "0.1", "--length", "20", "--width", "10", "--height", "10"]
+    assert main([*args, "--density", str(density), "--out", str(out), "--resolution", "16"]) == 0
+    assert "wrote" in capsys.readouterr().out
+    scene = mi.load_file(str(out))
+    assert len(scene.shapes()) >= 1 and len(scene.emitters()) >= 1

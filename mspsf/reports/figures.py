@@ -147,9 +147,29 @@ def figure_convergence(analysis: xr.Dataset) -> Figure:
     return fig
 
 
+def figure_references(analysis: xr.Dataset) -> Figure:
+    """FWHM of the scattered fluence from both Monte Carlo references (``reference_fwhm`` with
+    ``_low`` / ``_high``, dims engine, b, x), one panel per b."""
+    bs = analysis["b"].values
+    fig, axes = plt.subplots(1, len(bs), figsize=(4.2 * len(bs), 3.8), layout="constrained", squeeze=False)
+    x = analysis["x"].values
+    for ax, b in zip(axes[0], bs, strict=True):
+        for engine, style in zip(analysis["engine"].values, ("-", "--"), strict=False):
+            curve = analysis.sel(b=b, engine=engine)
+            ax.fill_between(x, curve["reference_fwhm_low"], curve["reference_fwhm_high"], alpha=0.25, lw=0)
+            ax.plot(x, curve["reference_fwhm"], style, label=f"{engine} engine")
+        ax.set_title(_b_label(b), fontsize=10)
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel("FWHM of the scattered fluence [mm]")
+        ax.legend(fontsize=7)
+    fig.suptitle("The two Monte Carlo references (band: 95 % bootstrap interval)")
+    return fig
+
+
 ALL_FIGURES = {
     "fig3_slice": figure_slice,
     "fig4_profiles_fwhm": figure_profiles_and_fwhm,
     "fig5_attenuation": figure_attenuation,
     "convergence": figure_convergence,
+    "references": figure_references,
 }

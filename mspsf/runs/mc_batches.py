@@ -26,7 +26,8 @@ ENGINE_REVISION = 1
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One Monte Carlo run: tank, photons in total (split into ``batches``), seed, tallies, filter."""
+    """One Monte Carlo run: tank, photons in total (split into ``batches``), seed, tallies, filter,
+    tally grid and engine (``"custom"`` or ``"mitsuba"``)."""
 
     tank: Tank
     photons: int
@@ -35,6 +36,7 @@ class RunSpec:
     tallies: tuple[str, ...]
     max_angle: float | None
     grid: object  # mspsf.mc.TallyGrid; typed loosely so this module does not import the engine
+    engine: str = "custom"
 
     def __post_init__(self) -> None:
         if self.batches < 1:
@@ -59,9 +61,53 @@ class RunSpec:
                 "tallies": sorted(self.tallies),
                 "max_angle": self.max_angle,
                 "grid": dataclasses.asdict(self.grid),  # type: ignore[call-overload]
-                "engine": [__version__, ENGINE_REVISION],
+                "engine": [self.engine, __version__, ENGINE_REVISION],
             }
         )
+
+
+def simulate_batch(spec: RunSpec, index: int, store: Store, backend: str | None = None) -> xr.Dataset:
+    """Simulate batch ``index`` of ``spec`` (always; no cache lookup) and save it to the store at once.
+
+    The store write is atomic with a checksum sidecar, so a batch is either complete on disk or absent.
+    """
+    from mspsf.mc import simulate
+
+    result = simulate(
+        spec.tank,
+        spec.photons_per_batch,
+        spec.batch_seed(index),
+        tallies=spec.tallies,
+        max_angle=spec.max_angle,
+        backend=backend,
+        progress=False,
+        grid=spec.grid,
+        engine=spec.engine,
+    )
+    dataset = result.to_dataset()
+    store.save("mc", spec.batch_key(index), dataset, meta={"seed": spec.batch_seed(index)})
+    return dataset
+
+
+def batch_dataset(
+    spec: RunSpec, index: int, store: Store, backend: str | None = None
+) -> tuple[xr.Dataset, bool]:
+    """Batch ``index`` of ``spec`` from the store, or simulated and saved; also whether it was cached."""
+    cached = store.load("mc", spec.batch_key(index))
+    if cached is not None:
+        return cached, True
+    return simulate_batch(spec, index, store, backend), False
+
+
+def stack_batches(spec: RunSpec, datasets: list[xr.Dataset]) -> xr.Dataset:
+    """The batches of ``spec`` (index order) stacked along a new ``batch`` dimension, with run attributes."""
+    stacked = xr.concat(datasets, dim="batch", compat="override", combine_attrs="override", coords="minimal")
+    stacked.attrs["photons"] = spec.photons_per_batch * spec.batches
+    stacked.attrs["batches"] = spec.batches
+    stacked.attrs["seed"] = spec.seed
+    stacked.attrs["seconds"] = float(sum(float(d.attrs["seconds"]) for d in datasets))
+    stacked.attrs["batch_seconds"] = [float(d.attrs["seconds"]) for d in datasets]
+    return stacked
 
 
 def run_batches(
@@ -75,34 +121,10 @@ def run_batches(
 
     ``on_batch(dataset, cached)`` is called after each batch, e.g. to advance a progress bar.
     """
-    from mspsf.mc import simulate
-
     datasets = []
     for index in range(spec.batches):
-        key = spec.batch_key(index)
-        cached = store.load("mc", key)
-        if cached is None:
-            result = simulate(
-                spec.tank,
-                spec.photons_per_batch,
-                spec.batch_seed(index),
-                tallies=spec.tallies,
-                max_angle=spec.max_angle,
-                backend=backend,
-                progress=False,
-                grid=spec.grid,
-            )
-            dataset = result.to_dataset()
-            store.save("mc", key, dataset, meta={"seed": spec.batch_seed(index)})
-        else:
-            dataset = cached
+        dataset, cached = batch_dataset(spec, index, store, backend)
         datasets.append(dataset)
         if on_batch is not None:
-            on_batch(dataset, cached is not None)
-    stacked = xr.concat(datasets, dim="batch", compat="override", combine_attrs="override", coords="minimal")
-    stacked.attrs["photons"] = spec.photons_per_batch * spec.batches
-    stacked.attrs["batches"] = spec.batches
-    stacked.attrs["seed"] = spec.seed
-    stacked.attrs["seconds"] = float(sum(float(d.attrs["seconds"]) for d in datasets))
-    stacked.attrs["batch_seconds"] = [float(d.attrs["seconds"]) for d in datasets]
-    return stacked
+            on_batch(dataset, cached)
+    return stack_batches(spec, datasets)

@@ -43,6 +43,12 @@ def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``mspsf validate``."""
     parser.add_argument("--photons", "-n", type=float, default=QUICK_PHOTONS, help="photons per b (e.g. 3e7)")
     parser.add_argument("--batches", type=int, default=8, help="independent seed batches per run (>= 2)")
+    parser.add_argument(
+        "--reference-photons",
+        type=float,
+        default=ValidationConfig.reference_photons,
+        help="photons per b for the side-by-side run of both Monte Carlo engines",
+    )
     parser.add_argument("--seed", type=int, default=1, help="base random seed")
     parser.add_argument("--scatterings", "-b", type=float, nargs="+", default=None, help="b values, 1/mm")
     parser.add_argument("--max-angle", type=float, default=5.0, help="slice direction filter, deg (0: none)")
@@ -60,6 +66,7 @@ def config_from_args(args: argparse.Namespace) -> ValidationConfig:
     kwargs: dict[str, Any] = {
         "photons": int(args.photons),
         "batches": args.batches,
+        "reference_photons": int(args.reference_photons),
         "seed": args.seed,
         "max_angle": None if args.max_angle <= 0 else args.max_angle,
     }
@@ -104,6 +111,15 @@ def reference_tolerances(
     return out
 
 
+def _disagreement(row: dict[str, Any]) -> str:
+    """One line naming a tally on which the two Monte Carlo references disagree."""
+    detail = row["note"] or (
+        f"max |z| {row['max |z|']:.3g} (bound {row['bound']:.3g}), permutation p {row['permutation p']:.3g}"
+    )
+    where = f"{row['tally']} at b = {row['b [1/mm]']:g} /mm"
+    return f"DISAGREEMENT of the two Monte Carlo references: {where}: {detail}"
+
+
 def _summary(
     config: ValidationConfig,
     run_id: str,
@@ -111,6 +127,7 @@ def _summary(
     measured: dict[str, va.Estimate],
     checks: list[va.CheckResult],
     sensitivity: list[dict],
+    agreement: list[dict],
     seconds: float,
     tolerance_note: str,
 ) -> dict[str, Any]:
@@ -143,14 +160,15 @@ def _summary(
         }
         for (purpose, b, setting), ds in runs.items()
     ]
-    failures = [c for c in checks if c.status in ("fail", "nan", "missing")]
+    failures = [c.message for c in checks if c.status in ("fail", "nan", "missing")]
+    failures += [_disagreement(row) for row in agreement if not row["agree"]]
     return {
         "run_id": run_id,
         "code_version": code_version(),
         "created": dt.datetime.now().isoformat(timespec="seconds"),
         "config": config.to_dict(),
         "passed": not failures,
-        "failures": [c.message for c in failures],
+        "failures": failures,
         "seconds": seconds,
         "quantities": {name: estimate.to_dict() for name, estimate in measured.items()},
         "sections": [
@@ -178,6 +196,17 @@ def _summary(
                 "text": "Fits of the slice FWHM (unless stated), other max_angle filters and a wider tank",
                 "columns": list(sensitivity[0]) if sensitivity else [],
                 "rows": sensitivity,
+            },
+            {
+                "title": "The two Monte Carlo references: custom engine vs Mitsuba 3 light tracer",
+                "text": (
+                    f"Both engines, {config.reference_photons:.0e} photons per b each in {config.batches} "
+                    "seed batches, compared bin by bin over the bins with counts in every batch: max |z| "
+                    "against a Bonferroni bound and a permutation test of the chi-square, both at 99.9 %. "
+                    "The FWHM curves of both are in the figure 'references'."
+                ),
+                "columns": list(agreement[0]) if agreement else [],
+                "rows": agreement,
             },
             {
                 "title": "Scene, photons, seeds and times",
@@ -208,7 +237,7 @@ def main_validate(args: argparse.Namespace) -> int:
     run_id = f"{time.strftime('%Y%m%d-%H%M%S')}-{content_key(config.to_dict())[:8]}"
     start = time.perf_counter()
     runs = simulate_all(config, store, args.backend, progress=not args.quiet)
-    analysis, measured, sensitivity = analyse(config, runs)
+    analysis, measured, sensitivity, agreement = analyse(config, runs)
     tolerance_path = Path(args.tolerances)
     if args.update_reference:
         va.write_tolerances(tolerance_path, reference_tolerances(measured, config, run_id))
@@ -218,7 +247,9 @@ def main_validate(args: argparse.Namespace) -> int:
     else:
         note = f"Tolerances from {tolerance_path}."
     checks = va.check(measured, tolerance_path) if tolerance_path.exists() else []
-    summary = _summary(config, run_id, runs, measured, checks, sensitivity, time.perf_counter() - start, note)
+    summary = _summary(
+        config, run_id, runs, measured, checks, sensitivity, agreement, time.perf_counter() - start, note
+    )
     run_dir = Path(args.reports) / run_id
     run_dir.mkdir(parents=True, exist_ok=True)
     analysis.to_netcdf(run_dir / "analysis.nc", engine="h5netcdf")

@@ -25,6 +25,7 @@ from tqdm import tqdm
 from mspsf import model
 from mspsf import validate as va
 from mspsf.runs.mc_batches import RunSpec, run_batches
+from mspsf.runs.references import compare_references, reference_specs
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
 from mspsf.store import Store
 
@@ -57,13 +58,17 @@ class ValidationConfig:
     dz: float = 1.0
     dy: float = 4.0
     n_resamples: int = 100
+    reference_photons: int = 400_000
     fwhm_error_floor: float = 0.03
 
     def __post_init__(self) -> None:
         if not self.scatterings or any(not b > 0 for b in self.scatterings):
             raise ValueError(f"scatterings = {self.scatterings!r} is not valid; expected values > 0 1/mm")
-        if self.batches < 2:
-            raise ValueError(f"batches = {self.batches!r} is not valid; the bootstrap needs >= 2")
+        if self.batches < 3:
+            raise ValueError(
+                f"batches = {self.batches!r} is not valid; expected >= 3 (bootstrap and the references' "
+                "permutation test)"
+            )
         if self.photons < self.batches:
             raise ValueError(f"photons = {self.photons!r} is not valid; expected >= batches")
         if not 0 < self.sensitivity_fraction <= 1:
@@ -123,6 +128,7 @@ def _specs(config: ValidationConfig) -> dict[tuple[str, float, Any], RunSpec]:
             config.max_angle,
             grid,
         )
+    specs.update(reference_specs(config, grid))
     return specs
 
 
@@ -185,8 +191,11 @@ def _group_fwhm(mean: xr.Dataset, distances: np.ndarray) -> np.ndarray:
     return np.array([va.fwhm(mean["z"].values, p).value for p in profiles])
 
 
-def analyse(config: ValidationConfig, runs: dict) -> tuple[xr.Dataset, dict[str, va.Estimate], list[dict]]:
-    """The analysis dataset (for the figures), the checked quantities, and the sensitivity rows."""
+def analyse(
+    config: ValidationConfig, runs: dict
+) -> tuple[xr.Dataset, dict[str, va.Estimate], list[dict], list[dict]]:
+    """The analysis dataset (for the figures), the checked quantities, the sensitivity rows and the
+    agreement rows of the two Monte Carlo references."""
     measured: dict[str, va.Estimate] = {}
     per_b: list[xr.Dataset] = []
     sensitivity_rows: list[dict] = []
@@ -253,7 +262,9 @@ def analyse(config: ValidationConfig, runs: dict) -> tuple[xr.Dataset, dict[str,
     analysis["slice_image"] = image.rename({"x": "x_image"}).assign_attrs(units="1/mm^3 per photon")
     analysis["slice_b"] = slice_b
     analysis.attrs.update(max_angle_deg="none" if config.max_angle is None else config.max_angle)
-    return analysis, measured, sensitivity_rows
+    agreement, curves = compare_references(config, runs, analysis["x"].values)
+    analysis = xr.merge([analysis, curves], combine_attrs="override")
+    return analysis, measured, sensitivity_rows, agreement
 
 
 def attenuation_range(config: ValidationConfig, b: float) -> tuple[float, float]:

@@ -21,7 +21,9 @@ def _args(tmp_path, *extra):
             "-n",
             "20000",
             "--batches",
-            "2",
+            "3",
+            "--reference-photons",
+            "9000",
             "-b",
             "0.2",
             "--store",
@@ -54,6 +56,9 @@ def test_report_has_every_figure_and_the_summary(reference_run):
     summary = json.loads((run_dir / "summary.json").read_text())
     assert "s0_slice[b=0.2]" in summary["quantities"]
     assert "c_eff_over_c[b=0.2]" in summary["quantities"]
+    (agreement,) = [s for s in summary["sections"] if s["title"].startswith("The two Monte Carlo references")]
+    assert {row["tally"] for row in agreement["rows"]} == {"fluence_scattered", "slice", "escape"}
+    assert all(row["agree"] for row in agreement["rows"]), agreement["rows"]
 
 
 def test_figures_redraw_from_the_stored_analysis(reference_run):

@@ -1,0 +1,92 @@
+"""The two Monte Carlo references side by side: the custom engine and the Mitsuba 3 light tracer.
+
+For each b both engines simulate the same tank with the same photons in 8 independent seed batches
+each. Per tally the batches are compared bin by bin (:func:`mspsf.mc.mitsuba_compare.compare_batches`:
+max |z| against a Bonferroni bound and a permutation test of the chi-square, both at 99.9 %), and the
+FWHM curves of the scattered fluence are put side by side.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from mspsf import validate as va
+from mspsf.mc.mitsuba_compare import compare_batches
+from mspsf.runs.mc_batches import RunSpec
+
+ENGINES = ("custom", "mitsuba")
+COMPARED_TALLIES = ("fluence_scattered", "slice", "escape")
+
+
+def reference_specs(config: Any, grid: Any) -> dict[tuple[str, float, str], RunSpec]:
+    """One run per (b, engine) with ``config.reference_photons`` photons, seeds independent of the others."""
+    return {
+        ("reference", b, engine): RunSpec(
+            config.tank(b),
+            config.reference_photons,
+            config.batches,
+            config.seed + 3,
+            ("slice", "fluence", "escape"),
+            config.max_angle,
+            grid,
+            engine=engine,
+        )
+        for b in config.scatterings
+        for engine in ENGINES
+    }
+
+
+def _features(ds: xr.Dataset, tally: str) -> np.ndarray:
+    """Per-batch values of ``tally`` as (batches, bins); the escape tally includes the absorbed part."""
+    if tally == "escape":
+        return np.column_stack([ds["escaped"].values, ds["absorbed"].values])
+    return ds[tally].values.reshape(ds.sizes["batch"], -1)
+
+
+def compare_references(config: Any, runs: dict, distances: np.ndarray) -> tuple[list[dict], xr.Dataset]:
+    """Agreement rows for the report and the FWHM curves of both engines (dims engine, b, x)."""
+    rows = []
+    curves = []
+    for b in config.scatterings:
+        custom, mitsuba = (runs[("reference", b, engine)] for engine in ENGINES)
+        for tally in COMPARED_TALLIES:
+            try:
+                result = compare_batches(_features(custom, tally), _features(mitsuba, tally))
+            except ValueError as error:  # e.g. no bin with counts in every batch
+                rows.append({"b [1/mm]": b, "tally": tally, "agree": False, "note": str(error)})
+                continue
+            rows.append(
+                {
+                    "b [1/mm]": b,
+                    "tally": tally,
+                    "bins": result["bins"],
+                    "chi2/dof": result["chi2_dof"],
+                    "max |z|": result["max_abs_z"],
+                    "bound": result["z_bound"],
+                    "permutation p": result["p_perm"],
+                    "agree": result["agree"],
+                    "note": "",
+                }
+            )
+        for engine, ds in zip(ENGINES, (custom, mitsuba), strict=True):
+            table = va.widths_from_dataset(
+                ds,
+                distances,
+                variable="fluence_scattered",
+                statistics=("fwhm",),
+                n_resamples=config.n_resamples,
+            )
+            curves.append(
+                xr.Dataset(
+                    {
+                        "reference_fwhm": ("x", table["fwhm"].values),
+                        "reference_fwhm_low": ("x", table["fwhm_low"].values),
+                        "reference_fwhm_high": ("x", table["fwhm_high"].values),
+                    },
+                    coords={"x": distances},
+                ).expand_dims(engine=[engine], b=[b])
+            )
+    return rows, xr.combine_by_coords(curves)

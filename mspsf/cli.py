@@ -128,6 +128,12 @@ def _command_export_scene(args: argparse.Namespace) -> int:
     return 0
 
 
+def _command_sweep(args: argparse.Namespace) -> int:
+    from mspsf.runs.sweep import main_sweep
+
+    return main_sweep(args)
+
+
 def _command_validate(args: argparse.Namespace) -> int:
     from mspsf.runs.validate_job import main_validate
 
@@ -136,6 +142,7 @@ def _command_validate(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mspsf`` command."""
+    from mspsf.runs.sweep import add_sweep_arguments
     from mspsf.runs.validate_job import add_validate_arguments
 
     parser = argparse.ArgumentParser(
@@ -184,6 +191,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_validate_arguments(validate)
     validate.set_defaults(handler=_command_validate)
+
+    sweep = commands.add_parser(
+        "sweep", help="run the validation over a grid of media from a TOML file (local or on a Dask cluster)"
+    )
+    add_sweep_arguments(sweep)
+    sweep.set_defaults(handler=_command_sweep)
     return parser
 
 

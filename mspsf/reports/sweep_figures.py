@@ -1,0 +1,197 @@
+"""Maps of a parameter sweep: fitted s0, k and c_eff / c, and the model's FWHM error, over the grid.
+
+Every function takes the Dataset of :func:`mspsf.runs.sweep.run_sweep` (dimensions: the swept
+parameters, e.g. ``b`` and ``g``, and ``distance`` in mm) and returns a matplotlib Figure; nothing
+here runs a simulation. A map shows two swept parameters as a grid of cells, one cell per point
+(equally spaced whatever the values, labelled by the values); the other swept parameters are taken
+at their first value, named in the title. Cells of failed points or NaN values are grey and say why
+in one word; on the error maps a cell whose |error| is under 10 % has a bold green frame.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import xarray as xr
+from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
+
+__all__ = ["GOOD_ERROR", "figure_fit_maps", "figure_fwhm_error_maps", "map_dims", "write_sweep_figures"]
+
+GOOD_ERROR = 0.10
+"""|relative FWHM error| under which a cell is marked as 'model holds'."""
+PAPER = {"s0": 8.0, "k": 2.0 / 3.0, "c_eff_over_c": 0.45}
+
+
+def map_dims(ds: xr.Dataset) -> tuple[str, str | None, dict[str, int]]:
+    """(x dimension, y dimension or None, the other swept dimensions taken at index 0).
+
+    The x and y dimensions are the first two swept dimensions with more than one value (``b`` before
+    ``g`` before ``a`` ...). A list sweep (dimension ``point``) cannot be mapped: ValueError.
+    """
+    dims = [d for d in ds["error"].dims]
+    if dims == ["point"]:
+        raise ValueError("a sweep over a list of points has no grid to map; use a [grid] sweep file")
+    varying = [d for d in dims if ds.sizes[d] > 1] or dims[:1]
+    x = varying[0]
+    y = varying[1] if len(varying) > 1 else None
+    rest = {d: 0 for d in dims if d not in (x, y)}
+    return x, y, rest
+
+
+def _label(dim: str, value) -> str:
+    return f"{value:g}" if isinstance(value, (float, np.floating)) else str(value)
+
+
+def _fixed_note(ds: xr.Dataset, rest: dict[str, int]) -> str:
+    parts = [f"{d} = {_label(d, ds[d].values[i])}" for d, i in rest.items() if ds.sizes[d] > 1]
+    return f" ({', '.join(parts)})" if parts else ""
+
+
+def _cells(ds: xr.Dataset, variable: str, x: str, y: str | None, rest: dict[str, int], **sel) -> np.ndarray:
+    """The values of ``variable`` as a (ny, nx) array."""
+    da = ds[variable].isel(rest, missing_dims="ignore")
+    if sel:
+        da = da.sel(sel)
+    da = da.transpose(*(d for d in (y, x) if d is not None))
+    values = np.asarray(da.values)
+    return values.reshape(1, -1) if y is None else values
+
+
+def _map(
+    ax: plt.Axes,
+    ds: xr.Dataset,
+    values: np.ndarray,
+    x: str,
+    y: str | None,
+    rest: dict[str, int],
+    *,
+    cmap: str,
+    vmin: float,
+    vmax: float,
+    fmt: str,
+    good: np.ndarray | None = None,
+):
+    """One map panel: coloured cells with their values written in, failed cells grey with a word."""
+    errors = _cells(ds, "error", x, y, rest)
+    finite = np.isfinite(values)
+    shown = np.ma.masked_invalid(np.clip(values, vmin, vmax))
+    colormap = plt.get_cmap(cmap).with_extremes(bad="0.85")
+    mesh = ax.pcolormesh(
+        np.arange(values.shape[1] + 1),
+        np.arange(values.shape[0] + 1),
+        shown,
+        cmap=colormap,
+        vmin=vmin,
+        vmax=vmax,
+    )
+    for j in range(values.shape[0]):
+        for i in range(values.shape[1]):
+            if errors[j, i]:
+                text = "failed"
+            elif not finite[j, i]:
+                text = "no fit"
+            else:
+                text = fmt.format(np.clip(values[j, i], -999, 999))
+                text = ("<" if values[j, i] < -999 else ">") + text if abs(values[j, i]) > 999 else text
+            rgba = colormap(mesh.norm(shown[j, i])) if finite[j, i] else (0.85, 0.85, 0.85, 1.0)
+            dark = 0.299 * rgba[0] + 0.587 * rgba[1] + 0.114 * rgba[2] < 0.5
+            ax.text(i + 0.5, j + 0.5, text, ha="center", va="center", fontsize=7, color="w" if dark else "k")
+            if good is not None and good[j, i]:
+                ax.add_patch(Rectangle((i + 0.04, j + 0.04), 0.92, 0.92, fill=False, ec="#1a9641", lw=2.5))
+    ax.set_xticks(np.arange(values.shape[1]) + 0.5, [_label(x, v) for v in ds[x].values])
+    ax.set_xlabel(f"{x} [{ds[x].attrs.get('units', '')}]")
+    if y is None:
+        ax.set_yticks([])
+    else:
+        ax.set_yticks(np.arange(values.shape[0]) + 0.5, [_label(y, v) for v in ds[y].values])
+        ax.set_ylabel(f"{y} [{ds[y].attrs.get('units', '')}]")
+    return mesh
+
+
+def figure_fit_maps(ds: xr.Dataset) -> Figure:
+    """Maps of the fitted shift ``s0`` (mfp), factor ``k`` and ``c_eff_over_c`` (paper: 8, 2/3, ~0.45)."""
+    x, y, rest = map_dims(ds)
+    names = [
+        ("s0", "shift s0 [mfp]", "viridis", "{:.1f}"),
+        ("k", "factor k", "viridis", "{:.2f}"),
+        ("c_eff_over_c", "c_eff / c", "viridis", "{:.2f}"),
+    ]
+    nx = ds.sizes[x]
+    fig, axes = plt.subplots(1, 3, figsize=(3 * max(3.2, 0.75 * nx + 1.5), 3.6), layout="constrained")
+    for ax, (name, title, cmap, fmt) in zip(axes, names, strict=True):
+        values = _cells(ds, name, x, y, rest).astype(np.float64)
+        finite = values[np.isfinite(values)]
+        low, high = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+        if high <= low:
+            low, high = low - 0.5, high + 0.5
+        mesh = _map(ax, ds, values, x, y, rest, cmap=cmap, vmin=low, vmax=high, fmt=fmt)
+        fig.colorbar(mesh, ax=ax, shrink=0.9)
+        ax.set_title(f"{title} (paper {PAPER[name]:.3g})", fontsize=10)
+    fig.suptitle(f"Fits of the slice FWHM and the axial attenuation{_fixed_note(ds, rest)}", fontsize=11)
+    return fig
+
+
+def figure_fwhm_error_maps(ds: xr.Dataset, variable: str = "fwhm_rel_error") -> Figure:
+    """Maps of the model's relative FWHM error ``variable`` (default the slice's), one per distance.
+
+    (MC - model) / MC in percent, clipped to +-100 %; a green frame where |error| < 10 %. Before the
+    model's onset 8/b its FWHM is 0, so the error there is +100 % (cell labelled "<8/b").
+    """
+    x, y, rest = map_dims(ds)
+    distances = ds["distance"].values
+    nx = ds.sizes[x]
+    width = max(3.0, 0.75 * nx + 1.2)
+    fig, axes = plt.subplots(
+        1, len(distances), figsize=(width * len(distances) + 1.0, 3.6), layout="constrained", squeeze=False
+    )
+    mesh = None
+    for ax, distance in zip(axes[0], distances, strict=True):
+        values = _cells(ds, variable, x, y, rest, distance=distance).astype(np.float64)
+        onset = _cells(ds, "before_onset", x, y, rest, distance=distance) > 0
+        good = np.isfinite(values) & (np.abs(values) < GOOD_ERROR)
+        mesh = _map(
+            ax, ds, 100 * values, x, y, rest, cmap="RdBu_r", vmin=-100, vmax=100, fmt="{:+.0f}%", good=good
+        )
+        for j, i in zip(*np.nonzero(onset & np.isfinite(values)), strict=True):
+            ax.text(i + 0.5, j + 0.2, "<8/b", ha="center", va="center", fontsize=6, color="0.85")
+        ax.set_title(f"S = {distance:g} mm", fontsize=10)
+    fig.colorbar(mesh, ax=axes[0].tolist(), shrink=0.9, label="(MC - model) / MC [%]")
+    what = "slice" if variable == "fwhm_rel_error" else "scattered fluence"
+    fig.suptitle(
+        f"Model FWHM error vs the MC {what} FWHM; green frame: |error| < {100 * GOOD_ERROR:.0f} %"
+        f"{_fixed_note(ds, rest)}",
+        fontsize=11,
+    )
+    return fig
+
+
+def write_sweep_figures(ds: xr.Dataset, folder: str | Path) -> list[Path]:
+    """Write ``sweep_fits.png``, ``sweep_fwhm_error.png`` and ``sweep_fwhm_scattered_error.png``.
+
+    A list sweep (no grid) gets no maps: returns an empty list.
+    """
+    try:
+        map_dims(ds)
+    except ValueError:
+        return []
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    out = []
+    for name, draw in (
+        ("sweep_fits", figure_fit_maps),
+        ("sweep_fwhm_error", figure_fwhm_error_maps),
+        ("sweep_fwhm_scattered_error", lambda d: figure_fwhm_error_maps(d, "fwhm_scattered_rel_error")),
+    ):
+        fig = draw(ds)
+        path = folder / f"{name}.png"
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        out.append(path)
+    return out

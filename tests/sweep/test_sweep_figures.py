@@ -1,0 +1,67 @@
+"""The sweep maps, drawn from a dataset assembled from made-up point results (no simulation)."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from mspsf.reports.sweep_figures import figure_fit_maps, figure_fwhm_error_maps, map_dims, write_sweep_figures
+from mspsf.runs.sweep import VARIABLES, assemble
+from mspsf.runs.sweep_spec import parse_sweep
+
+SPEC = (
+    "batches = 2\ndistances = [60.0, 120.0]\n[grid]\nb = [0.01, 0.1, 1.0]\ng = [0.5, 0.9]\na = [0.0, 0.001]"
+)
+
+
+def _point(rng, distances):
+    data = {}
+    for name, (has_distance, text, _, _) in VARIABLES.items():
+        if name == "error":
+            continue
+        shape = (distances.size,) if has_distance else ()
+        value = np.full(shape, "", dtype=object) if text else rng.uniform(-0.3, 0.3, shape)
+        data[name] = (("distance",) if has_distance else (), value)
+    return xr.Dataset(data, coords={"distance": distances})
+
+
+@pytest.fixture(scope="module")
+def sweep():
+    spec = parse_sweep(SPEC)
+    rng = np.random.default_rng(0)
+    distances = np.array(spec.distances)
+    results = {p.index: _point(rng, distances) for p in spec.points() if p.index[0] > 0}
+    results[(1, 1, 0)]["s0"] = np.nan  # a fit that failed with a reason
+    errors = {p.index: "ValueError: bad" for p in spec.points() if p.index[0] == 0}
+    return assemble(spec, results, errors)
+
+
+def test_maps_use_the_first_two_varying_dimensions(sweep):
+    assert map_dims(sweep) == ("b", "g", {"a": 0})
+
+
+def test_figures_draw_and_mark_the_good_cells(sweep, tmp_path):
+    fig = figure_fwhm_error_maps(sweep)
+    assert len(fig.axes) == 3  # two distances and the colour bar
+    frames = [p for p in fig.axes[0].patches if p.get_edgecolor()[1] > 0.5]
+    good = (np.abs(sweep["fwhm_rel_error"].isel(a=0, distance=0).values) < 0.1).sum()
+    assert len(frames) == good
+    texts = [t.get_text() for t in fig.axes[0].texts]
+    assert texts.count("failed") == 2  # b = 0.01 at both g
+    assert "a = 0" in fig._suptitle.get_text()
+    assert "no fit" in [t.get_text() for t in figure_fit_maps(sweep).axes[0].texts]
+    paths = write_sweep_figures(sweep, tmp_path)
+    assert [p.name for p in paths] == [
+        "sweep_fits.png",
+        "sweep_fwhm_error.png",
+        "sweep_fwhm_scattered_error.png",
+    ]
+    assert all(p.stat().st_size > 1000 for p in paths)
+
+
+def test_a_list_sweep_has_no_maps(tmp_path):
+    spec = parse_sweep("batches = 2\n[[points]]\nb = 0.1\n[[points]]\nb = 0.2")
+    ds = assemble(spec, {}, {(0,): "x", (1,): "y"})
+    assert ds["error"].dims == ("point",) and list(ds["b"].values) == [0.1, 0.2]
+    assert write_sweep_figures(ds, tmp_path) == []
+    with pytest.raises(ValueError, match="no grid to map"):
+        map_dims(ds)

@@ -166,10 +166,43 @@ def figure_references(analysis: xr.Dataset) -> Figure:
     return fig
 
 
+def figure_side_views(analysis: xr.Dataset) -> Figure:
+    """Fig. 1 analog: side views at rising b (``fig1_side_view`` (fig1_b, view_z, view_x), log scale),
+    and the volpath spot check (``volpath_strip`` vs ``tracer_strip``, central row along x)."""
+    bs = analysis["fig1_b"].values
+    fig = plt.figure(figsize=(3.6 * len(bs), 7.2), layout="constrained")
+    grid = fig.add_gridspec(2, len(bs), height_ratios=[1.2, 1])
+    x, z = analysis["view_x"].values, analysis["view_z"].values
+    for i, b in enumerate(bs):
+        ax = fig.add_subplot(grid[0, i])
+        image = analysis["fig1_side_view"].sel(fig1_b=b).values
+        positive = image[image > 0]
+        if positive.size:
+            norm = LogNorm(vmin=positive.max() * 1e-3, vmax=positive.max())
+            ax.pcolormesh(x, z, np.where(image > 0, image, np.nan), norm=norm, cmap="inferno")
+        ax.set_facecolor("black")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel("z [mm]" if i == 0 else "")
+        ax.set_title(_b_label(b), fontsize=10)
+    fig.suptitle("Side views of the laser in the tank at rising b (log scale, each image to its own maximum)")
+    ax = fig.add_subplot(grid[1, :])
+    middle = analysis.sizes["strip_z"] // 2
+    strip_x = analysis["strip_x"].values
+    ax.semilogy(strip_x, analysis["tracer_strip"].values[middle], "o-", label="custom light tracer")
+    ax.semilogy(strip_x, analysis["volpath_strip"].values[middle], "s--", label="Mitsuba volpath")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("radiance per unit launched power")
+    ax.set_title("volpath spot check (5 mm beam, b = 0.05 /mm, 4 mm pixels): central row", fontsize=10)
+    ax.legend(fontsize=8)
+    return fig
+
+
 ALL_FIGURES = {
     "fig3_slice": figure_slice,
     "fig4_profiles_fwhm": figure_profiles_and_fwhm,
     "fig5_attenuation": figure_attenuation,
     "convergence": figure_convergence,
     "references": figure_references,
+    "fig1_side_views": figure_side_views,
 }

@@ -50,6 +50,15 @@ def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
         help="photons per b for the side-by-side run of both Monte Carlo engines",
     )
     parser.add_argument("--seed", type=int, default=1, help="base random seed")
+    parser.add_argument(
+        "--side-view-photons",
+        type=float,
+        default=ValidationConfig.side_view_photons,
+        help="photons per b for the Fig. 1 side views",
+    )
+    parser.add_argument(
+        "--volpath-spp", type=int, default=ValidationConfig.volpath_spp, help="spp of the volpath spot check"
+    )
     parser.add_argument("--scatterings", "-b", type=float, nargs="+", default=None, help="b values, 1/mm")
     parser.add_argument("--max-angle", type=float, default=5.0, help="slice direction filter, deg (0: none)")
     parser.add_argument("--store", default=None, help="result cache folder (default $MSPSF_STORE or ./store)")
@@ -67,6 +76,8 @@ def config_from_args(args: argparse.Namespace) -> ValidationConfig:
         "photons": int(args.photons),
         "batches": args.batches,
         "reference_photons": int(args.reference_photons),
+        "side_view_photons": int(args.side_view_photons),
+        "volpath_spp": args.volpath_spp,
         "seed": args.seed,
         "max_angle": None if args.max_angle <= 0 else args.max_angle,
     }
@@ -237,7 +248,7 @@ def main_validate(args: argparse.Namespace) -> int:
     run_id = f"{time.strftime('%Y%m%d-%H%M%S')}-{content_key(config.to_dict())[:8]}"
     start = time.perf_counter()
     runs = simulate_all(config, store, args.backend, progress=not args.quiet)
-    analysis, measured, sensitivity, agreement = analyse(config, runs)
+    analysis, measured, sensitivity, agreement = analyse(config, runs, args.backend)
     tolerance_path = Path(args.tolerances)
     if args.update_reference:
         va.write_tolerances(tolerance_path, reference_tolerances(measured, config, run_id))

@@ -26,6 +26,7 @@ from mspsf import model
 from mspsf import validate as va
 from mspsf.runs.mc_batches import RunSpec, run_batches
 from mspsf.runs.references import compare_references, reference_specs
+from mspsf.runs.side_views import side_view_analysis, side_view_specs
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
 from mspsf.store import Store
 
@@ -59,6 +60,8 @@ class ValidationConfig:
     dy: float = 4.0
     n_resamples: int = 100
     reference_photons: int = 400_000
+    side_view_photons: int = 400_000
+    volpath_spp: int = 16384
     fwhm_error_floor: float = 0.03
 
     def __post_init__(self) -> None:
@@ -129,6 +132,7 @@ def _specs(config: ValidationConfig) -> dict[tuple[str, float, Any], RunSpec]:
             grid,
         )
     specs.update(reference_specs(config, grid))
+    specs.update(side_view_specs(config))
     return specs
 
 
@@ -192,7 +196,7 @@ def _group_fwhm(mean: xr.Dataset, distances: np.ndarray) -> np.ndarray:
 
 
 def analyse(
-    config: ValidationConfig, runs: dict
+    config: ValidationConfig, runs: dict, backend: str | None = None
 ) -> tuple[xr.Dataset, dict[str, va.Estimate], list[dict], list[dict]]:
     """The analysis dataset (for the figures), the checked quantities, the sensitivity rows and the
     agreement rows of the two Monte Carlo references."""
@@ -263,7 +267,9 @@ def analyse(
     analysis["slice_b"] = slice_b
     analysis.attrs.update(max_angle_deg="none" if config.max_angle is None else config.max_angle)
     agreement, curves = compare_references(config, runs, analysis["x"].values)
-    analysis = xr.merge([analysis, curves], combine_attrs="override")
+    views, volpath_row = side_view_analysis(config, runs, backend)
+    agreement.append(volpath_row)
+    analysis = xr.merge([analysis, curves, views], combine_attrs="override")
     return analysis, measured, sensitivity_rows, agreement
 
 

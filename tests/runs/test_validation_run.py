@@ -24,6 +24,10 @@ def _args(tmp_path, *extra):
             "3",
             "--reference-photons",
             "9000",
+            "--side-view-photons",
+            "200000",
+            "--volpath-spp",
+            "512",
             "-b",
             "0.2",
             "--store",
@@ -57,8 +61,11 @@ def test_report_has_every_figure_and_the_summary(reference_run):
     assert "s0_slice[b=0.2]" in summary["quantities"]
     assert "c_eff_over_c[b=0.2]" in summary["quantities"]
     (agreement,) = [s for s in summary["sections"] if s["title"].startswith("The two Monte Carlo references")]
-    assert {row["tally"] for row in agreement["rows"]} == {"fluence_scattered", "slice", "escape"}
-    assert all(row["agree"] for row in agreement["rows"]), agreement["rows"]
+    tallies = {row["tally"] for row in agreement["rows"]}
+    assert {"fluence_scattered", "slice", "escape"} < tallies
+    assert any("volpath" in tally for tally in tallies)
+    engines = [row for row in agreement["rows"] if "volpath" not in row["tally"]]
+    assert all(row["agree"] for row in engines), engines
 
 
 def test_figures_redraw_from_the_stored_analysis(reference_run):

@@ -1,0 +1,129 @@
+"""The paper's Fig. 1 analog: side views of the laser in the tank at rising b, with a volpath spot check.
+
+The side views are the custom engine's ``side_view`` tally (radiance seen by an orthographic camera
+at +y, per unit launched power) of a 184 x 200 x 200 mm tank with a 1 mm beam, cached in the store
+like every Monte Carlo batch. As a spot check, the first 40 mm of a wide (5 mm) beam in the
+b = 0.05 /mm tank are also rendered, in 4 mm pixels, with Mitsuba's stock ``volpath`` (a
+camera-side estimator sharing no code with either light tracer) and compared with the tracer's
+batches bin by bin. volpath converges
+slowly on this view (the camera sees the beam at 90 degrees, where HG 0.9 scatters little): with the
+1 mm beam over the whole tank, 1024 spp left most pixels empty.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from mspsf.mc.mitsuba_compare import compare_batches
+from mspsf.mc.mitsuba_fig1 import FIG1_B
+from mspsf.runs.mc_batches import RunSpec
+from mspsf.scene import Beam, HenyeyGreenstein, Medium, Tank
+
+SIDE_VIEW_SIZE = 200.0  # mm, width and height of the Fig. 1 tank (the images stay small)
+BEAM_RADIUS = 1.0  # mm, the Fig. 1 beam
+VOLPATH_B = FIG1_B[1]
+VOLPATH_BEAM_RADIUS = 5.0  # mm; volpath needs a beam of finite width (a plate with a hole)
+VOLPATH_RENDERS = 4
+VOLPATH_PIXEL = 4.0  # mm: larger pixels than the figure's, since both estimators are noisy here
+CROP_COLUMNS = 10  # the first 40 mm along the beam
+CROP_ROWS = 3  # |z| <= 6 mm
+TRACER_PHOTON_FACTOR = 10  # the tracer's spot-check run has 10x the side-view photons (it is cheap)
+
+
+def _grid(pixel: float = 2.0) -> Any:
+    from mspsf.mc import TallyGrid
+
+    return TallyGrid(view_dx=pixel, view_dz=pixel)
+
+
+def side_view_tank(config: Any, b: float, beam_radius: float = BEAM_RADIUS) -> Tank:
+    """The Fig. 1 tank (184 x 200 x 200 mm by default) with the medium of ``config`` and scattering b."""
+    return Tank(
+        Medium(config.absorption, b, HenyeyGreenstein(config.g)),
+        length=config.length,
+        width=SIDE_VIEW_SIZE,
+        height=SIDE_VIEW_SIZE,
+        beam=Beam(beam_radius),
+    )
+
+
+def side_view_specs(config: Any) -> dict[tuple[str, float, Any], RunSpec]:
+    """One side-view run per b of :data:`mspsf.mc.mitsuba_fig1.FIG1_B`, and the wide-beam spot-check run."""
+    specs = {
+        ("side_view", b, BEAM_RADIUS): RunSpec(
+            side_view_tank(config, b),
+            config.side_view_photons,
+            config.batches,
+            config.seed + 4,
+            ("side_view",),
+            None,
+            _grid(),
+        )
+        for b in FIG1_B
+    }
+    specs[("side_view", VOLPATH_B, VOLPATH_BEAM_RADIUS)] = RunSpec(
+        side_view_tank(config, VOLPATH_B, VOLPATH_BEAM_RADIUS),
+        config.side_view_photons * TRACER_PHOTON_FACTOR,
+        config.batches,
+        config.seed + 5,
+        ("side_view",),
+        None,
+        _grid(VOLPATH_PIXEL),
+    )
+    return specs
+
+
+def side_view_analysis(config: Any, runs: dict, backend: str | None) -> tuple[xr.Dataset, dict[str, Any]]:
+    """The side views (fig1_b, view_z, view_x), the volpath strip beside the tracer's, and the agreement."""
+    from mspsf.mc.mitsuba_volpath import volpath_side_view
+
+    views = xr.concat(
+        [runs[("side_view", b, BEAM_RADIUS)]["side_view"].mean("batch") for b in FIG1_B], dim="fig1_b"
+    ).assign_coords(fig1_b=list(FIG1_B))
+    tracer = runs[("side_view", VOLPATH_B, VOLPATH_BEAM_RADIUS)]["side_view"].values
+    iz0 = tracer.shape[1] // 2 - CROP_ROWS // 2
+    crop = (0, iz0, CROP_COLUMNS, CROP_ROWS)
+    renders = np.array(
+        [
+            volpath_side_view(
+                side_view_tank(config, VOLPATH_B, VOLPATH_BEAM_RADIUS),
+                config.volpath_spp,
+                seed,
+                grid=_grid(VOLPATH_PIXEL),
+                crop=crop,
+                backend=backend or "llvm",
+            )
+            for seed in range(VOLPATH_RENDERS)
+        ]
+    )
+    strip_tracer = tracer[:, iz0 : iz0 + CROP_ROWS, :CROP_COLUMNS]
+    note = f"{VOLPATH_RENDERS} volpath renders x {config.volpath_spp} spp"
+    try:
+        result = compare_batches(renders.reshape(VOLPATH_RENDERS, -1), strip_tracer.reshape(len(tracer), -1))
+    except ValueError as error:  # too few counts to compare: reported, not a crash
+        result = {key: float("nan") for key in ("bins", "chi2_dof", "max_abs_z", "z_bound", "p_perm")}
+        result["agree"] = False
+        note = f"{note}: {error}"
+    data = xr.Dataset(
+        coords={"strip_x": VOLPATH_PIXEL * (np.arange(CROP_COLUMNS) + 0.5)},
+        data_vars={
+            "fig1_side_view": views.rename("fig1_side_view"),
+            "volpath_strip": (("strip_z", "strip_x"), renders.mean(axis=0)),
+            "tracer_strip": (("strip_z", "strip_x"), strip_tracer.mean(axis=0)),
+        },
+    )
+    agreement = {
+        "b [1/mm]": VOLPATH_B,
+        "tally": f"side view, first 40 mm, {VOLPATH_BEAM_RADIUS:g} mm beam: volpath vs custom tracer",
+        "bins": result["bins"],
+        "chi2/dof": result["chi2_dof"],
+        "max |z|": result["max_abs_z"],
+        "bound": result["z_bound"],
+        "permutation p": result["p_perm"],
+        "agree": result["agree"],
+        "note": note,
+    }
+    return data, agreement

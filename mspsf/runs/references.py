@@ -39,6 +39,26 @@ def reference_specs(config: Any, grid: Any) -> dict[tuple[str, float, str], RunS
     }
 
 
+def agreement_row(b: float, tally: str, a: np.ndarray, b_batches: np.ndarray, note: str = "") -> dict:
+    """One report row comparing per-batch tallies ``a`` and ``b_batches`` (K, bins) with
+    :func:`compare_batches`; a comparison that cannot be made is a row that does not agree, with why."""
+    row: dict[str, Any] = {"b [1/mm]": b, "tally": tally}
+    try:
+        result = compare_batches(a, b_batches)
+    except ValueError as error:  # e.g. no bin with counts in every batch: reported, not a crash
+        return {**row, "agree": False, "note": f"{note}: {error}" if note else str(error)}
+    return {
+        **row,
+        "bins": result["bins"],
+        "chi2/dof": result["chi2_dof"],
+        "max |z|": result["max_abs_z"],
+        "bound": result["z_bound"],
+        "permutation p": result["p_perm"],
+        "agree": result["agree"],
+        "note": note,
+    }
+
+
 def _features(ds: xr.Dataset, tally: str) -> np.ndarray:
     """Per-batch values of ``tally`` as (batches, bins); the escape tally includes the absorbed part."""
     if tally == "escape":
@@ -52,25 +72,10 @@ def compare_references(config: Any, runs: dict, distances: np.ndarray) -> tuple[
     curves = []
     for b in config.scatterings:
         custom, mitsuba = (runs[("reference", b, engine)] for engine in ENGINES)
-        for tally in COMPARED_TALLIES:
-            try:
-                result = compare_batches(_features(custom, tally), _features(mitsuba, tally))
-            except ValueError as error:  # e.g. no bin with counts in every batch
-                rows.append({"b [1/mm]": b, "tally": tally, "agree": False, "note": str(error)})
-                continue
-            rows.append(
-                {
-                    "b [1/mm]": b,
-                    "tally": tally,
-                    "bins": result["bins"],
-                    "chi2/dof": result["chi2_dof"],
-                    "max |z|": result["max_abs_z"],
-                    "bound": result["z_bound"],
-                    "permutation p": result["p_perm"],
-                    "agree": result["agree"],
-                    "note": "",
-                }
-            )
+        rows += [
+            agreement_row(b, tally, _features(custom, tally), _features(mitsuba, tally))
+            for tally in COMPARED_TALLIES
+        ]
         for engine, ds in zip(ENGINES, (custom, mitsuba), strict=True):
             table = va.widths_from_dataset(
                 ds,

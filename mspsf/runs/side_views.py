@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from mspsf.mc.mitsuba_compare import compare_batches
 from mspsf.mc.mitsuba_fig1 import FIG1_B
 from mspsf.runs.mc_batches import RunSpec
+from mspsf.runs.references import agreement_row
 from mspsf.scene import Beam, HenyeyGreenstein, Medium, Tank
 
 SIDE_VIEW_SIZE = 200.0  # mm, width and height of the Fig. 1 tank (the images stay small)
@@ -100,13 +100,6 @@ def side_view_analysis(config: Any, runs: dict, backend: str | None) -> tuple[xr
         ]
     )
     strip_tracer = tracer[:, iz0 : iz0 + CROP_ROWS, :CROP_COLUMNS]
-    note = f"{VOLPATH_RENDERS} volpath renders x {config.volpath_spp} spp"
-    try:
-        result = compare_batches(renders.reshape(VOLPATH_RENDERS, -1), strip_tracer.reshape(len(tracer), -1))
-    except ValueError as error:  # too few counts to compare: reported, not a crash
-        result = {key: float("nan") for key in ("bins", "chi2_dof", "max_abs_z", "z_bound", "p_perm")}
-        result["agree"] = False
-        note = f"{note}: {error}"
     data = xr.Dataset(
         coords={"strip_x": VOLPATH_PIXEL * (np.arange(CROP_COLUMNS) + 0.5)},
         data_vars={
@@ -115,15 +108,11 @@ def side_view_analysis(config: Any, runs: dict, backend: str | None) -> tuple[xr
             "tracer_strip": (("strip_z", "strip_x"), strip_tracer.mean(axis=0)),
         },
     )
-    agreement = {
-        "b [1/mm]": VOLPATH_B,
-        "tally": f"side view, first 40 mm, {VOLPATH_BEAM_RADIUS:g} mm beam: volpath vs custom tracer",
-        "bins": result["bins"],
-        "chi2/dof": result["chi2_dof"],
-        "max |z|": result["max_abs_z"],
-        "bound": result["z_bound"],
-        "permutation p": result["p_perm"],
-        "agree": result["agree"],
-        "note": note,
-    }
+    agreement = agreement_row(
+        VOLPATH_B,
+        f"side view, first 40 mm, {VOLPATH_BEAM_RADIUS:g} mm beam: volpath vs custom tracer",
+        renders.reshape(VOLPATH_RENDERS, -1),
+        strip_tracer.reshape(len(tracer), -1),
+        note=f"{VOLPATH_RENDERS} volpath renders x {config.volpath_spp} spp",
+    )
     return data, agreement

@@ -128,6 +128,12 @@ def _command_export_scene(args: argparse.Namespace) -> int:
     return 0
 
 
+def _command_render(args: argparse.Namespace) -> int:
+    from mspsf.render.cli_job import main_render
+
+    return main_render(args)
+
+
 def _command_sweep(args: argparse.Namespace) -> int:
     from mspsf.runs.sweep import main_sweep
 
@@ -142,6 +148,7 @@ def _command_validate(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mspsf`` command."""
+    from mspsf.render.cli_job import add_render_arguments
     from mspsf.runs.sweep import add_sweep_arguments
     from mspsf.runs.validate_job import add_validate_arguments
 
@@ -197,6 +204,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_sweep_arguments(sweep)
     sweep.set_defaults(handler=_command_sweep)
+
+    render = commands.add_parser(
+        "render", help="render a scene with the PSF method (Algorithms 1-2), optionally beside volpath"
+    )
+    add_render_arguments(render)
+    render.set_defaults(handler=_command_render)
     return parser
 
 

@@ -1,0 +1,133 @@
+"""The trade, measured: relative RMSE vs seconds for volpath at rising spp, the PSF renderer at several
+step scales and light-volume resolutions, and single scattering alone, against one high-spp volpath
+reference (cached; the same as benchmarks/render_side_by_side.py's with the same arguments).
+
+Errors are relative RMSE over the image (pixels that see a light sphere masked out) with the
+reference's own noise subtracted in quadrature.
+Volpath's error is fitted as ``A / sqrt(seconds)`` (its Monte Carlo rate) and the speed-up at equal error
+is ``(A / err_psf)^2 / seconds_psf``; where the PSF error is above volpath's error at the smallest spp
+the speed-up is an extrapolation and is flagged as such. Times on this machine, one process; ratios
+are what matters.
+
+Usage: python benchmarks/render_tradeoff.py [--scenes spot,plume] [--width 64] [--out reports/render]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+import mspsf  # noqa: F401
+from mspsf.render.compare import image_metrics
+from mspsf.render.mitsuba_ref import _mi, mitsuba_scene_dict, reference
+from mspsf.render.renderer import Renderer, RenderSettings
+from mspsf.render.scenes import build_scene
+from mspsf.render.side_by_side import light_mask
+
+
+def _volpath_curve(scene, ref, spps, mask, seed=1000):
+    mi = _mi()
+    mscene = mi.load_dict(mitsuba_scene_dict(scene, -1))
+    mi.render(mscene, spp=1, seed=seed - 1)  # compile once outside the timings
+    rows = []
+    for spp in spps:
+        t = time.perf_counter()
+        img = np.asarray(mi.render(mscene, spp=spp, seed=seed + spp), dtype=np.float64)[..., 0]
+        seconds = time.perf_counter() - t
+        rows.append({"spp": spp, "seconds": seconds, **image_metrics(img, ref.mean, ref.stderr, mask)})
+    return rows
+
+
+def _psf_point(scene, ref, settings, mask, part="total"):
+    r = Renderer(scene, settings)
+    r.render()  # warm-up: Dr.Jit compiles the kernels once per process
+    seconds = float("inf")
+    for repeat in range(3):  # the fastest of three: the machine is shared
+        r = Renderer(scene, RenderSettings(**{**settings.__dict__, "seed": settings.seed + 1 + repeat}))
+        t = time.perf_counter()
+        res = r.render()
+        seconds = min(seconds, time.perf_counter() - t)
+    img = res.total if part == "total" else res.emission + res.single
+    return {"seconds": seconds, **image_metrics(img, ref.mean, ref.stderr, mask)}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--scenes", default="spot,plume")
+    p.add_argument("--width", type=int, default=64)
+    p.add_argument("--grid", type=int, default=32)
+    p.add_argument("--ref-spp", type=int, default=512)
+    p.add_argument("--ref-batches", type=int, default=4)
+    p.add_argument("--out", type=Path, default=Path("reports/render"))
+    args = p.parse_args()
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = args.scenes.split(",")
+    fig, axes = plt.subplots(1, len(names), figsize=(5.5 * len(names), 4.2), squeeze=False)
+    summary = {}
+    for ax, name in zip(axes[0], names, strict=True):
+        scene = build_scene(name, args.width, args.width, args.grid)
+        ref = reference(scene, args.ref_spp, args.ref_batches, max_depth=-1, seed=1)
+        probe = Renderer(scene, RenderSettings(resolution=16, spp=4, multiple=False)).render()
+        mask = light_mask(probe.emission)  # as in render_side_by_side: pixels seeing a light sphere out
+        vol = _volpath_curve(scene, ref, [1, 2, 4, 8, 16, 32, 64, 128], mask)
+        psf = []
+        for res in (32, 64):
+            for scale in (0.5, 1.0, 2.0, 4.0):
+                s = RenderSettings(resolution=res, spp=4, step_scale=scale)
+                psf.append({"resolution": res, "step_scale": scale, **_psf_point(scene, ref, s, mask)})
+        ss = _psf_point(scene, ref, RenderSettings(resolution=64, spp=4, multiple=False), mask, part="single")
+        t = np.array([v["seconds"] for v in vol])
+        e = np.array([v["rel_rmse"] for v in vol])
+        ok = e > 0
+        amp = float(np.exp(np.mean(np.log(e[ok]) + 0.5 * np.log(t[ok]))))  # e = A / sqrt(t)
+        best = min(psf, key=lambda q: q["rel_rmse"])
+        t_equal = (amp / max(best["rel_rmse"], 1e-12)) ** 2
+        summary[name] = {
+            "volpath": vol,
+            "psf": psf,
+            "single_only": ss,
+            "volpath_fit_A": amp,
+            "best_psf": best,
+            "volpath_seconds_at_best_psf_error": t_equal,
+            "speedup_at_equal_error": t_equal / best["seconds"],
+            "extrapolated": bool(best["rel_rmse"] > e.max()),
+        }
+        ax.loglog(t, e, "o-", label="volpath (1..128 spp)")
+        ax.loglog(t, amp / np.sqrt(t), ":", color="grey", label="A / sqrt(t)")
+        for res, marker in ((32, "s"), (64, "^")):
+            pts = [q for q in psf if q["resolution"] == res]
+            ax.loglog(
+                [q["seconds"] for q in pts],
+                [q["rel_rmse"] for q in pts],
+                marker,
+                label=f"PSF {res}^3, step x0.5..4",
+            )
+        ax.loglog([ss["seconds"]], [ss["rel_rmse"]], "kx", label="single scattering only")
+        ax.set_title(
+            f"{name}: speed-up at equal error {summary[name]['speedup_at_equal_error']:.2g}x", fontsize=9
+        )
+        ax.set_xlabel("seconds (this machine)")
+        ax.set_ylabel("relative RMSE vs volpath reference")
+        ax.legend(fontsize=7)
+        print(
+            f"{name}: best PSF rel RMSE {best['rel_rmse']:.3f} in {best['seconds']:.2f} s; "
+            f"volpath reaches it in {t_equal:.3g} s (fit); speed-up {t_equal / best['seconds']:.3g}x"
+            + (" (extrapolated)" if summary[name]["extrapolated"] else ""),
+            flush=True,
+        )
+    fig.tight_layout()
+    args.out.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.out / "tradeoff.png", dpi=90)
+    (args.out / "tradeoff.json").write_text(json.dumps(summary, indent=2, default=float))
+
+
+if __name__ == "__main__":
+    main()

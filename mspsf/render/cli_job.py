@@ -1,0 +1,79 @@
+"""``mspsf render SCENE``: render one of the procedural scenes, optionally side by side with volpath.
+
+The lead wires :func:`add_render_arguments` and :func:`main_render` into :mod:`mspsf.cli`.
+
+Writes into ``--out`` (default ``reports/render/SCENE``): ``psf.exr`` (emission + single + multiple),
+``single.exr``, ``multiple.exr`` (linear float), PNG previews, and ``render.json`` with timings.
+With ``--compare`` also the volpath references (cached), the side-by-side figure and ``metrics.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from mspsf.render.scenes import SCENES
+
+__all__ = ["add_render_arguments", "main_render"]
+
+
+def add_render_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``mspsf render`` arguments to ``parser``."""
+    parser.add_argument("scene", choices=sorted(SCENES), help="which procedural scene")
+    parser.add_argument("--width", type=int, default=128, help="image width in pixels (default 128)")
+    parser.add_argument("--height", type=int, default=None, help="image height (default: the width)")
+    parser.add_argument("--spp", type=int, default=4, help="PSF camera samples per pixel (default 4)")
+    parser.add_argument("--resolution", type=int, default=64, help="light volume voxels along the box (64)")
+    parser.add_argument("--grid", type=int, default=64, help="density grid voxels per axis (default 64)")
+    parser.add_argument("--step-scale", type=float, default=1.0, help="factor on the MS step (default 1)")
+    parser.add_argument("--no-multiple", action="store_true", help="single scattering only")
+    parser.add_argument("--seed", type=int, default=0, help="jitter seed (default 0)")
+    parser.add_argument("--backend", choices=("llvm", "cuda"), default=None, help="Dr.Jit backend")
+    parser.add_argument("--out", type=Path, default=None, help="output folder (default reports/render/SCENE)")
+    parser.add_argument("--compare", action="store_true", help="also render volpath references and metrics")
+    parser.add_argument("--ref-spp", type=int, default=256, help="volpath spp per batch (default 256)")
+    parser.add_argument("--ref-batches", type=int, default=4, help="volpath batches (default 4)")
+
+
+def main_render(args: argparse.Namespace) -> int:
+    """Run ``mspsf render``; returns the exit status (0). Bad values raise ValueError."""
+    from mspsf.render.images import write_exr, write_png
+    from mspsf.render.renderer import RenderSettings, render
+    from mspsf.render.scenes import build_scene
+
+    height = args.height or args.width
+    scene = build_scene(args.scene, args.width, height, args.grid)
+    settings = RenderSettings(
+        resolution=args.resolution,
+        spp=args.spp,
+        seed=args.seed,
+        step_scale=args.step_scale,
+        multiple=not args.no_multiple,
+        backend=args.backend,
+    )
+    out = args.out or Path("reports") / "render" / args.scene
+    if args.compare:
+        from mspsf.render.side_by_side import compare_scene
+
+        metrics = compare_scene(scene, settings, out, ref_spp=args.ref_spp, ref_batches=args.ref_batches)
+        for part in ("whole", "single", "multiple"):
+            m = metrics[part]
+            print(f"{args.scene} {part}: rel RMSE {m['rel_rmse']:.4f}, rel bias {m['rel_bias']:+.4f} "
+                  f"+- {m['rel_bias_err']:.4f}")  # fmt: skip
+        print(f"wrote {out}")
+        return 0
+    result = render(scene, settings)
+    out.mkdir(parents=True, exist_ok=True)
+    images = {"psf": result.total, "single": result.emission + result.single, "multiple": result.multiple}
+    for name, img in images.items():
+        write_exr(out / f"{name}.exr", img)
+        write_png(out / f"{name}.png", img)
+    info = {"scene": scene.name, "timings_s": result.timings, **result.info}
+    (out / "render.json").write_text(json.dumps(info, indent=2))
+    t = result.timings
+    print(
+        f"{args.scene}: {args.width}x{height}, precompute {t['precompute']:.2f} s, "
+        f"single {t['single']:.2f} s, multiple {t['multiple']:.2f} s; wrote {out}"
+    )
+    return 0

@@ -1,0 +1,140 @@
+"""Side by side: the PSF render, the volpath reference, single scattering only, differences, metrics.
+
+For one scene: the PSF image ``emission + single + multiple`` (:mod:`mspsf.render.renderer`), the
+volpath reference with full depth, a second volpath reference with ``max_depth = 2`` (exactly
+single scattering, plus the light seen directly), and from them
+
+- ``whole``: PSF total vs volpath full;
+- ``single``: PSF ``emission + single`` vs volpath ``max_depth = 2`` (should agree within noise);
+- ``multiple``: PSF ``multiple`` vs volpath full minus volpath ``max_depth = 2`` (their errors add in
+  quadrature: independent seeds);
+
+each as relative RMSE with the reference noise subtracted in quadrature and mean relative bias
+(:func:`mspsf.render.compare.image_metrics`). Pixels that see a reference sphere light directly,
+and their neighbours, are masked out of every metric (the light is a sphere in both renderers, but
+its pixels are not what is being compared). Writes EXR images, PNG previews, a figure and
+``metrics.json`` into the output folder.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import ndimage
+
+from mspsf.render.compare import image_metrics
+from mspsf.render.images import tonemap, write_exr, write_png
+from mspsf.render.mitsuba_ref import reference
+from mspsf.render.renderer import RenderSettings, render
+from mspsf.render.scene import RenderScene
+
+__all__ = ["compare_scene", "light_mask"]
+
+
+def light_mask(emission: np.ndarray) -> np.ndarray:
+    """The pixels used by the metrics: not seeing a reference sphere light, nor next to one."""
+    return ~ndimage.binary_dilation(np.asarray(emission) > 0, iterations=1)
+
+
+def compare_scene(
+    scene: RenderScene,
+    settings: RenderSettings,
+    out: str | Path,
+    ref_spp: int = 256,
+    ref_batches: int = 4,
+    cache: bool = True,
+) -> dict[str, Any]:
+    """Render ``scene`` both ways, write images and metrics to ``out``; return the metrics."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t = time.perf_counter()
+    psf = render(scene, settings)
+    psf_seconds = time.perf_counter() - t
+    full = reference(scene, ref_spp, ref_batches, max_depth=-1, seed=1, cache=cache)
+    single = reference(scene, ref_spp, ref_batches, max_depth=2, seed=2, cache=cache)
+    ms_ref = full.mean - single.mean
+    ms_err = np.sqrt(full.stderr**2 + single.stderr**2)
+    mask = light_mask(psf.emission)
+    metrics = {
+        "scene": scene.name,
+        "pixels": [scene.camera.width, scene.camera.height],
+        "masked_pixels": int((~mask).sum()),
+        "psf_seconds": psf_seconds,
+        "psf_timings": psf.timings,
+        "psf_info": psf.info,
+        "settings": {k: getattr(settings, k) for k in ("resolution", "spp", "step_scale", "seed")},
+        "reference": {
+            "spp": ref_spp * ref_batches,
+            "batches": ref_batches,
+            "seconds_full": full.seconds,
+            "seconds_depth2": single.seconds,
+            "rr": "off",
+        },
+        "whole": image_metrics(psf.total, full.mean, full.stderr, mask),
+        "single": image_metrics(psf.emission + psf.single, single.mean, single.stderr, mask),
+        "multiple": image_metrics(psf.multiple, ms_ref, ms_err, mask),
+        "single_only_vs_full": image_metrics(psf.emission + psf.single, full.mean, full.stderr, mask),
+    }
+    images = {
+        "psf": psf.total,
+        "psf_single": psf.emission + psf.single,
+        "psf_multiple": psf.multiple,
+        "volpath": full.mean,
+        "volpath_depth2": single.mean,
+        "volpath_multiple": ms_ref,
+    }
+    for name, img in images.items():
+        write_exr(out / f"{name}.exr", img)
+    exposure = 1.0 / max(float(np.percentile(full.mean[mask], 99.0)), 1e-30)
+    for name, img in images.items():
+        write_png(out / f"{name}.png", img, exposure)
+    _figure(out / "side_by_side.png", images, exposure, metrics)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float))
+    return metrics
+
+
+def _figure(path: Path, images: dict[str, np.ndarray], exposure: float, metrics: dict[str, Any]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = [
+        ("PSF (single + multiple)", tonemap(images["psf"], exposure), "gray"),
+        ("volpath reference", tonemap(images["volpath"], exposure), "gray"),
+        ("single scattering only (PSF)", tonemap(images["psf_single"], exposure), "gray"),
+        ("PSF - volpath", images["psf"] - images["volpath"], "RdBu_r"),
+        ("multiple: PSF", images["psf_multiple"], "magma"),
+        ("multiple: volpath full - depth 2", images["volpath_multiple"], "magma"),
+    ]
+    fig, axes = plt.subplots(2, 3, figsize=(11, 7.5))
+    ms_top = max(
+        float(np.percentile(images["volpath_multiple"], 99.5)),
+        float(np.percentile(images["psf_multiple"], 99.5)),
+        1e-30,
+    )
+    diff_top = max(float(np.percentile(np.abs(panels[3][1]), 99.0)), 1e-30)
+    for ax, (title, img, cmap) in zip(axes.ravel(), panels, strict=True):
+        if cmap == "gray":
+            ax.imshow(img, cmap="gray", vmin=0, vmax=255)
+        elif cmap == "RdBu_r":
+            ax.imshow(img, cmap=cmap, vmin=-diff_top, vmax=diff_top)
+        else:
+            ax.imshow(img, cmap=cmap, vmin=0, vmax=ms_top)
+        ax.set_title(title, fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    w, m, s = metrics["whole"], metrics["multiple"], metrics["single"]
+    fig.suptitle(
+        f"{metrics['scene']}: whole rel. RMSE {w['rel_rmse']:.3f}, bias {w['rel_bias']:+.3f}; "
+        f"multiple RMSE {m['rel_rmse']:.3f}, bias {m['rel_bias']:+.3f}; "
+        f"single RMSE {s['rel_rmse']:.3f}, bias {s['rel_bias']:+.3f}",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

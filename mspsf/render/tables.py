@@ -1,0 +1,69 @@
+"""Host-side tables of the closed-form model for the render kernels (numpy, float64 -> float32).
+
+The kernels never evaluate the model's formulas themselves: they interpolate tables filled here
+by calling :mod:`mspsf.model` (looked up at call time as ``model.<function>``, so the tables always
+come from the model package):
+
+- the width factor ``F(ell) = sqrt(w_opt^2(ell)) / ell`` with ``w_opt^2`` from
+  :func:`mspsf.model.spread_variance_optical_coefficients` (eq. 18, mean free paths^2). Along a
+  path of length ``S`` (mm) with ``ell`` scattering lengths the mean scattering coefficient is
+  ``ell / S``, so the physical width is ``w = w_opt / (ell / S) = S F(ell)`` (mm);
+- ``P_MS(ell, theta)`` from :func:`mspsf.model.ms_phase` (Tessendorf-Wasson, normalised by
+  :func:`mspsf.model.ms_phase_norm` inside it), on a grid in ``log ell`` and ``sqrt(theta / pi)``;
+- the curvature constant ``alpha = 1 / (2 <theta^2>)`` with :func:`mspsf.model.mean_square_angle`
+  (PAPER.md; not the small-angle ``1 / (4 (1 - g))``).
+
+``ell`` grids are logarithmic from ``ELL_MIN`` to ``ELL_MAX``; kernels clamp to that range.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mspsf import model
+from mspsf.scene import Medium
+
+__all__ = ["ELL_MAX", "ELL_MIN", "ModelTables", "model_tables"]
+
+ELL_MIN = 1e-6
+ELL_MAX = 1e6
+N_ELL = 241  # 20 points per decade
+N_THETA = 257  # in u = sqrt(theta / pi): resolves the HG g = 0.9 forward peak (width ~ 0.1 rad)
+
+
+@dataclass(frozen=True)
+class ModelTables:
+    """The tables one medium needs (see the module docstring)."""
+
+    log_ell: np.ndarray  # (N_ELL,) natural log of ell
+    width_factor: np.ndarray  # (N_ELL,) F(ell) = w_opt(ell) / ell, dimensionless
+    u_theta: np.ndarray  # (N_THETA,) sqrt(theta / pi)
+    ms_phase: np.ndarray  # (N_ELL, N_THETA) P_MS per sr
+    alpha: float  # 1 / (2 <theta^2>)
+    theta2: float  # <theta^2>, rad^2
+
+    def width(self, ell: np.ndarray, S: np.ndarray) -> np.ndarray:
+        """Host version of the kernels' lookup: ``w = S F(ell)`` in mm (for tests)."""
+        x = np.log(np.clip(ell, ELL_MIN, ELL_MAX))
+        return np.asarray(S) * np.interp(x, self.log_ell, self.width_factor)
+
+
+def model_tables(medium: Medium) -> ModelTables:
+    """Fill the tables for ``medium`` by calling the model package (eq. 18, P_MS, eq. 2)."""
+    ell = np.geomspace(ELL_MIN, ELL_MAX, N_ELL)
+    theta2 = float(model.mean_square_angle(medium.phase))
+    w2 = model.spread_variance_optical_coefficients(ell, medium.absorption, medium.scattering, theta2)
+    factor = np.sqrt(np.asarray(w2, dtype=np.float64)) / ell
+    u = np.linspace(0.0, 1.0, N_THETA)
+    theta = np.pi * u * u
+    pms = np.asarray(model.ms_phase(ell[:, None], theta[None, :], medium.phase), dtype=np.float64)
+    return ModelTables(
+        log_ell=np.log(ell),
+        width_factor=factor,
+        u_theta=u,
+        ms_phase=pms,
+        alpha=1.0 / (2.0 * theta2),
+        theta2=theta2,
+    )

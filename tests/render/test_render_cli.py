@@ -1,0 +1,49 @@
+"""``mspsf render SCENE`` through add_render_arguments / main_render (as the lead wires it)."""
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+import mspsf  # noqa: F401
+from mspsf.render.cli_job import add_render_arguments, main_render
+
+
+def _parse(argv):
+    parser = argparse.ArgumentParser()
+    add_render_arguments(parser)
+    return parser.parse_args(argv)
+
+
+@pytest.mark.parametrize("scene", ["room", "cloud"])
+def test_render_writes_exr_png_and_timings(tmp_path, scene, capsys):
+    args = _parse([scene, "--width", "16", "--height", "12", "--grid", "16", "--resolution", "16",
+                   "--spp", "1", "--out", str(tmp_path)])  # fmt: skip
+    assert main_render(args) == 0
+    import mitsuba as mi
+
+    for name in ("psf", "single", "multiple"):
+        image = np.array(mi.Bitmap(str(tmp_path / f"{name}.exr")))
+        assert image.shape[:2] == (12, 16) and np.all(np.isfinite(image))
+        assert (tmp_path / f"{name}.png").exists()
+    info = json.loads((tmp_path / "render.json").read_text())
+    assert info["scene"] == scene and info["timings_s"]["precompute"] >= 0
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_unknown_scene_is_rejected_by_the_parser():
+    with pytest.raises(SystemExit):
+        _parse(["teapot"])
+
+
+def test_compare_writes_metrics(tmp_path, monkeypatch):
+    monkeypatch.setenv("MSPSF_STORE", str(tmp_path / "store"))
+    args = _parse(["spot", "--width", "12", "--grid", "8", "--resolution", "8", "--spp", "1", "--compare",
+                   "--ref-spp", "4", "--ref-batches", "2", "--out", str(tmp_path / "out")])  # fmt: skip
+    assert main_render(args) == 0
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    for part in ("whole", "single", "multiple"):
+        assert set(metrics[part]) >= {"rel_rmse", "rel_bias", "rel_bias_err"}
+    assert (tmp_path / "out" / "side_by_side.png").exists()
+    assert list((tmp_path / "store" / "render").glob("ref_*.npz"))  # the references were cached

@@ -3,7 +3,8 @@
 Usage: python benchmarks/render_side_by_side.py [--width 64] [--ref-spp 256] [--ref-batches 4]
        [--scenes room,spot,...] [--out reports/render]
 
-Writes reports/render/SCENE/{side_by_side.png, metrics.json, *.exr, *.png} and reports/render/summary.json.
+Writes reports/render/SCENE/{side_by_side.png, metrics.json, *.exr, *.png}, reports/render/summary.json
+and reports/render/index.html (every scene side by side, the trade-off figure when present).
 References are cached in $MSPSF_STORE/render (default store/render), so a rerun only redoes the PSF side.
 """
 
@@ -18,6 +19,7 @@ import mspsf  # noqa: F401  (libLLVM before Dr.Jit)
 from mspsf.render.renderer import RenderSettings
 from mspsf.render.scenes import SCENES, build_scene
 from mspsf.render.side_by_side import compare_scene
+from mspsf.reports.render_report import write_render_report
 
 
 def main() -> None:
@@ -50,6 +52,7 @@ def main() -> None:
         )
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    print(f"report: {write_render_report(args.out)}")
 
 
 if __name__ == "__main__":

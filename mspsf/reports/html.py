@@ -19,7 +19,7 @@ import xarray as xr
 
 from mspsf.reports.figures import ALL_FIGURES
 
-_STYLE = """
+STYLE = """
 body { font-family: system-ui, sans-serif; max-width: 1200px; margin: 2em auto; color: #222; }
 table { border-collapse: collapse; margin: 1em 0; font-size: 0.9em; }
 th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }
@@ -78,7 +78,7 @@ def write_report(run_dir: Path, summary: dict[str, Any], analysis: xr.Dataset) -
         parts.append(f"<h3>{html.escape(name)}</h3><img alt='{name}' src='data:image/png;base64,{encoded}'>")
     page = (
         f"<!doctype html><html><head><meta charset='utf-8'><title>mspsf {html.escape(summary['run_id'])}"
-        f"</title><style>{_STYLE}</style></head><body>{''.join(parts)}</body></html>"
+        f"</title><style>{STYLE}</style></head><body>{''.join(parts)}</body></html>"
     )
     path = run_dir / "index.html"
     path.write_text(page)

@@ -122,6 +122,21 @@ def _phase_dict(tank: Tank) -> dict[str, Any]:
     raise ValueError(f"phase = {phase!r} is not supported; valid: HenyeyGreenstein(g) or Isotropic()")
 
 
+def tank_shape_dict(tank: Tank, volume: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The tank as a Mitsuba ``cube`` with a ``null`` BSDF around its medium (a variant must be set)."""
+    import mitsuba as mi
+
+    T = mi.ScalarTransform4f
+    return {
+        "type": "cube",
+        "to_world": T()
+        .translate([tank.length / 2, 0.0, 0.0])
+        .scale([tank.length / 2, tank.width / 2, tank.height / 2]),
+        "bsdf": {"type": "null"},
+        "interior": _medium_dict(tank, volume),
+    }
+
+
 def _medium_dict(tank: Tank, volume: dict[str, Any] | None = None) -> dict[str, Any]:
     import mitsuba as mi
 
@@ -184,14 +199,7 @@ def tank_scene_dict(
     r = _beam_radius(tank)
     scene: dict[str, Any] = {
         "type": "scene",
-        "tank": {
-            "type": "cube",
-            "to_world": T()
-            .translate([tank.length / 2, 0.0, 0.0])
-            .scale([tank.length / 2, tank.width / 2, tank.height / 2]),
-            "bsdf": {"type": "null"},
-            "interior": _medium_dict(tank, _volume),
-        },
+        "tank": tank_shape_dict(tank, _volume),
         "beam": {
             "type": "disk",
             # Exact matrix (local z, the disk's normal, to +x): a rotate() leaves float residues

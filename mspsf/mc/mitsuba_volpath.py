@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from mspsf.mc.mitsuba_ref import EMITTER_GAP, _medium_dict, _set_variant
+from mspsf.mc.mitsuba_ref import EMITTER_GAP, _set_variant, tank_shape_dict
 from mspsf.mc.tallies import TallyGrid
 from mspsf.scene import Tank
 
@@ -95,14 +95,7 @@ def volpath_side_view_scene(
     return {
         "type": "scene",
         "integrator": {"type": "volpath", "max_depth": int(max_depth)},
-        "tank": {
-            "type": "cube",
-            "to_world": T()
-            .translate([tank.length / 2, 0.0, 0.0])
-            .scale([tank.length / 2, tank.width / 2, tank.height / 2]),
-            "bsdf": {"type": "null"},
-            "interior": _medium_dict(tank),
-        },
+        "tank": tank_shape_dict(tank),
         "plate": _plate(mi, tank, segments),
         "sun": {
             "type": "directional",

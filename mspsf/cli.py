@@ -15,8 +15,8 @@ from mspsf.scene import HenyeyGreenstein, Isotropic, Medium, PhaseFunction
 DEFAULT_DISTANCES = (10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0, 184.0)
 
 
-def _positive_float(text: str) -> float:
-    """Parse numbers such as ``1e6`` for argparse."""
+def _number(text: str) -> float:
+    """Parse a number such as ``1e6`` for argparse (the range is checked where the value is used)."""
     try:
         return float(text)
     except ValueError:
@@ -167,7 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     mc = commands.add_parser("mc", help="run the photon Monte Carlo for one tank and save its dataset")
     _add_tank_arguments(mc)
-    mc.add_argument("--photons", "-n", type=_positive_float, default=1e6, help="photons to launch (e.g. 1e6)")
+    mc.add_argument("--photons", "-n", type=_number, default=1e6, help="photons to launch (e.g. 1e6)")
     mc.add_argument("--seed", type=int, default=0, help="random seed (integer >= 0)")
     mc.add_argument(
         "--tallies",

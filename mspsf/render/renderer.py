@@ -24,18 +24,31 @@ the two levels whose widths bracket ``w``, blended with the weight that gives th
 level use the top level. ``theta`` = angle between the light's propagation direction at ``x_i`` and the
 direction to the camera; ``P = P_MS(ell, theta)`` from the model's table; curvature
 ``C = alpha theta^2 / ell`` with ``alpha = 1 / (2 <theta^2>)``; line 13's weight
-``exp(-(c/b) ell_1) exp(-C) P``, and the contribution ``b(x_i) step * weight * L``. The next step is
-the projection of the sphere of radius ``w`` along the light direction onto the ray,
+``exp(-(c/b) ell_1) exp(-C) P`` (as read below), and the contribution ``b(x_i) step * weight * L``.
+The next step is the projection of the sphere of radius ``w`` along the light direction onto the ray,
 ``step_scale * 2 w / sin(phi)`` (``phi`` the angle between ray and light direction, ``sin`` floored
 at 0.05), kept between ``step`` and ``max_step``.
 
-Two readings of the paper, stated: (1) the paper's weight is ``exp(-(c/b) ell)`` with the whole
-``ell = ell_1 + ell_2``, but its light volume is already attenuated along the light leg; applying both
-would count the light leg's extinction twice, so by default the weight uses ``ell_1`` only
-(``light_leg_attenuation=True`` gives the literal double attenuation). (2) Line 13 with ``exp(-C)``
-vanishes for small ``ell`` except exactly forward, so it does not contain single scattering: the
-image is ``emission + single + multiple`` with ``single`` from the ray marcher. ``emission`` is the
-reference sphere of a point light with ``reference_radius > 0``, seen directly through the medium.
+How line 13 is read (:class:`MSWeight`; every choice is a switch, so that its effect can be measured):
+
+1. ``light_leg``: the paper's weight is ``exp(-(c/b) ell)`` with the whole ``ell = ell_1 + ell_2``, but
+   its light volume is already attenuated along the light leg; applying both counts the light leg's
+   extinction twice, so by default the weight uses ``ell_1`` only (``light_leg=True``: literal).
+2. ``exclude_single``: the image is ``emission + single + multiple`` with ``single`` from the ray
+   marcher, as the paper splits its propagator into direct (unscattered + single) and multiply
+   scattered light. Line 13 alone does not exclude single scattering: as ``ell -> 0``, ``P_MS -> P``
+   and ``exp(-C)`` lets the forward directions through, so in a thin medium it repeats the single
+   scattering around the light. By default it is multiplied by the Poisson probability that a path
+   of ``ell`` expected events that scattered at least once scattered at least twice,
+   ``q(ell) = 1 - ell / (e^ell - 1)`` (``~ ell / 2`` for small ``ell``, ``-> 1`` for large).
+3. ``curvature``: line 12's ``exp(-alpha theta^2 / ell)`` on top of ``P_MS(ell, theta)``, which is
+   itself the distribution of the turning angle after ``ell`` events (on by default, as printed).
+4. ``camera_leg``: ``"extinction"`` (line 13, ``c/b``) or ``"absorption"`` (``a/b``: scattering out of
+   the camera leg is taken as compensated by scattering into it).
+
+``MSWeight.paper()`` is the literal reading (light leg twice, single scattering not excluded).
+``emission`` is the reference sphere of a point light with ``reference_radius > 0``, seen directly
+through the medium.
 """
 
 from __future__ import annotations
@@ -53,7 +66,43 @@ from mspsf.render.scene import RenderScene
 from mspsf.render.tables import ELL_MAX, ELL_MIN, ModelTables, model_tables
 from mspsf.scene import check_positive
 
-__all__ = ["LightData", "RenderResult", "RenderSettings", "Renderer", "render"]
+__all__ = ["LightData", "MSWeight", "RenderResult", "RenderSettings", "Renderer", "render"]
+
+CAMERA_LEGS = ("extinction", "absorption")
+
+
+@dataclass(frozen=True)
+class MSWeight:
+    """How Algorithm 2's line 13 weight is read (see the module docstring, items 1-4)."""
+
+    light_leg: bool = False
+    exclude_single: bool = True
+    curvature: bool = True
+    camera_leg: str = "extinction"
+
+    def __post_init__(self) -> None:
+        if self.camera_leg not in CAMERA_LEGS:
+            raise ValueError(f"camera_leg = {self.camera_leg!r}; valid: {', '.join(CAMERA_LEGS)}")
+
+    @classmethod
+    def paper(cls) -> MSWeight:
+        """Line 13 exactly as printed: light leg attenuated twice, single scattering not excluded."""
+        return cls(light_leg=True, exclude_single=False)
+
+    @property
+    def label(self) -> str:
+        """A short name listing the departures from the default reading."""
+        parts = [
+            name
+            for name, on in (
+                ("light leg twice", self.light_leg),
+                ("single kept", not self.exclude_single),
+                ("no curvature", not self.curvature),
+                ("camera leg absorption", self.camera_leg == "absorption"),
+            )
+            if on
+        ]
+        return ", ".join(parts) or "default"
 
 
 @dataclass(frozen=True)
@@ -66,7 +115,7 @@ class RenderSettings:
         of the density voxel and the light voxel.
     step_scale: factor on the multiple-scattering step (the projected blur width), > 0.
     max_step: largest multiple-scattering step; None: a quarter of the box diagonal.
-    multiple: compute multiple scattering (Algorithm 2). light_leg_attenuation: see the module doc.
+    multiple: compute multiple scattering (Algorithm 2). ms_weight: how line 13 is read (:class:`MSWeight`).
     all_levels: build the pyramid down to one voxel instead of stopping at the scene's largest width
         (for measuring what the cut saves).
     backend: "llvm" or "cuda" (None: ``$MSPSF_BACKEND`` or llvm).
@@ -79,7 +128,7 @@ class RenderSettings:
     step_scale: float = 1.0
     max_step: float | None = None
     multiple: bool = True
-    light_leg_attenuation: bool = False
+    ms_weight: MSWeight = field(default_factory=MSWeight)
     all_levels: bool = False
     backend: str | None = None
 
@@ -95,6 +144,8 @@ class RenderSettings:
         if self.max_step is not None:
             check_positive("max_step", self.max_step, "mm")
         check_positive("step_scale", self.step_scale)
+        if not isinstance(self.ms_weight, MSWeight):
+            raise ValueError(f"ms_weight = {self.ms_weight!r}; valid: an MSWeight")
 
 
 @dataclass
@@ -258,9 +309,10 @@ class Renderer:
         dlog = float(self.tables.log_ell[1] - self.tables.log_ell[0])
         alpha = self.tables.alpha
         c_ext, c_sca = k.c_ext, k.c_sca
-        ratio = c_ext / c_sca
+        rule = s.ms_weight
+        ratio = (c_ext if rule.camera_leg == "extinction" else k.c_abs) / c_sca
+        alpha_c = alpha if rule.curvature else 0.0
         step, max_step, scale = float(self.step), float(self.max_step), float(s.step_scale)
-        leg2 = s.light_leg_attenuation
         k.r_min = 0.5 * self.grid.h
 
         def level_lookup(x: Any, lvl: Any) -> Any:
@@ -308,8 +360,10 @@ class Renderer:
             lum = pyramid(x, w)
             dl, _, _ = k.light_at(light, x)
             theta = dr.acos(dr.clip(dr.dot(dl, -d), -1.0, 1.0))
-            optical = ratio * (ell1 + ell2) if leg2 else ratio * ell1
-            weight = dr.exp(-optical - alpha * theta * theta / ell) * ms_phase(ell, theta)
+            optical = ratio * ell1 + (c_ext / c_sca) * ell2 if rule.light_leg else ratio * ell1
+            weight = dr.exp(-optical - alpha_c * theta * theta / ell) * ms_phase(ell, theta)
+            if rule.exclude_single:
+                weight = weight * self._higher_orders(ell)
             acc = acc + b * seg * weight * lum
             sin_phi = dr.maximum(dr.norm(dr.cross(d, dl)), 0.05)
             nxt = dr.clip(scale * 2.0 * w / sin_phi, step, max_step)
@@ -319,6 +373,12 @@ class Renderer:
         *_, acc = dr.while_loop(state, lambda t, dl, e, a: t < t1, body)
         dr.eval(acc)
         return k.reduce_pixels(acc, s.spp)
+
+    def _higher_orders(self, ell: Any) -> Any:
+        """``q(ell) = 1 - ell / (e^ell - 1)``: P(at least 2 events | at least 1), Poisson mean ``ell``."""
+        dr = self.k.dr
+        series = ell * (0.5 - ell / 12.0)  # float32 cancellation for small ell; next term ell^4 / 720
+        return dr.select(ell < 0.05, series, 1.0 - ell / dr.maximum(dr.exp(ell) - 1.0, 1e-30))
 
     def _sees_sphere(self, index: int) -> bool:
         return index == 0 and any(getattr(lt, "reference_radius", 0) > 0 for lt in self.scene.lights)

@@ -66,7 +66,9 @@ from mspsf.render.scene import RenderScene
 from mspsf.render.tables import ELL_MAX, ELL_MIN, ModelTables, model_tables
 from mspsf.scene import check_positive
 
-__all__ = ["LightData", "MSWeight", "RenderResult", "RenderSettings", "Renderer", "render"]
+__all__ = [
+    "LightData", "MSWeight", "RenderResult", "RenderSettings", "Renderer", "higher_order_share", "render",
+]  # fmt: skip
 
 CAMERA_LEGS = ("extinction", "absorption")
 
@@ -118,6 +120,10 @@ class RenderSettings:
     multiple: compute multiple scattering (Algorithm 2). ms_weight: how line 13 is read (:class:`MSWeight`).
     all_levels: build the pyramid down to one voxel instead of stopping at the scene's largest width
         (for measuring what the cut saves).
+    light_skip: skip a light that reaches no medium (see :meth:`Renderer.render`).
+    ms_skip: skip a light's multiple scattering when the share of higher orders ``q(ell_max)`` (at the
+        largest number of events a path from that light can collect) is below this (0: never skip;
+        only with ``ms_weight.exclude_single``, which makes the term that small in thin media).
     backend: "llvm" or "cuda" (None: ``$MSPSF_BACKEND`` or llvm).
     """
 
@@ -130,6 +136,8 @@ class RenderSettings:
     multiple: bool = True
     ms_weight: MSWeight = field(default_factory=MSWeight)
     all_levels: bool = False
+    light_skip: bool = True
+    ms_skip: float = 0.01
     backend: str | None = None
 
     def __post_init__(self) -> None:
@@ -144,6 +152,8 @@ class RenderSettings:
         if self.max_step is not None:
             check_positive("max_step", self.max_step, "mm")
         check_positive("step_scale", self.step_scale)
+        if not 0.0 <= self.ms_skip < 1.0:
+            raise ValueError(f"ms_skip = {self.ms_skip!r}; valid: 0 <= ms_skip < 1")
         if not isinstance(self.ms_weight, MSWeight):
             raise ValueError(f"ms_weight = {self.ms_weight!r}; valid: an MSWeight")
 
@@ -174,6 +184,11 @@ class RenderResult:
     @property
     def total(self) -> np.ndarray:
         return self.emission + self.single + self.multiple
+
+
+def higher_order_share(ell: float) -> float:
+    """``q(ell) = 1 - ell / (e^ell - 1)``: P(at least 2 events | at least 1) for Poisson mean ``ell``."""
+    return float(1.0 - ell / np.expm1(ell)) if ell > 0 else 0.0
 
 
 def light_grid(scene: RenderScene, resolution: int) -> GridSpec:
@@ -375,10 +390,29 @@ class Renderer:
         return k.reduce_pixels(acc, s.spp)
 
     def _higher_orders(self, ell: Any) -> Any:
-        """``q(ell) = 1 - ell / (e^ell - 1)``: P(at least 2 events | at least 1), Poisson mean ``ell``."""
+        """:func:`higher_order_share` on a Dr.Jit array (float32)."""
         dr = self.k.dr
         series = ell * (0.5 - ell / 12.0)  # float32 cancellation for small ell; next term ell^4 / 720
         return dr.select(ell < 0.05, series, 1.0 - ell / dr.maximum(dr.exp(ell) - 1.0, 1e-30))
+
+    def max_events(self, index: int) -> float:
+        """The most scattering events (``ell``) a two-segment path from light ``index`` can collect:
+        the largest ``C_sca * column`` to the light over the voxels it reaches, plus a camera leg
+        through the densest voxel along the whole box diagonal."""
+        data = self.prepare_light(index)
+        lit = data.light_volume > 0
+        light_leg = float(data.column[lit].max()) if np.any(lit) else 0.0
+        camera_leg = self.scene.max_density * self.scene.diagonal
+        return self.scene.medium.scattering * (light_leg + camera_leg)
+
+    def needs_multiple(self, index: int) -> bool:
+        """False where light ``index``'s multiple scattering is negligible (``settings.ms_skip``)."""
+        s = self.settings
+        if not s.multiple or self.scene.medium.scattering <= 0:
+            return False
+        if s.ms_skip <= 0 or not s.ms_weight.exclude_single:
+            return True
+        return higher_order_share(self.max_events(index)) >= s.ms_skip
 
     def _sees_sphere(self, index: int) -> bool:
         return index == 0 and any(getattr(lt, "reference_radius", 0) > 0 for lt in self.scene.lights)
@@ -390,18 +424,21 @@ class Renderer:
         A light whose attenuated light volume is zero at every voxel centre (it reaches no medium,
         e.g. a spot pointing away, or one fully blocked) is skipped for both scattering terms; its
         index is listed in ``info["skipped_lights"]`` (light 0 is never skipped while the scene has a
-        reference sphere, which is drawn with light 0's pass).
+        reference sphere, which is drawn with light 0's pass). A light whose multiple scattering is
+        negligible (:meth:`needs_multiple`) gets single scattering only, listed in
+        ``info["multiple_skipped"]``.
         """
         cam = self.scene.camera
         shape = (cam.height, cam.width)
         emission, single, multi = np.zeros(shape), np.zeros(shape), np.zeros(shape)
         timings = {"tables": self.table_seconds, "precompute": 0.0, "single": 0.0, "multiple": 0.0}
-        levels, skipped = [], []
+        levels, skipped, ms_skipped = [], [], []
         for index in range(len(self.scene.lights)):
             data = self.prepare_light(index)
             timings["precompute"] += data.seconds
             levels.append(len(data.pyramid.levels))
-            if not np.any(data.light_volume > 0) and not self._sees_sphere(index):
+            dark = not np.any(data.light_volume > 0) and not self._sees_sphere(index)
+            if dark and self.settings.light_skip:
                 skipped.append(index)  # the light reaches no voxel centre of the medium: skip it
                 continue
             t = time.perf_counter()
@@ -410,7 +447,9 @@ class Renderer:
             if index == 0:  # every reference sphere is drawn once
                 emission += em
             timings["single"] += time.perf_counter() - t
-            if self.settings.multiple:
+            if self.settings.multiple and not self.needs_multiple(index):
+                ms_skipped.append(index)
+            elif self.settings.multiple:
                 t = time.perf_counter()
                 multi += self.multiple(index)
                 timings["multiple"] += time.perf_counter() - t
@@ -419,6 +458,7 @@ class Renderer:
             "light_grid": list(self.grid.dims),
             "voxel_mm": self.grid.h,
             "skipped_lights": skipped,
+            "multiple_skipped": ms_skipped,
         }
         return RenderResult(emission, single, multi, timings, info)
 

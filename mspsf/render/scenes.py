@@ -6,8 +6,11 @@ Lengths in mm, coefficients in 1/mm.
 
 - ``room`` (Fig. 10): a 1 m room of thin homogeneous haze (optical depth 0.5 across, HG g = 0.9) with
   a small light (reference sphere 15 mm) and a black table; the camera is inside the medium.
+- ``haze``: the same room at a hundredth of the density (optical depth 0.005 across), where multiple
+  scattering is negligible and the renderer skips it.
 - ``spot`` (Fig. 14): a spotlight above the box (outside the medium, so that volpath converges)
-  shining down into a homogeneous medium (optical depth 2 across) onto a black block; camera outside.
+  shining down into a homogeneous medium (optical depth 2 across) onto a black block; camera outside;
+  a second spot above it aims up, away from the medium (the renderer skips it).
 - ``cloud`` (Fig. 11): a cumulus-like sum of Gaussian puffs (largest optical depth across
   20, albedo 0.99), lit by the sun (directional light).
 - ``plume`` (Fig. 12): a rising smoke plume widening with height, with a sinuous drift and
@@ -42,8 +45,7 @@ def _noise(n: int, seed: int, smooth: float) -> np.ndarray:
     return field / max(np.abs(field).max(), 1e-12)
 
 
-def room(width: int = 64, height: int = 64, resolution: int = 32) -> RenderScene:
-    medium = Medium(absorption=0.00005, scattering=0.0005, phase=HenyeyGreenstein(0.9))
+def _room(medium: Medium, name: str, width: int, height: int) -> RenderScene:
     return RenderScene(
         medium,
         (0.0, 0.0, 0.0),
@@ -51,8 +53,18 @@ def room(width: int = 64, height: int = 64, resolution: int = 32) -> RenderScene
         lights=(PointLight((500.0, 600.0, 700.0), intensity=1.0e5, reference_radius=15.0),),
         camera=Camera((500.0, 30.0, 450.0), (500.0, 600.0, 600.0), fov=70.0, width=width, height=height),
         occluders=(Occluder((350.0, 450.0, 380.0), (650.0, 750.0, 420.0)),),
-        name="room",
+        name=name,
     )
+
+
+def room(width: int = 64, height: int = 64, resolution: int = 32) -> RenderScene:
+    medium = Medium(absorption=0.00005, scattering=0.0005, phase=HenyeyGreenstein(0.9))
+    return _room(medium, "room", width, height)
+
+
+def haze(width: int = 64, height: int = 64, resolution: int = 32) -> RenderScene:
+    medium = Medium(absorption=0.0000005, scattering=0.000005, phase=HenyeyGreenstein(0.9))
+    return _room(medium, "haze", width, height)
 
 
 def spot(width: int = 64, height: int = 64, resolution: int = 32) -> RenderScene:
@@ -63,6 +75,7 @@ def spot(width: int = 64, height: int = 64, resolution: int = 32) -> RenderScene
         (500.0, 500.0, 500.0),
         lights=(
             SpotLight((250.0, 250.0, 560.0), (250.0, 250.0, 0.0), 2.0e5, cutoff_angle=25.0, beam_width=18.0),
+            SpotLight((250.0, 250.0, 600.0), (250.0, 250.0, 2000.0), 1.0e5),  # aimed away: reaches no medium
         ),
         camera=Camera((250.0, -700.0, 260.0), (250.0, 250.0, 240.0), fov=45.0, width=width, height=height),
         occluders=(Occluder((200.0, 200.0, 0.0), (300.0, 300.0, 120.0)),),
@@ -146,6 +159,7 @@ def enclosure(width: int = 64, height: int = 64, resolution: int = 32) -> Render
 
 SCENES: dict[str, Callable[..., RenderScene]] = {
     "room": room,
+    "haze": haze,
     "spot": spot,
     "cloud": cloud,
     "plume": plume,

@@ -1,0 +1,62 @@
+"""The renderer models only what the scene needs, and each shortcut leaves the image alone."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import mspsf  # noqa: F401
+from mspsf.render.renderer import MSWeight, Renderer, RenderSettings, higher_order_share
+from mspsf.render.scenes import build_scene
+from mspsf.render.shortcuts import measure_shortcuts
+
+SETTINGS = RenderSettings(resolution=24, spp=2)
+
+
+def _change(a, b):
+    return float(np.sqrt(np.mean((a - b) ** 2) / np.mean(b**2)))
+
+
+@pytest.mark.parametrize("weight", [MSWeight(), MSWeight(curvature=False)])
+def test_thin_haze_skips_multiple_scattering_within_one_percent(weight):
+    scene = build_scene("haze", 16, 16)
+    settings = dataclasses.replace(SETTINGS, ms_weight=weight)
+    skipped = Renderer(scene, settings).render()
+    forced = Renderer(scene, dataclasses.replace(settings, ms_skip=0.0)).render()
+    assert skipped.info["multiple_skipped"] == [0] and forced.info["multiple_skipped"] == []
+    assert np.all(skipped.multiple == 0) and np.any(forced.multiple > 0)
+    assert _change(skipped.total, forced.total) < 0.01
+
+
+def test_denser_room_keeps_multiple_scattering():
+    r = Renderer(build_scene("room", 16, 16), SETTINGS)
+    assert higher_order_share(r.max_events(0)) > 0.1
+    assert r.render().info["multiple_skipped"] == []
+
+
+def test_line_13_as_printed_is_never_skipped():
+    settings = dataclasses.replace(SETTINGS, ms_weight=MSWeight.paper())
+    assert Renderer(build_scene("haze", 16, 16), settings).render().info["multiple_skipped"] == []
+
+
+def test_light_aimed_away_is_skipped_without_changing_the_image():
+    scene = build_scene("spot", 16, 16)
+    skipped = Renderer(scene, SETTINGS).render()
+    every = Renderer(scene, dataclasses.replace(SETTINGS, light_skip=False)).render()
+    assert skipped.info["skipped_lights"] == [1] and every.info["skipped_lights"] == []
+    np.testing.assert_allclose(skipped.total, every.total, rtol=1e-6, atol=0)
+
+
+def test_higher_order_share_limits():
+    assert higher_order_share(0.0) == 0.0
+    assert higher_order_share(1e-3) == pytest.approx(5e-4, rel=1e-3)
+    assert higher_order_share(50.0) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_measure_shortcuts_rows():
+    rows = measure_shortcuts(build_scene("haze", 12, 12), SETTINGS, repeats=1)
+    assert [r["shortcut"] for r in rows] == ["closed form", "pyramid cut", "light skip", "multiple skip"]
+    applies = {r["shortcut"]: r["applies"] for r in rows}
+    assert applies == {"closed form": True, "pyramid cut": True, "light skip": False, "multiple skip": True}
+    assert all(r["image change"] < 0.01 for r in rows)
+    assert all(r["seconds with"] > 0 and r["seconds without"] > 0 for r in rows)

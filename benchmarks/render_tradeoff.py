@@ -1,6 +1,6 @@
 """The trade, measured: relative RMSE vs seconds for volpath at rising spp, the PSF renderer at several
 step scales and light-volume resolutions, and single scattering alone, against one high-spp volpath
-reference (cached; the same as benchmarks/render_side_by_side.py's with the same arguments).
+reference (cached; the same as `mspsf render-report`'s with the same arguments).
 
 Errors are relative RMSE over the image (pixels that see a light sphere masked out) with the
 reference's own noise subtracted in quadrature.

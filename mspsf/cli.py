@@ -134,6 +134,12 @@ def _command_render(args: argparse.Namespace) -> int:
     return main_render(args)
 
 
+def _command_render_report(args: argparse.Namespace) -> int:
+    from mspsf.runs.render_comparison import main_render_report
+
+    return main_render_report(args)
+
+
 def _command_sweep(args: argparse.Namespace) -> int:
     from mspsf.runs.sweep import main_sweep
 
@@ -149,6 +155,7 @@ def _command_validate(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mspsf`` command."""
     from mspsf.render.cli_job import add_render_arguments
+    from mspsf.runs.render_comparison import add_render_report_arguments
     from mspsf.runs.sweep import add_sweep_arguments
     from mspsf.runs.validate_job import add_validate_arguments
 
@@ -210,6 +217,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_render_arguments(render)
     render.set_defaults(handler=_command_render)
+
+    report = commands.add_parser(
+        "render-report", help="every scene beside volpath, the readings of line 13 and the shortcuts (HTML)"
+    )
+    add_render_report_arguments(report)
+    report.set_defaults(handler=_command_render_report)
     return parser
 
 

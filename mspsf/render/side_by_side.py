@@ -10,7 +10,9 @@ single scattering, plus the light seen directly), and from them
   quadrature: independent seeds);
 
 each as relative RMSE with the reference noise subtracted in quadrature and mean relative bias
-(:func:`mspsf.render.compare.image_metrics`). Pixels that see a reference sphere light directly,
+(:func:`mspsf.render.compare.image_metrics`). :func:`compare_readings` repeats ``whole`` and
+``multiple`` for several readings of line 13's weight (:class:`mspsf.render.renderer.MSWeight`)
+against the same references. Pixels that see a reference sphere light directly,
 and their neighbours, are masked out of every metric (the light is a sphere in both renderers, but
 its pixels are not what is being compared). Writes EXR images, PNG previews, a figure and
 ``metrics.json`` into the output folder.
@@ -18,8 +20,11 @@ its pixels are not what is being compared). Writes EXR images, PNG previews, a f
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -28,11 +33,32 @@ from scipy import ndimage
 
 from mspsf.render.compare import image_metrics
 from mspsf.render.images import tonemap, write_exr, write_png
-from mspsf.render.mitsuba_ref import reference
-from mspsf.render.renderer import RenderSettings, render
+from mspsf.render.mitsuba_ref import Reference, reference
+from mspsf.render.renderer import MSWeight, RenderSettings, render
 from mspsf.render.scene import RenderScene
 
-__all__ = ["compare_scene", "light_mask"]
+__all__ = ["compare_readings", "compare_scene", "light_mask"]
+
+
+@dataclass
+class _References:
+    full: Reference
+    single: Reference
+
+    @property
+    def multiple(self) -> np.ndarray:
+        return self.full.mean - self.single.mean
+
+    @property
+    def multiple_err(self) -> np.ndarray:  # independent seeds: errors add in quadrature
+        return np.sqrt(self.full.stderr**2 + self.single.stderr**2)
+
+
+def _references(scene: RenderScene, ref_spp: int, ref_batches: int, cache: bool) -> _References:
+    return _References(
+        reference(scene, ref_spp, ref_batches, max_depth=-1, seed=1, cache=cache),
+        reference(scene, ref_spp, ref_batches, max_depth=2, seed=2, cache=cache),
+    )
 
 
 def light_mask(emission: np.ndarray) -> np.ndarray:
@@ -54,10 +80,8 @@ def compare_scene(
     t = time.perf_counter()
     psf = render(scene, settings)
     psf_seconds = time.perf_counter() - t
-    full = reference(scene, ref_spp, ref_batches, max_depth=-1, seed=1, cache=cache)
-    single = reference(scene, ref_spp, ref_batches, max_depth=2, seed=2, cache=cache)
-    ms_ref = full.mean - single.mean
-    ms_err = np.sqrt(full.stderr**2 + single.stderr**2)
+    refs = _references(scene, ref_spp, ref_batches, cache)
+    full, single, ms_ref = refs.full, refs.single, refs.multiple
     mask = light_mask(psf.emission)
     metrics = {
         "scene": scene.name,
@@ -76,7 +100,7 @@ def compare_scene(
         },
         "whole": image_metrics(psf.total, full.mean, full.stderr, mask),
         "single": image_metrics(psf.emission + psf.single, single.mean, single.stderr, mask),
-        "multiple": image_metrics(psf.multiple, ms_ref, ms_err, mask),
+        "multiple": image_metrics(psf.multiple, ms_ref, refs.multiple_err, mask),
         "single_only_vs_full": image_metrics(psf.emission + psf.single, full.mean, full.stderr, mask),
     }
     images = {
@@ -95,6 +119,30 @@ def compare_scene(
     _figure(out / "side_by_side.png", images, exposure, metrics)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float))
     return metrics
+
+
+def compare_readings(
+    scene: RenderScene,
+    settings: RenderSettings,
+    readings: Sequence[MSWeight],
+    ref_spp: int = 256,
+    ref_batches: int = 4,
+    cache: bool = True,
+) -> list[dict[str, Any]]:
+    """One row per reading of line 13: ``whole`` and ``multiple`` metrics against the same references."""
+    refs = _references(scene, ref_spp, ref_batches, cache)
+    rows = []
+    for weight in readings:
+        psf = render(scene, dataclasses.replace(settings, ms_weight=weight, ms_skip=0.0))
+        mask = light_mask(psf.emission)
+        rows.append({
+            "scene": scene.name,
+            "reading": weight.label,
+            "weight": dataclasses.asdict(weight),
+            "whole": image_metrics(psf.total, refs.full.mean, refs.full.stderr, mask),
+            "multiple": image_metrics(psf.multiple, refs.multiple, refs.multiple_err, mask),
+        })  # fmt: skip
+    return rows
 
 
 def _figure(path: Path, images: dict[str, np.ndarray], exposure: float, metrics: dict[str, Any]) -> None:

@@ -1,8 +1,9 @@
 """The HTML report of the renderer comparison: every scene side by side with volpath, and the trade-off.
 
-Drawn from what :func:`mspsf.render.side_by_side.compare_scene` stored: ``SCENE/metrics.json`` and
-``SCENE/side_by_side.png`` under one folder, plus ``tradeoff.png`` when the trade-off benchmark ran.
-Figures are embedded, so ``index.html`` stands on its own.
+Drawn from what ``mspsf render-report`` (:mod:`mspsf.runs.render_comparison`) stored under one folder:
+``SCENE/metrics.json`` and ``SCENE/side_by_side.png`` per scene, ``readings.json`` (line 13's readings)
+and ``shortcuts.json`` when present, and ``tradeoff.png`` when the trade-off benchmark ran. Figures
+are embedded, so ``index.html`` stands on its own.
 """
 
 from __future__ import annotations
@@ -33,6 +34,29 @@ def _row(scene: str, metrics: dict) -> dict:
     return row
 
 
+def _readings_rows(rows: list[dict]) -> list[dict]:
+    out = []
+    for r in rows:
+        row = {"scene": r["scene"], "reading of line 13": r["reading"]}
+        for part in ("whole", "multiple"):
+            row[f"{part} rel. RMSE"] = float(r[part]["rel_rmse"])
+            row[f"{part} rel. bias"] = float(r[part]["rel_bias"])
+        out.append(row)
+    return out
+
+
+def _shortcut_rows(rows: list[dict]) -> list[dict]:
+    out = []
+    for r in rows:
+        row = {"scene": r["scene"], "shortcut": r["shortcut"], "taken": "yes" if r["applies"] else "no"}
+        if r["applies"]:
+            row |= {"seconds with": float(r["seconds with"]), "seconds without": float(r["seconds without"]),
+                    "time saved": 1.0 - float(r["seconds with"]) / float(r["seconds without"]),
+                    "image change (rel. RMSE)": float(r["image change"])}  # fmt: skip
+        out.append(row)
+    return out
+
+
 def write_render_report(folder: Path) -> Path:
     """Write ``folder/index.html`` from the scenes found in ``folder``; return its path."""
     scenes = sorted(p.parent for p in folder.glob("*/metrics.json"))
@@ -47,6 +71,26 @@ def write_render_report(folder: Path) -> Path:
         "Pixels that see a light are masked.</p>",
         html_table(rows, list(rows[0])),
     ]
+    if (folder / "readings.json").exists():
+        readings = _readings_rows(json.loads((folder / "readings.json").read_text()))
+        parts += [
+            "<h2>Readings of line 13's weight</h2>",
+            "<p>'default': the once-scattered share excluded (single scattering is rendered "
+            "separately), the light leg attenuated once. 'light leg twice, single kept': line 13 as "
+            "printed. 'no curvature': without exp(-alpha theta^2 / ell); 'camera leg absorption': "
+            "exp(-(a/b) ell_1) instead of exp(-(c/b) ell_1). Same references for every row.</p>",
+            html_table(readings, list(readings[0])),
+        ]
+    if (folder / "shortcuts.json").exists():
+        shortcuts = _shortcut_rows(json.loads((folder / "shortcuts.json").read_text()))
+        columns = ["scene", "shortcut", "taken", "seconds with", "seconds without", "time saved",
+                   "image change (rel. RMSE)"]  # fmt: skip
+        parts += [
+            "<h2>Modelling only what the scene needs</h2>",
+            "<p>Each shortcut the renderer took, timed with and without it (fastest of 3), and how much "
+            "the image changed.</p>",
+            html_table(shortcuts, columns),
+        ]
     for scene in scenes:
         parts.append(f"<h2>{html.escape(scene.name)}</h2>{_image(scene / 'side_by_side.png')}")
     if (folder / "tradeoff.png").exists():

@@ -1,0 +1,98 @@
+"""``mspsf render-report``: every procedural scene beside volpath, the readings of line 13, the shortcuts.
+
+For each scene (:data:`mspsf.render.scenes.SCENES`): :func:`~mspsf.render.side_by_side.compare_scene`
+at the default reading (images, side-by-side figure, ``SCENE/metrics.json``), then
+:func:`~mspsf.render.side_by_side.compare_readings` for :data:`READINGS` and
+:func:`~mspsf.render.shortcuts.measure_shortcuts`. Writes ``summary.json``, ``readings.json``,
+``shortcuts.json`` and the HTML report (:func:`mspsf.reports.render_report.write_render_report`), which
+also embeds ``tradeoff.png`` when ``benchmarks/render_tradeoff.py`` has written it into the same folder.
+Volpath references are cached in the store, so a rerun (or a resumed interrupted run) only redoes the
+fast PSF side.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+from mspsf.render.renderer import MSWeight, RenderSettings
+from mspsf.render.scenes import SCENES, build_scene
+from mspsf.render.shortcuts import measure_shortcuts
+from mspsf.render.side_by_side import compare_readings, compare_scene
+from mspsf.reports.render_report import write_render_report
+
+__all__ = ["READINGS", "add_render_report_arguments", "main_render_report", "run_render_comparison"]
+
+READINGS = (
+    MSWeight.paper(),
+    MSWeight(),
+    MSWeight(curvature=False),
+    MSWeight(camera_leg="absorption"),
+    MSWeight(curvature=False, camera_leg="absorption"),
+)
+"""Line 13 as printed, the default reading, and the default without each of its doubtful factors."""
+
+
+def add_render_report_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``mspsf render-report``."""
+    parser.add_argument("--width", type=int, default=64, help="image width and height, pixels (default 64)")
+    parser.add_argument("--grid", type=int, default=32, help="density grid voxels per axis (default 32)")
+    parser.add_argument("--resolution", type=int, default=64, help="light volume voxels along the box (64)")
+    parser.add_argument("--spp", type=int, default=4, help="PSF camera samples per pixel (default 4)")
+    parser.add_argument("--ref-spp", type=int, default=256, help="volpath spp per batch (default 256)")
+    parser.add_argument("--ref-batches", type=int, default=4, help="volpath batches (default 4)")
+    parser.add_argument("--scenes", default=",".join(SCENES), help="comma-separated names (default all)")
+    parser.add_argument("--out", type=Path, default=Path("reports/render"), help="output folder")
+
+
+def run_render_comparison(
+    scenes: list[str],
+    settings: RenderSettings,
+    out: Path,
+    width: int = 64,
+    grid: int = 32,
+    ref_spp: int = 256,
+    ref_batches: int = 4,
+) -> dict[str, Any]:
+    """Compare every scene in ``scenes``; write the JSON files and the report into ``out``."""
+    unknown = [name for name in scenes if name not in SCENES]
+    if unknown:
+        raise ValueError(f"scenes = {','.join(unknown)!r} unknown; valid: {', '.join(SCENES)}")
+    out.mkdir(parents=True, exist_ok=True)
+    summary: dict[str, Any] = {}
+    readings: list[dict[str, Any]] = []
+    shortcuts: list[dict[str, Any]] = []
+    for number, name in enumerate(scenes, 1):
+        t = time.perf_counter()
+        scene = build_scene(name, width, width, grid)
+        m = compare_scene(scene, settings, out / name, ref_spp, ref_batches)
+        summary[name] = {k: m[k] for k in ("whole", "single", "multiple", "psf_seconds", "reference")}
+        readings += compare_readings(scene, settings, READINGS, ref_spp, ref_batches)
+        shortcuts += measure_shortcuts(scene, settings)
+        for filename, content in (("summary", summary), ("readings", readings), ("shortcuts", shortcuts)):
+            (out / f"{filename}.json").write_text(json.dumps(content, indent=2, default=float))
+        parts = "; ".join(
+            f"{part} RMSE {m[part]['rel_rmse']:.3f} bias {m[part]['rel_bias']:+.3f}"
+            for part in ("whole", "single", "multiple")
+        )
+        print(
+            f"[{number}/{len(scenes)}] {name}: {time.perf_counter() - t:.0f} s "
+            f"(PSF {m['psf_seconds']:.2f} s, volpath {m['reference']['seconds_full']:.0f} s); {parts}",
+            flush=True,
+        )
+    report = write_render_report(out)
+    return {"summary": summary, "readings": readings, "shortcuts": shortcuts, "report": report}
+
+
+def main_render_report(args: argparse.Namespace) -> int:
+    """Run ``mspsf render-report``; returns the exit status (0)."""
+    settings = RenderSettings(resolution=args.resolution, spp=args.spp)
+    scenes = [name for name in args.scenes.split(",") if name]
+    result = run_render_comparison(
+        scenes, settings, args.out, args.width, args.grid, args.ref_spp, args.ref_batches
+    )
+    print(f"report: {result['report']}")
+    return 0

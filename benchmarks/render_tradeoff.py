@@ -5,9 +5,10 @@ reference (cached; the same as `mspsf render-report`'s with the same arguments).
 Errors are relative RMSE over the image (pixels that see a light sphere masked out) with the
 reference's own noise subtracted in quadrature.
 Volpath's error is fitted as ``A / sqrt(seconds)`` (its Monte Carlo rate) and the speed-up at equal error
-is ``(A / err_psf)^2 / seconds_psf``; where the PSF error is above volpath's error at the smallest spp
-the speed-up is an extrapolation and is flagged as such. Times on this machine, one process; ratios
-are what matters.
+is ``(A / err_psf)^2 / seconds_psf``; where the PSF error is outside the range of volpath's measured
+errors (1 to 1024 spp) the speed-up extrapolates the fit and is flagged as such. The reference's own
+noise (relative RMSE) is printed: errors well below it are not resolved. Times on this machine, one
+process; ratios are what matters.
 
 Usage: python benchmarks/render_tradeoff.py [--scenes spot,plume] [--width 64] [--out reports/render]
 """
@@ -76,8 +77,8 @@ def main() -> None:
         scene = build_scene(name, args.width, args.width, args.grid)
         ref = reference(scene, args.ref_spp, args.ref_batches, max_depth=-1, seed=1)
         probe = Renderer(scene, RenderSettings(resolution=16, spp=4, multiple=False)).render()
-        mask = light_mask(probe.emission)  # as in render_side_by_side: pixels seeing a light sphere out
-        vol = _volpath_curve(scene, ref, [1, 2, 4, 8, 16, 32, 64, 128], mask)
+        mask = light_mask(probe.emission)  # as in mspsf render-report: pixels seeing a light sphere out
+        vol = _volpath_curve(scene, ref, [1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024], mask)
         psf = []
         for res in (32, 64):
             for scale in (0.5, 1.0, 2.0, 4.0):
@@ -91,6 +92,8 @@ def main() -> None:
         best = min(psf, key=lambda q: q["rel_rmse"])
         t_equal = (amp / max(best["rel_rmse"], 1e-12)) ** 2
         summary[name] = {
+            "pixels": [args.width, args.width],
+            "reference_spp": args.ref_spp * args.ref_batches,
             "volpath": vol,
             "psf": psf,
             "single_only": ss,
@@ -98,9 +101,9 @@ def main() -> None:
             "best_psf": best,
             "volpath_seconds_at_best_psf_error": t_equal,
             "speedup_at_equal_error": t_equal / best["seconds"],
-            "extrapolated": bool(best["rel_rmse"] > e.max()),
+            "extrapolated": bool(not e[ok].min() <= best["rel_rmse"] <= e.max()),
         }
-        ax.loglog(t, e, "o-", label="volpath (1..128 spp)")
+        ax.loglog(t, e, "o-", label="volpath (1..1024 spp)")
         ax.loglog(t, amp / np.sqrt(t), ":", color="grey", label="A / sqrt(t)")
         for res, marker in ((32, "s"), (64, "^")):
             pts = [q for q in psf if q["resolution"] == res]
@@ -120,7 +123,9 @@ def main() -> None:
         print(
             f"{name}: best PSF rel RMSE {best['rel_rmse']:.3f} in {best['seconds']:.2f} s; "
             f"volpath reaches it in {t_equal:.3g} s (fit); speed-up {t_equal / best['seconds']:.3g}x"
-            + (" (extrapolated)" if summary[name]["extrapolated"] else ""),
+            + (" (extrapolated)" if summary[name]["extrapolated"] else "")
+            + f"; single scattering alone {ss['rel_rmse']:.3f} in {ss['seconds']:.2f} s; reference noise "
+            f"{best['ref_noise_rmse']:.3f}",
             flush=True,
         )
     fig.tight_layout()

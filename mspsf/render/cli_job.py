@@ -13,6 +13,7 @@ import argparse
 import json
 from pathlib import Path
 
+from mspsf.render.renderer import CAMERA_LEGS
 from mspsf.render.scenes import SCENES
 
 __all__ = ["add_render_arguments", "main_render"]
@@ -28,6 +29,16 @@ def add_render_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--grid", type=int, default=64, help="density grid voxels per axis (default 64)")
     parser.add_argument("--step-scale", type=float, default=1.0, help="factor on the MS step (default 1)")
     parser.add_argument("--no-multiple", action="store_true", help="single scattering only")
+    parser.add_argument(
+        "--paper-weight",
+        action="store_true",
+        help="line 13 as printed: light leg attenuated twice, single scattering not excluded",
+    )
+    parser.add_argument("--no-curvature", action="store_true", help="drop exp(-alpha theta^2 / ell)")
+    parser.add_argument(
+        "--camera-leg", choices=CAMERA_LEGS, default="extinction",
+        help="attenuation of the camera leg in line 13: exp(-(c/b) ell_1) or exp(-(a/b) ell_1)",
+    )  # fmt: skip
     parser.add_argument("--seed", type=int, default=0, help="jitter seed (default 0)")
     parser.add_argument("--backend", choices=("llvm", "cuda"), default=None, help="Dr.Jit backend")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default reports/render/SCENE)")
@@ -39,7 +50,7 @@ def add_render_arguments(parser: argparse.ArgumentParser) -> None:
 def main_render(args: argparse.Namespace) -> int:
     """Run ``mspsf render``; returns the exit status (0). Bad values raise ValueError."""
     from mspsf.render.images import write_exr, write_png
-    from mspsf.render.renderer import RenderSettings, render
+    from mspsf.render.renderer import MSWeight, RenderSettings, render
     from mspsf.render.scenes import build_scene
 
     height = args.height or args.width
@@ -50,6 +61,12 @@ def main_render(args: argparse.Namespace) -> int:
         seed=args.seed,
         step_scale=args.step_scale,
         multiple=not args.no_multiple,
+        ms_weight=MSWeight(
+            light_leg=args.paper_weight,
+            exclude_single=not args.paper_weight,
+            curvature=not args.no_curvature,
+            camera_leg=args.camera_leg,
+        ),
         backend=args.backend,
     )
     out = args.out or Path("reports") / "render" / args.scene

@@ -57,6 +57,20 @@ def _shortcut_rows(rows: list[dict]) -> list[dict]:
     return out
 
 
+def _tradeoff_caption(folder: Path) -> str:
+    path = folder / "tradeoff.json"
+    if not path.exists():
+        return ""
+    first = next(iter(json.loads(path.read_text()).values()), {})
+    if "pixels" not in first:
+        return ""
+    w, h = first["pixels"]
+    return (
+        f"<p>From benchmarks/render_tradeoff.py at {w}x{h} pixels against its own volpath reference of "
+        f"{first['reference_spp']} spp; volpath's error fitted as A / sqrt(seconds).</p>"
+    )
+
+
 def write_render_report(folder: Path) -> Path:
     """Write ``folder/index.html`` from the scenes found in ``folder``; return its path."""
     scenes = sorted(p.parent for p in folder.glob("*/metrics.json"))
@@ -94,7 +108,7 @@ def write_render_report(folder: Path) -> Path:
     for scene in scenes:
         parts.append(f"<h2>{html.escape(scene.name)}</h2>{_image(scene / 'side_by_side.png')}")
     if (folder / "tradeoff.png").exists():
-        parts.append(f"<h2>Error vs time</h2>{_image(folder / 'tradeoff.png')}")
+        parts.append(f"<h2>Error vs time</h2>{_tradeoff_caption(folder)}{_image(folder / 'tradeoff.png')}")
     page = (
         "<!doctype html><html><head><meta charset='utf-8'><title>mspsf render comparison</title>"
         f"<style>{STYLE}</style></head><body>{''.join(parts)}</body></html>"

@@ -47,3 +47,23 @@ def test_compare_writes_metrics(tmp_path, monkeypatch):
         assert set(metrics[part]) >= {"rel_rmse", "rel_bias", "rel_bias_err"}
     assert (tmp_path / "out" / "side_by_side.png").exists()
     assert list((tmp_path / "store" / "render").glob("ref_*.npz"))  # the references were cached
+
+
+def test_weight_flags_reach_the_settings(tmp_path, monkeypatch):
+    seen = []
+    import mspsf.render.renderer as renderer
+
+    real = renderer.render
+
+    def spy(scene, settings):
+        seen.append(settings)
+        return real(scene, settings)
+
+    monkeypatch.setattr(renderer, "render", spy)
+    args = _parse(["haze", "--width", "8", "--grid", "8", "--resolution", "8", "--spp", "1", "--paper-weight",
+                   "--no-curvature", "--camera-leg", "absorption", "--out", str(tmp_path)])  # fmt: skip
+    assert main_render(args) == 0
+    weight = seen[0].ms_weight
+    assert (weight.light_leg, weight.exclude_single, weight.curvature, weight.camera_leg) == (
+        True, False, False, "absorption",
+    )  # fmt: skip

@@ -37,3 +37,13 @@ def test_report_lists_every_scene_with_its_metrics(tmp_path):
 def test_empty_folder_is_a_clear_error(tmp_path):
     with pytest.raises(ValueError, match=r"metrics\.json"):
         write_render_report(tmp_path)
+
+
+def test_tradeoff_figure_is_captioned_with_its_own_size(tmp_path):
+    _scene(tmp_path, "room", 0.5)
+    fig = plt.figure(figsize=(1, 1))
+    fig.savefig(tmp_path / "tradeoff.png")
+    plt.close(fig)
+    (tmp_path / "tradeoff.json").write_text(json.dumps({"room": {"pixels": [48, 48], "reference_spp": 1024}}))
+    page = write_render_report(tmp_path).read_text()
+    assert "Error vs time" in page and "48x48 pixels" in page and "1024 spp" in page

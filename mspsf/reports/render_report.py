@@ -11,6 +11,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 from mspsf.reports.html import STYLE, html_table
@@ -57,6 +58,21 @@ def _shortcut_rows(rows: list[dict]) -> list[dict]:
     return out
 
 
+def _json_section(
+    path: Path,
+    to_rows: Callable[[list[dict]], list[dict]],
+    title: str,
+    text: str,
+    columns: list[str] | None = None,
+) -> list[str]:
+    """A titled table of the rows stored in ``path`` (nothing when the file is absent)."""
+    if not path.exists():
+        return []
+    rows = to_rows(json.loads(path.read_text()))
+    table = html_table(rows, columns or list(rows[0]))
+    return [f"<h2>{html.escape(title)}</h2><p>{html.escape(text)}</p>", table]
+
+
 def _tradeoff_caption(folder: Path) -> str:
     path = folder / "tradeoff.json"
     if not path.exists():
@@ -85,26 +101,24 @@ def write_render_report(folder: Path) -> Path:
         "Pixels that see a light are masked.</p>",
         html_table(rows, list(rows[0])),
     ]
-    if (folder / "readings.json").exists():
-        readings = _readings_rows(json.loads((folder / "readings.json").read_text()))
-        parts += [
-            "<h2>Readings of line 13's weight</h2>",
-            "<p>'default': the once-scattered share excluded (single scattering is rendered "
-            "separately), the light leg attenuated once. 'light leg twice, single kept': line 13 as "
-            "printed. 'no curvature': without exp(-alpha theta^2 / ell); 'camera leg absorption': "
-            "exp(-(a/b) ell_1) instead of exp(-(c/b) ell_1). Same references for every row.</p>",
-            html_table(readings, list(readings[0])),
-        ]
-    if (folder / "shortcuts.json").exists():
-        shortcuts = _shortcut_rows(json.loads((folder / "shortcuts.json").read_text()))
-        columns = ["scene", "shortcut", "taken", "seconds with", "seconds without", "time saved",
-                   "image change (rel. RMSE)"]  # fmt: skip
-        parts += [
-            "<h2>Modelling only what the scene needs</h2>",
-            "<p>Each shortcut the renderer took, timed with and without it (fastest of 3), and how much "
-            "the image changed.</p>",
-            html_table(shortcuts, columns),
-        ]
+    parts += _json_section(
+        folder / "readings.json",
+        _readings_rows,
+        "Readings of line 13's weight",
+        "'default': the once-scattered share excluded (single scattering is rendered separately), the "
+        "light leg attenuated once. 'light leg twice, single kept': line 13 as printed. 'no curvature': "
+        "without exp(-alpha theta^2 / ell); 'camera leg absorption': exp(-(a/b) ell_1) instead of "
+        "exp(-(c/b) ell_1). Same references for every row.",
+    )
+    parts += _json_section(
+        folder / "shortcuts.json",
+        _shortcut_rows,
+        "Modelling only what the scene needs",
+        "Each shortcut the renderer took, timed with and without it (fastest of 3), and how much the "
+        "image changed.",
+        ["scene", "shortcut", "taken", "seconds with", "seconds without", "time saved",
+         "image change (rel. RMSE)"],
+    )  # fmt: skip
     for scene in scenes:
         parts.append(f"<h2>{html.escape(scene.name)}</h2>{_image(scene / 'side_by_side.png')}")
     if (folder / "tradeoff.png").exists():

@@ -10,6 +10,9 @@ errors (1 to 1024 spp) the speed-up extrapolates the fit and is flagged as such.
 noise (relative RMSE) is printed: errors well below it are not resolved. Times on this machine, one
 process; ratios are what matters.
 
+Writes tradeoff.png and tradeoff.json into --out and, when ``mspsf render-report`` has written its
+report there, redraws that report with the figure.
+
 Usage: python benchmarks/render_tradeoff.py [--scenes spot,plume] [--width 64] [--out reports/render]
 """
 
@@ -28,6 +31,7 @@ from mspsf.render.mitsuba_ref import _mi, mitsuba_scene_dict, reference
 from mspsf.render.renderer import Renderer, RenderSettings
 from mspsf.render.scenes import build_scene
 from mspsf.render.side_by_side import light_mask
+from mspsf.reports.render_report import write_render_report
 
 
 def _volpath_curve(scene, ref, spps, mask, seed=1000):
@@ -132,6 +136,8 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.out / "tradeoff.png", dpi=90)
     (args.out / "tradeoff.json").write_text(json.dumps(summary, indent=2, default=float))
+    if list(args.out.glob("*/metrics.json")):  # a report from `mspsf render-report` is there: redraw it
+        print(f"report: {write_render_report(args.out)}")
 
 
 if __name__ == "__main__":

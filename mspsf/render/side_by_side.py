@@ -14,8 +14,8 @@ each as relative RMSE with the reference noise subtracted in quadrature and mean
 ``multiple`` for several readings of line 13's weight (:class:`mspsf.render.renderer.MSWeight`)
 against the same references. Pixels that see a reference sphere light directly,
 and their neighbours, are masked out of every metric (the light is a sphere in both renderers, but
-its pixels are not what is being compared). Writes EXR images, PNG previews, a figure and
-``metrics.json`` into the output folder.
+its pixels are not what is being compared). Writes EXR images, PNG previews, the side-by-side
+figure, the scattering orders (the paper's Fig. 10 layout) and ``metrics.json`` into the output folder.
 """
 
 from __future__ import annotations
@@ -117,6 +117,9 @@ def compare_scene(
     for name, img in images.items():
         write_png(out / f"{name}.png", img, exposure)
     _figure(out / "side_by_side.png", images, exposure, metrics)
+    orders = {"no scattering": psf.emission, "+ single": psf.emission + psf.single, "+ multiple": psf.total,
+              "volpath": full.mean}  # fmt: skip
+    _orders_figure(out / "scattering_orders.png", orders, exposure, scene.name)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float))
     return metrics
 
@@ -143,6 +146,25 @@ def compare_readings(
             "multiple": image_metrics(psf.multiple, refs.multiple, refs.multiple_err, mask),
         })  # fmt: skip
     return rows
+
+
+def _orders_figure(path: Path, images: dict[str, np.ndarray], exposure: float, name: str) -> None:
+    """The paper's Fig. 10 layout: no scattering, single, single + multiple (PSF), and volpath."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(images), figsize=(3.2 * len(images), 3.6))
+    for ax, (title, img) in zip(axes, images.items(), strict=True):
+        ax.imshow(tonemap(img, exposure), cmap="gray", vmin=0, vmax=255)
+        ax.set_title(title, fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle(f"{name}: scattering orders (PSF renderer) and the volpath reference", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
 
 
 def _figure(path: Path, images: dict[str, np.ndarray], exposure: float, metrics: dict[str, Any]) -> None:

@@ -121,6 +121,8 @@ def write_render_report(folder: Path) -> Path:
     )  # fmt: skip
     for scene in scenes:
         parts.append(f"<h2>{html.escape(scene.name)}</h2>{_image(scene / 'side_by_side.png')}")
+        if (scene / "scattering_orders.png").exists():
+            parts.append(_image(scene / "scattering_orders.png"))
     if (folder / "tradeoff.png").exists():
         parts.append(f"<h2>Error vs time</h2>{_tradeoff_caption(folder)}{_image(folder / 'tradeoff.png')}")
     page = (

@@ -24,7 +24,8 @@ def test_render_report_writes_every_table(tmp_path, monkeypatch, capsys):
     assert shortcuts["haze", "multiple skip"]["applies"] and shortcuts["spot", "light skip"]["applies"]
     page = (out / "index.html").read_text()
     assert "Readings of line 13" in page and "Modelling only what the scene needs" in page
-    assert page.count("data:image/png;base64,") == 2
+    assert page.count("data:image/png;base64,") == 4  # per scene: side by side, scattering orders
+    assert (out / "haze" / "scattering_orders.png").exists()
 
 
 def test_unknown_scene_is_a_clear_error(tmp_path, capsys):

@@ -4,10 +4,12 @@ reference (cached; the same as `mspsf render-report`'s with the same arguments).
 
 Errors are relative RMSE over the image (pixels that see a light sphere masked out) with the
 reference's own noise subtracted in quadrature.
-Volpath's error is fitted as ``A / sqrt(seconds)`` (its Monte Carlo rate) and the speed-up at equal error
-is ``(A / err_psf)^2 / seconds_psf``; where the PSF error is outside the range of volpath's measured
-errors (1 to 1024 spp) the speed-up extrapolates the fit and is flagged as such. The reference's own
-noise (relative RMSE) is printed: errors well below it are not resolved. Times on this machine, one
+Volpath's error is fitted as ``A / sqrt(seconds)`` (its Monte Carlo rate) and the speed-up at equal
+error is ``(A / err_psf)^2 / seconds_psf``; where the PSF error is outside the range of volpath's
+measured errors (1 to 1024 spp) the speed-up extrapolates the fit and is flagged as such. Beside the
+fit, the speed-up where volpath's measured curve first reaches the PSF error (log-log interpolation
+between runs) is printed. The reference's own noise (relative RMSE) is printed: errors well below it
+are not resolved. Times on this machine, one
 process; ratios are what matters.
 
 Writes tradeoff.png and tradeoff.json into --out and, when ``mspsf render-report`` has written its
@@ -45,6 +47,19 @@ def _volpath_curve(scene, ref, spps, mask, seed=1000):
         seconds = time.perf_counter() - t
         rows.append({"spp": spp, "seconds": seconds, **image_metrics(img, ref.mean, ref.stderr, mask)})
     return rows
+
+
+def _first_crossing(vol: list[dict], error: float) -> float | None:
+    """Seconds at which volpath's measured curve first reaches ``error`` (log-log interpolation between
+    the two runs around it; None if no run reaches it)."""
+    for before, after in zip([None, *vol[:-1]], vol, strict=True):
+        if after["rel_rmse"] > error:
+            continue
+        if before is None or before["rel_rmse"] <= error:
+            return float(after["seconds"])
+        f = np.log(before["rel_rmse"] / error) / np.log(before["rel_rmse"] / max(after["rel_rmse"], 1e-12))
+        return float(np.exp(np.log(before["seconds"]) + f * np.log(after["seconds"] / before["seconds"])))
+    return None
 
 
 def _psf_point(scene, ref, settings, mask, part="total"):
@@ -95,6 +110,7 @@ def main() -> None:
         amp = float(np.exp(np.mean(np.log(e[ok]) + 0.5 * np.log(t[ok]))))  # e = A / sqrt(t)
         best = min(psf, key=lambda q: q["rel_rmse"])
         t_equal = (amp / max(best["rel_rmse"], 1e-12)) ** 2
+        t_crossing = _first_crossing(vol, best["rel_rmse"])
         summary[name] = {
             "pixels": [args.width, args.width],
             "reference_spp": args.ref_spp * args.ref_batches,
@@ -105,6 +121,8 @@ def main() -> None:
             "best_psf": best,
             "volpath_seconds_at_best_psf_error": t_equal,
             "speedup_at_equal_error": t_equal / best["seconds"],
+            "volpath_seconds_measured_crossing": t_crossing,
+            "speedup_measured_crossing": None if t_crossing is None else t_crossing / best["seconds"],
             "extrapolated": bool(not e[ok].min() <= best["rel_rmse"] <= e.max()),
         }
         ax.loglog(t, e, "o-", label="volpath (1..1024 spp)")
@@ -128,6 +146,11 @@ def main() -> None:
             f"{name}: best PSF rel RMSE {best['rel_rmse']:.3f} in {best['seconds']:.2f} s; "
             f"volpath reaches it in {t_equal:.3g} s (fit); speed-up {t_equal / best['seconds']:.3g}x"
             + (" (extrapolated)" if summary[name]["extrapolated"] else "")
+            + (
+                f"; measured curve crosses it at {t_crossing:.3g} s: {t_crossing / best['seconds']:.3g}x"
+                if t_crossing is not None
+                else "; the measured curve never reaches it"
+            )
             + f"; single scattering alone {ss['rel_rmse']:.3f} in {ss['seconds']:.2f} s; reference noise "
             f"{best['ref_noise_rmse']:.3f}",
             flush=True,

@@ -38,9 +38,10 @@ How line 13 is read (:class:`MSWeight`; every choice is a switch, so that its ef
    marcher, as the paper splits its propagator into direct (unscattered + single) and multiply
    scattered light. Line 13 alone does not exclude single scattering: as ``ell -> 0``, ``P_MS -> P``
    and ``exp(-C)`` lets the forward directions through, so in a thin medium it repeats the single
-   scattering around the light. By default it is multiplied by the Poisson probability that a path
-   of ``ell`` expected events that scattered at least once scattered at least twice,
-   ``q(ell) = 1 - ell / (e^ell - 1)`` (``~ ell / 2`` for small ``ell``, ``-> 1`` for large).
+   scattering around the light. The contribution's factor ``b(x_i) step`` is the event at ``x_i``;
+   the other events on the two legs are Poisson with mean ``ell``, and the path is once scattered
+   when there are none. By default the weight is multiplied by the probability of at least one
+   more, ``1 - e^-ell`` (:func:`higher_order_share`; ``~ ell`` when small, ``-> 1`` when large).
 3. ``curvature``: line 12's ``exp(-alpha theta^2 / ell)`` on top of ``P_MS(ell, theta)``, which is
    itself the distribution of the turning angle after ``ell`` events (on by default, as printed).
 4. ``camera_leg``: ``"extinction"`` (line 13, ``c/b``) or ``"absorption"`` (``a/b``: scattering out of
@@ -67,7 +68,8 @@ from mspsf.render.tables import ELL_MAX, ELL_MIN, ModelTables, model_tables
 from mspsf.scene import check_positive
 
 __all__ = [
-    "LightData", "MSWeight", "RenderResult", "RenderSettings", "Renderer", "higher_order_share", "render",
+    "CAMERA_LEGS", "LightData", "MSWeight", "RenderResult", "RenderSettings", "Renderer",
+    "higher_order_share", "render",
 ]  # fmt: skip
 
 CAMERA_LEGS = ("extinction", "absorption")
@@ -121,9 +123,9 @@ class RenderSettings:
     all_levels: build the pyramid down to one voxel instead of stopping at the scene's largest width
         (for measuring what the cut saves).
     light_skip: skip a light that reaches no medium (see :meth:`Renderer.render`).
-    ms_skip: skip a light's multiple scattering when the share of higher orders ``q(ell_max)`` (at the
-        largest number of events a path from that light can collect) is below this (0: never skip;
-        only with ``ms_weight.exclude_single``, which makes the term that small in thin media).
+    ms_skip: skip a light's multiple scattering when :func:`higher_order_share` at the largest number
+        of events a path from that light can collect is below this (0: never skip; only with
+        ``ms_weight.exclude_single``, which makes the term that small in thin media).
     backend: "llvm" or "cuda" (None: ``$MSPSF_BACKEND`` or llvm).
     """
 
@@ -187,8 +189,9 @@ class RenderResult:
 
 
 def higher_order_share(ell: float) -> float:
-    """``q(ell) = 1 - ell / (e^ell - 1)``: P(at least 2 events | at least 1) for Poisson mean ``ell``."""
-    return float(1.0 - ell / np.expm1(ell)) if ell > 0 else 0.0
+    """``1 - e^-ell``: the probability of at least one event besides the one at the sample, for
+    ``ell`` (mean free paths) expected events on the path's two legs."""
+    return float(-np.expm1(-ell)) if ell > 0 else 0.0
 
 
 def light_grid(scene: RenderScene, resolution: int) -> GridSpec:
@@ -392,16 +395,16 @@ class Renderer:
     def _higher_orders(self, ell: Any) -> Any:
         """:func:`higher_order_share` on a Dr.Jit array (float32)."""
         dr = self.k.dr
-        series = ell * (0.5 - ell / 12.0)  # float32 cancellation for small ell; next term ell^4 / 720
-        return dr.select(ell < 0.05, series, 1.0 - ell / dr.maximum(dr.exp(ell) - 1.0, 1e-30))
+        series = ell * (1.0 - ell * (0.5 - ell / 6.0))  # float32 cancellation for small ell; next: ell^4/24
+        return dr.select(ell < 0.05, series, 1.0 - dr.exp(-ell))
 
     def max_events(self, index: int) -> float:
-        """The most scattering events (``ell``) a two-segment path from light ``index`` can collect:
-        the largest ``C_sca * column`` to the light over the voxels it reaches, plus a camera leg
-        through the densest voxel along the whole box diagonal."""
+        """An upper bound on the scattering events (``ell``) that Algorithm 2 sees for light ``index``:
+        the largest ``C_sca * column`` to the light over all voxels (the lookups interpolate between
+        voxel values, and the blurred light reaches unlit voxels), plus a camera leg through the
+        densest voxel along the whole box diagonal (the longest chord of the box)."""
         data = self.prepare_light(index)
-        lit = data.light_volume > 0
-        light_leg = float(data.column[lit].max()) if np.any(lit) else 0.0
+        light_leg = float(data.column.max())
         camera_leg = self.scene.max_density * self.scene.diagonal
         return self.scene.medium.scattering * (light_leg + camera_leg)
 
@@ -447,9 +450,10 @@ class Renderer:
             if index == 0:  # every reference sphere is drawn once
                 emission += em
             timings["single"] += time.perf_counter() - t
-            if self.settings.multiple and not self.needs_multiple(index):
-                ms_skipped.append(index)
-            elif self.settings.multiple:
+            if self.settings.multiple:
+                if not self.needs_multiple(index):
+                    ms_skipped.append(index)
+                    continue
                 t = time.perf_counter()
                 multi += self.multiple(index)
                 timings["multiple"] += time.perf_counter() - t

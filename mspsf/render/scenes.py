@@ -6,7 +6,7 @@ Lengths in mm, coefficients in 1/mm.
 
 - ``room`` (Fig. 10): a 1 m room of thin homogeneous haze (optical depth 0.5 across, HG g = 0.9) with
   a small light (reference sphere 15 mm) and a black table; the camera is inside the medium.
-- ``haze``: the same room at a hundredth of the density (optical depth 0.005 across), where multiple
+- ``haze``: the same room at 1/250 of the density (optical depth 0.0022 across), where multiple
   scattering is negligible and the renderer skips it.
 - ``spot`` (Fig. 14): a spotlight above the box (outside the medium, so that volpath converges)
   shining down into a homogeneous medium (optical depth 2 across) onto a black block; camera outside;
@@ -63,7 +63,7 @@ def room(width: int = 64, height: int = 64, resolution: int = 32) -> RenderScene
 
 
 def haze(width: int = 64, height: int = 64, resolution: int = 32) -> RenderScene:
-    medium = Medium(absorption=0.0000005, scattering=0.000005, phase=HenyeyGreenstein(0.9))
+    medium = Medium(absorption=0.0000002, scattering=0.000002, phase=HenyeyGreenstein(0.9))
     return _room(medium, "haze", width, height)
 
 

@@ -5,7 +5,8 @@ rendering once with it and once without it (same seed), timing the part it affec
 ``repeats``) and comparing the images:
 
 - ``closed form``: a homogeneous medium's column to the light is ``length * 1`` instead of a marched
-  integral (without: the same medium as a 64^3 density grid of ones); the whole render is timed.
+  integral (without: the same medium as a density grid of ones, ``settings.resolution`` voxels per axis,
+  so that the steps stay the same); the whole render is timed.
 - ``pyramid cut``: only the pyramid levels up to the scene's largest blur width (without: all levels
   down to one voxel); Algorithm 1 is timed.
 - ``light skip``: a light that reaches no medium gets no scattering pass (without:
@@ -60,7 +61,8 @@ def measure_shortcuts(scene: RenderScene, settings: RenderSettings, repeats: int
                      "seconds without": seconds_without, "image change": change})  # fmt: skip
 
     if scene.density is None:
-        marched = dataclasses.replace(scene, density=DensityGrid(np.ones((64, 64, 64))))
+        n = settings.resolution
+        marched = dataclasses.replace(scene, density=DensityGrid(np.ones((n, n, n))))
         t_without, other = _whole(marched, settings, repeats)
         row("closed form", True, t_with, t_without, _change(base.total, other.total))
     else:

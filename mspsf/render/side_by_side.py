@@ -90,7 +90,7 @@ def compare_scene(
         "psf_seconds": psf_seconds,
         "psf_timings": psf.timings,
         "psf_info": psf.info,
-        "settings": {k: getattr(settings, k) for k in ("resolution", "spp", "step_scale", "seed")},
+        "settings": dataclasses.asdict(settings),
         "reference": {
             "spp": ref_spp * ref_batches,
             "batches": ref_batches,
@@ -132,7 +132,8 @@ def compare_readings(
     ref_batches: int = 4,
     cache: bool = True,
 ) -> list[dict[str, Any]]:
-    """One row per reading of line 13: ``whole`` and ``multiple`` metrics against the same references."""
+    """One row per reading of line 13: ``whole`` and ``multiple`` metrics against the same references
+    (multiple scattering always computed: ``ms_skip = 0``, so that every reading is seen)."""
     refs = _references(scene, ref_spp, ref_batches, cache)
     rows = []
     for weight in readings:

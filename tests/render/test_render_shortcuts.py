@@ -7,8 +7,10 @@ import pytest
 
 import mspsf  # noqa: F401
 from mspsf.render.renderer import MSWeight, Renderer, RenderSettings, higher_order_share
+from mspsf.render.scene import Camera, Occluder, PointLight, RenderScene
 from mspsf.render.scenes import build_scene
 from mspsf.render.shortcuts import measure_shortcuts
+from mspsf.scene import HenyeyGreenstein, Medium
 
 SETTINGS = RenderSettings(resolution=24, spp=2)
 
@@ -26,6 +28,22 @@ def test_thin_haze_skips_multiple_scattering_within_one_percent(weight):
     assert skipped.info["multiple_skipped"] == [0] and forced.info["multiple_skipped"] == []
     assert np.all(skipped.multiple == 0) and np.any(forced.multiple > 0)
     assert _change(skipped.total, forced.total) < 0.01
+
+
+def test_event_bound_covers_shadowed_voxels():
+    """The bound must hold where the light is blocked too: the blurred light reaches those voxels."""
+    b = 0.01
+    scene = RenderScene(
+        Medium(0.001, b, HenyeyGreenstein(0.9)), (0, 0, 0), (100, 100, 100),
+        lights=(PointLight((5, 50, 50), 1e3),),
+        camera=Camera((50, -120, 50), (50, 50, 50), width=8, height=8),
+        occluders=(Occluder((20, -1, -1), (22, 101, 101)),),  # shadows everything beyond x = 22
+    )  # fmt: skip
+    r = Renderer(scene, RenderSettings(resolution=20, spp=1))
+    centres = (np.arange(20) + 0.5) * 5.0
+    x, y, z = np.meshgrid(centres, centres, centres, indexing="ij")
+    farthest = np.sqrt((x - 5) ** 2 + (y - 50) ** 2 + (z - 50) ** 2).max()  # column = distance here
+    assert r.max_events(0) >= b * (farthest + np.sqrt(3) * 100) * (1 - 1e-5)
 
 
 def test_denser_room_keeps_multiple_scattering():
@@ -49,7 +67,8 @@ def test_light_aimed_away_is_skipped_without_changing_the_image():
 
 def test_higher_order_share_limits():
     assert higher_order_share(0.0) == 0.0
-    assert higher_order_share(1e-3) == pytest.approx(5e-4, rel=1e-3)
+    assert higher_order_share(1e-3) == pytest.approx(1e-3 - 5e-7 + 1e-9 / 6, rel=1e-9)
+    assert higher_order_share(1e-12) == pytest.approx(1e-12, rel=1e-9)
     assert higher_order_share(50.0) == pytest.approx(1.0, abs=1e-12)
 
 

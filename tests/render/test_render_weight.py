@@ -24,13 +24,13 @@ def _render(scattering: float, weight: MSWeight) -> tuple[np.ndarray, np.ndarray
     return r.single(0)[0], r.multiple(0)
 
 
-def test_higher_order_fraction_is_the_poisson_ratio():
+def test_higher_order_share_is_one_minus_the_poisson_zero():
     r = Renderer(_scene(0.01), RenderSettings(resolution=8, spp=1))
     m = r.k.m
     ell = np.array([1e-6, 1e-3, 0.049, 0.051, 0.5, 3.0, 40.0])
     got = np.asarray(r._higher_orders(m.Float(ell)), dtype=np.float64)
-    # P(N >= 2) / P(N >= 1) for N ~ Poisson(ell), in float64 with expm1
-    want = 1.0 - ell / np.expm1(ell)
+    # P(N >= 1) for N ~ Poisson(ell) further events, in float64 with expm1
+    want = -np.expm1(-ell)
     np.testing.assert_allclose(got, want, rtol=2e-4)
 
 
@@ -62,9 +62,10 @@ def test_dropping_a_factor_only_brightens(change):
     assert brighter.sum() > 1.01 * base.sum()
 
 
-def test_light_leg_twice_only_darkens():
-    base = _render(0.02, MSWeight())[1]
-    darker = _render(0.02, MSWeight(light_leg=True))[1]
+@pytest.mark.parametrize("camera_leg", ["extinction", "absorption"])
+def test_light_leg_twice_only_darkens(camera_leg):
+    base = _render(0.02, MSWeight(camera_leg=camera_leg))[1]
+    darker = _render(0.02, MSWeight(light_leg=True, camera_leg=camera_leg))[1]
     assert np.all(darker <= base * (1 + 1e-5))
     assert darker.sum() < 0.99 * base.sum()
 

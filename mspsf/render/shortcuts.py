@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from mspsf.render.compare import image_metrics
 from mspsf.render.renderer import Renderer, RenderSettings
 from mspsf.render.scene import RenderScene
 from mspsf.scene import DensityGrid
@@ -43,8 +44,10 @@ def _fastest(run: Callable[[int], Any], repeats: int) -> tuple[float, Any]:
 
 
 def _change(a: np.ndarray, b: np.ndarray) -> float:
-    norm = float(np.mean(b**2))
-    return float(np.sqrt(np.mean((a - b) ** 2) / norm)) if norm > 0 else 0.0
+    change = image_metrics(a, b)["rel_rmse_raw"]
+    if np.isnan(change):  # b is black
+        return 0.0 if not np.any(a) else float("inf")
+    return change
 
 
 def _whole(scene: RenderScene, settings: RenderSettings, repeats: int) -> tuple[float, Any]:

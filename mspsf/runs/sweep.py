@@ -476,6 +476,7 @@ def assemble(
         "sweep_toml": spec.text,
         "code_version": code_version(),
         "engine": f"{__version__} revision {ENGINE_REVISION}, analysis revision {ANALYSIS_REVISION}",
+        "mc_engine": spec.engine,
         "seed": spec.seed,
         "batches": spec.batches,
         "max_angle_deg": "none" if spec.max_angle is None else spec.max_angle,

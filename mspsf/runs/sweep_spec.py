@@ -8,6 +8,7 @@ dimension ``point``). Lengths in mm, coefficients in 1/mm, angles in degrees::
     seed = 1                  # base seed; batch i of every point uses seed * 1000003 + i
     batches = 4               # seed batches per point (>= 2, for the bootstrap intervals); one task each
     max_angle = 5.0           # slice direction filter in degrees; 0 for none
+    engine = "custom"         # Monte Carlo engine: "custom" (Dr.Jit) or "mitsuba" (the light tracer)
     distances = [60.0, 120.0, 180.0]   # mm: where the model's FWHM error is reported
 
     [fixed]                   # every parameter not swept (these are the defaults)
@@ -74,8 +75,10 @@ PARAMETERS: dict[str, tuple[Any, str, str]] = {
 
 PHASES = ("hg", "isotropic")
 TALLY_TALLIES = ("slice", "fluence", "axis", "escape")
+ENGINES = ("custom", "mitsuba")
 TOP_KEYS = (
     "name",
+    "engine",
     "seed",
     "batches",
     "max_angle",
@@ -156,6 +159,7 @@ class SweepSpec:
     points_list: tuple[dict[str, Any], ...] | None = None
     tally: dict[str, float] = field(default_factory=lambda: dict(TALLY_KEYS))
     analysis: dict[str, Any] = field(default_factory=lambda: dict(ANALYSIS_KEYS))
+    engine: str = "custom"
     text: str = ""
 
     @property
@@ -200,7 +204,9 @@ class SweepSpec:
         tank = Tank(Medium(p["a"], p["b"], phase), length=p["length"], width=p["width"], height=p["height"])
         grid = TallyGrid(**self.tally)
         grid.resolve(tank)  # a bin that does not fit this tank is this point's error
-        return RunSpec(tank, p["photons"], self.batches, self.seed, TALLY_TALLIES, self.max_angle, grid)
+        return RunSpec(
+            tank, p["photons"], self.batches, self.seed, TALLY_TALLIES, self.max_angle, grid, self.engine
+        )
 
     def invalid_points(self) -> list[tuple[SweepPoint, str]]:
         """The points whose parameters are invalid, with the error message each one gets."""
@@ -234,6 +240,9 @@ def parse_sweep(text: str, name: str = "sweep") -> SweepSpec:
     label = data.get("name", name)
     if not isinstance(label, str) or not label or any(c in label for c in "/\\"):
         raise ValueError(f"name = {label!r} is not valid; expected a non-empty string without slashes")
+    engine = data.get("engine", "custom")
+    if engine not in ENGINES:
+        raise ValueError(f"engine = {engine!r} is not valid; valid: {', '.join(ENGINES)}")
     seed = _integer("", "seed", data.get("seed", 1), 0)
     batches = _integer("", "batches", data.get("batches", 4), 2)
     angle = _number("", "max_angle", data.get("max_angle", 5.0))
@@ -308,6 +317,7 @@ def parse_sweep(text: str, name: str = "sweep") -> SweepSpec:
         points_list=points_list,
         tally=tally,
         analysis=analysis,
+        engine=engine,
         text=text,
     )
 

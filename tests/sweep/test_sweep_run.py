@@ -205,3 +205,17 @@ def test_workers_and_scheduler_are_exclusive(spec, tmp_path):
         run_sweep(spec, Store(tmp_path), workers=2, scheduler="tcp://127.0.0.1:1")
     with pytest.raises(ValueError, match="workers = 0 is not valid"):
         run_sweep(spec, Store(tmp_path), workers=0)
+
+
+def test_engine_key_runs_the_mitsuba_tracer(tmp_path, monkeypatch):
+    engines = []
+
+    def spy(*args, **kwargs):
+        engines.append(kwargs.get("engine", "custom"))
+        return REAL_SIMULATE(*args, **kwargs)
+
+    monkeypatch.setattr(mspsf.mc, "simulate", spy)
+    spec = parse_sweep('engine = "mitsuba"\n' + TINY.replace("g = [0.8, 0.9, 1.0]", "g = [0.9]"))
+    ds = run_sweep(spec, Store(tmp_path), progress=False)
+    assert engines == ["mitsuba"] * 4  # 2 points x 2 batches, all on the tracer
+    assert ds.attrs["mc_engine"] == "mitsuba" and np.isfinite(ds["fwhm_mc"].values).all()

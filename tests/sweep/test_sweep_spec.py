@@ -57,6 +57,7 @@ def test_example_sweep_loads_and_covers_the_issue_range():
         ("batches = 2\ndistances = [-1.0]\n[grid]\nb = [0.1]", "distances"),
         ("batches = 2\nmax_angle = 200\n[grid]\nb = [0.1]", "max_angle = 200.0 is not valid"),
         ("batches = [", "not valid TOML"),
+        ("batches = 2\nengine = 'pbrt'\n[grid]\nb = [0.1]", "engine = 'pbrt' is not valid; valid: custom"),
     ],
 )
 def test_bad_files_raise_a_value_error_naming_the_key(text, match):
@@ -78,3 +79,10 @@ def test_physically_invalid_points_are_listed_not_raised():
     assert "b = 0.0 is not valid" in bad[(0, 0)]
     assert "g = 1.0 is outside the valid range -1 < g < 1" in bad[(1, 1)]
     spec.run_spec(spec.points()[2])  # b = 0.2, g = 0.9 builds
+
+
+def test_engine_key_reaches_every_run_and_the_sweep_key():
+    custom, mitsuba = parse_sweep(GRID), parse_sweep('engine = "mitsuba"\n' + GRID)
+    assert custom.engine == "custom" and mitsuba.engine == "mitsuba"
+    assert {mitsuba.run_spec(p).engine for p in mitsuba.points()} == {"mitsuba"}
+    assert custom.to_dict() != mitsuba.to_dict()  # so the stores of the two sweeps never mix

@@ -6,6 +6,10 @@ here runs a simulation. A map shows two swept parameters as a grid of cells, one
 (equally spaced whatever the values, labelled by the values); the other swept parameters are taken
 at their first value, named in the title. Cells of failed points or NaN values are grey and say why
 in one word; on the error maps a cell whose |error| is under 10 % has a bold green frame.
+
+A list sweep (``[[points]]``, dimension ``point``) has no grid: :func:`figure_point_results` shows it
+point by point instead (s0, k, c_eff / c with their 95 % intervals, and the model's FWHM error per
+distance), each point labelled by its swept parameters.
 """
 
 from __future__ import annotations
@@ -22,7 +26,10 @@ import xarray as xr
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
-__all__ = ["GOOD_ERROR", "figure_fit_maps", "figure_fwhm_error_maps", "map_dims", "write_sweep_figures"]
+__all__ = [
+    "GOOD_ERROR", "figure_fit_maps", "figure_fwhm_error_maps", "figure_point_results", "map_dims",
+    "write_sweep_figures",
+]  # fmt: skip
 
 GOOD_ERROR = 0.10
 """|relative FWHM error| under which a cell is marked as 'model holds'."""
@@ -172,23 +179,58 @@ def figure_fwhm_error_maps(ds: xr.Dataset, variable: str = "fwhm_rel_error") -> 
     return fig
 
 
-def write_sweep_figures(ds: xr.Dataset, folder: str | Path) -> list[Path]:
-    """Write ``sweep_fits.png``, ``sweep_fwhm_error.png`` and ``sweep_fwhm_scattered_error.png``.
+def _point_labels(ds: xr.Dataset) -> list[str]:
+    swept = [d for d in ds["point"].coords if d != "point" and ds[d].dims == ("point",)]
+    return ["\n".join(f"{d}={_label(d, ds[d].values[i])}" for d in swept) for i in range(ds.sizes["point"])]
 
-    A list sweep (no grid) gets no maps: returns an empty list.
-    """
-    try:
-        map_dims(ds)
-    except ValueError:
-        return []
+
+def figure_point_results(ds: xr.Dataset) -> Figure:
+    """A list sweep point by point: s0, k and c_eff / c with their intervals, and the FWHM error."""
+    if ds["error"].dims != ("point",):
+        raise ValueError("figure_point_results draws a list sweep (dimension 'point'); a grid gets maps")
+    n = ds.sizes["point"]
+    x = np.arange(n)
+    fig, axes = plt.subplots(1, 4, figsize=(4 * max(3.0, 0.5 * n + 1.5), 3.8), layout="constrained")
+    for ax, (name, title) in zip(axes, (("s0", "shift s0 [mfp]"), ("k", "factor k"),
+                                        ("c_eff_over_c", "c_eff / c")), strict=False):  # fmt: skip
+        value = ds[name].values.astype(np.float64)
+        ax.plot(x, value, "o", color="C0")
+        ax.vlines(x, ds[f"{name}_low"].values, ds[f"{name}_high"].values, color="C0", label="95 % interval")
+        ax.axhline(PAPER[name], color="grey", ls="--", lw=1, label=f"paper {PAPER[name]:.3g}")
+        ax.set_title(title, fontsize=10)
+        ax.legend(fontsize=8)
+    ax = axes[3]
+    for distance in ds["distance"].values:
+        ax.plot(x, ds["fwhm_rel_error"].sel(distance=distance).values, "o", label=f"{distance:g} mm")
+    ax.axhspan(-GOOD_ERROR, GOOD_ERROR, color="green", alpha=0.15, label=f"|error| < {GOOD_ERROR:.0%}")
+    ax.set_yscale("symlog", linthresh=GOOD_ERROR)  # errors run from a few % to -50 and beyond
+    ax.set_title("model FWHM error (MC - model) / MC", fontsize=10)
+    ax.legend(fontsize=8)
+    labels = _point_labels(ds)
+    for i, message in enumerate(ds["error"].values):
+        if message:
+            labels[i] += "\nfailed"
+    for ax in axes:
+        ax.set_xticks(x, labels, fontsize=7)
+    fig.suptitle("Sweep over a list of points", fontsize=11)
+    return fig
+
+
+def write_sweep_figures(ds: xr.Dataset, folder: str | Path) -> list[Path]:
+    """Write ``sweep_fits.png``, ``sweep_fwhm_error.png`` and ``sweep_fwhm_scattered_error.png``
+    (grid sweeps) or ``sweep_points.png`` (list sweeps) into ``folder``; return their paths."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    if ds["error"].dims == ("point",):
+        figures = [("sweep_points", figure_point_results)]
+    else:
+        figures = [
+            ("sweep_fits", figure_fit_maps),
+            ("sweep_fwhm_error", figure_fwhm_error_maps),
+            ("sweep_fwhm_scattered_error", lambda d: figure_fwhm_error_maps(d, "fwhm_scattered_rel_error")),
+        ]
     out = []
-    for name, draw in (
-        ("sweep_fits", figure_fit_maps),
-        ("sweep_fwhm_error", figure_fwhm_error_maps),
-        ("sweep_fwhm_scattered_error", lambda d: figure_fwhm_error_maps(d, "fwhm_scattered_rel_error")),
-    ):
+    for name, draw in figures:
         fig = draw(ds)
         path = folder / f"{name}.png"
         fig.savefig(path, dpi=120)

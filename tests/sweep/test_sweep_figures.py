@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from mspsf.reports.sweep_figures import figure_fit_maps, figure_fwhm_error_maps, map_dims, write_sweep_figures
+from mspsf.reports.sweep_figures import (
+    figure_fit_maps,
+    figure_fwhm_error_maps,
+    figure_point_results,
+    map_dims,
+    write_sweep_figures,
+)
 from mspsf.runs.sweep import VARIABLES, assemble
 from mspsf.runs.sweep_spec import parse_sweep
 
@@ -58,10 +64,18 @@ def test_figures_draw_and_mark_the_good_cells(sweep, tmp_path):
     assert all(p.stat().st_size > 1000 for p in paths)
 
 
-def test_a_list_sweep_has_no_maps(tmp_path):
-    spec = parse_sweep("batches = 2\n[[points]]\nb = 0.1\n[[points]]\nb = 0.2")
-    ds = assemble(spec, {}, {(0,): "x", (1,): "y"})
+def test_a_list_sweep_is_drawn_point_by_point(tmp_path):
+    spec = parse_sweep("batches = 2\ndistances = [60.0]\n[[points]]\nb = 0.1\n[[points]]\nb = 0.2\ng = 0.8")
+    rng = np.random.default_rng(1)
+    ds = assemble(spec, {(1,): _point(rng, np.array(spec.distances))}, {(0,): "ValueError: bad"})
     assert ds["error"].dims == ("point",) and list(ds["b"].values) == [0.1, 0.2]
-    assert write_sweep_figures(ds, tmp_path) == []
     with pytest.raises(ValueError, match="no grid to map"):
         map_dims(ds)
+    fig = figure_point_results(ds)
+    labels = [t.get_text() for t in fig.axes[0].get_xticklabels()]
+    assert labels == ["b=0.1\ng=0.9\nfailed", "b=0.2\ng=0.8"]
+    s0_points = fig.axes[0].lines[0].get_ydata()
+    assert np.isnan(s0_points[0]) and s0_points[1] == pytest.approx(float(ds["s0"].values[1]))
+    assert [p.name for p in write_sweep_figures(ds, tmp_path)] == ["sweep_points.png"]
+    with pytest.raises(ValueError, match="list sweep"):
+        figure_point_results(assemble(parse_sweep(SPEC), {}, {}))

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from mspsf.backend import require_backend
-from mspsf.mc.tallies import FACES, ResolvedGrid, TallyGrid, parse_tallies
+from mspsf.mc.tallies import FACES, RADIAL_TALLIES, ResolvedGrid, TallyGrid, parse_tallies
 from mspsf.scene import HenyeyGreenstein, Isotropic, Tank, check_finite_nonnegative
 
 __all__ = ["DEFAULT_BATCH", "DEFAULT_MAX_EVENTS", "DEFAULT_ROULETTE", "TruncationWarning", "simulate"]
@@ -240,6 +240,11 @@ def simulate(
     if not isinstance(grid, TallyGrid):
         raise ValueError(f"grid = {grid!r} is not a mspsf.mc.TallyGrid")
     resolved = grid.resolve(tank)
+    if tank.density is not None and names & set(RADIAL_TALLIES):
+        raise ValueError(
+            f"tallies = {sorted(names & set(RADIAL_TALLIES))!r} need a homogeneous tank (they use the beam's "
+            "symmetry about its axis); use the slab tallies 'slice' and 'fluence' with a density grid"
+        )
     max_events = _check_int("max_events", max_events, 1, 2**31 - 1)
     roulette = check_finite_nonnegative("roulette", roulette)
     if roulette >= 1:
@@ -353,6 +358,74 @@ class _Kernel:
             return dr.ReduceMode.Expand
         return dr.ReduceMode.Local
 
+    def _track_length(self, targets, modes, origin, direction, length, w, order, fixed) -> None:
+        """Track-length score of the filtered scattering-event density for one flight segment.
+
+        A flight whose direction passes the filter adds ``b * w * piece`` to every (order, r, x) bin
+        it crosses, ``piece`` its length inside the bin (mm): the expected scattered weight per mm of
+        flight is b w (events at rate c, each keeping b / c of the weight), so the score has the
+        collision score's expectation, and every filtered flight crossing a bin contributes to it.
+        The segment ``origin + t direction``, ``0 <= t < length``, is followed bin by bin: the next
+        boundary is the nearer of the next x plane and the next cylinder ``r = i dr`` (roots of
+        ``a t^2 + 2 q t + r0^2 = R^2``, ``a = dy^2 + dz^2``, ``q = y dy + z dz``, in their
+        cancellation-free forms). An inner cylinder can only be met while the distance to the axis
+        decreases (``a t < -q``), which keeps the stepping robust in float32.
+        """
+        dr, m = self.dr, self.m
+        Float, UInt32, Int32 = m.Float, m.UInt32, m.Int32
+        grid, cfg = self.config.grid, self.config
+        ox, oy, oz = origin
+        dx, dy, dz = direction
+        a = dr.fma(dy, dy, dz * dz)
+        q = dr.fma(oy, dy, oz * dz)
+        r0sq = dr.fma(oy, oy, oz * oz)
+        lateral = a > 1e-12
+        inv_a = dr.select(lateral, dr.rcp(dr.maximum(a, 1e-12)), 0.0)
+        along = dr.abs(dx) > 1e-12
+        inv_dx = dr.select(along, dr.rcp(dx), 0.0)
+        ir = Int32(dr.minimum(dr.sqrt(r0sq) * (1.0 / grid.dr), float(grid.nr)))
+        ix = dr.clip(Int32(ox * (1.0 / grid.dx)), 0, grid.nx - 1)
+        x_step = dr.select(dx > 0, Int32(1), Int32(-1))
+        x_plane = dr.select(dx > 0, Float(1.0), Float(0.0))
+        score = w * self.tank.medium.scattering
+        width = dr.width(w)
+        go = length > 0
+        if cfg.cos_max is not None:
+            go &= dx >= cfg.cos_max
+        t = dr.zeros(Float, width)
+        guard = dr.zeros(UInt32, width)
+        limit = 4 * (grid.nx + grid.nr) + 16
+
+        def step(t, ir, ix, go, guard):
+            tx = dr.select(along, ((Float(ix) + x_plane) * grid.dx - ox) * inv_dx, math.inf)
+            r_out = (Float(ir) + 1.0) * grid.dr
+            root_out = dr.sqrt(dr.maximum(dr.fma(q, q, -a * (r0sq - r_out * r_out)), 0.0))
+            t_out = dr.select(q > 0, (r_out * r_out - r0sq) / (q + root_out), (root_out - q) * inv_a)
+            t_out = dr.select(lateral & (ir < grid.nr), t_out, math.inf)
+            r_in = Float(ir) * grid.dr
+            disc_in = dr.fma(q, q, -a * (r0sq - r_in * r_in))
+            t_in = (r0sq - r_in * r_in) / (dr.sqrt(dr.maximum(disc_in, 0.0)) - q)
+            inward = lateral & (ir > 0) & (disc_in >= 0) & (q < 0) & (t * a < -q) & (t_in > t)
+            t_in = dr.select(inward, t_in, math.inf)
+            t_next = dr.minimum(dr.minimum(tx, length), dr.minimum(t_out, t_in))
+            piece = dr.maximum(t_next - t, 0.0)
+            inside = go & (ir < grid.nr) & (piece > 0)
+            cell = order + UInt32(ir) * grid.nx + UInt32(ix)
+            dr.scatter_add(
+                targets["radial_slice"], fixed(score * piece), cell, inside, mode=modes["radial_slice"]
+            )
+            done = t_next >= length
+            crossed_x = ~done & (t_next == tx)
+            crossed_in = ~done & ~crossed_x & (t_next == t_in)
+            crossed_out = ~done & ~crossed_x & ~crossed_in
+            ix = dr.select(crossed_x, ix + x_step, ix)
+            ir = dr.select(crossed_in, ir - 1, dr.select(crossed_out, ir + 1, ir))
+            guard = guard + 1
+            go = go & ~done & (ix >= 0) & (ix < grid.nx) & (guard < limit)
+            return t_next, ir, ix, go, guard
+
+        dr.while_loop((t, ir, ix, go, guard), lambda t, ir, ix, go, guard: go, step)
+
     def run(self, count: int, key: tuple[int, int]) -> dict[str, np.ndarray]:
         """Walk ``count`` photons of the batch with keys ``key``; return float64 sums per tally."""
         dr, m = self.dr, self.m
@@ -386,6 +459,12 @@ class _Kernel:
             targets["axis"] = dr.zeros(UInt64, 2 * grid.nx)
         if "side_view" in names:
             targets["side_view"] = dr.zeros(UInt64, grid.nvz * grid.nvx)
+        nradial = grid.nr * grid.nx
+        if "radial" in names:
+            targets["radial_slice"] = dr.zeros(UInt64, 2 * nradial)
+            targets["radial_fluence"] = dr.zeros(UInt64, 2 * nradial)
+        if "radial_collision" in names:
+            targets["radial_slice_collision"] = dr.zeros(UInt64, 2 * nradial)
         modes = {k: self._mode(dr.width(v)) for k, v in targets.items()}
         acc_mode = self._mode(ACC_SIZE)
 
@@ -439,8 +518,21 @@ class _Kernel:
             t_exit = dr.minimum(tx, dr.minimum(ty, tz))
             escape = t >= t_exit
             collide = ~escape
+            order = dr.select(n > 0, UInt32(nradial), UInt32(0))
+            if "radial" in names:
+                self._track_length(
+                    targets, modes, (px, py, pz), (dx, dy, dz), dr.minimum(t, t_exit), w, order, fixed
+                )
             px, py, pz = dr.fma(dx, t, px), dr.fma(dy, t, py), dr.fma(dz, t, pz)
-
+            if names & set(RADIAL_TALLIES):
+                rbin = UInt32(dr.sqrt(dr.fma(py, py, pz * pz)) * (1.0 / grid.dr))
+                xbin = UInt32(px * (1.0 / grid.dx))
+                radial_cell = order + rbin * grid.nx + xbin
+                in_radial = collide & (rbin < grid.nr) & (xbin < grid.nx)
+            if "radial" in names:
+                dr.scatter_add(
+                    targets["radial_fluence"], fixed(w), radial_cell, in_radial, mode=modes["radial_fluence"]
+                )
             if hetero:
                 gx, gy, gz = self.grid_shape
                 ix = dr.clip(m.Int32(px * (gx / length)), 0, gx - 1)
@@ -481,6 +573,17 @@ class _Kernel:
                     if cfg.cos_max is not None:
                         keep &= dx >= cfg.cos_max
                     dr.scatter_add(targets["slice"], fixed(w_scattered), cell, keep, mode=modes["slice"])
+                if "radial_collision" in names:
+                    keep_radial = in_radial & real
+                    if cfg.cos_max is not None:
+                        keep_radial &= dx >= cfg.cos_max
+                    dr.scatter_add(
+                        targets["radial_slice_collision"],
+                        fixed(w_scattered),
+                        radial_cell,
+                        keep_radial,
+                        mode=modes["radial_slice_collision"],
+                    )
                 if "side_view" in names:
                     vx = UInt32(px * (1.0 / grid.view_dx))
                     vzf = dr.floor((pz - grid.view_z0) * (1.0 / grid.view_dz))

@@ -65,7 +65,7 @@ from typing import Any
 
 import numpy as np
 
-from mspsf.mc.tallies import FACES, ResolvedGrid, TallyGrid, parse_tallies
+from mspsf.mc.tallies import FACES, RADIAL_TALLIES, ResolvedGrid, TallyGrid, parse_tallies
 from mspsf.scene import HenyeyGreenstein, Isotropic, Tank, check_finite_nonnegative
 
 __all__ = [
@@ -334,6 +334,11 @@ def simulate_mitsuba(
     photons = e._check_photons(photons)
     seed = e._check_seed(seed)
     names = parse_tallies(tallies)
+    if names & set(RADIAL_TALLIES):
+        raise ValueError(
+            f"tallies = {sorted(names & set(RADIAL_TALLIES))!r} are not implemented by the Mitsuba engine; "
+            "it records the slab tallies 'slice' and 'fluence' (use engine='custom' for radial tallies)"
+        )
     max_angle = e._check_max_angle(max_angle)
     grid = TallyGrid() if grid is None else grid
     if not isinstance(grid, TallyGrid):

@@ -81,6 +81,24 @@ _VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
         "1/mm^2",
         "uncollided part of the axis fluence, per unit launched power",
     ),
+    "radial_slice": (
+        ("order", "r", "x"),
+        "1/mm^3",
+        "scattered weight at scattering events whose arrival direction is within max_angle of +x, per "
+        "launched photon per annulus volume, track-length score (b w per mm of filtered flight); order 0: "
+        "first collisions, 1: second and later",
+    ),
+    "radial_fluence": (
+        ("order", "r", "x"),
+        "1/mm^2",
+        "fluence per unit launched power in annuli around the beam axis, collision score (w / c at every "
+        "collision); order 0: uncollided photons, 1: scattered at least once",
+    ),
+    "radial_slice_collision": (
+        ("order", "r", "x"),
+        "1/mm^3",
+        "as radial_slice, collision score (the scattered weight of each filtered event): the cross-check",
+    ),
     "escaped": (("face",), "1", "fraction of the launched power leaving through each face"),
     "absorbed": ((), "1", "fraction of the launched power absorbed in the medium"),
     "roulette_balance": (
@@ -125,6 +143,12 @@ class TankResult:
         ``sum(escaped) + absorbed + roulette_balance + truncated_weight == 1`` to float rounding.
     side_view : ndarray (view_z, view_x)
         Radiance (1/(mm^2 sr)) on an orthographic camera at +y looking along -y.
+    radial_slice, radial_fluence : ndarray (order, r, x)
+        The filtered scattering-event density (1/mm^3, the quantity of ``slice``; track-length score)
+        and the fluence (1/mm^2; collision score) in annuli around the beam axis, per annulus volume;
+        order 0 is the uncollided flight (its events are the first collisions), order 1 everything
+        after the first scattering. ``radial_slice_collision`` is ``radial_slice`` with the collision
+        score, the cross-check of the track-length score.
     events, truncated_photons, truncated_weight : always recorded.
     seconds : float
         Wall-clock time of the run.
@@ -190,6 +214,18 @@ class TankResult:
         return self._get("side_view", "side_view")
 
     @property
+    def radial_fluence(self) -> np.ndarray:
+        return self._get("radial", "radial_fluence")
+
+    @property
+    def radial_slice(self) -> np.ndarray:
+        return self._get("radial", "radial_slice")
+
+    @property
+    def radial_slice_collision(self) -> np.ndarray:
+        return self._get("radial_collision", "radial_slice_collision")
+
+    @property
     def events_per_photon(self) -> float:
         return self.events / self.photons
 
@@ -242,6 +278,13 @@ class TankResult:
             f = sums["axis"] * inv_c / (n * grid.axis_volume)
             arrays["axis_uncollided"] = f[: grid.nx]
             arrays["axis"] = f[: grid.nx] + f[grid.nx :]
+        volumes = grid.annulus_volumes[np.newaxis, :, np.newaxis] * n
+        shape = (2, grid.nr, grid.nx)
+        if "radial" in config.tallies:
+            arrays["radial_slice"] = sums["radial_slice"].reshape(shape) / volumes
+            arrays["radial_fluence"] = sums["radial_fluence"].reshape(shape) * inv_c / volumes
+        if "radial_collision" in config.tallies:
+            arrays["radial_slice_collision"] = sums["radial_slice_collision"].reshape(shape) / volumes
         if "side_view" in config.tallies:
             arrays["side_view"] = sums["side_view"].reshape(grid.nvz, grid.nvx) / (
                 n * grid.view_dx * grid.view_dz
@@ -287,6 +330,17 @@ class TankResult:
             "z": ("z", g.z, {"units": "mm", "long_name": "lateral bin centre in the laser plane"}),
             "face": ("face", list(FACES), {"long_name": "tank face (x- is the entry face x = 0)"}),
         }
+        if self.tallies & {"radial", "radial_collision"}:
+            coords["r"] = (
+                "r",
+                g.r,
+                {"units": "mm", "long_name": "annulus centre, distance from the beam axis"},
+            )
+            coords["order"] = (
+                "order",
+                [0, 1],
+                {"long_name": "0: photon not yet scattered (its events are first collisions); 1: scattered"},
+            )
         if "side_view" in self.tallies:
             coords["view_x"] = ("view_x", g.view_x, {"units": "mm", "long_name": "side-view pixel centre, x"})
             coords["view_z"] = ("view_z", g.view_z, {"units": "mm", "long_name": "side-view pixel centre, z"})
@@ -319,6 +373,8 @@ class TankResult:
             "axis_radius_mm": float(g.axis_radius),
             "view_dx_mm": float(g.view_dx),
             "view_dz_mm": float(g.view_dz),
+            "dr_mm": float(g.dr),
+            "nr": int(g.nr),
             "tallies": ",".join(sorted(self.tallies)),
             "max_events": -1 if self.max_events is None else int(self.max_events),
             "roulette": float("nan") if self.roulette is None else float(self.roulette),
@@ -353,6 +409,8 @@ class TankResult:
             view_dx=view_dx,
             nvz=int(nvz),
             view_dz=view_dz,
+            nr=int(attrs.get("nr", 1)),
+            dr=float(attrs.get("dr_mm", g.dr)),
         )
         arrays = {
             name: ds[name].values

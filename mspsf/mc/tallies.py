@@ -2,8 +2,9 @@
 
 Pure Python/numpy (no Dr.Jit). Lengths in mm. The laser-plane grid has bins of ``dx`` along the
 beam over the whole tank length and an odd number of bins of ``dz`` across it, the centre bin
-centred on the beam axis, restricted to the laser plane ``|y| < dy / 2``. The side view has its own
-pixel grid over the (x, z) face of the tank seen from +y.
+centred on the beam axis, restricted to the laser plane ``|y| < dy / 2``. The radial grid has the
+same x bins and annuli ``i dr <= r < (i + 1) dr`` around the beam axis, ``r = sqrt(y^2 + z^2)``, out to
+``r_max``. The side view has its own pixel grid over the (x, z) face of the tank seen from +y.
 """
 
 from __future__ import annotations
@@ -16,13 +17,25 @@ import numpy as np
 
 from mspsf.scene import Tank, check_positive
 
-__all__ = ["DEFAULT_TALLIES", "FACES", "TALLY_NAMES", "ResolvedGrid", "TallyGrid", "parse_tallies"]
+__all__ = [
+    "DEFAULT_TALLIES",
+    "FACES",
+    "RADIAL_TALLIES",
+    "TALLY_NAMES",
+    "ResolvedGrid",
+    "TallyGrid",
+    "parse_tallies",
+]
 
-TALLY_NAMES = ("slice", "fluence", "axis", "escape", "side_view")
+TALLY_NAMES = ("slice", "fluence", "axis", "escape", "side_view", "radial", "radial_collision")
 """Every tally :func:`mspsf.mc.simulate` can compute; each is computed only when requested."""
 
 DEFAULT_TALLIES = ("slice", "fluence", "axis", "escape")
-"""What :func:`mspsf.mc.simulate` records when ``tallies`` is not given (everything but the side view)."""
+"""What :func:`mspsf.mc.simulate` records when ``tallies`` is not given: slab, axis and escape tallies."""
+
+RADIAL_TALLIES = ("radial", "radial_collision")
+"""The (order, r, x) tallies around the beam axis: track-length score and collision score. They need a
+homogeneous tank (the beam is always on the tank's axis)."""
 
 FACES = ("x-", "x+", "y-", "y+", "z-", "z+")
 """The faces of the tank, in the order of the ``face`` coordinate: x- is the entry face x = 0."""
@@ -80,6 +93,11 @@ class TallyGrid:
     view_dx, view_dz : float
         Pixel size of the side view (default 1 mm); it covers the whole x extent and ``|z| <=
         height / 2`` (odd count, centred on the axis).
+    dr : float
+        Width of the annuli of the radial tallies (default 1 mm).
+    r_max : float or None
+        Outer radius of the radial tallies; None (default) is half the smaller of the tank's width
+        and height, the largest circle inside the cross-section (so every annulus is whole).
     """
 
     dx: float = 1.0
@@ -89,12 +107,17 @@ class TallyGrid:
     axis_radius: float = 1.0
     view_dx: float = 1.0
     view_dz: float = 1.0
+    dr: float = 1.0
+    r_max: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("dx", "dz", "dy", "axis_radius", "view_dx", "view_dz"):
+        for name in ("dx", "dz", "dy", "axis_radius", "view_dx", "view_dz", "dr"):
             object.__setattr__(self, name, check_positive(f"tally grid {name}", getattr(self, name), "mm"))
-        if self.z_half is not None:
-            object.__setattr__(self, "z_half", check_positive("tally grid z_half", self.z_half, "mm"))
+        for name in ("z_half", "r_max"):
+            if getattr(self, name) is not None:
+                object.__setattr__(
+                    self, name, check_positive(f"tally grid {name}", getattr(self, name), "mm")
+                )
 
     def resolve(self, tank: Tank) -> ResolvedGrid:
         """The concrete bins for ``tank``; raises ValueError where a bin does not fit the tank."""
@@ -114,6 +137,12 @@ class TallyGrid:
                 f"tally grid axis_radius = {self.axis_radius!r} mm does not fit the tank; "
                 f"valid range: 0 < axis_radius <= {min(tank.width, tank.height) / 2} mm"
             )
+        r_limit = min(tank.width, tank.height) / 2
+        r_max = r_limit if self.r_max is None else min(self.r_max, r_limit)
+        if self.dr > r_max:
+            raise ValueError(
+                f"tally grid dr = {self.dr!r} mm exceeds the radial range; valid range: 0 < dr <= {r_max} mm"
+            )
         nx = max(1, round(tank.length / self.dx))
         nz = _odd_count(half, self.dz)
         nvx = max(1, round(tank.length / self.view_dx))
@@ -129,6 +158,8 @@ class TallyGrid:
             view_dx=tank.length / nvx,
             nvz=nvz,
             view_dz=self.view_dz,
+            nr=max(1, math.floor(r_max / self.dr + 1e-9)),
+            dr=self.dr,
         )
 
 
@@ -146,6 +177,8 @@ class ResolvedGrid:
     view_dx: float
     nvz: int
     view_dz: float
+    nr: int = 1
+    dr: float = 1.0
 
     @property
     def z0(self) -> float:
@@ -176,6 +209,22 @@ class ResolvedGrid:
     def view_z(self) -> np.ndarray:
         """Centres of the side-view pixel rows (mm)."""
         return self.view_z0 + (np.arange(self.nvz) + 0.5) * self.view_dz
+
+    @property
+    def r_edges(self) -> np.ndarray:
+        """Edges of the annuli of the radial tallies (mm), from 0 to ``nr * dr``."""
+        return np.arange(self.nr + 1) * self.dr
+
+    @property
+    def r(self) -> np.ndarray:
+        """Centres of the annuli, midway between their edges (mm)."""
+        return (np.arange(self.nr) + 0.5) * self.dr
+
+    @property
+    def annulus_volumes(self) -> np.ndarray:
+        """Volume of each radial bin, pi (r_hi^2 - r_lo^2) dx (mm^3), shape (nr,)."""
+        edges = self.r_edges
+        return math.pi * (edges[1:] ** 2 - edges[:-1] ** 2) * self.dx
 
     @property
     def voxel_volume(self) -> float:

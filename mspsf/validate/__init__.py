@@ -30,6 +30,7 @@ from mspsf.validate.bootstrap import (
     bootstrap_replicates,
     bootstrap_vector,
     estimate_from_replicates,
+    jackknife,
     standard_error,
 )
 from mspsf.validate.dataset import (
@@ -104,6 +105,7 @@ __all__ = [
     "fwhm",
     "fwhm_model",
     "gaussian_fit",
+    "jackknife",
     "load_tolerances",
     "medium_from_dataset",
     "missed_fraction",

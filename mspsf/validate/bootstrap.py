@@ -34,6 +34,7 @@ __all__ = [
     "bootstrap_replicates",
     "bootstrap_vector",
     "estimate_from_replicates",
+    "jackknife",
     "resample_indices",
     "standard_error",
 ]
@@ -301,3 +302,37 @@ def standard_error(
     return Estimate(
         value, value - t * se, value + t * se, stderr=se, level=level, method="standard-error", note=note
     )
+
+
+def jackknife(
+    batches: ArrayLike,
+    statistic: Callable[[NDArray[np.float64]], Any],
+    *,
+    level: float = 0.95,
+) -> Estimate:
+    """Statistic of the batch mean with a delete-one jackknife interval over the batches.
+
+    ``theta_i`` is the statistic of the mean of all batches but i; ``stderr = sqrt((n - 1) / n
+    sum_i (theta_i - mean theta)^2)`` and the interval is ``value +- t * stderr`` with Student t at
+    ``n - 1`` degrees of freedom. Every replicate is computed on a profile almost as clean as the
+    combined one, so a nonlinear statistic's bias on one noisy batch does not enter its error.
+
+    >>> e = jackknife([1.0, 2.0, 3.0, 4.0], lambda m: float(m))
+    >>> e.value, round(e.stderr, 4)  # the mean's jackknife error is its plain standard error
+    (2.5, 0.6455)
+    """
+    array = _as_batches(batches)
+    n = array.shape[0]
+    if n < 3:
+        raise ValueError(f"batches has {n} batches; the jackknife needs >= 3")
+    value, reason = _scalar(statistic(array.mean(axis=0)))
+    if not math.isfinite(value):
+        return Estimate.failed(reason or "statistic is NaN on the combined estimate")
+    total = array.sum(axis=0)
+    replicates = np.array([_scalar(statistic((total - b) / (n - 1)))[0] for b in array])
+    if not np.all(np.isfinite(replicates)):
+        bad = int((~np.isfinite(replicates)).sum())
+        return Estimate(value, reason=f"{bad} of {n} jackknife replicates are NaN: no interval")
+    se = float(math.sqrt((n - 1) / n * np.sum((replicates - replicates.mean()) ** 2)))
+    t = t_quantile(level, n - 1)
+    return Estimate(value, value - t * se, value + t * se, stderr=se, level=level, method="jackknife-t")

@@ -105,9 +105,7 @@ def coverage_table(runs: int, events: float, seed: int) -> None:
                 for n, est in table.items():
                     covered[n] += bool(est.low <= truth[n] <= est.high)
                     widths[n].append(est.half_width / truth[n])
-            cells = [
-                f"{covered[n] / runs:.3f} (+-{100 * np.nanmedian(widths[n]):.2g} %)" for n in names
-            ]
+            cells = [f"{covered[n] / runs:.3f} (+-{100 * np.nanmedian(widths[n]):.2g} %)" for n in names]
             print(f"| {name} | {batches} | " + " | ".join(cells) + " |")
 
 

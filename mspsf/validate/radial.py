@@ -269,7 +269,7 @@ def _fit_core_window(
 
 
 def _half_radius(coefficients: Sequence[float], level: float) -> float:
-    """Smallest r > 0 where ``sum_j c_j r^(2j) = ln(level)`` with the model decreasing up to it; NaN if none."""
+    """Smallest r > 0 where ``sum_j c_j r^(2j) = ln(level)``, the model decreasing up to it; else NaN."""
     poly = np.polynomial.Polynomial([-math.log(level), *coefficients])
     roots = poly.roots()
     real = np.sort(roots.real[(np.abs(roots.imag) < 1e-12 * np.abs(roots).max()) & (roots.real > 0)])
@@ -303,8 +303,10 @@ def _fit_core_from(
         if isinstance(theta, str):
             return SmoothCoreFit(math.nan, math.nan, reason=theta)
         r_floor = _half_radius(theta[1:], floor)
-        new_last = int(np.searchsorted(centres, r_floor, side="right")) - 1 if math.isfinite(r_floor) else last
-        new_last = min(new_last, rho.size - 1)
+        if math.isfinite(r_floor):
+            new_last = min(int(np.searchsorted(centres, r_floor, side="right")) - 1, rho.size - 1)
+        else:
+            new_last = last
         if new_last == last:
             break
         last = new_last
@@ -382,7 +384,8 @@ def fit_smooth_core(
         fit = _fit_core_from(edges, rho, first, floor, degree)
         if not fit.ok:
             return fit
-        new_first = max(1, _first_bin(edges, INNER_FRACTION * fit.r_half))
+        last = first + fit.n_bins - 1
+        new_first = max(1, min(_first_bin(edges, INNER_FRACTION * fit.r_half), last - degree - 2))
         if new_first == first:
             break
         first = new_first
@@ -471,9 +474,7 @@ class FwhmConditioning:
     reason: str
 
 
-def _monotone_crossing(
-    mids: NDArray[np.float64], values: NDArray[np.float64], level: float
-) -> float:
+def _monotone_crossing(mids: NDArray[np.float64], values: NDArray[np.float64], level: float) -> float:
     """Radius where a non-increasing piecewise-linear curve through (mids, values) falls to level."""
     if level > values[0] or level < values[-1]:
         return math.nan
@@ -497,8 +498,10 @@ def fwhm_conditioning(
     (:func:`fit_smooth_core`), else the monotone fit's first value. The check moves the peak by
     ``-+ peak_change`` and reports the larger move of the crossing. A flat stretch of the profile near
     half maximum (a broad, flat halo whose level is close to half of a small core's peak) makes the
-    crossing jump; a Gaussian moves by ``peak_change sigma^2 / (2 ln 2 r_half)``, i.e. 0.72 % of
-    ``r_half`` per 1 %, so it is flagged only beyond about 120 bins per sigma.
+    crossing jump: a stretch of ``n`` bins over which the profile changes by ``2 peak_change`` of half
+    the peak is flagged once ``n > 2``. A Gaussian moves by about ``peak_change sigma^2 / r_half``, i.e.
+    ``peak_change / (2 ln 2)`` = 0.72 % of ``r_half`` per 1 %, so it is flagged only beyond about 120
+    bins per sigma.
     """
     edges, rho = _check_profile(r_edges, density)
     if not 0.0 < peak_change < 0.5:
@@ -519,7 +522,7 @@ def fwhm_conditioning(
     ).x
     if peak is None:
         core = fit_smooth_core(edges, rho)
-        peak = core.peak if math.isfinite(core.peak) and core.peak > 0 else float(monotone[0])
+        peak = core.peak if core.ok else float(monotone[0])
     r_half = _monotone_crossing(mids, monotone, peak / 2.0)
     if not math.isfinite(r_half):
         return FwhmConditioning(

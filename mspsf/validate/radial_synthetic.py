@@ -9,6 +9,7 @@ annulus volume is. Radii in mm; densities in arbitrary units.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,8 +51,8 @@ def axial_line(r_edges: NDArray[np.float64], power: float) -> NDArray[np.float64
     return out
 
 
-def fwhm_of(density, r_high: float) -> float:
-    """``2 r`` where a continuous, decreasing ``density(r)`` falls to ``density(0) / 2`` (root in (0, r_high))."""
+def fwhm_of(density: Callable[[float], float], r_high: float) -> float:
+    """``2 r`` (mm) where a continuous, decreasing ``density(r)`` falls to half its value at 0; r < r_high."""
     half = 0.5 * density(0.0)
     return 2.0 * optimize.brentq(lambda r: density(r) - half, 0.0, r_high, xtol=1e-13, rtol=1e-13)
 

@@ -9,7 +9,7 @@ Prints the two tables of ``docs/radial_widths.md``:
 2. Coverage: the fraction of ``--runs`` synthetic runs of B batches whose 95 % jackknife interval
    (``radial_width_table``) covers the statistic of the noise-free binned profile.
 
-    .venv/bin/python benchmarks/radial_width_accuracy.py            # about 2-3 minutes on 2 cores
+    .venv/bin/python benchmarks/radial_width_accuracy.py            # about 5 minutes on 2 cores
     .venv/bin/python benchmarks/radial_width_accuracy.py --runs 50  # quicker look
 """
 
@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from mspsf.validate import radial
+from mspsf.validate import bootstrap, radial
 from mspsf.validate import radial_synthetic as syn
 
 SIGMA = 10.0
@@ -109,15 +109,54 @@ def coverage_table(runs: int, events: float, seed: int) -> None:
             print(f"| {name} | {batches} | " + " | ".join(cells) + " |")
 
 
+def interval_methods_table(runs: int, events: float, batches: int, seed: int) -> None:
+    """Coverage of the jackknife-t interval beside the percentile bootstrap and the per-batch s.e."""
+    rng = np.random.default_rng(seed)
+    names = ("rms_radius", "r50", "r90", "fwhm_smooth")
+    print(f"\nInterval methods, B = {batches}, {runs} runs, {events:.0e} events per batch (95 %)")
+    print("| profile | method | " + " | ".join(names) + " |")
+    print("|---|---|" + "---|" * len(names))
+    for name, (expected, _) in cases().items():
+        truth = {n: radial.RADIAL_STATISTICS[n](EDGES, expected).value for n in names}
+        covered: dict[tuple[str, str], int] = {}
+        for _ in range(runs):
+            sample = syn.noisy_batches(EDGES, expected, events, batches, rng)
+            jack = radial.radial_width_table(EDGES, sample, statistics=names)
+            for n in names:
+                stat = radial.RADIAL_STATISTICS[n]
+                estimates = {
+                    "jackknife-t": jack[n],
+                    "standard error of per-batch values": bootstrap.standard_error(
+                        sample, lambda m, stat=stat: stat(EDGES, m)
+                    ),
+                }
+                if n != "fwhm_smooth":  # 500 core fits per run: too slow here
+                    estimates["percentile bootstrap (500)"] = bootstrap.bootstrap(
+                        sample,
+                        lambda m, stat=stat: stat(EDGES, m),
+                        n_resamples=500,
+                        seed=int(rng.integers(1 << 30)),
+                    )
+                for method, est in estimates.items():
+                    covered[method, n] = covered.get((method, n), 0) + bool(est.low <= truth[n] <= est.high)
+        for method in ("jackknife-t", "percentile bootstrap (500)", "standard error of per-batch values"):
+            cells = [f"{covered[method, n] / runs:.3f}" if (method, n) in covered else "-" for n in names]
+            print(f"| {name} | {method} | " + " | ".join(cells) + " |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--realisations", type=int, default=200, help="noisy profiles per bias case")
     parser.add_argument("--runs", type=int, default=200, help="synthetic runs per coverage case")
-    parser.add_argument("--events", type=float, default=1e5, help="events per batch in the coverage runs")
+    parser.add_argument(
+        "--events", type=float, nargs="+", default=[1e4, 1e5], help="events per batch in the coverage runs"
+    )
     parser.add_argument("--seed", type=int, default=11)
     args = parser.parse_args()
     bias_table(args.realisations, args.seed)
-    coverage_table(args.runs, args.events, args.seed + 1)
+    for i, events in enumerate(args.events):
+        coverage_table(args.runs, events, args.seed + 1 + i)
+    interval_methods_table(args.runs, min(args.events), 8, args.seed + 10)
 
 
 if __name__ == "__main__":

@@ -259,9 +259,10 @@ def _fit_core_window(
         jac=True,
         hess=lambda t: _core_nll(t, design, weights, counts)[2],
         method="trust-exact",
-        options={"gtol": 1e-10},
+        options={"gtol": 1e-9},
     )
-    if not np.all(np.isfinite(result.x)):
+    # trust-exact stops with "bad approximation" once rounding limits the step: converged all the same.
+    if not (np.all(np.isfinite(result.x)) and (result.success or np.abs(result.jac).max() < 1e-7)):
         return f"core fit did not converge ({result.message})"
     theta = result.x / u_scale ** np.arange(degree + 1)
     theta[0] += math.log(total)

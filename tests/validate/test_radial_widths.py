@@ -121,19 +121,20 @@ def test_fwhm_smooth_with_halo_or_axial_singularities(shift, within, profile):
     assert (abs(radial.fwhm_smooth(edges, density).value / truth - 1) < 0.01) is within
 
 
-def test_fwhm_smooth_bias_under_poisson_noise():
+@pytest.mark.parametrize(("shift", "within"), [(0.0, True), (QUARTER, False)])
+def test_fwhm_smooth_bias_under_poisson_noise(shift, within):
     # 60 profiles of 1e5 events (1.3-1.7 % noise per bin at half maximum): the mean error stays within
     # the 1 % bound, ~3 standard errors of the mean (s.e. 0.17-0.25 %) included; seed fixed.
     rng = np.random.default_rng(20261215)
     for edges, density, truth in (
-        (EDGES, gaussian(), GAUSS_FWHM * SIGMA),
-        halo_profile(),
-        cusp_profile(),
+        (EDGES, gaussian(shift), GAUSS_FWHM * SIGMA),
+        halo_profile(shift),
+        cusp_profile(shift),
     ):
         noisy = syn.noisy_batches(edges, density, 1e5, 60, rng)
         errors = np.array([radial.fwhm_smooth(edges, p).value for p in noisy]) / truth - 1
         assert np.all(np.isfinite(errors))
-        assert abs(errors.mean()) < 0.01
+        assert bool(abs(errors.mean()) < 0.01) is within
 
 
 def test_naive_fwhm_is_thrown_by_axial_singularities():
@@ -206,6 +207,24 @@ def test_jackknife_intervals_cover_at_nominal_level(batches):
     for n in names:
         assert 0.90 <= covered[n, 0.95] / 200 <= 0.98, n
         assert not 0.90 <= covered[n, 0.68] / 200 <= 0.98, n
+
+
+@pytest.mark.slow
+def test_jackknife_covers_smooth_fwhm_with_axial_singularities():
+    # As above for the smooth FWHM of the cusp + axial-line profile, B = 8 (about 10 s).
+    rng = np.random.default_rng(8)
+    edges, density, _ = cusp_profile()
+    truth = radial.fwhm_smooth(edges, density).value
+    covered = {0.95: 0, 0.68: 0}
+    for _ in range(200):
+        runs = syn.noisy_batches(edges, density, 1e5, 8, rng)
+        for level in covered:
+            est = radial.radial_width_table(edges, runs, statistics=["fwhm_smooth"], level=level)[
+                "fwhm_smooth"
+            ]
+            covered[level] += est.low <= truth <= est.high
+    assert 0.90 <= covered[0.95] / 200 <= 0.98
+    assert not 0.90 <= covered[0.68] / 200 <= 0.98
 
 
 def test_width_table_values_and_failures():

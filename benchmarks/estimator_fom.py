@@ -8,9 +8,10 @@ count. Estimators:
 
 * ``slab``: today's estimator, the ``slice`` tally in the laser plane |y| < 2 mm (collision score,
   every order), the naive half-maximum FWHM of ``mspsf.validate.fwhm``;
-* ``radial``: the ``radial`` tally (track-length score), first collisions left out, the FWHM of the
-  smooth core fit (``fwhm_smooth``) and the second-moment and 50 % encircled radii;
-* ``radial_collision``: the same with the collision score.
+* ``radial``: the ``radial`` tally (collision score, the validation's default), first collisions
+  left out, the FWHM of the smooth core fit (``fwhm_smooth``) and the second-moment and 50 %
+  encircled radii;
+* ``radial_track_length``: the same with the track-length score.
 
 Prints each FOM and the ratio to ``slab``; a width the run cannot resolve (NaN, or an interval wider
 than the value) prints as ``unresolved``. No pass/fail.
@@ -25,12 +26,12 @@ import math
 import time
 
 import numpy as np
-from mspsf.validate.radial import encircled_radius, fwhm_smooth, second_moment_radius
 
 import mspsf  # noqa: F401  (before drjit)
 from mspsf.mc import TallyGrid, simulate
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
 from mspsf.validate import cross_sections, fwhm, jackknife
+from mspsf.validate.radial import encircled_radius, fwhm_smooth, second_moment_radius
 from mspsf.validate.radial_profiles import radial_profiles
 
 DISTANCES = (60.0, 120.0, 180.0)
@@ -94,7 +95,10 @@ def main(argv: list[str] | None = None) -> None:
         tank = Tank(Medium(0.0003, b, HenyeyGreenstein(0.9)))
         slab_runs, slab_s = _run(tank, "slice", photons, args.batches, seed=1000)
         results = {"slab": (_slab_widths(slab_runs), slab_s)}
-        for tally, variable in (("radial", "radial_slice"), ("radial_collision", "radial_slice_collision")):
+        for tally, variable in (
+            ("radial", "radial_slice"),
+            ("radial_track_length", "radial_slice_track_length"),
+        ):
             runs, seconds = _run(tank, tally, photons, args.batches, seed=2000)
             results[tally] = (_radial_widths(runs, variable), seconds)
         for j, x in enumerate(DISTANCES):

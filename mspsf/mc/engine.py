@@ -412,7 +412,11 @@ class _Kernel:
             inside = go & (ir < grid.nr) & (piece > 0)
             cell = order + UInt32(ir) * grid.nx + UInt32(ix)
             dr.scatter_add(
-                targets["radial_slice"], fixed(score * piece), cell, inside, mode=modes["radial_slice"]
+                targets["radial_slice_track_length"],
+                fixed(score * piece),
+                cell,
+                inside,
+                mode=modes["radial_slice_track_length"],
             )
             done = t_next >= length
             crossed_x = ~done & (t_next == tx)
@@ -463,8 +467,8 @@ class _Kernel:
         if "radial" in names:
             targets["radial_slice"] = dr.zeros(UInt64, 2 * nradial)
             targets["radial_fluence"] = dr.zeros(UInt64, 2 * nradial)
-        if "radial_collision" in names:
-            targets["radial_slice_collision"] = dr.zeros(UInt64, 2 * nradial)
+        if "radial_track_length" in names:
+            targets["radial_slice_track_length"] = dr.zeros(UInt64, 2 * nradial)
         modes = {k: self._mode(dr.width(v)) for k, v in targets.items()}
         acc_mode = self._mode(ACC_SIZE)
 
@@ -519,7 +523,7 @@ class _Kernel:
             escape = t >= t_exit
             collide = ~escape
             order = dr.select(n > 0, UInt32(nradial), UInt32(0))
-            if "radial" in names:
+            if "radial_track_length" in names:
                 self._track_length(
                     targets, modes, (px, py, pz), (dx, dy, dz), dr.minimum(t, t_exit), w, order, fixed
                 )
@@ -573,16 +577,16 @@ class _Kernel:
                     if cfg.cos_max is not None:
                         keep &= dx >= cfg.cos_max
                     dr.scatter_add(targets["slice"], fixed(w_scattered), cell, keep, mode=modes["slice"])
-                if "radial_collision" in names:
+                if "radial" in names:
                     keep_radial = in_radial & real
                     if cfg.cos_max is not None:
                         keep_radial &= dx >= cfg.cos_max
                     dr.scatter_add(
-                        targets["radial_slice_collision"],
+                        targets["radial_slice"],
                         fixed(w_scattered),
                         radial_cell,
                         keep_radial,
-                        mode=modes["radial_slice_collision"],
+                        mode=modes["radial_slice"],
                     )
                 if "side_view" in names:
                     vx = UInt32(px * (1.0 / grid.view_dx))

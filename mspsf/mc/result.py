@@ -85,8 +85,7 @@ _VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
         ("order", "r", "x"),
         "1/mm^3",
         "scattered weight at scattering events whose arrival direction is within max_angle of +x, per "
-        "launched photon per annulus volume, track-length score (b w per mm of filtered flight); order 0: "
-        "first collisions, 1: second and later",
+        "launched photon per annulus volume, collision score; order 0: first collisions, 1: second and later",
     ),
     "radial_fluence": (
         ("order", "r", "x"),
@@ -94,10 +93,10 @@ _VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
         "fluence per unit launched power in annuli around the beam axis, collision score (w / c at every "
         "collision); order 0: uncollided photons, 1: scattered at least once",
     ),
-    "radial_slice_collision": (
+    "radial_slice_track_length": (
         ("order", "r", "x"),
         "1/mm^3",
-        "as radial_slice, collision score (the scattered weight of each filtered event): the cross-check",
+        "as radial_slice, track-length score (b w per mm of filtered flight inside the bin)",
     ),
     "escaped": (("face",), "1", "fraction of the launched power leaving through each face"),
     "absorbed": ((), "1", "fraction of the launched power absorbed in the medium"),
@@ -144,11 +143,10 @@ class TankResult:
     side_view : ndarray (view_z, view_x)
         Radiance (1/(mm^2 sr)) on an orthographic camera at +y looking along -y.
     radial_slice, radial_fluence : ndarray (order, r, x)
-        The filtered scattering-event density (1/mm^3, the quantity of ``slice``; track-length score)
-        and the fluence (1/mm^2; collision score) in annuli around the beam axis, per annulus volume;
-        order 0 is the uncollided flight (its events are the first collisions), order 1 everything
-        after the first scattering. ``radial_slice_collision`` is ``radial_slice`` with the collision
-        score, the cross-check of the track-length score.
+        The filtered scattering-event density (1/mm^3, the quantity of ``slice``) and the fluence
+        (1/mm^2) in annuli around the beam axis, per annulus volume, collision score; order 0 is the
+        uncollided flight (its events are the first collisions), order 1 everything after the first
+        scattering. ``radial_slice_track_length`` is ``radial_slice`` with the track-length score.
     events, truncated_photons, truncated_weight : always recorded.
     seconds : float
         Wall-clock time of the run.
@@ -222,8 +220,8 @@ class TankResult:
         return self._get("radial", "radial_slice")
 
     @property
-    def radial_slice_collision(self) -> np.ndarray:
-        return self._get("radial_collision", "radial_slice_collision")
+    def radial_slice_track_length(self) -> np.ndarray:
+        return self._get("radial_track_length", "radial_slice_track_length")
 
     @property
     def events_per_photon(self) -> float:
@@ -283,8 +281,8 @@ class TankResult:
         if "radial" in config.tallies:
             arrays["radial_slice"] = sums["radial_slice"].reshape(shape) / volumes
             arrays["radial_fluence"] = sums["radial_fluence"].reshape(shape) * inv_c / volumes
-        if "radial_collision" in config.tallies:
-            arrays["radial_slice_collision"] = sums["radial_slice_collision"].reshape(shape) / volumes
+        if "radial_track_length" in config.tallies:
+            arrays["radial_slice_track_length"] = sums["radial_slice_track_length"].reshape(shape) / volumes
         if "side_view" in config.tallies:
             arrays["side_view"] = sums["side_view"].reshape(grid.nvz, grid.nvx) / (
                 n * grid.view_dx * grid.view_dz
@@ -330,7 +328,7 @@ class TankResult:
             "z": ("z", g.z, {"units": "mm", "long_name": "lateral bin centre in the laser plane"}),
             "face": ("face", list(FACES), {"long_name": "tank face (x- is the entry face x = 0)"}),
         }
-        if self.tallies & {"radial", "radial_collision"}:
+        if self.tallies & {"radial", "radial_track_length"}:
             coords["r"] = (
                 "r",
                 g.r,

@@ -27,15 +27,16 @@ __all__ = [
     "parse_tallies",
 ]
 
-TALLY_NAMES = ("slice", "fluence", "axis", "escape", "side_view", "radial", "radial_collision")
+TALLY_NAMES = ("slice", "fluence", "axis", "escape", "side_view", "radial", "radial_track_length")
 """Every tally :func:`mspsf.mc.simulate` can compute; each is computed only when requested."""
 
 DEFAULT_TALLIES = ("slice", "fluence", "axis", "escape")
 """What :func:`mspsf.mc.simulate` records when ``tallies`` is not given: slab, axis and escape tallies."""
 
-RADIAL_TALLIES = ("radial", "radial_collision")
-"""The (order, r, x) tallies around the beam axis: track-length score and collision score. They need a
-homogeneous tank (the beam is always on the tank's axis)."""
+RADIAL_TALLIES = ("radial", "radial_track_length")
+"""The (order, r, x) tallies around the beam axis: ``radial`` (filtered event density and fluence,
+collision score) and ``radial_track_length`` (the event density with a track-length score). They need
+a homogeneous tank (the beam is always on the tank's axis)."""
 
 FACES = ("x-", "x+", "y-", "y+", "z-", "z+")
 """The faces of the tank, in the order of the ``face`` coordinate: x- is the entry face x = 0."""

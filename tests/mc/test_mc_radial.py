@@ -38,7 +38,7 @@ def _mean_z2(batches: np.ndarray) -> float:
 def runs():
     tank = Tank(Medium(A, B, HenyeyGreenstein(0.9)), length=184.0)
     grid = TallyGrid(dx=4.0, dz=1.0, dy=4.0, dr=1.0)
-    tallies = ("slice", "radial", "radial_collision")
+    tallies = ("slice", "radial", "radial_track_length")
     return [
         simulate(tank, 250_000, seed=40 + i, tallies=tallies, grid=grid, progress=False)
         for i in range(BATCHES)
@@ -54,7 +54,9 @@ def test_radial_density_maps_onto_the_slab_within_noise(runs):
     x, z, grid = first.x, first.z, first.grid
     distances = [60.0, 120.0]
     slab, _ = cross_sections(np.array([r.slice for r in runs]), x, z, distances)
-    radial = radial_profiles(np.array([r.radial_slice for r in runs]), x, distances, orders="all")
+    radial = radial_profiles(
+        np.array([r.radial_slice_track_length for r in runs]), x, distances, orders="all"
+    )
     lateral = (np.abs(z) >= 2) & (np.abs(z) <= 30)
 
     def z2(shift: float) -> float:
@@ -70,8 +72,8 @@ def test_track_length_score_agrees_with_collision_score_bin_by_bin(runs):
     x) bin past 20 mm; the collision score with its weight scaled by 1.1 fails the bound."""
     first = runs[0]
     past = first.x > 20
-    tl = np.array([r.radial_slice for r in runs])[:, :, :60, past]
-    co = np.array([r.radial_slice_collision for r in runs])[:, :, :60, past]
+    tl = np.array([r.radial_slice_track_length for r in runs])[:, :, :60, past]
+    co = np.array([r.radial_slice for r in runs])[:, :, :60, past]
     keep = co.mean(axis=0) > 0
     assert _mean_z2((tl - co)[:, keep]) < BOUND
     assert _mean_z2((tl - 1.1 * co)[:, keep]) > BOUND
@@ -83,8 +85,8 @@ def test_track_length_score_has_lower_variance_in_single_bins(runs):
     scattered-order bins r < 20 mm at 60-180 mm (measured 1.5-1.9)."""
     first = runs[0]
     cols = (first.x > 58) & (first.x < 182)
-    tl = np.array([r.radial_slice for r in runs])[:, 1, :20][..., cols]
-    co = np.array([r.radial_slice_collision for r in runs])[:, 1, :20][..., cols]
+    tl = np.array([r.radial_slice_track_length for r in runs])[:, 1, :20][..., cols]
+    co = np.array([r.radial_slice for r in runs])[:, 1, :20][..., cols]
     v_tl, v_co = tl.var(axis=0, ddof=1), co.var(axis=0, ddof=1)
     both = (v_tl > 0) & (v_co > 0)
     assert both.sum() > 100
@@ -99,14 +101,14 @@ def test_first_collisions_follow_the_closed_form(runs):
     grid = first.grid
     cols = first.x < 60
     area = math.pi * grid.dr**2
-    measured = np.array([r.radial_slice[0, 0, cols] for r in runs]) * area
+    measured = np.array([r.radial_slice_track_length[0, 0, cols] for r in runs]) * area
     lo = np.arange(grid.nx)[cols] * grid.dx
     c = A + B
 
     def expected(b: float) -> np.ndarray:
         return b * (np.exp(-c * lo) - np.exp(-c * (lo + grid.dx))) / (c * grid.dx)
 
-    assert np.all(np.array([r.radial_slice[0, 1:] for r in runs]) == 0)
+    assert np.all(np.array([r.radial_slice_track_length[0, 1:] for r in runs]) == 0)
     assert _mean_z2(measured - expected(B)) < BOUND
     assert _mean_z2(measured - expected(1.03 * B)) > BOUND
 

@@ -5,12 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 
+from mspsf import cli_checks
 from mspsf.backend import BackendUnavailable
 from mspsf.scene import HenyeyGreenstein, Isotropic, Medium, PhaseFunction
+from mspsf.store import content_key
+from mspsf.version import code_version
 
 DEFAULT_DISTANCES = (10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0, 184.0)
 
@@ -33,12 +35,18 @@ def _add_medium_arguments(parser: argparse.ArgumentParser, scattering_default: f
         required=scattering_default is None,
         help="scattering b in 1/mm",
     )
-    parser.add_argument("--g", type=float, default=0.9, help="Henyey-Greenstein mean cosine g (-1 < g < 1)")
+    parser.add_argument(
+        "--g", type=float, default=None, help="Henyey-Greenstein mean cosine g (-1 < g < 1, default 0.9)"
+    )
     parser.add_argument("--isotropic", action="store_true", help="isotropic phase function instead of HG")
 
 
 def _medium(args: argparse.Namespace) -> Medium:
-    phase: PhaseFunction = Isotropic() if args.isotropic else HenyeyGreenstein(args.g)
+    if args.isotropic and args.g is not None:
+        raise ValueError(f"--g = {args.g!r} has no effect with --isotropic; give one of them")
+    phase: PhaseFunction = (
+        Isotropic() if args.isotropic else HenyeyGreenstein(0.9 if args.g is None else args.g)
+    )
     return Medium(args.absorption, args.scattering, phase)
 
 
@@ -90,25 +98,38 @@ def _tank(args: argparse.Namespace):
         width=args.width,
         height=args.height,
         beam=Beam(args.beam_radius),
-        density=None if args.density is None else DensityGrid(np.load(args.density)),
+        density=None if args.density is None else DensityGrid(cli_checks.density_array(args.density)),
     )
+
+
+def _default_mc_name(args: argparse.Namespace) -> str:
+    """``mc_<engine>_b<b>_<phase>_seed<seed>_<key>.nc``: the key hashes every option that changes the
+    result (medium, tank, density file, photons, tallies, filter), so different runs never share a name."""
+    phase = "iso" if args.isotropic else f"g{0.9 if args.g is None else args.g:g}"
+    options = {k: v for k, v in vars(args).items() if k not in ("out", "quiet", "backend", "handler")}
+    return f"mc_{args.engine}_b{args.scattering:g}_{phase}_seed{args.seed}_{content_key(options)[:8]}.nc"
 
 
 def _command_mc(args: argparse.Namespace) -> int:
     from mspsf.mc import simulate
+    from mspsf.mc.tallies import TallyGrid
 
+    photons = cli_checks.count(args.photons, "--photons")
+    seed = cli_checks.seed(args.seed)
+    max_angle = cli_checks.max_angle(args.max_angle)
+    out = cli_checks.writable_file(args.out or _default_mc_name(args), "--out")
+    tank = _tank(args)
+    TallyGrid().resolve(tank)
     result = simulate(
-        _tank(args),
-        photons=args.photons,
-        seed=args.seed,
+        tank,
+        photons=photons,
+        seed=seed,
         tallies=args.tallies,
-        max_angle=None if args.max_angle <= 0 else args.max_angle,
+        max_angle=max_angle,
         backend=args.backend,
         progress=not args.quiet,
         engine=args.engine,
     )
-    out = Path(args.out or f"mc_b{args.scattering:g}_seed{args.seed}.nc")
-    out.parent.mkdir(parents=True, exist_ok=True)
     result.to_dataset().to_netcdf(out, engine="h5netcdf")
     print(
         f"{int(args.photons):,} photons, {result.events:,} scattering events in {result.seconds:.1f} s "
@@ -121,9 +142,12 @@ def _command_export_scene(args: argparse.Namespace) -> int:
     from mspsf.backend import require_backend
     from mspsf.mc.mitsuba_ref import write_scene_xml
 
+    resolution = cli_checks.count(args.resolution, "--resolution", high=8192)
+    spp = cli_checks.count(args.spp, "--spp", high=2**20)
+    out = cli_checks.writable_file(args.out, "--out")
     tank = _tank(args)
     require_backend("llvm")
-    path = write_scene_xml(tank, args.out, resolution=args.resolution, spp=args.spp)
+    path = write_scene_xml(tank, out, resolution=resolution, spp=spp)
     print(f"wrote {path} (render it with: mitsuba {path})")
     return 0
 
@@ -164,6 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Validate the closed-form multiple-scattering PSF model (Premoze et al. 2004) "
         "against photon Monte Carlo. Lengths in mm, coefficients in 1/mm.",
     )
+    parser.add_argument("--version", action="version", version=f"mspsf {code_version()}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     model = commands.add_parser("model", help="table of the closed-form spread width vs distance")
@@ -186,7 +211,9 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument(
         "--backend", choices=["llvm", "cuda"], default=None, help="default: $MSPSF_BACKEND or llvm"
     )
-    mc.add_argument("--out", "-o", default=None, help="NetCDF file to write")
+    mc.add_argument(
+        "--out", "-o", default=None, help="NetCDF file to write (default: a name from the options)"
+    )
     mc.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     mc.add_argument(
         "--engine", choices=["custom", "mitsuba"], default="custom", help="Monte Carlo reference to run"
@@ -238,6 +265,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as error:
         print(f"mspsf: error: {error}", file=sys.stderr)
         return 2
+    except OSError as error:  # a file system failure during the work (a full disk, a vanished folder)
+        print(f"mspsf: error: {error}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("mspsf: interrupted; finished pieces are kept in the store", file=sys.stderr)
         return 130

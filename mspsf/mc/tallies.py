@@ -58,6 +58,10 @@ def _odd_count(half: float, step: float) -> int:
     return 2 * max(0, math.floor(half / step - 0.5 + 1e-9)) + 1
 
 
+MAX_BINS = 2**26
+"""The most bins of one 2-D tally (0.5 GiB of 64-bit sums; Dr.Jit's arrays stop at 2**32 entries)."""
+
+
 @dataclass(frozen=True)
 class TallyGrid:
     """Bin sizes and extents of the tallies, in mm; None means "from the tank".
@@ -118,6 +122,15 @@ class TallyGrid:
         nz = _odd_count(half, self.dz)
         nvx = max(1, round(tank.length / self.view_dx))
         nvz = _odd_count(tank.height / 2, self.view_dz)
+        for what, size, extent in (
+            ("laser-plane", nx * nz, "dx, dz"),
+            ("side-view", nvx * nvz, "view_dx, view_dz"),
+        ):
+            if size > MAX_BINS:
+                raise ValueError(
+                    f"tank length = {tank.length!r} mm, height = {tank.height!r} mm give {size:.3g} {what} "
+                    f"bins; valid: at most {MAX_BINS:.3g} (a shorter tank or larger {extent})"
+                )
         return ResolvedGrid(
             nx=nx,
             dx=tank.length / nx,

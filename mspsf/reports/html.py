@@ -11,11 +11,13 @@ import html
 import io
 import json
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
 import matplotlib.pyplot as plt
 import xarray as xr
+from tqdm import tqdm
 
 from mspsf.reports.figures import ALL_FIGURES
 
@@ -53,8 +55,13 @@ def _figure_png(figure: plt.Figure) -> bytes:
     return buffer.getvalue()
 
 
-def write_report(run_dir: Path, summary: dict[str, Any], analysis: xr.Dataset) -> Path:
-    """Write ``index.html``, ``summary.json`` and the figures' PNGs into ``run_dir``; return the HTML path."""
+def write_report(
+    run_dir: Path, summary: dict[str, Any], analysis: xr.Dataset, progress: bool = False
+) -> Path:
+    """Write ``index.html``, ``summary.json`` and the figures' PNGs into ``run_dir``; return the HTML path.
+
+    ``progress`` shows a bar over the figures on stderr.
+    """
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=True, default=str))
     parts = [f"<h1>mspsf validation report <code>{html.escape(summary['run_id'])}</code></h1>"]
@@ -71,7 +78,7 @@ def write_report(run_dir: Path, summary: dict[str, Any], analysis: xr.Dataset) -
         if section.get("rows"):
             parts.append(html_table(section["rows"], section["columns"]))
     parts.append("<h2>Figures</h2>")
-    for name, draw in ALL_FIGURES.items():
+    for name, draw in tqdm(ALL_FIGURES.items(), desc="figures", disable=not progress, file=sys.stderr):
         png = _figure_png(draw(analysis))
         (run_dir / f"{name}.png").write_bytes(png)
         encoded = base64.b64encode(png).decode()

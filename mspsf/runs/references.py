@@ -8,6 +8,7 @@ FWHM curves of the scattered fluence are put side by side.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -66,8 +67,11 @@ def _features(ds: xr.Dataset, tally: str) -> np.ndarray:
     return ds[tally].values.reshape(ds.sizes["batch"], -1)
 
 
-def compare_references(config: Any, runs: dict, distances: np.ndarray) -> tuple[list[dict], xr.Dataset]:
-    """Agreement rows for the report and the FWHM curves of both engines (dims engine, b, x)."""
+def compare_references(
+    config: Any, runs: dict, distances: np.ndarray, on_b: Callable[[], Any] | None = None
+) -> tuple[list[dict], xr.Dataset]:
+    """Agreement rows for the report and the FWHM curves of both engines (dims engine, b, x);
+    ``on_b`` is called after each b (progress)."""
     rows = []
     curves = []
     for b in config.scatterings:
@@ -94,4 +98,6 @@ def compare_references(config: Any, runs: dict, distances: np.ndarray) -> tuple[
                     coords={"x": distances},
                 ).expand_dims(engine=[engine], b=[b])
             )
+        if on_b is not None:
+            on_b()
     return rows, xr.combine_by_coords(curves)

@@ -12,6 +12,7 @@ slowly on this view (the camera sees the beam at 90 degrees, where HG 0.9 scatte
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -76,8 +77,11 @@ def side_view_specs(config: Any) -> dict[tuple[str, float, Any], RunSpec]:
     return specs
 
 
-def side_view_analysis(config: Any, runs: dict, backend: str | None) -> tuple[xr.Dataset, dict[str, Any]]:
-    """The side views (fig1_b, view_z, view_x), the volpath strip beside the tracer's, and the agreement."""
+def side_view_analysis(
+    config: Any, runs: dict, backend: str | None, on_render: Callable[[], Any] | None = None
+) -> tuple[xr.Dataset, dict[str, Any]]:
+    """The side views (fig1_b, view_z, view_x), the volpath strip beside the tracer's, and the agreement;
+    ``on_render`` is called after each volpath render (progress)."""
     from mspsf.mc.mitsuba_volpath import volpath_side_view
 
     views = xr.concat(
@@ -86,8 +90,9 @@ def side_view_analysis(config: Any, runs: dict, backend: str | None) -> tuple[xr
     tracer = runs[("side_view", VOLPATH_B, VOLPATH_BEAM_RADIUS)]["side_view"].values
     iz0 = tracer.shape[1] // 2 - CROP_ROWS // 2
     crop = (0, iz0, CROP_COLUMNS, CROP_ROWS)
-    renders = np.array(
-        [
+    renders = []
+    for seed in range(VOLPATH_RENDERS):
+        renders.append(
             volpath_side_view(
                 side_view_tank(config, VOLPATH_B, VOLPATH_BEAM_RADIUS),
                 config.volpath_spp,
@@ -96,9 +101,10 @@ def side_view_analysis(config: Any, runs: dict, backend: str | None) -> tuple[xr
                 crop=crop,
                 backend=backend or "llvm",
             )
-            for seed in range(VOLPATH_RENDERS)
-        ]
-    )
+        )
+        if on_render is not None:
+            on_render()
+    renders = np.array(renders)
     strip_tracer = tracer[:, iz0 : iz0 + CROP_ROWS, :CROP_COLUMNS]
     data = xr.Dataset(
         coords={"strip_x": VOLPATH_PIXEL * (np.arange(CROP_COLUMNS) + 0.5)},

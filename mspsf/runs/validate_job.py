@@ -11,18 +11,22 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
+import importlib.resources
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
+from mspsf import cli_checks
 from mspsf import validate as va
 from mspsf.runs.validation import (
-    DEFAULT_TOLERANCES,
     PAPER,
     QUICK_PHOTONS,
+    REFERENCE_PHOTONS,
+    REFERENCE_TOLERANCES,
     ValidationConfig,
     analyse,
     simulate_all,
@@ -63,24 +67,34 @@ def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-angle", type=float, default=5.0, help="slice direction filter, deg (0: none)")
     parser.add_argument("--store", default=None, help="result cache folder (default $MSPSF_STORE or ./store)")
     parser.add_argument("--reports", default="reports", help="folder for reports/<run-id>/")
-    parser.add_argument("--tolerances", default=str(DEFAULT_TOLERANCES), help="tolerance file (TOML)")
     parser.add_argument(
-        "--update-reference", action="store_true", help="rewrite the tolerance file from this run's values"
+        "--tolerances",
+        default=None,
+        help="tolerance file (TOML); default: the reference shipped with the package (mspsf/data/)",
+    )
+    parser.add_argument(
+        "--update-reference",
+        action="store_true",
+        help="rewrite the tolerance file (--tolerances, else the package's) from this run's values",
     )
     parser.add_argument("--backend", choices=["llvm", "cuda"], default=None)
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
 
 
 def config_from_args(args: argparse.Namespace) -> ValidationConfig:
+    """The run's configuration; ValueError naming the option for any value out of range."""
+    batches = cli_checks.count(args.batches, "--batches", low=3, high=1000)
     kwargs: dict[str, Any] = {
-        "photons": int(args.photons),
-        "batches": args.batches,
-        "reference_photons": int(args.reference_photons),
-        "side_view_photons": int(args.side_view_photons),
-        "volpath_spp": args.volpath_spp,
-        "seed": args.seed,
-        "max_angle": None if args.max_angle <= 0 else args.max_angle,
+        "photons": cli_checks.count(args.photons, "--photons", low=batches),
+        "batches": batches,
+        "reference_photons": cli_checks.count(args.reference_photons, "--reference-photons", low=batches),
+        "side_view_photons": cli_checks.count(args.side_view_photons, "--side-view-photons", low=batches),
+        "volpath_spp": cli_checks.count(args.volpath_spp, "--volpath-spp", high=2**24),
+        "seed": cli_checks.seed(args.seed),
+        "max_angle": cli_checks.max_angle(args.max_angle),
     }
+    if args.scatterings and not all(math.isfinite(b) and b > 0 for b in args.scatterings):
+        raise ValueError(f"--scatterings = {args.scatterings!r} is not valid; valid: values > 0 1/mm")
     if args.scatterings:
         kwargs["scatterings"] = tuple(args.scatterings)
     return ValidationConfig(**kwargs)
@@ -239,32 +253,98 @@ def _print_table(summary: dict[str, Any]) -> None:
         print(f"{row['quantity']:<40}{row['value']:>11.4g}{interval:>24}{paper:>9}{check:>8}")
 
 
+def _b_label(name: str) -> str | None:
+    """The ``b=...`` label of a quantity name (``"s0_slice[b=0.2]"`` -> ``"0.2"``), None without one."""
+    labels = name.partition("[")[2].rstrip("]").split(",")
+    return next((label[2:] for label in labels if label.startswith("b=")), None)
+
+
+def _tolerance_target(args: argparse.Namespace, config: ValidationConfig) -> Path:
+    """Where ``--update-reference`` writes: ``--tolerances``, else the package's file if it is writable."""
+    if args.tolerances is not None:
+        target = Path(args.tolerances)
+    elif isinstance(REFERENCE_TOLERANCES, Path) and os.access(REFERENCE_TOLERANCES, os.W_OK):
+        target = REFERENCE_TOLERANCES
+    else:
+        raise ValueError(
+            f"--update-reference: the package's reference file {REFERENCE_TOLERANCES} is not writable; "
+            "give --tolerances PATH to write the new references to"
+        )
+    if config.photons < REFERENCE_PHOTONS:
+        print(
+            f"mspsf: warning: --update-reference from {config.photons:.1e} photons per b, fewer than the "
+            f"reference's {REFERENCE_PHOTONS:.0e}: the new tolerances carry that run's noise",
+            file=sys.stderr,
+        )
+    return cli_checks.writable_file(target, "--tolerances")
+
+
+def _load_references(
+    args: argparse.Namespace, config: ValidationConfig
+) -> tuple[str, dict[str, va.Tolerance]]:
+    """The tolerance file's name and its tolerances for the b values of this run, checked before any work.
+
+    A missing or malformed file, or a b of the run without any reference in it, is a ValueError naming it.
+    """
+    with importlib.resources.as_file(REFERENCE_TOLERANCES) as default:
+        path = (
+            default if args.tolerances is None else cli_checks.readable_file(args.tolerances, "--tolerances")
+        )
+        try:
+            tolerances = va.load_tolerances(path)
+        except ValueError as error:  # tomllib's syntax errors name no file
+            message = str(error)
+            raise ValueError(message if str(path) in message else f"--tolerances {path}: {message}") from None
+    run_b = {f"{b:g}" for b in config.scatterings}
+    referenced = {_b_label(name) for name in tolerances}
+    unreferenced = sorted(run_b - referenced, key=float)
+    if unreferenced:
+        known = ", ".join(sorted((b for b in referenced if b is not None), key=float)) or "none"
+        raise ValueError(
+            f"--scatterings {' '.join(unreferenced)}: {path} has no reference values for b = "
+            f"{', '.join(unreferenced)} (it has b = {known}); write references for them with "
+            "--update-reference --tolerances NEW.toml"
+        )
+    chosen = {name: t for name, t in tolerances.items() if _b_label(name) in run_b | {None}}
+    return str(path), chosen
+
+
 def main_validate(args: argparse.Namespace) -> int:
-    """Run ``mspsf validate``; returns 0 when every checked quantity is within its tolerance."""
+    """Run ``mspsf validate``; returns 0 when every checked quantity is within its tolerance.
+
+    Every input (options, the store, the reports folder, the tolerance file) is checked before any work.
+    """
     from mspsf.reports.html import write_report
 
     config = config_from_args(args)
-    store = Store(args.store)
+    store = Store(cli_checks.store_folder(args.store))
+    reports = cli_checks.writable_folder(args.reports, "--reports")
+    if args.update_reference:
+        target = _tolerance_target(args, config)
+    else:
+        tolerance_name, references = _load_references(args, config)
     run_id = f"{time.strftime('%Y%m%d-%H%M%S')}-{content_key(config.to_dict())[:8]}"
     start = time.perf_counter()
-    runs = simulate_all(config, store, args.backend, progress=not args.quiet)
-    analysis, measured, sensitivity, agreement = analyse(config, runs, args.backend)
-    tolerance_path = Path(args.tolerances)
+    progress = not args.quiet
+    runs = simulate_all(config, store, args.backend, progress=progress)
+    analysis, measured, sensitivity, agreement = analyse(config, runs, args.backend, progress=progress)
     if args.update_reference:
-        va.write_tolerances(tolerance_path, reference_tolerances(measured, config, run_id))
-        note = f"Reference values written to {tolerance_path} from this run."
-    elif not tolerance_path.exists():
-        note = f"No tolerance file at {tolerance_path}: nothing checked."
+        references = reference_tolerances(measured, config, run_id)
+        va.write_tolerances(target, references)
+        note = f"Reference values written to {target} from this run."
     else:
-        note = f"Tolerances from {tolerance_path}."
-    checks = va.check(measured, tolerance_path) if tolerance_path.exists() else []
+        note = (
+            f"Tolerances from {tolerance_name} ({len(references)} quantities for b = "
+            f"{', '.join(f'{b:g}' for b in config.scatterings)})."
+        )
+    checks = va.check(measured, references)
     summary = _summary(
         config, run_id, runs, measured, checks, sensitivity, agreement, time.perf_counter() - start, note
     )
-    run_dir = Path(args.reports) / run_id
+    run_dir = reports / run_id
     run_dir.mkdir(parents=True, exist_ok=True)
     analysis.to_netcdf(run_dir / "analysis.nc", engine="h5netcdf")
-    report = write_report(run_dir, summary, analysis)
+    report = write_report(run_dir, summary, analysis, progress=progress)
     _print_table(summary)
     for message in summary["failures"]:
         print(message, file=sys.stderr)

@@ -11,11 +11,11 @@ repeats the fit for other direction filters and a doubled cross-section, and wri
 from __future__ import annotations
 
 import dataclasses
+import importlib.resources
 import math
 import sys
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -26,7 +26,7 @@ from mspsf import model
 from mspsf import validate as va
 from mspsf.runs.mc_batches import RunSpec, run_batches
 from mspsf.runs.references import compare_references, reference_specs
-from mspsf.runs.side_views import side_view_analysis, side_view_specs
+from mspsf.runs.side_views import VOLPATH_RENDERS, side_view_analysis, side_view_specs
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
 from mspsf.store import Store
 
@@ -34,7 +34,8 @@ PAPER = {"s0": 8.0, "k": 2.0 / 3.0, "c_eff_over_c": 0.45}
 """The paper's values: shift 8 mean free paths, factor 2/3, c_eff / c about 0.45 (densest medium)."""
 QUICK_PHOTONS = 10_000_000
 REFERENCE_PHOTONS = 30_000_000
-DEFAULT_TOLERANCES = Path(__file__).resolve().parents[2] / "tolerances.toml"
+REFERENCE_TOLERANCES = importlib.resources.files("mspsf") / "data" / "tolerances.toml"
+"""The reference tolerances shipped with the package (package data, ``mspsf/data/tolerances.toml``)."""
 WIDTH_TALLIES = {"slice": "slice (paper's estimator)", "fluence_scattered": "scattered fluence"}
 
 
@@ -195,16 +196,23 @@ def _group_fwhm(mean: xr.Dataset, distances: np.ndarray) -> np.ndarray:
     return np.array([va.fwhm(mean["z"].values, p).value for p in profiles])
 
 
+def _stage(description: str, total: int, enabled: bool) -> tqdm:
+    """A progress bar on stderr for one stage of the analysis."""
+    return tqdm(total=total, desc=description, disable=not enabled, file=sys.stderr)
+
+
 def analyse(
-    config: ValidationConfig, runs: dict, backend: str | None = None
+    config: ValidationConfig, runs: dict, backend: str | None = None, progress: bool = False
 ) -> tuple[xr.Dataset, dict[str, va.Estimate], list[dict], list[dict]]:
     """The analysis dataset (for the figures), the checked quantities, the sensitivity rows and the
-    agreement rows of the two Monte Carlo references."""
+    agreement rows of the two Monte Carlo references; ``progress`` shows a bar per stage on stderr
+    (bootstrap fits per b, the references' permutation tests per b, the volpath renders)."""
     measured: dict[str, va.Estimate] = {}
     per_b: list[xr.Dataset] = []
     sensitivity_rows: list[dict] = []
     opts = {"n_resamples": config.n_resamples}
     fit_opts = {**opts, "relative_error_floor": config.fwhm_error_floor}
+    fits_bar = _stage("bootstrap fits per b", len(config.scatterings), progress)
     for b in config.scatterings:
         main = runs[("main", b, config.max_angle)]
         distances = _fwhm_distances(main)
@@ -234,13 +242,9 @@ def analyse(
             statistics=("gaussian_sigma", "missed_fraction"),
             n_resamples=min(50, config.n_resamples),
         )
-        for i, x in enumerate(config.check_distances):
-            measured[va.quantity_name("missed_fraction", b=b, x=x)] = va.Estimate(
-                float(core["missed_fraction"].values[i]),
-                float(core["missed_fraction_low"].values[i]),
-                float(core["missed_fraction_high"].values[i]),
-                reason=str(core["missed_fraction_reason"].values[i]),
-            )
+        measured.update(
+            va.width_quantities(core, scattering=b, statistic="missed_fraction", name="missed_fraction")
+        )
         for angle in config.max_angle_sweep:
             fit = va.shift_factor_from_dataset(runs[("max_angle", b, angle)], distances, **fit_opts)
             label = "none" if angle is None else f"{angle:g}"
@@ -260,14 +264,18 @@ def analyse(
                 _sensitivity_row(f"cross-section x{config.cross_section_factor:g} ({variable})", "", b, fit)
             )
         per_b.append(_per_b_dataset(config, b, medium, main, widths, fits, attenuation))
+        fits_bar.update()
+    fits_bar.close()
     analysis = xr.concat(per_b, dim="b", combine_attrs="override", coords="minimal", compat="override")
     slice_b = min(config.scatterings, key=lambda b: abs(b - 0.2))
     image = runs[("main", slice_b, config.max_angle)]["slice"].mean("batch")
     analysis["slice_image"] = image.rename({"x": "x_image"}).assign_attrs(units="1/mm^3 per photon")
     analysis["slice_b"] = slice_b
     analysis.attrs.update(max_angle_deg="none" if config.max_angle is None else config.max_angle)
-    agreement, curves = compare_references(config, runs, analysis["x"].values)
-    views, volpath_row = side_view_analysis(config, runs, backend)
+    with _stage("reference permutation tests per b", len(config.scatterings), progress) as bar:
+        agreement, curves = compare_references(config, runs, analysis["x"].values, on_b=bar.update)
+    with _stage("volpath spot-check renders", VOLPATH_RENDERS, progress) as bar:
+        views, volpath_row = side_view_analysis(config, runs, backend, on_render=bar.update)
     agreement.append(volpath_row)
     analysis = xr.merge([analysis, curves, views], combine_attrs="override")
     return analysis, measured, sensitivity_rows, agreement

@@ -1,0 +1,106 @@
+"""Checks of command-line input made before any work: paths that must be readable or writable, counts.
+
+Each check raises ValueError naming the option (``--out``), the value and what is valid; the
+``mspsf`` command prints it as one line and exits with status 2. Writability is tested by doing it
+(creating the folder and a temporary file in it), which also holds for root, for whom permission bits
+do not count.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+MAX_PHOTONS = 10**12
+"""The most photons one command accepts: about 9 days of the Dr.Jit engine on 2 cores."""
+MAX_SEED = 2**62
+"""Seeds of derived runs (offsets, batch indices) stay below the engine's 2**63."""
+
+
+def _reason(error: OSError) -> str:
+    return error.strerror or str(error)
+
+
+def writable_folder(path: str | os.PathLike[str], option: str) -> Path:
+    """Create the folder ``path`` (with its parents) and check that a file can be written in it."""
+    folder = Path(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as error:
+        raise ValueError(f"{option} {str(folder)!r} is not a writable folder ({_reason(error)})") from None
+    return folder
+
+
+def writable_file(path: str | os.PathLike[str], option: str) -> Path:
+    """Check that the file ``path`` can be written (its folder is created); an existing folder is refused."""
+    file = Path(path)
+    if str(path) == "" or file.is_dir():
+        raise ValueError(f"{option} {str(path)!r} is not a file name; give the path of a file to write")
+    writable_folder(file.parent, option)
+    if file.exists() and not os.access(file, os.W_OK):
+        raise ValueError(f"{option} {str(file)!r} exists and cannot be overwritten")
+    return file
+
+
+def readable_file(path: str | os.PathLike[str], option: str) -> Path:
+    """Check that ``path`` is an existing file that can be opened for reading."""
+    file = Path(path)
+    if not file.exists():
+        raise ValueError(f"{option} {str(file)!r} does not exist")
+    if not file.is_file():
+        raise ValueError(f"{option} {str(file)!r} is not a file")
+    try:
+        with open(file, "rb"):
+            pass
+    except OSError as error:
+        raise ValueError(f"{option} {str(file)!r} cannot be read ({_reason(error)})") from None
+    return file
+
+
+def density_array(path: str | os.PathLike[str], option: str = "--density") -> np.ndarray:
+    """The array of a ``.npy`` file (no pickles); ValueError naming ``option`` when it is not one."""
+    file = readable_file(path, option)
+    try:
+        return np.load(file, allow_pickle=False)
+    except (ValueError, OSError, EOFError) as error:
+        raise ValueError(f"{option} {str(file)!r} is not a .npy array file ({error})") from None
+
+
+def store_folder(path: str | os.PathLike[str] | None) -> Path:
+    """The result cache folder (``--store``, else ``$MSPSF_STORE``, else ``./store``), checked writable."""
+    from mspsf.store import STORE_ENV, Store
+
+    option = "--store" if path else (STORE_ENV if os.environ.get(STORE_ENV) else "--store (default ./store)")
+    return writable_folder(Store(path).root, option)
+
+
+def count(value: float, option: str, low: int = 1, high: int = MAX_PHOTONS) -> int:
+    """``value`` (e.g. ``1e6`` from the command line) as an integer in ``[low, high]``."""
+    valid = f"an integer {low:,} to {high:.0e}" if high >= 10**6 else f"an integer {low} to {high}"
+    if not (math.isfinite(value) and value == math.floor(value) and low <= value <= high):
+        raise ValueError(f"{option} = {value!r} is not valid; valid: {valid}")
+    return int(value)
+
+
+def seed(value: int, option: str = "--seed") -> int:
+    """A base seed in ``[0, MAX_SEED)``."""
+    if not 0 <= value < MAX_SEED:
+        raise ValueError(f"{option} = {value!r} is not valid; valid: an integer 0 to 2**62 - 1")
+    return value
+
+
+def max_angle(value: float, option: str = "--max-angle") -> float | None:
+    """The slice direction filter in degrees: 0 means none, else ``0 < value <= 180``."""
+    if value == 0:
+        return None
+    if not (math.isfinite(value) and 0 < value <= 180):
+        raise ValueError(
+            f"{option} = {value!r} degrees is not valid; valid: 0 (no filter) or 0 < angle <= 180"
+        )
+    return value

@@ -11,8 +11,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
+from mspsf import cli_checks
+from mspsf.render.compare import rmse_text
+from mspsf.render.mitsuba_ref import reference_cache
 from mspsf.render.renderer import CAMERA_LEGS
 from mspsf.render.scenes import SCENES
 
@@ -47,13 +51,38 @@ def add_render_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ref-batches", type=int, default=4, help="volpath batches (default 4)")
 
 
+MAX_PIXELS = 8192
+"""The largest image side, pixels."""
+MAX_VOXELS = 512
+"""The most voxels per axis of a density grid or light volume (512^3 float32 is 0.5 GiB per copy)."""
+
+
+def check_render_arguments(args: argparse.Namespace) -> None:
+    """ValueError naming the option for an image size, grid, sample count or step out of range."""
+    cli_checks.count(args.width, "--width", high=MAX_PIXELS)
+    if args.height is not None:
+        cli_checks.count(args.height, "--height", high=MAX_PIXELS)
+    cli_checks.count(args.grid, "--grid", low=2, high=MAX_VOXELS)
+    cli_checks.count(args.resolution, "--resolution", low=2, high=MAX_VOXELS)
+    cli_checks.count(args.spp, "--spp", high=2**16)
+    cli_checks.count(args.ref_spp, "--ref-spp", high=2**20)
+    cli_checks.count(args.ref_batches, "--ref-batches", low=2, high=1000)
+    if not (math.isfinite(args.step_scale) and args.step_scale > 0):
+        raise ValueError(f"--step-scale = {args.step_scale!r} is not valid; valid: a finite factor > 0")
+    cli_checks.seed(args.seed)
+
+
 def main_render(args: argparse.Namespace) -> int:
     """Run ``mspsf render``; returns the exit status (0). Bad values raise ValueError."""
     from mspsf.render.images import write_exr, write_png
     from mspsf.render.renderer import MSWeight, RenderSettings, render
     from mspsf.render.scenes import build_scene
 
+    check_render_arguments(args)
     height = args.height or args.width
+    out = cli_checks.writable_folder(args.out or Path("reports") / "render" / args.scene, "--out")
+    if args.compare:
+        cli_checks.writable_folder(reference_cache(), "MSPSF_STORE (volpath reference cache)")
     scene = build_scene(args.scene, args.width, height, args.grid)
     settings = RenderSettings(
         resolution=args.resolution,
@@ -69,14 +98,13 @@ def main_render(args: argparse.Namespace) -> int:
         ),
         backend=args.backend,
     )
-    out = args.out or Path("reports") / "render" / args.scene
     if args.compare:
         from mspsf.render.side_by_side import compare_scene
 
         metrics = compare_scene(scene, settings, out, ref_spp=args.ref_spp, ref_batches=args.ref_batches)
         for part in ("whole", "single", "multiple"):
             m = metrics[part]
-            print(f"{args.scene} {part}: rel RMSE {m['rel_rmse']:.4f}, rel bias {m['rel_bias']:+.4f} "
+            print(f"{args.scene} {part}: rel RMSE {rmse_text(m, 4)}, rel bias {m['rel_bias']:+.4f} "
                   f"+- {m['rel_bias_err']:.4f}")  # fmt: skip
         print(f"wrote {out}")
         return 0

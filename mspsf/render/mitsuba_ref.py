@@ -183,7 +183,8 @@ class Reference:
     seconds: float
 
 
-def _store_dir() -> Path:
+def reference_cache() -> Path:
+    """The folder of the cached volpath references: ``$MSPSF_STORE/render`` (default ``store/render``)."""
     return Path(os.environ.get("MSPSF_STORE", "store")) / "render"
 
 
@@ -199,7 +200,7 @@ def reference(
          "mitsuba": mi.__version__, "variant": mi.variant(), "v": 1},
         sort_keys=True,
     )  # fmt: skip
-    path = _store_dir() / f"ref_{hashlib.sha256(key.encode()).hexdigest()[:32]}.npz"
+    path = reference_cache() / f"ref_{hashlib.sha256(key.encode()).hexdigest()[:32]}.npz"
     if cache and path.exists():
         z = np.load(path)
         return Reference(z["mean"], z["stderr"], spp, batches, max_depth, float(z["seconds"]))

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from scipy import ndimage
 
-from mspsf.render.compare import image_metrics
+from mspsf.render.compare import image_metrics, rmse_text
 from mspsf.render.images import tonemap, write_exr, write_png
 from mspsf.render.mitsuba_ref import Reference, reference
 from mspsf.render.renderer import MSWeight, RenderSettings, render
@@ -201,9 +201,9 @@ def _figure(path: Path, images: dict[str, np.ndarray], exposure: float, metrics:
         ax.set_yticks([])
     w, m, s = metrics["whole"], metrics["multiple"], metrics["single"]
     fig.suptitle(
-        f"{metrics['scene']}: whole rel. RMSE {w['rel_rmse']:.3f}, bias {w['rel_bias']:+.3f}; "
-        f"multiple RMSE {m['rel_rmse']:.3f}, bias {m['rel_bias']:+.3f}; "
-        f"single RMSE {s['rel_rmse']:.3f}, bias {s['rel_bias']:+.3f}",
+        f"{metrics['scene']}: whole rel. RMSE {rmse_text(w)}, bias {w['rel_bias']:+.3f}; "
+        f"multiple RMSE {rmse_text(m)}, bias {m['rel_bias']:+.3f}; "
+        f"single RMSE {rmse_text(s)}, bias {s['rel_bias']:+.3f}",
         fontsize=9,
     )
     fig.tight_layout()

@@ -14,6 +14,7 @@ import json
 from collections.abc import Callable
 from pathlib import Path
 
+from mspsf.render.compare import rmse_text
 from mspsf.reports.html import STYLE, html_table
 
 PARTS = ("whole", "single", "multiple")
@@ -24,10 +25,15 @@ def _image(path: Path) -> str:
     return f"<img alt='{html.escape(path.stem)}' src='data:image/png;base64,{encoded}'>"
 
 
+def _rmse(part: dict) -> float | str:
+    """The noise-corrected RMSE, or the words saying it is below the reference noise."""
+    return float(part["rel_rmse"]) if part.get("rel_rmse_resolved", True) else rmse_text(part)
+
+
 def _row(scene: str, metrics: dict) -> dict:
     row: dict = {"scene": scene}
     for part in PARTS:
-        row[f"{part} rel. RMSE"] = float(metrics[part]["rel_rmse"])
+        row[f"{part} rel. RMSE"] = _rmse(metrics[part])
         row[f"{part} rel. bias"] = float(metrics[part]["rel_bias"])
     row["PSF s"] = float(metrics["psf_seconds"])
     row["volpath s"] = float(metrics["reference"]["seconds_full"])
@@ -40,7 +46,7 @@ def _readings_rows(rows: list[dict]) -> list[dict]:
     for r in rows:
         row = {"scene": r["scene"], "reading of line 13": r["reading"]}
         for part in ("whole", "multiple"):
-            row[f"{part} rel. RMSE"] = float(r[part]["rel_rmse"])
+            row[f"{part} rel. RMSE"] = _rmse(r[part])
             row[f"{part} rel. bias"] = float(r[part]["rel_bias"])
         out.append(row)
     return out

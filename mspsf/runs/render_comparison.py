@@ -18,6 +18,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from mspsf import cli_checks
+from mspsf.render.cli_job import MAX_PIXELS, MAX_VOXELS
+from mspsf.render.compare import rmse_text
+from mspsf.render.mitsuba_ref import reference_cache
 from mspsf.render.renderer import MSWeight, RenderSettings
 from mspsf.render.scenes import SCENES, build_scene
 from mspsf.render.shortcuts import measure_shortcuts
@@ -75,7 +79,7 @@ def run_render_comparison(
         for filename, content in (("summary", summary), ("readings", readings), ("shortcuts", shortcuts)):
             (out / f"{filename}.json").write_text(json.dumps(content, indent=2, default=float))
         parts = "; ".join(
-            f"{part} RMSE {m[part]['rel_rmse']:.3f} bias {m[part]['rel_bias']:+.3f}"
+            f"{part} RMSE {rmse_text(m[part])} bias {m[part]['rel_bias']:+.3f}"
             for part in ("whole", "single", "multiple")
         )
         print(
@@ -89,8 +93,21 @@ def run_render_comparison(
 
 def main_render_report(args: argparse.Namespace) -> int:
     """Run ``mspsf render-report``; returns the exit status (0)."""
+    cli_checks.count(args.width, "--width", high=MAX_PIXELS)
+    cli_checks.count(args.grid, "--grid", low=2, high=MAX_VOXELS)
+    cli_checks.count(args.resolution, "--resolution", low=2, high=MAX_VOXELS)
+    cli_checks.count(args.spp, "--spp", high=2**16)
+    cli_checks.count(args.ref_spp, "--ref-spp", high=2**20)
+    cli_checks.count(args.ref_batches, "--ref-batches", low=2, high=1000)
+    scenes = [name.strip() for name in args.scenes.split(",") if name.strip()]
+    unknown = [name for name in scenes if name not in SCENES]
+    if not scenes or unknown:
+        raise ValueError(
+            f"--scenes = {args.scenes!r} is not valid; valid: a comma-separated list of {', '.join(SCENES)}"
+        )
+    cli_checks.writable_folder(args.out, "--out")
+    cli_checks.writable_folder(reference_cache(), "MSPSF_STORE (volpath reference cache)")
     settings = RenderSettings(resolution=args.resolution, spp=args.spp)
-    scenes = [name for name in args.scenes.split(",") if name]
     result = run_render_comparison(
         scenes, settings, args.out, args.width, args.grid, args.ref_spp, args.ref_batches
     )

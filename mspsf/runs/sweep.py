@@ -37,8 +37,10 @@ import argparse
 import logging
 import math
 import os
+import socket
 import sys
 import time
+import urllib.parse
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -48,7 +50,7 @@ import numpy as np
 import xarray as xr
 from tqdm import tqdm
 
-from mspsf import __version__, model
+from mspsf import __version__, cli_checks, model
 from mspsf import validate as va
 from mspsf.runs.mc_batches import ENGINE_REVISION, RunSpec, batch_dataset, stack_batches
 from mspsf.runs.sweep_spec import PARAMETERS, SweepPoint, SweepSpec, load_sweep
@@ -508,14 +510,39 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress bars")
 
 
+def _check_scheduler(address: str, timeout: float = 5.0) -> None:
+    """ValueError naming ``--scheduler`` when nothing listens at a ``tcp://HOST:PORT`` address."""
+    parsed = urllib.parse.urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        host, port = parsed.hostname, parsed.port
+    except ValueError:
+        host = port = None
+    if parsed.scheme != "tcp" or not host or port is None:
+        raise ValueError(f"--scheduler = {address!r} is not valid; valid: tcp://HOST:PORT")
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as error:
+        raise ValueError(f"--scheduler {address}: no Dask scheduler reachable ({error})") from None
+
+
 def main_sweep(args: argparse.Namespace) -> int:
     """Run ``mspsf sweep``: write ``sweep.nc`` and the map figures; 0 when every point ran, else 1."""
     from mspsf.reports.sweep_figures import write_sweep_figures
 
     spec = load_sweep(args.sweep)
-    for point, message in spec.invalid_points():
-        print(f"invalid point {point.label()}: {message}", file=sys.stderr)
-    store = Store(args.store)
+    invalid = spec.invalid_points()
+    if invalid:
+        listed = "; ".join(f"{point.label()}: {message}" for point, message in invalid[:3])
+        more = f" (and {len(invalid) - 3} more)" if len(invalid) > 3 else ""
+        raise ValueError(f"sweep file {args.sweep}: {len(invalid)} invalid points: {listed}{more}")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers = {args.workers!r} is not valid; valid: an integer >= 1")
+    if args.threads is not None and args.threads < 1:
+        raise ValueError(f"--threads = {args.threads!r} is not valid; valid: an integer >= 1")
+    store = Store(cli_checks.store_folder(args.store))
+    out = cli_checks.writable_folder(Path(args.reports) / f"sweep-{spec.name}", "--reports")
+    if args.scheduler is not None:
+        _check_scheduler(args.scheduler)
     start = time.perf_counter()
     dataset = run_sweep(
         spec,
@@ -527,8 +554,6 @@ def main_sweep(args: argparse.Namespace) -> int:
         threads=args.threads,
     )
     seconds = time.perf_counter() - start
-    out = Path(args.reports) / f"sweep-{spec.name}"
-    out.mkdir(parents=True, exist_ok=True)
     dataset.to_netcdf(out / "sweep.nc", engine="h5netcdf")
     figures = write_sweep_figures(dataset, out)
     failed = [m for m in dataset["error"].values.ravel() if m]

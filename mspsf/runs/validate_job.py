@@ -73,6 +73,9 @@ def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
         help="tolerance file (TOML); default: the reference shipped with the package (mspsf/data/)",
     )
     parser.add_argument(
+        "--no-check", action="store_true", help="run and report without the regression check (no tolerances)"
+    )
+    parser.add_argument(
         "--update-reference",
         action="store_true",
         help="rewrite the tolerance file (--tolerances, else the package's) from this run's values",
@@ -284,7 +287,8 @@ def _load_references(
 ) -> tuple[str, dict[str, va.Tolerance]]:
     """The tolerance file's name and its tolerances for the b values of this run, checked before any work.
 
-    A missing or malformed file, or a b of the run without any reference in it, is a ValueError naming it.
+    A missing or malformed file is a ValueError naming it, and so is a run none of whose b values has
+    a reference (nothing would be checked); a b without references among others is reported, unchecked.
     """
     with importlib.resources.as_file(REFERENCE_TOLERANCES) as default:
         path = (
@@ -300,11 +304,13 @@ def _load_references(
     unreferenced = sorted(run_b - referenced, key=float)
     if unreferenced:
         known = ", ".join(sorted((b for b in referenced if b is not None), key=float)) or "none"
-        raise ValueError(
-            f"--scatterings {' '.join(unreferenced)}: {path} has no reference values for b = "
-            f"{', '.join(unreferenced)} (it has b = {known}); write references for them with "
-            "--update-reference --tolerances NEW.toml"
-        )
+        message = f"{path} has no reference values for b = {', '.join(unreferenced)} (it has b = {known})"
+        if len(unreferenced) == len(run_b):
+            raise ValueError(
+                f"--scatterings {' '.join(unreferenced)}: {message}; nothing would be checked: give "
+                "--no-check to run unchecked, or --update-reference --tolerances NEW.toml to make references"
+            )
+        print(f"mspsf: warning: {message}: their quantities are reported, not checked", file=sys.stderr)
     chosen = {name: t for name, t in tolerances.items() if _b_label(name) in run_b | {None}}
     return str(path), chosen
 
@@ -319,9 +325,11 @@ def main_validate(args: argparse.Namespace) -> int:
     config = config_from_args(args)
     store = Store(cli_checks.store_folder(args.store))
     reports = cli_checks.writable_folder(args.reports, "--reports")
+    if args.no_check and (args.update_reference or args.tolerances is not None):
+        raise ValueError("--no-check does not go with --tolerances or --update-reference; give one of them")
     if args.update_reference:
         target = _tolerance_target(args, config)
-    else:
+    elif not args.no_check:
         tolerance_name, references = _load_references(args, config)
     run_id = f"{time.strftime('%Y%m%d-%H%M%S')}-{content_key(config.to_dict())[:8]}"
     start = time.perf_counter()
@@ -332,10 +340,12 @@ def main_validate(args: argparse.Namespace) -> int:
         references = reference_tolerances(measured, config, run_id)
         va.write_tolerances(target, references)
         note = f"Reference values written to {target} from this run."
+    elif args.no_check:
+        references = {}
+        note = "Not checked against reference values (--no-check)."
     else:
         note = (
-            f"Tolerances from {tolerance_name} ({len(references)} quantities for b = "
-            f"{', '.join(f'{b:g}' for b in config.scatterings)})."
+            f"Tolerances from {tolerance_name} ({len(references)} quantities for the b values of this run)."
         )
     checks = va.check(measured, references)
     summary = _summary(

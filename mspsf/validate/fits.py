@@ -140,6 +140,15 @@ def _check_range(fit_range: tuple[float, float]) -> tuple[float, float]:
     return lo, hi
 
 
+def _empty_range(fit_range: tuple[float, float]) -> bool:
+    """True for a range of two finite numbers with low >= high (one that holds no distance)."""
+    try:
+        lo, hi = (float(v) for v in fit_range)
+    except (TypeError, ValueError):
+        return False
+    return math.isfinite(lo) and math.isfinite(hi) and lo >= hi
+
+
 def fwhm_model(
     distance: ArrayLike, s0: float, k: float, *, scattering: float, w1_squared: W1Squared
 ) -> NDArray[np.float64]:
@@ -616,6 +625,10 @@ def fit_attenuation(
     err = None if energy_err is None else _check_series("energy_err", energy_err, x)
     if fit_range is None:
         mask, range_reason = attenuation_range(x, e, extinction=c, start=start, decades=decades)
+    elif _empty_range(fit_range):  # e.g. a start of 3 / c beyond the end of the tank: NaN, not an error
+        lo, hi = (float(v) for v in fit_range)
+        range_reason = f"the fit range {lo:.4g} to {hi:.4g} mm is empty (it starts after it ends)"
+        mask = np.zeros(x.shape, dtype=bool)
     else:
         lo, hi = _check_range(fit_range)
         range_reason = "given by the caller"
@@ -650,7 +663,8 @@ def fit_attenuation(
 
     if n < MIN_POINTS:
         return failed(
-            f"too few points: {n} distances with a positive E in the fit range; need >= {MIN_POINTS}"
+            f"too few points: {n} distances with a positive E in the fit range ({range_reason}); "
+            f"need >= {MIN_POINTS}"
         )
     xf, yf = x[mask], np.log(e[mask])
     sy = err[mask] / e[mask] if err is not None else np.ones_like(yf)

@@ -182,22 +182,27 @@ def test_local_dask_cluster_gives_the_in_process_dataset(reference, spec, tmp_pa
     assert len(list((tmp_path / "mc").rglob("*.nc"))) == TASKS  # the workers wrote every batch
 
 
-def test_cli_writes_dataset_and_maps_and_reports_failures(tmp_path, capsys):
+def _cli_args(tmp_path, sweep_text):
     sweep = tmp_path / "tiny.toml"
-    sweep.write_text(TINY)
+    sweep.write_text(sweep_text)
     parser = argparse.ArgumentParser()
     add_sweep_arguments(parser)
-    args = parser.parse_args(
-        [str(sweep), "-q", "--store", str(tmp_path / "store"), "--reports", str(tmp_path)]
-    )
-    assert main_sweep(args) == 1  # two invalid points
+    return parser.parse_args([str(sweep), "-q", "--store", str(tmp_path / "store"), "--reports", str(tmp_path)])
+
+
+def test_cli_writes_dataset_and_maps(tmp_path, capsys):
+    assert main_sweep(_cli_args(tmp_path, TINY.replace("g = [0.8, 0.9, 1.0]", "g = [0.8, 0.9]"))) == 0
     out = tmp_path / "sweep-tiny"
     for name in ("sweep.nc", "sweep_fits.png", "sweep_fwhm_error.png", "sweep_fwhm_scattered_error.png"):
         assert (out / name).stat().st_size > 1000
-    err = capsys.readouterr().err
-    assert "invalid point b=0.3, g=1" in err and "outside the valid range" in err
-    with xr.open_dataset(out / "sweep.nc", engine="h5netcdf") as saved:
-        assert saved["error"].values[0, 2].startswith("ValueError")
+    assert "4 of 4 points" in capsys.readouterr().out
+
+
+def test_cli_refuses_invalid_points_before_any_work(tmp_path, monkeypatch):
+    monkeypatch.setattr(mspsf.mc, "simulate", lambda *a, **k: pytest.fail("simulated despite invalid points"))
+    with pytest.raises(ValueError, match=r"2 invalid points: b=0.3, g=1, .*outside the valid range"):
+        main_sweep(_cli_args(tmp_path, TINY))
+    assert not (tmp_path / "sweep-tiny").exists() and not (tmp_path / "store").exists()
 
 
 def test_workers_and_scheduler_are_exclusive(spec, tmp_path):

@@ -81,7 +81,12 @@ def _add_tank_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--length", type=float, default=184.0, help="tank length along the beam, mm")
     parser.add_argument("--width", type=float, default=DEFAULT_TANK_WIDTH, help="tank extent in y, mm")
     parser.add_argument("--height", type=float, default=DEFAULT_TANK_HEIGHT, help="tank extent in z, mm")
-    parser.add_argument("--beam-radius", type=float, default=0.0, help="beam radius, mm (0: pencil beam)")
+    parser.add_argument(
+        "--beam-radius",
+        type=float,
+        default=0.0,
+        help="beam radius, mm (0: pencil beam; export-scene: default 1, > 0)",
+    )
     parser.add_argument(
         "--density",
         default=None,
@@ -140,15 +145,24 @@ def _command_mc(args: argparse.Namespace) -> int:
 
 def _command_export_scene(args: argparse.Namespace) -> int:
     from mspsf.backend import require_backend
-    from mspsf.mc.mitsuba_ref import write_scene_xml
+    from mspsf.mc.mitsuba_export import export_grid, write_scene_xml
 
     resolution = cli_checks.count(args.resolution, "--resolution", high=8192)
     spp = cli_checks.count(args.spp, "--spp", high=2**20)
+    if not args.beam_radius > 0:
+        raise ValueError(
+            f"--beam-radius = {args.beam_radius!r} mm is not valid for an exported scene; valid: > 0 mm "
+            "(camera rays never meet a pencil beam)"
+        )
     out = cli_checks.writable_file(args.out, "--out")
     tank = _tank(args)
+    export_grid(tank, resolution).resolve(tank)
     require_backend("llvm")
     path = write_scene_xml(tank, out, resolution=resolution, spp=spp)
-    print(f"wrote {path} (render it with: mitsuba {path})")
+    print(
+        f"wrote {path}: the side view with volpath, radiance per unit beam power in 1/(mm^2 sr) "
+        f"(render it with: mitsuba {path}; independent renders: mitsuba -D seed=N {path})"
+    )
     return 0
 
 
@@ -223,8 +237,11 @@ def build_parser() -> argparse.ArgumentParser:
     export = commands.add_parser("export-scene", help="write the tank as a Mitsuba 3 XML scene")
     _add_tank_arguments(export)
     export.add_argument("--out", "-o", default="tank.xml", help="XML file to write")
-    export.add_argument("--resolution", type=int, default=256, help="film size of the side camera, pixels")
+    export.add_argument(
+        "--resolution", type=int, default=256, help="side-view pixels along the tank (square pixels)"
+    )
     export.add_argument("--spp", type=int, default=64, help="samples per pixel of the exported integrator")
+    export.set_defaults(beam_radius=1.0)  # volpath needs a beam of finite width
     export.set_defaults(handler=_command_export_scene)
 
     validate = commands.add_parser(

@@ -54,13 +54,10 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
-import re
 import time
 import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -76,7 +73,6 @@ __all__ = [
     "simulate_mitsuba",
     "tank_scene",
     "tank_scene_dict",
-    "write_scene_xml",
 ]
 
 PENCIL_RADIUS = 1e-3
@@ -172,22 +168,16 @@ def _beam_radius(tank: Tank) -> float:
     return tank.beam.radius if tank.beam.radius > 0 else PENCIL_RADIUS
 
 
-def tank_scene_dict(
-    tank: Tank, *, sensor: bool = False, resolution: int = 256, spp: int = 64, _volume=None
-) -> dict[str, Any]:
+def tank_scene_dict(tank: Tank) -> dict[str, Any]:
     """The tank as a Mitsuba 3 scene dictionary (for ``mitsuba.load_dict``); lengths in mm.
 
     The box x in [0, length], |y| <= width/2, |z| <= height/2 is a ``cube`` with a ``null`` BSDF and
     the medium inside (``homogeneous``, or ``heterogeneous`` with a nearest-voxel ``gridvolume`` of
     the density grid times the extinction ``c``, albedo ``b / c``); the beam a ``directionalarea``
     emitter of unit power on a disk of the beam's radius (:data:`PENCIL_RADIUS` for a pencil beam)
-    :data:`EMITTER_GAP` mm in front of x = 0, facing +x.
-
-    With ``sensor`` the scene also gets a distant pinhole camera at +y looking along -y at the
-    (x, z) face (``resolution`` pixels across the length, ``spp`` samples per pixel) and the
-    ``ptracer`` integrator (the beam is a delta-direction emitter, which only a particle tracer can
-    connect to a camera), so that the ``mitsuba`` command renders it. Without a Mitsuba variant
-    set, ``llvm_ad_mono`` is set.
+    :data:`EMITTER_GAP` mm in front of x = 0, facing +x. No camera: the light tracer needs none (the
+    scene that ``mitsuba`` renders is :func:`mspsf.mc.mitsuba_export.write_scene_xml`'s). Without a
+    Mitsuba variant set, ``llvm_ad_mono`` is set.
     """
     import mitsuba as mi
 
@@ -197,13 +187,12 @@ def tank_scene_dict(
         raise ValueError(f"tank = {tank!r} is not a mspsf.scene.Tank")
     T = mi.ScalarTransform4f
     r = _beam_radius(tank)
-    scene: dict[str, Any] = {
+    return {
         "type": "scene",
-        "tank": tank_shape_dict(tank, _volume),
+        "tank": tank_shape_dict(tank),
         "beam": {
             "type": "disk",
-            # Exact matrix (local z, the disk's normal, to +x): a rotate() leaves float residues
-            # that the XML writer turns into a wrong scale.
+            # Exact matrix (local z, the disk's normal, to +x): a rotate() leaves float residues.
             "to_world": T(
                 [[0.0, 0.0, r, -EMITTER_GAP], [0.0, r, 0.0, 0.0], [-r, 0.0, 0.0, 0.0], [0, 0, 0, 1]]
             ),
@@ -214,74 +203,12 @@ def tank_scene_dict(
             },
         },
     }
-    if sensor:
-        width_px = max(1, int(resolution))
-        height_px = max(1, round(width_px * tank.height / tank.length))
-        scene["integrator"] = {"type": "ptracer", "max_depth": -1}
-        # A distant pinhole camera at +y looking along -y (nearly orthographic; Mitsuba's
-        # orthographic camera cannot be reached by a particle tracer).
-        distance = tank.width / 2 + 4.0 * max(tank.length, tank.height)
-        fov = 2.0 * math.degrees(math.atan(0.5 * tank.length / (distance - tank.width / 2)))
-        scene["camera"] = {
-            "type": "perspective",
-            "fov": fov,
-            "fov_axis": "x",
-            "to_world": T().look_at(
-                origin=[tank.length / 2, distance, 0.0],
-                target=[tank.length / 2, 0.0, 0.0],
-                up=[0.0, 0.0, 1.0],
-            ),
-            "film": {"type": "hdrfilm", "width": width_px, "height": height_px, "pixel_format": "luminance"},
-            "sampler": {"type": "independent", "sample_count": int(spp)},
-        }
-    return scene
 
 
 def tank_scene(tank: Tank, backend: str = "llvm"):
     """``mitsuba.load_dict(tank_scene_dict(tank))`` in the variant of ``backend``."""
     mi = _set_variant(backend)
     return mi.load_dict(tank_scene_dict(tank))
-
-
-def write_scene_xml(tank: Tank, path: str | os.PathLike, *, resolution: int = 256, spp: int = 64) -> Path:
-    """Write the tank as a Mitsuba 3 XML scene that ``mitsuba path`` loads and renders; return the path.
-
-    The scene is :func:`tank_scene_dict` with the camera and the ``ptracer`` integrator. A density
-    grid is written beside it as ``<stem>_density.vol`` (Mitsuba's binary volume format, referenced by
-    a relative ``filename``). Uses the ``llvm_ad_mono`` variant unless one is already set.
-    """
-    import mitsuba as mi
-
-    if mi.variant() is None:
-        _set_variant("llvm")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    volume = None
-    if tank.density is not None:
-        vol_path = path.with_name(path.stem + "_density.vol")
-        data = np.ascontiguousarray(np.transpose(tank.density.values, (2, 1, 0))[..., None], dtype=np.float32)
-        mi.VolumeGrid(data).write(str(vol_path))
-        volume = {"filename": vol_path.name}
-    scene = tank_scene_dict(tank, sensor=True, resolution=resolution, spp=spp, _volume=volume)
-    config = mi.parser.ParserConfig(mi.variant())
-    state = mi.parser.parse_dict(config, scene)
-    mi.parser.write_file(state, str(path))
-    # Mitsuba's writer decomposes the disk's transform into scale/rotate/translate and gets the
-    # scale of a tiny (pencil-beam) disk wrong; write that transform as an exact matrix instead.
-    r = _beam_radius(tank)
-    matrix = f"0 0 {r!r} {-EMITTER_GAP!r} 0 {r!r} 0 0 {-r!r} 0 0 0 0 0 0 1"
-    text = path.read_text()
-    text, count = re.subn(
-        r'(<shape type="disk" name="beam">\s*<transform name="to_world">).*?(</transform>)',
-        lambda m: f'{m.group(1)}\n            <matrix value="{matrix}"/>\n        {m.group(2)}',
-        text,
-        count=1,
-        flags=re.S,
-    )
-    if count != 1:  # pragma: no cover - a change in Mitsuba's writer
-        raise RuntimeError("could not find the beam's transform in the written XML")
-    path.write_text(text)
-    return path
 
 
 # ---------------------------------------------------------------------------------------- engine

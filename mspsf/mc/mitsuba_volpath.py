@@ -64,11 +64,13 @@ def volpath_side_view_scene(
     spp: int = 256,
     segments: int = 256,
     max_depth: int = -1,
+    volume: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The scene dictionary of the volpath side view (a Mitsuba variant must be set).
 
     ``crop`` = ``(ix0, iz0, nx, nz)`` in side-view pixels (columns along x from x = 0, rows along z
     from the bottom), as in :attr:`mspsf.mc.TankResult.side_view`; None renders the whole view.
+    ``volume`` replaces the in-memory density grid (e.g. ``{"filename": ...}`` for an XML export).
     """
     import mitsuba as mi
 
@@ -95,7 +97,7 @@ def volpath_side_view_scene(
     return {
         "type": "scene",
         "integrator": {"type": "volpath", "max_depth": int(max_depth)},
-        "tank": tank_shape_dict(tank),
+        "tank": tank_shape_dict(tank, volume),
         "plate": _plate(mi, tank, segments),
         "sun": {
             "type": "directional",

@@ -18,7 +18,6 @@ from mspsf.mc.mitsuba_ref import (
     simulate_mitsuba,
     tank_scene,
     tank_scene_dict,
-    write_scene_xml,
 )
 from mspsf.scene import Beam, DensityGrid, HenyeyGreenstein, Isotropic, Medium, Tank
 
@@ -111,33 +110,6 @@ def test_homogeneous_scene_dict_has_mitsuba_plugins():
     assert d["beam"]["emitter"]["type"] == "directionalarea"
     assert _hetero_tank().density is not None
     assert tank_scene_dict(_hetero_tank())["tank"]["interior"]["sigma_t"]["type"] == "gridvolume"
-
-
-@pytest.mark.parametrize("hetero", [False, True])
-def test_xml_export_loads_and_renders(tmp_path, hetero):
-    """write_scene_xml writes XML (plus a .vol grid) that mitsuba.load_file loads; the medium loaded
-    back has the same coefficients; a tiny ptracer render gives a finite image."""
-    tank = _hetero_tank(beam=1.0) if hetero else Tank(Medium(0.01, 0.2), length=20.0, width=12.0, height=10.0)
-    # (the homogeneous tank has a pencil beam: the tiny disk's transform must survive the export)
-    path = write_scene_xml(tank, tmp_path / "tank.xml", resolution=16, spp=4)
-    assert path.exists()
-    text = path.read_text()
-    assert "directionalarea" in text and "null" in text
-    scene = mi.load_file(str(path))
-    medium = _medium(scene)
-    import drjit as dr
-
-    mei = dr.zeros(mi.MediumInteraction3f, 1)
-    mei.p = mi.Point3f(1.0, 0.5, 0.5)
-    sigma_t = medium.get_scattering_coefficients(mei, mi.Bool(True))[2].numpy().ravel()[0]
-    expected = tank.medium.extinction * (tank.density.values[0, 2, 1] if hetero else 1.0)
-    assert sigma_t == pytest.approx(expected, rel=1e-5)
-    beam = next(s for s in scene.shapes() if s.is_emitter())
-    radius = max(tank.beam.radius, PENCIL_RADIUS)
-    assert beam.surface_area()[0] == pytest.approx(math.pi * radius**2, rel=1e-4)  # unit power
-    image = np.array(mi.render(scene, spp=4))
-    assert image.shape[:2] == (round(16 * tank.height / tank.length), 16)
-    assert np.all(np.isfinite(image))
 
 
 def test_engine_dispatch_and_validation():

@@ -187,7 +187,9 @@ def _cli_args(tmp_path, sweep_text):
     sweep.write_text(sweep_text)
     parser = argparse.ArgumentParser()
     add_sweep_arguments(parser)
-    return parser.parse_args([str(sweep), "-q", "--store", str(tmp_path / "store"), "--reports", str(tmp_path)])
+    return parser.parse_args(
+        [str(sweep), "-q", "--store", str(tmp_path / "store"), "--reports", str(tmp_path)]
+    )
 
 
 def test_cli_writes_dataset_and_maps(tmp_path, capsys):

@@ -4,15 +4,23 @@
 #   bash bootstrap.sh test   install everything, then run ruff and the fast test tier
 # Needs root or sudo for the system packages (python3-venv, libllvm19 when no libLLVM >= 16 exists).
 set -euo pipefail
-cd "$(dirname "$0")"
-mode="${1:-run}"
 
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
 
-have_llvm16() {
-  ls /usr/lib/*/libLLVM*.so* /lib/*/libLLVM*.so* /usr/lib/libLLVM*.so* 2>/dev/null \
-    | grep -Eo 'libLLVM[-.](so\.)?[0-9]+' | grep -Eo '[0-9]+$' | awk '$1 >= 16 {found=1} END {exit !found}'
-}
+# True when a libLLVM >= 16 is installed, looked for in the folders given (default: the system's).
+# A glob that matches nothing is skipped (nullglob), so one missing pattern cannot fail the test.
+have_llvm16() (
+  shopt -s nullglob
+  local dirs=("$@") lib version
+  [ "${#dirs[@]}" -gt 0 ] || dirs=(/usr/lib/* /lib/* /usr/lib /usr/lib/llvm-*/lib)
+  for dir in "${dirs[@]}"; do
+    for lib in "$dir"/libLLVM*.so*; do
+      version=$(basename "$lib" | grep -Eo '^libLLVM[-.](so\.)?[0-9]+' | grep -Eo '[0-9]+$') || continue
+      [ "$version" -ge 16 ] && return 0
+    done
+  done
+  return 1
+)
 
 apt_updated=0
 apt_install() {
@@ -20,18 +28,25 @@ apt_install() {
   DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq "$@" >/dev/null
 }
 
-if ! have_llvm16; then
-  echo "bootstrap: installing libllvm19 (Dr.Jit's LLVM backend needs LLVM >= 16)"
-  apt_install libllvm19
-fi
-if [ ! -x .venv/bin/python ]; then
-  if ! python3 -m venv --help >/dev/null 2>&1 || ! python3 -c 'import ensurepip' 2>/dev/null; then
+# The system packages, each only where it is missing: no apt-get at all when everything is present.
+install_system_packages() {
+  if ! have_llvm16; then
+    echo "bootstrap: installing libllvm19 (Dr.Jit's LLVM backend needs LLVM >= 16)"
+    apt_install libllvm19
+  fi
+  if [ ! -x .venv/bin/python ] && { ! python3 -m venv --help >/dev/null 2>&1 || ! python3 -c 'import ensurepip' 2>/dev/null; }; then
     echo "bootstrap: installing python3-venv"
     apt_install python3-venv python3-pip
   fi
-  python3 -m venv .venv
-fi
-.venv/bin/python -m pip install -q --upgrade pip
+}
+
+# Sourced (e.g. by the tests): define the functions only.
+if [ "${BASH_SOURCE[0]}" != "$0" ]; then return 0; fi
+
+cd "$(dirname "$0")"
+mode="${1:-run}"
+install_system_packages
+[ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/python -m pip install -q -e '.[test]'
 
 case "$mode" in

@@ -81,7 +81,12 @@ def require_backend(requested: str | None = None) -> str:
     if name == "llvm":
         path = os.environ.get(LLVM_ENV)
         version = _llvm_version(path) if path else None
-        if path is None or not os.path.exists(path):
+        if path is not None and not os.path.exists(path):  # only a user's setting can be missing
+            raise BackendUnavailable(
+                f"{LLVM_ENV}={path} does not exist; point it at a libLLVM >= {MIN_LLVM_VERSION} "
+                "or unset it to let mspsf look for one"
+            )
+        if path is None:
             raise BackendUnavailable(
                 f"no libLLVM >= {MIN_LLVM_VERSION} found for Dr.Jit's LLVM backend; install one "
                 f"(Debian/Ubuntu: apt-get install libllvm19) or set {LLVM_ENV}"

@@ -46,6 +46,8 @@ def test_cli_reports_missing_llvm_without_crash(tmp_path):
         f"{str(tmp_path / 'x.nc')!r}]))\n"
     )
     proc = subprocess.run([sys.executable, "-c", env_script], capture_output=True, text=True)
-    assert proc.returncode != 0
-    assert "no libLLVM >= 16" in proc.stderr
+    assert proc.returncode == 3
+    assert proc.stderr.count("\n") == 1, proc.stderr
+    assert "DRJIT_LIBLLVM_PATH=/nonexistent/libLLVM-19.so does not exist" in proc.stderr
+    assert "or set DRJIT_LIBLLVM_PATH" not in proc.stderr  # the user did: say what is wrong with it
     assert "Traceback" not in proc.stderr

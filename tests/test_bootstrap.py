@@ -1,0 +1,65 @@
+"""bootstrap.sh: the libLLVM test under `set -euo pipefail`, and no apt-get when everything is present.
+
+The script is sourced in a bash subshell (sourcing defines its functions and runs nothing else).
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from mspsf.backend import find_llvm
+
+BOOTSTRAP = Path(__file__).resolve().parents[1] / "bootstrap.sh"
+pytestmark = pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
+
+
+def _bash(script: str, cwd: Path, path_prefix: Path | None = None) -> subprocess.CompletedProcess:
+    prefix = f'export PATH="{path_prefix}:$PATH"; ' if path_prefix else ""
+    command = f"set -euo pipefail; {prefix}source {BOOTSTRAP}; {script}"
+    return subprocess.run(["bash", "-c", command], cwd=cwd, capture_output=True, text=True, timeout=60)
+
+
+def test_have_llvm16_reads_versions_and_skips_unmatched_globs(tmp_path):
+    old, new, empty = tmp_path / "old", tmp_path / "new", tmp_path / "empty"
+    for folder in (old, new, empty):
+        folder.mkdir()
+    (old / "libLLVM-15.so.1").touch()
+    (new / "libLLVM.so.19.1").touch()
+    assert _bash(f"have_llvm16 {old} {empty} /nonexistent", tmp_path).returncode == 1
+    # before the fix, `ls` of a glob matching nothing failed the pipeline under pipefail
+    assert _bash(f"have_llvm16 {empty} /nonexistent {new}", tmp_path).returncode == 0
+    system = _bash("have_llvm16", tmp_path).returncode
+    assert system == (0 if find_llvm() is not None else 1)
+
+
+def _apt_stub(tmp_path: Path) -> tuple[Path, Path]:
+    """A folder with `apt-get` and `sudo` stubs that log their calls, and the log."""
+    stubs, log = tmp_path / "stubs", tmp_path / "apt.log"
+    stubs.mkdir()
+    for name in ("apt-get", "sudo"):
+        stub = stubs / name
+        stub.write_text(
+            f'#!/usr/bin/env bash\necho "{name} $*" >> {log}\n' + ('"$@"\n' if name == "sudo" else "")
+        )
+        stub.chmod(0o755)
+    return stubs, log
+
+
+@pytest.mark.skipif(find_llvm() is None, reason="needs an installed libLLVM >= 16")
+def test_no_apt_get_when_everything_is_present(tmp_path):
+    venv_python = tmp_path / ".venv" / "bin" / "python"
+    venv_python.parent.mkdir(parents=True)
+    venv_python.write_text("#!/bin/sh\n")
+    venv_python.chmod(0o755)
+    stubs, log = _apt_stub(tmp_path)
+    result = _bash("install_system_packages", tmp_path, stubs)
+    assert result.returncode == 0, result.stderr
+    assert not log.exists(), log.read_text()
+    # the same with libLLVM missing does call apt-get (the stub): the check above can fail
+    result = _bash("have_llvm16() { return 1; }; install_system_packages", tmp_path, stubs)
+    assert result.returncode == 0, result.stderr
+    assert "apt-get install -y -qq libllvm19" in log.read_text()

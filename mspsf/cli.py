@@ -134,6 +134,7 @@ def _command_mc(args: argparse.Namespace) -> int:
         backend=args.backend,
         progress=not args.quiet,
         engine=args.engine,
+        max_events=args.max_events,
     )
     result.to_dataset().to_netcdf(out, engine="h5netcdf")
     print(
@@ -192,6 +193,7 @@ def _command_validate(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mspsf`` command."""
+    from mspsf.mc.engine import DEFAULT_MAX_EVENTS
     from mspsf.render.cli_job import add_render_arguments
     from mspsf.runs.render_comparison import add_render_report_arguments
     from mspsf.runs.sweep import add_sweep_arguments
@@ -224,6 +226,12 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--max-angle", type=float, default=5.0, help="slice direction filter, degrees (0: none)")
     mc.add_argument(
         "--backend", choices=["llvm", "cuda"], default=None, help="default: $MSPSF_BACKEND or llvm"
+    )
+    mc.add_argument(
+        "--max-events",
+        type=int,
+        default=DEFAULT_MAX_EVENTS,
+        help=f"stop a photon after this many scattering events (default {DEFAULT_MAX_EVENTS}; counted)",
     )
     mc.add_argument(
         "--out", "-o", default=None, help="NetCDF file to write (default: a name from the options)"

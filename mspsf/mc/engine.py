@@ -297,7 +297,8 @@ def _run(tank: Tank, photons: int, seed: int, max_angle: float | None, config: R
     if result.truncated_photons > 0:
         warnings.warn(
             f"{result.truncated_photons} of {photons} photons reached max_events = {config.max_events} "
-            f"(weight {result.truncated_weight:.3g} per launched photon); raise max_events",
+            f"(weight {result.truncated_weight:.3g} per launched photon); raise max_events "
+            "(simulate(max_events=...), mspsf mc --max-events)",
             TruncationWarning,
             stacklevel=3,
         )

@@ -310,7 +310,8 @@ def simulate_mitsuba(
     if result.truncated_photons > 0:
         warnings.warn(
             f"{result.truncated_photons} of {photons} photons reached max_events = {max_events} "
-            f"(weight {result.truncated_weight:.3g} per launched photon); raise max_events",
+            f"(weight {result.truncated_weight:.3g} per launched photon); raise max_events "
+            "(simulate(max_events=...), mspsf mc --max-events)",
             e.TruncationWarning,
             stacklevel=2,
         )

@@ -1,4 +1,5 @@
-"""The limits of the beam variance (PAPER.md, eq. 1 and Tessendorf's results), in mm^2.
+"""The limits of the beam variance (the paper's eq. 1, section 3.2, and Tessendorf's path-integral
+results; docs/model.md), in mm^2.
 
 With ``l^2 = 1 / (a b <theta^2>)`` (the diffusive path length) and ``<theta^2>`` from eq. 2:
 

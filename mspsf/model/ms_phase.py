@@ -89,7 +89,7 @@ def ms_phase_norm(ell: ArrayLike, phase: PhaseFunction) -> NDArray[np.float64]:
     Examples
     --------
     >>> from mspsf.scene import HenyeyGreenstein
-    >>> ms_phase_norm([1.0, 100.0], HenyeyGreenstein(0.9)).round(4)  # PAPER.md: 1.5390, 49.471
+    >>> ms_phase_norm([1.0, 100.0], HenyeyGreenstein(0.9)).round(4)  # quadrature (tests): 1.5390, 49.471
     array([ 1.539 , 49.4709])
     """
     ell = as_nonnegative_array("ell", ell)

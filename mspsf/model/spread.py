@@ -1,6 +1,6 @@
 """Lateral spread of a collimated beam: eq. 1 (mm^2), eq. 18 (mean free paths^2) and the FWHM.
 
-Eq. 1 (PAPER.md, "Spatial spread of a collimated beam") gives the variance ``w^2`` of the Gaussian
+Eq. 1 of the paper (section 3.2, "Spreading Width"; docs/model.md) gives the variance ``w^2`` of the Gaussian
 cross-section in one lateral coordinate after a path of length ``S``::
 
     w^2 = correction * b <theta^2> S^3 / (16 (1 + S^2 / (12 l^2))),    l^2 = 1 / (a b <theta^2>)
@@ -183,9 +183,9 @@ def spread_variance_optical_coefficients(
 
     ``w_opt^2 = correction * theta2 ell^3 / (16 (1 + theta2 (a/b) ell^2 / 12))``, i.e.
     ``b^2 * w^2(ell / b)`` of :func:`spread_variance_coefficients`; with the default correction 2/3
-    it is PAPER.md's ``theta2 ell^3 / (24 (1 + theta2 (a/b) ell^2 / 12))``. At ``b = 0`` the ratio
-    ``a/b`` is infinite for ``a > 0`` and the result is its limit, 0 (no scattering, no spread);
-    ``a = 0`` (also with ``b = 0``) gives the no-absorption value ``correction * theta2 ell^3 / 16``.
+    it is the paper's eq. 18 (section 4.5), ``theta2 ell^3 / (24 (1 + theta2 (a/b) ell^2 / 12))``.
+    At ``b = 0`` the ratio ``a/b`` is infinite for ``a > 0`` and the result is its limit, 0 (no
+    scattering, no spread); ``a = 0`` (also with ``b = 0``) gives the no-absorption value ``correction * theta2 ell^3 / 16``.
 
     Parameters
     ----------
@@ -229,7 +229,7 @@ def spread_variance_optical(
     """Beam variance after ``ell`` mean free paths (eq. 18), in mean free paths squared.
 
     ``w_opt^2 = correction * <theta^2> ell^3 / (16 (1 + <theta^2> (a/b) ell^2 / 12))``; with the
-    default correction 2/3 this is eq. 18 as in PAPER.md, ``<theta^2> ell^3 / (24 (1 + ...))``. It
+    default correction 2/3 this is the paper's eq. 18 (section 4.5), ``<theta^2> ell^3 / (24 (1 + ...))``. It
     equals ``b^2 * spread_variance(ell / b, medium, correction)``; the renderer uses it with
     ``ell = int b ds``. ``b = 0``: 0 if ``a > 0``, the no-absorption value if ``a = 0`` (see
     :func:`spread_variance_optical_coefficients`).

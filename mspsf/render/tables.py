@@ -11,7 +11,7 @@ come from the model package):
 - ``P_MS(ell, theta)`` from :func:`mspsf.model.ms_phase` (Tessendorf-Wasson, normalised by
   :func:`mspsf.model.ms_phase_norm` inside it), on a grid in ``log ell`` and ``sqrt(theta / pi)``;
 - the curvature constant ``alpha = 1 / (2 <theta^2>)`` with :func:`mspsf.model.mean_square_angle`
-  (PAPER.md; not the small-angle ``1 / (4 (1 - g))``).
+  (docs/renderer.md; not the small-angle ``1 / (4 (1 - g))``, which the paper also writes).
 
 ``ell`` grids are logarithmic from ``ELL_MIN`` to ``ELL_MAX``; kernels clamp to that range.
 """

@@ -110,7 +110,7 @@ def sphere_integral(f, g: float, stretch: float = 1.0) -> float:
 def eq1_raw(S: np.ndarray, a: float, b: float, theta2: float) -> np.ndarray:
     """Eq. 1 in the paper's first form, w^2 = 1/2 (16 alpha / (b S^3) + 2 a / (3 S))^-1.
 
-    With alpha = 1 / (2 theta2) (PAPER.md, "Symbols"); needs S, b > 0.
+    With alpha = 1 / (2 theta2) (the paper's section 3.2); needs S, b > 0.
     """
     alpha = 1.0 / (2.0 * theta2)
     S = np.asarray(S, dtype=np.float64)

@@ -1,4 +1,4 @@
-"""The Tessendorf-Wasson multiple-scattering phase function against PAPER.md's table and quadrature."""
+"""The Tessendorf-Wasson multiple-scattering phase function (the paper's section 4.5) against quadrature."""
 
 from __future__ import annotations
 
@@ -13,8 +13,10 @@ from mspsf.scene import HenyeyGreenstein, Isotropic
 
 HG09 = HenyeyGreenstein(0.9)
 
-# PAPER.md, "Multiple-scattering phase function": N(ell) for HG g = 0.9, as printed
-PAPER_TABLE = [
+# N(ell) for HG g = 0.9 to 5 digits. The paper prints no values: these come from an independent
+# quadrature (_model_reference.ms_norm_reference, in the variable theta / sqrt(n)), recomputed in
+# test_table_is_the_reference_quadrature; docs/model.md has the definition.
+QUADRATURE_TABLE = [
     ("0.01", "1.0047"),
     ("0.1", "1.0478"),
     ("0.5", "1.2529"),
@@ -28,16 +30,22 @@ PAPER_TABLE = [
 ]
 
 
-@pytest.mark.parametrize(("ell", "printed"), PAPER_TABLE)
-def test_norm_matches_paper_table(ell: str, printed: str) -> None:
+@pytest.mark.parametrize(("ell", "printed"), QUADRATURE_TABLE)
+def test_norm_matches_quadrature_table(ell: str, printed: str) -> None:
     decimals = len(printed.split(".")[1])
     value = float(ms_phase_norm(float(ell), HG09))
     assert abs(value - float(printed)) <= 0.5 * 10.0**-decimals  # agrees to every printed digit
 
 
+@pytest.mark.parametrize(("ell", "printed"), QUADRATURE_TABLE)
+def test_table_is_the_reference_quadrature(ell: str, printed: str) -> None:
+    decimals = len(printed.split(".")[1])
+    assert abs(ms_norm_reference(float(ell), 0.9) - float(printed)) <= 0.5 * 10.0**-decimals
+
+
 def test_norm_table_vectorised() -> None:
-    ell = np.array([float(e) for e, _ in PAPER_TABLE])
-    printed = np.array([float(p) for _, p in PAPER_TABLE])
+    ell = np.array([float(e) for e, _ in QUADRATURE_TABLE])
+    printed = np.array([float(p) for _, p in QUADRATURE_TABLE])
     np.testing.assert_allclose(ms_phase_norm(ell, HG09), printed, rtol=2e-5)
 
 

@@ -1,4 +1,4 @@
-"""Eq. 2 (<theta^2>) and the mean cosine against PAPER.md, analytic values and independent quadrature."""
+"""Eq. 2 (<theta^2>) and the mean cosine: the paper's 0.24, analytic values and independent quadrature."""
 
 from __future__ import annotations
 
@@ -20,8 +20,9 @@ G_GRID = [-0.99, -0.9, -0.5, -0.1, 0.05, 0.3, 0.5, 0.8, 0.9, 0.95, 0.99, 0.995, 
 
 def test_hg_09_matches_paper() -> None:
     value = mean_square_angle(HenyeyGreenstein(0.9))
-    assert round(value, 4) == 0.2433  # PAPER.md, "Symbols"
-    assert abs(value - 0.24333) < 5e-6  # the brief's 5-digit value
+    assert round(value, 2) == 0.24  # the paper's value (section 3.3)
+    # 0.24333 to 5 digits: the inverse-CDF and by-parts quadratures below (docs/model.md, Symbols)
+    assert abs(value - mean_square_angle_inverse_cdf(0.9)) < 5e-6 and abs(value - 0.24333) < 5e-6
     assert abs(value - 2 * (1 - 0.9)) > 0.04  # it is not the small-angle estimate 2 (1 - g) = 0.2
 
 

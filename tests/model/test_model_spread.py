@@ -1,7 +1,8 @@
 """Eq. 1 / eq. 18 / FWHM: limits, the 2/3 factor, the tanh form, identities and the 8/b shift.
 
-Expected values come from the formulas' limits (written out here), PAPER.md's numbers, or the
-paper's other printed form of eq. 1 (_model_reference.eq1_raw); never from the code's own output.
+Expected values come from the formulas' limits (written out here), formulas written out in the tests
+(eq. 18, the tanh form), or the paper's other printed form of eq. 1 (_model_reference.eq1_raw); never
+from the code's own output.
 """
 
 from __future__ import annotations
@@ -148,7 +149,13 @@ def test_tanh_vs_paper_max_difference() -> None:
     paper, tanh = _w2(x * L, 1.0, "paper"), _w2(x * L, 1.0, "tanh")
     difference = np.abs(tanh - paper) / paper
     i = int(np.argmax(difference))
-    assert 0.10 <= difference[i] <= 0.13  # PAPER.md: "at most 12 % (near S/l = 6)"
+    # docs/model.md: "at most about 12 %"; the two forms written out, in units of l / a with x = S / l:
+    # eq. 1 is x^3 / (16 (1 + x^2 / 12)), the tanh form (3/2) (x/2 - tanh(x/2))
+    written_paper = x**3 / (16 * (1 + x**2 / 12))
+    written_tanh = 1.5 * (x / 2 - np.tanh(x / 2))
+    written = np.abs(written_tanh - written_paper) / written_paper
+    assert difference[i] == pytest.approx(written.max(), rel=1e-6)
+    assert 0.10 <= difference[i] <= 0.13
     assert 5.0 <= x[i] <= 8.0
     assert difference[0] < 1e-4 and difference[-1] < 1e-3
 
@@ -168,7 +175,7 @@ def test_eq18_default_is_papers_form() -> None:
     ell = np.array([0.5, 8.0, 100.0, 3e3])
     t2 = mean_square_angle(FIG4.phase)
     ratio = FIG4.absorption / FIG4.scattering
-    expected = t2 * ell**3 / (24 * (1 + t2 * ratio * ell**2 / 12))  # PAPER.md eq. 18
+    expected = t2 * ell**3 / (24 * (1 + t2 * ratio * ell**2 / 12))  # the paper's eq. 18 (section 4.5)
     np.testing.assert_allclose(spread_variance_optical(ell, FIG4), expected, rtol=1e-13)
 
 

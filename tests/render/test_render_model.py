@@ -36,7 +36,7 @@ def test_tables_hold_the_model_values():
         t.ms_phase[::40], model.ms_phase(ell[::40, None], theta, MEDIUM.phase), rtol=1e-12
     )
     assert t.alpha == pytest.approx(1 / (2 * theta2))
-    # eq. 18 (PAPER.md): w_opt^2 = <theta^2> ell^3 / (24 (1 + <theta^2> (a/b) ell^2 / 12)),
+    # the paper's eq. 18 (section 4.5): w_opt^2 = <theta^2> ell^3 / (24 (1 + <theta^2> (a/b) ell^2 / 12)),
     # physical w = w_opt / b
     b, S = MEDIUM.scattering, 40.0
     ell0 = b * S

@@ -37,7 +37,7 @@ def poisson_profile(density: np.ndarray, dz: float, photons: float, rng: np.rand
 
 
 def w1_squared_raw(s, absorption: float, scattering: float, theta2: float):
-    """Raw eq. 1 (PAPER.md): b <theta^2> S^3 / (16 (1 + S^2 a b <theta^2> / 12)), mm^2."""
+    """Raw eq. 1 (the paper's section 3.2): b <theta^2> S^3 / (16 (1 + S^2 a b <theta^2> / 12)), mm^2."""
     s = np.asarray(s, dtype=np.float64)
     return scattering * theta2 * s**3 / (16.0 * (1.0 + s**2 * absorption * scattering * theta2 / 12.0))
 

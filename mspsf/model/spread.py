@@ -185,7 +185,8 @@ def spread_variance_optical_coefficients(
     ``b^2 * w^2(ell / b)`` of :func:`spread_variance_coefficients`; with the default correction 2/3
     it is the paper's eq. 18 (section 4.5), ``theta2 ell^3 / (24 (1 + theta2 (a/b) ell^2 / 12))``.
     At ``b = 0`` the ratio ``a/b`` is infinite for ``a > 0`` and the result is its limit, 0 (no
-    scattering, no spread); ``a = 0`` (also with ``b = 0``) gives the no-absorption value ``correction * theta2 ell^3 / 16``.
+    scattering, no spread); ``a = 0`` (also with ``b = 0``) gives the no-absorption value
+    ``correction * theta2 ell^3 / 16``.
 
     Parameters
     ----------

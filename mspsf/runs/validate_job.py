@@ -273,13 +273,14 @@ def _tolerance_target(args: argparse.Namespace, config: ValidationConfig) -> Pat
             f"--update-reference: the package's reference file {REFERENCE_TOLERANCES} is not writable; "
             "give --tolerances PATH to write the new references to"
         )
+    target = cli_checks.writable_file(target, "--tolerances")
     if config.photons < REFERENCE_PHOTONS:
         print(
             f"mspsf: warning: --update-reference from {config.photons:.1e} photons per b, fewer than the "
             f"reference's {REFERENCE_PHOTONS:.0e}: the new tolerances carry that run's noise",
             file=sys.stderr,
         )
-    return cli_checks.writable_file(target, "--tolerances")
+    return target
 
 
 def _load_references(

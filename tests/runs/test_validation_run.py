@@ -1,6 +1,7 @@
 """The validation run end to end on a tiny configuration: report, caching, tolerance check."""
 
 import json
+import math
 
 import pytest
 import xarray as xr
@@ -13,11 +14,11 @@ from mspsf.runs.validation import ValidationConfig
 from mspsf.validate import load_tolerances, write_tolerances
 
 
-def _args(tmp_path, *extra):
+def _args(tmp_path, *extra, quiet=True):
     return build_parser().parse_args(
         [
             "validate",
-            "-q",
+            *(["-q"] if quiet else []),
             "-n",
             "20000",
             "--batches",
@@ -29,6 +30,7 @@ def _args(tmp_path, *extra):
             "--volpath-spp",
             "512",
             "-b",
+            "0.01",
             "0.2",
             "--store",
             str(tmp_path / "store"),
@@ -43,7 +45,8 @@ def _args(tmp_path, *extra):
 
 @pytest.fixture(scope="module")
 def reference_run(tmp_path_factory):
-    """One tiny run that writes its own reference tolerances."""
+    """One tiny run that writes its own reference tolerances (b = 0.01: c_eff's fit range starts at
+    3 / c = 291 mm, beyond the 184 mm tank)."""
     tmp_path = tmp_path_factory.mktemp("validate")
     status = main_validate(_args(tmp_path, "--update-reference"))
     return tmp_path, status
@@ -60,6 +63,8 @@ def test_report_has_every_figure_and_the_summary(reference_run):
     summary = json.loads((run_dir / "summary.json").read_text())
     assert "s0_slice[b=0.2]" in summary["quantities"]
     assert "c_eff_over_c[b=0.2]" in summary["quantities"]
+    thin = summary["quantities"]["c_eff[b=0.01]"]  # NaN with its reason, not an error (issue 14, item 3)
+    assert math.isnan(thin["value"]) and "fit range 291.3 to 174 mm is empty" in thin["reason"]
     (agreement,) = [s for s in summary["sections"] if s["title"].startswith("The two Monte Carlo references")]
     tallies = {row["tally"] for row in agreement["rows"]}
     assert {"fluence_scattered", "slice", "escape"} < tallies
@@ -76,14 +81,23 @@ def test_figures_redraw_from_the_stored_analysis(reference_run):
             assert draw(analysis.load()) is not None
 
 
-def test_rerun_uses_the_store_and_passes_its_reference(reference_run, monkeypatch):
+def test_rerun_uses_the_store_and_passes_its_reference(reference_run, monkeypatch, capsys):
     tmp_path, _ = reference_run
 
     def fail(*args, **kwargs):
         raise AssertionError("a cached batch was simulated again")
 
     monkeypatch.setattr(mspsf.mc, "simulate", fail)
-    assert main_validate(_args(tmp_path)) == 0
+    assert main_validate(_args(tmp_path, quiet=False)) == 0
+    err = capsys.readouterr().err  # a bar per stage after the Monte Carlo (issue 14, item 6)
+    for stage in (
+        "Monte Carlo batches",
+        "bootstrap fits per b",
+        "reference permutation tests",
+        "volpath",
+        "figures",
+    ):
+        assert stage in err, err
 
 
 def test_perturbed_reference_fails_and_names_the_quantity(reference_run, capsys):

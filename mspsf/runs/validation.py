@@ -306,8 +306,22 @@ def _sensitivity_row(setting: str, value: str, b: float, fit: Any) -> dict:
         "k": fit.k.value,
         "k low": fit.k_bootstrap.low,
         "k high": fit.k_bootstrap.high,
-        "reason": fit.reason,
+        "reason": _fit_reason(fit),
     }
+
+
+def _fit_reason(fit: Any) -> str:
+    """Why a fit's numbers mean little: its own reason, else its bootstrap's, else a k interval (the
+    bootstrap's, else the covariance one) that reaches 0: the data do not fix the factor, and s0 runs
+    off along their correlation."""
+    reasons = [fit.reason, fit.s0_bootstrap.reason, fit.k_bootstrap.reason]
+    k = fit.k_bootstrap if fit.k_bootstrap.has_interval else fit.k
+    if fit.ok and k.has_interval and k.low <= 0:
+        reasons.append(
+            f"k's {k.level:.0%} interval [{k.low:.2g}, {k.high:.2g}] reaches 0: the FWHM does not fix k "
+            f"(s0-k correlation {fit.correlation:.4f})"
+        )
+    return "; ".join(dict.fromkeys(r for r in reasons if r))
 
 
 def _per_b_dataset(config, b, medium, main, widths, fits, attenuation) -> xr.Dataset:

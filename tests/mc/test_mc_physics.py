@@ -242,3 +242,28 @@ def test_side_view_transmittance_through_layers_in_y():
     edges = np.arange(6) * 4.0
     expected = 2 * b * _binned_exp(2 * c, edges) / (4 * math.pi) * math.exp(-c * (2 + 3) * width / 4)
     np.testing.assert_allclose(column, expected, rtol=0.05)
+
+
+@pytest.mark.filterwarnings("ignore::mspsf.mc.TruncationWarning")  # only-b-large: 1.5 % hit max_events
+def test_huge_density_grid_absorbs_like_the_scaled_homogeneous_medium():
+    """A grid of 1e30 scales a and b alike (they are cross-sections): the albedo stays b / c, so the
+    tank absorbs what a homogeneous one with a and b times 1e30 absorbs (about 30 %, the rest leaves
+    through the entry face), not what one with only b large does (about 0 %). Escape and absorbed
+    fractions, 3 seed batches of 4000 photons each, :func:`compare_batches` at 99.9 % (issue 14, item 12)."""
+    from mspsf.mc.mitsuba_compare import batch_features, compare_batches
+    from mspsf.scene import DensityGrid
+
+    def batches(tank, seed0):
+        return batch_features(
+            [simulate(tank, 4000, seed=seed0 + i, tallies=["escape"], progress=False) for i in range(3)],
+            "escape",
+        )
+
+    phase = HenyeyGreenstein(0.9)
+    grid = Tank(Medium(0.0003, 0.2, phase), 20.0, 20.0, 20.0, density=DensityGrid(np.full((2, 2, 2), 1e30)))
+    scaled = Tank(Medium(0.0003e30, 0.2e30, phase), 20.0, 20.0, 20.0)
+    a, b = batches(grid, 0), batches(scaled, 10)
+    assert 0.25 < a[:, -1].mean() < 0.35
+    assert compare_batches(a, b)["agree"]
+    only_b = batches(Tank(Medium(0.0003, 2e5, phase), 20.0, 20.0, 20.0), 20)
+    assert only_b[:, -1].mean() < 0.01

@@ -120,3 +120,30 @@ def test_perturbed_reference_fails_and_names_the_quantity(reference_run, capsys)
 def test_distance_outside_the_tank_is_rejected_before_running():
     with pytest.raises(ValueError, match="outside the tank"):
         ValidationConfig(check_distances=(60.0, 300.0))
+
+
+def test_sensitivity_rows_say_why_a_fit_means_little():
+    """The b = 0.1, 2-degree row of the quick default (issue 14, item 12: s0 = -10.0, k = 2.7e-05 with no
+    reason): 15 of 100 bootstrap replicates failed, and k's covariance interval reaches 0."""
+    from mspsf.runs.validation import _fit_reason
+    from mspsf.validate import Estimate
+    from mspsf.validate.fits import ShiftFactorFit
+
+    def fit(k, k_boot, correlation):
+        return ShiftFactorFit(
+            Estimate(-10.04, -67.0, 47.0, level=0.95, method="covariance"),
+            k,
+            0.1,
+            (100.0, 174.0),
+            "",
+            correlation=correlation,
+            s0_bootstrap=Estimate(-10.04, reason=k_boot.reason) if k_boot.reason else k_boot,
+            k_bootstrap=k_boot,
+        )
+
+    failed = Estimate(2.7e-5, reason="only 85 of 100 bootstrap replicates gave a finite value")
+    degenerate = fit(Estimate(2.7e-5, -1.9e-4, 2.5e-4, level=0.95, method="covariance"), failed, 0.9996)
+    reason = _fit_reason(degenerate)
+    assert reason.startswith("only 85 of 100 bootstrap replicates") and "reaches 0" in reason
+    sound = fit(Estimate(0.42, -0.06, 0.9, level=0.95), Estimate(0.42, 0.25, 0.68, level=0.95), 0.9)
+    assert _fit_reason(sound) == ""  # the bootstrap interval, which the report shows, excludes 0

@@ -1,6 +1,7 @@
 """The validation run end to end on a tiny configuration: report, caching, tolerance check."""
 
 import json
+import math
 
 import pytest
 import xarray as xr
@@ -13,11 +14,11 @@ from mspsf.runs.validation import ValidationConfig
 from mspsf.validate import load_tolerances, write_tolerances
 
 
-def _args(tmp_path, *extra):
+def _args(tmp_path, *extra, quiet=True):
     return build_parser().parse_args(
         [
             "validate",
-            "-q",
+            *(["-q"] if quiet else []),
             "-n",
             "20000",
             "--batches",
@@ -29,6 +30,7 @@ def _args(tmp_path, *extra):
             "--volpath-spp",
             "512",
             "-b",
+            "0.01",
             "0.2",
             "--store",
             str(tmp_path / "store"),
@@ -43,7 +45,8 @@ def _args(tmp_path, *extra):
 
 @pytest.fixture(scope="module")
 def reference_run(tmp_path_factory):
-    """One tiny run that writes its own reference tolerances."""
+    """One tiny run that writes its own reference tolerances (b = 0.01: c_eff's fit range starts at
+    3 / c = 291 mm, beyond the 184 mm tank)."""
     tmp_path = tmp_path_factory.mktemp("validate")
     status = main_validate(_args(tmp_path, "--update-reference"))
     return tmp_path, status
@@ -60,6 +63,8 @@ def test_report_has_every_figure_and_the_summary(reference_run):
     summary = json.loads((run_dir / "summary.json").read_text())
     assert "s0_slice[b=0.2]" in summary["quantities"]
     assert "c_eff_over_c[b=0.2]" in summary["quantities"]
+    thin = summary["quantities"]["c_eff[b=0.01]"]  # NaN with its reason, not an error (issue 14, item 3)
+    assert math.isnan(thin["value"]) and "fit range 291.3 to 174 mm is empty" in thin["reason"]
     (agreement,) = [s for s in summary["sections"] if s["title"].startswith("The two Monte Carlo references")]
     tallies = {row["tally"] for row in agreement["rows"]}
     assert {"fluence_scattered", "slice", "escape"} < tallies
@@ -76,14 +81,23 @@ def test_figures_redraw_from_the_stored_analysis(reference_run):
             assert draw(analysis.load()) is not None
 
 
-def test_rerun_uses_the_store_and_passes_its_reference(reference_run, monkeypatch):
+def test_rerun_uses_the_store_and_passes_its_reference(reference_run, monkeypatch, capsys):
     tmp_path, _ = reference_run
 
     def fail(*args, **kwargs):
         raise AssertionError("a cached batch was simulated again")
 
     monkeypatch.setattr(mspsf.mc, "simulate", fail)
-    assert main_validate(_args(tmp_path)) == 0
+    assert main_validate(_args(tmp_path, quiet=False)) == 0
+    err = capsys.readouterr().err  # a bar per stage after the Monte Carlo (issue 14, item 6)
+    for stage in (
+        "Monte Carlo batches",
+        "bootstrap fits per b",
+        "reference permutation tests",
+        "volpath",
+        "figures",
+    ):
+        assert stage in err, err
 
 
 def test_perturbed_reference_fails_and_names_the_quantity(reference_run, capsys):
@@ -106,3 +120,30 @@ def test_perturbed_reference_fails_and_names_the_quantity(reference_run, capsys)
 def test_distance_outside_the_tank_is_rejected_before_running():
     with pytest.raises(ValueError, match="outside the tank"):
         ValidationConfig(check_distances=(60.0, 300.0))
+
+
+def test_sensitivity_rows_say_why_a_fit_means_little():
+    """The b = 0.1, 2-degree row of the quick default (issue 14, item 12: s0 = -10.0, k = 2.7e-05 with no
+    reason): 15 of 100 bootstrap replicates failed, and k's covariance interval reaches 0."""
+    from mspsf.runs.validation import _fit_reason
+    from mspsf.validate import Estimate
+    from mspsf.validate.fits import ShiftFactorFit
+
+    def fit(k, k_boot, correlation):
+        return ShiftFactorFit(
+            Estimate(-10.04, -67.0, 47.0, level=0.95, method="covariance"),
+            k,
+            0.1,
+            (100.0, 174.0),
+            "",
+            correlation=correlation,
+            s0_bootstrap=Estimate(-10.04, reason=k_boot.reason) if k_boot.reason else k_boot,
+            k_bootstrap=k_boot,
+        )
+
+    failed = Estimate(2.7e-5, reason="only 85 of 100 bootstrap replicates gave a finite value")
+    degenerate = fit(Estimate(2.7e-5, -1.9e-4, 2.5e-4, level=0.95, method="covariance"), failed, 0.9996)
+    reason = _fit_reason(degenerate)
+    assert reason.startswith("only 85 of 100 bootstrap replicates") and "reaches 0" in reason
+    sound = fit(Estimate(0.42, -0.06, 0.9, level=0.95), Estimate(0.42, 0.25, 0.68, level=0.95), 0.9)
+    assert _fit_reason(sound) == ""  # the bootstrap interval, which the report shows, excludes 0

@@ -23,21 +23,29 @@ def _b_label(b: float) -> str:
 
 
 def figure_slice(analysis: xr.Dataset) -> Figure:
-    """Fig. 3: the MC slice in the laser plane on a log scale (``slice_image`` (z, x_image), ``slice_b``)."""
+    """Fig. 3: the MC slice in the laser plane on a log scale, one panel per b, cropped to where the beam
+    is (``slice_image`` (b, z_image, x_image), stored for |z| <= 100 mm)."""
     image = analysis["slice_image"]
-    values = image.values
-    positive = values[values > 0]
-    fig, ax = plt.subplots(figsize=(8, 4.2), layout="constrained")
-    if positive.size:
-        norm = LogNorm(vmin=max(positive.max() * 1e-5, positive.min()), vmax=positive.max())
-        mesh = ax.pcolormesh(image["x_image"], image["z"], np.where(values > 0, values, np.nan), norm=norm)
-        fig.colorbar(mesh, ax=ax, label=f"scattering-event density [{image.attrs.get('units', '')}]")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x, distance from the entry point [mm]")
-    ax.set_ylabel("z [mm]")
-    ax.set_title(
-        f"MC slice in the laser plane, {_b_label(float(analysis['slice_b']))}, "
-        f"direction filter {analysis.attrs.get('max_angle_deg', 'none')} deg"
+    bs = image["b"].values
+    fig, axes = plt.subplots(
+        len(bs), 1, figsize=(9, 2.2 * len(bs) + 0.8), layout="constrained", squeeze=False
+    )
+    for ax, b in zip(axes[:, 0], bs, strict=True):
+        values = image.sel(b=b).values
+        positive = values[values > 0]
+        if positive.size:
+            norm = LogNorm(vmin=max(positive.max() * 1e-5, positive.min()), vmax=positive.max())
+            mesh = ax.pcolormesh(
+                image["x_image"], image["z_image"], np.where(values > 0, values, np.nan), norm=norm
+            )
+            fig.colorbar(mesh, ax=ax, label="events / mm^3 / photon", pad=0.01)
+        ax.set_ylabel("z [mm]")
+        ax.set_title(_b_label(b), fontsize=10, loc="left")
+    axes[-1, 0].set_xlabel("x, distance from the entry point [mm]")
+    fig.suptitle(
+        "Monte Carlo slice in the laser plane |y| < dy/2: scattering events of photons within "
+        f"{analysis.attrs.get('max_angle_deg', 'none')} deg of the beam (log scale)",
+        fontsize=11,
     )
     return fig
 
@@ -67,10 +75,13 @@ def figure_profiles_and_fwhm(analysis: xr.Dataset) -> Figure:
     """Fig. 4: normalised profiles vs the model Gaussian, and FWHM vs distance for each b.
 
     Uses ``profile`` (b, z) of the scattered fluence, ``profile_distance`` (b), ``profile_model_sigma``
-    (b), ``fwhm`` / ``fwhm_scattered`` with their ``_low`` / ``_high`` bounds, ``model_fwhm_shifted``
-    and ``model_fwhm_unshifted`` (b, x).
+    (b); the FWHM curves with their ``_low`` / ``_high`` bounds: ``fwhm_radial_slice`` and
+    ``fwhm_radial_fluence`` (the radial estimators' core FWHM, jackknife bands), ``fwhm`` /
+    ``fwhm_scattered`` (the slab estimators, bootstrap bands); ``model_fwhm_shifted`` and
+    ``model_fwhm_unshifted`` (b, x).
     """
-    fig, (left, middle, right) = plt.subplots(1, 3, figsize=(17, 4.8), layout="constrained")
+    fig, axes = plt.subplots(2, 3, figsize=(17, 9), layout="constrained")
+    left = axes[0, 0]
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     z = analysis["z"].values
     for i, b in enumerate(analysis["b"].values):
@@ -85,10 +96,21 @@ def figure_profiles_and_fwhm(analysis: xr.Dataset) -> Figure:
             left.plot(z, np.exp(-0.5 * (z / sigma) ** 2), "--", color=colour, lw=1, label="model Gaussian")
     left.set_xlabel("z [mm]")
     left.set_ylabel("normalised profile")
+    left.set_xlim(-150, 150)
     left.set_title("scattered-fluence profile vs the Gaussian of the predicted width", fontsize=10)
     left.legend(fontsize=7)
-    _fwhm_panel(middle, analysis, "fwhm", "FWHM of the slice (paper's estimator; band: 95 % bootstrap)")
-    _fwhm_panel(right, analysis, "fwhm_scattered", "FWHM of the scattered fluence (no direction filter)")
+    _fwhm_panel(
+        axes[0, 1],
+        analysis,
+        "fwhm_radial_slice",
+        "core FWHM, radial slice (the default; band: 95 % jackknife)",
+    )
+    _fwhm_panel(
+        axes[0, 2], analysis, "fwhm_radial_fluence", "core FWHM, radial fluence (no direction filter)"
+    )
+    _fwhm_panel(axes[1, 1], analysis, "fwhm", "naive FWHM, slab slice (the paper's literal estimator)")
+    _fwhm_panel(axes[1, 2], analysis, "fwhm_scattered", "naive FWHM, slab scattered fluence")
+    axes[1, 0].axis("off")
     return fig
 
 
@@ -124,26 +146,36 @@ def figure_attenuation(analysis: xr.Dataset) -> Figure:
 
 
 def figure_convergence(analysis: xr.Dataset) -> Figure:
-    """FWHM uncertainty vs photons and vs seconds (``convergence_rel_error`` (b, photons),
-    ``convergence_seconds`` (b, photons)), with the 1/sqrt(N) slope for reference."""
-    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")
+    """Relative standard error of each radial width vs photons, one panel per checked distance
+    (``convergence_rel_error`` (b, statistic, distance, photons), ``convergence_seconds`` (b, photons)),
+    with the 1/sqrt(N) slope for reference."""
+    distances = analysis["distance"].values
+    fig, axes = plt.subplots(1, len(distances), figsize=(5 * len(distances), 4.4), layout="constrained")
+    axes = np.atleast_1d(axes)
     photons = analysis["photons"].values
-    for b in analysis["b"].values:
-        error = 100 * analysis["convergence_rel_error"].sel(b=b).values
-        seconds = analysis["convergence_seconds"].sel(b=b).values
-        left.loglog(photons, error, "o-", label=_b_label(b))
-        right.loglog(seconds, error, "o-", label=_b_label(b))
-    finite = np.isfinite(analysis["convergence_rel_error"].values)
-    if finite.any():
-        reference = 100 * np.nanmedian(analysis["convergence_rel_error"].values[:, 0])
-        left.loglog(photons, reference * np.sqrt(photons[0] / photons), "k:", label="1/sqrt(N)")
-    left.set_xlabel("photons")
-    right.set_xlabel("seconds of Monte Carlo")
-    for ax in (left, right):
-        ax.set_ylabel("relative std of the FWHM [%]")
+    styles = ["o-", "s--", "^-.", "v:"]
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, d in zip(axes, distances, strict=True):
+        for i, b in enumerate(analysis["b"].values):
+            for j, stat in enumerate(analysis["statistic"].values):
+                error = 100 * analysis["convergence_rel_error"].sel(b=b, statistic=stat, distance=d).values
+                label = f"{stat}, {_b_label(b)}" if ax is axes[0] else None
+                ax.loglog(
+                    photons, error, styles[j % len(styles)], color=colours[i % len(colours)], label=label
+                )
+        ax.loglog(
+            photons,
+            10.0 * np.sqrt(photons[0] / photons),
+            "k:",
+            lw=1,
+            label="1/sqrt(N)" if ax is axes[0] else None,
+        )
+        ax.set_xlabel("photons")
+        ax.set_title(f"x = {d:g} mm", fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.suptitle("How many photons for a given FWHM tolerance (mean over the reported distances)")
+    axes[0].set_ylabel("relative standard error [%]")
+    axes[0].legend(fontsize=6, ncol=2)
+    fig.suptitle("Radial widths (first collisions left out): error vs photons, from groups of seed batches")
     return fig
 
 

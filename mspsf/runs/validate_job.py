@@ -154,7 +154,7 @@ def _summary(
     runs: dict,
     measured: dict[str, va.Estimate],
     checks: list[va.CheckResult],
-    sensitivity: list[dict],
+    tables: dict[str, list[dict]],
     agreement: list[dict],
     seconds: float,
     tolerance_note: str,
@@ -203,8 +203,10 @@ def _summary(
             {
                 "title": "Fitted values against the paper and the regression tolerances",
                 "text": (
-                    "s0 in mean free paths, k dimensionless, c_eff in 1/mm, FWHM in mm at x mm; "
-                    f"intervals are 95 % bootstrap intervals over seed batches. {tolerance_note}"
+                    "s0 in mean free paths, k dimensionless, c_eff in 1/mm, widths in mm at x mm; "
+                    "intervals are 95 % intervals over seed batches: delete-one jackknife with Student t for "
+                    "the radial estimators (method jackknife-t), bootstrap for the slab ones. "
+                    f"{tolerance_note}"
                 ),
                 "columns": [
                     "quantity",
@@ -220,10 +222,32 @@ def _summary(
                 "rows": rows,
             },
             {
-                "title": "Sensitivity of s0 and k to the direction filter and the tank cross-section",
-                "text": "Fits of the slice FWHM (unless stated), other max_angle filters and a wider tank",
-                "columns": list(sensitivity[0]) if sensitivity else [],
-                "rows": sensitivity,
+                "title": "Widths of the radial estimators (the default)",
+                "text": (
+                    "Radial tallies around the beam axis (collision score), first collisions left out: "
+                    "fwhm_core is the FWHM of a smooth core fitted to the profile (well conditioned by "
+                    "construction), rms_radius the second-moment radius, r50 and r90 the encircled-power "
+                    "radii within the tally's radius; the last column says whether the model-free half "
+                    "maximum (monotone fit of the data) is well conditioned."
+                ),
+                "columns": list(tables["radial_widths"][0]) if tables["radial_widths"] else [],
+                "rows": tables["radial_widths"],
+            },
+            {
+                "title": "The first order in or out",
+                "text": (
+                    "The paper's profiles contain every event, the first collisions (all on the axis line) "
+                    "included. The naive half-maximum FWHM of the radial slice moves with them; the core "
+                    "FWHM, fitted outside the innermost bins, does not."
+                ),
+                "columns": list(tables["first_order"][0]) if tables["first_order"] else [],
+                "rows": tables["first_order"],
+            },
+            {
+                "title": "Sensitivity of s0 and k to the estimator, the filter and the cross-section",
+                "text": "Fits of the slab slice FWHM (unless stated), other max_angle filters, a wider tank",
+                "columns": list(tables["sensitivity"][0]) if tables["sensitivity"] else [],
+                "rows": tables["sensitivity"],
             },
             {
                 "title": "The two Monte Carlo references: custom engine vs Mitsuba 3 light tracer",
@@ -336,7 +360,7 @@ def main_validate(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     progress = not args.quiet
     runs = simulate_all(config, store, args.backend, progress=progress)
-    analysis, measured, sensitivity, agreement = analyse(config, runs, args.backend, progress=progress)
+    analysis, measured, tables, agreement = analyse(config, runs, args.backend, progress=progress)
     if args.update_reference:
         references = reference_tolerances(measured, config, run_id)
         va.write_tolerances(target, references)
@@ -350,7 +374,7 @@ def main_validate(args: argparse.Namespace) -> int:
         )
     checks = va.check(measured, references)
     summary = _summary(
-        config, run_id, runs, measured, checks, sensitivity, agreement, time.perf_counter() - start, note
+        config, run_id, runs, measured, checks, tables, agreement, time.perf_counter() - start, note
     )
     run_dir = reports / run_id
     run_dir.mkdir(parents=True, exist_ok=True)

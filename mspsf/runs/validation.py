@@ -14,7 +14,6 @@ import dataclasses
 import importlib.resources
 import math
 import sys
-import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,6 +24,7 @@ from tqdm import tqdm
 from mspsf import model
 from mspsf import validate as va
 from mspsf.runs.mc_batches import RunSpec, run_batches
+from mspsf.runs.radial_validation import radial_convergence, radial_results
 from mspsf.runs.references import compare_references, reference_specs
 from mspsf.runs.side_views import VOLPATH_RENDERS, side_view_analysis, side_view_specs
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
@@ -36,6 +36,8 @@ QUICK_PHOTONS = 10_000_000
 REFERENCE_PHOTONS = 30_000_000
 REFERENCE_TOLERANCES = importlib.resources.files("mspsf") / "data" / "tolerances.toml"
 """The reference tolerances shipped with the package (package data, ``mspsf/data/tolerances.toml``)."""
+SLICE_IMAGE_HALF = 100.0
+"""Half the lateral range of the stored laser-plane images (mm): where the beam is."""
 WIDTH_TALLIES = {"slice": "slice (paper's estimator)", "fluence_scattered": "scattered fluence"}
 
 
@@ -48,7 +50,7 @@ class ValidationConfig:
     g: float = 0.9
     length: float = 184.0
     photons: int = QUICK_PHOTONS
-    batches: int = 8
+    batches: int = 16
     seed: int = 1
     max_angle: float | None = 5.0
     max_angle_sweep: tuple[float | None, ...] = (2.0, 10.0, None)
@@ -115,7 +117,7 @@ def _specs(config: ValidationConfig) -> dict[tuple[str, float, Any], RunSpec]:
             config.photons,
             config.batches,
             config.seed,
-            ("slice", "fluence", "axis", "escape"),
+            ("slice", "fluence", "axis", "escape", "radial"),
             config.max_angle,
             grid,
         )
@@ -159,43 +161,6 @@ def _fwhm_distances(ds: xr.Dataset) -> np.ndarray:
     return va.default_distances(ds["x"].values)
 
 
-def _convergence(ds: xr.Dataset, distances: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Relative std of the slice FWHM (mean over ``distances``) for 1, 2, 4, ... batches combined.
-
-    Groups of m batches are averaged and the FWHM of each group measured; the spread over groups is
-    the uncertainty at m batches' photons. With one group left, the bootstrap std over all batches
-    is used instead.
-    """
-    n = ds.sizes["batch"]
-    sizes = [m for m in (1, 2, 4, 8, 16, 32, 64) if m <= n]
-    photons_per_batch = ds.attrs["photons"] / n
-    seconds_per_batch = ds.attrs["seconds"] / n
-    errors = []
-    for m in sizes:
-        groups = n // m
-        if groups >= 2:
-            fwhms = np.array(
-                [
-                    _group_fwhm(ds.isel(batch=slice(i * m, (i + 1) * m)).mean("batch"), distances)
-                    for i in range(groups)
-                ]
-            )
-            with warnings.catch_warnings():  # a distance with < 2 finite FWHMs gives NaN, as it should
-                warnings.simplefilter("ignore", RuntimeWarning)
-                rel = np.nanstd(fwhms, axis=0, ddof=1) / np.nanmean(fwhms, axis=0)
-        else:
-            table = va.widths_from_dataset(ds, distances, statistics=("fwhm",), n_resamples=100)
-            rel = table["fwhm_stderr"].values / table["fwhm"].values
-        errors.append(float(np.nanmean(rel)) if np.any(np.isfinite(rel)) else math.nan)
-    sizes_arr = np.array(sizes, dtype=float)
-    return sizes_arr * photons_per_batch, sizes_arr * seconds_per_batch, np.array(errors)
-
-
-def _group_fwhm(mean: xr.Dataset, distances: np.ndarray) -> np.ndarray:
-    profiles, _ = va.cross_sections(mean["slice"].values, mean["x"].values, mean["z"].values, distances)
-    return np.array([va.fwhm(mean["z"].values, p).value for p in profiles])
-
-
 def _stage(description: str, total: int, enabled: bool) -> tqdm:
     """A progress bar on stderr for one stage of the analysis."""
     return tqdm(total=total, desc=description, disable=not enabled, file=sys.stderr)
@@ -203,13 +168,15 @@ def _stage(description: str, total: int, enabled: bool) -> tqdm:
 
 def analyse(
     config: ValidationConfig, runs: dict, backend: str | None = None, progress: bool = False
-) -> tuple[xr.Dataset, dict[str, va.Estimate], list[dict], list[dict]]:
-    """The analysis dataset (for the figures), the checked quantities, the sensitivity rows and the
-    agreement rows of the two Monte Carlo references; ``progress`` shows a bar per stage on stderr
-    (bootstrap fits per b, the references' permutation tests per b, the volpath renders)."""
+) -> tuple[xr.Dataset, dict[str, va.Estimate], dict[str, list[dict]], list[dict]]:
+    """The analysis dataset (for the figures), the checked quantities, the report's tables
+    (``"sensitivity"``, ``"radial_widths"``, ``"first_order"``) and the agreement rows of the two Monte
+    Carlo references; ``progress`` shows a bar per stage on stderr (fits per b, the references'
+    permutation tests per b, the volpath renders)."""
     measured: dict[str, va.Estimate] = {}
     per_b: list[xr.Dataset] = []
     sensitivity_rows: list[dict] = []
+    tables: dict[str, list[dict]] = {"sensitivity": sensitivity_rows, "radial_widths": [], "first_order": []}
     opts = {"n_resamples": config.n_resamples}
     fit_opts = {**opts, "relative_error_floor": config.fwhm_error_floor}
     fits_bar = _stage("bootstrap fits per b", len(config.scatterings), progress)
@@ -263,14 +230,26 @@ def analyse(
             sensitivity_rows.append(
                 _sensitivity_row(f"cross-section x{config.cross_section_factor:g} ({variable})", "", b, fit)
             )
-        per_b.append(_per_b_dataset(config, b, medium, main, widths, fits, attenuation))
+        radial = radial_results(main, medium, config.check_distances, distances)
+        measured.update(radial.measured)
+        tables["radial_widths"].extend(radial.width_rows)
+        tables["first_order"].extend(radial.first_order_rows)
+        for variable, fit in radial.fits.items():
+            sensitivity_rows.append(_sensitivity_row(f"radial core FWHM ({variable})", "", b, fit))
+        per_b.append(_per_b_dataset(config, b, medium, main, widths, fits, attenuation, radial.curves))
         fits_bar.update()
     fits_bar.close()
     analysis = xr.concat(per_b, dim="b", combine_attrs="override", coords="minimal", compat="override")
-    slice_b = min(config.scatterings, key=lambda b: abs(b - 0.2))
-    image = runs[("main", slice_b, config.max_angle)]["slice"].mean("batch")
-    analysis["slice_image"] = image.rename({"x": "x_image"}).assign_attrs(units="1/mm^3 per photon")
-    analysis["slice_b"] = slice_b
+    images = [
+        runs[("main", b, config.max_angle)]["slice"]
+        .mean("batch")
+        .sel(z=slice(-SLICE_IMAGE_HALF, SLICE_IMAGE_HALF))
+        for b in config.scatterings
+    ]
+    image = xr.concat(images, dim=xr.DataArray(list(config.scatterings), dims="b"))
+    analysis["slice_image"] = image.rename({"x": "x_image", "z": "z_image"}).assign_attrs(
+        units="1/mm^3 per photon"
+    )
     analysis.attrs.update(max_angle_deg="none" if config.max_angle is None else config.max_angle)
     with _stage("reference permutation tests per b", len(config.scatterings), progress) as bar:
         agreement, curves = compare_references(config, runs, analysis["x"].values, on_b=bar.update)
@@ -278,7 +257,7 @@ def analyse(
         views, volpath_row = side_view_analysis(config, runs, backend, on_render=bar.update)
     agreement.append(volpath_row)
     analysis = xr.merge([analysis, curves, views], combine_attrs="override")
-    return analysis, measured, sensitivity_rows, agreement
+    return analysis, measured, tables, agreement
 
 
 def attenuation_range(config: ValidationConfig, b: float) -> tuple[float, float]:
@@ -324,7 +303,7 @@ def _fit_reason(fit: Any) -> str:
     return "; ".join(dict.fromkeys(r for r in reasons if r))
 
 
-def _per_b_dataset(config, b, medium, main, widths, fits, attenuation) -> xr.Dataset:
+def _per_b_dataset(config, b, medium, main, widths, fits, attenuation, radial_curves) -> xr.Dataset:
     """The figure data of one b on the common ``x`` (FWHM distances) and ``z`` coordinates."""
     x = widths["slice"]["distance"].values
     mean = main.mean("batch")
@@ -354,8 +333,7 @@ def _per_b_dataset(config, b, medium, main, widths, fits, attenuation) -> xr.Dat
         "s0": fits["slice"].s0.value,
         "k": fits["slice"].k.value,
     }
-    photons, seconds, errors = _convergence(main, np.array(config.check_distances))
-    data["convergence_rel_error"] = ("photons", errors)
-    data["convergence_seconds"] = ("photons", seconds)
-    ds = xr.Dataset(data, coords={"x": x, "axis_x": axis_x, "z": mean["z"].values, "photons": photons})
+    ds = xr.Dataset(data, coords={"x": x, "axis_x": axis_x, "z": mean["z"].values})
+    convergence = radial_convergence(main, list(config.check_distances))
+    ds = xr.merge([ds, radial_curves.assign_coords(x=x), convergence], combine_attrs="override")
     return ds.expand_dims(b=[b])

@@ -63,6 +63,10 @@ def test_report_has_every_figure_and_the_summary(reference_run):
     summary = json.loads((run_dir / "summary.json").read_text())
     assert "s0_slice[b=0.2]" in summary["quantities"]
     assert "c_eff_over_c[b=0.2]" in summary["quantities"]
+    radial = summary["quantities"]["rms_radius_radial_slice[b=0.2,x=120]"]
+    assert radial["method"] == "jackknife-t" and radial["low"] < radial["value"] < radial["high"]
+    titles = {s["title"] for s in summary["sections"]}
+    assert {"Widths of the radial estimators (the default)", "The first order in or out"} <= titles
     thin = summary["quantities"]["c_eff[b=0.01]"]  # NaN with its reason, not an error (issue 14, item 3)
     assert math.isnan(thin["value"]) and "fit range 291.3 to 174 mm is empty" in thin["reason"]
     (agreement,) = [s for s in summary["sections"] if s["title"].startswith("The two Monte Carlo references")]

@@ -1,0 +1,213 @@
+"""Widths and the s0/k fit from a run's radial tallies, with delete-one jackknife intervals over batches.
+
+A run's dataset (:func:`mspsf.runs.mc_batches.run_batches`) holds each radial variable with dims
+``(batch, order, r, x)``. At each distance the profile is the batch mean of the x columns within the
+averaging window (:func:`mspsf.validate.radial_profiles.radial_profiles`), with the orders the options
+name; every width is a statistic of that mean with a jackknife interval (:mod:`mspsf.validate.radial`).
+The s0/k fit uses the FWHM of the smooth core (``fwhm_smooth``): it is well conditioned where the
+naive half-maximum crossing of a flat halo is not. Its interval is the jackknife of the whole chain
+(delete one batch -> profiles -> widths -> fit). Lengths in mm, s0 in mean free paths.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+import xarray as xr
+from numpy.typing import ArrayLike, NDArray
+
+from mspsf.scene import Medium
+from mspsf.validate.estimate import Estimate, t_quantile
+from mspsf.validate.fits import DEFAULT_MIN_MFP, ShiftFactorFit, fit_shift_factor, raw_spread_variance
+from mspsf.validate.radial import fwhm_conditioning, fwhm_smooth, radial_width_table
+from mspsf.validate.radial_profiles import ORDERS, radial_profiles
+
+__all__ = [
+    "RADIAL_WIDTH_STATISTICS",
+    "RadialOptions",
+    "radial_edges",
+    "radial_profiles_from_dataset",
+    "radial_shift_factor",
+    "radial_widths_from_dataset",
+]
+
+RADIAL_WIDTH_STATISTICS = ("fwhm_smooth", "rms_radius", "r50", "r90")
+"""The widths reported per distance: smooth-core FWHM, second-moment radius, 50 % and 90 % encircled
+radii (mm). The naive FWHM (``fwhm_naive``) can be asked for by name."""
+
+
+@dataclass(frozen=True)
+class RadialOptions:
+    """What a radial width means: which tally variable, which orders, the interval level, the fit.
+
+    Attributes
+    ----------
+    variable : str
+        ``"radial_slice"`` (the paper's direction-filtered event density, default),
+        ``"radial_slice_track_length"`` or ``"radial_fluence"``.
+    orders : {"scattered", "all", "first"}
+        ``"scattered"`` (default) leaves the first collisions (or the uncollided flight) out; the
+        paper's profiles contain every event (``"all"``).
+    level : float
+        Probability content of the intervals (default 0.95).
+    relative_error_floor : float
+        Model error added in quadrature to each FWHM's jackknife error in the s0/k fit (default 0.03,
+        as for the slab fit: the model's shape does not match the curve exactly).
+    min_mfp : float
+        Start of the default fit range in mean free paths (default 10).
+    """
+
+    variable: str = "radial_slice"
+    orders: str = "scattered"
+    level: float = 0.95
+    relative_error_floor: float = 0.03
+    min_mfp: float = DEFAULT_MIN_MFP
+
+    def __post_init__(self) -> None:
+        if self.orders not in ORDERS:
+            raise ValueError(f"orders = {self.orders!r} is not valid; valid: {', '.join(ORDERS)}")
+        if not 0.0 < self.level < 1.0:
+            raise ValueError(f"level = {self.level!r} is outside the valid range 0 < level < 1")
+        if not (math.isfinite(self.relative_error_floor) and self.relative_error_floor >= 0):
+            raise ValueError(f"relative_error_floor = {self.relative_error_floor!r}; valid range: >= 0")
+
+    @property
+    def label(self) -> str:
+        """A short name for tables: ``"radial_slice, scattered orders"``."""
+        return f"{self.variable}, {self.orders} orders"
+
+
+def radial_edges(ds: xr.Dataset) -> NDArray[np.float64]:
+    """The annulus edges (mm) of a dataset with radial tallies."""
+    if "r" not in ds.coords:
+        raise ValueError(
+            "dataset has no radial tallies (no 'r' coordinate); run with tallies=['radial', ...]"
+        )
+    return np.arange(ds.sizes["r"] + 1) * float(ds.attrs["dr_mm"])
+
+
+def radial_profiles_from_dataset(
+    ds: xr.Dataset, distances: Sequence[float], options: RadialOptions = RadialOptions()
+) -> NDArray[np.float64]:
+    """Per-batch radial profiles at ``distances`` (mm): shape (batches, n_distances, nr)."""
+    if options.variable not in ds:
+        raise ValueError(
+            f"variable {options.variable!r} is not in the dataset; radial variables present: "
+            f"{sorted(v for v in ds.data_vars if str(v).startswith('radial'))}"
+        )
+    tally = ds[options.variable].transpose("batch", "order", "r", "x").values
+    return radial_profiles(tally, ds["x"].values, list(distances), orders=options.orders)
+
+
+def radial_widths_from_dataset(
+    ds: xr.Dataset,
+    distances: Sequence[float],
+    options: RadialOptions = RadialOptions(),
+    statistics: Sequence[str] = RADIAL_WIDTH_STATISTICS,
+) -> xr.Dataset:
+    """Widths at each distance with jackknife intervals, and the conditioning of the FWHM.
+
+    Returns a dataset on ``distance`` with, per statistic, ``<stat>``, ``<stat>_low``,
+    ``<stat>_high``, ``<stat>_stderr`` and ``<stat>_reason``, and ``fwhm_shift_bins``,
+    ``fwhm_ill_conditioned`` and ``fwhm_conditioning`` (the report's sentence) from
+    :func:`mspsf.validate.radial.fwhm_conditioning` on the batch-mean profile. Attributes name the
+    variable, the orders and the interval method.
+    """
+    edges = radial_edges(ds)
+    profiles = radial_profiles_from_dataset(ds, distances, options)
+    columns: dict[str, list] = {}
+    for j in range(len(distances)):
+        table = radial_width_table(edges, profiles[:, j], statistics=tuple(statistics), level=options.level)
+        for stat, estimate in table.items():
+            columns.setdefault(stat, []).append(estimate.value)
+            columns.setdefault(f"{stat}_low", []).append(estimate.low)
+            columns.setdefault(f"{stat}_high", []).append(estimate.high)
+            columns.setdefault(f"{stat}_stderr", []).append(estimate.stderr)
+            columns.setdefault(f"{stat}_reason", []).append(estimate.reason)
+        conditioning = fwhm_conditioning(edges, profiles[:, j].mean(axis=0))
+        columns.setdefault("fwhm_shift_bins", []).append(conditioning.shift_bins)
+        columns.setdefault("fwhm_ill_conditioned", []).append(conditioning.ill_conditioned)
+        columns.setdefault("fwhm_conditioning", []).append(conditioning.reason)
+    data = {name: ("distance", np.asarray(values)) for name, values in columns.items()}
+    return xr.Dataset(
+        data,
+        coords={"distance": ("distance", np.asarray(distances, dtype=float), {"units": "mm"})},
+        attrs={
+            "variable": options.variable,
+            "orders": options.orders,
+            "interval": f"delete-one jackknife over {profiles.shape[0]} batches, Student t, {options.level}",
+            "units": "mm",
+        },
+    )
+
+
+def _fwhm_row(edges: NDArray[np.float64], profiles: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.array([fwhm_smooth(edges, p).value for p in profiles])
+
+
+def _jackknife_of(values: ArrayLike, central: float, level: float, reason: str) -> Estimate:
+    reps = np.asarray(values, dtype=np.float64)
+    n = reps.size
+    if not np.all(np.isfinite(reps)):
+        return Estimate(central, reason=f"{int((~np.isfinite(reps)).sum())} of {n} jackknife refits failed")
+    se = float(math.sqrt((n - 1) / n * np.sum((reps - reps.mean()) ** 2)))
+    t = t_quantile(level, n - 1)
+    return Estimate(
+        central, central - t * se, central + t * se, stderr=se, level=level, method="jackknife-t", note=reason
+    )
+
+
+def radial_shift_factor(
+    ds: xr.Dataset,
+    distances: ArrayLike,
+    medium: Medium,
+    options: RadialOptions = RadialOptions(),
+    *,
+    theta2: float | None = None,
+) -> ShiftFactorFit:
+    """The s0/k fit of ``FWHM = 2.35482 sqrt(k w1^2(S - s0/b))`` to the smooth-core FWHM of the radial
+    profiles at ``distances`` (mm), with jackknife intervals over batches.
+
+    Each FWHM's weight is ``1 / (se_jack^2 + (floor FWHM)^2)``; the fit is repeated on the widths of
+    every delete-one replicate with the same weights and range, and the jackknife of those refits
+    gives ``s0_bootstrap`` / ``k_bootstrap`` (named so for :meth:`ShiftFactorFit.quantities`; their
+    method says ``jackknife-t``).
+    """
+    from mspsf.model import mean_square_angle
+
+    edges = radial_edges(ds)
+    d = np.asarray(distances, dtype=np.float64)
+    profiles = radial_profiles_from_dataset(ds, d, options)
+    n = profiles.shape[0]
+    if n < 3:
+        raise ValueError(f"the dataset has {n} batches; the jackknife needs >= 3")
+    total = profiles.sum(axis=0)
+    central = _fwhm_row(edges, total / n)
+    replicates = np.array([_fwhm_row(edges, (total - profiles[i]) / (n - 1)) for i in range(n)])
+    finite = np.all(np.isfinite(replicates), axis=0)
+    se = np.full(d.size, np.nan)
+    se[finite] = np.sqrt(
+        (n - 1) / n * np.sum((replicates[:, finite] - replicates[:, finite].mean(0)) ** 2, 0)
+    )
+    err = np.hypot(se, options.relative_error_floor * central)
+    th2 = mean_square_angle(medium.phase) if theta2 is None else theta2
+    w1 = raw_spread_variance(medium.absorption, medium.scattering, th2)
+    kwargs = {
+        "scattering": medium.scattering,
+        "w1_squared": w1,
+        "level": options.level,
+        "min_mfp": options.min_mfp,
+    }
+    fit = fit_shift_factor(d, central, err, **kwargs)
+    if not fit.ok:
+        return fit
+    refits = [fit_shift_factor(d, row, err, fit_range=fit.fit_range, **kwargs) for row in replicates]
+    what = f"fit of the smooth-core FWHM of {options.label}"
+    return replace(
+        fit,
+        s0_bootstrap=_jackknife_of([f.s0.value for f in refits], fit.s0.value, options.level, what),
+        k_bootstrap=_jackknife_of([f.k.value for f in refits], fit.k.value, options.level, what),
+    )

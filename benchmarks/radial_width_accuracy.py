@@ -20,8 +20,9 @@ import math
 
 import numpy as np
 
-from mspsf.validate import bootstrap, radial
+from mspsf.validate import radial
 from mspsf.validate import radial_synthetic as syn
+from mspsf.validate.bootstrap import bootstrap, standard_error
 
 SIGMA = 10.0
 GAUSS_FWHM = 2.0 * math.sqrt(2.0 * math.log(2.0))
@@ -126,12 +127,12 @@ def interval_methods_table(runs: int, events: float, batches: int, seed: int) ->
                 stat = radial.RADIAL_STATISTICS[n]
                 estimates = {
                     "jackknife-t": jack[n],
-                    "standard error of per-batch values": bootstrap.standard_error(
+                    "standard error of per-batch values": standard_error(
                         sample, lambda m, stat=stat: stat(EDGES, m)
                     ),
                 }
                 if n != "fwhm_smooth":  # 500 core fits per run: too slow here
-                    estimates["percentile bootstrap (500)"] = bootstrap.bootstrap(
+                    estimates["percentile bootstrap (500)"] = bootstrap(
                         sample,
                         lambda m, stat=stat: stat(EDGES, m),
                         n_resamples=500,

@@ -106,8 +106,8 @@ def second_moment_radius(r_edges: ArrayLike, density: ArrayLike, *, r_max: float
 
     Each bin contributes ``density_k * int r^2 2 pi r dr = density_k pi (r_hi^4 - r_lo^4) / 2`` over
     its (clipped) range: exact for a density constant within each bin; for a smooth profile the
-    within-bin variation makes an error of second order in the bin width (under 0.1 % for a Gaussian
-    of sigma = 10 bins). For a rotationally symmetric Gaussian with per-coordinate standard deviation
+    within-bin variation makes an error of second order in the bin width (+0.08 % for a Gaussian of
+    sigma = 10 bins). For a rotationally symmetric Gaussian with per-coordinate standard deviation
     sigma (the laser-plane profile's sigma), ``<r^2> = 2 sigma^2``, so the result is ``sqrt(2) sigma``;
     truncated at ``R`` it is ``sqrt(2) sigma sqrt(1 - t e^-t / (1 - e^-t))`` with ``t = R^2 / (2 sigma^2)``
     (-1.0 % at R = 3.5 sigma). It weights the halo strongly.
@@ -138,7 +138,8 @@ def encircled_radius(r_edges: ArrayLike, density: ArrayLike, fraction: float) ->
     The cumulative power is exact at the edges and, for a density constant within each bin,
     ``C(r) = C(r_lo) + density_k pi (r^2 - r_lo^2)`` inside bin k, solved for ``r`` exactly. For a
     bin-averaged Gaussian this differs from the continuous answer only by the within-bin curvature of
-    ``C`` against ``r^2`` (under 0.01 % at sigma = 10 bins).
+    ``C`` against ``r^2``: +0.08 % (f = 0.5) and +0.13 % (f = 0.9) at sigma = 10 bins, falling as the
+    bin width squared.
 
     The result depends on the radial range: it is a fraction of the power *within R*. A Gaussian of
     per-coordinate sigma holds ``1 - exp(-R^2 / (2 sigma^2))`` of its power within R (it loses 1.1 %
@@ -242,6 +243,8 @@ def _fit_core_window(
     weights = 0.5 * width[:, None] * _NODE_WEIGHTS[None, :]
     design = nodes[:, :, None] ** np.arange(degree + 1)
     counts = rho[bins] * width
+    if np.any(counts < 0):
+        return f"{int((counts < 0).sum())} bins of the fit window hold a negative density"
     total = counts.sum()
     if not total > 0:
         return "no positive power in the fit window"
@@ -403,10 +406,13 @@ def fwhm_smooth(
 ) -> Estimate:
     """Laser-plane FWHM ``2 r_half`` (mm) of the smooth core fitted by :func:`fit_smooth_core`.
 
-    Bias measured on bin-averaged synthetic profiles (``docs/radial_widths.md``, numbers there; the
-    tests check them): within 0.1 % for a Gaussian (sigma 3-30 bins), within 0.5 % of the exact FWHM
-    for a Gaussian on a 5 %, 4x wider halo, and within 1 % of the core's FWHM with a localised 1/r cusp
-    and the first collisions in the first bin, at 0.3 % to 3 % Poisson noise per bin at half maximum.
+    Bias measured with the defaults on bin-averaged synthetic profiles (``docs/radial_widths.md``; the
+    tests check the bounds): noise-free, under 2e-5 for a Gaussian of sigma = 3-100 bins (the model
+    holds it), -0.79 % of the exact FWHM for a Gaussian on a 5 %, 4x wider halo, -0.64 % of the core's
+    FWHM with a 1/r cusp and every first collision on the axis; with Poisson noise of 1.3-5 % per bin
+    at half maximum the mean error stays within 1 % and one profile's scatter is about that noise
+    (1.3 % at 1.3 %). Needs ``degree + 3`` bins in the window (sigma >= 3 bins at the defaults);
+    fails with a reason on a profile without a monotone core, e.g. a small core on a flat halo.
     The value carries the window and peak in ``note``; no interval (see :func:`radial_width_table`).
     """
     fit = fit_smooth_core(r_edges, density, r_min=r_min, floor=floor, degree=degree)

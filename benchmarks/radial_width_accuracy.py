@@ -9,7 +9,7 @@ Prints the two tables of ``docs/radial_widths.md``:
 2. Coverage: the fraction of ``--runs`` synthetic runs of B batches whose 95 % jackknife interval
    (``radial_width_table``) covers the statistic of the noise-free binned profile.
 
-    .venv/bin/python benchmarks/radial_width_accuracy.py            # about 5 minutes on 2 cores
+    .venv/bin/python benchmarks/radial_width_accuracy.py            # about 8 minutes on 2 shared cores
     .venv/bin/python benchmarks/radial_width_accuracy.py --runs 50  # quicker look
 """
 

@@ -35,7 +35,7 @@ def truncated_rms(sigma: float, r_max: float) -> float:
 # -- second-moment radius --------------------------------------------------------------------------
 # Bound: the piecewise-constant reading errs by second order in the bin width: +0.083 % at sigma =
 # 10 bins (measured; it falls 4x when the bins halve, checked below). 0.15 % leaves margin; a quarter-bin
-# shift moves the radius by about 2 %.
+# shift moves the radius by -0.70 % (R = 6 sigma) and -0.50 % (r_max = 2.5 sigma).
 RMS_BOUND = 0.0015
 
 
@@ -85,7 +85,7 @@ def test_encircled_radius_truncation_matters():
 # -- smooth FWHM -----------------------------------------------------------------------------------
 # Bounds from the measured bias (docs/radial_widths.md): noise-free, a Gaussian is exact to 2e-5 for
 # sigma = 3-100 bins (the model contains it); a 5 % halo 4x wider -0.79 %, a 1/r cusp plus an axial
-# line -0.64 %. A quarter-bin shift moves the FWHM by about -2 %.
+# line -0.64 %. A quarter-bin shift moves the FWHM by -1.3 % (Gaussian), -1.9 % (halo), -1.8 % (cusp).
 
 
 def halo_profile(shift: float = 0.0) -> tuple[np.ndarray, np.ndarray, float]:

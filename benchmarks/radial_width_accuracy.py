@@ -9,7 +9,7 @@ Prints the two tables of ``docs/radial_widths.md``:
 2. Coverage: the fraction of ``--runs`` synthetic runs of B batches whose 95 % jackknife interval
    (``radial_width_table``) covers the statistic of the noise-free binned profile.
 
-    .venv/bin/python benchmarks/radial_width_accuracy.py            # about 5 minutes on 2 cores
+    .venv/bin/python benchmarks/radial_width_accuracy.py            # about 8 minutes on 2 shared cores
     .venv/bin/python benchmarks/radial_width_accuracy.py --runs 50  # quicker look
 """
 
@@ -20,8 +20,9 @@ import math
 
 import numpy as np
 
-from mspsf.validate import bootstrap, radial
+from mspsf.validate import radial
 from mspsf.validate import radial_synthetic as syn
+from mspsf.validate.bootstrap import bootstrap, standard_error
 
 SIGMA = 10.0
 GAUSS_FWHM = 2.0 * math.sqrt(2.0 * math.log(2.0))
@@ -126,12 +127,12 @@ def interval_methods_table(runs: int, events: float, batches: int, seed: int) ->
                 stat = radial.RADIAL_STATISTICS[n]
                 estimates = {
                     "jackknife-t": jack[n],
-                    "standard error of per-batch values": bootstrap.standard_error(
+                    "standard error of per-batch values": standard_error(
                         sample, lambda m, stat=stat: stat(EDGES, m)
                     ),
                 }
                 if n != "fwhm_smooth":  # 500 core fits per run: too slow here
-                    estimates["percentile bootstrap (500)"] = bootstrap.bootstrap(
+                    estimates["percentile bootstrap (500)"] = bootstrap(
                         sample,
                         lambda m, stat=stat: stat(EDGES, m),
                         n_resamples=500,

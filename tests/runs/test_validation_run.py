@@ -63,6 +63,8 @@ def test_report_has_every_figure_and_the_summary(reference_run):
     summary = json.loads((run_dir / "summary.json").read_text())
     assert "s0_slice[b=0.2]" in summary["quantities"]
     assert "c_eff_over_c[b=0.2]" in summary["quantities"]
+    missed = summary["quantities"]["missed_fraction[b=0.2,x=60]"]  # its interval is named: no "(nan% )"
+    assert missed["level"] == 0.95 and missed["method"] == "bootstrap-percentile"
     thin = summary["quantities"]["c_eff[b=0.01]"]  # NaN with its reason, not an error (issue 14, item 3)
     assert math.isnan(thin["value"]) and "fit range 291.3 to 174 mm is empty" in thin["reason"]
     (agreement,) = [s for s in summary["sections"] if s["title"].startswith("The two Monte Carlo references")]

@@ -323,11 +323,11 @@ def main_validate(args: argparse.Namespace) -> int:
     """
     from mspsf.reports.html import write_report
 
+    if args.no_check and (args.update_reference or args.tolerances is not None):
+        raise ValueError("--no-check does not go with --tolerances or --update-reference; give one of them")
     config = config_from_args(args)
     store = Store(cli_checks.store_folder(args.store))
     reports = cli_checks.writable_folder(args.reports, "--reports")
-    if args.no_check and (args.update_reference or args.tolerances is not None):
-        raise ValueError("--no-check does not go with --tolerances or --update-reference; give one of them")
     if args.update_reference:
         target = _tolerance_target(args, config)
     elif not args.no_check:

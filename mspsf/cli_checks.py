@@ -82,7 +82,7 @@ def store_folder(path: str | os.PathLike[str] | None) -> Path:
 
 def count(value: float, option: str, low: int = 1, high: int = MAX_PHOTONS) -> int:
     """``value`` (e.g. ``1e6`` from the command line) as an integer in ``[low, high]``."""
-    valid = f"an integer {low:,} to {high:.0e}" if high >= 10**6 else f"an integer {low} to {high}"
+    valid = f"an integer {low:,} to {high:.3g}" if high >= 10**6 else f"an integer {low} to {high}"
     if not (math.isfinite(value) and value == math.floor(value) and low <= value <= high):
         raise ValueError(f"{option} = {value!r} is not valid; valid: {valid}")
     return int(value)

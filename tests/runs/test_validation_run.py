@@ -67,6 +67,8 @@ def test_report_has_every_figure_and_the_summary(reference_run):
     assert radial["method"] == "jackknife-t" and radial["low"] < radial["value"] < radial["high"]
     titles = {s["title"] for s in summary["sections"]}
     assert {"Widths of the radial estimators (the default)", "The first order in or out"} <= titles
+    missed = summary["quantities"]["missed_fraction[b=0.2,x=60]"]  # its interval is named: no "(nan% )"
+    assert missed["level"] == 0.95 and missed["method"] == "bootstrap-percentile"
     thin = summary["quantities"]["c_eff[b=0.01]"]  # NaN with its reason, not an error (issue 14, item 3)
     assert math.isnan(thin["value"]) and "fit range 291.3 to 174 mm is empty" in thin["reason"]
     (agreement,) = [s for s in summary["sections"] if s["title"].startswith("The two Monte Carlo references")]

@@ -25,6 +25,7 @@ from mspsf.validate.radial import RADIAL_STATISTICS, fwhm_naive
 from mspsf.validate.radial_analysis import (
     RadialOptions,
     radial_edges,
+    radial_fwhm_curve,
     radial_profiles_from_dataset,
     radial_shift_factor,
     radial_widths_from_dataset,
@@ -107,19 +108,21 @@ def radial_results(
                     "model-free half maximum": conditioning,
                 }
             )
-        fit = radial_shift_factor(main, fwhm_distances, medium, options)
+        curve = radial_fwhm_curve(main, fwhm_distances, options)
+        fit = radial_shift_factor(curve, medium)
         fits[variable] = fit
         for name, estimate in fit.quantities().items():
             measured[name.replace("[", f"_{variable}[", 1)] = estimate
-        curve = radial_widths_from_dataset(main, list(fwhm_distances), options, statistics=("fwhm_smooth",))
-        for suffix in ("", "_low", "_high"):
-            curves[f"fwhm_{variable}{suffix}"] = ("x", curve[f"fwhm_smooth{suffix}"].values)
+        curves[f"fwhm_{variable}"] = ("x", curve.value)
+        curves[f"fwhm_{variable}_low"] = ("x", curve.low)
+        curves[f"fwhm_{variable}_high"] = ("x", curve.high)
+        if variable == "radial_slice":
+            slice_curve = curve
     first_rows = []
-    all_fit = radial_shift_factor(main, fwhm_distances, medium, RadialOptions(orders="all"))
+    every_order = radial_fwhm_curve(main, fwhm_distances, RadialOptions(orders="all"), replicates=False)
+    all_fit = radial_shift_factor(every_order, medium, weights_from=slice_curve)
     naive = {orders: _naive_fwhm(main, check_distances, orders) for orders in ("all", "scattered")}
-    smooth_all = radial_widths_from_dataset(
-        main, list(check_distances), RadialOptions(orders="all"), statistics=("fwhm_smooth",)
-    )
+    smooth_all = radial_fwhm_curve(main, check_distances, RadialOptions(orders="all"), replicates=False)
     for i, x in enumerate(check_distances):
         first_rows.append(
             {
@@ -127,7 +130,7 @@ def radial_results(
                 "x [mm]": float(x),
                 "naive FWHM, every order [mm]": naive["all"][i],
                 "naive FWHM, first collisions out [mm]": naive["scattered"][i],
-                "core FWHM, every order [mm]": float(smooth_all["fwhm_smooth"].values[i]),
+                "core FWHM, every order [mm]": float(smooth_all.value[i]),
                 "core FWHM, first collisions out [mm]": measured[
                     va.quantity_name("fwhm_core_radial_slice", b=b, x=float(x))
                 ].value,

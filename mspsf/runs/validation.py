@@ -50,7 +50,7 @@ class ValidationConfig:
     g: float = 0.9
     length: float = 184.0
     photons: int = QUICK_PHOTONS
-    batches: int = 16
+    batches: int = 8
     seed: int = 1
     max_angle: float | None = 5.0
     max_angle_sweep: tuple[float | None, ...] = (2.0, 10.0, None)

@@ -27,8 +27,10 @@ from mspsf.validate.radial_profiles import ORDERS, radial_profiles
 
 __all__ = [
     "RADIAL_WIDTH_STATISTICS",
+    "FwhmCurve",
     "RadialOptions",
     "radial_edges",
+    "radial_fwhm_curve",
     "radial_profiles_from_dataset",
     "radial_shift_factor",
     "radial_widths_from_dataset",
@@ -148,6 +150,47 @@ def _fwhm_row(edges: NDArray[np.float64], profiles: NDArray[np.float64]) -> NDAr
     return np.array([fwhm_smooth(edges, p).value for p in profiles])
 
 
+@dataclass(frozen=True, eq=False)
+class FwhmCurve:
+    """The smooth-core FWHM (mm) at each distance, with its delete-one replicates and jackknife error.
+
+    ``replicates`` has shape (batches, n_distances) (empty when not computed); ``stderr``, ``low``
+    and ``high`` are NaN where a replicate failed.
+    """
+
+    distance: NDArray[np.float64]
+    value: NDArray[np.float64]
+    replicates: NDArray[np.float64]
+    stderr: NDArray[np.float64]
+    low: NDArray[np.float64]
+    high: NDArray[np.float64]
+    options: RadialOptions
+
+
+def radial_fwhm_curve(
+    ds: xr.Dataset, distances: ArrayLike, options: RadialOptions = RadialOptions(), *, replicates: bool = True
+) -> FwhmCurve:
+    """The smooth-core FWHM of the radial profiles at ``distances`` (mm), with jackknife intervals
+    over batches (``replicates=False``: the central values only, NaN errors)."""
+    edges = radial_edges(ds)
+    d = np.asarray(distances, dtype=np.float64)
+    profiles = radial_profiles_from_dataset(ds, d, options)
+    n = profiles.shape[0]
+    total = profiles.sum(axis=0)
+    central = _fwhm_row(edges, total / n)
+    nan = np.full(d.size, np.nan)
+    if not replicates:
+        return FwhmCurve(d, central, np.empty((0, d.size)), nan, nan, nan, options)
+    if n < 3:
+        raise ValueError(f"the dataset has {n} batches; the jackknife needs >= 3")
+    reps = np.array([_fwhm_row(edges, (total - profiles[i]) / (n - 1)) for i in range(n)])
+    finite = np.all(np.isfinite(reps), axis=0) & np.isfinite(central)
+    se = nan.copy()
+    se[finite] = np.sqrt((n - 1) / n * np.sum((reps[:, finite] - reps[:, finite].mean(axis=0)) ** 2, axis=0))
+    t = t_quantile(options.level, n - 1)
+    return FwhmCurve(d, central, reps, se, central - t * se, central + t * se, options)
+
+
 def _jackknife_of(values: ArrayLike, central: float, level: float, reason: str) -> Estimate:
     reps = np.asarray(values, dtype=np.float64)
     n = reps.size
@@ -161,38 +204,25 @@ def _jackknife_of(values: ArrayLike, central: float, level: float, reason: str) 
 
 
 def radial_shift_factor(
-    ds: xr.Dataset,
-    distances: ArrayLike,
+    curve: FwhmCurve,
     medium: Medium,
-    options: RadialOptions = RadialOptions(),
     *,
+    weights_from: FwhmCurve | None = None,
     theta2: float | None = None,
 ) -> ShiftFactorFit:
-    """The s0/k fit of ``FWHM = 2.35482 sqrt(k w1^2(S - s0/b))`` to the smooth-core FWHM of the radial
-    profiles at ``distances`` (mm), with jackknife intervals over batches.
+    """The s0/k fit of ``FWHM = 2.35482 sqrt(k w1^2(S - s0/b))`` to a smooth-core FWHM curve.
 
-    Each FWHM's weight is ``1 / (se_jack^2 + (floor FWHM)^2)``; the fit is repeated on the widths of
-    every delete-one replicate with the same weights and range, and the jackknife of those refits
-    gives ``s0_bootstrap`` / ``k_bootstrap`` (named so for :meth:`ShiftFactorFit.quantities`; their
-    method says ``jackknife-t``).
+    Each FWHM's weight is ``1 / (se_jack^2 + (floor FWHM)^2)`` (the errors of ``weights_from`` when
+    given, e.g. a curve computed without replicates fitted with another's errors); with replicates
+    the fit is repeated on the widths of every delete-one replicate with the same weights and range,
+    and the jackknife of those refits gives ``s0_bootstrap`` / ``k_bootstrap`` (named so for
+    :meth:`ShiftFactorFit.quantities`; their method says ``jackknife-t``).
     """
     from mspsf.model import mean_square_angle
 
-    edges = radial_edges(ds)
-    d = np.asarray(distances, dtype=np.float64)
-    profiles = radial_profiles_from_dataset(ds, d, options)
-    n = profiles.shape[0]
-    if n < 3:
-        raise ValueError(f"the dataset has {n} batches; the jackknife needs >= 3")
-    total = profiles.sum(axis=0)
-    central = _fwhm_row(edges, total / n)
-    replicates = np.array([_fwhm_row(edges, (total - profiles[i]) / (n - 1)) for i in range(n)])
-    finite = np.all(np.isfinite(replicates), axis=0)
-    se = np.full(d.size, np.nan)
-    se[finite] = np.sqrt(
-        (n - 1) / n * np.sum((replicates[:, finite] - replicates[:, finite].mean(0)) ** 2, 0)
-    )
-    err = np.hypot(se, options.relative_error_floor * central)
+    options = curve.options
+    se = (weights_from or curve).stderr
+    err = np.hypot(se, options.relative_error_floor * curve.value)
     th2 = mean_square_angle(medium.phase) if theta2 is None else theta2
     w1 = raw_spread_variance(medium.absorption, medium.scattering, th2)
     kwargs = {
@@ -201,10 +231,13 @@ def radial_shift_factor(
         "level": options.level,
         "min_mfp": options.min_mfp,
     }
-    fit = fit_shift_factor(d, central, err, **kwargs)
-    if not fit.ok:
+    fit = fit_shift_factor(curve.distance, curve.value, err, **kwargs)
+    if not fit.ok or curve.replicates.shape[0] == 0:
         return fit
-    refits = [fit_shift_factor(d, row, err, fit_range=fit.fit_range, **kwargs) for row in replicates]
+    refits = [
+        fit_shift_factor(curve.distance, row, err, fit_range=fit.fit_range, **kwargs)
+        for row in curve.replicates
+    ]
     what = f"fit of the smooth-core FWHM of {options.label}"
     return replace(
         fit,

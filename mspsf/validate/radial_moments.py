@@ -1,0 +1,128 @@
+"""The radial second-moment radius of a beam from its laser-plane profile, with bootstrap intervals.
+
+A laser-plane profile ``f(z)`` of a beam that is round about the axis samples its radial profile,
+``f(z) = E(r = |z|)`` (for a plane of thickness dy, ``E`` averaged over ``|y| < dy/2``). The
+power-weighted radial second moment ``<rho^2> = int r^2 E 2 pi r dr / int E 2 pi r dr`` is then
+
+    <rho^2> = sum |z_i|^3 f_i / sum |z_i| f_i
+
+over the bins (the 2 pi and the two halves of the plane cancel), and the second-moment radius is
+its square root, in mm. It is twice the variance of the beam in one lateral coordinate. It weights
+the wings by ``|z|^3``, so a profile cut off by the tally's lateral range (or by a tank wall) gives a
+lower radius than the unbounded beam. Tallies with a leading batch axis get percentile bootstrap
+intervals over the batches (:mod:`mspsf.validate.bootstrap`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+from numpy.typing import ArrayLike, NDArray
+
+from mspsf.validate.bootstrap import DEFAULT_SEED, estimate_from_replicates, resample_indices
+from mspsf.validate.dataset import profiles_from_dataset
+from mspsf.validate.estimate import Estimate
+from mspsf.validate.profiles import check_axis
+
+__all__ = ["radial_second_moment", "second_moment_table"]
+
+
+def radial_second_moment(z: ArrayLike, profile: ArrayLike, *, window: float | None = None) -> Estimate:
+    """``sqrt(sum |z|^3 f / sum |z| f)``, the radial second-moment radius (mm) of a laser-plane profile.
+
+    ``window``: only bins with ``|z| <= window`` mm (e.g. the depth: the cone of 45 degrees from the
+    entry point, which leaves out light that travels sideways). NaN with a reason when the profile has
+    non-finite values or no positive weight.
+
+    >>> z = np.arange(-300.0, 301.0)
+    >>> sigma = 10.0  # per coordinate: a round Gaussian has <rho^2> = 2 sigma^2
+    >>> round(radial_second_moment(z, np.exp(-(z**2) / (2 * sigma**2))).value, 3)
+    14.142
+    """
+    zz = check_axis("z", z, min_size=3)
+    f = np.asarray(profile, dtype=np.float64)
+    if f.shape != zz.shape:
+        raise ValueError(f"profile has shape {f.shape}; expected a 1-D profile of shape {zz.shape} like z")
+    if not np.all(np.isfinite(f)):
+        return Estimate.failed("profile holds non-finite values")
+    a = np.abs(zz)
+    if window is not None:
+        if not (math.isfinite(window) and window > 0):
+            raise ValueError(f"window = {window!r} is not valid; expected a half-width > 0 mm")
+        f = np.where(a <= window, f, 0.0)
+    weight = float(np.sum(a * f))
+    if not weight > 0:
+        return Estimate.failed("profile has no positive weight off the axis")
+    moment = float(np.sum(a**3 * f)) / weight
+    if not moment > 0:
+        return Estimate.failed("radial second moment is not positive")
+    return Estimate(math.sqrt(moment))
+
+
+def _values(
+    z: NDArray[np.float64], profiles: NDArray[np.float64], cones: list[float | None]
+) -> NDArray[np.float64]:
+    return np.array(
+        [radial_second_moment(z, p, window=c).value for p, c in zip(profiles, cones, strict=True)]
+    )
+
+
+def second_moment_table(
+    ds: xr.Dataset,
+    distances: ArrayLike,
+    *,
+    variable: str = "fluence_scattered",
+    window: float | None = None,
+    cone: bool = False,
+    n_resamples: int = 200,
+    level: float = 0.95,
+    seed: int = DEFAULT_SEED,
+) -> xr.Dataset:
+    """Second-moment radius (mm) of a dataset's profiles at ``distances`` (mm), bootstrap over batches.
+
+    Profiles as in :func:`mspsf.validate.dataset.profiles_from_dataset` (default window 3 x bins).
+    ``cone=True`` keeps only ``|z| <= distance`` (the 45 degree cone, see :func:`radial_second_moment`).
+    Returns variables ``r2``, ``r2_low``, ``r2_high``, ``r2_stderr`` and ``r2_reason`` over
+    ``distance``.
+
+    >>> from mspsf.validate.examples import example_dataset
+    >>> t = second_moment_table(example_dataset(), [30.5], variable="fluence_scattered", n_resamples=20)
+    >>> t.r2.attrs["units"], bool(t.r2.item() > 0)
+    ('mm', True)
+    """
+    prof = profiles_from_dataset(ds, distances, variable=variable, window=window)
+    z = prof["z"].values
+    batches = np.asarray(prof.values, dtype=np.float64)  # (batch, distance, z)
+    nb = batches.shape[0]
+    cones = [float(v) if cone else None for v in prof["distance"].values]
+    central = [radial_second_moment(z, p, window=c) for p, c in zip(batches.mean(axis=0), cones, strict=True)]
+    reps = None
+    if nb >= 2:
+        reps = np.array(
+            [_values(z, batches[idx].mean(axis=0), cones) for idx in resample_indices(nb, n_resamples, seed)]
+        )
+    estimates = []
+    for i, est in enumerate(central):
+        reason = str(prof["reason"].values[i])
+        if reason:
+            est = Estimate.failed(reason)
+        elif reps is not None:
+            est = estimate_from_replicates(
+                est.value, reps[:, i], n_batches=nb, level=level, reason=est.reason
+            )
+        estimates.append(est)
+    d = ("distance",)
+    mm = {"units": "mm"}
+    return xr.Dataset(
+        {
+            "r2": (d, np.array([e.value for e in estimates]), mm),
+            "r2_low": (d, np.array([e.low for e in estimates]), mm),
+            "r2_high": (d, np.array([e.high for e in estimates]), mm),
+            "r2_stderr": (d, np.array([e.stderr for e in estimates]), mm),
+            "r2_reason": (d, np.array([e.reason for e in estimates], dtype=object)),
+        },
+        coords={"distance": ("distance", prof["distance"].values, mm)},
+        attrs={"variable": variable, "confidence_level": level, "n_batches": nb, "cone": int(cone)},
+    )

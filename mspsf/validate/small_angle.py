@@ -1,0 +1,194 @@
+"""The small-angle approximation read like the Monte Carlo: the same bins, the same estimators.
+
+:mod:`mspsf.model.small_angle` gives the SAA irradiance of a pencil beam. The Monte Carlo's
+``fluence_scattered`` profile at a distance is the mean of the x columns of its laser-plane tally
+around that distance (:func:`mspsf.validate.profiles.cross_section`), each bin being the mean over
+``dx x dy x dz`` of the fluence of photons that have scattered at least once (first collisions
+included, the uncollided beam excluded). Here the SAA's scattered irradiance is averaged over the
+same bins (:func:`mspsf.model.small_angle.rectangle_mean` in y and z, 3-point Gauss-Legendre per x
+bin), and the same estimators run on it: :func:`mspsf.validate.widths.fwhm`,
+:func:`mspsf.validate.radial_moments.radial_second_moment`, and for the axis tally (uncollided plus
+scattered within ``axis_radius``) :func:`mspsf.validate.fits.fit_attenuation`, unweighted, over the
+caller's range. The SAA gives irradiance, the Monte Carlo fluence; the two agree where the light
+travels within small angles of the axis, which is the SAA's own premise.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import xarray as xr
+from numpy.typing import ArrayLike, NDArray
+
+from mspsf.model import small_angle as saa
+from mspsf.scene import Medium
+from mspsf.validate.estimate import Estimate
+from mspsf.validate.fits import AttenuationFit, fit_attenuation
+from mspsf.validate.profiles import cross_section
+from mspsf.validate.radial_moments import radial_second_moment
+from mspsf.validate.widths import fwhm
+
+__all__ = ["relative_error", "saa_attenuation", "saa_profiles", "saa_table", "saa_table_for_dataset"]
+
+_X_NODES = 3  # Gauss-Legendre points per x bin
+
+
+def _column_nodes(x: NDArray[np.float64], distance: float, window: float | None) -> tuple[NDArray, NDArray]:
+    """Depths (mm) and weights averaging the x bins that cross_section averages at ``distance``."""
+    dummy = np.zeros((2, x.size))
+    p = cross_section(dummy, x, [0.0, 1.0], distance, window=window)
+    if not p.ok:
+        raise ValueError(f"distance = {distance!r} mm: {p.reason}")
+    dx = float(np.median(np.diff(x))) if x.size > 1 else 1.0
+    g, w = np.polynomial.legendre.leggauss(_X_NODES)
+    centres = np.linspace(p.x_low, p.x_high, p.n_bins)
+    depths = (centres[:, None] + 0.5 * dx * g[None, :]).ravel()
+    weights = np.tile(w / 2.0, p.n_bins) / p.n_bins
+    return depths, weights
+
+
+def saa_profiles(
+    medium: Medium,
+    x: ArrayLike,
+    z: ArrayLike,
+    distances: ArrayLike,
+    *,
+    dy: float,
+    window: float | None = None,
+    angles: saa.Angles = "sphere",
+) -> NDArray[np.float64]:
+    """SAA scattered irradiance on the Monte Carlo's laser-plane bins, shape (n_distances, nz), 1/mm^2.
+
+    Parameters
+    ----------
+    x, z : array_like
+        The tally's bin centres along the beam and across it, mm (1 mm steps in z, say).
+    distances : array_like
+        Where the profiles are taken, mm (as in :func:`mspsf.validate.profiles.cross_sections`).
+    dy : float
+        Thickness of the laser plane, mm (the tally's ``|y| < dy / 2``).
+    window : float, optional
+        The averaging window along x, as in ``cross_section`` (default 3 bins).
+    """
+    xx = np.asarray(x, dtype=np.float64)
+    zz = np.asarray(z, dtype=np.float64)
+    dz = float(np.median(np.diff(zz)))
+    out = []
+    for distance in np.atleast_1d(np.asarray(distances, dtype=np.float64)):
+        depths, weights = _column_nodes(xx, float(distance), window)
+        rows = [saa.rectangle_mean(medium, d, (-dy / 2, dy / 2), zz, dz, angles=angles) for d in depths]
+        out.append(np.tensordot(weights, np.array(rows), axes=1))
+    return np.array(out)
+
+
+def saa_attenuation(
+    medium: Medium,
+    x: ArrayLike,
+    *,
+    axis_radius: float,
+    fit_range: tuple[float, float],
+    angles: saa.Angles = "sphere",
+) -> AttenuationFit:
+    """The c_eff fit of the SAA's axis reading: ``(e^{-cz} + W(axis_radius)) / (pi R^2)`` per x bin.
+
+    The same fit as the Monte Carlo's (:func:`mspsf.validate.fits.fit_attenuation`, unweighted, over
+    ``fit_range`` in mm); each bin is the mean over its x extent (3-point Gauss-Legendre).
+    """
+    xx = np.asarray(x, dtype=np.float64)
+    dx = float(np.median(np.diff(xx)))
+    g, w = np.polynomial.legendre.leggauss(_X_NODES)
+    lo, hi = fit_range
+    keep = (xx >= lo) & (xx <= hi)
+    depths = (xx[keep][:, None] + 0.5 * dx * g[None, :]).ravel()
+    values = saa.axis_mean(medium, depths, axis_radius, angles=angles).reshape(-1, _X_NODES) @ (w / 2.0)
+    return fit_attenuation(
+        xx[keep], values, extinction=medium.extinction, scattering=medium.scattering, fit_range=fit_range
+    )
+
+
+def saa_table(
+    medium: Medium,
+    *,
+    x: ArrayLike,
+    z: ArrayLike,
+    dy: float,
+    axis_radius: float,
+    distances: ArrayLike,
+    fit_range: tuple[float, float] | None,
+    window: float | None = None,
+    angles: saa.Angles = "sphere",
+) -> xr.Dataset:
+    """The SAA's widths and attenuation on the Monte Carlo's definitions (see the module docstring).
+
+    Variables over ``distance`` (mm): ``fwhm`` and ``r2`` of the binned scattered profile, ``r2_cone``
+    (the same within ``|z| <= distance``, the 45 degree cone),
+    ``r2_exact`` (the unbinned, unbounded closed form over the scattered light), ``r50`` and ``r90``
+    (radii holding 50 % and 90 % of the scattered power); scalar ``c_eff_over_c`` (NaN without
+    ``fit_range``) with ``attenuation_reason``.
+    """
+    d = np.atleast_1d(np.asarray(distances, dtype=np.float64))
+    zz = np.asarray(z, dtype=np.float64)
+    profiles = saa_profiles(medium, x, zz, d, dy=dy, window=window, angles=angles)
+    widths = [fwhm(zz, p) for p in profiles]
+    moments = [radial_second_moment(zz, p) for p in profiles]
+    cone = [radial_second_moment(zz, p, window=float(v)) for p, v in zip(profiles, d, strict=True)]
+    if fit_range is not None and fit_range[0] < fit_range[1]:
+        att = saa_attenuation(medium, x, axis_radius=axis_radius, fit_range=fit_range, angles=angles)
+        ratio, reason = att.ratio, att.reason
+    else:
+        ratio, reason = Estimate.failed("no attenuation fit range"), "no attenuation fit range"
+    mm = {"units": "mm"}
+    dim = ("distance",)
+    return xr.Dataset(
+        {
+            "fwhm": (dim, np.array([e.value for e in widths]), mm),
+            "fwhm_reason": (dim, np.array([e.reason for e in widths], dtype=object)),
+            "r2": (dim, np.array([e.value for e in moments]), mm),
+            "r2_cone": (dim, np.array([e.value for e in cone]), mm),
+            "r2_exact": (dim, saa.second_moment_radius(medium, d, angles=angles), mm),
+            "r50": (dim, np.array([saa.encircled_radius(medium, v, 0.5, angles=angles) for v in d]), mm),
+            "r90": (dim, np.array([saa.encircled_radius(medium, v, 0.9, angles=angles) for v in d]), mm),
+            "c_eff_over_c": ((), ratio.value),
+            "attenuation_reason": ((), reason),
+        },
+        coords={"distance": ("distance", d, mm)},
+        attrs={"angles": angles, "theory": "small-angle approximation, mspsf.model.small_angle"},
+    )
+
+
+def saa_table_for_dataset(
+    ds: xr.Dataset,
+    distances: ArrayLike,
+    *,
+    fit_range: tuple[float, float] | None = None,
+    angles: saa.Angles = "sphere",
+) -> xr.Dataset:
+    """:func:`saa_table` for the medium, tally grid and bins of a Monte Carlo dataset.
+
+    ``fit_range`` defaults to the validation's c_eff range, ``3/c`` to ``min(23/c, length - 10)`` mm.
+    """
+    tank = json.loads(ds.attrs["tank"]) if isinstance(ds.attrs["tank"], str) else dict(ds.attrs["tank"])
+    medium = Medium.from_dict(tank["medium"])
+    if fit_range is None:
+        c = medium.extinction
+        fit_range = (3.0 / c, min(23.0 / c, float(tank["length"]) - 10.0)) if c > 0 else None
+    return saa_table(
+        medium,
+        x=ds["x"].values,
+        z=ds["z"].values,
+        dy=float(ds.attrs["dy_mm"]),
+        axis_radius=float(ds.attrs.get("axis_radius_mm", 1.0)),
+        distances=distances,
+        fit_range=fit_range,
+        angles=angles,
+    )
+
+
+def relative_error(measured: ArrayLike, predicted: ArrayLike) -> NDArray[np.float64]:
+    """``(measured - predicted) / measured``, the sweep's sign convention (NaN where not finite)."""
+    m = np.asarray(measured, dtype=np.float64)
+    p = np.asarray(predicted, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(np.isfinite(m) & (m != 0), (m - p) / m, math.nan)

@@ -153,7 +153,7 @@ def _normalisation(phase: SmallAnglePhase, angles: str) -> float:
     if isinstance(phase, GaussianSmallAngle):
         return 1.0 - math.exp(-(_support(phase) ** 2) / phase.mean_square_angle)
     theta, weight = angle_rule(phase)
-    return float(2.0 * math.pi * np.dot(weight, theta * _raw_planar(phase, theta, angles)))
+    return float(2.0 * math.pi * np.sum(weight * theta * _raw_planar(phase, theta, angles)))
 
 
 def planar_phase(phase: SmallAnglePhase, theta: ArrayLike, angles: Angles = "sphere") -> NDArray[np.float64]:
@@ -190,7 +190,7 @@ def planar_mean_square_angle(phase: SmallAnglePhase, angles: Angles = "sphere") 
     phase = _check_small_phase(phase)
     angles = _check_angles(angles)
     theta, weight = _rule(phase)
-    return float(2.0 * math.pi * np.dot(weight, theta**3 * planar_phase(phase, theta, angles)))
+    return float(2.0 * math.pi * np.sum(weight * theta**3 * planar_phase(phase, theta, angles)))
 
 
 def _integral_of_j0_transform(
@@ -215,7 +215,9 @@ def _integral_of_j0_transform(
         half = np.diff(e)[:, None] / 2
         nodes = ((e[:-1] + e[1:])[:, None] / 2 + half * x).ravel()
         weights = (half * w).ravel() * planar_phase(phase, nodes, angles)
-        out[sel] = 2.0 * math.pi * (special.itj0y0(u[sel][:, None] * nodes[None, :])[0] @ weights)
+        out[sel] = (
+            2.0 * math.pi * np.sum(special.itj0y0(u[sel][:, None] * nodes[None, :])[0] * weights, axis=1)
+        )
     return out
 
 
@@ -264,7 +266,7 @@ def _kernel(phase: SmallAnglePhase, angles: str) -> _Kernel:
 def _zeroth_moment(phase: SmallAnglePhase, angles: str) -> float:
     """``int_0^pi p(theta) dtheta`` (1/rad), the strength of the once-scattered 1/r cusp."""
     theta, weight = _rule(phase)
-    return float(np.dot(weight, planar_phase(phase, theta, angles)))
+    return float(np.sum(weight * planar_phase(phase, theta, angles)))
 
 
 def depth_averaged_transform(
@@ -502,7 +504,7 @@ def rectangle_mean(
             r_hi = a[:, None] / np.sin(hi_phi)
             w_lo = _encircled_scattered(d, r_lo) * (0.5 * split)[:, None]
             w_hi = _encircled_scattered(d, r_hi) * (0.5 * (math.pi / 2 - split))[:, None]
-            result[ok] = (w_lo @ wphi + w_hi @ wphi) / (2.0 * math.pi)
+            result[ok] = np.sum((w_lo + w_hi) * wphi, axis=1) / (2.0 * math.pi)
         return np.sign(yy) * np.sign(zz) * result
 
     nearby = ~far
@@ -517,7 +519,7 @@ def rectangle_mean(
         r = np.hypot(yy[None, :, None], zz[:, None, :])
         theta = _apparent(r, d.depth)
         values = _once(d, theta) + _multiple(d, theta)
-        out[far] = np.einsum("nij,i,j->n", values, wg, wg) / 4.0
+        out[far] = np.sum(values * (wg[:, None] * wg[None, :]), axis=(1, 2)) / 4.0
     return out
 
 

@@ -53,6 +53,8 @@ from mspsf import validate as va
 from mspsf.runs.mc_batches import ENGINE_REVISION, RunSpec, batch_dataset, stack_batches
 from mspsf.runs.sweep_spec import PARAMETERS, SweepPoint, SweepSpec, load_sweep
 from mspsf.store import Store, content_key
+from mspsf.validate import small_angle as va_saa
+from mspsf.validate.radial_moments import radial_second_moment, second_moment_table
 from mspsf.version import code_version
 
 __all__ = [
@@ -65,7 +67,7 @@ __all__ = [
     "sweep_key",
 ]
 
-ANALYSIS_REVISION = 1
+ANALYSIS_REVISION = 2
 """Bump when the per-point analysis changes, so stored point results are recomputed."""
 POINT_KIND = "sweep_point"
 SWEEP_KIND = "sweep"
@@ -91,7 +93,21 @@ VARIABLES: dict[str, tuple[bool, bool, str, str]] = {
     "fwhm_model": (True, False, "mm", "model FWHM, mspsf.model.spread_fwhm (2/3 factor, 8/b shift)"),
     "fwhm_rel_error": (True, False, "1", "(slice FWHM - model FWHM) / slice FWHM"),
     "fwhm_scattered_mc": (True, False, "mm", "FWHM of the scattered fluence"),
+    "fwhm_scattered_mc_low": (True, False, "mm", "scattered-fluence FWHM, low end of the 95 % interval"),
+    "fwhm_scattered_mc_high": (True, False, "mm", "scattered-fluence FWHM, high end of the 95 % interval"),
     "fwhm_scattered_rel_error": (True, False, "1", "(scattered-fluence FWHM - model) / that FWHM"),
+    "fwhm_saa": (True, False, "mm", "SAA FWHM of the scattered fluence on the MC's bins"),
+    "fwhm_saa_rel_error": (True, False, "1", "(scattered-fluence FWHM - SAA FWHM) / that FWHM"),
+    "r2_mc": (True, False, "mm", "radial second-moment radius of the scattered fluence within |z| <= S"),
+    "r2_mc_low": (True, False, "mm", "r2_mc, low end of the 95 % bootstrap interval"),
+    "r2_mc_high": (True, False, "mm", "r2_mc, high end of the 95 % bootstrap interval"),
+    "r2_model": (True, False, "mm", "same for the model's Gaussian (sigma = FWHM / 2.35482); 0 before 8/b"),
+    "r2_model_rel_error": (True, False, "1", "(r2_mc - r2_model) / r2_mc"),
+    "r2_saa": (True, False, "mm", "the same of the SAA's binned scattered irradiance"),
+    "r2_saa_rel_error": (True, False, "1", "(r2_mc - r2_saa) / r2_mc"),
+    "r2_full_mc": (True, False, "mm", "radial second-moment radius over the whole laser-plane profile"),
+    "r2_full_saa": (True, False, "mm", "the same of the SAA (no sideways light: far below the MC's)"),
+    "c_eff_over_c_saa": (False, False, "1", "c_eff / c of the SAA's axis reading over the MC's range"),
     "before_onset": (True, False, "1", "1 where the distance is below the model's onset 8/b (model FWHM 0)"),
     "events_per_photon": (False, False, "1", "scattering events per launched photon"),
     "truncated_photons": (False, False, "1", "photons stopped by the engine's max_events guard"),
@@ -148,6 +164,8 @@ def analyse_point(run: RunSpec, stacked: xr.Dataset, options: dict[str, Any]) ->
         mc_scattered = scattered["fwhm"].values
         rel = (mc - model_fwhm) / mc
         rel_scattered = (mc_scattered - model_fwhm) / mc_scattered
+        fit_range = (low, high) if low < high else None
+        theories = _second_theory(stacked, distances, mc_scattered, model_fwhm, fit_range, n)
     d = ("distance",)
     photons = run.photons_per_batch * run.batches
     return xr.Dataset(
@@ -170,13 +188,59 @@ def analyse_point(run: RunSpec, stacked: xr.Dataset, options: dict[str, Any]) ->
             "fwhm_model": (d, model_fwhm),
             "fwhm_rel_error": (d, rel),
             "fwhm_scattered_mc": (d, mc_scattered),
+            "fwhm_scattered_mc_low": (d, scattered["fwhm_low"].values),
+            "fwhm_scattered_mc_high": (d, scattered["fwhm_high"].values),
             "fwhm_scattered_rel_error": (d, rel_scattered),
+            **theories,
             "before_onset": (d, (distances < 8.0 / b).astype(np.float64)),
             "events_per_photon": float(stacked["events"].sum()) / photons,
             "truncated_photons": float(stacked["truncated_photons"].sum()),
         },
         coords={"distance": distances},
     )
+
+
+def _second_theory(
+    stacked: xr.Dataset,
+    distances: np.ndarray,
+    mc_fwhm: np.ndarray,
+    model_fwhm: np.ndarray,
+    fit_range: tuple[float, float] | None,
+    n_resamples: int,
+) -> dict[str, Any]:
+    """The SAA beside the paper's model: FWHM, second-moment radii and c_eff / c, with their errors.
+
+    The radius is the radial second moment of the scattered fluence within the 45 degree cone
+    ``|z| <= S`` (:mod:`mspsf.validate.radial_moments`); over the whole profile the MC's is set by
+    light scattered sideways near the entry, which neither theory describes.
+    """
+    d = ("distance",)
+    saa = va_saa.saa_table_for_dataset(stacked, distances, fit_range=fit_range)
+    cone = second_moment_table(stacked, distances, cone=True, n_resamples=n_resamples)
+    full = second_moment_table(stacked, distances, n_resamples=n_resamples)
+    z = stacked["z"].values
+    sigma = model_fwhm / va.GAUSSIAN_FWHM
+    r2_model = np.array(
+        [
+            radial_second_moment(z, np.exp(-0.5 * (z / s) ** 2), window=float(S)).value if s > 0 else 0.0
+            for s, S in zip(sigma, distances, strict=True)
+        ]
+    )
+    r2 = cone["r2"].values
+    return {
+        "fwhm_saa": (d, saa["fwhm"].values),
+        "fwhm_saa_rel_error": (d, va_saa.relative_error(mc_fwhm, saa["fwhm"].values)),
+        "r2_mc": (d, r2),
+        "r2_mc_low": (d, cone["r2_low"].values),
+        "r2_mc_high": (d, cone["r2_high"].values),
+        "r2_model": (d, r2_model),
+        "r2_model_rel_error": (d, va_saa.relative_error(r2, r2_model)),
+        "r2_saa": (d, saa["r2_cone"].values),
+        "r2_saa_rel_error": (d, va_saa.relative_error(r2, saa["r2_cone"].values)),
+        "r2_full_mc": (d, full["r2"].values),
+        "r2_full_saa": (d, saa["r2"].values),
+        "c_eff_over_c_saa": float(saa["c_eff_over_c"].item()),
+    }
 
 
 def _analysis_key(run: RunSpec, options: dict[str, Any]) -> str:
@@ -486,6 +550,7 @@ def assemble(
         "failed_points": failed,
         "model": "mspsf.model.spread_fwhm: FWHM = 2.35482 w(S - 8/b), w^2 = 2/3 eq. 1 with exact <theta^2>",
         "estimator": "FWHM of the slice tally (weight at scattering events within max_angle of +x)",
+        "second_theory": "mspsf.model.small_angle (SAA, angles='sphere') on the MC's bins and estimators",
     }
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 

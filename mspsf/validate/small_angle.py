@@ -42,7 +42,7 @@ def _column_nodes(x: NDArray[np.float64], distance: float, window: float | None)
     if not p.ok:
         raise ValueError(f"distance = {distance!r} mm: {p.reason}")
     dx = float(np.median(np.diff(x))) if x.size > 1 else 1.0
-    g, w = np.polynomial.legendre.leggauss(_X_NODES)
+    g, w = np.polynomial.legendre.leggauss(_X_NODES)  # sums below are numpy's (BLAS sums vary by threads)
     centres = np.linspace(p.x_low, p.x_high, p.n_bins)
     depths = (centres[:, None] + 0.5 * dx * g[None, :]).ravel()
     weights = np.tile(w / 2.0, p.n_bins) / p.n_bins
@@ -79,7 +79,7 @@ def saa_profiles(
     for distance in np.atleast_1d(np.asarray(distances, dtype=np.float64)):
         depths, weights = _column_nodes(xx, float(distance), window)
         rows = [saa.rectangle_mean(medium, d, (-dy / 2, dy / 2), zz, dz, angles=angles) for d in depths]
-        out.append(np.tensordot(weights, np.array(rows), axes=1))
+        out.append(np.sum(weights[:, None] * np.array(rows), axis=0))
     return np.array(out)
 
 
@@ -102,7 +102,9 @@ def saa_attenuation(
     lo, hi = fit_range
     keep = (xx >= lo) & (xx <= hi)
     depths = (xx[keep][:, None] + 0.5 * dx * g[None, :]).ravel()
-    values = saa.axis_mean(medium, depths, axis_radius, angles=angles).reshape(-1, _X_NODES) @ (w / 2.0)
+    values = np.sum(
+        saa.axis_mean(medium, depths, axis_radius, angles=angles).reshape(-1, _X_NODES) * (w / 2.0), axis=1
+    )
     return fit_attenuation(
         xx[keep], values, extinction=medium.extinction, scattering=medium.scattering, fit_range=fit_range
     )

@@ -27,8 +27,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 __all__ = [
-    "GOOD_ERROR", "figure_fit_maps", "figure_fwhm_error_maps", "figure_point_results", "map_dims",
-    "write_sweep_figures",
+    "GOOD_ERROR", "figure_fit_maps", "figure_fwhm_error_maps", "figure_point_results", "figure_theory_maps",
+    "map_dims", "write_sweep_figures",
 ]  # fmt: skip
 
 GOOD_ERROR = 0.10
@@ -169,14 +169,89 @@ def figure_fwhm_error_maps(ds: xr.Dataset, variable: str = "fwhm_rel_error") -> 
         for j, i in zip(*np.nonzero(onset & np.isfinite(values)), strict=True):
             ax.text(i + 0.5, j + 0.2, "<8/b", ha="center", va="center", fontsize=6, color="0.85")
         ax.set_title(f"S = {distance:g} mm", fontsize=10)
-    fig.colorbar(mesh, ax=axes[0].tolist(), shrink=0.9, label="(MC - model) / MC [%]")
-    what = "slice" if variable == "fwhm_rel_error" else "scattered fluence"
+    fig.colorbar(mesh, ax=axes[0].tolist(), shrink=0.9, label="(MC - theory) / MC [%]")
+    what, theory = ERROR_MAPS[variable]
     fig.suptitle(
-        f"Model FWHM error vs the MC {what} FWHM; green frame: |error| < {100 * GOOD_ERROR:.0f} %"
+        f"{theory} error vs the MC {what}; green frame: |error| < {100 * GOOD_ERROR:.0f} %"
         f"{_fixed_note(ds, rest)}",
         fontsize=11,
     )
     return fig
+
+
+THEORY_ERRORS = {
+    "scattered-fluence FWHM": ("fwhm_scattered_mc", "fwhm_scattered_rel_error", "fwhm_saa_rel_error"),
+    "second-moment radius (|z| <= S)": ("r2_mc", "r2_model_rel_error", "r2_saa_rel_error"),
+}
+"""Per quantity: (MC variable with _low/_high intervals, paper-model error, SAA error)."""
+MIN_RESOLVED_BINS = 3.0
+"""An MC width counts as resolved when it spans this many lateral bins and its 95 % interval is
+within +-GOOD_ERROR of it; otherwise neither theory can be judged there."""
+_VERDICTS = ("unresolved", "neither", "paper", "SAA", "both")
+
+
+def theory_verdicts(ds: xr.Dataset, quantity: str) -> xr.DataArray:
+    """Per point and distance, which theory is within GOOD_ERROR of the MC (index into the verdicts).
+
+    0 unresolved (the MC value is NaN, narrower than 3 bins or its interval wider than +-10 %),
+    1 neither, 2 the paper's model only, 3 the SAA only, 4 both.
+    """
+    mc_name, paper_name, saa_name = THEORY_ERRORS[quantity]
+    mc = ds[mc_name]
+    half = (ds[f"{mc_name}_high"] - ds[f"{mc_name}_low"]) / 2
+    dz = float(ds.attrs.get("dz_mm", 1.0))
+    resolved = np.isfinite(mc) & (mc >= MIN_RESOLVED_BINS * dz) & (half <= GOOD_ERROR * mc)
+    paper = np.abs(ds[paper_name]) < GOOD_ERROR
+    saa = np.abs(ds[saa_name]) < GOOD_ERROR
+    verdict = xr.where(paper & saa, 4, xr.where(saa, 3, xr.where(paper, 2, 1)))
+    return xr.where(resolved, verdict, 0)
+
+
+def figure_theory_maps(ds: xr.Dataset) -> Figure:
+    """Where each theory is within 10 % of the MC: one row per quantity, one column per distance."""
+    x, y, rest = map_dims(ds)
+    distances = ds["distance"].values
+    nx = ds.sizes[x]
+    width = max(3.0, 0.75 * nx + 1.2)
+    fig, axes = plt.subplots(
+        len(THEORY_ERRORS), len(distances), figsize=(width * len(distances) + 1.0, 3.4 * len(THEORY_ERRORS)),
+        layout="constrained", squeeze=False,
+    )  # fmt: skip
+    colours = matplotlib.colors.ListedColormap(["0.85", "#d7191c", "#fdae61", "#abd9e9", "#1a9641"])
+    for row, quantity in zip(axes, THEORY_ERRORS, strict=True):
+        verdicts = theory_verdicts(ds, quantity)
+        for ax, distance in zip(row, distances, strict=True):
+            values = _cells(ds.assign(verdict=verdicts), "verdict", x, y, rest, distance=distance)
+            values = values.astype(np.float64)
+            ax.pcolormesh(
+                np.arange(values.shape[1] + 1), np.arange(values.shape[0] + 1), values, cmap=colours,
+                vmin=-0.5, vmax=4.5,
+            )  # fmt: skip
+            errors = _cells(ds, "error", x, y, rest)
+            for j in range(values.shape[0]):
+                for i in range(values.shape[1]):
+                    text = "failed" if errors[j, i] else _VERDICTS[int(values[j, i])]
+                    ax.text(i + 0.5, j + 0.5, text, ha="center", va="center", fontsize=7)
+            ax.set_xticks(np.arange(values.shape[1]) + 0.5, [_label(x, v) for v in ds[x].values])
+            ax.set_xlabel(f"{x} [{ds[x].attrs.get('units', '')}]")
+            if y is not None:
+                ax.set_yticks(np.arange(values.shape[0]) + 0.5, [_label(y, v) for v in ds[y].values])
+                ax.set_ylabel(f"{y} [{ds[y].attrs.get('units', '')}]")
+            ax.set_title(f"{quantity}, S = {distance:g} mm", fontsize=9)
+    fig.suptitle(
+        f"Which theory is within {100 * GOOD_ERROR:.0f} % of the Monte Carlo (paper's model, SAA, both, "
+        f"neither; grey: MC width not resolved){_fixed_note(ds, rest)}",
+        fontsize=11,
+    )
+    return fig
+
+
+ERROR_MAPS = {
+    "fwhm_rel_error": ("slice FWHM", "Model"),
+    "fwhm_scattered_rel_error": ("scattered-fluence FWHM", "Model"),
+    "fwhm_saa_rel_error": ("scattered-fluence FWHM", "SAA"),
+}
+"""Error variables that figure_fwhm_error_maps draws: (what the MC measured, which theory)."""
 
 
 def _point_labels(ds: xr.Dataset) -> list[str]:
@@ -217,8 +292,9 @@ def figure_point_results(ds: xr.Dataset) -> Figure:
 
 
 def write_sweep_figures(ds: xr.Dataset, folder: str | Path) -> list[Path]:
-    """Write ``sweep_fits.png``, ``sweep_fwhm_error.png`` and ``sweep_fwhm_scattered_error.png``
-    (grid sweeps) or ``sweep_points.png`` (list sweeps) into ``folder``; return their paths."""
+    """Write ``sweep_fits.png``, ``sweep_fwhm_error.png``, ``sweep_fwhm_scattered_error.png`` and,
+    with the SAA columns, ``sweep_fwhm_saa_error.png`` and ``sweep_theories.png`` (grid sweeps) or
+    ``sweep_points.png`` (list sweeps) into ``folder``; return their paths."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     if ds["error"].dims == ("point",):
@@ -229,6 +305,11 @@ def write_sweep_figures(ds: xr.Dataset, folder: str | Path) -> list[Path]:
             ("sweep_fwhm_error", figure_fwhm_error_maps),
             ("sweep_fwhm_scattered_error", lambda d: figure_fwhm_error_maps(d, "fwhm_scattered_rel_error")),
         ]
+        if "fwhm_saa_rel_error" in ds:
+            figures += [
+                ("sweep_fwhm_saa_error", lambda d: figure_fwhm_error_maps(d, "fwhm_saa_rel_error")),
+                ("sweep_theories", figure_theory_maps),
+            ]
     out = []
     for name, draw in figures:
         fig = draw(ds)

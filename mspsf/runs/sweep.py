@@ -545,6 +545,7 @@ def assemble(
         "batches": spec.batches,
         "max_angle_deg": "none" if spec.max_angle is None else spec.max_angle,
         "tally_grid_mm": str(spec.tally),
+        "dz_mm": float(spec.tally["dz"]),
         "n_resamples": int(spec.analysis["n_resamples"]),
         "fwhm_error_floor": float(spec.analysis["fwhm_error_floor"]),
         "failed_points": failed,

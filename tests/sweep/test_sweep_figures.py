@@ -8,7 +8,9 @@ from mspsf.reports.sweep_figures import (
     figure_fit_maps,
     figure_fwhm_error_maps,
     figure_point_results,
+    figure_theory_maps,
     map_dims,
+    theory_verdicts,
     write_sweep_figures,
 )
 from mspsf.runs.sweep import VARIABLES, assemble
@@ -60,6 +62,8 @@ def test_figures_draw_and_mark_the_good_cells(sweep, tmp_path):
         "sweep_fits.png",
         "sweep_fwhm_error.png",
         "sweep_fwhm_scattered_error.png",
+        "sweep_fwhm_saa_error.png",
+        "sweep_theories.png",
     ]
     assert all(p.stat().st_size > 1000 for p in paths)
 
@@ -79,3 +83,23 @@ def test_a_list_sweep_is_drawn_point_by_point(tmp_path):
     assert [p.name for p in write_sweep_figures(ds, tmp_path)] == ["sweep_points.png"]
     with pytest.raises(ValueError, match="list sweep"):
         figure_point_results(assemble(parse_sweep(SPEC), {}, {}))
+
+
+def test_theory_verdicts_name_the_theories_within_ten_percent(sweep):
+    ds = sweep.copy(deep=True)
+    point = {"b": 1, "g": 0, "a": 0}
+    ds["fwhm_scattered_mc"][point] = 20.0
+    ds["fwhm_scattered_mc_low"][point] = 19.0
+    ds["fwhm_scattered_mc_high"][point] = 21.0
+    cases = [((0.05, 0.05), 4), ((0.05, 0.2), 2), ((-0.3, 0.09), 3), ((0.11, -0.11), 1)]
+    for (paper, saa), expected in cases:
+        ds["fwhm_scattered_rel_error"][point] = paper
+        ds["fwhm_saa_rel_error"][point] = saa
+        assert int(theory_verdicts(ds, "scattered-fluence FWHM")[point][0]) == expected
+    ds["fwhm_scattered_mc_high"][point] = 24.0  # half-width 2.5 > 10 %: unresolved
+    assert int(theory_verdicts(ds, "scattered-fluence FWHM")[point][0]) == 0
+    ds["fwhm_scattered_mc_high"][point] = 21.0
+    ds["fwhm_scattered_mc"][point] = 2.0  # narrower than 3 bins: unresolved
+    assert int(theory_verdicts(ds, "scattered-fluence FWHM")[point][0]) == 0
+    texts = [t.get_text() for t in figure_theory_maps(ds).axes[0].texts]
+    assert texts.count("failed") == 2

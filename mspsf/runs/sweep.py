@@ -34,6 +34,7 @@ depends only on its index and the batch seed, and the tallies are order-independ
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import math
 import os
@@ -50,6 +51,7 @@ from tqdm import tqdm
 
 from mspsf import __version__, model
 from mspsf import validate as va
+from mspsf.model.diffusion import diffusion_fwhm, transport_depth
 from mspsf.runs.mc_batches import ENGINE_REVISION, RunSpec, batch_dataset, stack_batches
 from mspsf.runs.sweep_spec import PARAMETERS, SweepPoint, SweepSpec, load_sweep
 from mspsf.store import Store, content_key
@@ -67,7 +69,7 @@ __all__ = [
     "sweep_key",
 ]
 
-ANALYSIS_REVISION = 2
+ANALYSIS_REVISION = 3
 """Bump when the per-point analysis changes, so stored point results are recomputed."""
 POINT_KIND = "sweep_point"
 SWEEP_KIND = "sweep"
@@ -108,6 +110,9 @@ VARIABLES: dict[str, tuple[bool, bool, str, str]] = {
     "r2_full_mc": (True, False, "mm", "radial second-moment radius over the whole laser-plane profile"),
     "r2_full_saa": (True, False, "mm", "the same of the SAA (no sideways light: far below the MC's)"),
     "c_eff_over_c_saa": (False, False, "1", "c_eff / c of the SAA's axis reading over the MC's range"),
+    "fwhm_diffusion": (True, False, "mm", "FWHM of the slab diffusion fluence, mspsf.model.diffusion"),
+    "fwhm_diffusion_rel_error": (True, False, "1", "(scattered-fluence FWHM - diffusion FWHM) / that FWHM"),
+    "transport_depth": (True, False, "1", "(a + b (1 - g)) S, depth in transport mean free paths"),
     "before_onset": (True, False, "1", "1 where the distance is below the model's onset 8/b (model FWHM 0)"),
     "events_per_photon": (False, False, "1", "scattering events per launched photon"),
     "truncated_photons": (False, False, "1", "photons stopped by the engine's max_events guard"),
@@ -208,13 +213,15 @@ def _second_theory(
     fit_range: tuple[float, float] | None,
     n_resamples: int,
 ) -> dict[str, Any]:
-    """The SAA beside the paper's model: FWHM, second-moment radii and c_eff / c, with their errors.
+    """The SAA and diffusion beside the paper's model: FWHM, second-moment radii, c_eff / c, errors.
 
     The radius is the radial second moment of the scattered fluence within the 45 degree cone
     ``|z| <= S`` (:mod:`mspsf.validate.radial_moments`); over the whole profile the MC's is set by
     light scattered sideways near the entry, which neither theory describes.
     """
     d = ("distance",)
+    medium, length = va.medium_from_dataset(stacked), json.loads(stacked.attrs["tank"])["length"]
+    diffusion = diffusion_fwhm(medium, distances, length)
     saa = va_saa.saa_table_for_dataset(stacked, distances, fit_range=fit_range)
     cone = second_moment_table(stacked, distances, cone=True, n_resamples=n_resamples)
     full = second_moment_table(stacked, distances, n_resamples=n_resamples)
@@ -240,6 +247,9 @@ def _second_theory(
         "r2_full_mc": (d, full["r2"].values),
         "r2_full_saa": (d, saa["r2"].values),
         "c_eff_over_c_saa": float(saa["c_eff_over_c"].item()),
+        "fwhm_diffusion": (d, diffusion),
+        "fwhm_diffusion_rel_error": (d, va_saa.relative_error(mc_fwhm, diffusion)),
+        "transport_depth": (d, transport_depth(medium, distances)),
     }
 
 

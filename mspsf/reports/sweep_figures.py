@@ -26,6 +26,9 @@ import xarray as xr
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
+from mspsf.validate.radial_moments import fills_cone
+from mspsf.validate.width_regimes import resolved
+
 __all__ = [
     "GOOD_ERROR", "figure_fit_maps", "figure_fwhm_error_maps", "figure_point_results", "figure_theory_maps",
     "map_dims", "write_sweep_figures",
@@ -184,27 +187,28 @@ THEORY_ERRORS = {
     "second-moment radius (|z| <= S)": ("r2_mc", "r2_model_rel_error", "r2_saa_rel_error"),
 }
 """Per quantity: (MC variable with _low/_high intervals, paper-model error, SAA error)."""
-MIN_RESOLVED_BINS = 3.0
-"""An MC width counts as resolved when it spans this many lateral bins and its 95 % interval is
-within +-GOOD_ERROR of it; otherwise neither theory can be judged there."""
 _VERDICTS = ("unresolved", "neither", "paper", "SAA", "both")
 
 
 def theory_verdicts(ds: xr.Dataset, quantity: str) -> xr.DataArray:
     """Per point and distance, which theory is within GOOD_ERROR of the MC (index into the verdicts).
 
-    0 unresolved (the MC value is NaN, narrower than 3 bins or its interval wider than +-10 %),
+    0 unresolved (:func:`mspsf.validate.width_regimes.resolved`: NaN, under 3 bins or an interval
+    wider than +-10 %; for the cone radius also one set by the window,
+    :func:`mspsf.validate.radial_moments.fills_cone`),
     1 neither, 2 the paper's model only, 3 the SAA only, 4 both.
     """
     mc_name, paper_name, saa_name = THEORY_ERRORS[quantity]
     mc = ds[mc_name]
-    half = (ds[f"{mc_name}_high"] - ds[f"{mc_name}_low"]) / 2
     dz = float(ds.attrs.get("dz_mm", 1.0))
-    resolved = np.isfinite(mc) & (mc >= MIN_RESOLVED_BINS * dz) & (half <= GOOD_ERROR * mc)
+    ok = resolved(mc.values, ds[f"{mc_name}_low"].values, ds[f"{mc_name}_high"].values, dz)
+    if mc_name == "r2_mc":
+        ok &= ~fills_cone(mc.values, mc["distance"].broadcast_like(mc).values)
+    ok = xr.DataArray(ok, dims=mc.dims, coords=mc.coords)
     paper = np.abs(ds[paper_name]) < GOOD_ERROR
     saa = np.abs(ds[saa_name]) < GOOD_ERROR
     verdict = xr.where(paper & saa, 4, xr.where(saa, 3, xr.where(paper, 2, 1)))
-    return xr.where(resolved, verdict, 0)
+    return xr.where(ok, verdict, 0)
 
 
 def figure_theory_maps(ds: xr.Dataset) -> Figure:

@@ -26,7 +26,24 @@ from mspsf.validate.dataset import profiles_from_dataset
 from mspsf.validate.estimate import Estimate
 from mspsf.validate.profiles import check_axis
 
-__all__ = ["radial_second_moment", "second_moment_table"]
+__all__ = ["CONE_FILL", "fills_cone", "radial_second_moment", "second_moment_table"]
+
+CONE_FILL = 0.8
+"""A cone radius above this fraction of the flat-profile value ``S / sqrt(2)`` is set by the window."""
+
+
+def fills_cone(radius: ArrayLike, depth: ArrayLike) -> NDArray[np.bool_]:
+    """Where a second-moment radius within ``|z| <= depth`` (mm) is set by the window, not the beam.
+
+    A profile flat across the window gives ``depth / sqrt(2)``; above :data:`CONE_FILL` of that the
+    beam fills the cone and the radius says little about its width.
+
+    >>> fills_cone([10.0, 40.0], [60.0, 60.0]).tolist()
+    [False, True]
+    """
+    r = np.asarray(radius, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        return r > CONE_FILL * np.asarray(depth, dtype=np.float64) / math.sqrt(2.0)
 
 
 def radial_second_moment(z: ArrayLike, profile: ArrayLike, *, window: float | None = None) -> Estimate:
@@ -38,8 +55,8 @@ def radial_second_moment(z: ArrayLike, profile: ArrayLike, *, window: float | No
 
     >>> z = np.arange(-300.0, 301.0)
     >>> sigma = 10.0  # per coordinate: a round Gaussian has <rho^2> = 2 sigma^2
-    >>> round(radial_second_moment(z, np.exp(-(z**2) / (2 * sigma**2))).value, 3)
-    14.142
+    >>> round(radial_second_moment(z, np.exp(-(z**2) / (2 * sigma**2))).value, 2)  # sqrt(2) sigma, 1 mm bins
+    14.15
     """
     zz = check_axis("z", z, min_size=3)
     f = np.asarray(profile, dtype=np.float64)

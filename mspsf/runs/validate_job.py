@@ -27,6 +27,7 @@ from mspsf.runs.validation import (
     analyse,
     simulate_all,
 )
+from mspsf.runs.validation_theories import theory_section
 from mspsf.store import Store, content_key
 from mspsf.version import code_version
 
@@ -219,6 +220,7 @@ def _summary(
                 "columns": list(agreement[0]) if agreement else [],
                 "rows": agreement,
             },
+            theory_section(config, runs, measured),
             {
                 "title": "Scene, photons, seeds and times",
                 "text": json.dumps(config.to_dict()),

@@ -28,7 +28,7 @@ from scipy import optimize
 from mspsf.model._validation import as_nonnegative_array, check_medium, finish
 from mspsf.scene import Medium, check_positive
 
-__all__ = ["IMAGE_PAIRS", "diffusion_fluence", "diffusion_fwhm", "transport_depth"]
+__all__ = ["IMAGE_PAIRS", "diffusion_axis", "diffusion_fluence", "diffusion_fwhm", "transport_depth"]
 
 IMAGE_PAIRS = 3
 """Image pairs on each side of the slab (the terms fall off like the distance, n = 3 is < 1e-4 here)."""
@@ -57,7 +57,10 @@ def _constants(medium: Medium) -> tuple[float, float, float]:
 
 
 def diffusion_fluence(medium: Medium, r: ArrayLike, depth: float, length: float) -> NDArray[np.float64]:
-    """Diffuse fluence at radius ``r`` (mm) and ``depth`` (mm) in a slab of ``length`` mm (arbitrary unit).
+    """Diffuse fluence at radius ``r`` (mm) and ``depth`` (mm) in a slab of ``length`` mm.
+
+    Per unit source power the fluence is this sum divided by ``4 pi D`` (1/mm^2); the sum alone is
+    returned (mm^-1), since the shape is what the FWHM needs.
 
     >>> from mspsf.scene import HenyeyGreenstein
     >>> m = Medium(0.0003, 1.0, HenyeyGreenstein(0.9))
@@ -106,3 +109,28 @@ def diffusion_fwhm(medium: Medium, depth: ArrayLike, length: float) -> NDArray[n
         if excess(far) < 0:
             out.flat[i] = 2.0 * optimize.brentq(excess, 0.0, far, xtol=1e-9)
     return finish(out.reshape(np.shape(depth)) if np.ndim(depth) else out[0])
+
+
+def diffusion_axis(medium: Medium, depth: ArrayLike, length: float, radius: float) -> NDArray[np.float64]:
+    """The axis tally's reading (1/mm^2 per launched power): uncollided ``e^{-cS} / (pi radius^2)``
+    plus the diffuse fluence of a unit-power source on the axis, ``sum / (4 pi D)``.
+
+    The diffuse part is the fluence on the axis, not its mean over the disc; for radius 1 mm and
+    depths of several mm the difference is negligible. Whether the whole launched power belongs in
+    the source (it is what Farrell et al. do) is a modelling choice: only the slope matters for c_eff
+    where the diffuse part dominates.
+
+    >>> from mspsf.scene import HenyeyGreenstein
+    >>> e = diffusion_axis(Medium(0.0003, 1.0, HenyeyGreenstein(0.9)), [20.0, 40.0], 184.0, 1.0)
+    >>> bool(e[1] < e[0])
+    True
+    """
+    medium = check_medium(medium)
+    given = as_nonnegative_array("depth", depth, "mm")
+    depths = np.atleast_1d(given).ravel()
+    r = check_positive("radius", radius, "mm")
+    reduced = medium.absorption + medium.scattering * (1.0 - medium.phase.mean_cosine)
+    d = 1.0 / (3.0 * reduced)
+    diffuse = np.array([float(diffusion_fluence(medium, 0.0, float(s), length)) for s in depths])
+    total = np.exp(-medium.extinction * depths) / (math.pi * r * r) + diffuse / (4.0 * math.pi * d)
+    return finish(total.reshape(given.shape))

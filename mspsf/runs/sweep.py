@@ -51,7 +51,7 @@ from tqdm import tqdm
 
 from mspsf import __version__, model
 from mspsf import validate as va
-from mspsf.model.diffusion import diffusion_fwhm, transport_depth
+from mspsf.model.diffusion import diffusion_axis, diffusion_fwhm, transport_depth
 from mspsf.runs.mc_batches import ENGINE_REVISION, RunSpec, batch_dataset, stack_batches
 from mspsf.runs.sweep_spec import PARAMETERS, SweepPoint, SweepSpec, load_sweep
 from mspsf.store import Store, content_key
@@ -69,7 +69,7 @@ __all__ = [
     "sweep_key",
 ]
 
-ANALYSIS_REVISION = 3
+ANALYSIS_REVISION = 4
 """Bump when the per-point analysis changes, so stored point results are recomputed."""
 POINT_KIND = "sweep_point"
 SWEEP_KIND = "sweep"
@@ -111,6 +111,7 @@ VARIABLES: dict[str, tuple[bool, bool, str, str]] = {
     "r2_full_saa": (True, False, "mm", "the same of the SAA (no sideways light: far below the MC's)"),
     "c_eff_over_c_saa": (False, False, "1", "c_eff / c of the SAA's axis reading over the MC's range"),
     "fwhm_diffusion": (True, False, "mm", "FWHM of the slab diffusion fluence, mspsf.model.diffusion"),
+    "c_eff_over_c_diffusion": (False, False, "1", "c_eff / c of diffusion's axis reading, MC's range"),
     "fwhm_diffusion_rel_error": (True, False, "1", "(scattered-fluence FWHM - diffusion FWHM) / that FWHM"),
     "transport_depth": (True, False, "1", "(a + b (1 - g)) S, depth in transport mean free paths"),
     "before_onset": (True, False, "1", "1 where the distance is below the model's onset 8/b (model FWHM 0)"),
@@ -248,9 +249,21 @@ def _second_theory(
         "r2_full_saa": (d, saa["r2"].values),
         "c_eff_over_c_saa": float(saa["c_eff_over_c"].item()),
         "fwhm_diffusion": (d, diffusion),
+        "c_eff_over_c_diffusion": _diffusion_ratio(stacked, medium, length, fit_range),
         "fwhm_diffusion_rel_error": (d, va_saa.relative_error(mc_fwhm, diffusion)),
         "transport_depth": (d, transport_depth(medium, distances)),
     }
+
+
+def _diffusion_ratio(stacked: xr.Dataset, medium, length: float, fit_range) -> float:
+    """c_eff / c of :func:`mspsf.model.diffusion.diffusion_axis` at the axis bins, fitted like the MC's."""
+    if fit_range is None:
+        return math.nan
+    x = stacked["x"].values
+    keep = (x >= fit_range[0]) & (x <= fit_range[1])
+    axis = diffusion_axis(medium, x[keep], length, float(stacked.attrs.get("axis_radius_mm", 1.0)))
+    fit = va.fit_attenuation(x[keep], axis, extinction=medium.extinction, fit_range=fit_range)
+    return fit.ratio.value
 
 
 def _analysis_key(run: RunSpec, options: dict[str, Any]) -> str:

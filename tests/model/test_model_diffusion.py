@@ -37,3 +37,15 @@ def test_transport_depth_shapes_and_bad_depth():
     assert diffusion_fwhm(medium, [120.0, 180.0], 184.0).shape == (2,)
     with pytest.raises(ValueError, match="beyond the slab"):
         diffusion_fluence(medium, 0.0, 200.0, 184.0)
+
+
+def test_axis_reading_is_uncollided_plus_normalised_diffuse_fluence():
+    """Deep in a thick non-absorbing slab the dipole's axis fluence per unit power is, from the
+    closed form of the two sources alone, (1/(4 pi D)) (1/(S - z0) - 1/(S + z0 + 2 z_b))."""
+    from mspsf.model.diffusion import diffusion_axis
+
+    medium = Medium(0.0, 1.0, HenyeyGreenstein(0.5))  # mu_t' = 0.5 /mm
+    d, z0, zb, depth = 1 / 1.5, 2.0, 4 / 3, 40.0
+    expected = (1 / (depth - z0) - 1 / (depth + z0 + 2 * zb)) / (4 * math.pi * d)
+    got = float(diffusion_axis(medium, depth, 1e6, 1.0)) - math.exp(-depth) / math.pi
+    assert got == pytest.approx(expected, rel=1e-6)

@@ -298,9 +298,8 @@ class _Depth:
     """The SAA at one depth in similarity form: z^2 E(theta z) = H(theta), theta on the kernel grid."""
 
     depth: float
-    uncollided: float  # e^{-c z}
+    uncollided: float  # e^{-c z}, the uncollided weight and the factor of every order
     tau: float
-    attenuation: float  # e^{-c z}
     kernel: _Kernel
     multiple: NDArray[np.float64]  # z^2 E_multiple on kernel.theta
     multiple_encircled: interpolate.CubicSpline  # log theta -> W_multiple(theta z)
@@ -319,7 +318,7 @@ def _depth(medium: Medium, depth: float, angles: str) -> _Depth:
     h = fft.fht(transform * k.u, k.dln, 0.0, offset=k.offset) / (2.0 * math.pi * k.theta)
     logt = np.log(k.theta)
     encircled = integrate.cumulative_simpson(2.0 * math.pi * h * k.theta**2, x=logt, initial=0.0)
-    return _Depth(z, math.exp(-cz), tau, math.exp(-cz), k, h, interpolate.CubicSpline(logt, encircled))
+    return _Depth(z, math.exp(-cz), tau, k, h, interpolate.CubicSpline(logt, encircled))
 
 
 def _apparent(r: NDArray[np.float64], depth: float) -> NDArray[np.float64]:
@@ -338,14 +337,14 @@ def _apparent(r: NDArray[np.float64], depth: float) -> NDArray[np.float64]:
 def _once(d: _Depth, theta: NDArray[np.float64]) -> NDArray[np.float64]:
     k = d.kernel
     tail = np.where(theta < k.support, k.tail(np.log(np.minimum(theta, k.support))), 0.0)
-    return d.attenuation * d.tau * tail / theta / d.depth**2
+    return d.uncollided * d.tau * tail / theta / d.depth**2
 
 
 def _once_encircled(d: _Depth, theta: NDArray[np.float64]) -> NDArray[np.float64]:
     k = d.kernel
     t = np.minimum(theta, k.support)
     inside = k.first_moment(np.log(t)) + t * np.where(theta < k.support, k.tail(np.log(t)), 0.0)
-    return d.attenuation * d.tau * 2.0 * math.pi * inside
+    return d.uncollided * d.tau * 2.0 * math.pi * inside
 
 
 def _multiple(d: _Depth, theta: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -419,8 +418,8 @@ def beam_spread(medium: Medium, depth: float, r: ArrayLike, *, angles: Angles = 
     d = _depth(medium, depth, angles)
     rr = _check_radii(r)
     theta = _apparent(rr, d.depth)
-    once_power = d.tau * d.attenuation
-    multiple_power = math.exp(-medium.absorption * d.depth) - d.attenuation * (1.0 + d.tau)
+    once_power = d.tau * d.uncollided
+    multiple_power = math.exp(-medium.absorption * d.depth) - d.uncollided * (1.0 + d.tau)
     return BeamSpread(
         d.depth, rr, d.uncollided, _once(d, theta), _multiple(d, theta), once_power, multiple_power
     )

@@ -3,10 +3,11 @@
 :mod:`mspsf.model.small_angle` gives the SAA irradiance of a pencil beam. The Monte Carlo's
 ``fluence_scattered`` profile at a distance is the mean of the x columns of its laser-plane tally
 around that distance (:func:`mspsf.validate.profiles.cross_section`), each bin being the mean over
-``dx x dy x dz`` of the fluence of photons that have scattered at least once (first collisions
-included, the uncollided beam excluded). Here the SAA's scattered irradiance is averaged over the
-same bins (:func:`mspsf.model.small_angle.rectangle_mean` in y and z, 3-point Gauss-Legendre per x
-bin), and the same estimators run on it: :func:`mspsf.validate.widths.fwhm`,
+``dx x dy x dz`` of the fluence of photons that have scattered at least once (the once-scattered
+light included; the first flight up to the first collision is ``fluence_uncollided``). Here the
+SAA's scattered irradiance is averaged over the same bins
+(:func:`mspsf.model.small_angle.rectangle_mean` in y and z, 3-point Gauss-Legendre per x bin), and
+the same estimators run on it: :func:`mspsf.validate.widths.fwhm`,
 :func:`mspsf.validate.radial_moments.radial_second_moment`, and for the axis tally (uncollided plus
 scattered within ``axis_radius``) :func:`mspsf.validate.fits.fit_attenuation`, unweighted, over the
 caller's range. The SAA gives irradiance, the Monte Carlo fluence; the two agree where the light

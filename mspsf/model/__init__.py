@@ -9,6 +9,8 @@ Units: lengths in mm, coefficients in 1/mm, angles in rad; optical paths in mean
 - :mod:`~mspsf.model.limits`: the short and long limits of eq. 1 and Tessendorf's.
 - :mod:`~mspsf.model.attenuation`: Beer-Lambert, effective and diffusion attenuation (Fig. 5).
 - :mod:`~mspsf.model.ms_phase`: the multiple-scattering phase function of Tessendorf & Wasson.
+- :mod:`~mspsf.model.small_angle`: the small-angle approximation of a pencil beam's spread (a second
+  theory beside the paper's, docs/small_angle.md); :mod:`~mspsf.model.diffusion`: slab diffusion.
 
 >>> from mspsf.scene import HenyeyGreenstein, Medium
 >>> m = Medium(absorption=0.0003, scattering=0.4611, phase=HenyeyGreenstein(0.9))

@@ -145,18 +145,20 @@ def radial_results(
 CONVERGENCE_STATISTICS = ("fwhm_smooth", "rms_radius", "r50", "r90")
 
 
-def radial_convergence(main: xr.Dataset, distances: Sequence[float]) -> xr.Dataset:
+def radial_convergence(
+    main: xr.Dataset, distances: Sequence[float], group_sizes: Sequence[int] = (1, 2, 4, 8, 16, 32)
+) -> xr.Dataset:
     """Relative standard error of each radial width vs photons, per distance (not averaged).
 
-    Groups of m = 1, 2, 4, ... consecutive batches (at least 2 groups) are averaged; each group's
-    statistic is measured and their spread (std over groups) is the standard error at m batches'
-    photons. Returns ``convergence_rel_error`` (statistic, distance, photons) and
+    Groups of m consecutive batches (m from ``group_sizes``, keeping those with at least 2 groups)
+    are averaged; each group's statistic is measured and their spread (std over groups) is the
+    standard error at m batches' photons. Returns ``convergence_rel_error`` (statistic, distance, photons) and
     ``convergence_seconds`` (photons), for ``radial_slice`` with first collisions left out.
     """
     n = main.sizes["batch"]
     edges = radial_edges(main)
     profiles = radial_profiles_from_dataset(main, distances, RadialOptions())
-    sizes = [m for m in (1, 2, 4, 8, 16, 32) if n // m >= 2]
+    sizes = [int(m) for m in group_sizes if n // m >= 2]
     errors = np.full((len(CONVERGENCE_STATISTICS), len(distances), len(sizes)), np.nan)
     for k, m in enumerate(sizes):
         groups = n // m

@@ -193,7 +193,7 @@ def _command_validate(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mspsf`` command."""
-    from mspsf.mc.engine import DEFAULT_MAX_EVENTS
+    from mspsf.mc import DEFAULT_MAX_EVENTS
     from mspsf.render.cli_job import add_render_arguments
     from mspsf.runs.render_comparison import add_render_report_arguments
     from mspsf.runs.sweep import add_sweep_arguments

@@ -301,7 +301,7 @@ def test_missed_fraction_names_its_interval():
 
 
 def test_truncation_warning_names_the_flag(tmp_path, monkeypatch):
-    from mspsf.mc.engine import TruncationWarning
+    from mspsf.mc import TruncationWarning
 
     monkeypatch.undo()  # this test simulates
     monkeypatch.chdir(tmp_path)

@@ -25,7 +25,6 @@ float64 and summed on the host.
 from __future__ import annotations
 
 import math
-import numbers
 import time
 import warnings
 from collections.abc import Iterable
@@ -35,18 +34,17 @@ from typing import Any
 import numpy as np
 
 from mspsf.backend import require_backend
-from mspsf.mc.tallies import FACES, RADIAL_TALLIES, ResolvedGrid, TallyGrid, parse_tallies
-from mspsf.scene import HenyeyGreenstein, Isotropic, Tank, check_finite_nonnegative
+from mspsf.mc.run_args import (
+    DEFAULT_MAX_EVENTS,
+    DEFAULT_ROULETTE,
+    TruncationWarning,
+    check_int,
+    check_run_arguments,
+)
+from mspsf.mc.tallies import FACES, RADIAL_TALLIES, ResolvedGrid, TallyGrid
+from mspsf.scene import HenyeyGreenstein, Isotropic, Tank
 
-__all__ = ["DEFAULT_BATCH", "DEFAULT_MAX_EVENTS", "DEFAULT_ROULETTE", "TruncationWarning", "simulate"]
-
-DEFAULT_MAX_EVENTS = 100_000
-"""Scattering events after which a photon is stopped and counted as truncated. The densest
-validation medium (b = 0.4611 /mm, HG g = 0.9, 184 mm tank) needs about 210 events per photon on
-average and under 5000 for the longest of 10^6 photons."""
-
-DEFAULT_ROULETTE = 1e-2
-"""Weight below which Russian roulette is played (0 disables roulette)."""
+__all__ = ["DEFAULT_BATCH", "simulate_custom"]
 
 DEFAULT_BATCH = 1 << 22
 """Photons per batch (one kernel launch). Memory does not depend on it (the lanes are fixed);
@@ -73,10 +71,6 @@ ACC_DONE = 12  # photons finished (sanity check)
 ACC_SIZE = 16
 
 
-class TruncationWarning(UserWarning):
-    """Some photons hit the ``max_events`` guard; the result reports how many and their weight."""
-
-
 @dataclass(frozen=True)
 class RunConfig:
     """Everything the kernel needs besides the tank: validated parameters of one run."""
@@ -91,46 +85,6 @@ class RunConfig:
     backend: str
 
 
-def _check_photons(photons: Any) -> int:
-    valid = "a positive integer (an integral float such as 1e6 is accepted)"
-    if isinstance(photons, bool) or not isinstance(photons, numbers.Real):
-        raise ValueError(f"photons = {photons!r} is not a number; valid: {valid}")
-    value = float(photons)
-    if not math.isfinite(value) or value != math.floor(value):
-        raise ValueError(f"photons = {photons!r} is not an integer; valid: {valid}")
-    if value <= 0:
-        raise ValueError(f"photons = {photons!r} is not positive; valid: {valid}")
-    return int(photons)
-
-
-def _check_seed(seed: Any) -> int:
-    valid = "an integer with 0 <= seed < 2**63"
-    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
-        raise ValueError(f"seed = {seed!r} is not an integer; valid: {valid}")
-    if not 0 <= int(seed) < 2**63:
-        raise ValueError(f"seed = {seed!r} is out of range; valid: {valid}")
-    return int(seed)
-
-
-def _check_max_angle(max_angle: Any) -> float | None:
-    if max_angle is None:
-        return None
-    valid = "0 < max_angle <= 180 degrees, or None for no direction filter"
-    try:
-        value = float(max_angle)
-    except (TypeError, ValueError):
-        raise ValueError(f"max_angle = {max_angle!r} is not a number; valid: {valid}") from None
-    if not (math.isfinite(value) and 0 < value <= 180):
-        raise ValueError(f"max_angle = {max_angle!r} degrees is out of range; valid: {valid}")
-    return value
-
-
-def _check_int(name: str, value: Any, low: int, high: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not low <= int(value) <= high:
-        raise ValueError(f"{name} = {value!r} is not valid; valid range: an integer {low} to {high}")
-    return int(value)
-
-
 def _default_lanes(backend: str) -> int:
     if backend == "cuda":
         return 1 << 18
@@ -139,7 +93,7 @@ def _default_lanes(backend: str) -> int:
     return max(1, dr.thread_count()) * (1 << 14)
 
 
-def simulate(
+def simulate_custom(
     tank: Tank,
     photons: int | float,
     seed: int,
@@ -153,117 +107,40 @@ def simulate(
     roulette: float = DEFAULT_ROULETTE,
     batch_size: int = DEFAULT_BATCH,
     lanes: int | None = None,
-    engine: str = "custom",
 ):
-    """Shine ``photons`` photons into ``tank`` and return the requested tallies as a TankResult.
-
-    Parameters
-    ----------
-    tank : Tank
-        The scene (lengths in mm, coefficients in 1/mm); with a density grid the medium is
-        simulated exactly by delta tracking.
-    photons : int
-        Number of photons launched (>= 1; an integral float such as ``1e6`` is accepted).
-    seed : int
-        Non-negative integer; the same seed on the same backend gives bit-identical tallies.
-        Batch ``i`` uses keys hashed from ``(seed, i)``.
-    tallies : collection of str, optional
-        Names from ``"slice", "fluence", "axis", "escape", "side_view"`` (see
-        :class:`mspsf.mc.TankResult`); default: all but ``"side_view"``. A run computes only these.
-        Event and truncation counts are always recorded.
-    max_angle : float or None
-        The ``slice`` tally keeps a scattering event only when the photon arrived with a direction
-        within this angle (degrees, 0 < max_angle <= 180) of +x; None keeps every event.
-    backend : {"llvm", "cuda"} or None
-        Dr.Jit backend; None: ``$MSPSF_BACKEND``, else ``"llvm"``.
-    progress : bool
-        Show a tqdm bar over batches (photons done and events/s).
-    grid : TallyGrid, optional
-        Bin sizes and extents (mm); default ``TallyGrid()`` (1 mm bins, 2 mm laser plane).
-    max_events : int
-        Guard: a photon is stopped after this many scattering events and counted as truncated.
-    roulette : float
-        Russian-roulette weight (0 <= roulette < 1; 0 disables roulette).
-    batch_size : int
-        Photons per kernel launch (at most 2**24); memory does not depend on it.
-    lanes : int, optional
-        Photons walked concurrently (default 16384 per CPU thread on LLVM, 2**18 on CUDA).
-    engine : {"custom", "mitsuba"}
-        ``"custom"`` (default): this module's walk. ``"mitsuba"``: the independent light tracer on
-        Mitsuba 3's objects, :func:`mspsf.mc.mitsuba_ref.simulate_mitsuba` (same tallies and
-        normalisation; ``lanes`` does not apply, it walks one photon per lane per batch).
-
-    Returns
-    -------
-    TankResult
-
-    Raises
-    ------
-    ValueError
-        For any invalid argument, before any kernel runs.
-    mspsf.backend.BackendUnavailable
-        When the requested Dr.Jit backend cannot run here.
+    """This module's walk: see :func:`mspsf.mc.simulate` for the parameters (``lanes``: photons walked
+    concurrently, default 16384 per CPU thread on LLVM, 2**18 on CUDA).
 
     Examples
     --------
     >>> from mspsf.scene import Medium, Tank
     >>> tank = Tank(Medium(0.0003, 0.05), length=20.0, width=40.0, height=40.0)
-    >>> result = simulate(tank, 10_000, seed=1, tallies=["escape"], progress=False)
+    >>> result = simulate_custom(tank, 10_000, seed=1, tallies=["escape"], progress=False)
     >>> abs(sum(result.escaped.values()) + result.absorbed + result.roulette_balance - 1) < 1e-5
     True
     """
-    if engine == "mitsuba":
-        from mspsf.mc.mitsuba_ref import simulate_mitsuba
-
-        return simulate_mitsuba(
-            tank,
-            photons,
-            seed,
-            tallies,
-            max_angle,
-            backend,
-            progress,
-            grid=grid,
-            max_events=max_events,
-            roulette=roulette,
-            batch_size=min(batch_size, 1 << 20),
-        )
-    if engine != "custom":
-        raise ValueError(f"engine = {engine!r} is not valid; valid: 'custom' or 'mitsuba'")
-    if not isinstance(tank, Tank):
-        raise ValueError(f"tank = {tank!r} is not a mspsf.scene.Tank")
-    photons = _check_photons(photons)
-    seed = _check_seed(seed)
-    names = parse_tallies(tallies)
-    max_angle = _check_max_angle(max_angle)
-    grid = TallyGrid() if grid is None else grid
-    if not isinstance(grid, TallyGrid):
-        raise ValueError(f"grid = {grid!r} is not a mspsf.mc.TallyGrid")
-    resolved = grid.resolve(tank)
-    if tank.density is not None and names & set(RADIAL_TALLIES):
+    args = check_run_arguments(
+        tank, photons, seed, tallies, max_angle, grid, max_events, roulette, batch_size, max_batch=MAX_BATCH
+    )
+    if tank.density is not None and args.tallies & set(RADIAL_TALLIES):
         raise ValueError(
-            f"tallies = {sorted(names & set(RADIAL_TALLIES))!r} need a homogeneous tank (they use the beam's "
-            "symmetry about its axis); use the slab tallies 'slice' and 'fluence' with a density grid"
+            f"tallies = {sorted(args.tallies & set(RADIAL_TALLIES))!r} need a homogeneous tank (they use the "
+            "beam's symmetry about its axis); use the slab tallies 'slice' and 'fluence' with a density grid"
         )
-    max_events = _check_int("max_events", max_events, 1, 2**31 - 1)
-    roulette = check_finite_nonnegative("roulette", roulette)
-    if roulette >= 1:
-        raise ValueError(f"roulette = {roulette!r} is not valid; valid range: 0 <= roulette < 1 (0: off)")
-    batch_size = _check_int("batch_size", batch_size, 1, MAX_BATCH)
     if lanes is not None:
-        lanes = _check_int("lanes", lanes, 1, 1 << 24)
+        lanes = check_int("lanes", lanes, 1, 1 << 24)
     name = require_backend(backend)
     config = RunConfig(
-        tallies=names,
-        grid=resolved,
-        cos_max=None if max_angle is None else math.cos(math.radians(max_angle)),
-        max_events=max_events,
-        roulette=roulette,
-        batch_size=batch_size,
+        tallies=args.tallies,
+        grid=args.grid,
+        cos_max=args.cos_max,
+        max_events=args.max_events,
+        roulette=args.roulette,
+        batch_size=args.batch_size,
         lanes=lanes if lanes is not None else _default_lanes(name),
         backend=name,
     )
-    return _run(tank, photons, seed, max_angle, config, progress)
+    return _run(tank, args.photons, args.seed, args.max_angle, config, progress)
 
 
 def _run(tank: Tank, photons: int, seed: int, max_angle: float | None, config: RunConfig, progress: bool):

@@ -62,8 +62,9 @@ from typing import Any
 
 import numpy as np
 
-from mspsf.mc.tallies import FACES, RADIAL_TALLIES, ResolvedGrid, TallyGrid, parse_tallies
-from mspsf.scene import HenyeyGreenstein, Isotropic, Tank, check_finite_nonnegative
+from mspsf.mc.run_args import DEFAULT_MAX_EVENTS, DEFAULT_ROULETTE, TruncationWarning, check_run_arguments
+from mspsf.mc.tallies import FACES, RADIAL_TALLIES, ResolvedGrid, TallyGrid
+from mspsf.scene import HenyeyGreenstein, Isotropic, Tank
 
 __all__ = [
     "DEFAULT_MITSUBA_BATCH",
@@ -254,37 +255,38 @@ def simulate_mitsuba(
     engine's (the engines share no sampling code).
     """
     from mspsf.backend import require_backend
-    from mspsf.mc import engine as e
 
-    if not isinstance(tank, Tank):
-        raise ValueError(f"tank = {tank!r} is not a mspsf.scene.Tank")
-    photons = e._check_photons(photons)
-    seed = e._check_seed(seed)
-    names = parse_tallies(tallies)
-    if names & set(RADIAL_TALLIES):
-        raise ValueError(
-            f"tallies = {sorted(names & set(RADIAL_TALLIES))!r} are not implemented by the Mitsuba engine; "
-            "it records the slab tallies 'slice' and 'fluence' (use engine='custom' for radial tallies)"
-        )
-    max_angle = e._check_max_angle(max_angle)
-    grid = TallyGrid() if grid is None else grid
-    if not isinstance(grid, TallyGrid):
-        raise ValueError(f"grid = {grid!r} is not a mspsf.mc.TallyGrid")
-    resolved = grid.resolve(tank)
-    max_events = e._check_int(
-        "max_events", e.DEFAULT_MAX_EVENTS if max_events is None else max_events, 1, 2**31 - 1
+    args = check_run_arguments(
+        tank,
+        photons,
+        seed,
+        tallies,
+        max_angle,
+        grid,
+        DEFAULT_MAX_EVENTS if max_events is None else max_events,
+        DEFAULT_ROULETTE if roulette is None else roulette,
+        batch_size,
+        max_batch=1 << 24,
     )
-    roulette = check_finite_nonnegative("roulette", e.DEFAULT_ROULETTE if roulette is None else roulette)
-    if roulette >= 1:
-        raise ValueError(f"roulette = {roulette!r} is not valid; valid range: 0 <= roulette < 1 (0: off)")
-    batch_size = e._check_int("batch_size", batch_size, 1, 1 << 24)
+    if args.tallies & set(RADIAL_TALLIES):
+        raise ValueError(
+            f"tallies = {sorted(args.tallies & set(RADIAL_TALLIES))!r} are not implemented by the Mitsuba "
+            "engine; it records the slab tallies 'slice' and 'fluence' (engine='custom' has the radial ones)"
+        )
     name = require_backend(backend)
+    photons, seed, max_angle, max_events, batch_size = (
+        args.photons,
+        args.seed,
+        args.max_angle,
+        args.max_events,
+        args.batch_size,
+    )
     config = MitsubaConfig(
-        tallies=names,
-        grid=resolved,
-        cos_max=None if max_angle is None else math.cos(math.radians(max_angle)),
+        tallies=args.tallies,
+        grid=args.grid,
+        cos_max=args.cos_max,
         max_events=max_events,
-        roulette=roulette,
+        roulette=args.roulette,
         batch_size=batch_size,
         backend=f"mitsuba:{mitsuba_variant(name)}",
     )
@@ -317,7 +319,7 @@ def simulate_mitsuba(
             f"{result.truncated_photons} of {photons} photons reached max_events = {max_events} "
             f"(weight {result.truncated_weight:.3g} per launched photon); raise max_events "
             "(simulate(max_events=...), mspsf mc --max-events)",
-            e.TruncationWarning,
+            TruncationWarning,
             stacklevel=2,
         )
     return result

@@ -175,7 +175,12 @@ def figure_convergence(analysis: xr.Dataset) -> Figure:
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("relative standard error [%]")
     axes[0].legend(fontsize=6, ncol=2)
-    fig.suptitle("Radial widths (first collisions left out): error vs photons, from groups of seed batches")
+    fig.suptitle(
+        "Radial widths (first collisions left out): error vs photons, from the spread over groups of seed "
+        "batches (the largest size has only 2 groups: its point is uncertain by about 70 %; "
+        "tests/runs/test_radial_convergence.py measures the slope with 32-256 groups)",
+        fontsize=10,
+    )
     return fig
 
 

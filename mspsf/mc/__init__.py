@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 from mspsf.mc.result import Fluence, TallyNotComputed, TankResult
-from mspsf.mc.run_args import DEFAULT_MAX_EVENTS, DEFAULT_ROULETTE, TruncationWarning
+from mspsf.mc.run_args import DEFAULT_MAX_EVENTS, DEFAULT_ROULETTE, TruncationWarning, check_run_arguments
 from mspsf.mc.tallies import DEFAULT_TALLIES, FACES, TALLY_NAMES, TallyGrid
 from mspsf.scene import Tank
 
@@ -99,30 +99,30 @@ def simulate(
     mspsf.backend.BackendUnavailable
         When the requested Dr.Jit backend cannot run here.
     """
-    options = {"grid": grid, "max_events": max_events, "roulette": roulette}
+    if engine not in ENGINES:
+        raise ValueError(f"engine = {engine!r} is not valid; valid: {', '.join(map(repr, ENGINES))}")
+    if engine == "mitsuba" and lanes is not None:
+        raise ValueError(f"lanes = {lanes!r} does not apply to engine='mitsuba' (one photon per lane)")
+    from mspsf.mc.engine import DEFAULT_BATCH, MAX_BATCH
+    from mspsf.mc.mitsuba_ref import DEFAULT_MITSUBA_BATCH
+
+    default_batch = DEFAULT_BATCH if engine == "custom" else DEFAULT_MITSUBA_BATCH
+    args = check_run_arguments(
+        tank,
+        photons,
+        seed,
+        tallies,
+        max_angle,
+        grid,
+        max_events,
+        roulette,
+        default_batch if batch_size is None else batch_size,
+        max_batch=MAX_BATCH,
+    )
     if engine == "custom":
-        from mspsf.mc.engine import DEFAULT_BATCH, simulate_custom
+        from mspsf.mc.engine import run_custom
 
-        batch = DEFAULT_BATCH if batch_size is None else batch_size
-        return simulate_custom(
-            tank,
-            photons,
-            seed,
-            tallies,
-            max_angle,
-            backend,
-            progress,
-            batch_size=batch,
-            lanes=lanes,
-            **options,
-        )
-    if engine == "mitsuba":
-        from mspsf.mc.mitsuba_ref import DEFAULT_MITSUBA_BATCH, simulate_mitsuba
+        return run_custom(args, backend, progress, lanes)
+    from mspsf.mc.mitsuba_ref import run_mitsuba
 
-        if lanes is not None:
-            raise ValueError(f"lanes = {lanes!r} does not apply to engine='mitsuba' (one photon per lane)")
-        batch = DEFAULT_MITSUBA_BATCH if batch_size is None else batch_size
-        return simulate_mitsuba(
-            tank, photons, seed, tallies, max_angle, backend, progress, batch_size=batch, **options
-        )
-    raise ValueError(f"engine = {engine!r} is not valid; valid: {', '.join(map(repr, ENGINES))}")
+    return run_mitsuba(args, backend, progress)

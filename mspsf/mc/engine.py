@@ -27,24 +27,17 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from mspsf.backend import require_backend
-from mspsf.mc.run_args import (
-    DEFAULT_MAX_EVENTS,
-    DEFAULT_ROULETTE,
-    TruncationWarning,
-    check_int,
-    check_run_arguments,
-)
-from mspsf.mc.tallies import FACES, RADIAL_TALLIES, ResolvedGrid, TallyGrid
+from mspsf.mc.run_args import RunArguments, TruncationWarning, check_int
+from mspsf.mc.tallies import FACES, RADIAL_TALLIES, ResolvedGrid
 from mspsf.scene import HenyeyGreenstein, Isotropic, Tank
 
-__all__ = ["DEFAULT_BATCH", "simulate_custom"]
+__all__ = ["DEFAULT_BATCH", "MAX_BATCH", "run_custom"]
 
 DEFAULT_BATCH = 1 << 22
 """Photons per batch (one kernel launch). Memory does not depend on it (the lanes are fixed);
@@ -93,36 +86,12 @@ def _default_lanes(backend: str) -> int:
     return max(1, dr.thread_count()) * (1 << 14)
 
 
-def simulate_custom(
-    tank: Tank,
-    photons: int | float,
-    seed: int,
-    tallies: Iterable[str] | None = None,
-    max_angle: float | None = 5.0,
-    backend: str | None = None,
-    progress: bool = True,
-    *,
-    grid: TallyGrid | None = None,
-    max_events: int = DEFAULT_MAX_EVENTS,
-    roulette: float = DEFAULT_ROULETTE,
-    batch_size: int = DEFAULT_BATCH,
-    lanes: int | None = None,
-):
-    """This module's walk: see :func:`mspsf.mc.simulate` for the parameters (``lanes``: photons walked
-    concurrently, default 16384 per CPU thread on LLVM, 2**18 on CUDA).
-
-    Examples
-    --------
-    >>> from mspsf.scene import Medium, Tank
-    >>> tank = Tank(Medium(0.0003, 0.05), length=20.0, width=40.0, height=40.0)
-    >>> result = simulate_custom(tank, 10_000, seed=1, tallies=["escape"], progress=False)
-    >>> abs(sum(result.escaped.values()) + result.absorbed + result.roulette_balance - 1) < 1e-5
-    True
+def run_custom(args: RunArguments, backend: str | None, progress: bool, lanes: int | None = None):
+    """This module's walk of a validated run (:func:`mspsf.mc.simulate` checks the arguments and
+    dispatches here); ``lanes`` photons are walked concurrently (default 16384 per CPU thread on
+    LLVM, 2**18 on CUDA). Returns a :class:`~mspsf.mc.TankResult`.
     """
-    args = check_run_arguments(
-        tank, photons, seed, tallies, max_angle, grid, max_events, roulette, batch_size, max_batch=MAX_BATCH
-    )
-    if tank.density is not None and args.tallies & set(RADIAL_TALLIES):
+    if args.tank.density is not None and args.tallies & set(RADIAL_TALLIES):
         raise ValueError(
             f"tallies = {sorted(args.tallies & set(RADIAL_TALLIES))!r} need a homogeneous tank (they use the "
             "beam's symmetry about its axis); use the slab tallies 'slice' and 'fluence' with a density grid"
@@ -140,7 +109,7 @@ def simulate_custom(
         lanes=lanes if lanes is not None else _default_lanes(name),
         backend=name,
     )
-    return _run(tank, args.photons, args.seed, args.max_angle, config, progress)
+    return _run(args.tank, args.photons, args.seed, args.max_angle, config, progress)
 
 
 def _run(tank: Tank, photons: int, seed: int, max_angle: float | None, config: RunConfig, progress: bool):

@@ -6,7 +6,7 @@ tank's density grid (nearest-voxel lookup, as in :class:`mspsf.scene.DensityGrid
 (or ``isotropic``) phase function; the beam is a ``directionalarea`` emitter on a ``disk`` just in
 front of the entry face, facing +x, with radiance ``1 / area`` so that it emits unit power.
 
-:func:`simulate_mitsuba` walks photons with Mitsuba's own sampling routines only (none of
+:func:`run_mitsuba` walks photons with Mitsuba's own sampling routines only (none of
 :mod:`mspsf.mc.sampling` or the custom walk is used; the two engines share only the tally bins of
 :mod:`mspsf.mc.tallies` and the :class:`~mspsf.mc.TankResult` container):
 
@@ -47,7 +47,7 @@ one kernel per batch (no lane refilling); tallies are summed in 64-bit fixed poi
 seed gives the same numbers on the same variant. Lengths in mm, coefficients in 1/mm.
 
 >>> from mspsf.scene import Medium, Tank
->>> r = simulate_mitsuba(Tank(Medium(0.01, 0.1), 20.0, 20.0, 20.0), 1000, seed=1)  # doctest: +SKIP
+>>> r = simulate(Tank(Medium(0.01, 0.1), 20.0, 20.0, 20.0), 1000, seed=1, engine='mitsuba')  # doctest: +SKIP
 """
 
 from __future__ import annotations
@@ -56,14 +56,13 @@ import hashlib
 import math
 import time
 import warnings
-from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from mspsf.mc.run_args import DEFAULT_MAX_EVENTS, DEFAULT_ROULETTE, TruncationWarning, check_run_arguments
-from mspsf.mc.tallies import FACES, RADIAL_TALLIES, ResolvedGrid, TallyGrid
+from mspsf.mc.run_args import RunArguments, TruncationWarning
+from mspsf.mc.tallies import FACES, RADIAL_TALLIES, ResolvedGrid
 from mspsf.scene import HenyeyGreenstein, Isotropic, Tank
 
 __all__ = [
@@ -71,7 +70,7 @@ __all__ = [
     "EMITTER_GAP",
     "PENCIL_RADIUS",
     "mitsuba_variant",
-    "simulate_mitsuba",
+    "run_mitsuba",
     "tank_scene",
     "tank_scene_dict",
 ]
@@ -232,47 +231,24 @@ def _batch_seed(seed: int, batch: int) -> int:
     return int.from_bytes(h.digest(), "little")
 
 
-def simulate_mitsuba(
-    tank: Tank,
-    photons: int | float,
-    seed: int,
-    tallies: Iterable[str] | None = None,
-    max_angle: float | None = 5.0,
-    backend: str | None = None,
-    progress: bool = True,
-    *,
-    grid: TallyGrid | None = None,
-    max_events: int | None = None,
-    roulette: float | None = None,
-    batch_size: int = DEFAULT_MITSUBA_BATCH,
-):
-    """Shine ``photons`` photons into ``tank`` with the Mitsuba light tracer; return a TankResult.
+def run_mitsuba(args: RunArguments, backend: str | None, progress: bool):
+    """Shine the photons of a validated run into its tank with the Mitsuba light tracer; return a
+    TankResult (:func:`mspsf.mc.simulate` checks the arguments and dispatches here).
 
-    Same parameters, tallies and normalisation (per launched photon) as :func:`mspsf.mc.simulate`
-    (lengths in mm); ``batch_size`` photons (at most 2**24) are walked per kernel, one per lane.
-    ``backend`` ``"llvm"`` runs the ``llvm_ad_mono`` variant, ``"cuda"`` ``cuda_ad_mono``. The same
-    seed gives the same tallies on the same variant; the random numbers differ from the custom
-    engine's (the engines share no sampling code).
+    Same tallies and normalisation (per launched photon) as the custom engine (lengths in mm);
+    ``args.batch_size`` photons are walked per kernel, one per lane. ``backend`` ``"llvm"`` runs the
+    ``llvm_ad_mono`` variant, ``"cuda"`` ``cuda_ad_mono``. The same seed gives the same tallies on the
+    same variant; the random numbers differ from the custom engine's (the engines share no sampling
+    code).
     """
     from mspsf.backend import require_backend
 
-    args = check_run_arguments(
-        tank,
-        photons,
-        seed,
-        tallies,
-        max_angle,
-        grid,
-        DEFAULT_MAX_EVENTS if max_events is None else max_events,
-        DEFAULT_ROULETTE if roulette is None else roulette,
-        batch_size,
-        max_batch=1 << 24,
-    )
     if args.tallies & set(RADIAL_TALLIES):
         raise ValueError(
             f"tallies = {sorted(args.tallies & set(RADIAL_TALLIES))!r} are not implemented by the Mitsuba "
             "engine; it records the slab tallies 'slice' and 'fluence' (engine='custom' has the radial ones)"
         )
+    tank = args.tank
     name = require_backend(backend)
     photons, seed, max_angle, max_events, batch_size = (
         args.photons,

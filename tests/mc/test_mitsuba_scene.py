@@ -15,13 +15,17 @@ from mspsf.mc import TallyGrid, TankResult, simulate
 from mspsf.mc.mitsuba_ref import (
     EMITTER_GAP,
     PENCIL_RADIUS,
-    simulate_mitsuba,
     tank_scene,
     tank_scene_dict,
 )
 from mspsf.scene import Beam, DensityGrid, HenyeyGreenstein, Isotropic, Medium, Tank
 
 mi = pytest.importorskip("mitsuba")
+
+
+def _mitsuba(*args, **kwargs) -> TankResult:
+    """The Mitsuba light tracer through the one entry point of both engines."""
+    return simulate(*args, engine="mitsuba", **kwargs)
 
 
 def _hetero_tank(beam: float = 0.0) -> Tank:
@@ -97,7 +101,7 @@ def test_pencil_beam_uses_tiny_disk():
     scene = tank_scene(tank)
     emitter_shape = next(s for s in scene.shapes() if s.is_emitter())
     assert emitter_shape.surface_area()[0] == pytest.approx(math.pi * PENCIL_RADIUS**2, rel=1e-4)
-    r = simulate_mitsuba(tank, 1000, seed=0, tallies=["escape"], progress=False)
+    r = _mitsuba(tank, 1000, seed=0, tallies=["escape"], progress=False)
     assert sum(r.escaped.values()) + r.absorbed + r.roulette_balance == pytest.approx(1.0, abs=1e-5)
 
 
@@ -121,7 +125,7 @@ def test_engine_dispatch_and_validation():
     with pytest.raises(ValueError, match="photons"):
         simulate(tank, 0, seed=1, engine="mitsuba")
     with pytest.raises(ValueError, match="max_angle"):
-        simulate_mitsuba(tank, 10, seed=1, max_angle=200)
+        _mitsuba(tank, 10, seed=1, max_angle=200)
 
 
 def test_same_seed_same_numbers_and_bookkeeping_closes():
@@ -129,16 +133,16 @@ def test_same_seed_same_numbers_and_bookkeeping_closes():
     escaped + absorbed weight is 1 to float32 rounding (1e-5); with roulette the balance closes it."""
     tank = _hetero_tank(beam=0.5)
     kw = dict(tallies=["slice", "fluence", "axis", "escape", "side_view"], progress=False, batch_size=3000)
-    r1 = simulate_mitsuba(tank, 5000, seed=4, **kw)
-    r2 = simulate_mitsuba(tank, 5000, seed=4, **kw)
-    r3 = simulate_mitsuba(tank, 5000, seed=5, **kw)
+    r1 = _mitsuba(tank, 5000, seed=4, **kw)
+    r2 = _mitsuba(tank, 5000, seed=4, **kw)
+    r3 = _mitsuba(tank, 5000, seed=5, **kw)
     for name in ("slice", "axis", "side_view"):
         assert np.array_equal(getattr(r1, name), getattr(r2, name))
     assert np.array_equal(r1.fluence.scattered, r2.fluence.scattered) and r1.escaped == r2.escaped
     assert not np.array_equal(r1.slice, r3.slice)
     total = sum(r1.escaped.values()) + r1.absorbed + r1.roulette_balance + r1.truncated_weight
     assert total == pytest.approx(1.0, abs=1e-5)
-    r0 = simulate_mitsuba(tank, 5000, seed=4, tallies=["escape"], roulette=0.0, progress=False)
+    r0 = _mitsuba(tank, 5000, seed=4, tallies=["escape"], roulette=0.0, progress=False)
     assert r0.roulette_balance == 0.0
     assert sum(r0.escaped.values()) + r0.absorbed == pytest.approx(1.0, abs=1e-5)
     ds = r1.to_dataset()
@@ -156,7 +160,7 @@ def test_uncollided_axis_follows_beer_lambert():
     tank = Tank(Medium(a, b, HenyeyGreenstein(0.9)), length=40.0, width=20.0, height=20.0)
     grid = TallyGrid(dx=2.0, axis_radius=0.5)
     n = 100_000
-    r = simulate_mitsuba(tank, n, seed=11, tallies=["axis"], grid=grid, progress=False)
+    r = _mitsuba(tank, n, seed=11, tallies=["axis"], grid=grid, progress=False)
     edges = np.arange(21) * 2.0
     expected = (np.exp(-c * edges[:-1]) - np.exp(-c * edges[1:])) / (c * 2.0) / (math.pi * 0.5**2)
     p = np.exp(-c * edges[:-1]) - np.exp(-c * edges[1:])
@@ -172,7 +176,7 @@ def test_max_events_guard_truncates_and_warns():
 
     tank = Tank(Medium(0.01, 1.0, HenyeyGreenstein(0.5)), length=20.0, width=20.0, height=20.0)
     with pytest.warns(TruncationWarning):
-        r = simulate_mitsuba(tank, 2000, seed=3, tallies=["escape"], max_events=2, progress=False)
+        r = _mitsuba(tank, 2000, seed=3, tallies=["escape"], max_events=2, progress=False)
     assert r.truncated_photons > 1000 and r.events <= 2 * 2000
     total = sum(r.escaped.values()) + r.absorbed + r.roulette_balance + r.truncated_weight
     assert total == pytest.approx(1.0, abs=1e-5)
@@ -190,7 +194,7 @@ def test_degenerate_media(medium, density):
     """Pure absorber, vacuum and an all-zero density grid: no scattering events; the transmitted
     fraction through x+ is exp(-c L) within 4.5 binomial standard errors (> 99.99 %), 2e4 photons."""
     tank = Tank(medium, length=10.0, width=10.0, height=10.0, density=density)
-    r = simulate_mitsuba(tank, 20_000, seed=2, progress=False)
+    r = _mitsuba(tank, 20_000, seed=2, progress=False)
     assert r.events == 0
     c = medium.extinction if density is None else 0.0
     p = math.exp(-c * 10.0)

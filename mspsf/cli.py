@@ -10,6 +10,7 @@ import numpy as np
 
 from mspsf import cli_checks
 from mspsf.backend import BackendUnavailable
+from mspsf.mc.tallies import DEFAULT_TALLIES, TALLY_NAMES
 from mspsf.scene import HenyeyGreenstein, Isotropic, Medium, PhaseFunction
 from mspsf.store import content_key
 from mspsf.version import code_version
@@ -220,8 +221,8 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument(
         "--tallies",
         nargs="+",
-        default=["slice", "fluence", "axis", "escape"],
-        help="any of: slice fluence axis escape side_view",
+        default=list(DEFAULT_TALLIES),
+        help=f"any of: {' '.join(TALLY_NAMES)} (radial ones: homogeneous tank, custom engine)",
     )
     mc.add_argument("--max-angle", type=float, default=5.0, help="slice direction filter, degrees (0: none)")
     mc.add_argument(

@@ -13,10 +13,10 @@ import argparse
 import json
 from pathlib import Path
 
-from mspsf.render.renderer import CAMERA_LEGS
 from mspsf.render.scenes import SCENES
+from mspsf.render.weights import SOURCES, MSWeight
 
-__all__ = ["add_render_arguments", "main_render"]
+__all__ = ["add_render_arguments", "main_render", "reading"]
 
 
 def add_render_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,14 +30,12 @@ def add_render_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--step-scale", type=float, default=1.0, help="factor on the MS step (default 1)")
     parser.add_argument("--no-multiple", action="store_true", help="single scattering only")
     parser.add_argument(
-        "--paper-weight",
-        action="store_true",
-        help="line 13 as printed: light leg attenuated twice, single scattering not excluded",
-    )
-    parser.add_argument("--no-curvature", action="store_true", help="drop exp(-alpha theta^2 / ell)")
+        "--reading", choices=MSWeight.READINGS, default="corrected",
+        help="how Algorithm 2's contribution is read (docs/renderer.md; default corrected)",
+    )  # fmt: skip
     parser.add_argument(
-        "--camera-leg", choices=CAMERA_LEGS, default="extinction",
-        help="attenuation of the camera leg in line 13: exp(-(c/b) ell_1) or exp(-(a/b) ell_1)",
+        "--source", choices=SOURCES, default=None,
+        help="blur b L (eq16) or L with b at the sample (eq17); default: the reading's own",
     )  # fmt: skip
     parser.add_argument("--seed", type=int, default=0, help="jitter seed (default 0)")
     parser.add_argument("--backend", choices=("llvm", "cuda"), default=None, help="Dr.Jit backend")
@@ -47,10 +45,18 @@ def add_render_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ref-batches", type=int, default=4, help="volpath batches (default 4)")
 
 
+def reading(name: str, source: str | None = None) -> MSWeight:
+    """The named reading ``name`` (:attr:`MSWeight.READINGS`) with ``source`` (None: its own)."""
+    if name not in MSWeight.READINGS:
+        raise ValueError(f"reading = {name!r}; valid: {', '.join(MSWeight.READINGS)}")
+    maker = getattr(MSWeight, name)
+    return maker() if source is None else maker(source)
+
+
 def main_render(args: argparse.Namespace) -> int:
     """Run ``mspsf render``; returns the exit status (0). Bad values raise ValueError."""
     from mspsf.render.images import write_exr, write_png
-    from mspsf.render.renderer import MSWeight, RenderSettings, render
+    from mspsf.render.renderer import RenderSettings, render
     from mspsf.render.scenes import build_scene
 
     height = args.height or args.width
@@ -61,12 +67,7 @@ def main_render(args: argparse.Namespace) -> int:
         seed=args.seed,
         step_scale=args.step_scale,
         multiple=not args.no_multiple,
-        ms_weight=MSWeight(
-            light_leg=args.paper_weight,
-            exclude_single=not args.paper_weight,
-            curvature=not args.no_curvature,
-            camera_leg=args.camera_leg,
-        ),
+        ms_weight=reading(args.reading, args.source),
         backend=args.backend,
     )
     out = args.out or Path("reports") / "render" / args.scene

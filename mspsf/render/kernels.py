@@ -180,7 +180,8 @@ class Kernels:
 
     def columns(self, light: Any, grid: GridSpec) -> dict[str, np.ndarray]:
         """Per voxel centre of ``grid``: column density to the light inside the box (mm, ``int rho ds``),
-        the medium path length to it (mm), occluder visibility, and the unshadowed irradiance."""
+        the medium path length to it (mm), occluder visibility, the unshadowed irradiance and the
+        density (nearest voxel)."""
         dr, m = self.dr, self.m
         nx, ny, nz = grid.dims
         idx = dr.arange(m.UInt32, nx * ny * nz)
@@ -213,7 +214,8 @@ class Kernels:
 
             _, col = dr.while_loop((m.UInt32(0), m.Float(0.0)), lambda i, acc: i < n, body)
         zero = 0.0 * p[0]  # broadcast literals to one value per voxel
-        out = {"column": col + zero, "s2": length + zero, "visibility": vis + zero, "irradiance": irr + zero}
+        out = {"column": col + zero, "s2": length + zero, "visibility": vis + zero, "irradiance": irr + zero,
+               "density": self.density(p) + zero}  # fmt: skip
         dr.eval(*out.values())
         return {k: np.asarray(v, dtype=np.float32).reshape(grid.dims) for k, v in out.items()}
 

@@ -10,8 +10,14 @@ come from the model package):
   ``ell / S``, so the physical width is ``w = w_opt / (ell / S) = S F(ell)`` (mm);
 - ``P_MS(ell, theta)`` from :func:`mspsf.model.ms_phase` (Tessendorf-Wasson, normalised by
   :func:`mspsf.model.ms_phase_norm` inside it), on a grid in ``log ell`` and ``sqrt(theta / pi)``;
+- or, with ``angular = "poisson"``, the distribution of the direction after a Poisson number of
+  events with mean ``ell``, conditioned on at least one: for Henyey-Greenstein the Legendre moments
+  multiply (``g^l`` per event), so its moments are ``(e^{-ell (1 - g^l)} - e^{-ell}) / (1 - e^{-ell})``,
+  summed with :func:`numpy.polynomial.legendre.legvander` (exact in an unbounded medium; the
+  Tessendorf-Wasson form is its small-angle scaling and is 1.5-4x lower at 90-105 degrees for
+  ``ell`` = 1-10);
 - the curvature constant ``alpha = 1 / (2 <theta^2>)`` with :func:`mspsf.model.mean_square_angle`
-  (PAPER.md; not the small-angle ``1 / (4 (1 - g))``).
+  (the paper gives ``1 / (4 (1 - g))`` as equal; that holds only at small angles).
 
 ``ell`` grids are logarithmic from ``ELL_MIN`` to ``ELL_MAX``; kernels clamp to that range.
 """
@@ -31,6 +37,7 @@ ELL_MIN = 1e-6
 ELL_MAX = 1e6
 N_ELL = 241  # 20 points per decade
 N_THETA = 257  # in u = sqrt(theta / pi): resolves the HG g = 0.9 forward peak (width ~ 0.1 rad)
+N_LEGENDRE = 768  # Legendre terms of the Poisson table: g^l < 1e-35 at l = 767 for g = 0.9
 
 
 @dataclass(frozen=True)
@@ -50,15 +57,42 @@ class ModelTables:
         return np.asarray(S) * np.interp(x, self.log_ell, self.width_factor)
 
 
-def model_tables(medium: Medium) -> ModelTables:
-    """Fill the tables for ``medium`` by calling the model package (eq. 18, P_MS, eq. 2)."""
+def poisson_phase(ell: np.ndarray, theta: np.ndarray, g: float, corner: bool = False) -> np.ndarray:
+    """The direction distribution (per sr) after ``N >= 1`` Henyey-Greenstein events, ``N`` Poisson with
+    mean ``ell``, at angles ``theta`` (rad); ``corner``: one more event (moments times ``g^l``)."""
+    degree = N_LEGENDRE - 1
+    order = np.arange(N_LEGENDRE, dtype=np.float64)
+    gl = np.power(g, order)
+    ell = np.asarray(ell, dtype=np.float64)[:, None]
+    x = ell * gl[None, :]
+    with np.errstate(divide="ignore"):  # g^l underflows to 0: the moment is 0
+        log_moment = -ell + x + np.log(-np.expm1(-x)) - np.log(-np.expm1(-ell))
+    moments = np.exp(log_moment) * (gl[None, :] if corner else 1.0)
+    moments[:, 0] = 1.0
+    vander = np.polynomial.legendre.legvander(np.cos(np.asarray(theta, dtype=np.float64)), degree)
+    return np.maximum((moments * (2 * order + 1) / (4 * np.pi)) @ vander.T, 0.0)
+
+
+def model_tables(medium: Medium, corner: bool = False, angular: str = "tw") -> ModelTables:
+    """Fill the tables for ``medium`` by calling the model package (eq. 18, P_MS, eq. 2).
+
+    ``corner``: the angular table counts the event at the sample besides at least one more (``"tw"``:
+    ``P_MS`` at :func:`mspsf.render.weights.corner_ell`; ``"poisson"``: one more HG event).
+    ``angular``: ``"tw"`` (Tessendorf-Wasson ``P_MS``, the paper's) or ``"poisson"``
+    (:func:`poisson_phase`, Henyey-Greenstein or isotropic phase only)."""
+    from mspsf.render.weights import corner_ell
+
     ell = np.geomspace(ELL_MIN, ELL_MAX, N_ELL)
     theta2 = float(model.mean_square_angle(medium.phase))
     w2 = model.spread_variance_optical_coefficients(ell, medium.absorption, medium.scattering, theta2)
     factor = np.sqrt(np.asarray(w2, dtype=np.float64)) / ell
     u = np.linspace(0.0, 1.0, N_THETA)
     theta = np.pi * u * u
-    pms = np.asarray(model.ms_phase(ell[:, None], theta[None, :], medium.phase), dtype=np.float64)
+    if angular == "poisson":
+        pms = poisson_phase(ell, theta, float(getattr(medium.phase, "g", 0.0)), corner)
+    else:
+        ell_phase = corner_ell(ell) if corner else ell
+        pms = np.asarray(model.ms_phase(ell_phase[:, None], theta[None, :], medium.phase), dtype=np.float64)
     return ModelTables(
         log_ell=np.log(ell),
         width_factor=factor,

@@ -27,13 +27,20 @@ from mspsf.reports.render_report import write_render_report
 __all__ = ["READINGS", "add_render_report_arguments", "main_render_report", "run_render_comparison"]
 
 READINGS = (
-    MSWeight.paper(),
-    MSWeight(),
-    MSWeight(curvature=False),
-    MSWeight(camera_leg="absorption"),
-    MSWeight(curvature=False, camera_leg="absorption"),
+    MSWeight.paper("eq17"),
+    MSWeight.paper("eq16"),
+    MSWeight.previous("eq17"),
+    MSWeight.previous("eq16"),
+    MSWeight.both_legs("eq17"),
+    MSWeight.both_legs("eq16"),
+    MSWeight.corrected("eq17"),
+    MSWeight.corrected("eq16"),
+    MSWeight(angular="tw"),
+    MSWeight(corner=False),
 )
-"""Line 13 as printed, the default reading, and the default without each of its doubtful factors."""
+"""Algorithm 2 as printed, the previous default, the similarity transport on both legs and the
+corrected default, each with eq. 17's and eq. 16's source; then the default with ``P_MS`` instead of
+the Poisson angular table, and without the event at the sample in the angular table."""
 
 
 def add_render_report_arguments(parser: argparse.ArgumentParser) -> None:

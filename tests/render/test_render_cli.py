@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import mspsf  # noqa: F401
-from mspsf.render.cli_job import add_render_arguments, main_render
+from mspsf.render.cli_job import add_render_arguments, main_render, reading
+from mspsf.render.weights import MSWeight
 
 
 def _parse(argv):
@@ -60,10 +61,12 @@ def test_weight_flags_reach_the_settings(tmp_path, monkeypatch):
         return real(scene, settings)
 
     monkeypatch.setattr(renderer, "render", spy)
-    args = _parse(["haze", "--width", "8", "--grid", "8", "--resolution", "8", "--spp", "1", "--paper-weight",
-                   "--no-curvature", "--camera-leg", "absorption", "--out", str(tmp_path)])  # fmt: skip
+    args = _parse(["haze", "--width", "8", "--grid", "8", "--resolution", "8", "--spp", "1", "--reading",
+                   "paper", "--source", "eq16", "--out", str(tmp_path)])  # fmt: skip
     assert main_render(args) == 0
-    weight = seen[0].ms_weight
-    assert (weight.light_leg, weight.exclude_single, weight.curvature, weight.camera_leg) == (
-        True, False, False, "absorption",
-    )  # fmt: skip
+    assert seen[0].ms_weight == MSWeight.paper("eq16")
+
+
+def test_unknown_reading_is_refused():
+    with pytest.raises(ValueError, match="reading"):
+        reading("printed")

@@ -8,6 +8,7 @@ from mspsf import model
 from mspsf.render import tables
 from mspsf.render.renderer import Renderer, RenderSettings
 from mspsf.render.scene import Camera, PointLight, RenderScene
+from mspsf.render.weights import MSWeight
 from mspsf.scene import HenyeyGreenstein, Medium
 
 MEDIUM = Medium(0.001, 0.02, HenyeyGreenstein(0.9))
@@ -21,8 +22,12 @@ def _scene():
     )  # fmt: skip
 
 
-def _multiple():
-    return Renderer(_scene(), RenderSettings(resolution=16, spp=1)).multiple(0)
+BOTH_LEGS = MSWeight.both_legs()
+
+
+def _multiple(weight=BOTH_LEGS):
+    """Algorithm 2 with a reading that looks up P_MS (the default's Poisson table is not the model's)."""
+    return Renderer(_scene(), RenderSettings(resolution=16, spp=1, ms_weight=weight)).multiple(0)
 
 
 def test_tables_hold_the_model_values():
@@ -67,3 +72,21 @@ def test_growing_step_is_a_consistent_quadrature():
         r = Renderer(_scene(), RenderSettings(resolution=16, spp=4, step_scale=scale))
         means.append(r.multiple(0).mean())
     assert means[1] == pytest.approx(means[0], rel=0.05)
+
+
+def test_poisson_table_is_a_normalised_direction_distribution():
+    """Independent checks of :func:`tables.poisson_phase`: it integrates to 1, its mean cosine is
+    E[g^N | N >= 1] for N ~ Poisson(ell) (HG moments multiply), as ell -> 0 it is the HG phase
+    function itself (closed form), and with the corner event one more factor g."""
+    g = 0.85
+    theta = np.linspace(0.0, np.pi, 40001)
+    ell = np.array([1e-6, 0.5, 3.0, 30.0])
+    for corner in (False, True):
+        p = tables.poisson_phase(ell, theta, g, corner)
+        norm = 2 * np.pi * np.trapezoid(p * np.sin(theta), theta, axis=1)
+        np.testing.assert_allclose(norm, 1.0, atol=2e-6)
+        mean_cos = 2 * np.pi * np.trapezoid(p * np.sin(theta) * np.cos(theta), theta, axis=1)
+        want = (np.exp(-ell * (1 - g)) - np.exp(-ell)) / -np.expm1(-ell) * (g if corner else 1.0)
+        np.testing.assert_allclose(mean_cos, want, atol=2e-5)
+    hg = (1 - g * g) / (4 * np.pi * (1 + g * g - 2 * g * np.cos(theta[::400])) ** 1.5)
+    np.testing.assert_allclose(tables.poisson_phase(ell[:1], theta[::400], g)[0], hg, rtol=1e-4)

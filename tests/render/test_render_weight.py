@@ -1,26 +1,31 @@
-"""How line 13's weight is read (MSWeight): each switch does what its docstring says."""
+"""How the multiple-scattering contribution is read (MSWeight): each switch does what its docstring says."""
 
 import dataclasses
 
 import numpy as np
 import pytest
+from scipy import integrate
 
 import mspsf  # noqa: F401
-from mspsf.render.renderer import MSWeight, Renderer, RenderSettings
+from mspsf.render.marching import share_after_first_event
+from mspsf.render.renderer import Renderer, RenderSettings
 from mspsf.render.scene import Camera, PointLight, RenderScene
-from mspsf.scene import HenyeyGreenstein, Medium
+from mspsf.render.weights import MSWeight, corner_ell, scattered_share, transport_coefficient
+from mspsf.scene import DensityGrid, HenyeyGreenstein, Medium
+
+PREVIOUS = MSWeight.previous()
 
 
-def _scene(scattering: float) -> RenderScene:
+def _scene(scattering: float, density: DensityGrid | None = None) -> RenderScene:
     return RenderScene(
         Medium(0.1 * scattering, scattering, HenyeyGreenstein(0.9)), (0, 0, 0), (100, 100, 100),
-        lights=(PointLight((50, 60, 50), 1e3),),
+        density=density, lights=(PointLight((50, 60, 50), 1e3),),
         camera=Camera((50, -120, 50), (50, 50, 50), width=12, height=12),
     )  # fmt: skip
 
 
-def _render(scattering: float, weight: MSWeight) -> tuple[np.ndarray, np.ndarray]:
-    r = Renderer(_scene(scattering), RenderSettings(resolution=16, spp=2, ms_weight=weight))
+def _render(scattering: float, weight: MSWeight, density=None) -> tuple[np.ndarray, np.ndarray]:
+    r = Renderer(_scene(scattering, density), RenderSettings(resolution=16, spp=2, ms_weight=weight))
     return r.single(0)[0], r.multiple(0)
 
 
@@ -34,21 +39,44 @@ def test_higher_order_share_is_one_minus_the_poisson_zero():
     np.testing.assert_allclose(got, want, rtol=2e-4)
 
 
-def test_excluding_single_scattering_makes_thin_media_second_order():
-    """Multiple over single scattering must fall with the optical depth (about linearly) when single
-    scattering is excluded, and stays near 1 when it is not: line 13 then repeats single scattering.
-    The curvature term is off here: it suppresses thin media on its own (see the next test)."""
+def test_scattered_share_is_the_first_event_integral():
+    """b T(col) = int_0^col b e^{-c u} e^{-kappa (col - u)} du (quadrature), on the host and in Dr.Jit."""
+    a, b, g = 0.001, 0.02, 0.8
+    c, kappa = a + b, transport_coefficient(a, b, g)
+    assert kappa == pytest.approx(a + b * (1 - g))
+    cols = np.array([1e-4, 0.3, 5.0, 60.0, 400.0])
+    want = [integrate.quad(lambda u, x=x: b * np.exp(-c * u - kappa * (x - u)), 0, x)[0] for x in cols]
+    np.testing.assert_allclose(scattered_share(cols, a, b, g), want, rtol=1e-9)
+    r = Renderer(dataclasses.replace(_scene(b), medium=Medium(a, b, HenyeyGreenstein(g))),
+                 RenderSettings(resolution=4, spp=1))  # fmt: skip
+    got = np.asarray(share_after_first_event(r.k, r.k.m.Float(cols), kappa), dtype=np.float64)
+    np.testing.assert_allclose(got, want, rtol=2e-5)
+    # g -> 0: kappa -> c and the share is b col e^{-c col} (the paper's attenuation times ell)
+    np.testing.assert_allclose(scattered_share(cols, a, b, 0.0), b * cols * np.exp(-c * cols), rtol=1e-9)
+
+
+def test_corner_ell_adds_one_event():
+    ell = np.array([1e-5, 0.1, 1.0, 10.0, 300.0])
+    x = corner_ell(ell)
+    np.testing.assert_allclose(x / -np.expm1(-x), 1.0 + ell / -np.expm1(-ell), rtol=1e-9)
+
+
+@pytest.mark.parametrize("weight", [dataclasses.replace(PREVIOUS, curvature=False), MSWeight()])
+def test_excluding_single_scattering_makes_thin_media_second_order(weight):
+    """Multiple over single scattering falls with the optical depth (about linearly) when single
+    scattering is excluded (previous reading without curvature, and the corrected default); it stays
+    near 1 when it is not: line 13 then repeats single scattering."""
     ratios = {}
-    for exclude in (True, False):
-        w = MSWeight(exclude_single=exclude, curvature=False)
+    for w in (weight, dataclasses.replace(PREVIOUS, curvature=False, exclude_single=False)):
         r = [np.sum(ms) / np.sum(ss) for ss, ms in (_render(b, w) for b in (2e-3, 2e-4))]
-        ratios[exclude] = r[0] / r[1]
-    assert 6.0 < ratios[True] < 14.0  # depth down 10x: the second-order share down ~10x
-    assert 0.7 < ratios[False] < 1.4
+        ratios[w] = r[0] / r[1]
+    kept = dataclasses.replace(PREVIOUS, curvature=False, exclude_single=False)
+    assert 6.0 < ratios[weight] < 14.0  # depth down 10x: the second-order share down ~10x
+    assert 0.7 < ratios[kept] < 1.4
 
 
-def test_default_weight_is_negligible_in_thin_media():
-    ss, ms = _render(2e-4, MSWeight())  # optical depth 0.02 across the box
+def test_previous_weight_is_negligible_in_thin_media():
+    ss, ms = _render(2e-4, PREVIOUS)  # optical depth 0.02 across the box
     assert np.sum(ms) < 1e-3 * np.sum(ss)
 
 
@@ -56,28 +84,64 @@ def test_default_weight_is_negligible_in_thin_media():
     "change", [{"curvature": False}, {"camera_leg": "absorption"}, {"exclude_single": False}]
 )
 def test_dropping_a_factor_only_brightens(change):
-    base = _render(0.02, MSWeight())[1]
-    brighter = _render(0.02, dataclasses.replace(MSWeight(), **change))[1]
+    base = _render(0.02, PREVIOUS)[1]
+    brighter = _render(0.02, dataclasses.replace(PREVIOUS, **change))[1]
     assert np.all(brighter >= base * (1 - 1e-5))
     assert brighter.sum() > 1.01 * base.sum()
 
 
+def test_camera_leg_events_only_brighten():
+    """Both legs' transport (e^{-kappa col1} >= e^{-c col1}, plus the first events on the camera leg)
+    is at least the default's exact camera leg, pixel by pixel."""
+    base = _render(0.02, MSWeight())[1]
+    both = _render(0.02, dataclasses.replace(MSWeight(), camera_leg="transport"))[1]
+    assert np.all(both >= base * (1 - 1e-5))
+    assert both.sum() > 1.05 * base.sum()
+
+
 @pytest.mark.parametrize("camera_leg", ["extinction", "absorption"])
 def test_light_leg_twice_only_darkens(camera_leg):
-    base = _render(0.02, MSWeight(camera_leg=camera_leg))[1]
-    darker = _render(0.02, MSWeight(light_leg=True, camera_leg=camera_leg))[1]
+    base = _render(0.02, dataclasses.replace(PREVIOUS, camera_leg=camera_leg))[1]
+    darker = _render(0.02, dataclasses.replace(PREVIOUS, light_leg=True, camera_leg=camera_leg))[1]
     assert np.all(darker <= base * (1 + 1e-5))
     assert darker.sum() < 0.99 * base.sum()
 
 
-def test_paper_reading_and_labels():
-    assert MSWeight.paper() == MSWeight(light_leg=True, exclude_single=False)
-    assert MSWeight().label == "default"
-    assert MSWeight.paper().label == "light leg twice, single kept"
+def test_sources_agree_in_homogeneous_media_only():
+    """Eq. 16 (blur b L) and eq. 17 (blur L, b at the sample) are the same in a homogeneous medium;
+    with density only in half the box, eq. 17 also blurs the light of the empty half into the medium."""
+    for maker in (MSWeight.corrected, MSWeight.previous):
+        eq16, eq17 = (_render(0.02, maker(source))[1] for source in ("eq16", "eq17"))
+        np.testing.assert_allclose(eq16, eq17, rtol=1e-4, atol=1e-6 * eq17.max())
+    half = np.zeros((8, 8, 8))
+    half[:, :, :4] = 1.0  # medium in the lower half; the light (z = 50) sits on its top face
+    eq16, eq17 = (_render(0.05, MSWeight.corrected(s), DensityGrid(half))[1] for s in ("eq16", "eq17"))
+    assert abs(eq17.sum() / eq16.sum() - 1) > 0.05
 
 
-def test_bad_weight_is_refused():
-    with pytest.raises(ValueError, match="camera_leg"):
-        MSWeight(camera_leg="none")
+def test_named_readings_and_labels():
+    assert MSWeight() == MSWeight.corrected()
+    assert MSWeight.paper() == MSWeight("extinction", "eq17", "extinction", True, False, "tw", True, False)
+    assert MSWeight.paper().label == "paper, eq17"
+    assert MSWeight.previous("eq16").label == "previous, eq16"
+    assert MSWeight().label == "corrected, eq16"
+    assert MSWeight().light_volumes == ("scattered",)
+    assert MSWeight.both_legs().light_volumes == ("scattered", "unscattered")
+    assert PREVIOUS.light_volumes == ("unscattered",)
+    assert "angles tw" in MSWeight(angular="tw").label
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [({"camera_leg": "none"}, "camera_leg"), ({"camera_leg": "absorption"}, "camera_leg"),
+     ({"source": "eq15"}, "source"), ({"transport": "diffusion"}, "transport"),
+     ({"angular": "exact"}, "angular"), ({"light_leg": True}, "light_leg")],
+)  # fmt: skip
+def test_bad_weight_is_refused(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        MSWeight(**kwargs)
+
+
+def test_bad_settings_weight_is_refused():
     with pytest.raises(ValueError, match="ms_weight"):
         RenderSettings(ms_weight="paper")  # type: ignore[arg-type]

@@ -1,0 +1,222 @@
+"""The camera-ray marchers: single scattering and Algorithm 2 (multiple scattering), as Dr.Jit loops.
+
+Single scattering (:func:`march_single`): fixed steps ``step`` (mm), one jittered sample per step (the
+same jitter offset for all steps of a ray, a fresh one per ray), camera transmittance accumulated
+exactly for piecewise-constant density along the steps, the light's transmittance ``exp(-c column)``
+looked up trilinearly in the column volume, occluder shadows tested exactly, and the irradiance of
+the light evaluated at the sample.
+
+Multiple scattering (:func:`march_multiple`, Algorithm 2), per sample ``x_i`` of the camera ray:
+``s1`` = path length in the box from the camera (or box entry) to ``x_i``, ``s2`` from the volume
+(the in-box length to the light: lines 1-2 print distances to the camera and the light, which would
+count empty space outside the box as blurring path), ``ell_1 += b(x_i) step``, ``ell_2`` from the
+volume, ``ell = ell_1 + ell_2``; the width ``w = (s1 + s2) F(ell)`` from eq. 18 (the model's table);
+the pyramids looked up at ``x_i`` trilinearly in the two levels whose widths bracket ``w``, blended
+with the weight that gives the blend the variance ``w^2`` (levels mix as Gaussians: the mixture's
+variance is the weighted sum); widths beyond the top level use the top level. ``theta`` = angle
+between the light's propagation direction at ``x_i`` and the direction to the camera;
+``P = P_MS(ell, theta)`` from the model's table; the contribution as read by
+:class:`~mspsf.render.weights.MSWeight`. The next step is the projection of the sphere of radius ``w``
+along the light direction onto the ray, ``step_scale * 2 w / sin(phi)`` (``phi`` the angle between ray
+and light direction, ``sin`` floored at 0.05), kept between ``step`` and ``max_step``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mspsf.render.kernels import GridSpec, Kernels
+from mspsf.render.pyramid import LightPyramid
+from mspsf.render.tables import ELL_MAX, ELL_MIN
+from mspsf.render.weights import MSWeight, transport_coefficient
+
+__all__ = ["MarchSteps", "higher_orders", "march_multiple", "march_single", "share_after_first_event"]
+
+
+@dataclass(frozen=True)
+class MarchSteps:
+    """Step lengths (mm) and the camera sampling of one pass."""
+
+    step: float
+    max_step: float
+    step_scale: float
+    spp: int
+    seed: int
+
+
+def _flat(k: Kernels, array: np.ndarray) -> Any:
+    return k.m.Float(np.ascontiguousarray(array, dtype=np.float32).ravel())
+
+
+def higher_orders(k: Kernels, ell: Any) -> Any:
+    """``1 - e^-ell`` on a Dr.Jit array (float32; series below 0.05 against cancellation)."""
+    series = ell * (1.0 - ell * (0.5 - ell / 6.0))  # next term: ell^4 / 24
+    return k.dr.select(ell < 0.05, series, 1.0 - k.dr.exp(-ell))
+
+
+def share_after_first_event(k: Kernels, col: Any, kappa: float) -> Any:
+    """``b T(col)`` (:func:`mspsf.render.weights.scattered_share`) on a Dr.Jit array (float32)."""
+    dr = k.dr
+    y = (k.c_ext - kappa) * col
+    ratio = dr.select(y < 1e-3, 1.0 - y * (0.5 - y / 6.0), (1.0 - dr.exp(-y)) / dr.maximum(y, 1e-3))
+    return k.c_sca * col * dr.exp(-kappa * col) * ratio
+
+
+def march_single(k: Kernels, light: Any, grid: GridSpec, column: np.ndarray, steps: MarchSteps) -> tuple:
+    """(single-scattering image, emission image) of one light; ``column`` the light's column volume."""
+    dr, m = k.dr, k.m
+    o, d, rng = k.camera_rays(steps.spp, steps.seed)
+    t0, t1, t_opaque = k.ray_span(o, d)
+    t_sphere, radiance = k.sphere_hit(o, d)
+    xi = rng.next_float32()
+    col_data = _flat(k, column)
+    c_ext, c_sca, step = k.c_ext, k.c_sca, float(steps.step)
+    k.r_min = 1e-3
+
+    def body(t: Any, tau: Any, acc: Any) -> tuple[Any, Any, Any]:
+        seg = dr.minimum(step, t1 - t)
+        ts = t + xi * seg
+        x = o + d * ts
+        rho = k.density(x)
+        sig_t = c_ext * rho
+        dl, dist, irr = k.light_at(light, x)
+        col = k.trilinear(col_data, x, grid.origin, grid.h, grid.dims)
+        li = irr * dr.exp(-c_ext * col) * k.visible(x, -dl, dist)
+        phase = k.phase_pdf(dr.dot(dl, -d))
+        acc = acc + (c_sca * rho * seg) * dr.exp(-(tau + sig_t * xi * seg)) * phase * li
+        return t + seg, tau + sig_t * seg, acc
+
+    _, tau, acc = dr.while_loop((m.Float(t0), m.Float(0.0), m.Float(0.0)), lambda t, tau, a: t < t1, body)
+    sees_sphere = (t_sphere < 1e29) & (t_sphere <= t_opaque)
+    emission = dr.select(sees_sphere, radiance * dr.exp(-tau), 0.0)
+    dr.eval(acc, emission)
+    return k.reduce_pixels(acc, steps.spp), k.reduce_pixels(emission, steps.spp)
+
+
+def march_multiple(
+    k: Kernels,
+    light: Any,
+    grid: GridSpec,
+    volumes: dict[str, np.ndarray],
+    pyramids: dict[str, LightPyramid],
+    tables: Any,
+    weight: MSWeight,
+    steps: MarchSteps,
+    r_min: float,
+) -> np.ndarray:
+    """Algorithm 2's image for one light.
+
+    ``volumes``: ``column`` and ``s2`` (mm) on ``grid``; ``pyramids``: those the reading uses, all with
+    the same levels: ``unscattered`` (of ``U`` or ``b U``), ``scattered`` (of ``D`` or ``b D``);
+    ``tables``: a :class:`~mspsf.render.tables.ModelTables` filled for this reading's angular table.
+    """
+    dr, m = k.dr, k.m
+    o, d, rng = k.camera_rays(steps.spp, steps.seed)
+    t0, t1, _ = k.ray_span(o, d)
+    xi = rng.next_float32()
+    column, s2vol = _flat(k, volumes["column"]), _flat(k, volumes["s2"])
+    pyr = next(iter(pyramids.values()))  # the levels' geometry (all pyramids share it)
+    offsets = np.cumsum([0] + [lv.size for lv in pyr.levels])[:-1]
+    pyr_data = {
+        name: _flat(k, np.concatenate([lv.ravel() for lv in p.levels])) for name, p in pyramids.items()
+    }
+    n_levels = len(pyr.levels)
+    lv_off = m.UInt32(offsets.astype(np.uint32))
+    lv_dims = [m.UInt32(np.array([lv.shape[i] for lv in pyr.levels], dtype=np.uint32)) for i in range(3)]
+    lv_h = m.Float(np.array(pyr.h, dtype=np.float32))
+    w2_host = [float(x) ** 2 for x in pyr.widths]
+    lv_w2 = m.Float(np.array(w2_host, dtype=np.float32))
+    width_table = _flat(k, tables.width_factor)
+    pms = _flat(k, tables.ms_phase)
+    n_ell, n_theta = tables.ms_phase.shape
+    log0 = float(tables.log_ell[0])
+    dlog = float(tables.log_ell[1] - tables.log_ell[0])
+    c_ext, c_sca, c_abs = k.c_ext, k.c_sca, k.c_abs
+    g = float(getattr(k.scene.medium.phase, "g", 0.0))
+    kappa = transport_coefficient(c_abs, c_sca, g)
+    ratio = (c_ext if weight.camera_leg == "extinction" else c_abs) / c_sca
+    alpha_c = tables.alpha if weight.curvature else 0.0
+    step, max_step, scale = float(steps.step), float(steps.max_step), float(steps.step_scale)
+    k.r_min = r_min
+
+    def table1(values: Any, ell: Any) -> Any:
+        u = (dr.log(dr.clip(ell, ELL_MIN, ELL_MAX)) - log0) / dlog
+        u = dr.clip(u, 0.0, n_ell - 1.0)
+        i0 = dr.minimum(m.UInt32(u), n_ell - 2)
+        f = u - m.Float(i0)
+        return dr.lerp(dr.gather(m.Float, values, i0), dr.gather(m.Float, values, i0 + 1), f)
+
+    def level_lookup(data: Any, x: Any, lvl: Any) -> Any:
+        dims = tuple(dr.gather(m.UInt32, lv_dims[i], lvl) for i in range(3))
+        h = dr.gather(m.Float, lv_h, lvl)
+        off = dr.gather(m.UInt32, lv_off, lvl)
+        return k.trilinear(data, x, grid.origin, h, dims, off)
+
+    def pyramid(data: Any, x: Any, w: Any) -> Any:
+        if n_levels == 1:
+            return level_lookup(data, x, m.UInt32(0))
+        w2 = w * w
+        lo = m.UInt32(0)
+        for level_w2 in w2_host[1 : n_levels - 1]:  # lo = the last level whose width is <= w
+            lo += dr.select(w2 >= level_w2, 1, 0)
+        w2_lo = dr.gather(m.Float, lv_w2, lo)
+        w2_hi = dr.gather(m.Float, lv_w2, lo + 1)
+        f = dr.clip((w2 - w2_lo) / (w2_hi - w2_lo), 0.0, 1.0)
+        return dr.lerp(level_lookup(data, x, lo), level_lookup(data, x, lo + 1), f)
+
+    def ms_phase(ell: Any, theta: Any) -> Any:
+        u = dr.clip((dr.log(dr.clip(ell, ELL_MIN, ELL_MAX)) - log0) / dlog, 0.0, n_ell - 1.0)
+        i0 = dr.minimum(m.UInt32(u), n_ell - 2)
+        fu = u - m.Float(i0)
+        v = dr.clip(dr.sqrt(dr.clip(theta, 0.0, math.pi) / math.pi) * (n_theta - 1), 0.0, n_theta - 1.0)
+        j0 = dr.minimum(m.UInt32(v), n_theta - 2)
+        fv = v - m.Float(j0)
+        base = i0 * n_theta + j0
+        p00 = dr.gather(m.Float, pms, base)
+        p01 = dr.gather(m.Float, pms, base + 1)
+        p10 = dr.gather(m.Float, pms, base + n_theta)
+        p11 = dr.gather(m.Float, pms, base + n_theta + 1)
+        return dr.lerp(dr.lerp(p00, p01, fv), dr.lerp(p10, p11, fv), fu)
+
+    def light_term(x: Any, w: Any, ell: Any, ell1: Any, ell2: Any) -> Any:
+        """The light the sample scores, times the reading's attenuation."""
+        if weight.transport == "similarity":
+            col1 = ell1 / c_sca
+            if weight.camera_leg == "extinction":
+                return pyramid(pyr_data["scattered"], x, w) * dr.exp(-c_ext * col1)
+            scattered = pyramid(pyr_data["scattered"], x, w) * dr.exp(-kappa * col1)
+            return scattered + pyramid(pyr_data["unscattered"], x, w) * share_after_first_event(
+                k, col1, kappa
+            )
+        unscattered = pyramid(pyr_data["unscattered"], x, w)
+        optical = ratio * ell1 + ((c_ext / c_sca) * ell2 if weight.light_leg else 0.0)
+        value = unscattered * dr.exp(-optical)
+        return value * higher_orders(k, ell) if weight.exclude_single else value
+
+    def body(t: Any, delta: Any, ell_acc: Any, acc: Any) -> tuple[Any, Any, Any, Any]:
+        seg = dr.minimum(delta, t1 - t)
+        ts = t + xi * seg
+        x = o + d * ts
+        b = c_sca * k.density(x)
+        ell1 = ell_acc + b * xi * seg
+        ell2 = c_sca * k.trilinear(column, x, grid.origin, grid.h, grid.dims)
+        s2 = k.trilinear(s2vol, x, grid.origin, grid.h, grid.dims)
+        ell = dr.maximum(ell1 + ell2, ELL_MIN)
+        w = ((ts - t0) + s2) * table1(width_table, ell)
+        dl, _, _ = k.light_at(light, x)
+        theta = dr.acos(dr.clip(dr.dot(dl, -d), -1.0, 1.0))
+        angular = dr.exp(-alpha_c * theta * theta / ell) * ms_phase(ell, theta)
+        measure = b * seg if weight.source == "eq17" else seg
+        acc = acc + measure * angular * light_term(x, w, ell, ell1, ell2)
+        sin_phi = dr.maximum(dr.norm(dr.cross(d, dl)), 0.05)
+        nxt = dr.clip(scale * 2.0 * w / sin_phi, step, max_step)
+        return t + seg, nxt, ell_acc + b * seg, acc
+
+    state = (m.Float(t0), m.Float(step), m.Float(0.0), m.Float(0.0))
+    *_, acc = dr.while_loop(state, lambda t, dl, e, a: t < t1, body)
+    dr.eval(acc)
+    return k.reduce_pixels(acc, steps.spp)

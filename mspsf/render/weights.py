@@ -1,0 +1,190 @@
+"""How Algorithm 2's multiple-scattering contribution is read (:class:`MSWeight`) and its host-side factors.
+
+Notation: ``b = C_sca rho``, ``c = (C_abs + C_sca) rho``, the transport extinction
+``kappa = (C_abs + C_sca (1 - g)) rho`` (1/mm); ``col1``, ``col2`` the column densities (mm) of the camera
+leg (box entry to the sample ``x_i``) and of the light leg (``x_i`` to the light, inside the box);
+``ell_1 = C_sca col1``, ``ell_2 = C_sca col2``, ``ell = ell_1 + ell_2``. ``U = E exp(-c col2) V`` is the
+unscattered light (the attenuated light volume of Algorithm 1), ``gauss_w`` the pyramid's blur of
+width ``w`` at ``x_i``.
+
+Two choices are independent of each other:
+
+**The source** (``source``). Eq. 16 blurs the scattering source ``b(x') L0(x')`` under the Gaussian
+and integrates along the path in ``ds``; eq. 17 rewrites the integral in ``d ell = b ds`` and blurs
+``L0`` alone, which moves ``b`` from the source point ``x'`` to the point ``x_i`` on the camera ray.
+The two agree only in homogeneous media. ``"eq16"`` scores ``step * weight * gauss_w[b X](x_i)``
+(the pyramid is built from ``b X`` per voxel, ``X`` the light quantity of the reading); ``"eq17"``
+scores ``b(x_i) step * weight * gauss_w[X](x_i)``, the discretisation of eq. 17's ``d ell`` with the
+``d ell = b(x_i) step`` of Algorithm 2's line 4 (line 15 prints ``Ltotal += L * weight`` without
+the measure, which would make the sum depend on the number of steps).
+
+**The transport** (``transport``):
+
+- ``"extinction"``: line 13, ``weight = exp(-(c/b) ell) exp(-C) P_MS(ell, theta)`` on ``X = U``, with
+  the switches ``light_leg`` (apply ``exp(-(c/b) ell_2)`` although ``U`` is already attenuated along
+  the light leg: literal, counts the light leg twice), ``exclude_single`` (times ``1 - e^-ell``, the
+  probability of an event besides the one at ``x_i``: the ray marcher already renders single
+  scattering), ``camera_leg`` (``"extinction"`` ``c/b`` as printed, or ``"absorption"`` ``a/b``).
+  Every later event is a loss here, although ``P_MS`` and the blur redistribute that light.
+- ``"similarity"``: eq. 15's source, the first scattering ``b U``, after which the scattered light
+  travels with ``kappa`` (HG moments multiply: after a path ``s`` with Poisson events the energy is
+  down by ``e^{-a s}`` and the mean cosine by ``e^{-b (1 - g) s}``, so the forward flux decays as
+  ``e^{-kappa s}``). With the first event anywhere on a path of length ``s``:
+  ``int_0^s b e^{-c u} e^{-kappa (s - u)} du = (b / (c - kappa)) (e^{-kappa s} - e^{-c s})``, whose
+  ``kappa -> c`` limit is ``ell exp(-(c/b) ell)``: the paper's attenuation (times the ``ell`` of the first
+  event). Split at ``x_i`` it needs two light volumes: ``D = E V b T(col2)`` (first event on the light
+  leg; :func:`scattered_share`) and ``U`` (first event on the camera leg), and the sample scores
+  ``X = D e^{-kappa col1} + U b T(col1)`` (``camera_leg = "transport"``). ``camera_leg = "extinction"``
+  scores ``X = D e^{-c col1}``: the camera ray's radiance is exact with the full extinction and the
+  last event at ``x_i`` (an event on the camera leg sends the light off the ray; the camera sees it
+  where that event is, as another sample's corner). The width, ``theta`` and ``ell`` are line 3-11's.
+
+``curvature``: line 12's ``exp(-alpha theta^2 / ell)``, ``alpha = 1 / (2 <theta^2>)`` (the paper's other
+value ``1 / (4 (1 - g))`` equals it only at small angles); ``P_MS`` already is the distribution of
+the total turn after ``ell`` events, so the term counts the angular penalty twice.
+
+``corner``: ``P_MS`` of the turn after the event at ``x_i`` and at least one more, the mean number of
+events ``1 + ell / (1 - e^-ell)`` instead of ``ell / (1 - e^-ell)`` (:func:`corner_ell`).
+
+Named readings: :meth:`MSWeight.paper` (Algorithm 2 as printed, eq. 17's source),
+:meth:`MSWeight.previous` (the default before the similarity reading), :meth:`MSWeight.corrected`
+(the default). Nothing is fitted to the references.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+__all__ = [
+    "ANGULARS", "CAMERA_LEGS", "SOURCES", "TRANSPORTS", "MSWeight", "corner_ell", "higher_order_share",
+    "scattered_share", "transport_coefficient",
+]  # fmt: skip
+
+SOURCES = ("eq16", "eq17")
+TRANSPORTS = ("extinction", "similarity")
+ANGULARS = ("tw", "poisson")
+CAMERA_LEGS = {"extinction": ("extinction", "absorption"), "similarity": ("transport", "extinction")}
+
+
+@dataclass(frozen=True)
+class MSWeight:
+    """How Algorithm 2's contribution (lines 9-15) is read; see the module docstring."""
+
+    transport: str = "similarity"
+    source: str = "eq16"
+    camera_leg: str = "extinction"
+    curvature: bool = False
+    corner: bool = True
+    angular: str = "poisson"
+    light_leg: bool = False
+    exclude_single: bool = True
+
+    def __post_init__(self) -> None:
+        if self.transport not in TRANSPORTS:
+            raise ValueError(f"transport = {self.transport!r}; valid: {', '.join(TRANSPORTS)}")
+        if self.source not in SOURCES:
+            raise ValueError(f"source = {self.source!r}; valid: {', '.join(SOURCES)}")
+        if self.angular not in ANGULARS:
+            raise ValueError(f"angular = {self.angular!r}; valid: {', '.join(ANGULARS)}")
+        legs = CAMERA_LEGS[self.transport]
+        if self.camera_leg not in legs:
+            raise ValueError(
+                f"camera_leg = {self.camera_leg!r}; valid with transport {self.transport!r}: "
+                f"{', '.join(legs)}"
+            )
+        if self.transport == "similarity" and (self.light_leg or not self.exclude_single):
+            raise ValueError(
+                f"light_leg = {self.light_leg!r}, exclude_single = {self.exclude_single!r}; valid with "
+                "transport 'similarity': light_leg False, exclude_single True (its source is the first event)"
+            )
+
+    @classmethod
+    def paper(cls, source: str = "eq17") -> MSWeight:
+        """Algorithm 2 as printed: line 13 with the light leg attenuated twice, single scattering not
+        excluded, the curvature term, ``P_MS``; eq. 17's source (``b`` at ``x_i``, line 4's ``d ell`` as
+        the measure)."""
+        return cls(
+            "extinction", source, "extinction", True, False, "tw", light_leg=True, exclude_single=False
+        )
+
+    @classmethod
+    def previous(cls, source: str = "eq17") -> MSWeight:
+        """The default before the similarity reading: light leg once, ``1 - e^-ell``, curvature on."""
+        return cls("extinction", source, "extinction", True, False, "tw")
+
+    @classmethod
+    def both_legs(cls, source: str = "eq16") -> MSWeight:
+        """The similarity transport on both legs (two pyramids), ``P_MS``, no curvature: it counts
+        the camera leg's events twice near a small light (see the module docstring)."""
+        return cls("similarity", source, "transport", False, False, "tw")
+
+    @classmethod
+    def corrected(cls, source: str = "eq16") -> MSWeight:
+        """The default: first scattering as the source, the transport extinction on the light leg, the
+        camera leg exact, the turn after the event at ``x_i`` and at least one more (Poisson HG)."""
+        return cls(source=source)
+
+    @property
+    def light_volumes(self) -> tuple[str, ...]:
+        """The light volumes whose pyramids this reading looks up: ``unscattered`` (``U``), ``scattered``
+        (``D``)."""
+        if self.transport == "extinction":
+            return ("unscattered",)
+        return ("scattered",) if self.camera_leg == "extinction" else ("scattered", "unscattered")
+
+    READINGS: ClassVar[tuple[str, ...]] = ("paper", "previous", "both_legs", "corrected")
+
+    @property
+    def label(self) -> str:
+        """A short name: the named reading it is (or its fields) and its source."""
+        for name in self.READINGS:
+            for source in SOURCES:
+                if self == getattr(MSWeight, name)(source):
+                    return f"{name}, {source}"
+        flags = [f"{self.transport}", f"camera leg {self.camera_leg}", self.source, f"angles {self.angular}"]
+        flags += [name for name, on in (("curvature", self.curvature), ("corner", self.corner),
+                                        ("light leg twice", self.light_leg),
+                                        ("single kept", not self.exclude_single)) if on]  # fmt: skip
+        return ", ".join(flags)
+
+
+def higher_order_share(ell: float) -> float:
+    """``1 - e^-ell``: the probability of at least one event besides the one at the sample, for
+    ``ell`` (mean free paths) expected events on the path's two legs."""
+    return float(-np.expm1(-ell)) if ell > 0 else 0.0
+
+
+def transport_coefficient(absorption: float, scattering: float, g: float) -> float:
+    """``kappa = a + b (1 - g)`` per unit density (1/mm): the similarity (transport) extinction."""
+    return absorption + scattering * (1.0 - g)
+
+
+def scattered_share(column: np.ndarray, absorption: float, scattering: float, g: float) -> np.ndarray:
+    """``b T(col) = (b / (c - kappa)) (e^{-kappa col} - e^{-c col})`` per unit light (dimensionless):
+    the forward light after a first event on a leg of column density ``col`` (mm), with ``b``, ``c``,
+    ``kappa`` per unit density. Evaluated as ``b col e^{-kappa col} (1 - e^{-y}) / y`` with
+    ``y = (c - kappa) col``, so that ``g -> 0`` (``kappa -> c``) is its limit ``b col e^{-c col}``."""
+    col = np.asarray(column, dtype=np.float64)
+    c = absorption + scattering
+    y = (c - transport_coefficient(absorption, scattering, g)) * col
+    ratio = np.where(y > 1e-8, -np.expm1(-y) / np.where(y > 1e-8, y, 1.0), 1.0 - 0.5 * y)
+    return scattering * col * np.exp(-transport_coefficient(absorption, scattering, g) * col) * ratio
+
+
+def corner_ell(ell: np.ndarray) -> np.ndarray:
+    """The ``ell'`` whose Tessendorf-Wasson event count ``ell' / (1 - e^-ell')`` is
+    ``1 + ell / (1 - e^-ell)``: the event at the sample plus the others (at least one). Newton's method,
+    float64."""
+    ell = np.asarray(ell, dtype=np.float64)
+    n_target = 1.0 + ell / -np.expm1(-ell)
+    x = n_target.copy()  # n(x) ~ x for large x, and n >= 1 everywhere
+    for _ in range(60):
+        e = np.exp(-x)
+        one_minus = -np.expm1(-x)
+        n = x / one_minus
+        dn = (one_minus - x * e) / one_minus**2
+        x = np.maximum(x - (n - n_target) / dn, 1e-9)
+    return x

@@ -34,7 +34,7 @@ import numpy as np
 from mspsf.render.scene import DirectionalLight, PointLight, RenderScene, SpotLight
 from mspsf.scene import HenyeyGreenstein
 
-__all__ = ["Reference", "mitsuba_scene_dict", "reference"]
+__all__ = ["Reference", "mitsuba_scene_dict", "multiple_reference", "reference"]
 
 NO_ROULETTE = 1_000_000
 
@@ -219,3 +219,26 @@ def reference(
         np.savez(tmp, mean=mean, stderr=stderr, seconds=seconds)
         os.replace(tmp, path)
     return Reference(mean, stderr, spp, batches, max_depth, seconds)
+
+
+def multiple_reference(scene: RenderScene, spp: int, batches: int = 4, seed: int = 0) -> Reference:
+    """Multiple scattering alone: volpath full minus volpath ``max_depth = 2`` rendered with the same
+    seed per batch, so that both follow the same paths up to their second vertex and the difference is
+    exactly the paths with two or more scattering events (checked: no pixel of any batch may come out
+    negative beyond float32 rounding); mean and standard error over the batches' differences. Far less
+    noisy than the difference of independent references; not cached."""
+    if spp < 1 or batches < 2:
+        raise ValueError(f"spp = {spp}, batches = {batches}; valid: spp >= 1, batches >= 2 (for the error)")
+    mi = _mi()
+    t = time.perf_counter()
+    full, direct = (mi.load_dict(mitsuba_scene_dict(scene, depth)) for depth in (-1, 2))
+    diffs = []
+    for b in range(batches):
+        a, c = (np.asarray(mi.render(s, spp=spp, seed=seed * 1000 + b), dtype=np.float64)[..., 0]
+                for s in (full, direct))  # fmt: skip
+        if np.any(a - c < -1e-5 * max(float(a.max()), 1e-30)):
+            raise RuntimeError("volpath full and max_depth = 2 did not follow the same paths")
+        diffs.append(a - c)
+    stack = np.stack(diffs)
+    stderr = stack.std(axis=0, ddof=1) / np.sqrt(batches)
+    return Reference(stack.mean(axis=0), stderr, spp, batches, -1, time.perf_counter() - t)

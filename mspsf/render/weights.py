@@ -53,7 +53,7 @@ Named readings: :meth:`MSWeight.paper` (Algorithm 2 as printed, eq. 17's source)
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import ClassVar
 
 import numpy as np
@@ -139,16 +139,18 @@ class MSWeight:
 
     @property
     def label(self) -> str:
-        """A short name: the named reading it is (or its fields) and its source."""
+        """A short name: the named reading and its source, or the corrected one and what differs."""
         for name in self.READINGS:
             for source in SOURCES:
                 if self == getattr(MSWeight, name)(source):
                     return f"{name}, {source}"
-        flags = [f"{self.transport}", f"camera leg {self.camera_leg}", self.source, f"angles {self.angular}"]
-        flags += [name for name, on in (("curvature", self.curvature), ("corner", self.corner),
-                                        ("light leg twice", self.light_leg),
-                                        ("single kept", not self.exclude_single)) if on]  # fmt: skip
-        return ", ".join(flags)
+        base = MSWeight.corrected(self.source)
+        changes = [
+            f"{f.name} {getattr(self, f.name)}"
+            for f in fields(self)
+            if getattr(self, f.name) != getattr(base, f.name)
+        ]
+        return ", ".join([f"corrected, {self.source}", *changes])
 
 
 def higher_order_share(ell: float) -> float:

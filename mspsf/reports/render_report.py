@@ -105,10 +105,13 @@ def write_render_report(folder: Path) -> Path:
         folder / "readings.json",
         _readings_rows,
         "Readings of line 13's weight",
-        "'default': the once-scattered share excluded (single scattering is rendered separately), the "
-        "light leg attenuated once. 'light leg twice, single kept': line 13 as printed. 'no curvature': "
-        "without exp(-alpha theta^2 / ell); 'camera leg absorption': exp(-(a/b) ell_1) instead of "
-        "exp(-(c/b) ell_1). Same references for every row.",
+        "Named readings (docs/renderer.md), each with eq. 17's source (L blurred, b at the sample) and "
+        "eq. 16's (b L blurred): 'paper': Algorithm 2 as printed; 'previous': the default before issue "
+        "13 (light leg once, 1 - e^-ell, curvature); 'both_legs': the similarity transport kappa = a + "
+        "b(1 - g) on both legs with P_MS; 'corrected' (the default): the similarity transport on the "
+        "light leg, the camera leg exact, the Poisson-HG angular table with the event at the sample. The "
+        "last two rows are the default with P_MS instead of the Poisson table and without the event at "
+        "the sample. Same references for every row; nothing is fitted.",
     )
     parts += _json_section(
         folder / "shortcuts.json",

@@ -128,7 +128,7 @@ def test_named_readings_and_labels():
     assert MSWeight().light_volumes == ("scattered",)
     assert MSWeight.both_legs().light_volumes == ("scattered", "unscattered")
     assert PREVIOUS.light_volumes == ("unscattered",)
-    assert "angles tw" in MSWeight(angular="tw").label
+    assert MSWeight(angular="tw").label == "corrected, eq16, angular tw"
 
 
 @pytest.mark.parametrize(

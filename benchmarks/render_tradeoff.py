@@ -8,9 +8,9 @@ Volpath's error is fitted as ``A / sqrt(seconds)`` (its Monte Carlo rate) and th
 error is ``(A / err_psf)^2 / seconds_psf``; where the PSF error is outside the range of volpath's
 measured errors (1 to 1024 spp) the speed-up extrapolates the fit and is flagged as such. Beside the
 fit, the speed-up where volpath's measured curve first reaches the PSF error (log-log interpolation
-between runs) is printed. The reference's own noise (relative RMSE) is printed: errors well below it
-are not resolved. Times on this machine, one
-process; ratios are what matters.
+between runs) is printed, and the measured lower bound: volpath's slowest run that is still worse than
+the PSF renderer, over the PSF's time. The reference's own noise (relative RMSE) is printed: errors
+well below it are not resolved. Times on this machine, one process; ratios are what matters.
 
 Writes tradeoff.png and tradeoff.json into --out and, when ``mspsf render-report`` has written its
 report there, redraws that report with the figure.
@@ -60,6 +60,13 @@ def _first_crossing(vol: list[dict], error: float) -> float | None:
         f = np.log(before["rel_rmse"] / error) / np.log(before["rel_rmse"] / max(after["rel_rmse"], 1e-12))
         return float(np.exp(np.log(before["seconds"]) + f * np.log(after["seconds"] / before["seconds"])))
     return None
+
+
+def _measured_lower_bound(vol: list[dict], best: dict) -> float:
+    """Volpath's slowest run whose error is still above the PSF's, over the PSF's time: a measured lower
+    bound on the speed-up at equal error (0 when even volpath's fastest run is as good)."""
+    slower = [v["seconds"] for v in vol if v["rel_rmse"] > best["rel_rmse"]]
+    return max(slower, default=0.0) / best["seconds"]
 
 
 def _psf_point(scene, ref, settings, mask, part="total"):
@@ -123,6 +130,7 @@ def main() -> None:
             "speedup_at_equal_error": t_equal / best["seconds"],
             "volpath_seconds_measured_crossing": t_crossing,
             "speedup_measured_crossing": None if t_crossing is None else t_crossing / best["seconds"],
+            "speedup_measured_lower_bound": _measured_lower_bound(vol, best),
             "extrapolated": bool(not e[ok].min() <= best["rel_rmse"] <= e.max()),
         }
         ax.loglog(t, e, "o-", label="volpath (1..1024 spp)")
@@ -149,7 +157,9 @@ def main() -> None:
             + (
                 f"; measured curve crosses it at {t_crossing:.3g} s: {t_crossing / best['seconds']:.3g}x"
                 if t_crossing is not None
-                else "; the measured curve never reaches it"
+                else "; the measured curve never reaches it: more than "
+                f"{_measured_lower_bound(vol, best):.3g}x (volpath {vol[-1]['rel_rmse']:.3f} in "
+                f"{vol[-1]['seconds']:.3g} s at {vol[-1]['spp']} spp)"
             )
             + f"; single scattering alone {ss['rel_rmse']:.3f} in {ss['seconds']:.2f} s; reference noise "
             f"{best['ref_noise_rmse']:.3f}",

@@ -104,6 +104,10 @@ def config_from_args(args: argparse.Namespace) -> ValidationConfig:
     return ValidationConfig(**kwargs)
 
 
+TOLERANCE_SECTION = "Fitted values against the paper and the regression tolerances"
+"""Title of the report section with the regression check (printed to the terminal too)."""
+
+
 def _paper_value(name: str) -> float | None:
     base = name.split("[", 1)[0]
     for key, value in PAPER.items():
@@ -200,9 +204,22 @@ def _summary(
         "failures": failures,
         "seconds": seconds,
         "quantities": {name: estimate.to_dict() for name, estimate in measured.items()},
+        "claims": tables["claims"],
         "sections": [
             {
-                "title": "Fitted values against the paper and the regression tolerances",
+                "title": "The paper's claims judged",
+                "text": (
+                    "Each claim of the paper against the measurement: consistent when the paper's value lies "
+                    "inside the 95 % interval, inconsistent when it does not, unresolved when the run has no "
+                    "value or interval. The first row of each claim uses the default estimator; the rows "
+                    "after it show how the verdict moves with the choices a reader could make. These are "
+                    "findings about the paper, not failures of this run: the exit code is about regressions."
+                ),
+                "columns": list(tables["claims"][0]) if tables["claims"] else [],
+                "rows": tables["claims"],
+            },
+            {
+                "title": TOLERANCE_SECTION,
                 "text": (
                     "s0 in mean free paths, k dimensionless, c_eff in 1/mm, widths in mm at x mm; "
                     "intervals are 95 % intervals over seed batches: delete-one jackknife with Student t for "
@@ -273,7 +290,8 @@ def _summary(
 
 
 def _print_table(summary: dict[str, Any]) -> None:
-    rows = summary["sections"][0]["rows"]
+    (section,) = [s for s in summary["sections"] if s["title"] == TOLERANCE_SECTION]
+    rows = section["rows"]
     print(f"{'quantity':<40}{'value':>11}{'95% interval':>24}{'paper':>9}{'check':>8}")
     for row in rows:
         interval = f"[{row['low']:.4g}, {row['high']:.4g}]" if math.isfinite(row["low"]) else ""

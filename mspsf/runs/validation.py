@@ -23,6 +23,7 @@ from tqdm import tqdm
 
 from mspsf import model
 from mspsf import validate as va
+from mspsf.runs.claims import claims_rows
 from mspsf.runs.mc_batches import RunSpec, run_batches
 from mspsf.runs.radial_validation import radial_convergence, radial_results
 from mspsf.runs.references import compare_references, reference_specs
@@ -170,9 +171,9 @@ def analyse(
     config: ValidationConfig, runs: dict, backend: str | None = None, progress: bool = False
 ) -> tuple[xr.Dataset, dict[str, va.Estimate], dict[str, list[dict]], list[dict]]:
     """The analysis dataset (for the figures), the checked quantities, the report's tables
-    (``"sensitivity"``, ``"radial_widths"``, ``"first_order"``) and the agreement rows of the two Monte
-    Carlo references; ``progress`` shows a bar per stage on stderr (fits per b, the references'
-    permutation tests per b, the volpath renders)."""
+    (``"claims"``, ``"sensitivity"``, ``"radial_widths"``, ``"first_order"``) and the agreement rows
+    of the two Monte Carlo references; ``progress`` shows a bar per stage on stderr (fits per b, the
+    references' permutation tests per b, the volpath renders)."""
     measured: dict[str, va.Estimate] = {}
     per_b: list[xr.Dataset] = []
     sensitivity_rows: list[dict] = []
@@ -239,6 +240,7 @@ def analyse(
         per_b.append(_per_b_dataset(config, b, medium, main, widths, fits, attenuation, radial.curves))
         fits_bar.update()
     fits_bar.close()
+    tables["claims"] = claims_rows(config, runs, measured, sensitivity_rows)
     analysis = xr.concat(per_b, dim="b", combine_attrs="override", coords="minimal", compat="override")
     images = [
         runs[("main", b, config.max_angle)]["slice"]

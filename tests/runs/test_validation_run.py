@@ -65,7 +65,12 @@ def test_report_has_every_figure_and_the_summary(reference_run):
     assert "c_eff_over_c[b=0.2]" in summary["quantities"]
     radial = summary["quantities"]["rms_radius_radial_slice[b=0.2,x=120]"]
     assert radial["method"] == "jackknife-t" and radial["low"] < radial["value"] < radial["high"]
+    verdicts = {row["verdict"].split(":")[0] for row in summary["claims"]}
+    assert verdicts <= {"consistent", "inconsistent", "unresolved"} and "inconsistent" in verdicts
+    decades = [row for row in summary["claims"] if "decade" in row["definition"]]
+    assert len(decades) == 3 and all(0 < row["measured"] < 1 for row in decades)
     titles = {s["title"] for s in summary["sections"]}
+    assert summary["sections"][0]["title"] == "The paper's claims judged"
     assert {"Widths of the radial estimators (the default)", "The first order in or out"} <= titles
     missed = summary["quantities"]["missed_fraction[b=0.2,x=60]"]  # its interval is named: no "(nan% )"
     assert missed["level"] == 0.95 and missed["method"] == "bootstrap-percentile"

@@ -1,0 +1,143 @@
+"""The paper's claims judged against the measurements: findings for the report, never a job failure.
+
+Each row states a claim (s0 = 8 mean free paths, k = 2/3, c_eff / c about 0.45 for the densest
+medium, the model's FWHM at each checked distance), the measured value with its 95 % interval, the
+definition used, and a verdict: ``consistent`` when the claimed value lies inside the interval,
+``inconsistent`` when it does not, ``unresolved`` (with the reason) when the run has no value or no
+interval. Rows with other choices a reader could make (estimator, direction filter, fit range)
+follow the default row of the same claim, so the report shows how the verdict moves. The exit code
+of ``mspsf validate`` stays about regressions (:mod:`mspsf.validate.tolerances`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import xarray as xr
+
+from mspsf import model
+from mspsf import validate as va
+
+__all__ = ["PAPER_CLAIMS", "claims_rows", "verdict"]
+
+PAPER_CLAIMS = {"s0": 8.0, "k": 2.0 / 3.0, "c_eff_over_c": 0.45}
+"""The paper's values: the onset shift in mean free paths (section 3.3), the correction factor on
+eq. 1's variance (section 3.2), the effective attenuation of the densest medium (Fig. 5)."""
+DECADES = (1.0, 2.0, 3.0)
+"""Ranges of the axial signal for c_eff, in decades below its first bin (the paper: Beer-Lambert
+fits 'for the first several orders of magnitude')."""
+
+
+def verdict(estimate: va.Estimate, claimed: float) -> str:
+    """``"consistent"``, ``"inconsistent"`` or ``"unresolved: <why>"`` for ``claimed`` against
+    ``estimate``'s interval.
+
+    >>> verdict(va.Estimate(0.7, 0.68, 0.72), 2 / 3)
+    'inconsistent'
+    >>> verdict(va.Estimate(8.2, 7.9, 8.5), 8.0)
+    'consistent'
+    """
+    if not estimate.ok:
+        return f"unresolved: {estimate.reason or 'no value'}"
+    if not estimate.has_interval:
+        return f"unresolved: no interval ({estimate.reason or 'not computed'})"
+    return "consistent" if estimate.low <= claimed <= estimate.high else "inconsistent"
+
+
+def _row(claim: str, claimed: float, definition: str, estimate: va.Estimate, **where: Any) -> dict:
+    return {
+        "claim": claim,
+        **where,
+        "paper": claimed,
+        "measured": estimate.value,
+        "low": estimate.low,
+        "high": estimate.high,
+        "verdict": verdict(estimate, claimed),
+        "definition": definition,
+    }
+
+
+def _sensitivity_estimate(row: dict, name: str) -> va.Estimate:
+    return va.Estimate(
+        row[f"{name} [mfp]" if name == "s0" else name], row[f"{name} low"], row[f"{name} high"]
+    )
+
+
+def _fit_rows(b: float, measured: dict[str, va.Estimate], sensitivity: list[dict]) -> list[dict]:
+    rows = []
+    for name, claim in (("s0", "s0 = 8 mean free paths"), ("k", "k = 2/3")):
+        claimed = PAPER_CLAIMS[name]
+        variants = [
+            (f"{name}_radial_slice", "radial estimator, first collisions out, core FWHM, 5 deg (default)"),
+            (f"{name}_slice", "slab |y| < 2 mm, every order, naive FWHM, 5 deg (the paper's literal one)"),
+            (f"{name}_radial_fluence", "radial scattered fluence (no direction filter), core FWHM"),
+        ]
+        for key, definition in variants:
+            estimate = measured.get(va.quantity_name(key, b=b))
+            if estimate is not None:
+                rows.append(_row(claim, claimed, definition, estimate, **{"b [1/mm]": b}))
+        for row in sensitivity:
+            if row["b [1/mm]"] == b and row["setting"] == "max_angle [deg]" and row["value"] != "5":
+                definition = f"slab, naive FWHM, direction filter {row['value']} deg"
+                rows.append(
+                    _row(claim, claimed, definition, _sensitivity_estimate(row, name), **{"b [1/mm]": b})
+                )
+    return rows
+
+
+def _attenuation_rows(
+    config: Any, main: xr.Dataset, measured: dict[str, va.Estimate], b: float
+) -> list[dict]:
+    claim, claimed = "c_eff / c about 0.45 (densest medium)", PAPER_CLAIMS["c_eff_over_c"]
+    where = {"b [1/mm]": b}
+    rows = [
+        _row(
+            claim,
+            claimed,
+            "axial energy density, unweighted log-linear fit over 3 to 23 mean free paths (default)",
+            measured[va.quantity_name("c_eff_over_c", b=b)],
+            **where,
+        )
+    ]
+    first = float(main["x"].values[0])
+    for decades in DECADES:
+        fit = va.attenuation_from_dataset(
+            main, start=first, decades=decades, weighted=False, n_resamples=config.n_resamples
+        )
+        estimate = fit.ratio_bootstrap if fit.ratio_bootstrap.has_interval else fit.ratio
+        lo, hi = fit.fit_range
+        definition = f"the same fit over the first {decades:g} decade(s) of the signal, {lo:.3g}-{hi:.3g} mm"
+        rows.append(_row(claim, claimed, definition, estimate, **where))
+    return rows
+
+
+def _fwhm_rows(config: Any, measured: dict[str, va.Estimate], b: float) -> list[dict]:
+    rows = []
+    medium = config.medium(b)
+    for x in config.check_distances:
+        predicted = float(model.spread_fwhm(x, medium))
+        claim = "model FWHM (eq. 1 x 2/3, shifted 8/b)"
+        where = {"b [1/mm]": b, "x [mm]": x}
+        for key, definition in (
+            ("fwhm_core_radial_slice", "radial estimator, first collisions out, core FWHM (default)"),
+            ("fwhm_slice", "slab |y| < 2 mm, every order, naive FWHM"),
+        ):
+            estimate = measured.get(va.quantity_name(key, b=b, x=x))
+            if estimate is not None:
+                rows.append(_row(claim, predicted, definition, estimate, **where))
+    return rows
+
+
+def claims_rows(
+    config: Any, runs: dict, measured: dict[str, va.Estimate], sensitivity: list[dict]
+) -> list[dict]:
+    """Every claim row of a validation run (see the module docstring); ``config`` is the run's
+    :class:`~mspsf.runs.validation.ValidationConfig`."""
+    rows: list[dict] = []
+    for b in config.scatterings:
+        rows += _fit_rows(b, measured, sensitivity)
+    densest = max(config.scatterings)
+    rows += _attenuation_rows(config, runs[("main", densest, config.max_angle)], measured, densest)
+    for b in config.scatterings:
+        rows += _fwhm_rows(config, measured, b)
+    return rows

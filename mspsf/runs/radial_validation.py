@@ -20,7 +20,6 @@ import xarray as xr
 
 from mspsf import validate as va
 from mspsf.scene import Medium
-from mspsf.validate.fits import ShiftFactorFit
 from mspsf.validate.radial import RADIAL_STATISTICS, fwhm_naive
 from mspsf.validate.radial_analysis import (
     RadialOptions,
@@ -30,6 +29,7 @@ from mspsf.validate.radial_analysis import (
     radial_shift_factor,
     radial_widths_from_dataset,
 )
+from mspsf.validate.shift_factor import ShiftFactorFit
 
 __all__ = ["RADIAL_VARIABLES", "RadialResult", "radial_convergence", "radial_results"]
 

@@ -5,9 +5,15 @@ the shift s0 in mean free paths (1/b). Modules, one job each:
 
 * :mod:`~mspsf.validate.estimate` - :class:`Estimate`, a value with its interval and a reason when NaN;
 * :mod:`~mspsf.validate.profiles` - cross-section profiles of a (z, x) tally at given distances;
-* :mod:`~mspsf.validate.widths` - FWHM, Gaussian-fit sigma, rms width, missed fraction of one profile;
+* :mod:`~mspsf.validate.half_maximum` - peak height and FWHM of one profile, the checks widths share;
+* :mod:`~mspsf.validate.gaussian_core` - the Gaussian core of one profile and the missed fraction;
+* :mod:`~mspsf.validate.rms` - the rms width of one profile;
 * :mod:`~mspsf.validate.bootstrap` - bootstrap over seed batches and the plain standard error;
-* :mod:`~mspsf.validate.fits` - the shift/factor fit of FWHM(S) and the c_eff fit of the axial decay;
+* :mod:`~mspsf.validate.shift_factor` - the shift/factor fit of FWHM(S);
+* :mod:`~mspsf.validate.attenuation` - the c_eff fit of the axial decay;
+* :mod:`~mspsf.validate.fit_common` - the input checks and covariance intervals both fits share;
+* :mod:`~mspsf.validate.radial_profiles`, :mod:`~mspsf.validate.radial`,
+  :mod:`~mspsf.validate.radial_analysis` - the radial tallies' profiles, widths and fits;
 * :mod:`~mspsf.validate.batched` - the above over batched arrays, with bootstrap intervals;
 * :mod:`~mspsf.validate.dataset` - thin wrappers taking a Monte Carlo run's xarray dataset;
 * :mod:`~mspsf.validate.quantities` - names of checked quantities (``"s0[b=0.4611]"``);
@@ -18,6 +24,7 @@ Bad data (an empty profile, too few points, a distance outside the tally) gives 
 never an exception; programmer errors (wrong shapes or dims) raise ValueError naming the parameter.
 """
 
+from mspsf.validate.attenuation import AttenuationFit, attenuation_range, fit_attenuation
 from mspsf.validate.batched import (
     WIDTH_STATISTICS,
     attenuation_from_batches,
@@ -43,16 +50,12 @@ from mspsf.validate.dataset import (
 )
 from mspsf.validate.estimate import Estimate
 from mspsf.validate.examples import example_dataset
-from mspsf.validate.fits import (
-    AttenuationFit,
-    ShiftFactorFit,
-    attenuation_range,
-    fit_attenuation,
-    fit_shift_factor,
-    fwhm_model,
-)
+from mspsf.validate.gaussian_core import GaussianFit, gaussian_fit, missed_fraction
+from mspsf.validate.half_maximum import GAUSSIAN_FWHM, fwhm, peak_height
 from mspsf.validate.profiles import Profile, bin_edges, cross_section, cross_sections, subtract_uncollided
 from mspsf.validate.quantities import collect_quantities, quantity_name
+from mspsf.validate.rms import rms_width
+from mspsf.validate.shift_factor import ShiftFactorFit, fit_shift_factor, fwhm_model
 from mspsf.validate.tolerances import (
     CheckResult,
     Source,
@@ -63,15 +66,6 @@ from mspsf.validate.tolerances import (
     summarize,
     tolerances_from_measured,
     write_tolerances,
-)
-from mspsf.validate.widths import (
-    GAUSSIAN_FWHM,
-    GaussianFit,
-    fwhm,
-    gaussian_fit,
-    missed_fraction,
-    peak_height,
-    rms_width,
 )
 
 __all__ = [

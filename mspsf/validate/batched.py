@@ -19,6 +19,7 @@ import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
+from mspsf.validate.attenuation import DEFAULT_DECADES, AttenuationFit, fit_attenuation
 from mspsf.validate.bootstrap import (
     DEFAULT_RESAMPLES,
     DEFAULT_SEED,
@@ -28,18 +29,12 @@ from mspsf.validate.bootstrap import (
     resample_indices,
 )
 from mspsf.validate.estimate import Estimate
-from mspsf.validate.fits import (
-    DEFAULT_DECADES,
-    DEFAULT_MIN_MFP,
-    AttenuationFit,
-    ShiftFactorFit,
-    W1Squared,
-    fit_attenuation,
-    fit_shift_factor,
-)
+from mspsf.validate.gaussian_core import DEFAULT_FLOOR, gaussian_fit
+from mspsf.validate.half_maximum import PeakMethod, fwhm
 from mspsf.validate.profiles import check_axis
 from mspsf.validate.quantities import FWHM, quantity_name
-from mspsf.validate.widths import DEFAULT_FLOOR, PeakMethod, fwhm, gaussian_fit, rms_width
+from mspsf.validate.rms import rms_width
+from mspsf.validate.shift_factor import DEFAULT_MIN_MFP, ShiftFactorFit, W1Squared, fit_shift_factor
 
 __all__ = [
     "WIDTH_STATISTICS",
@@ -128,8 +123,8 @@ def width_table(
     statistics : sequence of str
         Any of ``"fwhm"``, ``"gaussian_sigma"``, ``"rms_width"``, ``"missed_fraction"`` (default all).
         The Gaussian fit is the slow one (about 1-2 ms per profile per replicate).
-    floor, peak : see :func:`mspsf.validate.widths.gaussian_fit`.
-    rms_window, center : see :func:`mspsf.validate.widths.rms_width` (``center`` also fixes the
+    floor, peak : see :func:`mspsf.validate.gaussian_core.gaussian_fit`.
+    rms_window, center : see :func:`mspsf.validate.rms.rms_width` (``center`` also fixes the
         Gaussian centre when given).
     n_resamples, level, method, seed : see :func:`mspsf.validate.bootstrap.bootstrap`.
 
@@ -278,7 +273,7 @@ def shift_factor_from_profiles(
     ``relative_error_floor`` f adds a model error in quadrature, ``sqrt(err^2 + (f FWHM)^2)``: where
     the model's shape does not fit the data exactly, it keeps the few most precise points (the
     narrow profiles near the entry) from deciding the fit alone.
-    See :func:`mspsf.validate.fits.fit_shift_factor` for the model, the parameters and the default
+    See :func:`mspsf.validate.shift_factor.fit_shift_factor` for the model, the parameters and the default
     fit range.
 
     Parameters
@@ -385,7 +380,7 @@ def attenuation_from_batches(
 
     With >= 2 batches the fit is weighted by the standard error of the mean at each distance
     (``std / sqrt(n_batches)``) and each bootstrap resample is refitted over the central fit's range.
-    See :func:`mspsf.validate.fits.fit_attenuation` for the model, the parameters and the range rule.
+    See :func:`mspsf.validate.attenuation.fit_attenuation` for the model, the parameters and the range rule.
 
     Parameters
     ----------

@@ -25,6 +25,7 @@ import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
 from mspsf.scene import Medium
+from mspsf.validate.attenuation import DEFAULT_DECADES, AttenuationFit
 from mspsf.validate.batched import (
     WIDTH_STATISTICS,
     attenuation_from_batches,
@@ -32,9 +33,10 @@ from mspsf.validate.batched import (
     width_table,
 )
 from mspsf.validate.bootstrap import DEFAULT_RESAMPLES, DEFAULT_SEED, BootstrapMethod
-from mspsf.validate.fits import DEFAULT_DECADES, DEFAULT_MIN_MFP, AttenuationFit, ShiftFactorFit, W1Squared
+from mspsf.validate.gaussian_core import DEFAULT_FLOOR
+from mspsf.validate.half_maximum import PeakMethod
 from mspsf.validate.profiles import DEFAULT_WINDOW_BINS, cross_sections
-from mspsf.validate.widths import DEFAULT_FLOOR, PeakMethod
+from mspsf.validate.shift_factor import DEFAULT_MIN_MFP, ShiftFactorFit, W1Squared
 
 __all__ = [
     "attenuation_from_dataset",
@@ -208,7 +210,7 @@ def widths_from_dataset(
 
 def _w1_for(medium: Medium, theta2: float | None) -> W1Squared:
     from mspsf.model import mean_square_angle
-    from mspsf.validate.fits import raw_spread_variance
+    from mspsf.validate.shift_factor import raw_spread_variance
 
     t2 = mean_square_angle(medium.phase) if theta2 is None else theta2
     return raw_spread_variance(medium.absorption, medium.scattering, float(t2))

@@ -49,7 +49,8 @@ def collect_quantities(*parts: Any, interval: str = "bootstrap") -> dict[str, An
 
     Each part is a mapping of names to estimates (e.g. from
     :func:`mspsf.validate.batched.width_quantities`) or a fit result with a ``quantities(interval)``
-    method (:class:`~mspsf.validate.fits.ShiftFactorFit`, :class:`~mspsf.validate.fits.AttenuationFit`).
+    method (:class:`~mspsf.validate.shift_factor.ShiftFactorFit`,
+    :class:`~mspsf.validate.attenuation.AttenuationFit`).
     A name given twice raises ValueError.
 
     >>> collect_quantities({"s0[b=0.1]": 8.0}, {"k[b=0.1]": 0.66})

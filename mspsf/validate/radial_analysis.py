@@ -21,9 +21,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from mspsf.scene import Medium
 from mspsf.validate.estimate import Estimate, t_quantile
-from mspsf.validate.fits import DEFAULT_MIN_MFP, ShiftFactorFit, fit_shift_factor, raw_spread_variance
 from mspsf.validate.radial import fwhm_conditioning, fwhm_smooth, radial_width_table
 from mspsf.validate.radial_profiles import ORDERS, radial_profiles
+from mspsf.validate.shift_factor import DEFAULT_MIN_MFP, ShiftFactorFit, fit_shift_factor, raw_spread_variance
 
 __all__ = [
     "RADIAL_WIDTH_STATISTICS",

@@ -7,9 +7,9 @@ around that distance (:func:`mspsf.validate.profiles.cross_section`), each bin b
 light included; the first flight up to the first collision is ``fluence_uncollided``). Here the
 SAA's scattered irradiance is averaged over the same bins
 (:func:`mspsf.model.small_angle.rectangle_mean` in y and z, 3-point Gauss-Legendre per x bin), and
-the same estimators run on it: :func:`mspsf.validate.widths.fwhm`,
+the same estimators run on it: :func:`mspsf.validate.half_maximum.fwhm`,
 :func:`mspsf.validate.radial_moments.radial_second_moment`, and for the axis tally (uncollided plus
-scattered within ``axis_radius``) :func:`mspsf.validate.fits.fit_attenuation`, unweighted, over the
+scattered within ``axis_radius``) :func:`mspsf.validate.attenuation.fit_attenuation`, unweighted, over the
 caller's range. The SAA gives irradiance, the Monte Carlo fluence; the two agree where the light
 travels within small angles of the axis, which is the SAA's own premise.
 """
@@ -25,11 +25,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from mspsf.model import small_angle as saa
 from mspsf.scene import Medium
+from mspsf.validate.attenuation import AttenuationFit, fit_attenuation
 from mspsf.validate.estimate import Estimate
-from mspsf.validate.fits import AttenuationFit, fit_attenuation
+from mspsf.validate.half_maximum import fwhm
 from mspsf.validate.profiles import cross_section
 from mspsf.validate.radial_moments import radial_second_moment
-from mspsf.validate.widths import fwhm
 
 __all__ = ["relative_error", "saa_attenuation", "saa_profiles", "saa_table", "saa_table_for_dataset"]
 
@@ -94,7 +94,7 @@ def saa_attenuation(
 ) -> AttenuationFit:
     """The c_eff fit of the SAA's axis reading: ``(e^{-cz} + W(axis_radius)) / (pi R^2)`` per x bin.
 
-    The same fit as the Monte Carlo's (:func:`mspsf.validate.fits.fit_attenuation`, unweighted, over
+    The same fit as the Monte Carlo's (:func:`mspsf.validate.attenuation.fit_attenuation`, unweighted, over
     ``fit_range`` in mm); each bin is the mean over its x extent (3-point Gauss-Legendre).
     """
     xx = np.asarray(x, dtype=np.float64)

@@ -138,7 +138,7 @@ def test_sensitivity_rows_say_why_a_fit_means_little():
     reason): 15 of 100 bootstrap replicates failed, and k's covariance interval reaches 0."""
     from mspsf.runs.validation import _fit_reason
     from mspsf.validate import Estimate
-    from mspsf.validate.fits import ShiftFactorFit
+    from mspsf.validate.shift_factor import ShiftFactorFit
 
     def fit(k, k_boot, correlation):
         return ShiftFactorFit(

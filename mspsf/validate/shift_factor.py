@@ -1,4 +1,4 @@
-"""Fits that turn measured widths and axial attenuation into the paper's numbers.
+"""The shift s0 and factor k of the measured FWHM curve (the paper's 8/b shift and 2/3 factor).
 
 **Shift and factor** (:func:`fit_shift_factor`). The Monte Carlo FWHM at distance ``S`` (mm) is
 modelled as
@@ -16,21 +16,9 @@ distance given. Below the shift (8 mfp expected) the model is identically zero w
 FWHM is a finite, binning-limited width of the first-scatter core: such points say nothing about k and
 drag s0. Starting a little past the expected shift keeps only points where the model is non-zero and
 still constrains s0 through the steep ``(S - s0/b)^1.5`` onset. Points with a NaN FWHM (profile not
-resolved, or wider than the tally) are dropped and counted in ``note``.
 
-**Effective attenuation** (:func:`fit_attenuation`). A log-linear fit ``log E(x) = const - c_eff x``
-of the axial energy density. *Default fit range*: from ``start`` = 3 mean free paths (``3 / c`` mm),
-where the uncollided beam has fallen to e^-3 = 5 % of the launched power (before it, the axial tally
-changes slope from c towards c_eff and one exponential does not describe it), to the last point before
-E falls ``decades`` = 3 decades below E(start), or before the first non-positive or NaN value (no
-signal left). The paper reports Beer-Lambert-like decay "for several orders of magnitude" with
-c_eff ~ 0.45 c for the densest medium.
-
-*Intervals from the covariance*: ``value +- t * stderr`` with Student t at ``n - 2`` degrees of freedom.
-With standard errors given, the covariance is ``(J^T W J)^-1`` scaled by ``max(1, chi2 / dof)`` (a
-model that does not fit as well as the errors say widens the interval, never narrows it); without
-them it is scaled by ``chi2 / dof`` (unweighted least squares). Bootstrap intervals over seed batches
-are added by :mod:`mspsf.validate.batched`.
+Intervals from the covariance: :mod:`mspsf.validate.fit_common`. Bootstrap or jackknife intervals
+over seed batches are added by :mod:`mspsf.validate.batched` and :mod:`mspsf.validate.radial_analysis`.
 """
 
 from __future__ import annotations
@@ -43,41 +31,34 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import optimize
 
-from mspsf.validate.estimate import Estimate, t_quantile
-from mspsf.validate.quantities import C_EFF, C_EFF_RATIO, S0, K, quantity_name
-from mspsf.validate.widths import GAUSSIAN_FWHM
+from mspsf.validate.estimate import Estimate
+from mspsf.validate.fit_common import (
+    MIN_POINTS,
+    check_positive,
+    check_range,
+    check_series,
+    covariance_estimates,
+    not_computed,
+)
+from mspsf.validate.half_maximum import GAUSSIAN_FWHM
+from mspsf.validate.quantities import S0, K, quantity_name
 
 __all__ = [
-    "DEFAULT_DECADES",
     "DEFAULT_MIN_MFP",
-    "DEFAULT_START_MFP",
-    "AttenuationFit",
     "ShiftFactorFit",
-    "attenuation_range",
-    "fit_attenuation",
+    "W1Squared",
     "fit_shift_factor",
     "fwhm_model",
     "raw_spread_variance",
 ]
 
 W1Squared = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+"""The raw eq. 1 variance as a function of path length: mm -> mm^2."""
 
 DEFAULT_MIN_MFP = 10.0
 """Default start of the shift/factor fit range, in mean free paths (1/b)."""
-DEFAULT_START_MFP = 3.0
-"""Default start of the attenuation fit range, in mean free paths (1/c)."""
-DEFAULT_DECADES = 3.0
-"""Default extent of the attenuation fit range, in decades of E below E(start)."""
-MIN_POINTS = 3
-"""Fewest points for a two-parameter fit (one degree of freedom)."""
 GRID_POINTS = 200
 """Points of the s0 grid (from -20 mfp to b * max(S)) that starts the shift/factor fit."""
-
-_NOT_COMPUTED = "not computed (no batches given)"
-
-
-def _failed_default(reason: str = _NOT_COMPUTED) -> Estimate:
-    return Estimate.failed(reason)
 
 
 def raw_spread_variance(absorption: float, scattering: float, theta2: float) -> W1Squared:
@@ -112,41 +93,6 @@ def _resolve_w1(
             "or absorption (1/mm) and theta2 (the mean square scattering angle)"
         )
     return raw_spread_variance(absorption, scattering, theta2)
-
-
-def _check_positive(name: str, value: float) -> float:
-    number = float(value)
-    if not (math.isfinite(number) and number > 0):
-        raise ValueError(f"{name} = {value!r} is not valid; expected a finite value > 0")
-    return number
-
-
-def _check_series(name: str, values: ArrayLike, like: NDArray[np.float64] | None) -> NDArray[np.float64]:
-    array = np.asarray(values, dtype=np.float64)
-    if array.ndim != 1:
-        raise ValueError(f"{name} has shape {array.shape}; expected a 1-D array")
-    if like is not None and array.shape != like.shape:
-        raise ValueError(f"{name} has shape {array.shape}; expected the shape of distance, {like.shape}")
-    return array
-
-
-def _check_range(fit_range: tuple[float, float]) -> tuple[float, float]:
-    try:
-        lo, hi = (float(v) for v in fit_range)
-    except (TypeError, ValueError):
-        raise ValueError(f"fit_range = {fit_range!r} is not valid; expected (low, high) in mm") from None
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise ValueError(f"fit_range = {fit_range!r} is not valid; expected finite low < high in mm")
-    return lo, hi
-
-
-def _empty_range(fit_range: tuple[float, float]) -> bool:
-    """True for a range of two finite numbers with low >= high (one that holds no distance)."""
-    try:
-        lo, hi = (float(v) for v in fit_range)
-    except (TypeError, ValueError):
-        return False
-    return math.isfinite(lo) and math.isfinite(hi) and lo >= hi
 
 
 def fwhm_model(
@@ -226,8 +172,8 @@ class ShiftFactorFit:
     dof: int = 0
     chi2: float = math.nan
     correlation: float = math.nan
-    s0_bootstrap: Estimate = field(default_factory=_failed_default)
-    k_bootstrap: Estimate = field(default_factory=_failed_default)
+    s0_bootstrap: Estimate = field(default_factory=not_computed)
+    k_bootstrap: Estimate = field(default_factory=not_computed)
     reason: str = ""
     note: str = ""
     w1_squared: W1Squared | None = field(default=None, repr=False)
@@ -265,29 +211,6 @@ class ShiftFactorFit:
         s0 = self.s0_bootstrap if use_boot and self.s0_bootstrap.has_interval else self.s0
         k = self.k_bootstrap if use_boot and self.k_bootstrap.has_interval else self.k
         return {quantity_name(S0, b=self.scattering): s0, quantity_name(K, b=self.scattering): k}
-
-
-def _covariance_estimates(
-    jac: NDArray[np.float64], chi2: float, dof: int, weighted: bool, values: NDArray[np.float64], level: float
-) -> tuple[list[Estimate], float, str]:
-    """Estimates of the parameters from the Jacobian of the weighted residuals at the optimum."""
-    scale = max(1.0, chi2 / dof) if weighted else chi2 / dof
-    jtj = jac.T @ jac
-    try:
-        if not np.all(np.isfinite(jtj)) or np.linalg.cond(jtj) > 1e14:
-            raise np.linalg.LinAlgError("ill-conditioned")
-        cov = np.linalg.inv(jtj) * scale
-    except np.linalg.LinAlgError:
-        reason = "covariance is singular: the points do not constrain both parameters"
-        return [Estimate(v, reason=reason) for v in values], math.nan, reason
-    se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    t = t_quantile(level, dof)
-    estimates = [
-        Estimate(v, v - t * s, v + t * s, stderr=s, level=level, method="covariance")
-        for v, s in zip(values, se, strict=True)
-    ]
-    corr = float(cov[0, 1] / (se[0] * se[1])) if se[0] > 0 and se[1] > 0 else math.nan
-    return estimates, corr, ""
 
 
 def fit_shift_factor(
@@ -347,22 +270,22 @@ def fit_shift_factor(
     >>> fit_shift_factor(S[:2], y[:2], scattering=b, w1_squared=w1sq).reason[:15]
     'too few points:'
     """
-    b = _check_positive("scattering", scattering)
-    s = _check_series("distance", distance, None)
-    y = _check_series("fwhm", fwhm, s)
-    err = None if fwhm_err is None else _check_series("fwhm_err", fwhm_err, s)
+    b = check_positive("scattering", scattering)
+    s = check_series("distance", distance, None)
+    y = check_series("fwhm", fwhm, s)
+    err = None if fwhm_err is None else check_series("fwhm_err", fwhm_err, s)
     w1 = _resolve_w1(w1_squared, absorption, b, theta2)
     if fit_range is None:
         finite_s = s[np.isfinite(s)]
         hi = float(finite_s.max()) if finite_s.size else math.nan
-        lo = _check_positive("min_mfp", min_mfp) / b
+        lo = check_positive("min_mfp", min_mfp) / b
         rng = (lo, hi)
         range_reason = (
             f"default: from {min_mfp:g} mean free paths ({lo:.4g} mm, past the expected 8/b shift, where "
             "the model is non-zero) to the largest distance"
         )
     else:
-        rng = _check_range(fit_range)
+        rng = check_range(fit_range)
         range_reason = "given by the caller"
     lo, hi = rng
     in_range = np.isfinite(s) & (s >= lo) & (s <= hi)
@@ -445,7 +368,7 @@ def fit_shift_factor(
         return failed(f"least squares did not converge: {result.message}")
     dof = n - 2
     chi2 = float(np.sum(result.fun**2))
-    estimates, corr, cov_reason = _covariance_estimates(
+    estimates, corr, cov_reason = covariance_estimates(
         result.jac, chi2, dof, err is not None, result.x, level
     )
     return ShiftFactorFit(
@@ -464,228 +387,4 @@ def fit_shift_factor(
         reason=cov_reason,
         note=note,
         w1_squared=w1,
-    )
-
-
-@dataclass(frozen=True, eq=False)
-class AttenuationFit:
-    """Result of :func:`fit_attenuation`.
-
-    Attributes
-    ----------
-    c_eff : Estimate
-        Effective attenuation coefficient, 1/mm (covariance interval).
-    ratio : Estimate
-        c_eff / c (dimensionless).
-    c_eff_bootstrap, ratio_bootstrap : Estimate
-        Same values with bootstrap intervals over batches (NaN with a reason when not computed).
-    extinction : float
-        c = a + b in 1/mm.
-    scattering : float
-        b in 1/mm (NaN when not given; used to name the quantities).
-    log_amplitude : float
-        The fitted ``const`` (log of E extrapolated to x = 0).
-    fit_range : tuple of float
-        First and last distance fitted, mm.
-    fit_range_reason : str
-        Why this range.
-    n_points, dof : int
-    chi2 : float
-    reason, note : str
-    """
-
-    c_eff: Estimate
-    ratio: Estimate
-    extinction: float
-    fit_range: tuple[float, float]
-    fit_range_reason: str
-    scattering: float = math.nan
-    log_amplitude: float = math.nan
-    n_points: int = 0
-    dof: int = 0
-    chi2: float = math.nan
-    c_eff_bootstrap: Estimate = field(default_factory=_failed_default)
-    ratio_bootstrap: Estimate = field(default_factory=_failed_default)
-    reason: str = ""
-    note: str = ""
-
-    @property
-    def ok(self) -> bool:
-        return self.c_eff.ok
-
-    def predict(self, distance: ArrayLike) -> NDArray[np.float64]:
-        """The fitted ``exp(const - c_eff x)`` at ``distance`` (mm)."""
-        return np.exp(self.log_amplitude - self.c_eff.value * np.asarray(distance, dtype=np.float64))
-
-    def quantities(self, interval: str = "bootstrap") -> dict[str, Estimate]:
-        """``{"c_eff[b=...]": ..., "c_eff_over_c[b=...]": ...}`` (labelled by c when b is unknown)."""
-        if interval not in ("bootstrap", "covariance"):
-            raise ValueError(f"interval = {interval!r} is unknown; valid: 'bootstrap', 'covariance'")
-        use_boot = interval == "bootstrap"
-        c_eff = self.c_eff_bootstrap if use_boot and self.c_eff_bootstrap.has_interval else self.c_eff
-        ratio = self.ratio_bootstrap if use_boot and self.ratio_bootstrap.has_interval else self.ratio
-        labels = {"b": self.scattering} if math.isfinite(self.scattering) else {"c": self.extinction}
-        return {quantity_name(C_EFF, **labels): c_eff, quantity_name(C_EFF_RATIO, **labels): ratio}
-
-
-def attenuation_range(
-    distance: NDArray[np.float64],
-    energy: NDArray[np.float64],
-    *,
-    extinction: float,
-    start: float | None = None,
-    decades: float = DEFAULT_DECADES,
-) -> tuple[NDArray[np.bool_], str]:
-    """The default attenuation fit range as a mask over ``distance``, with its description.
-
-    From the first distance >= ``start`` (default 3 / c mm) with a positive E, through the last point
-    before E falls ``decades`` below that value or stops being positive and finite.
-
-    >>> x = np.arange(0.5, 50.0)
-    >>> mask, why = attenuation_range(x, np.exp(-0.5 * x), extinction=0.5, decades=2.0)
-    >>> x[mask][[0, -1]], why.split(" (")[0]
-    (array([ 6.5, 15.5]), 'from 3 mean free paths')
-    """
-    c = _check_positive("extinction", extinction)
-    dec = _check_positive("decades", decades)
-    if start is None:
-        start = DEFAULT_START_MFP / c
-        start_text = (
-            f"{DEFAULT_START_MFP:g} mean free paths ({start:.4g} mm, past the uncollided-dominated entry)"
-        )
-    else:
-        start = float(start)
-        start_text = f"{start:.4g} mm (given)"
-    mask = np.zeros(distance.shape, dtype=bool)
-    order = np.argsort(distance)
-    candidates = [i for i in order if distance[i] >= start and np.isfinite(energy[i]) and energy[i] > 0]
-    reason = f"from {start_text} to where E falls {dec:g} decades below E(start) or stops being positive"
-    if not candidates:
-        return mask, reason
-    first = candidates[0]
-    floor = energy[first] * 10.0 ** (-dec)
-    for i in order[np.searchsorted(distance[order], distance[first]) :]:
-        if not (np.isfinite(energy[i]) and energy[i] > 0 and energy[i] >= floor):
-            break
-        mask[i] = True
-    return mask, reason
-
-
-def fit_attenuation(
-    distance: ArrayLike,
-    energy: ArrayLike,
-    energy_err: ArrayLike | None = None,
-    *,
-    extinction: float,
-    scattering: float | None = None,
-    start: float | None = None,
-    decades: float = DEFAULT_DECADES,
-    fit_range: tuple[float, float] | None = None,
-    level: float = 0.95,
-) -> AttenuationFit:
-    """Fit ``log E(x) = const - c_eff x`` to the axial energy density (or fluence) E.
-
-    Parameters
-    ----------
-    distance : array_like, shape (n,)
-        Distances x along the beam, mm.
-    energy : array_like, shape (n,)
-        Axial energy density or fluence (any unit; only its logarithmic slope matters).
-    energy_err : array_like, shape (n,), optional
-        Standard errors of ``energy``; the log fit is weighted by ``(E / err)^2``.
-    extinction : float
-        c = a + b in 1/mm (for the default range and the ratio c_eff / c).
-    scattering : float, optional
-        b in 1/mm, used only to name the quantities.
-    start : float, optional
-        Start of the default range in mm (default ``3 / c``).
-    decades : float
-        Extent of the default range in decades below E(start) (default 3).
-    fit_range : (float, float), optional
-        Explicit (low, high) in mm instead of the start/decades rule; non-positive E there is dropped.
-    level : float
-        Probability content of the intervals.
-
-    Returns
-    -------
-    AttenuationFit
-        NaN estimates with a reason when fewer than 3 points are usable.
-
-    Examples
-    --------
-    >>> x = np.arange(0.0, 100.0, 1.0)
-    >>> fit = fit_attenuation(x, 5.0 * np.exp(-0.2 * x), extinction=0.4614, scattering=0.4611)
-    >>> round(fit.c_eff.value, 6), round(fit.ratio.value, 4), fit.fit_range
-    (0.2, 0.4335, (7.0, 41.0))
-    """
-    c = _check_positive("extinction", extinction)
-    b = math.nan if scattering is None else _check_positive("scattering", scattering)
-    x = _check_series("distance", distance, None)
-    e = _check_series("energy", energy, x)
-    err = None if energy_err is None else _check_series("energy_err", energy_err, x)
-    if fit_range is None:
-        mask, range_reason = attenuation_range(x, e, extinction=c, start=start, decades=decades)
-    elif _empty_range(fit_range):  # e.g. a start of 3 / c beyond the end of the tank: NaN, not an error
-        lo, hi = (float(v) for v in fit_range)
-        range_reason = f"the fit range {lo:.4g} to {hi:.4g} mm is empty (it starts after it ends)"
-        mask = np.zeros(x.shape, dtype=bool)
-    else:
-        lo, hi = _check_range(fit_range)
-        range_reason = "given by the caller"
-        mask = np.isfinite(x) & (x >= lo) & (x <= hi) & np.isfinite(e) & (e > 0)
-    if err is not None:
-        good_err = np.isfinite(err) & (err > 0)
-        note = (
-            f"{int((mask & ~good_err).sum())} points without a usable error were dropped"
-            if np.any(mask & ~good_err)
-            else ""
-        )
-        mask &= good_err
-    else:
-        note = ""
-    n = int(mask.sum())
-    rng = (float(x[mask].min()), float(x[mask].max())) if n else (math.nan, math.nan)
-
-    def failed(reason: str) -> AttenuationFit:
-        return AttenuationFit(
-            Estimate.failed(reason),
-            Estimate.failed(reason),
-            c,
-            rng,
-            range_reason,
-            scattering=b,
-            n_points=n,
-            c_eff_bootstrap=Estimate.failed(reason),
-            ratio_bootstrap=Estimate.failed(reason),
-            reason=reason,
-            note=note,
-        )
-
-    if n < MIN_POINTS:
-        return failed(
-            f"too few points: {n} distances with a positive E in the fit range ({range_reason}); "
-            f"need >= {MIN_POINTS}"
-        )
-    xf, yf = x[mask], np.log(e[mask])
-    sy = err[mask] / e[mask] if err is not None else np.ones_like(yf)
-    design = np.column_stack([np.ones_like(xf), -xf]) / sy[:, None]
-    theta, *_ = np.linalg.lstsq(design, yf / sy, rcond=None)
-    resid = design @ theta - yf / sy
-    dof = n - 2
-    chi2 = float(resid @ resid)
-    estimates, _, cov_reason = _covariance_estimates(design, chi2, dof, err is not None, theta, level)
-    c_eff = estimates[1]
-    return AttenuationFit(
-        c_eff,
-        c_eff.scaled(1.0 / c),
-        c,
-        rng,
-        range_reason,
-        scattering=b,
-        log_amplitude=float(theta[0]),
-        n_points=n,
-        dof=dof,
-        chi2=chi2,
-        reason=cov_reason,
-        note=note,
     )

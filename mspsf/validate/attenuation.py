@@ -1,0 +1,264 @@
+"""The effective attenuation c_eff of the axial energy density (the paper's Fig. 5, about 0.45 c).
+
+
+**Effective attenuation** (:func:`fit_attenuation`). A log-linear fit ``log E(x) = const - c_eff x``
+of the axial energy density. *Default fit range*: from ``start`` = 3 mean free paths (``3 / c`` mm),
+where the uncollided beam has fallen to e^-3 = 5 % of the launched power (before it, the axial tally
+changes slope from c towards c_eff and one exponential does not describe it), to the last point before
+E falls ``decades`` = 3 decades below E(start), or before the first non-positive or NaN value (no
+signal left). The paper reports Beer-Lambert-like decay "for several orders of magnitude" with
+
+Intervals from the covariance: :mod:`mspsf.validate.fit_common`; bootstrap intervals over seed
+batches are added by :mod:`mspsf.validate.batched`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from mspsf.validate.estimate import Estimate
+from mspsf.validate.fit_common import (
+    MIN_POINTS,
+    check_positive,
+    check_range,
+    check_series,
+    covariance_estimates,
+    empty_range,
+    not_computed,
+)
+from mspsf.validate.quantities import C_EFF, C_EFF_RATIO, quantity_name
+
+__all__ = ["DEFAULT_DECADES", "DEFAULT_START_MFP", "AttenuationFit", "attenuation_range", "fit_attenuation"]
+
+DEFAULT_START_MFP = 3.0
+"""Default start of the attenuation fit range, in mean free paths (1/c)."""
+DEFAULT_DECADES = 3.0
+"""Default extent of the attenuation fit range, in decades of E below E(start)."""
+
+
+@dataclass(frozen=True, eq=False)
+class AttenuationFit:
+    """Result of :func:`fit_attenuation`.
+
+    Attributes
+    ----------
+    c_eff : Estimate
+        Effective attenuation coefficient, 1/mm (covariance interval).
+    ratio : Estimate
+        c_eff / c (dimensionless).
+    c_eff_bootstrap, ratio_bootstrap : Estimate
+        Same values with bootstrap intervals over batches (NaN with a reason when not computed).
+    extinction : float
+        c = a + b in 1/mm.
+    scattering : float
+        b in 1/mm (NaN when not given; used to name the quantities).
+    log_amplitude : float
+        The fitted ``const`` (log of E extrapolated to x = 0).
+    fit_range : tuple of float
+        First and last distance fitted, mm.
+    fit_range_reason : str
+        Why this range.
+    n_points, dof : int
+    chi2 : float
+    reason, note : str
+    """
+
+    c_eff: Estimate
+    ratio: Estimate
+    extinction: float
+    fit_range: tuple[float, float]
+    fit_range_reason: str
+    scattering: float = math.nan
+    log_amplitude: float = math.nan
+    n_points: int = 0
+    dof: int = 0
+    chi2: float = math.nan
+    c_eff_bootstrap: Estimate = field(default_factory=not_computed)
+    ratio_bootstrap: Estimate = field(default_factory=not_computed)
+    reason: str = ""
+    note: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.c_eff.ok
+
+    def predict(self, distance: ArrayLike) -> NDArray[np.float64]:
+        """The fitted ``exp(const - c_eff x)`` at ``distance`` (mm)."""
+        return np.exp(self.log_amplitude - self.c_eff.value * np.asarray(distance, dtype=np.float64))
+
+    def quantities(self, interval: str = "bootstrap") -> dict[str, Estimate]:
+        """``{"c_eff[b=...]": ..., "c_eff_over_c[b=...]": ...}`` (labelled by c when b is unknown)."""
+        if interval not in ("bootstrap", "covariance"):
+            raise ValueError(f"interval = {interval!r} is unknown; valid: 'bootstrap', 'covariance'")
+        use_boot = interval == "bootstrap"
+        c_eff = self.c_eff_bootstrap if use_boot and self.c_eff_bootstrap.has_interval else self.c_eff
+        ratio = self.ratio_bootstrap if use_boot and self.ratio_bootstrap.has_interval else self.ratio
+        labels = {"b": self.scattering} if math.isfinite(self.scattering) else {"c": self.extinction}
+        return {quantity_name(C_EFF, **labels): c_eff, quantity_name(C_EFF_RATIO, **labels): ratio}
+
+
+def attenuation_range(
+    distance: NDArray[np.float64],
+    energy: NDArray[np.float64],
+    *,
+    extinction: float,
+    start: float | None = None,
+    decades: float = DEFAULT_DECADES,
+) -> tuple[NDArray[np.bool_], str]:
+    """The default attenuation fit range as a mask over ``distance``, with its description.
+
+    From the first distance >= ``start`` (default 3 / c mm) with a positive E, through the last point
+    before E falls ``decades`` below that value or stops being positive and finite.
+
+    >>> x = np.arange(0.5, 50.0)
+    >>> mask, why = attenuation_range(x, np.exp(-0.5 * x), extinction=0.5, decades=2.0)
+    >>> x[mask][[0, -1]], why.split(" (")[0]
+    (array([ 6.5, 15.5]), 'from 3 mean free paths')
+    """
+    c = check_positive("extinction", extinction)
+    dec = check_positive("decades", decades)
+    if start is None:
+        start = DEFAULT_START_MFP / c
+        start_text = (
+            f"{DEFAULT_START_MFP:g} mean free paths ({start:.4g} mm, past the uncollided-dominated entry)"
+        )
+    else:
+        start = float(start)
+        start_text = f"{start:.4g} mm (given)"
+    mask = np.zeros(distance.shape, dtype=bool)
+    order = np.argsort(distance)
+    candidates = [i for i in order if distance[i] >= start and np.isfinite(energy[i]) and energy[i] > 0]
+    reason = f"from {start_text} to where E falls {dec:g} decades below E(start) or stops being positive"
+    if not candidates:
+        return mask, reason
+    first = candidates[0]
+    floor = energy[first] * 10.0 ** (-dec)
+    for i in order[np.searchsorted(distance[order], distance[first]) :]:
+        if not (np.isfinite(energy[i]) and energy[i] > 0 and energy[i] >= floor):
+            break
+        mask[i] = True
+    return mask, reason
+
+
+def fit_attenuation(
+    distance: ArrayLike,
+    energy: ArrayLike,
+    energy_err: ArrayLike | None = None,
+    *,
+    extinction: float,
+    scattering: float | None = None,
+    start: float | None = None,
+    decades: float = DEFAULT_DECADES,
+    fit_range: tuple[float, float] | None = None,
+    level: float = 0.95,
+) -> AttenuationFit:
+    """Fit ``log E(x) = const - c_eff x`` to the axial energy density (or fluence) E.
+
+    Parameters
+    ----------
+    distance : array_like, shape (n,)
+        Distances x along the beam, mm.
+    energy : array_like, shape (n,)
+        Axial energy density or fluence (any unit; only its logarithmic slope matters).
+    energy_err : array_like, shape (n,), optional
+        Standard errors of ``energy``; the log fit is weighted by ``(E / err)^2``.
+    extinction : float
+        c = a + b in 1/mm (for the default range and the ratio c_eff / c).
+    scattering : float, optional
+        b in 1/mm, used only to name the quantities.
+    start : float, optional
+        Start of the default range in mm (default ``3 / c``).
+    decades : float
+        Extent of the default range in decades below E(start) (default 3).
+    fit_range : (float, float), optional
+        Explicit (low, high) in mm instead of the start/decades rule; non-positive E there is dropped.
+    level : float
+        Probability content of the intervals.
+
+    Returns
+    -------
+    AttenuationFit
+        NaN estimates with a reason when fewer than 3 points are usable.
+
+    Examples
+    --------
+    >>> x = np.arange(0.0, 100.0, 1.0)
+    >>> fit = fit_attenuation(x, 5.0 * np.exp(-0.2 * x), extinction=0.4614, scattering=0.4611)
+    >>> round(fit.c_eff.value, 6), round(fit.ratio.value, 4), fit.fit_range
+    (0.2, 0.4335, (7.0, 41.0))
+    """
+    c = check_positive("extinction", extinction)
+    b = math.nan if scattering is None else check_positive("scattering", scattering)
+    x = check_series("distance", distance, None)
+    e = check_series("energy", energy, x)
+    err = None if energy_err is None else check_series("energy_err", energy_err, x)
+    if fit_range is None:
+        mask, range_reason = attenuation_range(x, e, extinction=c, start=start, decades=decades)
+    elif empty_range(fit_range):  # e.g. a start of 3 / c beyond the end of the tank: NaN, not an error
+        lo, hi = (float(v) for v in fit_range)
+        range_reason = f"the fit range {lo:.4g} to {hi:.4g} mm is empty (it starts after it ends)"
+        mask = np.zeros(x.shape, dtype=bool)
+    else:
+        lo, hi = check_range(fit_range)
+        range_reason = "given by the caller"
+        mask = np.isfinite(x) & (x >= lo) & (x <= hi) & np.isfinite(e) & (e > 0)
+    if err is not None:
+        good_err = np.isfinite(err) & (err > 0)
+        note = (
+            f"{int((mask & ~good_err).sum())} points without a usable error were dropped"
+            if np.any(mask & ~good_err)
+            else ""
+        )
+        mask &= good_err
+    else:
+        note = ""
+    n = int(mask.sum())
+    rng = (float(x[mask].min()), float(x[mask].max())) if n else (math.nan, math.nan)
+
+    def failed(reason: str) -> AttenuationFit:
+        return AttenuationFit(
+            Estimate.failed(reason),
+            Estimate.failed(reason),
+            c,
+            rng,
+            range_reason,
+            scattering=b,
+            n_points=n,
+            c_eff_bootstrap=Estimate.failed(reason),
+            ratio_bootstrap=Estimate.failed(reason),
+            reason=reason,
+            note=note,
+        )
+
+    if n < MIN_POINTS:
+        return failed(
+            f"too few points: {n} distances with a positive E in the fit range ({range_reason}); "
+            f"need >= {MIN_POINTS}"
+        )
+    xf, yf = x[mask], np.log(e[mask])
+    sy = err[mask] / e[mask] if err is not None else np.ones_like(yf)
+    design = np.column_stack([np.ones_like(xf), -xf]) / sy[:, None]
+    theta, *_ = np.linalg.lstsq(design, yf / sy, rcond=None)
+    resid = design @ theta - yf / sy
+    dof = n - 2
+    chi2 = float(resid @ resid)
+    estimates, _, cov_reason = covariance_estimates(design, chi2, dof, err is not None, theta, level)
+    c_eff = estimates[1]
+    return AttenuationFit(
+        c_eff,
+        c_eff.scaled(1.0 / c),
+        c,
+        rng,
+        range_reason,
+        scattering=b,
+        log_amplitude=float(theta[0]),
+        n_points=n,
+        dof=dof,
+        chi2=chi2,
+        reason=cov_reason,
+        note=note,
+    )

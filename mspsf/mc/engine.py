@@ -369,18 +369,18 @@ class _Kernel:
             t_exit = dr.minimum(tx, dr.minimum(ty, tz))
             escape = t >= t_exit
             collide = ~escape
-            order = dr.select(n > 0, UInt32(nradial), UInt32(0))
+            if names & set(RADIAL_TALLIES):
+                order = dr.select(n > 0, UInt32(nradial), UInt32(0))
             if "radial_track_length" in names:
                 self._track_length(
                     targets, modes, (px, py, pz), (dx, dy, dz), dr.minimum(t, t_exit), w, order, fixed
                 )
             px, py, pz = dr.fma(dx, t, px), dr.fma(dy, t, py), dr.fma(dz, t, pz)
-            if names & set(RADIAL_TALLIES):
+            if "radial" in names:
                 rbin = UInt32(dr.sqrt(dr.fma(py, py, pz * pz)) * (1.0 / grid.dr))
                 xbin = UInt32(px * (1.0 / grid.dx))
                 radial_cell = order + rbin * grid.nx + xbin
                 in_radial = collide & (rbin < grid.nr) & (xbin < grid.nx)
-            if "radial" in names:
                 dr.scatter_add(
                     targets["radial_fluence"], fixed(w), radial_cell, in_radial, mode=modes["radial_fluence"]
                 )

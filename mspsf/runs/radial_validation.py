@@ -10,10 +10,9 @@ Lengths in mm.
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import xarray as xr
@@ -53,22 +52,6 @@ class RadialResult:
     width_rows: list[dict]
 
 
-def _estimate(table: xr.Dataset, stat: str, i: int, note: str = "") -> va.Estimate:
-    value = float(table[stat].values[i])
-    low, high = float(table[f"{stat}_low"].values[i]), float(table[f"{stat}_high"].values[i])
-    has = math.isfinite(low) and math.isfinite(high)
-    return va.Estimate(
-        value,
-        low,
-        high,
-        stderr=float(table[f"{stat}_stderr"].values[i]),
-        level=0.95 if has else math.nan,
-        method="jackknife-t" if has else "",
-        reason=str(table[f"{stat}_reason"].values[i]) or ("" if math.isfinite(value) else "value is NaN"),
-        note=note,
-    )
-
-
 def _naive_fwhm(ds: xr.Dataset, distances: Sequence[float], orders: str) -> list[float]:
     edges = radial_edges(ds)
     mean = radial_profiles_from_dataset(ds, distances, RadialOptions(orders=orders)).mean(axis=0)
@@ -87,13 +70,18 @@ def radial_results(
     for variable in RADIAL_VARIABLES:
         options = RadialOptions(variable=variable)
         table = radial_widths_from_dataset(main, list(check_distances), options)
+        by_statistic = {
+            stat: va.width_quantities(table, scattering=b, statistic=stat, name=f"{prefix}_{variable}")
+            for stat, prefix in QUANTITY_PREFIX.items()
+        }
         for i, x in enumerate(check_distances):
             conditioning = str(table["fwhm_conditioning"].values[i])
             for stat, prefix in QUANTITY_PREFIX.items():
-                note = f"model-free half maximum: {conditioning}" if stat == "fwhm_smooth" else ""
-                measured[va.quantity_name(f"{prefix}_{variable}", b=b, x=float(x))] = _estimate(
-                    table, stat, i, note
-                )
+                name = va.quantity_name(f"{prefix}_{variable}", b=b, x=float(x))
+                estimate = by_statistic[stat][name]
+                if stat == "fwhm_smooth":
+                    estimate = replace(estimate, note=f"model-free half maximum: {conditioning}")
+                measured[name] = estimate
             width_rows.append(
                 {
                     "b [1/mm]": b,

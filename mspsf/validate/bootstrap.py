@@ -35,6 +35,7 @@ __all__ = [
     "bootstrap_vector",
     "estimate_from_replicates",
     "jackknife",
+    "jackknife_interval",
     "resample_indices",
     "standard_error",
 ]
@@ -330,9 +331,34 @@ def jackknife(
         return Estimate.failed(reason or "statistic is NaN on the combined estimate")
     total = array.sum(axis=0)
     replicates = np.array([_scalar(statistic((total - b) / (n - 1)))[0] for b in array])
-    if not np.all(np.isfinite(replicates)):
-        bad = int((~np.isfinite(replicates)).sum())
-        return Estimate(value, reason=f"{bad} of {n} jackknife replicates are NaN: no interval")
-    se = float(math.sqrt((n - 1) / n * np.sum((replicates - replicates.mean()) ** 2)))
+    return jackknife_interval(value, replicates, level=level)
+
+
+def jackknife_interval(
+    value: float,
+    replicates: ArrayLike,
+    *,
+    level: float = 0.95,
+    what: str = "jackknife replicates",
+    note: str = "",
+) -> Estimate:
+    """``value`` with the delete-one jackknife interval of its ``replicates`` (one per left-out batch).
+
+    ``stderr = sqrt((n - 1) / n sum_i (theta_i - mean theta)^2)``, interval ``value +- t * stderr`` with
+    Student t at ``n - 1`` degrees of freedom. A NaN replicate leaves the value without an interval,
+    with a reason that counts them (``what`` names the replicates in it).
+
+    >>> e = jackknife_interval(2.5, [2.0 + 2 / 3, 2.0 + 1 / 3, 3.0, 2.0])
+    >>> round(e.stderr, 4)
+    0.6455
+    """
+    reps = np.asarray(replicates, dtype=np.float64)
+    n = reps.size
+    bad = int((~np.isfinite(reps)).sum())
+    if bad:
+        return Estimate(value, reason=f"{bad} of {n} {what} are NaN: no interval", note=note)
+    se = float(math.sqrt((n - 1) / n * np.sum((reps - reps.mean()) ** 2)))
     t = t_quantile(level, n - 1)
-    return Estimate(value, value - t * se, value + t * se, stderr=se, level=level, method="jackknife-t")
+    return Estimate(
+        value, value - t * se, value + t * se, stderr=se, level=level, method="jackknife-t", note=note
+    )

@@ -34,7 +34,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import optimize
 
-from mspsf.validate.estimate import Estimate, t_quantile
+from mspsf.validate.bootstrap import jackknife_interval
+from mspsf.validate.estimate import Estimate
 
 __all__ = [
     "RADIAL_STATISTICS",
@@ -599,23 +600,8 @@ def _jackknife(
         return Estimate(centre.value, reason="one batch: no interval", note=centre.note)
     leave_one_out = (total[None, :] - batches) / (b - 1)
     replicates = np.array([statistic(edges, m).value for m in leave_one_out])
-    failed = int((~np.isfinite(replicates)).sum())
-    if failed:
-        return Estimate(
-            centre.value,
-            reason=f"{failed} of {b} leave-one-out replicates failed: no interval",
-            note=centre.note,
-        )
-    stderr = math.sqrt((b - 1) / b * np.sum((replicates - replicates.mean()) ** 2))
-    half = t_quantile(level, b - 1) * stderr
-    return Estimate(
-        centre.value,
-        centre.value - half,
-        centre.value + half,
-        stderr=stderr,
-        level=level,
-        method="jackknife-t",
-        note=centre.note,
+    return jackknife_interval(
+        centre.value, replicates, level=level, what="leave-one-out replicates", note=centre.note
     )
 
 

@@ -20,7 +20,8 @@ import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
 from mspsf.scene import Medium
-from mspsf.validate.estimate import Estimate, t_quantile
+from mspsf.validate.bootstrap import jackknife_interval
+from mspsf.validate.estimate import Estimate
 from mspsf.validate.radial import fwhm_conditioning, fwhm_smooth, radial_width_table
 from mspsf.validate.radial_profiles import ORDERS, radial_profiles
 from mspsf.validate.shift_factor import DEFAULT_MIN_MFP, ShiftFactorFit, fit_shift_factor, raw_spread_variance
@@ -116,7 +117,8 @@ def radial_widths_from_dataset(
     ``<stat>_high``, ``<stat>_stderr`` and ``<stat>_reason``, and ``fwhm_shift_bins``,
     ``fwhm_ill_conditioned`` and ``fwhm_conditioning`` (the report's sentence) from
     :func:`mspsf.validate.radial.fwhm_conditioning` on the batch-mean profile. Attributes name the
-    variable, the orders and the interval method.
+    variable, the orders and the interval (``confidence_level`` and ``interval_method`` as
+    :func:`mspsf.validate.width_quantities` reads them).
     """
     edges = radial_edges(ds)
     profiles = radial_profiles_from_dataset(ds, distances, options)
@@ -141,6 +143,8 @@ def radial_widths_from_dataset(
             "variable": options.variable,
             "orders": options.orders,
             "interval": f"delete-one jackknife over {profiles.shape[0]} batches, Student t, {options.level}",
+            "confidence_level": options.level,
+            "interval_method": "jackknife-t",
             "units": "mm",
         },
     )
@@ -184,23 +188,14 @@ def radial_fwhm_curve(
     if n < 3:
         raise ValueError(f"the dataset has {n} batches; the jackknife needs >= 3")
     reps = np.array([_fwhm_row(edges, (total - profiles[i]) / (n - 1)) for i in range(n)])
-    finite = np.all(np.isfinite(reps), axis=0) & np.isfinite(central)
-    se = nan.copy()
-    se[finite] = np.sqrt((n - 1) / n * np.sum((reps[:, finite] - reps[:, finite].mean(axis=0)) ** 2, axis=0))
-    t = t_quantile(options.level, n - 1)
-    return FwhmCurve(d, central, reps, se, central - t * se, central + t * se, options)
-
-
-def _jackknife_of(values: ArrayLike, central: float, level: float, reason: str) -> Estimate:
-    reps = np.asarray(values, dtype=np.float64)
-    n = reps.size
-    if not np.all(np.isfinite(reps)):
-        return Estimate(central, reason=f"{int((~np.isfinite(reps)).sum())} of {n} jackknife refits failed")
-    se = float(math.sqrt((n - 1) / n * np.sum((reps - reps.mean()) ** 2)))
-    t = t_quantile(level, n - 1)
-    return Estimate(
-        central, central - t * se, central + t * se, stderr=se, level=level, method="jackknife-t", note=reason
+    estimates = [
+        jackknife_interval(value, reps[:, j], level=options.level) if np.isfinite(value) else Estimate(value)
+        for j, value in enumerate(central)
+    ]
+    stderr, low, high = (
+        np.array([getattr(e, name) for e in estimates]) for name in ("stderr", "low", "high")
     )
+    return FwhmCurve(d, central, reps, stderr, low, high, options)
 
 
 def radial_shift_factor(
@@ -241,6 +236,14 @@ def radial_shift_factor(
     what = f"fit of the smooth-core FWHM of {options.label}"
     return replace(
         fit,
-        s0_bootstrap=_jackknife_of([f.s0.value for f in refits], fit.s0.value, options.level, what),
-        k_bootstrap=_jackknife_of([f.k.value for f in refits], fit.k.value, options.level, what),
+        s0_bootstrap=jackknife_interval(
+            fit.s0.value,
+            [f.s0.value for f in refits],
+            level=options.level,
+            what="jackknife refits",
+            note=what,
+        ),
+        k_bootstrap=jackknife_interval(
+            fit.k.value, [f.k.value for f in refits], level=options.level, what="jackknife refits", note=what
+        ),
     )

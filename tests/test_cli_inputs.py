@@ -238,23 +238,25 @@ def test_b_without_any_reference_is_refused_before_work(capsys):
     _refused(capsys, ["validate", "--no-check", "--tolerances", "x.toml"], "--no-check")
 
 
-def test_only_the_b_values_run_are_checked(monkeypatch, tmp_path, capsys):
-    """A file with references for b = 0.2 and 0.3, a run of b = 0.2 and 0.5: the b = 0.3 references are
-    not MISSING, b = 0.5 is reported unchecked (a warning before work)."""
+def test_a_b_without_references_among_others_is_refused_before_work(tmp_path, capsys):
+    """A file with references for b = 0.2 and 0.3, a run of b = 0.2 and 0.5: refused before work (the
+    b = 0.5 quantities could not be checked), naming b = 0.5; a run of b = 0.2 alone checks only its own
+    entries (the b = 0.3 ones are not MISSING)."""
     source = Source("r", 10**7, "2026-01-01", "0")
     tolerances = {
-        name: Tolerance(name, 1.0, abs_tol=0.1, source=source)
-        for name in ("k_slice[b=0.2]", "k_slice[b=0.3]")
+        name: Tolerance(name, 1.0, 0.01, 7, source=source) for name in ("k_slice[b=0.2]", "k_slice[b=0.3]")
     }
     path = tmp_path / "t.toml"
     write_tolerances(path, tolerances)
-    args = mspsf.cli.build_parser().parse_args(["validate", "-b", "0.2", "0.5", "--tolerances", str(path)])
+    _refused(
+        capsys, ["validate", "-b", "0.2", "0.5", "--tolerances", str(path)], "no reference values for b = 0.5"
+    )
+    args = mspsf.cli.build_parser().parse_args(["validate", "-b", "0.2", "--tolerances", str(path)])
     config = mspsf.runs.validate_job.config_from_args(args)
     name, chosen = mspsf.runs.validate_job._load_references(args, config)
     assert name == str(path) and list(chosen) == ["k_slice[b=0.2]"]
-    assert "no reference values for b = 0.5" in capsys.readouterr().err
-    results = check({"k_slice[b=0.2]": Estimate(1.05), "k_slice[b=0.5]": Estimate(3.0)}, chosen)
-    assert [r.status for r in results] == ["pass", "unreferenced"]
+    results = check({"k_slice[b=0.2]": Estimate(1.0, 0.98, 1.02, stderr=0.01)}, chosen, run_dof=7)
+    assert [r.status for r in results] == ["pass"]
 
 
 def test_sweep_with_an_invalid_point_is_refused_before_work(capsys, tmp_path):
@@ -290,14 +292,14 @@ def test_missed_fraction_names_its_interval():
             "missed_fraction_reason": ("distance", [""]),
         },
         coords={"distance": [60.0]},
-        attrs={"confidence_level": 0.95, "interval_method": "bootstrap-percentile"},
+        attrs={"confidence_level": 0.95, "interval_method": "jackknife-t"},
     )
     (estimate,) = width_quantities(
         table, scattering=0.2, statistic="missed_fraction", name="missed_fraction"
     ).values()
-    tolerance = Tolerance("missed_fraction[b=0.2,x=60]", 0.9, abs_tol=0.01, source=Source("r", 1, "d", "v"))
-    (result,) = check({"missed_fraction[b=0.2,x=60]": estimate}, {tolerance.name: tolerance})
-    assert "(95% bootstrap-percentile)" in result.message and "nan%" not in result.message
+    tolerance = Tolerance("missed_fraction[b=0.2,x=60]", 0.9, 0.01, 7, source=Source("r", 1, "d", "v"))
+    (result,) = check({"missed_fraction[b=0.2,x=60]": estimate}, {tolerance.name: tolerance}, run_dof=7)
+    assert "(95% jackknife-t)" in result.message and "nan%" not in result.message
 
 
 def test_truncation_warning_names_the_flag(tmp_path, monkeypatch):

@@ -104,7 +104,7 @@ def _attenuation_rows(
         fit = va.attenuation_from_dataset(
             main, start=first, decades=decades, weighted=False, n_resamples=config.n_resamples
         )
-        estimate = fit.ratio_bootstrap if fit.ratio_bootstrap.has_interval else fit.ratio
+        estimate = fit.ratio_interval if fit.ratio_interval.has_interval else fit.ratio
         lo, hi = fit.fit_range
         definition = f"the same fit over the first {decades:g} decade(s) of the signal, {lo:.3g}-{hi:.3g} mm"
         rows.append(_row(claim, claimed, definition, estimate, **where))

@@ -1,10 +1,13 @@
-"""`mspsf validate`: run the validation, check the tolerances, write the report, print the summary.
+"""`mspsf validate`: run the validation, check it against the reference run, write the report.
 
-Tolerances (``tolerances.toml``) hold reference values from a high-photon run. A quick run has more
-noise than the reference, so ``--update-reference`` sets each quantity's tolerance to
-``max(REL_FLOOR * |reference|, SIGMAS * stderr_ref * sqrt(N_ref / N_quick))``: the reference run's
-bootstrap standard error scaled, by the 1/sqrt(N) law, to the quick default's photon count, times
-``SIGMAS``. A change of the physics or the analysis larger than that fails the check.
+The reference file (``mspsf/data/tolerances.toml``) holds every checked quantity of a high-photon
+reference run with its standard error. A run passes when it is the same as the reference run within
+both runs' statistics (:mod:`mspsf.validate.regression`: a Student-t test per quantity, Bonferroni
+over the entries, 5 % family-wise), when every entry is resolved or informational, and when the two
+Monte Carlo references and the volpath spot check agree. ``--update-reference`` writes the file from
+this run; entries it predicts unresolved at the quick default are marked informational with the
+prediction as the reason. Whether the paper's claims hold is reported, not checked: it does not change
+the exit code.
 """
 
 from __future__ import annotations
@@ -35,14 +38,6 @@ from mspsf.runs.validation_theories import theory_section
 from mspsf.store import Store, content_key
 from mspsf.version import code_version
 
-SIGMAS = 6.0
-"""Six, not the usual three or four: the bootstrap over 8 batches understates the scatter between
-independent runs for fits of a model that does not match the data's shape exactly. Between the
-quick default (seed 1, 1e7 photons) and the reference (seed 7, 3e7) the largest difference was 5.1
-scaled standard errors (s0 of the scattered fluence at b = 0.4611), k of the slice at b = 0.1 4.1."""
-REL_FLOOR = {"s0": 0.05, "k": 0.10, "c_eff": 0.02, "fwhm": 0.05, "missed": 0.10}
-"""Relative tolerance floors, for quantities whose reference interval is very narrow."""
-
 
 def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``mspsf validate``."""
@@ -71,15 +66,16 @@ def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--tolerances",
         default=None,
-        help="tolerance file (TOML); default: the reference shipped with the package (mspsf/data/)",
+        help="reference file (TOML: values with standard errors); default: the one shipped with the package "
+        "(mspsf/data/tolerances.toml)",
     )
     parser.add_argument(
-        "--no-check", action="store_true", help="run and report without the regression check (no tolerances)"
+        "--no-check", action="store_true", help="run and report without the regression check (no reference)"
     )
     parser.add_argument(
         "--update-reference",
         action="store_true",
-        help="rewrite the tolerance file (--tolerances, else the package's) from this run's values",
+        help="rewrite the reference file (--tolerances, else the package's) from this run's values",
     )
     parser.add_argument("--backend", choices=["llvm", "cuda"], default=None)
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
@@ -104,8 +100,15 @@ def config_from_args(args: argparse.Namespace) -> ValidationConfig:
     return ValidationConfig(**kwargs)
 
 
-TOLERANCE_SECTION = "Fitted values against the paper and the regression tolerances"
+TOLERANCE_SECTION = "The regression check: this run against the reference run"
 """Title of the report section with the regression check (printed to the terminal too)."""
+PASS_MEANING = (
+    "A pass means this run is the same as the reference run within both runs' statistics: every "
+    "resolved quantity within t* combined standard errors of its reference (Student t, Bonferroni over "
+    "the entries, 5 % family-wise), no quantity unresolved, NaN, missing or unreferenced unless the "
+    "reference file marks it informational, and the two Monte Carlo references and the volpath spot "
+    "check in agreement. It says nothing about the paper: its claims are judged in their own table."
+)
 
 
 def _paper_value(name: str) -> float | None:
@@ -116,32 +119,15 @@ def _paper_value(name: str) -> float | None:
     return None
 
 
-def _rel_floor(name: str) -> float:
-    base = name.split("[", 1)[0]
-    return next((v for k, v in REL_FLOOR.items() if base.startswith(k)), 0.10)
-
-
 def reference_tolerances(
     measured: dict[str, va.Estimate], config: ValidationConfig, run_id: str
 ) -> dict[str, va.Tolerance]:
-    """Tolerances with this run's values as references (see the module docstring for the rule)."""
+    """Reference entries with this run's values and standard errors; those predicted unresolved at the
+    quick default (or this run's photon count, if smaller) are informational, with the reason."""
     source = va.Source(run_id, config.photons, dt.date.today().isoformat(), code_version())
-    scale = math.sqrt(config.photons / QUICK_PHOTONS)
-    out = {}
-    for name, estimate in measured.items():
-        if not estimate.ok:
-            continue
-        stderr = estimate.stderr if math.isfinite(estimate.stderr) else estimate.half_width / 1.96
-        abs_tol = SIGMAS * stderr * scale if math.isfinite(stderr) else 0.0
-        out[name] = va.Tolerance(
-            name,
-            estimate.value,
-            abs_tol=abs_tol,
-            rel_tol=_rel_floor(name),
-            source=source,
-            description=f"{SIGMAS:g} sigma of a {QUICK_PHOTONS:.0e}-photon run, scaled from the reference",
-        )
-    return out
+    return va.tolerances_from_measured(
+        measured, source=source, dof=config.batches - 1, check_photons=min(QUICK_PHOTONS, config.photons)
+    )
 
 
 def _disagreement(row: dict[str, Any]) -> str:
@@ -159,28 +145,33 @@ def _summary(
     runs: dict,
     measured: dict[str, va.Estimate],
     checks: list[va.CheckResult],
+    references: dict[str, va.Tolerance],
     tables: dict[str, list[dict]],
     agreement: list[dict],
     seconds: float,
     tolerance_note: str,
 ) -> dict[str, Any]:
-    check_by_name = {c.name: c for c in checks}
-    rows = []
-    for name, estimate in measured.items():
-        result = check_by_name.get(name)
-        rows.append(
-            {
-                "quantity": name,
-                "value": estimate.value,
-                "low": estimate.low,
-                "high": estimate.high,
-                "paper": _paper_value(name),
-                "reference": None if result is None else result.reference,
-                "tolerance": None if result is None else result.tolerance,
-                "check": None if result is None or result.status == "unreferenced" else result.passed,
-                "note": estimate.reason or ("" if result is None else result.status),
-            }
-        )
+    rows = [
+        {
+            "quantity": result.name,
+            "value": result.measured.value,
+            "low": result.measured.low,
+            "high": result.measured.high,
+            "paper": _paper_value(result.name),
+            "reference": result.reference,
+            "reference stderr": None if result.source is None else references[result.name].stderr,
+            "allowed": result.allowed,
+            "score": result.score,
+            "status": result.status,
+            "note": result.informational or result.measured.reason,
+        }
+        for result in checks
+    ]
+    if not checks:
+        rows = [
+            {"quantity": name, "value": e.value, "low": e.low, "high": e.high, "paper": _paper_value(name)}
+            for name, e in measured.items()
+        ]
     run_rows = [
         {
             "run": f"{purpose} b={b:g} setting={setting}",
@@ -193,7 +184,7 @@ def _summary(
         }
         for (purpose, b, setting), ds in runs.items()
     ]
-    failures = [c.message for c in checks if c.status in ("fail", "nan", "missing")]
+    failures = [c.message for c in checks if not c.passed]
     failures += [_disagreement(row) for row in agreement if not row["agree"]]
     return {
         "run_id": run_id,
@@ -221,22 +212,12 @@ def _summary(
             {
                 "title": TOLERANCE_SECTION,
                 "text": (
-                    "s0 in mean free paths, k dimensionless, c_eff in 1/mm, widths in mm at x mm; "
-                    "intervals are 95 % intervals over seed batches: delete-one jackknife with Student t for "
-                    "the radial estimators (method jackknife-t), bootstrap for the slab ones. "
-                    f"{tolerance_note}"
+                    f"{PASS_MEANING} s0 in mean free paths, k dimensionless, c_eff in 1/mm, widths in mm at "
+                    "x mm; intervals are 95 % intervals over the seed batches (delete-one jackknife, Student "
+                    "t); 'allowed' is the largest |value - reference| that passes, 'score' the deviation in "
+                    f"combined standard errors. {tolerance_note}"
                 ),
-                "columns": [
-                    "quantity",
-                    "value",
-                    "low",
-                    "high",
-                    "paper",
-                    "reference",
-                    "tolerance",
-                    "check",
-                    "note",
-                ],
+                "columns": list(rows[0]) if rows else [],
                 "rows": rows,
             },
             {
@@ -292,12 +273,15 @@ def _summary(
 def _print_table(summary: dict[str, Any]) -> None:
     (section,) = [s for s in summary["sections"] if s["title"] == TOLERANCE_SECTION]
     rows = section["rows"]
-    print(f"{'quantity':<40}{'value':>11}{'95% interval':>24}{'paper':>9}{'check':>8}")
+    print(f"{'quantity':<40}{'value':>11}{'95% interval':>24}{'paper':>9}{'score':>8}  check")
     for row in rows:
         interval = f"[{row['low']:.4g}, {row['high']:.4g}]" if math.isfinite(row["low"]) else ""
         paper = "" if row["paper"] is None else f"{row['paper']:.3g}"
-        check = {None: "", True: "pass", False: "FAIL"}[row["check"]]
-        print(f"{row['quantity']:<40}{row['value']:>11.4g}{interval:>24}{paper:>9}{check:>8}")
+        score = row.get("score", math.nan)
+        shown = f"{score:+.2f}" if math.isfinite(score) else ""
+        status = row.get("status", "")
+        status = status.upper() if status in va.FAILING else status
+        print(f"{row['quantity']:<40}{row['value']:>11.4g}{interval:>24}{paper:>9}{shown:>8}  {status}")
 
 
 def _b_label(name: str) -> str | None:
@@ -321,7 +305,7 @@ def _tolerance_target(args: argparse.Namespace, config: ValidationConfig) -> Pat
     if config.photons < REFERENCE_PHOTONS:
         print(
             f"mspsf: warning: --update-reference from {config.photons:.1e} photons per b, fewer than the "
-            f"reference's {REFERENCE_PHOTONS:.0e}: the new tolerances carry that run's noise",
+            f"reference's {REFERENCE_PHOTONS:.0e}: the new references carry that run's noise",
             file=sys.stderr,
         )
     return target
@@ -330,10 +314,10 @@ def _tolerance_target(args: argparse.Namespace, config: ValidationConfig) -> Pat
 def _load_references(
     args: argparse.Namespace, config: ValidationConfig
 ) -> tuple[str, dict[str, va.Tolerance]]:
-    """The tolerance file's name and its tolerances for the b values of this run, checked before any work.
+    """The reference file's name and its entries for the b values of this run, checked before any work.
 
-    A missing or malformed file is a ValueError naming it, and so is a run none of whose b values has
-    a reference (nothing would be checked); a b without references among others is reported, unchecked.
+    A missing or malformed file is a ValueError naming it, and so is a run with a b value the file has
+    no references for (its quantities could not be checked; ``--no-check`` runs unchecked).
     """
     with importlib.resources.as_file(REFERENCE_TOLERANCES) as default:
         path = (
@@ -350,18 +334,16 @@ def _load_references(
     if unreferenced:
         known = ", ".join(sorted((b for b in referenced if b is not None), key=float)) or "none"
         message = f"{path} has no reference values for b = {', '.join(unreferenced)} (it has b = {known})"
-        if len(unreferenced) == len(run_b):
-            raise ValueError(
-                f"--scatterings {' '.join(unreferenced)}: {message}; nothing would be checked: give "
-                "--no-check to run unchecked, or --update-reference --tolerances NEW.toml to make references"
-            )
-        print(f"mspsf: warning: {message}: their quantities are reported, not checked", file=sys.stderr)
+        raise ValueError(
+            f"--scatterings {' '.join(unreferenced)}: {message}; their quantities could not be checked: give "
+            "--no-check to run unchecked, or --update-reference --tolerances NEW.toml to make references"
+        )
     chosen = {name: t for name, t in tolerances.items() if _b_label(name) in run_b | {None}}
     return str(path), chosen
 
 
 def main_validate(args: argparse.Namespace) -> int:
-    """Run ``mspsf validate``; returns 0 when every checked quantity is within its tolerance.
+    """Run ``mspsf validate``; returns 0 when the run passes (:data:`PASS_MEANING`), else 1.
 
     Every input (options, the store, the reports folder, the tolerance file) is checked before any work.
     """
@@ -390,11 +372,24 @@ def main_validate(args: argparse.Namespace) -> int:
         note = "Not checked against reference values (--no-check)."
     else:
         note = (
-            f"Tolerances from {tolerance_name} ({len(references)} quantities for the b values of this run)."
+            f"References from {tolerance_name} ({len(references)} quantities for the b values of this run)."
         )
-    checks = va.check(measured, references)
+    checks = (
+        []
+        if args.no_check
+        else va.check(measured, references, run_dof=config.batches - 1, photons=config.photons)
+    )
     summary = _summary(
-        config, run_id, runs, measured, checks, tables, agreement, time.perf_counter() - start, note
+        config,
+        run_id,
+        runs,
+        measured,
+        checks,
+        references,
+        tables,
+        agreement,
+        time.perf_counter() - start,
+        note,
     )
     run_dir = reports / run_id
     run_dir.mkdir(parents=True, exist_ok=True)

@@ -107,21 +107,26 @@ def _grid(config: ValidationConfig) -> Any:
     return TallyGrid(dx=config.dx, dz=config.dz, dy=config.dy)
 
 
+def main_run_spec(config: ValidationConfig, b: float) -> RunSpec:
+    """The main run of one b: every tally the checked quantities come from, seed ``config.seed``."""
+    return RunSpec(
+        config.tank(b),
+        config.photons,
+        config.batches,
+        config.seed,
+        ("slice", "fluence", "axis", "escape", "radial"),
+        config.max_angle,
+        _grid(config),
+    )
+
+
 def _specs(config: ValidationConfig) -> dict[tuple[str, float, Any], RunSpec]:
     """Every run of the validation, keyed by (purpose, b, setting)."""
     grid = _grid(config)
     sensitivity = max(config.batches, round(config.photons * config.sensitivity_fraction))
     specs: dict[tuple[str, float, Any], RunSpec] = {}
     for b in config.scatterings:
-        specs[("main", b, config.max_angle)] = RunSpec(
-            config.tank(b),
-            config.photons,
-            config.batches,
-            config.seed,
-            ("slice", "fluence", "axis", "escape", "radial"),
-            config.max_angle,
-            grid,
-        )
+        specs[("main", b, config.max_angle)] = main_run_spec(config, b)
         for angle in config.max_angle_sweep:
             specs[("max_angle", b, angle)] = RunSpec(
                 config.tank(b), sensitivity, config.batches, config.seed + 1, ("slice",), angle, grid
@@ -167,6 +172,57 @@ def _stage(description: str, total: int, enabled: bool) -> tqdm:
     return tqdm(total=total, desc=description, disable=not enabled, file=sys.stderr)
 
 
+@dataclass(frozen=True)
+class MainMeasurement:
+    """What the main run of one b measures: the checked quantities and the fits behind them."""
+
+    measured: dict[str, va.Estimate]
+    widths: dict[str, xr.Dataset]
+    fits: dict[str, Any]
+    attenuation: Any
+    radial: Any
+
+
+def measure_main(config: ValidationConfig, b: float, main: xr.Dataset) -> MainMeasurement:
+    """The checked quantities of one b from its main run (slab and radial widths, s0/k, c_eff, the
+    missed fraction), each with its jackknife interval over the seed batches."""
+    distances = _fwhm_distances(main)
+    opts = {"n_resamples": config.n_resamples}
+    fit_opts = {**opts, "relative_error_floor": config.fwhm_error_floor}
+    measured: dict[str, va.Estimate] = {}
+    fits = {}
+    widths = {}
+    for variable in WIDTH_TALLIES:
+        widths[variable] = va.widths_from_dataset(
+            main, distances, variable=variable, statistics=("fwhm",), **opts
+        )
+        fits[variable] = va.shift_factor_from_dataset(main, distances, variable=variable, **fit_opts)
+        check = va.widths_from_dataset(
+            main, list(config.check_distances), variable=variable, statistics=("fwhm",), **opts
+        )
+        for name, estimate in va.width_quantities(check, scattering=b).items():
+            measured[name.replace("fwhm[", f"fwhm_{variable}[")] = estimate
+        for name, estimate in fits[variable].quantities().items():
+            measured[name.replace("[", f"_{variable}[", 1)] = estimate
+    attenuation = va.attenuation_from_dataset(
+        main, fit_range=attenuation_range(config, b), weighted=False, **opts
+    )
+    measured.update(attenuation.quantities())
+    core = va.widths_from_dataset(
+        main,
+        list(config.check_distances),
+        variable="fluence_scattered",
+        statistics=("gaussian_sigma", "missed_fraction"),
+        n_resamples=min(50, config.n_resamples),
+    )
+    measured.update(
+        va.width_quantities(core, scattering=b, statistic="missed_fraction", name="missed_fraction")
+    )
+    radial = radial_results(main, config.medium(b), config.check_distances, distances)
+    measured.update(radial.measured)
+    return MainMeasurement(measured, widths, fits, attenuation, radial)
+
+
 def analyse(
     config: ValidationConfig, runs: dict, backend: str | None = None, progress: bool = False
 ) -> tuple[xr.Dataset, dict[str, va.Estimate], dict[str, list[dict]], list[dict]]:
@@ -180,39 +236,14 @@ def analyse(
     tables: dict[str, list[dict]] = {"sensitivity": sensitivity_rows, "radial_widths": [], "first_order": []}
     opts = {"n_resamples": config.n_resamples}
     fit_opts = {**opts, "relative_error_floor": config.fwhm_error_floor}
-    fits_bar = _stage("bootstrap fits per b", len(config.scatterings), progress)
+    fits_bar = _stage("fits per b", len(config.scatterings), progress)
     for b in config.scatterings:
         main = runs[("main", b, config.max_angle)]
         distances = _fwhm_distances(main)
         medium = config.medium(b)
-        fits = {}
-        widths = {}
-        for variable in WIDTH_TALLIES:
-            widths[variable] = va.widths_from_dataset(
-                main, distances, variable=variable, statistics=("fwhm",), **opts
-            )
-            fits[variable] = va.shift_factor_from_dataset(main, distances, variable=variable, **fit_opts)
-            check = va.widths_from_dataset(
-                main, list(config.check_distances), variable=variable, statistics=("fwhm",), **opts
-            )
-            for name, estimate in va.width_quantities(check, scattering=b).items():
-                measured[name.replace("fwhm[", f"fwhm_{variable}[")] = estimate
-            for name, estimate in fits[variable].quantities().items():
-                measured[name.replace("[", f"_{variable}[", 1)] = estimate
-        attenuation = va.attenuation_from_dataset(
-            main, fit_range=attenuation_range(config, b), weighted=False, **opts
-        )
-        measured.update(attenuation.quantities())
-        core = va.widths_from_dataset(
-            main,
-            list(config.check_distances),
-            variable="fluence_scattered",
-            statistics=("gaussian_sigma", "missed_fraction"),
-            n_resamples=min(50, config.n_resamples),
-        )
-        measured.update(
-            va.width_quantities(core, scattering=b, statistic="missed_fraction", name="missed_fraction")
-        )
+        main_b = measure_main(config, b, main)
+        measured.update(main_b.measured)
+        fits, radial = main_b.fits, main_b.radial
         for angle in config.max_angle_sweep:
             fit = va.shift_factor_from_dataset(runs[("max_angle", b, angle)], distances, **fit_opts)
             label = "none" if angle is None else f"{angle:g}"
@@ -231,13 +262,13 @@ def analyse(
             sensitivity_rows.append(
                 _sensitivity_row(f"cross-section x{config.cross_section_factor:g} ({variable})", "", b, fit)
             )
-        radial = radial_results(main, medium, config.check_distances, distances)
-        measured.update(radial.measured)
         tables["radial_widths"].extend(radial.width_rows)
         tables["first_order"].extend(radial.first_order_rows)
         for variable, fit in radial.fits.items():
             sensitivity_rows.append(_sensitivity_row(f"radial core FWHM ({variable})", "", b, fit))
-        per_b.append(_per_b_dataset(config, b, medium, main, widths, fits, attenuation, radial.curves))
+        per_b.append(
+            _per_b_dataset(config, b, medium, main, main_b.widths, fits, main_b.attenuation, radial.curves)
+        )
         fits_bar.update()
     fits_bar.close()
     tables["claims"] = claims_rows(config, runs, measured, sensitivity_rows)
@@ -282,11 +313,11 @@ def _sensitivity_row(setting: str, value: str, b: float, fit: Any) -> dict:
         "value": value,
         "b [1/mm]": b,
         "s0 [mfp]": fit.s0.value,
-        "s0 low": fit.s0_bootstrap.low,
-        "s0 high": fit.s0_bootstrap.high,
+        "s0 low": fit.s0_interval.low,
+        "s0 high": fit.s0_interval.high,
         "k": fit.k.value,
-        "k low": fit.k_bootstrap.low,
-        "k high": fit.k_bootstrap.high,
+        "k low": fit.k_interval.low,
+        "k high": fit.k_interval.high,
         "reason": _fit_reason(fit),
     }
 
@@ -295,8 +326,8 @@ def _fit_reason(fit: Any) -> str:
     """Why a fit's numbers mean little: its own reason, else its bootstrap's, else a k interval (the
     bootstrap's, else the covariance one) that reaches 0: the data do not fix the factor, and s0 runs
     off along their correlation."""
-    reasons = [fit.reason, fit.s0_bootstrap.reason, fit.k_bootstrap.reason]
-    k = fit.k_bootstrap if fit.k_bootstrap.has_interval else fit.k
+    reasons = [fit.reason, fit.s0_interval.reason, fit.k_interval.reason]
+    k = fit.k_interval if fit.k_interval.has_interval else fit.k
     if fit.ok and k.has_interval and k.low <= 0:
         reasons.append(
             f"k's {k.level:.0%} interval [{k.low:.2g}, {k.high:.2g}] reaches 0: the FWHM does not fix k "

@@ -17,7 +17,8 @@ the shift s0 in mean free paths (1/b). Modules, one job each:
 * :mod:`~mspsf.validate.batched` - the above over batched arrays, with bootstrap intervals;
 * :mod:`~mspsf.validate.dataset` - thin wrappers taking a Monte Carlo run's xarray dataset;
 * :mod:`~mspsf.validate.quantities` - names of checked quantities (``"s0[b=0.4611]"``);
-* :mod:`~mspsf.validate.tolerances` - tolerance files and the regression check;
+* :mod:`~mspsf.validate.tolerances` - reference files (values with standard errors);
+* :mod:`~mspsf.validate.regression` - the regression check against them;
 * :mod:`~mspsf.validate.examples` - a small synthetic dataset with known answers, for examples.
 
 Bad data (an empty profile, too few points, a distance outside the tally) gives NaN with a reason,
@@ -54,21 +55,19 @@ from mspsf.validate.gaussian_core import GaussianFit, gaussian_fit, missed_fract
 from mspsf.validate.half_maximum import GAUSSIAN_FWHM, fwhm, peak_height
 from mspsf.validate.profiles import Profile, bin_edges, cross_section, cross_sections, subtract_uncollided
 from mspsf.validate.quantities import collect_quantities, quantity_name
+from mspsf.validate.regression import FAILING, CheckResult, all_passed, check, summarize
 from mspsf.validate.rms import rms_width
 from mspsf.validate.shift_factor import ShiftFactorFit, fit_shift_factor, fwhm_model
 from mspsf.validate.tolerances import (
-    CheckResult,
     Source,
     Tolerance,
-    all_passed,
-    check,
     load_tolerances,
-    summarize,
     tolerances_from_measured,
     write_tolerances,
 )
 
 __all__ = [
+    "FAILING",
     "GAUSSIAN_FWHM",
     "WIDTH_STATISTICS",
     "AttenuationFit",

@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from mspsf.validate.estimate import Estimate
 from mspsf.validate.fit_common import (
     MIN_POINTS,
+    NOT_COMPUTED,
     check_positive,
     check_range,
     check_series,
@@ -50,8 +51,9 @@ class AttenuationFit:
         Effective attenuation coefficient, 1/mm (covariance interval).
     ratio : Estimate
         c_eff / c (dimensionless).
-    c_eff_bootstrap, ratio_bootstrap : Estimate
-        Same values with bootstrap intervals over batches (NaN with a reason when not computed).
+    c_eff_interval, ratio_interval : Estimate
+        Same values with intervals over seed batches, the delete-one jackknife by default (NaN with a
+        reason when not computed).
     extinction : float
         c = a + b in 1/mm.
     scattering : float
@@ -77,8 +79,8 @@ class AttenuationFit:
     n_points: int = 0
     dof: int = 0
     chi2: float = math.nan
-    c_eff_bootstrap: Estimate = field(default_factory=not_computed)
-    ratio_bootstrap: Estimate = field(default_factory=not_computed)
+    c_eff_interval: Estimate = field(default_factory=not_computed)
+    ratio_interval: Estimate = field(default_factory=not_computed)
     reason: str = ""
     note: str = ""
 
@@ -90,13 +92,14 @@ class AttenuationFit:
         """The fitted ``exp(const - c_eff x)`` at ``distance`` (mm)."""
         return np.exp(self.log_amplitude - self.c_eff.value * np.asarray(distance, dtype=np.float64))
 
-    def quantities(self, interval: str = "bootstrap") -> dict[str, Estimate]:
-        """``{"c_eff[b=...]": ..., "c_eff_over_c[b=...]": ...}`` (labelled by c when b is unknown)."""
-        if interval not in ("bootstrap", "covariance"):
-            raise ValueError(f"interval = {interval!r} is unknown; valid: 'bootstrap', 'covariance'")
-        use_boot = interval == "bootstrap"
-        c_eff = self.c_eff_bootstrap if use_boot and self.c_eff_bootstrap.has_interval else self.c_eff
-        ratio = self.ratio_bootstrap if use_boot and self.ratio_bootstrap.has_interval else self.ratio
+    def quantities(self, interval: str = "batches") -> dict[str, Estimate]:
+        """``{"c_eff[b=...]": ..., "c_eff_over_c[b=...]": ...}`` (labelled by c when b is unknown);
+        ``interval`` as in :meth:`mspsf.validate.shift_factor.ShiftFactorFit.quantities`."""
+        if interval not in ("batches", "covariance"):
+            raise ValueError(f"interval = {interval!r} is unknown; valid: 'batches', 'covariance'")
+        batched = interval == "batches" and self.c_eff_interval.reason != NOT_COMPUTED
+        c_eff = self.c_eff_interval if batched else self.c_eff
+        ratio = self.ratio_interval if batched else self.ratio
         labels = {"b": self.scattering} if math.isfinite(self.scattering) else {"c": self.extinction}
         return {quantity_name(C_EFF, **labels): c_eff, quantity_name(C_EFF_RATIO, **labels): ratio}
 
@@ -228,8 +231,8 @@ def fit_attenuation(
             range_reason,
             scattering=b,
             n_points=n,
-            c_eff_bootstrap=Estimate.failed(reason),
-            ratio_bootstrap=Estimate.failed(reason),
+            c_eff_interval=Estimate.failed(reason),
+            ratio_interval=Estimate.failed(reason),
             reason=reason,
             note=note,
         )

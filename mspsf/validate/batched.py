@@ -1,18 +1,20 @@
-"""Batched analysis: tallies with a leading seed-batch axis in, estimates with bootstrap intervals out.
+"""Batched analysis: tallies with a leading seed-batch axis in, estimates with intervals out.
 
 The combined estimate of a tally is its mean over batches; every statistic (width, fitted parameter)
-is computed from that mean, and its bootstrap interval from the same statistic of resampled means
-(:mod:`mspsf.validate.bootstrap`). All resampling in one call uses one set of batch indices, drawn
-from ``numpy.random.default_rng(seed)``, so the widths and the fits see the same replicates.
+is computed from that mean, and its interval from the same statistic of replicate means
+(:mod:`mspsf.validate.bootstrap`): by default the delete-one jackknife (the mean of all batches but
+one, Student t at ``n - 1`` degrees of freedom), or a bootstrap over batches (``method="percentile"``
+or ``"basic"``, resampled with ``numpy.random.default_rng(seed)``). One call uses one set of replicates,
+so the widths and the fits see the same ones.
 
-Fits inside the bootstrap keep the central fit's range and weights fixed (the range rule and the
+Fits inside the replicates keep the central fit's range and weights fixed (the range rule and the
 weights are not re-derived per replicate), which keeps replicates comparable and cheap.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -23,10 +25,10 @@ from mspsf.validate.attenuation import DEFAULT_DECADES, AttenuationFit, fit_atte
 from mspsf.validate.bootstrap import (
     DEFAULT_RESAMPLES,
     DEFAULT_SEED,
-    MIN_FINITE_SHARE,
-    BootstrapMethod,
-    estimate_from_replicates,
-    resample_indices,
+    IntervalMethod,
+    interval_from_replicates,
+    replicate_means,
+    replicate_stderr,
 )
 from mspsf.validate.estimate import Estimate
 from mspsf.validate.gaussian_core import DEFAULT_FLOOR, gaussian_fit
@@ -46,6 +48,7 @@ __all__ = [
 
 WIDTH_STATISTICS = ("fwhm", "gaussian_sigma", "rms_width", "missed_fraction")
 """Statistics :func:`width_table` can compute; units mm, mm, mm and dimensionless."""
+ONE_BATCH = "one batch: an interval needs >= 2 independent batches"
 _UNITS = {"fwhm": "mm", "gaussian_sigma": "mm", "rms_width": "mm", "missed_fraction": "1"}
 
 
@@ -60,12 +63,9 @@ def _with_batch_axis(array: ArrayLike, name: str, core_ndim: int) -> NDArray[np.
     )
 
 
-def _replicate_means(
-    batches: NDArray[np.float64], n_resamples: int, seed: int
-) -> Iterator[NDArray[np.float64]]:
-    """Yield the mean over each bootstrap resample of the batches."""
-    for idx in resample_indices(batches.shape[0], n_resamples, seed):
-        yield batches[idx].mean(axis=0)
+def _method_name(method: IntervalMethod) -> str:
+    """The ``Estimate.method`` of an interval made with ``method``."""
+    return "jackknife-t" if method == "jackknife" else f"bootstrap-{method}"
 
 
 def _width_values(
@@ -105,10 +105,10 @@ def width_table(
     center: float | None = None,
     n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
-    method: BootstrapMethod = "percentile",
+    method: IntervalMethod = "jackknife",
     seed: int = DEFAULT_SEED,
 ) -> xr.Dataset:
-    """Widths of cross-section profiles at several distances, with bootstrap intervals over batches.
+    """Widths of cross-section profiles at several distances, with intervals over seed batches.
 
     Parameters
     ----------
@@ -126,13 +126,17 @@ def width_table(
     floor, peak : see :func:`mspsf.validate.gaussian_core.gaussian_fit`.
     rms_window, center : see :func:`mspsf.validate.rms.rms_width` (``center`` also fixes the
         Gaussian centre when given).
-    n_resamples, level, method, seed : see :func:`mspsf.validate.bootstrap.bootstrap`.
+    method : {"jackknife", "percentile", "basic"}
+        The delete-one jackknife (default) or a bootstrap over batches.
+    n_resamples, seed : bootstrap replicates and their generator's seed (unused by the jackknife).
+    level : float
+        Probability content of the intervals (default 0.95).
 
     Returns
     -------
     xarray.Dataset
         Dimension ``distance``. For each statistic ``s``: ``s`` (value of the batch mean), ``s_low``,
-        ``s_high``, ``s_stderr`` (bootstrap standard deviation) and ``s_reason`` (empty string when
+        ``s_high``, ``s_stderr`` (standard error from the replicates) and ``s_reason`` (empty string when
         fine); attributes give units, the confidence level, the method, the batch count and the
         settings. With one batch the intervals are NaN and the reason says so.
 
@@ -170,7 +174,10 @@ def width_table(
     reps = None
     if nb >= 2:
         reps = np.array(
-            [[[e.value for e in row] for row in stats_of(m)] for m in _replicate_means(p, n_resamples, seed)]
+            [
+                [[e.value for e in row] for row in stats_of(m)]
+                for m in replicate_means(p, method, n_resamples, seed)
+            ]
         )
     data: dict[str, tuple[str, np.ndarray, dict]] = {}
     for j, stat in enumerate(statistics):
@@ -178,11 +185,11 @@ def width_table(
         for i in range(d.size):
             est = central[i][j]
             if reps is not None:
-                est = estimate_from_replicates(
+                est = interval_from_replicates(
                     est.value, reps[:, i, j], n_batches=nb, level=level, method=method, reason=est.reason
                 )
             elif est.ok:
-                est = Estimate(est.value, reason="one batch: the bootstrap needs >= 2 independent batches")
+                est = Estimate(est.value, reason=ONE_BATCH)
             if reasons is not None and reasons[i]:
                 est = Estimate.failed(reasons[i])
             ests.append(est)
@@ -197,9 +204,9 @@ def width_table(
         coords={"distance": ("distance", d, {"units": "mm", "long_name": "distance from the entry face"})},
         attrs={
             "confidence_level": level,
-            "interval_method": f"bootstrap-{method}" if nb >= 2 else "none",
+            "interval_method": _method_name(method) if nb >= 2 else "none",
             "n_batches": nb,
-            "n_resamples": n_resamples if nb >= 2 else 0,
+            "n_resamples": 0 if nb < 2 else nb if method == "jackknife" else n_resamples,
             "seed": seed,
             "gaussian_floor": floor,
             "peak": peak,
@@ -262,14 +269,15 @@ def shift_factor_from_profiles(
     relative_error_floor: float = 0.0,
     n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
-    method: BootstrapMethod = "percentile",
+    method: IntervalMethod = "jackknife",
     seed: int = DEFAULT_SEED,
 ) -> ShiftFactorFit:
-    """FWHM of batched profiles at each distance, the s0/k fit, and its bootstrap over batches.
+    """FWHM of batched profiles at each distance, the s0/k fit, and its interval over batches.
 
-    The FWHM at each distance is that of the batch-mean profile; with >= 2 batches its bootstrap
-    standard deviation weights the fit (``weighted=True``), and the whole chain (mean profile ->
-    FWHM -> fit) is repeated for each bootstrap resample to give ``s0_bootstrap`` and ``k_bootstrap``.
+    The FWHM at each distance is that of the batch-mean profile; with >= 2 batches its standard error
+    from the replicates weights the fit (``weighted=True``), and the whole chain (mean profile ->
+    FWHM -> fit) is repeated for each replicate (delete-one jackknife by default, ``method`` as in
+    :func:`width_table`) to give ``s0_interval`` and ``k_interval``.
     ``relative_error_floor`` f adds a model error in quadrature, ``sqrt(err^2 + (f FWHM)^2)``: where
     the model's shape does not fit the data exactly, it keeps the few most precise points (the
     narrow profiles near the entry) from deciding the fit alone.
@@ -288,7 +296,7 @@ def shift_factor_from_profiles(
     Returns
     -------
     ShiftFactorFit
-        With ``s0_bootstrap`` / ``k_bootstrap`` (NaN interval and a reason for a single batch).
+        With ``s0_interval`` / ``k_interval`` (NaN interval and a reason for a single batch).
 
     Examples
     --------
@@ -326,18 +334,14 @@ def shift_factor_from_profiles(
     }
     if nb < 2:
         fit = fit_shift_factor(s, central_fwhm, None, fit_range=fit_range, **kwargs)
-        reason = fit.reason or "one batch: the bootstrap needs >= 2 independent batches"
+        reason = fit.reason or ONE_BATCH
         return replace(
             fit,
-            s0_bootstrap=Estimate(fit.s0.value, reason=reason),
-            k_bootstrap=Estimate(fit.k.value, reason=reason),
+            s0_interval=Estimate(fit.s0.value, reason=reason),
+            k_interval=Estimate(fit.k.value, reason=reason),
         )
-    reps = np.array([widths(m) for m in _replicate_means(p, n_resamples, seed)])
-    finite = np.isfinite(reps)
-    err = np.full(s.size, np.nan)
-    enough = finite.sum(axis=0) >= max(2, MIN_FINITE_SHARE * n_resamples)
-    for i in np.flatnonzero(enough):
-        err[i] = float(np.std(reps[finite[:, i], i], ddof=1))
+    reps = np.array([widths(m) for m in replicate_means(p, method, n_resamples, seed)])
+    err = replicate_stderr(reps, method)
     if relative_error_floor < 0:
         raise ValueError(f"relative_error_floor = {relative_error_floor!r} is negative; valid range: >= 0")
     err = np.hypot(err, relative_error_floor * central_fwhm)
@@ -356,8 +360,8 @@ def shift_factor_from_profiles(
     common = {"n_batches": nb, "level": level, "method": method}
     return replace(
         fit,
-        s0_bootstrap=estimate_from_replicates(fit.s0.value, boot[:, 0], **common),
-        k_bootstrap=estimate_from_replicates(fit.k.value, boot[:, 1], **common),
+        s0_interval=interval_from_replicates(fit.s0.value, boot[:, 0], **common),
+        k_interval=interval_from_replicates(fit.k.value, boot[:, 1], **common),
     )
 
 
@@ -373,13 +377,14 @@ def attenuation_from_batches(
     weighted: bool = True,
     n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
-    method: BootstrapMethod = "percentile",
+    method: IntervalMethod = "jackknife",
     seed: int = DEFAULT_SEED,
 ) -> AttenuationFit:
-    """The c_eff fit of the batch-mean axial energy density, with its bootstrap over batches.
+    """The c_eff fit of the batch-mean axial energy density, with its interval over batches.
 
     With >= 2 batches the fit is weighted by the standard error of the mean at each distance
-    (``std / sqrt(n_batches)``) and each bootstrap resample is refitted over the central fit's range.
+    (``std / sqrt(n_batches)``) and each replicate (``method`` as in :func:`width_table`) is refitted
+    over the central fit's range.
     See :func:`mspsf.validate.attenuation.fit_attenuation` for the model, the parameters and the range rule.
 
     Parameters
@@ -399,7 +404,7 @@ def attenuation_from_batches(
     >>> rng = np.random.default_rng(3)
     >>> e = np.exp(-0.2 * x) * rng.normal(1.0, 0.02, size=(16, x.size))
     >>> fit = attenuation_from_batches(x, e, extinction=0.4614, n_resamples=200)
-    >>> bool(fit.c_eff_bootstrap.low < 0.2 < fit.c_eff_bootstrap.high)
+    >>> bool(fit.c_eff_interval.low < 0.2 < fit.c_eff_interval.high)
     True
     """
     x = np.asarray(distance, dtype=np.float64)
@@ -411,11 +416,11 @@ def attenuation_from_batches(
     mean = e.mean(axis=0)
     if nb < 2:
         fit = fit_attenuation(x, mean, None, start=start, decades=decades, fit_range=fit_range, **kwargs)
-        reason = fit.reason or "one batch: the bootstrap needs >= 2 independent batches"
+        reason = fit.reason or ONE_BATCH
         return replace(
             fit,
-            c_eff_bootstrap=Estimate(fit.c_eff.value, reason=reason),
-            ratio_bootstrap=Estimate(fit.ratio.value, reason=reason),
+            c_eff_interval=Estimate(fit.c_eff.value, reason=reason),
+            ratio_interval=Estimate(fit.ratio.value, reason=reason),
         )
     err = e.std(axis=0, ddof=1) / math.sqrt(nb)
     fit = fit_attenuation(
@@ -426,9 +431,9 @@ def attenuation_from_batches(
     c_eff = np.array(
         [
             fit_attenuation(x, m, err if weighted else None, fit_range=fit.fit_range, **kwargs).c_eff.value
-            for m in _replicate_means(e, n_resamples, seed)
+            for m in replicate_means(e, method, n_resamples, seed)
         ]
     )
-    boot = estimate_from_replicates(fit.c_eff.value, c_eff, n_batches=nb, level=level, method=method)
+    boot = interval_from_replicates(fit.c_eff.value, c_eff, n_batches=nb, level=level, method=method)
     c = float(extinction)
-    return replace(fit, c_eff_bootstrap=boot, ratio_bootstrap=boot.scaled(1.0 / c))
+    return replace(fit, c_eff_interval=boot, ratio_interval=boot.scaled(1.0 / c))

@@ -1,4 +1,4 @@
-"""Uncertainties from independent seed batches: the bootstrap over batches and the standard error.
+"""Uncertainties from independent seed batches: the jackknife, the bootstrap and the standard error.
 
 A Monte Carlo run is split into ``n`` batches with independent seeds and equal photon counts; the
 combined estimate of any tally is the mean over batches, and a derived statistic (a FWHM, a fitted
@@ -13,6 +13,11 @@ the interval off the replicates:
 by ``sqrt((n - 1) / n)`` and its tails are coarse; a note says so below 10 batches. The generator is
 ``numpy.random.default_rng(seed)`` with a fixed default seed, so intervals are reproducible.
 
+:func:`jackknife` leaves out one batch at a time and gives a Student-t interval at ``n - 1`` degrees
+of freedom; it is the default of the analysis (:func:`replicate_means` and
+:func:`interval_from_replicates` serve both schemes), because with 8 batches the bootstrap's intervals
+covered the truth in only 86-90 % of cases where the jackknife's covered 95 % (``docs/validation.md``).
+
 :func:`standard_error` is the plain alternative: the statistic is computed per batch and its spread
 divided by ``sqrt(n)``, with a Student-t interval around the statistic of the mean (a fair
 approximation when the statistic is close to linear over the batch-to-batch scatter).
@@ -21,7 +26,7 @@ approximation when the statistic is close to linear over the batch-to-batch scat
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Literal
 
 import numpy as np
@@ -34,13 +39,19 @@ __all__ = [
     "bootstrap_replicates",
     "bootstrap_vector",
     "estimate_from_replicates",
+    "interval_from_replicates",
     "jackknife",
     "jackknife_interval",
+    "replicate_means",
+    "replicate_stderr",
     "resample_indices",
     "standard_error",
 ]
 
 BootstrapMethod = Literal["percentile", "basic"]
+IntervalMethod = Literal["jackknife", "percentile", "basic"]
+"""How an interval over batches is made: the delete-one jackknife with Student t (the default of the
+analysis), or a bootstrap interval (``"percentile"``, ``"basic"``)."""
 DEFAULT_RESAMPLES = 1000
 DEFAULT_SEED = 0
 MIN_FINITE_SHARE = 0.9
@@ -362,3 +373,79 @@ def jackknife_interval(
     return Estimate(
         value, value - t * se, value + t * se, stderr=se, level=level, method="jackknife-t", note=note
     )
+
+
+def _check_interval_method(method: str) -> None:
+    if method not in ("jackknife", "percentile", "basic"):
+        raise ValueError(f"method = {method!r} is unknown; valid: 'jackknife', 'percentile', 'basic'")
+
+
+def replicate_means(
+    batches: NDArray[np.float64],
+    method: IntervalMethod = "jackknife",
+    n_resamples: int = DEFAULT_RESAMPLES,
+    seed: int = DEFAULT_SEED,
+) -> Iterator[NDArray[np.float64]]:
+    """Yield the replicate means of the batches (axis 0): the mean of all batches but one for each
+    batch (``"jackknife"``), else the mean of each of ``n_resamples`` bootstrap resamples.
+
+    >>> [float(m) for m in replicate_means(np.array([1.0, 2.0, 3.0]))]
+    [2.5, 2.0, 1.5]
+    """
+    _check_interval_method(method)
+    if method == "jackknife":
+        n = batches.shape[0]
+        if n < 2:
+            raise ValueError(f"batches has {n} batch; the jackknife needs >= 2")
+        total = batches.sum(axis=0)
+        for batch in batches:
+            yield (total - batch) / (n - 1)
+        return
+    for idx in resample_indices(batches.shape[0], n_resamples, seed):
+        yield batches[idx].mean(axis=0)
+
+
+def replicate_stderr(replicates: ArrayLike, method: IntervalMethod = "jackknife") -> NDArray[np.float64]:
+    """Standard error per component (axis 0 = replicates) from :func:`replicate_means`' replicates:
+    ``sqrt((n - 1) / n sum (theta_i - mean)^2)`` for the jackknife (NaN if a replicate is NaN), the
+    standard deviation of the finite replicates for the bootstrap (NaN below
+    :data:`MIN_FINITE_SHARE` finite).
+
+    >>> float(replicate_stderr(np.array([2.5, 2.0, 1.5])).round(4))
+    0.5774
+    """
+    _check_interval_method(method)
+    reps = np.asarray(replicates, dtype=np.float64)
+    n = reps.shape[0]
+    if method == "jackknife":
+        return np.sqrt((n - 1) / n * np.sum((reps - reps.mean(axis=0)) ** 2, axis=0))
+    enough = np.isfinite(reps).sum(axis=0) >= max(2, MIN_FINITE_SHARE * n)
+    with np.errstate(invalid="ignore"):
+        spread = np.nanstd(np.where(enough, reps, 0.0), axis=0, ddof=1)
+    return np.where(enough, spread, np.nan)
+
+
+def interval_from_replicates(
+    value: float,
+    replicates: ArrayLike,
+    *,
+    n_batches: int,
+    level: float = 0.95,
+    method: IntervalMethod = "jackknife",
+    reason: str = "",
+) -> Estimate:
+    """An :class:`Estimate` from the replicates of one scalar statistic made by :func:`replicate_means`:
+    :func:`jackknife_interval` for ``"jackknife"``, else :func:`estimate_from_replicates`.
+
+    >>> e = interval_from_replicates(2.0, [2.5, 2.0, 1.5], n_batches=3)
+    >>> e.method, round(e.stderr, 4)
+    ('jackknife-t', 0.5774)
+    """
+    _check_interval_method(method)
+    if method != "jackknife":
+        return estimate_from_replicates(
+            value, replicates, n_batches=n_batches, level=level, method=method, reason=reason
+        )
+    if not math.isfinite(value):
+        return Estimate.failed(reason or "statistic is NaN on the combined estimate")
+    return jackknife_interval(value, replicates, level=level)

@@ -32,7 +32,7 @@ from mspsf.validate.batched import (
     shift_factor_from_profiles,
     width_table,
 )
-from mspsf.validate.bootstrap import DEFAULT_RESAMPLES, DEFAULT_SEED, BootstrapMethod
+from mspsf.validate.bootstrap import DEFAULT_RESAMPLES, DEFAULT_SEED, IntervalMethod
 from mspsf.validate.gaussian_core import DEFAULT_FLOOR
 from mspsf.validate.half_maximum import PeakMethod
 from mspsf.validate.profiles import DEFAULT_WINDOW_BINS, cross_sections
@@ -166,7 +166,7 @@ def widths_from_dataset(
     center: float | None = None,
     n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
-    method: BootstrapMethod = "percentile",
+    method: IntervalMethod = "jackknife",
     seed: int = DEFAULT_SEED,
 ) -> xr.Dataset:
     """:func:`mspsf.validate.batched.width_table` of a dataset's profiles at ``distances`` (mm).
@@ -231,7 +231,7 @@ def shift_factor_from_dataset(
     relative_error_floor: float = 0.0,
     n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
-    method: BootstrapMethod = "percentile",
+    method: IntervalMethod = "jackknife",
     seed: int = DEFAULT_SEED,
 ) -> ShiftFactorFit:
     """The s0/k fit (:func:`mspsf.validate.batched.shift_factor_from_profiles`) of a dataset.
@@ -242,8 +242,8 @@ def shift_factor_from_dataset(
 
     >>> from mspsf.validate.examples import example_dataset
     >>> fit = shift_factor_from_dataset(example_dataset(), window=1.0, n_resamples=50)
-    >>> round(fit.s0.value, 1), round(fit.k.value, 2), fit.s0_bootstrap.method
-    (8.0, 0.67, 'bootstrap-percentile')
+    >>> round(fit.s0.value, 1), round(fit.k.value, 2), fit.s0_interval.method
+    (8.0, 0.67, 'jackknife-t')
     """
     medium = medium_from_dataset(ds)
     if medium.scattering <= 0:
@@ -283,7 +283,7 @@ def attenuation_from_dataset(
     weighted: bool = True,
     n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
-    method: BootstrapMethod = "percentile",
+    method: IntervalMethod = "jackknife",
     seed: int = DEFAULT_SEED,
 ) -> AttenuationFit:
     """The c_eff fit (:func:`mspsf.validate.batched.attenuation_from_batches`) of a dataset's ``axis``.

@@ -44,7 +44,7 @@ def quantity_name(name: str, **labels: float | str) -> str:
     return f"{name}[{','.join(parts)}]"
 
 
-def collect_quantities(*parts: Any, interval: str = "bootstrap") -> dict[str, Any]:
+def collect_quantities(*parts: Any, interval: str = "batches") -> dict[str, Any]:
     """Merge measured quantities into one ``{name: Estimate}`` dict for the tolerance check.
 
     Each part is a mapping of names to estimates (e.g. from

@@ -210,7 +210,7 @@ def radial_shift_factor(
     Each FWHM's weight is ``1 / (se_jack^2 + (floor FWHM)^2)`` (the errors of ``weights_from`` when
     given, e.g. a curve computed without replicates fitted with another's errors); with replicates
     the fit is repeated on the widths of every delete-one replicate with the same weights and range,
-    and the jackknife of those refits gives ``s0_bootstrap`` / ``k_bootstrap`` (named so for
+    and the jackknife of those refits gives ``s0_interval`` / ``k_interval`` (named so for
     :meth:`ShiftFactorFit.quantities`; their method says ``jackknife-t``).
     """
     from mspsf.model import mean_square_angle
@@ -236,14 +236,14 @@ def radial_shift_factor(
     what = f"fit of the smooth-core FWHM of {options.label}"
     return replace(
         fit,
-        s0_bootstrap=jackknife_interval(
+        s0_interval=jackknife_interval(
             fit.s0.value,
             [f.s0.value for f in refits],
             level=options.level,
             what="jackknife refits",
             note=what,
         ),
-        k_bootstrap=jackknife_interval(
+        k_interval=jackknife_interval(
             fit.k.value, [f.k.value for f in refits], level=options.level, what="jackknife refits", note=what
         ),
     )

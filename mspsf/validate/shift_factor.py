@@ -34,6 +34,7 @@ from scipy import optimize
 from mspsf.validate.estimate import Estimate
 from mspsf.validate.fit_common import (
     MIN_POINTS,
+    NOT_COMPUTED,
     check_positive,
     check_range,
     check_series,
@@ -140,8 +141,9 @@ class ShiftFactorFit:
         Shift in mean free paths, covariance interval.
     k : Estimate
         Factor on the raw eq. 1 variance (dimensionless), covariance interval.
-    s0_bootstrap, k_bootstrap : Estimate
-        The same values with bootstrap intervals over seed batches (NaN with a reason when not computed).
+    s0_interval, k_interval : Estimate
+        The same values with intervals over seed batches, the delete-one jackknife by default (NaN with a
+        reason when not computed).
     scattering : float
         b in 1/mm.
     fit_range : tuple of float
@@ -172,8 +174,8 @@ class ShiftFactorFit:
     dof: int = 0
     chi2: float = math.nan
     correlation: float = math.nan
-    s0_bootstrap: Estimate = field(default_factory=not_computed)
-    k_bootstrap: Estimate = field(default_factory=not_computed)
+    s0_interval: Estimate = field(default_factory=not_computed)
+    k_interval: Estimate = field(default_factory=not_computed)
     reason: str = ""
     note: str = ""
     w1_squared: W1Squared | None = field(default=None, repr=False)
@@ -199,17 +201,19 @@ class ShiftFactorFit:
             distance, self.s0.value, self.k.value, scattering=self.scattering, w1_squared=self.w1_squared
         )
 
-    def quantities(self, interval: str = "bootstrap") -> dict[str, Estimate]:
+    def quantities(self, interval: str = "batches") -> dict[str, Estimate]:
         """``{"s0[b=...]": ..., "k[b=...]": ...}`` for :func:`mspsf.validate.tolerances.check`.
 
-        ``interval="bootstrap"`` uses the bootstrap intervals where they exist, else the covariance
-        ones; ``"covariance"`` always the covariance ones.
+        ``interval="batches"`` gives the intervals over seed batches where they were computed (a
+        value without one, with its reason, where they failed: the covariance interval would claim a
+        precision the batches did not show); ``"covariance"`` the fit's covariance intervals (a fit
+        without batches).
         """
-        if interval not in ("bootstrap", "covariance"):
-            raise ValueError(f"interval = {interval!r} is unknown; valid: 'bootstrap', 'covariance'")
-        use_boot = interval == "bootstrap"
-        s0 = self.s0_bootstrap if use_boot and self.s0_bootstrap.has_interval else self.s0
-        k = self.k_bootstrap if use_boot and self.k_bootstrap.has_interval else self.k
+        if interval not in ("batches", "covariance"):
+            raise ValueError(f"interval = {interval!r} is unknown; valid: 'batches', 'covariance'")
+        batched = interval == "batches" and self.s0_interval.reason != NOT_COMPUTED
+        s0 = self.s0_interval if batched else self.s0
+        k = self.k_interval if batched else self.k
         return {quantity_name(S0, b=self.scattering): s0, quantity_name(K, b=self.scattering): k}
 
 
@@ -307,8 +311,8 @@ def fit_shift_factor(
             y[usable],
             None if err is None else err[usable],
             n_points=n,
-            s0_bootstrap=Estimate.failed(reason),
-            k_bootstrap=Estimate.failed(reason),
+            s0_interval=Estimate.failed(reason),
+            k_interval=Estimate.failed(reason),
             reason=reason,
             note=note,
             w1_squared=w1,

@@ -1,45 +1,42 @@
-"""Regression tolerances: reference values of the checked quantities, and the check against them.
+"""Reference files: the reference run's value and standard error of every checked quantity.
 
-A tolerance file (TOML) holds, for every quantity the report checks, its reference value, an
-absolute and/or relative tolerance, its unit, and where the reference came from::
+A reference file (TOML, format 2) holds, for every quantity the report checks, the value a
+high-photon reference run measured, that value's standard error and its degrees of freedom (seed
+batches - 1), the unit, and where it came from. The check itself is :mod:`mspsf.validate.regression`::
 
-    format = 1
+    format = 2
 
     [source]                      # default provenance for quantities without their own
-    run_id = "2025-01-07-dense"
+    run_id = "20261215-160349-441a6f3a"
     photons = 30000000
-    date = "2025-01-07"
+    date = "2026-12-15"
     code_version = "0.1.0+g1234abcd5678"
 
-    [quantities."s0[b=0.4611]"]
-    reference = 8.0
-    abs_tol = 0.5
-    rel_tol = 0.0
+    [quantities."s0_radial_slice[b=0.4611]"]
+    reference = 6.22
+    stderr = 0.028
+    dof = 7
     unit = "mean free paths"
-    description = "shift of the model curve"
 
-    [quantities."fwhm[b=0.4611,x=50]"]
-    reference = 12.3
-    rel_tol = 0.03
+    [quantities."fwhm_slice[b=0.2,x=180]"]
+    reference = 61.3
+    stderr = 9.1
+    dof = 7
     unit = "mm"
-    [quantities."fwhm[b=0.4611,x=50]".source]   # optional, overrides [source]
-    run_id = "..."
-    photons = 100000000
-    date = "2025-01-09"
-    code_version = "0.1.0+g..."
+    informational = "unresolved at the quick default: predicted 95 % half-width 57 % of the value"
 
-Quantity names follow :func:`mspsf.validate.quantities.quantity_name`.
+    [quantities."s0_slice[b=0.05]"]
+    reference = nan               # NaN only with a reason
+    stderr = nan
+    dof = 7
+    informational = "NaN in the reference run: fit range [200, 174] mm is empty"
 
-**Rule.** A measured quantity passes when it is finite and ``|measured - reference| <= tol`` with
-``tol = max(abs_tol, rel_tol * |reference|)``. The measured interval does not change pass/fail (a wide
-interval must not make a regression pass, a narrow one must not fail a run that is within tolerance);
-it is reported, and when its half-width exceeds ``tol`` the message says the run is too noisy to
-resolve the tolerance. A NaN measurement fails with its reason; a quantity in the file but not
-measured fails as ``"missing"``; a quantity measured but not in the file is reported as
-``"unreferenced"`` (not passed, not a regression).
+An ``informational`` entry carries the reason it may be unresolved (or NaN): it is reported and, when
+both runs resolve it, compared like any other, but being unresolved does not fail the job. A quantity
+the reference could not measure is kept as an informational NaN entry, never dropped.
 
-Reading uses :mod:`tomllib` (Python >= 3.11) or the ``tomli`` package (3.10); writing uses the
-``tomli-w`` package.
+Quantity names follow :func:`mspsf.validate.quantities.quantity_name`. Reading uses :mod:`tomllib`
+(Python >= 3.11) or ``tomli`` (3.10); writing uses ``tomli-w``.
 """
 
 from __future__ import annotations
@@ -47,11 +44,11 @@ from __future__ import annotations
 import math
 import sys
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
-from mspsf.validate.estimate import Estimate, as_estimate
+from mspsf.validate.estimate import Estimate, as_estimate, t_quantile
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -59,20 +56,31 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 __all__ = [
+    "DEFAULT_UNITS",
     "FORMAT_VERSION",
-    "CheckResult",
+    "RESOLUTION",
+    "RESOLUTION_FLOORS",
+    "RESOLUTION_MARGIN",
     "Source",
     "Tolerance",
-    "all_passed",
-    "check",
+    "base_name",
     "load_tolerances",
-    "summarize",
+    "resolution_limit",
+    "stderr_of",
     "tolerances_from_measured",
     "write_tolerances",
 ]
 
-FORMAT_VERSION = 1
-Status = Literal["pass", "fail", "nan", "missing", "unreferenced"]
+FORMAT_VERSION = 2
+RESOLUTION = 0.10
+"""A measured value is resolved when its interval's half-width is at most this share of the value..."""
+RESOLUTION_FLOORS = {"missed_fraction": 0.01}
+"""...or at most this absolute floor (the quantity's unit), for families whose values can approach 0."""
+RESOLUTION_MARGIN = 1.7
+"""``tolerances_from_measured`` marks an entry informational when its predicted half-width at the
+check's photon count exceeds ``resolution_limit / RESOLUTION_MARGIN``: a jackknife standard error over
+8 batches scatters like ``sqrt(chi2_7 / 7)``, which exceeds 1.7 in 0.5 % of runs, so an entry predicted
+resolved is seldom found unresolved by chance."""
 
 DEFAULT_UNITS = {
     "s0": "mean free paths",
@@ -80,10 +88,38 @@ DEFAULT_UNITS = {
     "c_eff": "1/mm",
     "c_eff_over_c": "1",
     "fwhm": "mm",
-    "gaussian_sigma": "mm",
-    "rms_width": "mm",
+    "rms_radius": "mm",
+    "r50": "mm",
+    "r90": "mm",
     "missed_fraction": "1",
 }
+"""Units by the first word of a quantity's base name (``"fwhm_core_radial_slice"`` -> ``"fwhm"``)."""
+
+_KEYS = {"reference", "stderr", "dof", "unit", "description", "informational", "source"}
+
+
+def base_name(name: str) -> str:
+    """The name without labels: ``"k_slice[b=0.2]"`` -> ``"k_slice"``."""
+    return name.split("[", 1)[0]
+
+
+def _family_key(name: str, table: Mapping[str, Any]) -> str | None:
+    """The longest key of ``table`` that the base name equals or starts with (``key_``)."""
+    base = base_name(name)
+    keys = [k for k in table if base == k or base.startswith(f"{k}_")]
+    return max(keys, key=len) if keys else None
+
+
+def resolution_limit(name: str, value: float) -> float:
+    """The largest interval half-width at which ``value`` of quantity ``name`` counts as resolved:
+    ``max(RESOLUTION |value|, floor)`` with the family's floor from :data:`RESOLUTION_FLOORS` (0 if none).
+
+    >>> resolution_limit("s0_slice[b=0.2]", 8.0), resolution_limit("missed_fraction[b=0.2,x=60]", 0.05)
+    (0.8, 0.01)
+    """
+    key = _family_key(name, RESOLUTION_FLOORS)
+    floor = RESOLUTION_FLOORS[key] if key else 0.0
+    return max(RESOLUTION * abs(value), floor)
 
 
 @dataclass(frozen=True)
@@ -95,7 +131,7 @@ class Source:
     run_id : str
         Identifier of the reference run (e.g. its report folder or store key).
     photons : int
-        Photons launched in the reference run (all batches together).
+        Photons launched per b in the reference run (all batches together).
     date : str
         ISO date of the run.
     code_version : str
@@ -147,97 +183,64 @@ class Source:
 
 @dataclass(frozen=True)
 class Tolerance:
-    """Reference value and tolerance of one quantity.
+    """The reference of one quantity: value, standard error, degrees of freedom, provenance.
 
-    ``tolerance = max(abs_tol, rel_tol * |reference|)`` must be > 0.
+    ``reference`` and ``stderr`` must be finite (``stderr >= 0``) unless ``informational`` gives the
+    reason they are not.
 
-    >>> src = Source("r1", 10**6, "2025-01-07", "0.1.0")
-    >>> t = Tolerance("k[b=0.4611]", 0.667, abs_tol=0.02, rel_tol=0.05, source=src)
-    >>> round(t.tolerance, 5)
-    0.03335
+    >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
+    >>> t = Tolerance("k_radial_slice[b=0.4611]", 0.445, stderr=0.0025, dof=7, source=src)
+    >>> t.checked, t.unit
+    (True, '1')
     """
 
     name: str
     reference: float
-    abs_tol: float = 0.0
-    rel_tol: float = 0.0
+    stderr: float
+    dof: float
     unit: str = ""
     source: Source | None = None
     description: str = ""
+    informational: str = ""
 
     def __post_init__(self) -> None:
-        for key in ("reference", "abs_tol", "rel_tol"):
+        for key in ("reference", "stderr", "dof"):
             value = getattr(self, key)
             try:
                 number = float(value)
             except (TypeError, ValueError):
                 raise ValueError(f"quantity {self.name!r}: {key} = {value!r} is not a number") from None
-            if not math.isfinite(number):
-                raise ValueError(f"quantity {self.name!r}: {key} = {value!r} is not finite")
-            if key != "reference" and number < 0:
-                raise ValueError(f"quantity {self.name!r}: {key} = {value!r} is negative; expected >= 0")
             object.__setattr__(self, key, number)
-        if not self.tolerance > 0:
-            raise ValueError(
-                f"quantity {self.name!r}: tolerance is zero (abs_tol = {self.abs_tol}, "
-                f"rel_tol * |reference| = {self.rel_tol * abs(self.reference)}); "
-                "give abs_tol > 0 or rel_tol > 0 with a non-zero reference"
-            )
+        if not self.informational:
+            for key in ("reference", "stderr"):
+                if not math.isfinite(getattr(self, key)):
+                    raise ValueError(
+                        f"quantity {self.name!r}: {key} = {getattr(self, key)!r} is not finite; a NaN "
+                        "reference needs 'informational' with the reason"
+                    )
+        if self.stderr < 0:
+            raise ValueError(f"quantity {self.name!r}: stderr = {self.stderr!r} is negative; expected >= 0")
+        if not self.dof > 0:
+            raise ValueError(f"quantity {self.name!r}: dof = {self.dof!r} is not valid; expected > 0")
+        if not self.unit:
+            key = _family_key(self.name, DEFAULT_UNITS)
+            object.__setattr__(self, "unit", DEFAULT_UNITS[key] if key else "")
         if self.source is None:
             raise ValueError(f"quantity {self.name!r}: no source (run_id, photons, date, code_version) given")
 
     @property
-    def tolerance(self) -> float:
-        """The allowed ``|measured - reference|``, in the quantity's unit."""
-        return max(self.abs_tol, self.rel_tol * abs(self.reference))
+    def checked(self) -> bool:
+        """False for an informational entry (reported; compared only when both runs resolve it)."""
+        return not self.informational
 
     def to_dict(self, with_source: bool = True) -> dict[str, Any]:
-        data: dict[str, Any] = {"reference": self.reference, "abs_tol": self.abs_tol, "rel_tol": self.rel_tol}
-        if self.unit:
-            data["unit"] = self.unit
-        if self.description:
-            data["description"] = self.description
+        data: dict[str, Any] = {"reference": self.reference, "stderr": self.stderr, "dof": self.dof}
+        for key in ("unit", "description", "informational"):
+            if getattr(self, key):
+                data[key] = getattr(self, key)
         if with_source and self.source is not None:
             data["source"] = self.source.to_dict()
         return data
-
-
-@dataclass(frozen=True)
-class CheckResult:
-    """The outcome of checking one quantity.
-
-    Attributes
-    ----------
-    name : str
-        The quantity.
-    status : {"pass", "fail", "nan", "missing", "unreferenced"}
-        ``"nan"``: measured but NaN; ``"missing"``: in the tolerances, not measured;
-        ``"unreferenced"``: measured, not in the tolerances.
-    reference, tolerance : float
-        NaN when unreferenced.
-    measured : Estimate
-        The measured value with its interval (NaN estimate when missing).
-    deviation : float
-        ``measured - reference`` (NaN when not computable).
-    resolved : bool
-        Whether the measured interval's half-width is within the tolerance (True without an interval).
-    message : str
-        One line naming the quantity and, for a failure, what regressed.
-    """
-
-    name: str
-    status: Status
-    reference: float
-    tolerance: float
-    measured: Estimate
-    deviation: float
-    resolved: bool
-    message: str
-    source: Source | None = field(default=None, repr=False)
-
-    @property
-    def passed(self) -> bool:
-        return self.status == "pass"
 
 
 def _source_from(data: Mapping[str, Any] | None, default: Source | None, where: str) -> Source | None:
@@ -249,34 +252,38 @@ def _source_from(data: Mapping[str, Any] | None, default: Source | None, where: 
 
 
 def load_tolerances(path: str | Path) -> dict[str, Tolerance]:
-    """Read a tolerance file; ValueError naming the quantity and key for any bad entry.
+    """Read a reference file; ValueError naming the quantity and key for any bad entry.
 
     Examples
     --------
     >>> import tempfile, os
     >>> text = '''
-    ... format = 1
+    ... format = 2
     ... [source]
     ... run_id = "r1"
-    ... photons = 1000000
-    ... date = 2025-01-07
+    ... photons = 30000000
+    ... date = 2026-12-15
     ... code_version = "0.1.0"
-    ... [quantities."s0[b=0.4611]"]
-    ... reference = 8.0
-    ... abs_tol = 0.5
+    ... [quantities."s0_radial_slice[b=0.4611]"]
+    ... reference = 6.22
+    ... stderr = 0.028
+    ... dof = 7
     ... '''
     >>> with tempfile.TemporaryDirectory() as d:
     ...     p = os.path.join(d, "tolerances.toml")
     ...     _ = open(p, "w").write(text)
     ...     tol = load_tolerances(p)
-    >>> tol["s0[b=0.4611]"].tolerance, tol["s0[b=0.4611]"].source.date
-    (0.5, '2025-01-07')
+    >>> tol["s0_radial_slice[b=0.4611]"].stderr, tol["s0_radial_slice[b=0.4611]"].source.date
+    (0.028, '2026-12-15')
     """
     with open(path, "rb") as f:
         data = tomllib.load(f)
-    version = data.get("format", FORMAT_VERSION)
+    version = data.get("format")
     if version != FORMAT_VERSION:
-        raise ValueError(f"{path}: format = {version!r} is not supported; expected {FORMAT_VERSION}")
+        raise ValueError(
+            f"{path}: format = {version!r} is not supported; expected {FORMAT_VERSION} (reference values "
+            "with their standard errors): make it again with `mspsf validate --update-reference`"
+        )
     default = _source_from(data.get("source"), None, f"{path}: [source]")
     quantities = data.get("quantities", {})
     if not isinstance(quantities, Mapping):
@@ -285,34 +292,33 @@ def load_tolerances(path: str | Path) -> dict[str, Tolerance]:
     for name, entry in quantities.items():
         if not isinstance(entry, Mapping):
             raise ValueError(f"{path}: quantity {name!r} is not a table")
-        if "reference" not in entry:
-            raise ValueError(f"{path}: quantity {name!r} has no 'reference'")
-        if "abs_tol" not in entry and "rel_tol" not in entry:
-            raise ValueError(f"{path}: quantity {name!r} has neither 'abs_tol' nor 'rel_tol'")
-        unknown = set(entry) - {"reference", "abs_tol", "rel_tol", "unit", "description", "source"}
+        lacking = [key for key in ("reference", "stderr", "dof") if key not in entry]
+        if lacking:
+            raise ValueError(f"{path}: quantity {name!r} has no {', '.join(map(repr, lacking))}")
+        unknown = set(entry) - _KEYS
         if unknown:
             raise ValueError(f"{path}: quantity {name!r} has unknown keys {sorted(unknown)}")
-        source = _source_from(entry.get("source"), default, f"{path}: quantity {name!r} source")
         out[name] = Tolerance(
             name,
             entry["reference"],
-            abs_tol=entry.get("abs_tol", 0.0),
-            rel_tol=entry.get("rel_tol", 0.0),
+            entry["stderr"],
+            entry["dof"],
             unit=str(entry.get("unit", "")),
-            source=source,
+            source=_source_from(entry.get("source"), default, f"{path}: quantity {name!r} source"),
             description=str(entry.get("description", "")),
+            informational=str(entry.get("informational", "")),
         )
     return out
 
 
 def write_tolerances(path: str | Path, tolerances: Mapping[str, Tolerance] | list[Tolerance]) -> None:
-    """Write a tolerance file (``tomli-w``). A source shared by all quantities goes to ``[source]``.
+    """Write a reference file (``tomli-w``). A source shared by all quantities goes to ``[source]``.
 
     Examples
     --------
     >>> import tempfile, os
     >>> src = Source("r1", 10**6, "2025-01-07", "0.1.0")
-    >>> tol = {"k[b=0.4611]": Tolerance("k[b=0.4611]", 0.667, abs_tol=0.03, source=src)}
+    >>> tol = {"k[b=0.4611]": Tolerance("k[b=0.4611]", 0.667, 0.01, 7, source=src)}
     >>> with tempfile.TemporaryDirectory() as d:
     ...     write_tolerances(os.path.join(d, "t.toml"), tol)
     ...     load_tolerances(os.path.join(d, "t.toml")) == tol
@@ -330,205 +336,68 @@ def write_tolerances(path: str | Path, tolerances: Mapping[str, Tolerance] | lis
     Path(path).write_text(tomli_w.dumps(data), encoding="utf-8")
 
 
-def _base(name: str) -> str:
-    return name.split("[", 1)[0]
+def stderr_of(estimate: Estimate, dof: float) -> float:
+    """The estimate's standard error, else its half-width over the t quantile of its level."""
+    if math.isfinite(estimate.stderr):
+        return estimate.stderr
+    if estimate.has_interval and math.isfinite(estimate.level):
+        return estimate.half_width / t_quantile(estimate.level, dof)
+    return math.nan
 
 
 def tolerances_from_measured(
     measured: Mapping[str, Estimate | float],
     *,
     source: Source,
-    abs_tol: float | Mapping[str, float] = 0.0,
-    rel_tol: float | Mapping[str, float] = 0.0,
-    interval_factor: float = 0.0,
-    units: Mapping[str, str] | None = None,
+    dof: float,
+    check_photons: int | None = None,
+    level: float = 0.95,
 ) -> dict[str, Tolerance]:
-    """Tolerances that take a reference run's measurements as the references.
+    """Reference entries from a reference run's measurements, one per quantity, none dropped.
 
     Parameters
     ----------
     measured : mapping
-        Quantity name -> Estimate (or float) from the reference run; all must be finite.
+        Quantity name -> Estimate from the reference run (``stderr`` from its batches).
     source : Source
-        Provenance of the reference run.
-    abs_tol, rel_tol : float or mapping
-        Tolerances, either one for all or per base name (``"s0"``, ``"k"``, ``"fwhm"``, ...; missing
-        base names get 0).
-    interval_factor : float
-        If > 0, ``abs_tol`` is raised to at least ``interval_factor`` times the reference's interval
-        half-width (so a tolerance is never tighter than the reference run can resolve).
-    units : mapping, optional
-        Units per base name (default :data:`DEFAULT_UNITS`).
+        Provenance of the reference run (``source.photons`` photons per b).
+    dof : float
+        Degrees of freedom of the reference's standard errors (seed batches - 1).
+    check_photons : int, optional
+        The photon count per b of the runs the file will check (default ``source.photons``). An entry
+        whose predicted ``level`` half-width at that count, ``t stderr sqrt(photons / check_photons)``,
+        exceeds ``resolution_limit / RESOLUTION_MARGIN`` is marked informational with the prediction as
+        the reason; so is a NaN or an entry without a standard error, with its reason.
 
-    >>> src = Source("r1", 10**6, "2025-01-07", "0.1.0")
-    >>> t = tolerances_from_measured({"s0[b=0.4611]": Estimate(8.1, 7.7, 8.5)}, source=src, interval_factor=2)
-    >>> round(t["s0[b=0.4611]"].tolerance, 3), t["s0[b=0.4611]"].unit
-    (0.8, 'mean free paths')
+    >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
+    >>> t = tolerances_from_measured({"s0[b=0.2]": Estimate(7.1, 7.0, 7.2, stderr=0.04),
+    ...     "k[b=0.2]": Estimate(0.7, 0.5, 0.9, stderr=0.08), "k[b=0.05]": Estimate.failed("empty")},
+    ...     source=src, dof=7, check_photons=10**7)
+    >>> [bool(e.informational) for e in t.values()], t["k[b=0.05]"].informational
+    ([False, True, True], 'NaN in the reference run: empty')
     """
-    unit_map = dict(DEFAULT_UNITS if units is None else units)
-
-    def pick(spec: float | Mapping[str, float], base: str) -> float:
-        return float(spec.get(base, 0.0)) if isinstance(spec, Mapping) else float(spec)
-
+    check = source.photons if check_photons is None else int(check_photons)
+    if not check > 0:
+        raise ValueError(f"check_photons = {check_photons!r} is not valid; expected > 0")
+    scale = math.sqrt(source.photons / check)
+    t = t_quantile(level, dof)
     out: dict[str, Tolerance] = {}
     for name, value in measured.items():
         est = as_estimate(value)
+        stderr = stderr_of(est, dof)
+        reason = ""
         if not est.ok:
-            raise ValueError(
-                f"quantity {name!r} is NaN in the reference run ({est.reason}); cannot be a reference"
-            )
-        base = _base(name)
-        a = pick(abs_tol, base)
-        if interval_factor > 0 and est.has_interval:
-            a = max(a, interval_factor * est.half_width)
-        out[name] = Tolerance(
-            name,
-            est.value,
-            abs_tol=a,
-            rel_tol=pick(rel_tol, base),
-            unit=unit_map.get(base, ""),
-            source=source,
-        )
-    return out
-
-
-def _fmt(x: float) -> str:
-    return f"{x:.6g}"
-
-
-def check(
-    measured: Mapping[str, Estimate | float], tolerances: Mapping[str, Tolerance] | str | Path
-) -> list[CheckResult]:
-    """Check measured quantities against tolerances; one result per quantity on either side.
-
-    Parameters
-    ----------
-    measured : mapping
-        Quantity name -> :class:`Estimate` (or float).
-    tolerances : mapping or path
-        From :func:`load_tolerances` (or the path of a tolerance file).
-
-    Returns
-    -------
-    list of CheckResult
-        In the tolerances' order, then the unreferenced quantities in the measured order.
-
-    Examples
-    --------
-    >>> src = Source("r1", 10**6, "2025-01-07", "0.1.0")
-    >>> tol = {"s0[b=0.4611]": Tolerance("s0[b=0.4611]", 8.0, abs_tol=0.5, source=src)}
-    >>> [r.status for r in check({"s0[b=0.4611]": Estimate(8.2, 7.9, 8.5)}, tol)]
-    ['pass']
-    >>> r = check({"s0[b=0.4611]": 9.0}, tol)[0]
-    >>> r.passed, r.message.split(":")[0]
-    (False, 'REGRESSION s0[b=0.4611]')
-    >>> check({}, tol)[0].status
-    'missing'
-    """
-    if isinstance(tolerances, (str, Path)):
-        tolerances = load_tolerances(tolerances)
-    results: list[CheckResult] = []
-    for name, tol in tolerances.items():
-        ref, allowed = tol.reference, tol.tolerance
-        unit = f" {tol.unit}" if tol.unit and tol.unit != "1" else ""
-        where = tol.source.describe() if tol.source else "unknown source"
-        if name not in measured:
-            results.append(
-                CheckResult(
-                    name,
-                    "missing",
-                    ref,
-                    allowed,
-                    Estimate.failed("not measured"),
-                    math.nan,
-                    False,
-                    f"MISSING {name}: in the tolerances (reference {_fmt(ref)}{unit}, {where}) "
-                    "but not measured",
-                    tol.source,
-                )
-            )
-            continue
-        est = as_estimate(measured[name])
-        if not est.ok:
-            results.append(
-                CheckResult(
-                    name,
-                    "nan",
-                    ref,
-                    allowed,
-                    est,
-                    math.nan,
-                    False,
-                    f"FAILED {name}: measured NaN ({est.reason or 'no reason given'}); "
-                    f"reference {_fmt(ref)}{unit}",
-                    tol.source,
-                )
-            )
-            continue
-        dev = est.value - ref
-        resolved = not est.has_interval or est.half_width <= allowed
-        shown = f"{_fmt(est.value)}{unit}" + (
-            f" [{_fmt(est.low)}, {_fmt(est.high)}] ({est.level:.0%} {est.method})" if est.has_interval else ""
-        )
-        noisy = (
-            ""
-            if resolved
-            else f"; note: the measured interval half-width {_fmt(est.half_width)} exceeds the tolerance, "
-            "the run is too noisy to resolve it"
-        )
-        if abs(dev) <= allowed:
-            status: Status = "pass"
-            message = (
-                f"ok {name}: {shown} is within {_fmt(allowed)} of reference {_fmt(ref)} "
-                f"(deviation {dev:+.3g}){noisy}"
-            )
+            reason = f"NaN in the reference run: {est.reason or 'no reason given'}"
+        elif not math.isfinite(stderr):
+            reason = f"no interval in the reference run: {est.reason or 'no reason given'}"
         else:
-            status = "fail"
-            message = (
-                f"REGRESSION {name}: {shown} differs from reference {_fmt(ref)}{unit} by {dev:+.3g}, "
-                f"beyond the tolerance {_fmt(allowed)} (reference from {where}){noisy}"
-            )
-        results.append(CheckResult(name, status, ref, allowed, est, dev, resolved, message, tol.source))
-    for name, value in measured.items():
-        if name in tolerances:
-            continue
-        est = as_estimate(value)
-        results.append(
-            CheckResult(
-                name,
-                "unreferenced",
-                math.nan,
-                math.nan,
-                est,
-                math.nan,
-                True,
-                f"UNREFERENCED {name}: measured {est:.6g} but the tolerances have no reference for it",
-            )
-        )
-    return results
-
-
-def all_passed(results: list[CheckResult], *, allow_unreferenced: bool = False) -> bool:
-    """True when every result passed (optionally ignoring unreferenced quantities).
-
-    >>> src = Source("r1", 10**6, "2025-01-07", "0.1.0")
-    >>> tol = {"k[b=0.1]": Tolerance("k[b=0.1]", 0.667, abs_tol=0.03, source=src)}
-    >>> all_passed(check({"k[b=0.1]": 0.66, "s0[b=0.1]": 8.0}, tol), allow_unreferenced=True)
-    True
-    """
-    return all(r.passed or (allow_unreferenced and r.status == "unreferenced") for r in results)
-
-
-def summarize(results: list[CheckResult]) -> str:
-    """A count per status, then the message of every result that did not pass.
-
-    >>> src = Source("r1", 10**6, "2025-01-07", "0.1.0")
-    >>> tol = {"k[b=0.1]": Tolerance("k[b=0.1]", 0.667, abs_tol=0.03, source=src)}
-    >>> print(summarize(check({"k[b=0.1]": 0.66}, tol)))
-    1 checked: 1 pass
-    """
-    counts: dict[str, int] = {}
-    for r in results:
-        counts[r.status] = counts.get(r.status, 0) + 1
-    head = f"{len(results)} checked: " + ", ".join(f"{n} {s}" for s, n in counts.items())
-    return "\n".join([head, *(r.message for r in results if not r.passed)])
+            predicted = t * stderr * scale
+            limit = resolution_limit(name, est.value)
+            if predicted > limit / RESOLUTION_MARGIN:
+                reason = (
+                    f"may be unresolved at {check:.2g} photons: predicted {level:.0%} half-width "
+                    f"{predicted:.3g} against the limit {limit:.3g} ({RESOLUTION:.0%} of the value or "
+                    f"the floor) / {RESOLUTION_MARGIN:g}"
+                )
+        out[name] = Tolerance(name, est.value, stderr, dof, source=source, informational=reason)
+    return out

@@ -73,7 +73,7 @@ def test_report_has_every_figure_and_the_summary(reference_run):
     assert summary["sections"][0]["title"] == "The paper's claims judged"
     assert {"Widths of the radial estimators (the default)", "The first order in or out"} <= titles
     missed = summary["quantities"]["missed_fraction[b=0.2,x=60]"]  # its interval is named: no "(nan% )"
-    assert missed["level"] == 0.95 and missed["method"] == "bootstrap-percentile"
+    assert missed["level"] == 0.95 and missed["method"] == "jackknife-t"
     thin = summary["quantities"]["c_eff[b=0.01]"]  # NaN with its reason, not an error (issue 14, item 3)
     assert math.isnan(thin["value"]) and "fit range 291.3 to 174 mm is empty" in thin["reason"]
     (agreement,) = [s for s in summary["sections"] if s["title"].startswith("The two Monte Carlo references")]
@@ -103,7 +103,7 @@ def test_rerun_uses_the_store_and_passes_its_reference(reference_run, monkeypatc
     err = capsys.readouterr().err  # a bar per stage after the Monte Carlo (issue 14, item 6)
     for stage in (
         "Monte Carlo batches",
-        "bootstrap fits per b",
+        "fits per b",
         "reference permutation tests",
         "volpath",
         "figures",
@@ -115,11 +115,10 @@ def test_perturbed_reference_fails_and_names_the_quantity(reference_run, capsys)
     tmp_path, _ = reference_run
     path = tmp_path / "tolerances.toml"
     tolerances = load_tolerances(path)
-    name = "c_eff_over_c[b=0.2]"
+    name = next(n for n, t in tolerances.items() if t.checked and "b=0.2" in n)  # resolved: compared
     t = tolerances[name]
-    tolerances[name] = type(t)(
-        name, t.reference + 10 * t.tolerance, abs_tol=t.abs_tol, rel_tol=t.rel_tol, source=t.source
-    )
+    moved = t.reference + 30 * math.hypot(t.stderr, t.stderr)  # beyond any t* of a 3-batch run
+    tolerances[name] = type(t)(name, moved, t.stderr, t.dof, source=t.source)
     perturbed = tmp_path / "perturbed.toml"
     write_tolerances(perturbed, tolerances)
     args = _args(tmp_path)
@@ -148,8 +147,8 @@ def test_sensitivity_rows_say_why_a_fit_means_little():
             (100.0, 174.0),
             "",
             correlation=correlation,
-            s0_bootstrap=Estimate(-10.04, reason=k_boot.reason) if k_boot.reason else k_boot,
-            k_bootstrap=k_boot,
+            s0_interval=Estimate(-10.04, reason=k_boot.reason) if k_boot.reason else k_boot,
+            k_interval=k_boot,
         )
 
     failed = Estimate(2.7e-5, reason="only 85 of 100 bootstrap replicates gave a finite value")

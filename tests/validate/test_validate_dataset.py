@@ -93,13 +93,13 @@ def test_shift_factor_from_dataset(ds: xr.Dataset) -> None:
     assert fit.ok, fit.reason
     assert fit.scattering == B
     assert fit.s0.value == pytest.approx(8.0, abs=0.05) and fit.k.value == pytest.approx(2 / 3, rel=0.015)
-    assert fit.s0_bootstrap.has_interval and fit.k_bootstrap.has_interval
+    assert fit.s0_interval.has_interval and fit.k_interval.has_interval
 
 
 def test_attenuation_from_dataset(ds: xr.Dataset) -> None:
     fit = attenuation_from_dataset(ds, n_resamples=100)
     assert fit.ok and fit.extinction == pytest.approx(A + B)
-    assert fit.c_eff_bootstrap.low < 0.2 < fit.c_eff_bootstrap.high
+    assert fit.c_eff_interval.low < 0.2 < fit.c_eff_interval.high
     measured = collect_quantities(fit)
     assert set(measured) == {"c_eff[b=0.4611]", "c_eff_over_c[b=0.4611]"}
 
@@ -110,7 +110,7 @@ def test_dataset_without_batch_dimension() -> None:
     assert table.attrs["n_batches"] == 1 and math.isfinite(table.fwhm.item())
     assert math.isnan(table.fwhm_low.item()) and "one batch" in table.fwhm_reason.item()
     fit = attenuation_from_dataset(ds)
-    assert fit.ok and "one batch" in fit.c_eff_bootstrap.reason
+    assert fit.ok and "one batch" in fit.c_eff_interval.reason
 
 
 def test_default_distances_do_not_overlap() -> None:

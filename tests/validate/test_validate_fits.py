@@ -82,7 +82,7 @@ def test_too_few_points_and_empty_ranges_give_nan_and_a_reason() -> None:
     assert not fit.ok and "too few points" in fit.reason
     all_nan = fit_shift_factor(s, np.full(s.size, np.nan), scattering=0.4611, w1_squared=w1_for(0.4611))
     assert not all_nan.ok and "too few points" in all_nan.reason
-    assert not all_nan.s0_bootstrap.ok
+    assert not all_nan.s0_interval.ok
 
 
 def test_nan_widths_are_dropped_and_counted() -> None:
@@ -179,7 +179,7 @@ def test_attenuation_bad_inputs() -> None:
 def test_shift_factor_from_batched_profiles() -> None:
     # Gaussian beam profiles with sigma^2 = k w1^2(x - s0/b), 8 Poisson batches of 2e5 photons per
     # column, 0.1 mm z bins, single x columns (window 0). The FWHM extraction is unbiased to ~0.3 %, so
-    # s0 is expected within 0.05 mfp and k within 1.5 %; the bootstrap intervals must be usable and
+    # s0 is expected within 0.05 mfp and k within 1.5 %; the jackknife intervals must be usable and
     # agree with the covariance ones within a factor 2.5.
     b, s0, k = 0.4611, 8.0, 2.0 / 3.0
     x = np.arange(0.5, 60.0, 1.0)
@@ -205,11 +205,11 @@ def test_shift_factor_from_batched_profiles() -> None:
     assert fit.ok, fit.reason
     assert fit.s0.value == pytest.approx(s0, abs=0.05)
     assert fit.k.value == pytest.approx(k, rel=0.015)
-    for boot, cov in ((fit.s0_bootstrap, fit.s0), (fit.k_bootstrap, fit.k)):
-        assert boot.has_interval and boot.method == "bootstrap-percentile" and "only 8 batches" in boot.note
+    for boot, cov in ((fit.s0_interval, fit.s0), (fit.k_interval, fit.k)):
+        assert boot.has_interval and boot.method == "jackknife-t"
         assert 1 / 2.5 < boot.stderr / cov.stderr < 2.5
     names = fit.quantities()
-    assert set(names) == {"s0[b=0.4611]", "k[b=0.4611]"} and names["s0[b=0.4611]"] is fit.s0_bootstrap
+    assert set(names) == {"s0[b=0.4611]", "k[b=0.4611]"} and names["s0[b=0.4611]"] is fit.s0_interval
 
 
 def test_shift_factor_from_one_batch_has_no_bootstrap() -> None:
@@ -231,8 +231,10 @@ def test_shift_factor_from_one_batch_has_no_bootstrap() -> None:
     profiles, _ = cross_sections(tally[0], x, z, x, window=0.0)
     fit = shift_factor_from_profiles(x, z, profiles, scattering=b, w1_squared=w1_for(b))
     assert fit.ok and fit.s0.has_interval
-    assert not fit.s0_bootstrap.has_interval and "one batch" in fit.s0_bootstrap.reason
-    assert fit.quantities()["s0[b=0.4611]"] is fit.s0  # falls back to the covariance interval
+    assert not fit.s0_interval.has_interval and "one batch" in fit.s0_interval.reason
+    # no interval over batches: the quantity has none either (the covariance one only on request)
+    assert fit.quantities()["s0[b=0.4611]"] is fit.s0_interval
+    assert fit.quantities("covariance")["s0[b=0.4611]"] is fit.s0
 
 
 def test_attenuation_from_batches() -> None:
@@ -240,12 +242,12 @@ def test_attenuation_from_batches() -> None:
     x = np.arange(0.5, 60.0, 1.0)
     e = np.exp(-c_eff * x) * np.random.default_rng(5).normal(1.0, 0.03, size=(20, x.size))
     fit = attenuation_from_batches(x, e, extinction=c, scattering=0.4611, n_resamples=300)
-    assert fit.c_eff_bootstrap.low < c_eff < fit.c_eff_bootstrap.high
-    assert fit.ratio_bootstrap.value == pytest.approx(fit.c_eff.value / c)
+    assert fit.c_eff_interval.low < c_eff < fit.c_eff_interval.high
+    assert fit.ratio_interval.value == pytest.approx(fit.c_eff.value / c)
     # the known standard error of c_eff: 3 % / sqrt(20) per point, over the fitted points
     xs = x[(x >= fit.fit_range[0]) & (x <= fit.fit_range[1])]
     known = 0.03 / math.sqrt(20) / math.sqrt(np.sum((xs - xs.mean()) ** 2))
-    assert fit.c_eff_bootstrap.stderr == pytest.approx(known, rel=0.3)
+    assert fit.c_eff_interval.stderr == pytest.approx(known, rel=0.3)
 
 
 def test_batched_pipelines_on_empty_tallies_give_nan_and_reasons() -> None:
@@ -257,7 +259,7 @@ def test_batched_pipelines_on_empty_tallies_give_nan_and_reasons() -> None:
     fit = shift_factor_from_profiles(
         d, z, empty, scattering=0.4611, w1_squared=w1_for(0.4611), n_resamples=10
     )
-    assert not fit.ok and "too few points" in fit.reason and not fit.s0_bootstrap.ok
+    assert not fit.ok and "too few points" in fit.reason and not fit.s0_interval.ok
     table = width_table(z, empty, d, n_resamples=10)
     assert np.all(np.isnan(table.fwhm.values)) and all("no signal" in r for r in table.fwhm_reason.values)
     assert all("no signal" in r for r in table.missed_fraction_reason.values)

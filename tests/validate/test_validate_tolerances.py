@@ -1,10 +1,11 @@
-"""Tolerance files and the regression check."""
+"""Reference files and the regression check against them."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from mspsf.validate import (
@@ -19,91 +20,121 @@ from mspsf.validate import (
     tolerances_from_measured,
     write_tolerances,
 )
+from mspsf.validate.estimate import t_quantile
+from mspsf.validate.regression import critical_value
 
-SRC = Source("2025-01-07-dense", 30_000_000, "2025-01-07", "0.1.0+gabc123def456")
+SRC = Source("20261215-ref", 30_000_000, "2026-12-15", "0.1.0+gabc123def456")
+T7 = t_quantile(0.95, 7)
+
+
+def est(value: float, stderr: float) -> Estimate:
+    """A jackknife-t estimate over 8 batches."""
+    return Estimate(
+        value, value - T7 * stderr, value + T7 * stderr, stderr=stderr, level=0.95, method="jackknife-t"
+    )
 
 
 def reference() -> dict[str, Tolerance]:
     names = {
-        "s0": (quantity_name("s0", b=0.4611), 8.0, 0.5, 0.0, "mean free paths"),
-        "k": (quantity_name("k", b=0.4611), 0.6667, 0.0, 0.05, "1"),
-        "ratio": (quantity_name("c_eff_over_c", b=0.4611), 0.45, 0.02, 0.0, "1"),
-        "fwhm": (quantity_name("fwhm", b=0.4611, x=50.0), 12.3, 0.1, 0.03, "mm"),
+        quantity_name("s0", b=0.4611): (6.2, 0.03),
+        quantity_name("k", b=0.4611): (0.445, 0.0025),
+        quantity_name("c_eff_over_c", b=0.4611): (0.30, 0.0005),
+        quantity_name("fwhm", b=0.4611, x=60): (12.3, 0.05),
     }
-    return {
-        name: Tolerance(name, ref, abs_tol=a, rel_tol=r, unit=unit, source=SRC)
-        for name, ref, a, r, unit in names.values()
-    }
-
-
-def measured_equal(tol: dict[str, Tolerance]) -> dict[str, Estimate]:
-    return {name: Estimate(t.reference, t.reference - 0.01, t.reference + 0.01) for name, t in tol.items()}
+    return {name: Tolerance(name, ref, se, 7, source=SRC) for name, (ref, se) in names.items()}
 
 
 def test_equal_to_the_reference_passes() -> None:
     tol = reference()
-    results = check(measured_equal(tol), tol)
+    results = check({n: est(t.reference, t.stderr) for n, t in tol.items()}, tol, run_dof=7)
     assert [r.status for r in results] == ["pass"] * 4 and all_passed(results)
-    assert all(r.deviation == 0.0 and r.resolved for r in results)
+    assert all(r.deviation == 0.0 and r.score == 0.0 for r in results)
     assert summarize(results).startswith("4 checked: 4 pass")
+    assert tol["fwhm[b=0.4611,x=60]"].unit == "mm" and tol["s0[b=0.4611]"].unit == "mean free paths"
 
 
-def test_tolerance_is_the_larger_of_absolute_and_relative() -> None:
+def test_the_bound_is_t_star_combined_standard_errors() -> None:
+    """t* is the Bonferroni t quantile for 4 entries at the Welch dof (14 for equal errors, 7 dof each);
+    just inside passes, just outside fails, and a run with smaller errors is judged more tightly."""
     tol = reference()
-    assert tol["fwhm[b=0.4611,x=50]"].tolerance == pytest.approx(0.369)  # 3 % of 12.3 > 0.1
-    assert tol["s0[b=0.4611]"].tolerance == 0.5
-    fwhm_name = "fwhm[b=0.4611,x=50]"
-    inside = check({fwhm_name: 12.3 + 0.36}, {fwhm_name: tol[fwhm_name]})[0]
-    outside = check({fwhm_name: 12.3 - 0.38}, {fwhm_name: tol[fwhm_name]})[0]
-    assert inside.passed and not outside.passed
-
-
-def test_perturbed_result_fails_and_names_the_quantity() -> None:
-    tol = reference()
-    measured = measured_equal(tol)
-    measured["k[b=0.4611]"] = Estimate(0.75, 0.74, 0.76, level=0.95, method="bootstrap-percentile")
-    results = {r.name: r for r in check(measured, tol)}
-    bad = results["k[b=0.4611]"]
-    assert bad.status == "fail" and not bad.passed
-    assert "REGRESSION k[b=0.4611]" in bad.message and "0.6667" in bad.message
-    assert SRC.run_id in bad.message and "30,000,000 photons" in bad.message
-    assert bad.deviation == pytest.approx(0.75 - 0.6667)
-    assert not all_passed(list(results.values()))
-    assert "REGRESSION k[b=0.4611]" in summarize(list(results.values()))
-
-
-def test_nan_fails_with_its_reason() -> None:
-    tol = reference()
-    measured = measured_equal(tol)
-    measured["s0[b=0.4611]"] = Estimate.failed("too few points: 2 distances with a usable FWHM")
-    r = {r.name: r for r in check(measured, tol)}["s0[b=0.4611]"]
-    assert r.status == "nan" and not r.passed and "too few points" in r.message
-    plain_nan = check({"s0[b=0.4611]": float("nan")}, {"s0[b=0.4611]": tol["s0[b=0.4611]"]})[0]
-    assert plain_nan.status == "nan"
-
-
-def test_missing_on_either_side_is_reported() -> None:
-    tol = reference()
-    measured = measured_equal(tol)
-    del measured["c_eff_over_c[b=0.4611]"]
-    measured["s0[b=0.2]"] = Estimate(7.5)
-    results = check(measured, tol)
-    by = {r.name: r for r in results}
+    name = "s0[b=0.4611]"
+    crit = critical_value(4, 14.0)
+    allowed = crit * math.hypot(0.03, 0.03)
+    assert check({name: est(6.2 + 0.99 * allowed, 0.03)}, tol, run_dof=7)[0].passed
+    outside = check({name: est(6.2 + 1.01 * allowed, 0.03)}, tol, run_dof=7)[0]
+    assert outside.status == "fail" and outside.allowed == pytest.approx(allowed)
     assert (
-        by["c_eff_over_c[b=0.4611]"].status == "missing" and "MISSING" in by["c_eff_over_c[b=0.4611]"].message
+        outside.message.startswith(f"REGRESSION {name}") and "family-wise over 4 entries" in outside.message
     )
-    assert by["s0[b=0.2]"].status == "unreferenced" and "UNREFERENCED s0[b=0.2]" in by["s0[b=0.2]"].message
-    assert len(results) == 5 and not all_passed(results)
-    measured["c_eff_over_c[b=0.4611]"] = 0.45
-    assert all_passed(check(measured, tol), allow_unreferenced=True)
-    assert not all_passed(check(measured, tol))
+    precise = check({name: est(6.2 + 0.9 * allowed, 0.003)}, tol, run_dof=7)[0]
+    assert precise.status == "fail"  # more photons in the run: a tighter bound
 
 
-def test_noisy_measurement_is_flagged_but_decided_by_its_value() -> None:
-    tol = {"s0[b=0.4611]": reference()["s0[b=0.4611]"]}
-    wide = Estimate(8.1, 6.0, 10.2, level=0.95, method="bootstrap-percentile")
-    r = check({"s0[b=0.4611]": wide}, tol)[0]
-    assert r.passed and not r.resolved and "too noisy" in r.message
+def test_false_alarm_rate_of_the_rule_is_at_most_alpha() -> None:
+    """50 entries, both runs with 8 normal batches of the same mean: the share of runs with any failure
+    must be at most 5 % (Bonferroni is conservative). 400 simulated runs; bound 0.05 + 3 binomial sd.
+    Control: the reference shifted by 4 combined standard errors fails in (nearly) every run."""
+    rng = np.random.default_rng(12)
+    n_entries, runs, batches = 50, 400, 8
+    shift = 4 * math.sqrt(2 / batches)
+    alarms, caught = 0, 0
+    for run_index in range(runs):
+        run = rng.normal(0.0, 1.0, (n_entries, batches))
+        ref = rng.normal(0.0, 1.0, (n_entries, batches))
+        names = [f"q{i}[b=1]" for i in range(n_entries)]
+        measured = {
+            n: est(100 + r.mean(), r.std(ddof=1) / math.sqrt(batches))
+            for n, r in zip(names, run, strict=True)
+        }
+        se_ref = ref.std(axis=1, ddof=1) / math.sqrt(batches)
+        tol = {
+            n: Tolerance(n, 100 + r.mean(), se, 7, source=SRC)
+            for n, r, se in zip(names, ref, se_ref, strict=True)
+        }
+        alarms += not all_passed(check(measured, tol, run_dof=7))
+        if run_index < 50:
+            moved = {n: Tolerance(n, t.reference + shift, t.stderr, 7, source=SRC) for n, t in tol.items()}
+            caught += not all_passed(check(measured, moved, run_dof=7))
+    rate = alarms / runs
+    assert rate <= 0.05 + 3 * math.sqrt(0.05 * 0.95 / runs), rate
+    assert caught >= 48, caught
+
+
+def test_unresolved_fails_unless_informational() -> None:
+    name = "s0[b=0.4611]"
+    wide = est(6.2, 0.4)  # half-width 0.95 > 10 % of 6.2
+    r = check({name: wide}, reference(), run_dof=7, photons=10**6)
+    assert r[0].status == "unresolved" and "UNRESOLVED s0[b=0.4611] at 1e+06 photons" in r[0].message
+    assert check({name: Estimate(6.2)}, reference(), run_dof=7)[0].status == "unresolved"  # no interval
+    info = {name: Tolerance(name, 6.2, 0.03, 7, source=SRC, informational="slab estimator, noisy at 1e7")}
+    r = check({name: wide}, info, run_dof=7)[0]
+    assert r.status == "informational" and r.passed and "slab estimator" in r.message
+    assert check({name: est(9.0, 0.03)}, info, run_dof=7)[0].status == "fail"  # resolved: compared
+
+
+def test_nan_missing_and_unreferenced_fail_naming_the_quantity() -> None:
+    tol = reference()
+    measured = {n: est(t.reference, t.stderr) for n, t in tol.items()}
+    measured["s0[b=0.4611]"] = Estimate.failed("fit range is empty")
+    del measured["k[b=0.4611]"]
+    measured["k[b=0.2]"] = est(0.7, 0.01)
+    results = {r.name: r for r in check(measured, tol, run_dof=7)}
+    assert results["s0[b=0.4611]"].status == "nan" and "fit range is empty" in results["s0[b=0.4611]"].message
+    assert results["k[b=0.4611]"].status == "missing"
+    assert results["k[b=0.2]"].status == "unreferenced" and "k[b=0.2]" in results["k[b=0.2]"].message
+    assert not all_passed(list(results.values()))
+    assert summarize(list(results.values())).count("\n") == 3
+
+
+def test_informational_nan_reference_round_trips_and_never_fails(tmp_path: Path) -> None:
+    name = "s0_slice[b=0.05]"
+    tol = {name: Tolerance(name, math.nan, math.nan, 7, source=SRC, informational="NaN in the reference run")}
+    path = tmp_path / "t.toml"
+    write_tolerances(path, tol)
+    loaded = load_tolerances(path)[name]
+    assert math.isnan(loaded.reference) and loaded.informational == "NaN in the reference run"
+    for value in (Estimate.failed("empty"), est(6.0, 0.1)):
+        assert check({name: value}, tol, run_dof=7)[0].status == "informational"
 
 
 def test_write_load_round_trip(tmp_path: Path) -> None:
@@ -111,85 +142,77 @@ def test_write_load_round_trip(tmp_path: Path) -> None:
     path = tmp_path / "tolerances.toml"
     write_tolerances(path, tol)
     text = path.read_text()
-    assert "[source]" in text and 'run_id = "2025-01-07-dense"' in text
+    assert "[source]" in text and 'run_id = "20261215-ref"' in text and "format = 2" in text
     assert load_tolerances(path) == tol
-    assert [r.status for r in check(measured_equal(tol), path)] == ["pass"] * 4
+    measured = {n: est(t.reference, t.stderr) for n, t in tol.items()}
+    assert [r.status for r in check(measured, path, run_dof=7)] == ["pass"] * 4
 
 
 def test_per_quantity_sources_round_trip(tmp_path: Path) -> None:
     other = Source("2025-02-01-thin", 10**8, "2025-02-01", "0.1.0+g000000000000", note="cuda backend")
     tol = reference()
-    tol["s0[b=0.4611]"] = Tolerance("s0[b=0.4611]", 8.0, abs_tol=0.5, unit="mean free paths", source=other)
+    tol["s0[b=0.4611]"] = Tolerance("s0[b=0.4611]", 6.2, 0.02, 15, source=other)
     path = tmp_path / "t.toml"
     write_tolerances(path, tol)
     loaded = load_tolerances(path)
     assert loaded == tol and loaded["s0[b=0.4611]"].source.note == "cuda backend"
 
 
-def test_hand_written_file_with_default_source_and_toml_date(tmp_path: Path) -> None:
-    path = tmp_path / "t.toml"
-    path.write_text(
-        """
-format = 1
-[source]
-run_id = "r1"
-photons = 1000000
-date = 2025-01-07
-code_version = "0.1.0"
-
-[quantities."fwhm[b=0.4611,x=50]"]
-reference = 12.3
-rel_tol = 0.03
-unit = "mm"
-"""
-    )
-    t = load_tolerances(path)["fwhm[b=0.4611,x=50]"]
-    assert t.source == Source("r1", 1_000_000, "2025-01-07", "0.1.0") and t.abs_tol == 0.0
+HEADER = '[source]\nrun_id = "r"\nphotons = 1\ndate = "d"\ncode_version = "v"\n'
 
 
 @pytest.mark.parametrize(
     ("body", "needle"),
     [
-        ('[quantities."s0"]\nabs_tol = 0.5\n', "no 'reference'"),
-        ('[quantities."s0"]\nreference = 8.0\n', "neither"),
-        ('[quantities."s0"]\nreference = 8.0\nabs_tol = -1.0\n', "negative"),
-        ('[quantities."s0"]\nreference = 0.0\nrel_tol = 0.1\n', "tolerance is zero"),
-        ('[quantities."s0"]\nreference = nan\nabs_tol = 0.1\n', "not finite"),
-        ('[quantities."s0"]\nreference = 8.0\nabs_tol = 0.1\ntol = 3\n', "unknown keys"),
-        ("format = 2\n", "format"),
-        ('[source.extra]\nx = 1\n[quantities."s0"]\nreference = 8.0\nabs_tol = 0.1\n', "unknown keys"),
+        ('[quantities."s0"]\nstderr = 0.5\ndof = 7\n', "no 'reference'"),
+        ('[quantities."s0"]\nreference = 8.0\ndof = 7\n', "no 'stderr'"),
+        ('[quantities."s0"]\nreference = 8.0\nstderr = -1.0\ndof = 7\n', "negative"),
+        ('[quantities."s0"]\nreference = 8.0\nstderr = 0.1\ndof = 0\n', "dof = 0.0"),
+        ('[quantities."s0"]\nreference = nan\nstderr = 0.1\ndof = 7\n', "needs 'informational'"),
+        ('[quantities."s0"]\nreference = 8.0\nstderr = 0.1\ndof = 7\ntol = 3\n', "unknown keys"),
+        (
+            '[source.extra]\nx = 1\n[quantities."s0"]\nreference = 8.0\nstderr = 0.1\ndof = 7\n',
+            "unknown keys",
+        ),
     ],
 )
 def test_bad_files_raise_naming_the_problem(tmp_path: Path, body: str, needle: str) -> None:
     path = tmp_path / "bad.toml"
-    header = '[source]\nrun_id = "r"\nphotons = 1\ndate = "d"\ncode_version = "v"\n'
-    path.write_text(body + header if body.startswith("format") else header + body)
+    path.write_text("format = 2\n" + HEADER + body)
     with pytest.raises(ValueError, match=needle):
+        load_tolerances(path)
+
+
+def test_old_format_is_refused_with_the_way_out(tmp_path: Path) -> None:
+    path = tmp_path / "old.toml"
+    path.write_text("format = 1\n" + HEADER + '[quantities."s0"]\nreference = 8.0\nabs_tol = 0.5\n')
+    with pytest.raises(ValueError, match=r"format = 1 is not supported.*--update-reference"):
         load_tolerances(path)
 
 
 def test_missing_source_raises(tmp_path: Path) -> None:
     path = tmp_path / "nosource.toml"
-    path.write_text('[quantities."s0"]\nreference = 8.0\nabs_tol = 0.5\n')
+    path.write_text('format = 2\n[quantities."s0"]\nreference = 8.0\nstderr = 0.5\ndof = 7\n')
     with pytest.raises(ValueError, match="no source"):
         load_tolerances(path)
 
 
-def test_tolerances_from_measured() -> None:
+def test_tolerances_from_measured_marks_what_the_quick_run_cannot_resolve() -> None:
+    """At 3e7 reference photons, checked at 1e7: a predicted half-width t se sqrt(3) beyond 10 % / 1.7 of
+    the value is informational; NaN and interval-less entries are kept, informational, with the reason."""
     measured = {
-        "s0[b=0.4611]": Estimate(8.1, 7.8, 8.4),
-        "k[b=0.4611]": Estimate(0.66, 0.65, 0.67),
-        "fwhm[b=0.4611,x=50]": 12.3,
+        "s0[b=0.4611]": est(6.2, 0.03),  # predicted 0.12 < 0.36: checked
+        "k[b=0.1]": est(0.4, 0.01),  # predicted 0.041 > 0.0235: informational
+        "k[b=0.05]": Estimate.failed("fit range is empty"),
+        "fwhm[b=0.05,x=60]": Estimate(3.0, reason="3 of 8 jackknife replicates are NaN: no interval"),
     }
-    tol = tolerances_from_measured(
-        measured, source=SRC, abs_tol={"s0": 0.2}, rel_tol={"k": 0.05, "fwhm": 0.03}, interval_factor=2.0
-    )
-    assert tol["s0[b=0.4611]"].tolerance == pytest.approx(0.6)  # 2 x half-width 0.3 > 0.2
-    assert tol["k[b=0.4611]"].tolerance == pytest.approx(0.033)
-    assert tol["fwhm[b=0.4611,x=50]"].unit == "mm" and tol["s0[b=0.4611]"].unit == "mean free paths"
-    assert all_passed(check(measured, tol))
-    with pytest.raises(ValueError, match="NaN in the reference run"):
-        tolerances_from_measured({"s0[b=1]": Estimate.failed("empty")}, source=SRC, abs_tol=1.0)
+    tol = tolerances_from_measured(measured, source=SRC, dof=7, check_photons=10**7)
+    assert list(tol) == list(measured)
+    assert tol["s0[b=0.4611]"].checked and tol["s0[b=0.4611]"].stderr == 0.03
+    assert "may be unresolved at 1e+07 photons" in tol["k[b=0.1]"].informational
+    assert tol["k[b=0.05]"].informational == "NaN in the reference run: fit range is empty"
+    assert "no interval in the reference run" in tol["fwhm[b=0.05,x=60]"].informational
+    assert all_passed(check(measured, tol, run_dof=7))
 
 
 def test_quantity_names() -> None:
@@ -197,4 +220,3 @@ def test_quantity_names() -> None:
     assert quantity_name("fwhm", b=0.1, x=50) == "fwhm[b=0.1,x=50]"
     with pytest.raises(ValueError, match="name"):
         quantity_name("s0[b]")
-    assert math.isnan(check({}, {"s0": reference()["s0[b=0.4611]"]})[0].deviation)

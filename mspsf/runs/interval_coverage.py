@@ -1,0 +1,131 @@
+"""Do the 95 % intervals cover 95 %? The validation's quantities over independent seeds.
+
+Each seed runs the main Monte Carlo of every b of a :class:`~mspsf.runs.validation.ValidationConfig`
+(its own seed batches) and measures the checked quantities with
+:func:`~mspsf.runs.validation.measure_main`, each with its jackknife-t interval over the batches. For
+each quantity the target is the mean of its values over all seeds; an interval covers when it holds
+that mean. Coverage is counted per family (widths, s0, k, c_eff, the missed fraction) with a
+Clopper-Pearson 95 % interval on the share. ``studies/interval_coverage.py`` prints the table of
+``docs/validation.md``.
+
+The all-seeds mean carries its own error, 1/sqrt(n_seeds) of one seed's; with the seed's own value in
+it the expected coverage of an exact 95 % interval moves by well under a percent for 20 seeds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Iterable
+from typing import Any
+
+import numpy as np
+from scipy import stats
+
+from mspsf.runs.mc_batches import run_batches
+from mspsf.runs.validation import ValidationConfig, main_run_spec, measure_main
+from mspsf.store import Store
+from mspsf.validate import Estimate
+from mspsf.validate.tolerances import base_name
+
+__all__ = ["FAMILIES", "coverage_rows", "family", "seed_measurements"]
+
+FAMILIES = {
+    "widths": ("fwhm", "rms_radius", "r50", "r90"),
+    "s0": ("s0",),
+    "k": ("k",),
+    "c_eff": ("c_eff",),
+    "missed fraction": ("missed_fraction",),
+}
+"""Quantity families of the coverage table, by the first word(s) of the base name."""
+
+
+def family(name: str) -> str:
+    """The family of a quantity: ``"k_radial_slice[b=0.2]"`` -> ``"k"``.
+
+    >>> family("fwhm_core_radial_slice[b=0.2,x=60]"), family("c_eff_over_c[b=0.2]")
+    ('widths', 'c_eff')
+    """
+    base = base_name(name)
+    for label, prefixes in FAMILIES.items():
+        if any(base == p or base.startswith(f"{p}_") for p in prefixes):
+            return label
+    raise ValueError(f"quantity {name!r} belongs to no family of {list(FAMILIES)}")
+
+
+def seed_measurements(
+    config: ValidationConfig,
+    seeds: Iterable[int],
+    store: Store,
+    backend: str | None = None,
+    on_seed: Callable[[int], Any] | None = None,
+) -> dict[int, dict[str, Estimate]]:
+    """The checked quantities of the main runs of every b, for each seed (runs cached in ``store``)."""
+    out: dict[int, dict[str, Estimate]] = {}
+    for seed in seeds:
+        seeded = dataclasses.replace(config, seed=int(seed))
+        measured: dict[str, Estimate] = {}
+        for b in seeded.scatterings:
+            main = run_batches(main_run_spec(seeded, b), store, backend=backend)
+            measured.update(measure_main(seeded, b, main).measured)
+        out[int(seed)] = measured
+        if on_seed is not None:
+            on_seed(int(seed))
+    return out
+
+
+def _share_interval(covered: int, cases: int) -> tuple[float, float]:
+    """Clopper-Pearson 95 % interval of a binomial share."""
+    if cases == 0:
+        return math.nan, math.nan
+    ci = stats.binomtest(covered, cases).proportion_ci(0.95, method="exact")
+    return float(ci.low), float(ci.high)
+
+
+def coverage_rows(measurements: dict[int, dict[str, Estimate]]) -> list[dict[str, Any]]:
+    """One row per family: quantities, cases (seed x quantity with an interval), the share covering the
+    all-seeds mean with its 95 % interval, and the ratio of the seeds' scatter to the median standard
+    error (1 for honest errors).
+
+    >>> m = {s: {"k[b=1]": Estimate(v, v - 0.5, v + 0.5, stderr=0.25)} for s, v in enumerate([1.0, 1.2, 0.9])}
+    >>> row = coverage_rows(m)[0]
+    >>> row["family"], row["cases"], row["covered"]
+    ('k', 3, 3)
+    """
+    seeds = list(measurements)
+    names = list(dict.fromkeys(n for s in seeds for n in measurements[s]))
+    tally: dict[str, dict[str, Any]] = {}
+    for name in names:
+        estimates = [measurements[s][name] for s in seeds if name in measurements[s]]
+        values = np.array([e.value for e in estimates])
+        with_interval = [e for e in estimates if e.ok and e.has_interval]
+        if len(with_interval) < 2 or not np.isfinite(values).all():
+            continue
+        target = float(values.mean())
+        row = tally.setdefault(family(name), {"quantities": 0, "cases": 0, "covered": 0, "ratios": []})
+        row["quantities"] += 1
+        row["cases"] += len(with_interval)
+        row["covered"] += sum(e.low <= target <= e.high for e in with_interval)
+        stderr = np.median([e.stderr for e in with_interval])
+        if stderr > 0:
+            row["ratios"].append(float(values.std(ddof=1) / stderr))
+    rows = []
+    for label in FAMILIES:
+        if label not in tally:
+            continue
+        row = tally[label]
+        low, high = _share_interval(row["covered"], row["cases"])
+        rows.append(
+            {
+                "family": label,
+                "quantities": row["quantities"],
+                "seeds": len(seeds),
+                "cases": row["cases"],
+                "covered": row["covered"],
+                "coverage": row["covered"] / row["cases"],
+                "coverage low": low,
+                "coverage high": high,
+                "scatter / stderr (median)": float(np.median(row["ratios"])) if row["ratios"] else math.nan,
+            }
+        )
+    return rows

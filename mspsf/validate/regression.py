@@ -1,0 +1,324 @@
+"""The regression check: is this run the same as the reference run, within both runs' statistics?
+
+**Rule.** Quantity i passes when ``|value_i - reference_i| <= t* sqrt(se_run,i^2 + se_ref,i^2)``, with
+both standard errors from their runs' seed batches (so a run with more photons is judged more
+tightly). ``t*`` is the Student-t quantile at ``1 - alpha / (2 m)`` for the Welch-Satterthwaite degrees
+of freedom of the two standard errors, ``m`` the number of entries in the reference file (Bonferroni):
+when nothing changed, the probability that any of the m entries fails is at most ``alpha`` (5 %),
+whatever their correlation. ``alpha`` was fixed before any run was compared; the false-alarm rate it
+gives is measured in ``docs/validation.md``.
+
+**Before the comparison**, in this order:
+
+* a quantity in the file but not measured is ``"missing"``; one measured but not in the file is
+  ``"unreferenced"``; a measured NaN is ``"nan"``. All three fail and name the quantity.
+* a measured value whose interval half-width exceeds
+  :func:`~mspsf.validate.tolerances.resolution_limit` (10 % of the value, or the family's floor), or
+  which has no interval, is ``"unresolved"`` at the run's photon count, and fails.
+* an informational entry (the file gives the reason) is ``"informational"`` instead of ``"nan"`` or
+  ``"unresolved"``, and when its reference is NaN; it does not fail. When both runs resolve it, it is
+  compared like the others.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from scipy import stats
+
+from mspsf.validate.estimate import Estimate, as_estimate
+from mspsf.validate.tolerances import Source, Tolerance, load_tolerances, resolution_limit, stderr_of
+
+__all__ = [
+    "FAILING",
+    "FAMILY_WISE_ALPHA",
+    "CheckResult",
+    "all_passed",
+    "check",
+    "critical_value",
+    "summarize",
+    "welch_dof",
+]
+
+FAMILY_WISE_ALPHA = 0.05
+"""The probability, when nothing changed, that one or more entries fail (Bonferroni bound)."""
+Status = Literal["pass", "fail", "nan", "missing", "unreferenced", "unresolved", "informational"]
+FAILING = ("fail", "nan", "missing", "unreferenced", "unresolved")
+"""The statuses that fail the job."""
+
+
+def welch_dof(se_a: float, dof_a: float, se_b: float, dof_b: float) -> float:
+    """Welch-Satterthwaite degrees of freedom of ``sqrt(se_a^2 + se_b^2)``.
+
+    >>> welch_dof(1.0, 7, 1.0, 7)
+    14.0
+    """
+    va, vb = se_a**2, se_b**2
+    if va + vb == 0:
+        return math.inf
+    return (va + vb) ** 2 / (va**2 / dof_a + vb**2 / dof_b)
+
+
+def critical_value(n_entries: int, dof: float, alpha: float = FAMILY_WISE_ALPHA) -> float:
+    """Two-sided Student-t critical value at ``alpha / n_entries`` (Bonferroni over the entries).
+
+    >>> round(critical_value(1, math.inf), 3), round(critical_value(170, math.inf), 2)
+    (1.96, 3.62)
+    """
+    if n_entries < 1:
+        raise ValueError(f"n_entries = {n_entries!r} is not valid; expected >= 1")
+    if not 0 < alpha < 1:
+        raise ValueError(f"alpha = {alpha!r} is outside the valid range 0 < alpha < 1")
+    q = alpha / (2.0 * n_entries)
+    return float(stats.norm.isf(q) if math.isinf(dof) else stats.t.isf(q, dof))
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """The outcome of checking one quantity.
+
+    Attributes
+    ----------
+    name : str
+        The quantity.
+    status : str
+        One of ``"pass"``, ``"fail"``, ``"nan"``, ``"missing"``, ``"unreferenced"``, ``"unresolved"``,
+        ``"informational"`` (see the module docstring); :data:`FAILING` fail the job.
+    reference : float
+        The reference value (NaN when unreferenced).
+    measured : Estimate
+        This run's value with its interval (NaN estimate when missing).
+    deviation : float
+        ``measured - reference`` (NaN when not compared).
+    allowed : float
+        ``t* sqrt(se_run^2 + se_ref^2)``, the largest ``|deviation|`` that passes (NaN when not compared).
+    score : float
+        ``deviation / sqrt(se_run^2 + se_ref^2)`` (NaN when not compared).
+    critical : float
+        ``t*`` (NaN when not compared).
+    message : str
+        One line naming the quantity and what happened.
+    """
+
+    name: str
+    status: Status
+    reference: float
+    measured: Estimate
+    deviation: float
+    allowed: float
+    score: float
+    critical: float
+    message: str
+    informational: str = ""
+    source: Source | None = field(default=None, repr=False)
+
+    @property
+    def passed(self) -> bool:
+        """True unless the status fails the job."""
+        return self.status not in FAILING
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.6g}"
+
+
+def _shown(est: Estimate, unit: str) -> str:
+    unit = f" {unit}" if unit and unit != "1" else ""
+    if not est.has_interval:
+        return f"{_fmt(est.value)}{unit}"
+    return f"{_fmt(est.value)}{unit} [{_fmt(est.low)}, {_fmt(est.high)}] ({est.level:.0%} {est.method})"
+
+
+def _one(
+    name: str, tol: Tolerance, est: Estimate, *, n_entries: int, run_dof: float, alpha: float, photons: str
+) -> CheckResult:
+    """Check one measured quantity against its reference entry."""
+    nan = math.nan
+    info = f" (informational: {tol.informational})" if tol.informational else ""
+
+    def result(status: Status, message: str, *numbers: float) -> CheckResult:
+        dev, allowed, score, crit = numbers or (nan, nan, nan, nan)
+        return CheckResult(
+            name,
+            status,
+            tol.reference,
+            est,
+            dev,
+            allowed,
+            score,
+            crit,
+            message,
+            tol.informational,
+            tol.source,
+        )
+
+    if not est.ok:
+        status: Status = "informational" if tol.informational else "nan"
+        head = "informational" if tol.informational else "FAILED"
+        return result(status, f"{head} {name}: measured NaN ({est.reason or 'no reason given'}){info}")
+    limit = resolution_limit(name, est.value)
+    if not est.has_interval or est.half_width > limit:
+        spread = f"half-width {_fmt(est.half_width)}" if est.has_interval else f"no interval ({est.reason})"
+        what = (
+            f"{_shown(est, tol.unit)}: {spread} against the limit {_fmt(limit)} (10 % of the value or floor)"
+        )
+        if tol.informational:
+            return result("informational", f"informational {name}: unresolved at {photons}: {what}{info}")
+        return result(
+            "unresolved",
+            f"UNRESOLVED {name} at {photons}: {what}; run more photons, or mark it informational (with the "
+            "reason) in the reference file",
+        )
+    if not math.isfinite(tol.reference):
+        return result("informational", f"informational {name}: {_shown(est, tol.unit)}, no reference{info}")
+    se_run = stderr_of(est, run_dof)
+    combined = math.hypot(se_run, tol.stderr)
+    dof = welch_dof(se_run, run_dof, tol.stderr, tol.dof)
+    crit = critical_value(n_entries, dof, alpha)
+    dev = est.value - tol.reference
+    allowed = crit * combined
+    score = dev / combined if combined > 0 else (0.0 if dev == 0 else math.copysign(math.inf, dev))
+    numbers = (dev, allowed, score, crit)
+    where = tol.source.describe() if tol.source else "unknown source"
+    ref = f"reference {_fmt(tol.reference)} +- {_fmt(tol.stderr)}"
+    if abs(dev) <= allowed:
+        return result(
+            "pass", f"ok {name}: {_shown(est, tol.unit)}, {ref}, {score:+.2f} sigma{info}", *numbers
+        )
+    return result(
+        "fail",
+        f"REGRESSION {name}: {_shown(est, tol.unit)} differs from the {ref} (standard error; {where}) by "
+        f"{dev:+.3g}, {score:+.2f} combined standard errors, beyond the critical {crit:.2f} ({alpha:.0%} "
+        f"family-wise over {n_entries} entries){info}",
+        *numbers,
+    )
+
+
+def check(
+    measured: Mapping[str, Estimate | float],
+    tolerances: Mapping[str, Tolerance] | str | Path,
+    *,
+    run_dof: float,
+    photons: int | None = None,
+    alpha: float = FAMILY_WISE_ALPHA,
+) -> list[CheckResult]:
+    """Check measured quantities against the reference file; one result per quantity on either side.
+
+    Parameters
+    ----------
+    measured : mapping
+        Quantity name -> :class:`Estimate` of this run.
+    tolerances : mapping or path
+        From :func:`mspsf.validate.tolerances.load_tolerances` (or the file's path).
+    run_dof : float
+        Degrees of freedom of this run's standard errors (seed batches - 1).
+    photons : int, optional
+        This run's photons per b (named in the unresolved messages).
+    alpha : float
+        Family-wise false-alarm probability (default :data:`FAMILY_WISE_ALPHA`).
+
+    Returns
+    -------
+    list of CheckResult
+        In the file's order, then the unreferenced quantities in the measured order.
+
+    Examples
+    --------
+    >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
+    >>> tol = {"s0[b=0.4611]": Tolerance("s0[b=0.4611]", 6.2, 0.03, 7, source=src)}
+    >>> [r.status for r in check({"s0[b=0.4611]": Estimate(6.25, 6.1, 6.4, stderr=0.06)}, tol, run_dof=7)]
+    ['pass']
+    >>> r = check({"s0[b=0.4611]": Estimate(6.8, 6.65, 6.95, stderr=0.06)}, tol, run_dof=7)[0]
+    >>> r.status, r.message.split(":")[0]
+    ('fail', 'REGRESSION s0[b=0.4611]')
+    >>> [r.status for r in check({"s0[b=0.4611]": Estimate(6.2)}, tol, run_dof=7)]
+    ['unresolved']
+    >>> [r.status for r in check({"k[b=0.2]": 0.7}, tol, run_dof=7)]
+    ['missing', 'unreferenced']
+    """
+    if isinstance(tolerances, (str, Path)):
+        tolerances = load_tolerances(tolerances)
+    if not run_dof > 0:
+        raise ValueError(f"run_dof = {run_dof!r} is not valid; expected > 0 (seed batches - 1)")
+    shown_photons = "this photon count" if photons is None else f"{photons:.3g} photons"
+    n_entries = max(1, len(tolerances))
+    results: list[CheckResult] = []
+    nan = math.nan
+    for name, tol in tolerances.items():
+        if name not in measured:
+            results.append(
+                CheckResult(
+                    name,
+                    "missing",
+                    tol.reference,
+                    Estimate.failed("not measured"),
+                    nan,
+                    nan,
+                    nan,
+                    nan,
+                    f"MISSING {name}: in the reference file but not measured by this run",
+                    tol.informational,
+                    tol.source,
+                )
+            )
+            continue
+        results.append(
+            _one(
+                name,
+                tol,
+                as_estimate(measured[name]),
+                n_entries=n_entries,
+                run_dof=run_dof,
+                alpha=alpha,
+                photons=shown_photons,
+            )
+        )
+    for name, value in measured.items():
+        if name in tolerances:
+            continue
+        est = as_estimate(value)
+        results.append(
+            CheckResult(
+                name,
+                "unreferenced",
+                nan,
+                est,
+                nan,
+                nan,
+                nan,
+                nan,
+                f"UNREFERENCED {name}: measured {est:.6g} but the reference file has no entry for it; make "
+                "the reference again (mspsf validate --update-reference)",
+            )
+        )
+    return results
+
+
+def all_passed(results: list[CheckResult]) -> bool:
+    """True when no result has a failing status.
+
+    >>> src = Source("r1", 10**6, "2025-01-07", "0.1.0")
+    >>> tol = {"k[b=0.1]": Tolerance("k[b=0.1]", 0.667, 0.01, 7, source=src)}
+    >>> all_passed(check({"k[b=0.1]": Estimate(0.66, 0.64, 0.68, stderr=0.01)}, tol, run_dof=7))
+    True
+    """
+    return all(r.passed for r in results)
+
+
+def summarize(results: list[CheckResult]) -> str:
+    """A count per status, then the message of every result that failed.
+
+    >>> src = Source("r1", 10**6, "2025-01-07", "0.1.0")
+    >>> tol = {"k[b=0.1]": Tolerance("k[b=0.1]", 0.667, 0.01, 7, source=src)}
+    >>> print(summarize(check({"k[b=0.1]": Estimate(0.66, 0.64, 0.68, stderr=0.01)}, tol, run_dof=7)))
+    1 checked: 1 pass
+    """
+    counts: dict[str, int] = {}
+    for r in results:
+        counts[r.status] = counts.get(r.status, 0) + 1
+    head = f"{len(results)} checked: " + ", ".join(f"{n} {s}" for s, n in counts.items())
+    return "\n".join([head, *(r.message for r in results if not r.passed)])

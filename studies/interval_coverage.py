@@ -1,0 +1,65 @@
+"""Coverage of the validation's 95 % intervals over independent seeds (the table in docs/validation.md).
+
+    .venv/bin/python studies/interval_coverage.py --seeds 20 --photons 2e6 --store /tmp/coverage-store
+
+Each seed (1000, 1001, ...: no other run of the project uses them) runs the main Monte Carlo of every b
+of the validation at ``--photons`` per b in 8 batches and measures every checked quantity with its
+jackknife-t interval; the table counts, per family, how often an interval holds the all-seeds mean.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+
+from mspsf.runs.interval_coverage import coverage_rows, seed_measurements
+from mspsf.runs.validation import ValidationConfig
+from mspsf.store import Store
+
+FIRST_SEED = 1000
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=20, help="independent seeds (>= 2)")
+    parser.add_argument("--photons", type=float, default=2e6, help="photons per b per seed")
+    parser.add_argument("--store", default="store", help="result cache folder")
+    parser.add_argument("--json", default=None, help="also write the rows and per-seed values to this file")
+    args = parser.parse_args()
+    if args.seeds < 2 or not args.photons >= 8:
+        parser.error(f"--seeds {args.seeds} / --photons {args.photons}: need >= 2 seeds and >= 8 photons")
+    config = dataclasses.replace(ValidationConfig(), photons=int(args.photons))
+    start = time.perf_counter()
+
+    def progress(seed: int) -> None:
+        print(f"seed {seed} done ({time.perf_counter() - start:.0f} s)", file=sys.stderr)
+
+    seeds = range(FIRST_SEED, FIRST_SEED + args.seeds)
+    measurements = seed_measurements(config, seeds, Store(args.store), on_seed=progress)
+    rows = coverage_rows(measurements)
+    print(
+        f"{config.photons:.2g} photons per b in {config.batches} batches, {args.seeds} seeds, "
+        "jackknife-t 95 % intervals"
+    )
+    print(
+        f"{'family':<16}{'quantities':>11}{'cases':>7}{'coverage':>10}  {'95 % interval':<16}"
+        f"{'scatter/se':>11}"
+    )
+    for r in rows:
+        interval = f"[{r['coverage low']:.3f}, {r['coverage high']:.3f}]"
+        print(
+            f"{r['family']:<16}{r['quantities']:>11}{r['cases']:>7}{r['coverage']:>10.3f}  {interval:<16}"
+            f"{r['scatter / stderr (median)']:>11.2f}"
+        )
+    if args.json:
+        values = {s: {n: e.to_dict() for n, e in m.items()} for s, m in measurements.items()}
+        with open(args.json, "w") as f:
+            json.dump({"rows": rows, "measurements": values}, f)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -254,7 +254,12 @@ def build_parser() -> argparse.ArgumentParser:
     export.set_defaults(handler=_command_export_scene)
 
     validate = commands.add_parser(
-        "validate", help="the main job: MC vs model for several b, fits, report and regression tolerances"
+        "validate",
+        help="the main job: photon MC for several b, the paper's claims judged, a report, and the regression "
+        "check (pass = the same as the reference run within both runs' statistics)",
+        description="Run the validation and check it against the reference run. "
+        "A pass means this run is the same as the reference run within both runs' statistics; it does "
+        "not mean the paper is right (its claims are judged in the report's first table).",
     )
     add_validate_arguments(validate)
     validate.set_defaults(handler=_command_validate)

@@ -55,34 +55,59 @@ def _figure_png(figure: plt.Figure) -> bytes:
     return buffer.getvalue()
 
 
+def _figure(run_dir: Path, name: str, draw: Any, analysis: xr.Dataset) -> str:
+    """Draw one figure, save its PNG beside the report and return its embedded HTML."""
+    png = _figure_png(draw(analysis))
+    (run_dir / f"{name}.png").write_bytes(png)
+    encoded = base64.b64encode(png).decode()
+    return f"<h3>{html.escape(name)}</h3><img alt='{name}' src='data:image/png;base64,{encoded}'>"
+
+
+def _section(section: dict[str, Any], folded: bool) -> str:
+    """A report section: title, text and table; ``folded`` puts it in a collapsed ``<details>``."""
+    body = f"<p>{html.escape(section['text'])}</p>" if section.get("text") else ""
+    if section.get("rows"):
+        body += html_table(section["rows"], section["columns"])
+    title = html.escape(section["title"])
+    if folded:
+        return f"<details><summary><b>{title}</b></summary>{body}</details>"
+    return f"<h2>{title}</h2>{body}"
+
+
 def write_report(
     run_dir: Path, summary: dict[str, Any], analysis: xr.Dataset, progress: bool = False
 ) -> Path:
     """Write ``index.html``, ``summary.json`` and the figures' PNGs into ``run_dir``; return the HTML path.
 
-    ``progress`` shows a bar over the figures on stderr.
+    The page reads top-down: the verdict and its failures, the first section (the paper's claims
+    judged), the paper's figures (names starting ``fig``), then every other section and figure folded
+    in ``<details>``. ``progress`` shows a bar over the figures on stderr.
     """
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=True, default=str))
     parts = [f"<h1>mspsf validation report <code>{html.escape(summary['run_id'])}</code></h1>"]
     parts.append(
         f"<p>code version <code>{html.escape(summary['code_version'])}</code>, created "
-        f"{html.escape(summary['created'])}, status: "
+        f"{html.escape(summary['created'])}, regression check: "
         f"<span class='{'pass' if summary['passed'] else 'fail'}'>"
-        f"{'all checks pass' if summary['passed'] else 'some checks FAIL'}</span></p>"
+        f"{'pass' if summary['passed'] else 'FAIL'}</span>. "
+        f"{html.escape(summary.get('pass_meaning', ''))}</p>"
     )
-    for section in summary["sections"]:
-        parts.append(f"<h2>{html.escape(section['title'])}</h2>")
-        if section.get("text"):
-            parts.append(f"<p>{html.escape(section['text'])}</p>")
-        if section.get("rows"):
-            parts.append(html_table(section["rows"], section["columns"]))
-    parts.append("<h2>Figures</h2>")
-    for name, draw in tqdm(ALL_FIGURES.items(), desc="figures", disable=not progress, file=sys.stderr):
-        png = _figure_png(draw(analysis))
-        (run_dir / f"{name}.png").write_bytes(png)
-        encoded = base64.b64encode(png).decode()
-        parts.append(f"<h3>{html.escape(name)}</h3><img alt='{name}' src='data:image/png;base64,{encoded}'>")
+    if summary["failures"]:
+        items = "".join(f"<li>{html.escape(f)}</li>" for f in summary["failures"])
+        parts.append(f"<ul class='fail'>{items}</ul>")
+    first, *rest = summary["sections"]
+    parts.append(_section(first, folded=False))
+    figures = tqdm(ALL_FIGURES.items(), desc="figures", disable=not progress, file=sys.stderr)
+    drawn = {name: _figure(run_dir, name, draw, analysis) for name, draw in figures}
+    parts.append("<h2>The paper's figures</h2>")
+    parts.extend(html_figure for name, html_figure in drawn.items() if name.startswith("fig"))
+    parts.append("<h2>Details</h2>")
+    parts.extend(_section(section, folded=True) for section in rest)
+    others = "".join(html_figure for name, html_figure in drawn.items() if not name.startswith("fig"))
+    parts.append(
+        f"<details><summary><b>Convergence and the two references (figures)</b></summary>{others}</details>"
+    )
     page = (
         f"<!doctype html><html><head><meta charset='utf-8'><title>mspsf {html.escape(summary['run_id'])}"
         f"</title><style>{STYLE}</style></head><body>{''.join(parts)}</body></html>"

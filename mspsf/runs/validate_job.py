@@ -192,6 +192,7 @@ def _summary(
         "created": dt.datetime.now().isoformat(timespec="seconds"),
         "config": config.to_dict(),
         "passed": not failures,
+        "pass_meaning": PASS_MEANING,
         "failures": failures,
         "seconds": seconds,
         "quantities": {name: estimate.to_dict() for name, estimate in measured.items()},

@@ -1,0 +1,43 @@
+"""Running `mspsf validate` many times: for the false-alarm rate and the detection power.
+
+``studies/false_alarms.py`` runs the unperturbed job at seeds that played no part in choosing the
+rule; ``studies/detection_power.py`` and ``tests/runs/test_detection_power.py`` run it under the
+perturbations of :mod:`mspsf.runs.perturbations`. Both read the outcome from the run's summary.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from mspsf.cli import build_parser
+from mspsf.runs.validate_job import TOLERANCE_SECTION, main_validate
+from mspsf.validate import FAILING
+
+__all__ = ["failing_entries", "run_job"]
+
+
+def run_job(
+    folder: Path, options: list[str], context: contextlib.AbstractContextManager | None = None
+) -> dict[str, Any]:
+    """Run ``mspsf validate -q OPTIONS`` with reports in ``folder/reports`` (the store is whatever the
+    options say), inside ``context`` if given; its summary, with ``exit_status`` added."""
+    args = build_parser().parse_args(["validate", "-q", "--reports", str(folder / "reports"), *options])
+    with context or contextlib.nullcontext():
+        status = main_validate(args)
+    newest = max((folder / "reports").glob("*/summary.json"), key=lambda p: p.stat().st_mtime)
+    summary = json.loads(newest.read_text())
+    summary["exit_status"] = status
+    return summary
+
+
+def failing_entries(summary: dict[str, Any]) -> list[dict[str, Any]]:
+    """The rows of a summary's regression check that fail the job, largest |score| first."""
+    (section,) = [s for s in summary["sections"] if s["title"] == TOLERANCE_SECTION]
+    rows = [row for row in section["rows"] if row.get("status") in FAILING]
+    return sorted(
+        rows, key=lambda row: -abs(row["score"]) if math.isfinite(row["score"] or math.nan) else 0.0
+    )

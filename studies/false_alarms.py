@@ -1,41 +1,59 @@
-"""The unperturbed job's false-alarm rate over seeds that played no part in choosing its rule.
+"""The regression check's false-alarm rate over seeds that played no part in choosing its rule.
 
-    .venv/bin/python studies/false_alarms.py --runs 10 --folder /tmp/false-alarms
+    .venv/bin/python studies/false_alarms.py --runs 10 --store /tmp/false-alarms
 
-Runs the quick default of `mspsf validate` at seeds 20, 30, ..., (every run of the job uses seeds
-``seed`` to ``seed + 5``; the reference is seed 7, the default seed 1) against the shipped reference,
-in one store under ``--folder``, and prints per seed the failures: regression-check entries (by
-status) and the comparisons of the two engines and the volpath spot check.
+Each run is the quick default's main Monte Carlo of every b (1e7 photons per b in 8 batches) at seed
+20, 30, ... (the reference is seed 7, the default seed 1), measured exactly as `mspsf validate`
+measures it (:func:`mspsf.runs.validation.measure_main`) and checked against the shipped reference
+file. The comparisons of the two engines and the volpath spot check, which `mspsf validate` also
+runs, have their own false-alarm control (99.9 % bounds) and are not part of this count.
 """
 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
+import sys
+import time
 
-from mspsf.runs.verdict_studies import failing_entries, run_job
+from mspsf import validate as va
+from mspsf.runs.interval_coverage import seed_measurements
+from mspsf.runs.validation import REFERENCE_TOLERANCES, ValidationConfig
+from mspsf.store import Store
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=10, help="independent seeds (>= 1)")
-    parser.add_argument("--folder", required=True, help="folder for the store and the reports")
-    parser.add_argument("extra", nargs="*", help="more `mspsf validate` options (after --)")
+    parser.add_argument("--store", default="store", help="result cache folder")
     args = parser.parse_args()
     if args.runs < 1:
         parser.error(f"--runs {args.runs}: need >= 1")
-    folder = Path(args.folder)
+    config = ValidationConfig()
+    references = va.load_tolerances(REFERENCE_TOLERANCES)
+    seeds = range(20, 20 + 10 * args.runs, 10)
+    start = time.perf_counter()
+    measurements = seed_measurements(
+        config,
+        seeds,
+        Store(args.store),
+        on_seed=lambda s: print(f"seed {s} done ({time.perf_counter() - start:.0f} s)", file=sys.stderr),
+    )
     alarms = 0
-    print(f"{'seed':>5}{'exit':>5}  failures")
-    for seed in range(20, 20 + 10 * args.runs, 10):
-        summary = run_job(folder, ["--seed", str(seed), "--store", str(folder / "store"), *args.extra])
-        entries = [
-            f"{row['quantity']} {row['status']} {row['score']:+.2f}" for row in failing_entries(summary)
+    print(f"{len(references)} entries; {config.photons:.0e} photons per b in {config.batches} batches")
+    print(f"{'seed':>5}{'max |score|':>13}{'t* (min)':>10}  failures")
+    for seed, measured in measurements.items():
+        results = va.check(measured, references, run_dof=config.batches - 1, photons=config.photons)
+        compared = [r for r in results if r.status in ("pass", "fail")]
+        worst = max(abs(r.score) for r in compared)
+        crit = min(r.critical for r in compared)
+        failing = [
+            f"{r.name} {r.status}" + (f" {r.score:+.2f}" if r.status == "fail" else "")
+            for r in results
+            if not r.passed
         ]
-        others = [f for f in summary["failures"] if f.startswith("DISAGREEMENT")]
-        alarms += summary["exit_status"] != 0
-        print(f"{seed:>5}{summary['exit_status']:>5}  {'; '.join(entries + others) or '-'}", flush=True)
-    print(f"{alarms} of {args.runs} runs failed")
+        alarms += bool(failing)
+        print(f"{seed:>5}{worst:>13.2f}{crit:>10.2f}  {'; '.join(failing) or '-'}")
+    print(f"{alarms} of {len(measurements)} runs with any failing entry")
     return 0
 
 

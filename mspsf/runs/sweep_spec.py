@@ -31,7 +31,7 @@ dimension ``point``). Lengths in mm, coefficients in 1/mm, angles in degrees::
     dy = 4.0
 
     [analysis]
-    n_resamples = 50          # bootstrap resamples over the batches
+    n_resamples = 50          # bootstrap resamples (unused by the default jackknife intervals)
     fwhm_error_floor = 0.03   # model error added to each FWHM's error in the s0/k fit
 
 :func:`load_sweep` checks the file's structure and types (an unknown key, a value of the wrong type,

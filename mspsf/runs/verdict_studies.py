@@ -8,6 +8,7 @@ perturbations of :mod:`mspsf.runs.perturbations`. Both read the outcome from the
 from __future__ import annotations
 
 import contextlib
+import io
 import json
 import math
 from pathlib import Path
@@ -24,10 +25,11 @@ def run_job(
     folder: Path, options: list[str], context: contextlib.AbstractContextManager | None = None
 ) -> dict[str, Any]:
     """Run ``mspsf validate -q OPTIONS`` with reports in ``folder/reports`` (the store is whatever the
-    options say), inside ``context`` if given; its summary, with ``exit_status`` added."""
+    options say), inside ``context`` if given, its printed table dropped; its summary, with
+    ``exit_status`` added."""
     args = build_parser().parse_args(["validate", "-q", "--reports", str(folder / "reports"), *options])
-    with context or contextlib.nullcontext():
-        status = main_validate(args)
+    with context or contextlib.nullcontext(), contextlib.redirect_stdout(io.StringIO()):
+        status = main_validate(args)  # its table goes nowhere; its failures still reach stderr
     newest = max((folder / "reports").glob("*/summary.json"), key=lambda p: p.stat().st_mtime)
     summary = json.loads(newest.read_text())
     summary["exit_status"] = status

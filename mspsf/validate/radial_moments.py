@@ -21,7 +21,7 @@ import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
-from mspsf.validate.bootstrap import DEFAULT_SEED, estimate_from_replicates, resample_indices
+from mspsf.validate.bootstrap import DEFAULT_SEED, IntervalMethod, interval_from_replicates, replicate_means
 from mspsf.validate.dataset import profiles_from_dataset
 from mspsf.validate.estimate import Estimate
 from mspsf.validate.profiles import check_axis
@@ -95,9 +95,11 @@ def second_moment_table(
     cone: bool = False,
     n_resamples: int = 200,
     level: float = 0.95,
+    method: IntervalMethod = "jackknife",
     seed: int = DEFAULT_SEED,
 ) -> xr.Dataset:
-    """Second-moment radius (mm) of a dataset's profiles at ``distances`` (mm), bootstrap over batches.
+    """Second-moment radius (mm) of a dataset's profiles at ``distances`` (mm), interval over batches
+    (``method``, ``n_resamples`` and ``seed`` as in :func:`mspsf.validate.batched.width_table`).
 
     Profiles as in :func:`mspsf.validate.dataset.profiles_from_dataset` (default window 3 x bins).
     ``cone=True`` keeps only ``|z| <= distance`` (the 45 degree cone, see :func:`radial_second_moment`).
@@ -118,7 +120,7 @@ def second_moment_table(
     reps = None
     if nb >= 2:
         reps = np.array(
-            [_values(z, batches[idx].mean(axis=0), cones) for idx in resample_indices(nb, n_resamples, seed)]
+            [_values(z, mean, cones) for mean in replicate_means(batches, method, n_resamples, seed)]
         )
     estimates = []
     for i, est in enumerate(central):
@@ -126,8 +128,8 @@ def second_moment_table(
         if reason:
             est = Estimate.failed(reason)
         elif reps is not None:
-            est = estimate_from_replicates(
-                est.value, reps[:, i], n_batches=nb, level=level, reason=est.reason
+            est = interval_from_replicates(
+                est.value, reps[:, i], n_batches=nb, level=level, method=method, reason=est.reason
             )
         estimates.append(est)
     d = ("distance",)

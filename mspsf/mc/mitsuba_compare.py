@@ -1,14 +1,11 @@
-"""Comparing two Monte Carlo references bin by bin from independent seed batches (numpy/scipy only).
+"""Comparing two Monte Carlo references from independent seed batches (numpy/scipy only).
 
-Used by the agreement tests of the custom engine and the Mitsuba light tracer
-(``tests/mc/test_mitsuba_agreement.py``). Each engine contributes K independent seed batches of equal
-size; per bin, the difference of the batch means over its standard error from the batch-to-batch
-variances is Welch's t (Welch-Satterthwaite degrees of freedom), mapped to a standard normal score z
-with the same tail probability. Bins enter only when every batch of both engines scored in them and
-the pooled batch-to-batch coefficient of variation is below ``max_cv`` ("enough counts"); the
-selection uses the pooled batches only, so it does not depend on which engine produced which batch.
-
-Two tests, each at the confidence level ``1 - alpha``:
+Bin by bin (:func:`compare_batches`), used by the agreement tests of the custom engine and the Mitsuba
+light tracer (``tests/mc/test_mitsuba_agreement.py``) and the references' table of the validation
+report. Each engine contributes K independent seed batches of equal size; per bin, the difference of
+the batch means over its standard error from the batch-to-batch variances is Welch's t
+(Welch-Satterthwaite degrees of freedom), mapped to a standard normal score z with the same tail
+probability. Two tests, each at the confidence level ``1 - alpha``:
 
 * max |z| below the Bonferroni bound ``norm.isf(alpha / (2 n_bins))`` (family-wise false-alarm
   probability <= alpha whatever the correlation between bins);
@@ -17,10 +14,25 @@ Two tests, each at the confidence level ``1 - alpha``:
   is its exact null distribution, correlated bins included; ``p_perm <= alpha`` is a disagreement
   (the smallest attainable p is ``2 / C(2K, K)``: 1.6e-4 for K = 8).
 
+By default bins enter only when every batch of both engines scored in them and the pooled
+batch-to-batch coefficient of variation is below ``max_cv`` ("enough counts"). That cut is a
+selection on the data's own spread; it is sound only between two estimators of the same kind (the two
+light tracers score the same collision estimators): under the null their batches are exchangeable
+and the cut, computed from the pooled batches, is the same for every relabelling, so it cannot favour
+either engine. Between different estimators it is biased: a camera-side render (``volpath``) is
+right-skewed (rare bright paths), its high draws dominate the pooled spread, and the cut drops
+exactly the bins where they fell. ``max_cv=None`` compares every bin with a non-zero variance.
+
+Estimators whose batch values are strongly skewed per bin are compared on their totals over the bins
+instead (:func:`compare_totals`): the ratio of the means of the per-batch sums with Welch's test on the
+difference, the bins' samples pooled, so the per-batch total is far closer to normal than any bin.
+
 >>> rng = np.random.default_rng(0)
 >>> s = compare_batches(rng.normal(10, 1, (6, 40)), rng.normal(10, 1, (6, 40)))
 >>> s["agree"]
 True
+>>> compare_totals(rng.normal(10, 1, (6, 40)), rng.normal(12, 1, (6, 40)))["agree"]
+False
 """
 
 from __future__ import annotations
@@ -31,7 +43,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-__all__ = ["batch_features", "compare_batches"]
+__all__ = ["batch_features", "compare_batches", "compare_totals"]
 
 
 def batch_features(results: list[Any], tally: str) -> np.ndarray:
@@ -69,21 +81,32 @@ def _scores(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
     return z, float(np.sum(z**2))
 
 
-def compare_batches(a: np.ndarray, b: np.ndarray, alpha: float = 1e-3, max_cv: float = 0.5) -> dict[str, Any]:
-    """Compare per-batch tallies ``a`` (Ka, bins) and ``b`` (Kb, bins), Ka, Kb >= 3.
-
-    Returns a dict: ``bins`` (used), ``chi2_dof`` (sum z^2 / bins), ``max_abs_z``, ``z_bound``
-    (Bonferroni), ``p_perm`` (permutation p-value of the chi-square), ``agree`` (both tests pass at
-    ``1 - alpha``) and the pooled means ``mean_a``, ``mean_b`` of the bins used.
-    """
+def _check_batches(a: Any, b: Any) -> tuple[np.ndarray, np.ndarray]:
     a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
     if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1] or min(len(a), len(b)) < 3:
         raise ValueError(f"batches of shapes {a.shape} and {b.shape} are not valid; need (K >= 3, bins) each")
+    return a, b
+
+
+def compare_batches(
+    a: np.ndarray, b: np.ndarray, alpha: float = 1e-3, max_cv: float | None = 0.5
+) -> dict[str, Any]:
+    """Compare per-batch tallies ``a`` (Ka, bins) and ``b`` (Kb, bins), Ka, Kb >= 3.
+
+    ``max_cv``: the cut on the pooled coefficient of variation (bins scored in every batch with a CV
+    below it); None: no cut, every bin whose batches vary enters (see the module's note on when the cut
+    is sound). Returns a dict: ``bins`` (used), ``chi2_dof`` (sum z^2 / bins), ``max_abs_z``,
+    ``z_bound`` (Bonferroni), ``p_perm`` (permutation p-value of the chi-square), ``agree`` (both tests
+    pass at ``1 - alpha``) and the pooled means ``mean_a``, ``mean_b`` of the bins used.
+    """
+    a, b = _check_batches(a, b)
     pooled = np.vstack([a, b])
-    mean = pooled.mean(axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cv = pooled.std(axis=0, ddof=1) / mean
-    keep = np.all(pooled > 0, axis=0) & (cv < max_cv)
+    if max_cv is None:
+        keep = (a.var(axis=0, ddof=1) + b.var(axis=0, ddof=1)) > 0
+    else:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cv = pooled.std(axis=0, ddof=1) / pooled.mean(axis=0)
+        keep = np.all(pooled > 0, axis=0) & (cv < max_cv)
     if not np.any(keep):
         raise ValueError("no bin has enough counts in every batch; use more photons or larger bins")
     a, b, pooled = a[:, keep], b[:, keep], pooled[:, keep]
@@ -112,4 +135,38 @@ def compare_batches(a: np.ndarray, b: np.ndarray, alpha: float = 1e-3, max_cv: f
         "agree": bool(max_z < bound and p_perm > alpha),
         "mean_a": a.mean(axis=0),
         "mean_b": b.mean(axis=0),
+    }
+
+
+def compare_totals(a: np.ndarray, b: np.ndarray, alpha: float = 1e-3, level: float = 0.95) -> dict[str, Any]:
+    """Compare the totals over all bins of per-batch tallies ``a`` (Ka, bins) and ``b`` (Kb, bins).
+
+    Per batch the bins are summed (no bin is selected); Welch's t of the difference of the mean totals
+    (:func:`scipy.stats.ttest_ind`, unequal variances) is the test: ``agree`` when its two-sided p
+    exceeds ``alpha``. Returns ``bins``, ``ratio`` (mean total of ``a`` over that of ``b``),
+    ``ratio_low``, ``ratio_high`` (its ``level`` interval, delta method with Welch's degrees of
+    freedom), ``z`` (the normal score of the same tail probability, signed like a - b), ``dof``,
+    ``p`` and ``agree``.
+    """
+    a, b = _check_batches(a, b)
+    ta, tb = a.sum(axis=1), b.sum(axis=1)
+    ma, mb = ta.mean(), tb.mean()
+    if not mb > 0:
+        raise ValueError(f"the mean total of b = {mb!r} is not valid; valid: > 0 (a ratio to it is taken)")
+    if not ta.var() + tb.var() > 0:
+        raise ValueError("the totals do not vary from batch to batch; there is no variance to test against")
+    test = stats.ttest_ind(ta, tb, equal_var=False)
+    ratio = float(ma / mb)
+    ratio_se = np.sqrt(ta.var(ddof=1) / len(ta) + ratio**2 * tb.var(ddof=1) / len(tb)) / mb
+    half = float(stats.t.isf((1 - level) / 2, test.df) * ratio_se)
+    p = float(test.pvalue)
+    return {
+        "bins": int(a.shape[1]),
+        "ratio": ratio,
+        "ratio_low": ratio - half,
+        "ratio_high": ratio + half,
+        "z": float(np.sign(test.statistic) * stats.norm.isf(p / 2)),
+        "dof": float(test.df),
+        "p": p,
+        "agree": bool(p > alpha),
     }

@@ -131,10 +131,14 @@ def volpath_side_view(
     crop: tuple[int, int, int, int] | None = None,
     backend: str = "llvm",
     segments: int = 256,
+    max_depth: int = -1,
 ) -> np.ndarray:
     """Render the side view with ``volpath``: radiance per unit launched power, 1/(mm^2 sr), shape
-    (view_z, view_x) of the (cropped) tally grid; ``seed`` selects independent renders."""
+    (view_z, view_x) of the (cropped) tally grid; ``seed`` selects independent renders.
+    ``max_depth`` is volpath's (-1: every order; 2: single scattering only)."""
     mi = _set_variant(backend)
-    scene = mi.load_dict(volpath_side_view_scene(tank, grid=grid, crop=crop, spp=spp, segments=segments))
+    scene = mi.load_dict(
+        volpath_side_view_scene(tank, grid=grid, crop=crop, spp=spp, segments=segments, max_depth=max_depth)
+    )
     image = mi.render(scene, spp=int(spp), seed=int(seed))
     return np.array(image, dtype=np.float64)[..., 0]

@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+from scipy import stats
 
 from mspsf import validate as va
-from mspsf.mc.mitsuba_compare import compare_batches
+from mspsf.mc.mitsuba_compare import compare_batches, compare_totals
 from mspsf.runs.mc_batches import RunSpec
 
 ENGINES = ("custom", "mitsuba")
@@ -57,6 +58,41 @@ def agreement_row(b: float, tally: str, a: np.ndarray, b_batches: np.ndarray, no
         "permutation p": result["p_perm"],
         "agree": result["agree"],
         "note": note,
+    }
+
+
+def totals_agreement_row(
+    b: float, tally: str, a: np.ndarray, b_batches: np.ndarray, note: str = "", alpha: float = 1e-3
+) -> dict:
+    """One report row comparing the totals over all bins of ``a`` and ``b_batches`` (K, bins) with
+    :func:`~mspsf.mc.mitsuba_compare.compare_totals` (for skewed estimators: no bin is selected).
+
+    The columns are those of :func:`agreement_row`, read for one summed bin: ``chi2/dof`` is z^2 (one
+    degree of freedom), ``max |z|`` is |z| against the two-sided normal bound at ``1 - alpha``, and
+    ``permutation p`` is NaN (the two estimators' batches are not exchangeable, so no permutation
+    test); ``ratio`` with its 95 % interval (``ratio low``, ``ratio high``) is added and in the note.
+    """
+    row: dict[str, Any] = {"b [1/mm]": b, "tally": tally}
+    try:
+        result = compare_totals(a, b_batches, alpha=alpha)
+    except ValueError as error:
+        return {**row, "agree": False, "note": f"{note}: {error}" if note else str(error)}
+    summary = (
+        f"ratio of the totals {result['ratio']:.3f} [{result['ratio_low']:.3f}, {result['ratio_high']:.3f}] "
+        f"(95 %), Welch p = {result['p']:.2g}"
+    )
+    return {
+        **row,
+        "bins": result["bins"],
+        "chi2/dof": result["z"] ** 2,
+        "max |z|": abs(result["z"]),
+        "bound": float(stats.norm.isf(alpha / 2)),
+        "permutation p": float("nan"),
+        "agree": result["agree"],
+        "note": f"{note}; {summary}" if note else summary,
+        "ratio": result["ratio"],
+        "ratio low": result["ratio_low"],
+        "ratio high": result["ratio_high"],
     }
 
 

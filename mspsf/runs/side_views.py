@@ -5,9 +5,14 @@ at +y, per unit launched power) of a 184 x 200 x 200 mm tank with a 1 mm beam, c
 like every Monte Carlo batch. As a spot check, the first 40 mm of a wide (5 mm) beam in the
 b = 0.05 /mm tank are also rendered, in 4 mm pixels, with Mitsuba's stock ``volpath`` (a
 camera-side estimator sharing no code with either light tracer) and compared with the tracer's
-batches bin by bin. volpath converges
-slowly on this view (the camera sees the beam at 90 degrees, where HG 0.9 scatters little): with the
-1 mm beam over the whole tank, 1024 spp left most pixels empty.
+batches. volpath converges slowly on this view: the camera sees the beam at 90 degrees, where HG 0.9
+scatters little, and its pixel values are right-skewed (rare camera paths that reach the beam close
+to its direction carry up to ~2000x the weight of a 90-degree connection). Per pixel a render's value
+is then far from normal, and any cut on the data's own spread drops exactly the pixels that caught
+such a path (a coefficient-of-variation cut made volpath look ~10 % low). So the renders are compared
+on the strip's total (every pixel, none selected) with Welch's test from :data:`VOLPATH_RENDERS`
+independent renders against the tracer's batches (:func:`mspsf.runs.references.totals_agreement_row`);
+``docs/validation.md`` gives its measured false-alarm rate and power.
 """
 
 from __future__ import annotations
@@ -20,14 +25,15 @@ import xarray as xr
 
 from mspsf.mc.mitsuba_fig1 import FIG1_B
 from mspsf.runs.mc_batches import RunSpec
-from mspsf.runs.references import agreement_row
+from mspsf.runs.references import totals_agreement_row
 from mspsf.scene import Beam, HenyeyGreenstein, Medium, Tank
 
 SIDE_VIEW_SIZE = 200.0  # mm, width and height of the Fig. 1 tank (the images stay small)
 BEAM_RADIUS = 1.0  # mm, the Fig. 1 beam
 VOLPATH_B = FIG1_B[1]
 VOLPATH_BEAM_RADIUS = 5.0  # mm; volpath needs a beam of finite width (a plate with a hole)
-VOLPATH_RENDERS = 4
+VOLPATH_RENDERS = 16
+"""Independent volpath renders of ``config.volpath_spp`` each: the totals' spread comes from them."""
 VOLPATH_PIXEL = 4.0  # mm: larger pixels than the figure's, since both estimators are noisy here
 CROP_COLUMNS = 10  # the first 40 mm along the beam
 CROP_ROWS = 3  # |z| <= 6 mm
@@ -77,35 +83,72 @@ def side_view_specs(config: Any) -> dict[tuple[str, float, Any], RunSpec]:
     return specs
 
 
-def side_view_analysis(
-    config: Any, runs: dict, backend: str | None, on_render: Callable[[], Any] | None = None
-) -> tuple[xr.Dataset, dict[str, Any]]:
-    """The side views (fig1_b, view_z, view_x), the volpath strip beside the tracer's, and the agreement;
-    ``on_render`` is called after each volpath render (progress)."""
+def spot_check_crop(config: Any) -> tuple[int, int, int, int]:
+    """The spot check's window ``(ix0, iz0, nx, nz)`` in side-view pixels: the first 40 mm, |z| <= 6 mm."""
+    tank = side_view_tank(config, VOLPATH_B, VOLPATH_BEAM_RADIUS)
+    iz0 = _grid(VOLPATH_PIXEL).resolve(tank).nvz // 2 - CROP_ROWS // 2
+    return (0, iz0, CROP_COLUMNS, CROP_ROWS)
+
+
+def volpath_spot_renders(
+    config: Any,
+    backend: str | None,
+    on_render: Callable[[], Any] | None = None,
+    *,
+    renders: int = VOLPATH_RENDERS,
+    first_seed: int | None = None,
+) -> np.ndarray:
+    """``renders`` independent volpath renders of the spot-check window, ``config.volpath_spp`` spp each
+    (renders, strip_z, strip_x), 1/(mm^2 sr) per unit power. Seeds run from ``first_seed`` (default
+    ``renders * config.seed``, so runs with different seeds use different renders)."""
     from mspsf.mc.mitsuba_volpath import volpath_side_view
 
-    views = xr.concat(
-        [runs[("side_view", b, BEAM_RADIUS)]["side_view"].mean("batch") for b in FIG1_B], dim="fig1_b"
-    ).assign_coords(fig1_b=list(FIG1_B))
-    tracer = runs[("side_view", VOLPATH_B, VOLPATH_BEAM_RADIUS)]["side_view"].values
-    iz0 = tracer.shape[1] // 2 - CROP_ROWS // 2
-    crop = (0, iz0, CROP_COLUMNS, CROP_ROWS)
-    renders = []
-    for seed in range(VOLPATH_RENDERS):
-        renders.append(
+    seed0 = renders * config.seed if first_seed is None else first_seed
+    images = []
+    for seed in range(seed0, seed0 + renders):
+        images.append(
             volpath_side_view(
                 side_view_tank(config, VOLPATH_B, VOLPATH_BEAM_RADIUS),
                 config.volpath_spp,
                 seed,
                 grid=_grid(VOLPATH_PIXEL),
-                crop=crop,
+                crop=spot_check_crop(config),
                 backend=backend or "llvm",
             )
         )
         if on_render is not None:
             on_render()
-    renders = np.array(renders)
-    strip_tracer = tracer[:, iz0 : iz0 + CROP_ROWS, :CROP_COLUMNS]
+    return np.array(images)
+
+
+def tracer_spot_strip(config: Any, side_view: np.ndarray) -> np.ndarray:
+    """The spot-check window of the tracer's per-batch side views (batch, view_z, view_x)."""
+    _, iz0, nx, nz = spot_check_crop(config)
+    return side_view[:, iz0 : iz0 + nz, :nx]
+
+
+def spot_check_row(config: Any, renders: np.ndarray, tracer_strip: np.ndarray) -> dict:
+    """The report row of the spot check: the strip's total, volpath renders against tracer batches."""
+    return totals_agreement_row(
+        VOLPATH_B,
+        f"side view, first 40 mm, {VOLPATH_BEAM_RADIUS:g} mm beam, whole strip: volpath vs custom tracer",
+        renders.reshape(len(renders), -1),
+        tracer_strip.reshape(len(tracer_strip), -1),
+        note=f"{len(renders)} volpath renders x {config.volpath_spp} spp, {len(tracer_strip)} tracer batches",
+    )
+
+
+def side_view_analysis(
+    config: Any, runs: dict, backend: str | None, on_render: Callable[[], Any] | None = None
+) -> tuple[xr.Dataset, dict[str, Any]]:
+    """The side views (fig1_b, view_z, view_x), the volpath strip beside the tracer's, and the agreement;
+    ``on_render`` is called after each volpath render (progress)."""
+    views = xr.concat(
+        [runs[("side_view", b, BEAM_RADIUS)]["side_view"].mean("batch") for b in FIG1_B], dim="fig1_b"
+    ).assign_coords(fig1_b=list(FIG1_B))
+    tracer = runs[("side_view", VOLPATH_B, VOLPATH_BEAM_RADIUS)]["side_view"].values
+    strip_tracer = tracer_spot_strip(config, tracer)
+    renders = volpath_spot_renders(config, backend, on_render)
     data = xr.Dataset(
         coords={"strip_x": VOLPATH_PIXEL * (np.arange(CROP_COLUMNS) + 0.5)},
         data_vars={
@@ -114,11 +157,4 @@ def side_view_analysis(
             "tracer_strip": (("strip_z", "strip_x"), strip_tracer.mean(axis=0)),
         },
     )
-    agreement = agreement_row(
-        VOLPATH_B,
-        f"side view, first 40 mm, {VOLPATH_BEAM_RADIUS:g} mm beam: volpath vs custom tracer",
-        renders.reshape(VOLPATH_RENDERS, -1),
-        strip_tracer.reshape(len(tracer), -1),
-        note=f"{VOLPATH_RENDERS} volpath renders x {config.volpath_spp} spp",
-    )
-    return data, agreement
+    return data, spot_check_row(config, renders, strip_tracer)

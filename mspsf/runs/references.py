@@ -70,7 +70,8 @@ def totals_agreement_row(
     The columns are those of :func:`agreement_row`, read for one summed bin: ``chi2/dof`` is z^2 (one
     degree of freedom), ``max |z|`` is |z| against the two-sided normal bound at ``1 - alpha``, and
     ``permutation p`` is NaN (the two estimators' batches are not exchangeable, so no permutation
-    test); ``ratio`` with its 95 % interval (``ratio low``, ``ratio high``) is added and in the note.
+    test); the signed ``z`` and ``ratio`` with its 95 % interval (``ratio low``, ``ratio high``) are
+    added, the ratio also in the note.
     """
     row: dict[str, Any] = {"b [1/mm]": b, "tally": tally}
     try:
@@ -90,6 +91,7 @@ def totals_agreement_row(
         "permutation p": float("nan"),
         "agree": result["agree"],
         "note": f"{note}; {summary}" if note else summary,
+        "z": result["z"],
         "ratio": result["ratio"],
         "ratio low": result["ratio_low"],
         "ratio high": result["ratio_high"],

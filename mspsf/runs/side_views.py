@@ -7,7 +7,7 @@ b = 0.05 /mm tank are also rendered, in 4 mm pixels, with Mitsuba's stock ``volp
 camera-side estimator sharing no code with either light tracer) and compared with the tracer's
 batches. volpath converges slowly on this view: the camera sees the beam at 90 degrees, where HG 0.9
 scatters little, and its pixel values are right-skewed (rare camera paths that reach the beam close
-to its direction carry up to ~2000x the weight of a 90-degree connection). Per pixel a render's value
+to its direction carry up to ~2400x the weight of a 90-degree connection). Per pixel a render's value
 is then far from normal, and any cut on the data's own spread drops exactly the pixels that caught
 such a path (a coefficient-of-variation cut made volpath look ~10 % low). So the renders are compared
 on the strip's total (every pixel, none selected) with Welch's test from :data:`VOLPATH_RENDERS`

@@ -91,26 +91,21 @@ def spot_check_crop(config: Any) -> tuple[int, int, int, int]:
 
 
 def volpath_spot_renders(
-    config: Any,
-    backend: str | None,
-    on_render: Callable[[], Any] | None = None,
-    *,
-    renders: int = VOLPATH_RENDERS,
-    first_seed: int | None = None,
+    config: Any, backend: str | None, on_render: Callable[[], Any] | None = None
 ) -> np.ndarray:
-    """``renders`` independent volpath renders of the spot-check window, ``config.volpath_spp`` spp each
-    (renders, strip_z, strip_x), 1/(mm^2 sr) per unit power. Seeds run from ``first_seed`` (default
-    ``renders * config.seed``, so runs with different seeds use different renders)."""
+    """:data:`VOLPATH_RENDERS` independent volpath renders of the spot-check window, ``config.volpath_spp``
+    spp each (renders, strip_z, strip_x), 1/(mm^2 sr) per unit power. Render i has the seed
+    ``VOLPATH_RENDERS * config.seed + i`` (modulo 2^32, Mitsuba's seed range), so runs with different
+    seeds use different renders."""
     from mspsf.mc.mitsuba_volpath import volpath_side_view
 
-    seed0 = renders * config.seed if first_seed is None else first_seed
     images = []
-    for seed in range(seed0, seed0 + renders):
+    for i in range(VOLPATH_RENDERS):
         images.append(
             volpath_side_view(
                 side_view_tank(config, VOLPATH_B, VOLPATH_BEAM_RADIUS),
                 config.volpath_spp,
-                seed,
+                (VOLPATH_RENDERS * config.seed + i) % 2**32,
                 grid=_grid(VOLPATH_PIXEL),
                 crop=spot_check_crop(config),
                 backend=backend or "llvm",

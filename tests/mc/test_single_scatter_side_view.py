@@ -10,10 +10,10 @@ attenuated out to the ``y = width / 2`` wall by ``exp(-c (width / 2 - y))``. Ave
         integral_{z0}^{z1} dz integral_{|y| < sqrt(R^2 - z^2)} dy e^{-c (width/2 - y)}
 
 (the cross-section integral by :func:`scipy.integrate.dblquad`). Once-scattered light only: the
-custom engine stopped after its first scattering event (``max_events=1``, its side view scores that
-event before the guard stops the photon) and volpath with ``max_depth = 2`` (a camera vertex and a
-light connection). Pixels outside the beam's projection see nothing in single scattering and must be
-exactly 0.
+custom engine and the Mitsuba light tracer stopped after their first scattering event
+(``max_events=1``: the side view scores that event before the guard stops the photon) and volpath
+with ``max_depth = 2`` (a camera vertex and a light connection). Pixels outside the beam's
+projection see nothing in single scattering and must be exactly 0.
 
 The checks, on K = 16 independent batches (tracer) or renders (volpath): per beam pixel the t score
 of the batch mean against the closed form (standard error from the batch-to-batch spread) below the
@@ -98,42 +98,56 @@ def _agrees(s: dict) -> bool:
     return s["max_abs_z"] < s["z_bound"] and abs(s["total_ratio"] - 1) < TOTAL_BOUND
 
 
-@pytest.fixture(scope="module")
-def tracer_views() -> np.ndarray:
+def _tracer_views(engine: str) -> np.ndarray:
     views = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", TruncationWarning)  # every photon stops after one event, by design
         for seed in range(K):
             r = simulate(
-                _tank(), 200_000, seed, tallies=["side_view"], grid=GRID, progress=False, max_events=1
+                _tank(),
+                200_000,
+                seed,
+                tallies=["side_view"],
+                grid=GRID,
+                progress=False,
+                max_events=1,
+                engine=engine,
             )
             views.append(r.side_view)
     return np.array(views)
 
 
 @pytest.fixture(scope="module")
-def volpath_views() -> np.ndarray:
-    return np.array([volpath_side_view(_tank(), 8192, seed, grid=GRID, max_depth=2) for seed in range(K)])
+def single_scatter_views() -> dict[str, np.ndarray]:
+    """K estimates (K, view_z, view_x) of each estimator, once-scattered light only."""
+    return {
+        "custom": _tracer_views("custom"),
+        "mitsuba": _tracer_views("mitsuba"),
+        "volpath": np.array(
+            [volpath_side_view(_tank(), 8192, seed, grid=GRID, max_depth=2) for seed in range(K)]
+        ),
+    }
 
 
-@pytest.mark.parametrize("engine", ["tracer", "volpath"])
-def test_single_scatter_side_view_matches_closed_form(engine, tracer_views, volpath_views):
+ESTIMATORS = ["custom", "mitsuba", "volpath"]
+
+
+@pytest.mark.parametrize("estimator", ESTIMATORS)
+def test_single_scatter_side_view_matches_closed_form(estimator, single_scatter_views):
     """a = 0.02, b = 0.2 /mm, HG 0.9, 10 x 10 x 14 mm tank, 4 mm beam radius, 2 mm pixels (5 x 7, the
-    top and bottom rows outside the beam); K = 16 batches of 2e5 photons (tracer, ``max_events=1``) or
-    renders of 8192 spp (volpath, ``max_depth=2``)."""
-    views = tracer_views if engine == "tracer" else volpath_views
-    s = _check(views, closed_form_side_view(_tank(), GRID))
-    print(engine, s)
+    top and bottom rows outside the beam); K = 16 batches of 2e5 photons (the custom and the Mitsuba
+    light tracer, ``max_events=1``) or renders of 8192 spp (volpath, ``max_depth=2``)."""
+    s = _check(single_scatter_views[estimator], closed_form_side_view(_tank(), GRID))
+    print(estimator, s)
     assert s["outside_zero"], s
     assert s["total_rel_se"] < TOTAL_BOUND / 4, s
     assert _agrees(s), s
 
 
 @pytest.mark.parametrize("wrong", [{"g": 0.89}, {"scattering": 0.21}], ids=["g0.89", "b+5%"])
-@pytest.mark.parametrize("engine", ["tracer", "volpath"])
-def test_single_scatter_check_rejects_wrong_medium(engine, wrong, tracer_views, volpath_views):
+@pytest.mark.parametrize("estimator", ESTIMATORS)
+def test_single_scatter_check_rejects_wrong_medium(estimator, wrong, single_scatter_views):
     """The same estimates against the closed form of a medium with g 0.89 or b 5 % high: both checks fail."""
-    views = tracer_views if engine == "tracer" else volpath_views
-    s = _check(views, closed_form_side_view(_tank(**wrong), GRID))
-    print(engine, wrong, s)
+    s = _check(single_scatter_views[estimator], closed_form_side_view(_tank(**wrong), GRID))
+    print(estimator, wrong, s)
     assert s["max_abs_z"] > s["z_bound"] and abs(s["total_ratio"] - 1) > TOTAL_BOUND, s

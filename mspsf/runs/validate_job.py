@@ -13,6 +13,7 @@ the exit code.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime as dt
 import importlib.resources
 import json
@@ -23,8 +24,11 @@ import time
 from pathlib import Path
 from typing import Any
 
+from tqdm import tqdm
+
 from mspsf import cli_checks
 from mspsf import validate as va
+from mspsf.runs.interval_coverage import seed_measurements
 from mspsf.runs.validation import (
     PAPER,
     QUICK_PHOTONS,
@@ -77,6 +81,13 @@ def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="rewrite the reference file (--tolerances, else the package's) from this run's values",
     )
+    parser.add_argument(
+        "--calibration-runs",
+        type=int,
+        default=CALIBRATION_RUNS,
+        help="with --update-reference: independent runs at the quick default's photon count whose "
+        "scatter decides which entries are informational (0: none, else >= 2)",
+    )
     parser.add_argument("--backend", choices=["llvm", "cuda"], default=None)
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
 
@@ -100,6 +111,10 @@ def config_from_args(args: argparse.Namespace) -> ValidationConfig:
     return ValidationConfig(**kwargs)
 
 
+CALIBRATION_RUNS = 10
+"""Independent quick-default runs ``--update-reference`` measures to decide the informational entries."""
+CALIBRATION_SEED = 2000
+"""The first calibration run's seed (main runs only; the job's own runs use seed to seed + 5)."""
 TOLERANCE_SECTION = "The regression check: this run against the reference run"
 """Title of the report section with the regression check (printed to the terminal too)."""
 PASS_MEANING = (
@@ -119,14 +134,40 @@ def _paper_value(name: str) -> float | None:
     return None
 
 
+def _check_photons(config: ValidationConfig) -> int:
+    """The photon count the reference file is made to check: the quick default, or less."""
+    return min(QUICK_PHOTONS, config.photons)
+
+
+def calibration_runs(
+    config: ValidationConfig, runs: int, store: Store, backend: str | None, progress: bool
+) -> list[dict[str, va.Estimate]]:
+    """The checked quantities of ``runs`` independent main runs at the check's photon count (seeds
+    :data:`CALIBRATION_SEED` and up: no other run of the job uses them), cached in ``store``."""
+    check = dataclasses.replace(config, photons=_check_photons(config))
+    seeds = range(CALIBRATION_SEED, CALIBRATION_SEED + runs)
+    with tqdm(total=runs, desc="calibration runs", disable=not progress, file=sys.stderr) as bar:
+        measured = seed_measurements(check, seeds, store, backend, on_seed=lambda _: bar.update())
+    return list(measured.values())
+
+
 def reference_tolerances(
-    measured: dict[str, va.Estimate], config: ValidationConfig, run_id: str
+    measured: dict[str, va.Estimate],
+    config: ValidationConfig,
+    run_id: str,
+    calibration: list[dict[str, va.Estimate]] = (),
 ) -> dict[str, va.Tolerance]:
-    """Reference entries with this run's values and standard errors; those predicted unresolved at the
-    quick default (or this run's photon count, if smaller) are informational, with the reason."""
+    """Reference entries with this run's values and standard errors; informational (with the reason)
+    where the reference has no value, where the quick default (or this run's photon count, if smaller)
+    is predicted not to resolve them, or where the calibration runs show it cannot be trusted to
+    (:func:`mspsf.validate.tolerances.tolerances_from_measured`)."""
     source = va.Source(run_id, config.photons, dt.date.today().isoformat(), code_version())
     return va.tolerances_from_measured(
-        measured, source=source, dof=config.batches - 1, check_photons=min(QUICK_PHOTONS, config.photons)
+        measured,
+        source=source,
+        dof=config.batches - 1,
+        check_photons=_check_photons(config),
+        calibration=calibration,
     )
 
 
@@ -255,7 +296,10 @@ def _summary(
                     f"Both engines, {config.reference_photons:.0e} photons per b each in {config.batches} "
                     "seed batches, compared bin by bin over the bins with counts in every batch: max |z| "
                     "against a Bonferroni bound and a permutation test of the chi-square, both at 99.9 %. "
-                    "The FWHM curves of both are in the figure 'references'."
+                    "The last row, the volpath spot check, is Welch's test on the strip's total (every "
+                    "pixel, none selected) of the volpath renders against the tracer's batches at 99.9 %, "
+                    "with the ratio and its 95 % interval: its chi2/dof is that test's z^2 and it has no "
+                    "permutation p. The FWHM curves of both engines are in the figure 'references'."
                 ),
                 "columns": list(agreement[0]) if agreement else [],
                 "rows": agreement,
@@ -353,6 +397,10 @@ def main_validate(args: argparse.Namespace) -> int:
     if args.no_check and (args.update_reference or args.tolerances is not None):
         raise ValueError("--no-check does not go with --tolerances or --update-reference; give one of them")
     config = config_from_args(args)
+    if args.calibration_runs != CALIBRATION_RUNS and not args.update_reference:
+        raise ValueError("--calibration-runs goes with --update-reference only")
+    if args.calibration_runs == 1 or not 0 <= args.calibration_runs <= 100:
+        raise ValueError(f"--calibration-runs = {args.calibration_runs} is not valid; valid: 0 or 2-100")
     store = Store(cli_checks.store_folder(args.store))
     reports = cli_checks.writable_folder(args.reports, "--reports")
     if args.update_reference:
@@ -365,7 +413,8 @@ def main_validate(args: argparse.Namespace) -> int:
     runs = simulate_all(config, store, args.backend, progress=progress)
     analysis, measured, tables, agreement = analyse(config, runs, args.backend, progress=progress)
     if args.update_reference:
-        references = reference_tolerances(measured, config, run_id)
+        calibration = calibration_runs(config, args.calibration_runs, store, args.backend, progress)
+        references = reference_tolerances(measured, config, run_id, calibration)
         va.write_tolerances(target, references)
         note = f"Reference values written to {target} from this run."
     elif args.no_check:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import replace
+from typing import Literal
 
 import numpy as np
 import xarray as xr
@@ -39,8 +40,11 @@ from mspsf.validate.rms import rms_width
 from mspsf.validate.shift_factor import DEFAULT_MIN_MFP, ShiftFactorFit, W1Squared, fit_shift_factor
 
 __all__ = [
+    "DEFAULT_ERROR_FLOOR",
     "WIDTH_STATISTICS",
+    "FitWeights",
     "attenuation_from_batches",
+    "fit_errors",
     "shift_factor_from_profiles",
     "width_quantities",
     "width_table",
@@ -61,6 +65,35 @@ def _with_batch_axis(array: ArrayLike, name: str, core_ndim: int) -> NDArray[np.
     raise ValueError(
         f"{name} has shape {a.shape}; expected {core_ndim} axes, or {core_ndim + 1} with batches first"
     )
+
+
+DEFAULT_ERROR_FLOOR = 0.03
+"""The model error of each FWHM in the s0/k fits, relative (the model's shape does not match the
+measured curve exactly: chi^2/dof up to 40 with statistical errors alone)."""
+FitWeights = Literal["statistical", "relative"]
+"""How the s0/k fits weight each FWHM: by its statistical error with the model floor in quadrature, or
+by the model floor alone (relative least squares)."""
+
+
+def fit_errors(
+    stderr: NDArray[np.float64], fwhm: NDArray[np.float64], floor: float, weights: FitWeights
+) -> NDArray[np.float64]:
+    """The error of each FWHM in the s0/k fit (mm): ``sqrt(stderr^2 + (floor fwhm)^2)`` for
+    ``"statistical"``, ``floor fwhm`` for ``"relative"``; NaN where ``stderr`` is NaN (a failed
+    replicate leaves the point out either way).
+
+    >>> fit_errors(np.array([1.0, np.nan]), np.array([10.0, 20.0]), 0.1, "relative").tolist()
+    [1.0, nan]
+    """
+    if floor < 0:
+        raise ValueError(f"relative_error_floor = {floor!r} is negative; valid range: >= 0")
+    if weights == "statistical":
+        return np.hypot(stderr, floor * fwhm)
+    if weights != "relative":
+        raise ValueError(f"weights = {weights!r} is not valid; valid: 'statistical', 'relative'")
+    if not floor > 0:
+        raise ValueError("weights = 'relative' needs relative_error_floor > 0 (it is each point's error)")
+    return np.where(np.isfinite(stderr), floor * fwhm, np.nan)
 
 
 def _method_name(method: IntervalMethod) -> str:
@@ -266,7 +299,8 @@ def shift_factor_from_profiles(
     min_mfp: float = DEFAULT_MIN_MFP,
     peak: PeakMethod = "quadratic",
     weighted: bool = True,
-    relative_error_floor: float = 0.0,
+    relative_error_floor: float = DEFAULT_ERROR_FLOOR,
+    weights: FitWeights = "relative",
     n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
     method: IntervalMethod = "jackknife",
@@ -278,6 +312,10 @@ def shift_factor_from_profiles(
     from the replicates weights the fit (``weighted=True``), and the whole chain (mean profile ->
     FWHM -> fit) is repeated for each replicate (delete-one jackknife by default, ``method`` as in
     :func:`width_table`) to give ``s0_interval`` and ``k_interval``.
+    ``weights="relative"`` weights each FWHM by ``f FWHM`` alone (where its replicates are finite), so
+    no weight is derived from the data's noise and the jackknife of the refits sees the whole
+    estimator (the validation's choice: with statistical weights the s0 and k intervals covered 77 %
+    over independent seeds, with relative ones 90-92 %, ``docs/validation.md``).
     ``relative_error_floor`` f adds a model error in quadrature, ``sqrt(err^2 + (f FWHM)^2)``: where
     the model's shape does not fit the data exactly, it keeps the few most precise points (the
     narrow profiles near the entry) from deciding the fit alone.
@@ -341,10 +379,7 @@ def shift_factor_from_profiles(
             k_interval=Estimate(fit.k.value, reason=reason),
         )
     reps = np.array([widths(m) for m in replicate_means(p, method, n_resamples, seed)])
-    err = replicate_stderr(reps, method)
-    if relative_error_floor < 0:
-        raise ValueError(f"relative_error_floor = {relative_error_floor!r} is negative; valid range: >= 0")
-    err = np.hypot(err, relative_error_floor * central_fwhm)
+    err = fit_errors(replicate_stderr(reps, method), central_fwhm, relative_error_floor, weights)
     fit = fit_shift_factor(s, central_fwhm, err if weighted else None, fit_range=fit_range, **kwargs)
     if not fit.ok:
         return fit

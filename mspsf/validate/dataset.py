@@ -27,7 +27,9 @@ from numpy.typing import ArrayLike, NDArray
 from mspsf.scene import Medium
 from mspsf.validate.attenuation import DEFAULT_DECADES, AttenuationFit
 from mspsf.validate.batched import (
+    DEFAULT_ERROR_FLOOR,
     WIDTH_STATISTICS,
+    FitWeights,
     attenuation_from_batches,
     shift_factor_from_profiles,
     width_table,
@@ -228,7 +230,8 @@ def shift_factor_from_dataset(
     min_mfp: float = DEFAULT_MIN_MFP,
     peak: PeakMethod = "quadratic",
     weighted: bool = True,
-    relative_error_floor: float = 0.0,
+    relative_error_floor: float = DEFAULT_ERROR_FLOOR,
+    weights: FitWeights = "relative",
     n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
     method: IntervalMethod = "jackknife",
@@ -266,6 +269,7 @@ def shift_factor_from_dataset(
         peak=peak,
         weighted=weighted,
         relative_error_floor=relative_error_floor,
+        weights=weights,
         n_resamples=n_resamples,
         level=level,
         method=method,

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-__all__ = ["Estimate", "t_quantile"]
+__all__ = ["Estimate", "critical_value", "t_quantile", "welch_dof"]
 
 NAN = float("nan")
 
@@ -34,6 +34,32 @@ def t_quantile(level: float, dof: float) -> float:
         raise ValueError(f"dof = {dof!r} is not positive; need at least one degree of freedom")
     q = 0.5 + level / 2.0
     return float(stats.norm.ppf(q)) if math.isinf(dof) else float(stats.t.ppf(q, dof))
+
+
+def welch_dof(se_a: float, dof_a: float, se_b: float, dof_b: float) -> float:
+    """Welch-Satterthwaite degrees of freedom of ``sqrt(se_a^2 + se_b^2)``.
+
+    >>> welch_dof(1.0, 7, 1.0, 7)
+    14.0
+    """
+    va, vb = se_a**2, se_b**2
+    if va + vb == 0:
+        return math.inf
+    return (va + vb) ** 2 / (va**2 / dof_a + vb**2 / dof_b)
+
+
+def critical_value(n_entries: int, dof: float, alpha: float = 0.05) -> float:
+    """Two-sided Student-t critical value at ``alpha / n_entries`` (Bonferroni over the entries).
+
+    >>> round(critical_value(1, math.inf), 3), round(critical_value(170, math.inf), 2)
+    (1.96, 3.62)
+    """
+    if n_entries < 1:
+        raise ValueError(f"n_entries = {n_entries!r} is not valid; expected >= 1")
+    if not 0 < alpha < 1:
+        raise ValueError(f"alpha = {alpha!r} is outside the valid range 0 < alpha < 1")
+    q = alpha / (2.0 * n_entries)
+    return float(stats.norm.isf(q) if math.isinf(dof) else stats.t.isf(q, dof))
 
 
 @dataclass(frozen=True)

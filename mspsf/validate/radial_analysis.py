@@ -20,6 +20,7 @@ import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
 from mspsf.scene import Medium
+from mspsf.validate.batched import DEFAULT_ERROR_FLOOR, FitWeights, fit_errors
 from mspsf.validate.bootstrap import jackknife_interval
 from mspsf.validate.estimate import Estimate
 from mspsf.validate.radial import fwhm_conditioning, fwhm_smooth, radial_width_table
@@ -57,8 +58,12 @@ class RadialOptions:
     level : float
         Probability content of the intervals (default 0.95).
     relative_error_floor : float
-        Model error added in quadrature to each FWHM's jackknife error in the s0/k fit (default 0.03,
-        as for the slab fit: the model's shape does not match the curve exactly).
+        Model error of each FWHM in the s0/k fit, relative (default 0.03, as for the slab fit: the
+        model's shape does not match the curve exactly).
+    weights : {"relative", "statistical"}
+        ``"relative"`` (default): each FWHM's error in the fit is ``relative_error_floor * FWHM``;
+        ``"statistical"``: its jackknife error with the floor in quadrature
+        (:func:`mspsf.validate.batched.fit_errors`).
     min_mfp : float
         Start of the default fit range in mean free paths (default 10).
     """
@@ -66,8 +71,9 @@ class RadialOptions:
     variable: str = "radial_slice"
     orders: str = "scattered"
     level: float = 0.95
-    relative_error_floor: float = 0.03
+    relative_error_floor: float = DEFAULT_ERROR_FLOOR
     min_mfp: float = DEFAULT_MIN_MFP
+    weights: FitWeights = "relative"
 
     def __post_init__(self) -> None:
         if self.orders not in ORDERS:
@@ -207,8 +213,9 @@ def radial_shift_factor(
 ) -> ShiftFactorFit:
     """The s0/k fit of ``FWHM = 2.35482 sqrt(k w1^2(S - s0/b))`` to a smooth-core FWHM curve.
 
-    Each FWHM's weight is ``1 / (se_jack^2 + (floor FWHM)^2)`` (the errors of ``weights_from`` when
-    given, e.g. a curve computed without replicates fitted with another's errors); with replicates
+    Each FWHM's error is :func:`mspsf.validate.batched.fit_errors` of its jackknife error (that of
+    ``weights_from`` when given, e.g. a curve computed without replicates fitted with another's
+    errors) under ``options.weights``; with replicates
     the fit is repeated on the widths of every delete-one replicate with the same weights and range,
     and the jackknife of those refits gives ``s0_interval`` / ``k_interval`` (named so for
     :meth:`ShiftFactorFit.quantities`; their method says ``jackknife-t``).
@@ -217,7 +224,7 @@ def radial_shift_factor(
 
     options = curve.options
     se = (weights_from or curve).stderr
-    err = np.hypot(se, options.relative_error_floor * curve.value)
+    err = fit_errors(se, curve.value, options.relative_error_floor, options.weights)
     th2 = mean_square_angle(medium.phase) if theta2 is None else theta2
     w1 = raw_spread_variance(medium.absorption, medium.scattering, th2)
     kwargs = {

@@ -15,9 +15,11 @@ gives is measured in ``docs/validation.md``.
 * a measured value whose interval half-width exceeds
   :func:`~mspsf.validate.tolerances.resolution_limit` (10 % of the value, or the family's floor), or
   which has no interval, is ``"unresolved"`` at the run's photon count, and fails.
-* an informational entry (the file gives the reason) is ``"informational"`` instead of ``"nan"`` or
-  ``"unresolved"``, and when its reference is NaN; it does not fail. When both runs resolve it, it is
-  compared like the others.
+* an informational entry (the file gives the reason: NaN in the reference, or a value or an interval
+  the quick default cannot be trusted to resolve, see
+  :func:`~mspsf.validate.tolerances.tolerances_from_measured`) is ``"informational"`` whatever its
+  outcome: reported with the outcome it would have had, never a
+  failure.
 """
 
 from __future__ import annotations
@@ -28,9 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from scipy import stats
-
-from mspsf.validate.estimate import Estimate, as_estimate
+from mspsf.validate.estimate import Estimate, as_estimate, critical_value, welch_dof
 from mspsf.validate.tolerances import Source, Tolerance, load_tolerances, resolution_limit, stderr_of
 
 __all__ = [
@@ -49,32 +49,6 @@ FAMILY_WISE_ALPHA = 0.05
 Status = Literal["pass", "fail", "nan", "missing", "unreferenced", "unresolved", "informational"]
 FAILING = ("fail", "nan", "missing", "unreferenced", "unresolved")
 """The statuses that fail the job."""
-
-
-def welch_dof(se_a: float, dof_a: float, se_b: float, dof_b: float) -> float:
-    """Welch-Satterthwaite degrees of freedom of ``sqrt(se_a^2 + se_b^2)``.
-
-    >>> welch_dof(1.0, 7, 1.0, 7)
-    14.0
-    """
-    va, vb = se_a**2, se_b**2
-    if va + vb == 0:
-        return math.inf
-    return (va + vb) ** 2 / (va**2 / dof_a + vb**2 / dof_b)
-
-
-def critical_value(n_entries: int, dof: float, alpha: float = FAMILY_WISE_ALPHA) -> float:
-    """Two-sided Student-t critical value at ``alpha / n_entries`` (Bonferroni over the entries).
-
-    >>> round(critical_value(1, math.inf), 3), round(critical_value(170, math.inf), 2)
-    (1.96, 3.62)
-    """
-    if n_entries < 1:
-        raise ValueError(f"n_entries = {n_entries!r} is not valid; expected >= 1")
-    if not 0 < alpha < 1:
-        raise ValueError(f"alpha = {alpha!r} is outside the valid range 0 < alpha < 1")
-    q = alpha / (2.0 * n_entries)
-    return float(stats.norm.isf(q) if math.isinf(dof) else stats.t.isf(q, dof))
 
 
 @dataclass(frozen=True)
@@ -133,68 +107,58 @@ def _shown(est: Estimate, unit: str) -> str:
     return f"{_fmt(est.value)}{unit} [{_fmt(est.low)}, {_fmt(est.high)}] ({est.level:.0%} {est.method})"
 
 
-def _one(
+def _outcome(
     name: str, tol: Tolerance, est: Estimate, *, n_entries: int, run_dof: float, alpha: float, photons: str
-) -> CheckResult:
-    """Check one measured quantity against its reference entry."""
-    nan = math.nan
-    info = f" (informational: {tol.informational})" if tol.informational else ""
-
-    def result(status: Status, message: str, *numbers: float) -> CheckResult:
-        dev, allowed, score, crit = numbers or (nan, nan, nan, nan)
-        return CheckResult(
-            name,
-            status,
-            tol.reference,
-            est,
-            dev,
-            allowed,
-            score,
-            crit,
-            message,
-            tol.informational,
-            tol.source,
-        )
-
+) -> tuple[Status, str, tuple[float, ...]]:
+    """The status, message and (deviation, allowed, score, critical) of one quantity, as if the entry
+    were checked (an informational entry is turned into ``"informational"`` by the caller)."""
     if not est.ok:
-        status: Status = "informational" if tol.informational else "nan"
-        head = "informational" if tol.informational else "FAILED"
-        return result(status, f"{head} {name}: measured NaN ({est.reason or 'no reason given'}){info}")
+        return "nan", f"FAILED {name}: measured NaN ({est.reason or 'no reason given'})", ()
     limit = resolution_limit(name, est.value)
     if not est.has_interval or est.half_width > limit:
         spread = f"half-width {_fmt(est.half_width)}" if est.has_interval else f"no interval ({est.reason})"
-        what = (
-            f"{_shown(est, tol.unit)}: {spread} against the limit {_fmt(limit)} (10 % of the value or floor)"
-        )
-        if tol.informational:
-            return result("informational", f"informational {name}: unresolved at {photons}: {what}{info}")
-        return result(
+        what = f"{_shown(est, tol.unit)}: {spread} against the limit {_fmt(limit)} (10 % of value or floor)"
+        return (
             "unresolved",
             f"UNRESOLVED {name} at {photons}: {what}; run more photons, or mark it informational (with the "
             "reason) in the reference file",
+            (),
         )
     if not math.isfinite(tol.reference):
-        return result("informational", f"informational {name}: {_shown(est, tol.unit)}, no reference{info}")
+        return "informational", f"informational {name}: {_shown(est, tol.unit)}, no reference", ()
     se_run = stderr_of(est, run_dof)
     combined = math.hypot(se_run, tol.stderr)
-    dof = welch_dof(se_run, run_dof, tol.stderr, tol.dof)
-    crit = critical_value(n_entries, dof, alpha)
+    crit = critical_value(n_entries, welch_dof(se_run, run_dof, tol.stderr, tol.dof), alpha)
     dev = est.value - tol.reference
-    allowed = crit * combined
     score = dev / combined if combined > 0 else (0.0 if dev == 0 else math.copysign(math.inf, dev))
-    numbers = (dev, allowed, score, crit)
-    where = tol.source.describe() if tol.source else "unknown source"
+    numbers = (dev, crit * combined, score, crit)
     ref = f"reference {_fmt(tol.reference)} +- {_fmt(tol.stderr)}"
-    if abs(dev) <= allowed:
-        return result(
-            "pass", f"ok {name}: {_shown(est, tol.unit)}, {ref}, {score:+.2f} sigma{info}", *numbers
-        )
-    return result(
+    if abs(dev) <= crit * combined:
+        return "pass", f"ok {name}: {_shown(est, tol.unit)}, {ref}, {score:+.2f} sigma", numbers
+    where = tol.source.describe() if tol.source else "unknown source"
+    return (
         "fail",
         f"REGRESSION {name}: {_shown(est, tol.unit)} differs from the {ref} (standard error; {where}) by "
         f"{dev:+.3g}, {score:+.2f} combined standard errors, beyond the critical {crit:.2f} ({alpha:.0%} "
-        f"family-wise over {n_entries} entries){info}",
-        *numbers,
+        f"family-wise over {n_entries} entries)",
+        numbers,
+    )
+
+
+def _one(
+    name: str, tol: Tolerance, est: Estimate, *, n_entries: int, run_dof: float, alpha: float, photons: str
+) -> CheckResult:
+    """Check one measured quantity against its reference entry; an informational one never fails."""
+    status, message, numbers = _outcome(
+        name, tol, est, n_entries=n_entries, run_dof=run_dof, alpha=alpha, photons=photons
+    )
+    if tol.informational:
+        detail = message.split(": ", 1)[1]
+        message = f"informational {name} ({status}): {detail} (informational: {tol.informational})"
+        status = "informational"
+    dev, allowed, score, crit = numbers or (math.nan,) * 4
+    return CheckResult(
+        name, status, tol.reference, est, dev, allowed, score, crit, message, tol.informational, tol.source
     )
 
 

@@ -43,12 +43,14 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mspsf.validate.estimate import Estimate, as_estimate, t_quantile
+import numpy as np
+
+from mspsf.validate.estimate import Estimate, as_estimate, critical_value, t_quantile, welch_dof
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -56,8 +58,10 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 __all__ = [
+    "CALIBRATION_MARGIN",
     "DEFAULT_UNITS",
     "FORMAT_VERSION",
+    "MAX_SCATTER_RATIO",
     "RESOLUTION",
     "RESOLUTION_FLOORS",
     "RESOLUTION_MARGIN",
@@ -76,6 +80,12 @@ RESOLUTION = 0.10
 """A measured value is resolved when its interval's half-width is at most this share of the value..."""
 RESOLUTION_FLOORS = {"missed_fraction": 0.01}
 """...or at most this absolute floor (the quantity's unit), for families whose values can approach 0."""
+CALIBRATION_MARGIN = 1.2
+"""An entry is informational when the widest half-width of its calibration runs exceeds
+``resolution_limit / CALIBRATION_MARGIN`` (the widest of 10 runs is already the upper tail)."""
+MAX_SCATTER_RATIO = 2.0
+"""An entry is informational when its calibration runs scatter by more than this many times their
+standard errors (for honest errors the ratio of 10 runs lies within 0.5-1.5 in 98 % of cases)."""
 RESOLUTION_MARGIN = 1.7
 """``tolerances_from_measured`` marks an entry informational when its predicted half-width at the
 check's photon count exceeds ``resolution_limit / RESOLUTION_MARGIN``: a jackknife standard error over
@@ -345,12 +355,55 @@ def stderr_of(estimate: Estimate, dof: float) -> float:
     return math.nan
 
 
+def _calibration_reason(
+    name: str,
+    reference: Estimate,
+    stderr: float,
+    dof: float,
+    runs: list[Estimate],
+    photons: int,
+    n_entries: int,
+) -> str:
+    """Why the calibration runs (independent runs at the check's photon count) make an entry
+    informational, or "" (the rules: see :func:`tolerances_from_measured`)."""
+    k = len(runs)
+    bad = sum(not (e.ok and e.has_interval) for e in runs)
+    if bad:
+        return f"NaN or no interval in {bad} of {k} calibration runs at {photons:.2g} photons"
+    widest = max(e.half_width for e in runs)
+    limit = resolution_limit(name, reference.value)
+    if widest > limit / CALIBRATION_MARGIN:
+        return (
+            f"(nearly) unresolved at {photons:.2g} photons: the widest 95 % half-width of {k} calibration "
+            f"runs is {widest:.3g}, the limit {limit:.3g}"
+        )
+    values = np.array([e.value for e in runs])
+    spread = float(values.std(ddof=1))
+    typical = float(np.sqrt(np.mean([stderr_of(e, dof) ** 2 for e in runs])))
+    if spread > MAX_SCATTER_RATIO * typical:
+        return (
+            f"its standard errors understate the scatter between runs: {k} calibration runs at "
+            f"{photons:.2g} photons scatter by {spread:.3g}, their standard errors are {typical:.3g}"
+        )
+    offset = float(values.mean()) - reference.value
+    se = math.hypot(spread / math.sqrt(k), stderr)
+    crit = critical_value(n_entries, welch_dof(spread / math.sqrt(k), k - 1, stderr, dof))
+    if abs(offset) > crit * se:
+        return (
+            f"its value depends on the photon count: the mean of {k} calibration runs at {photons:.2g} "
+            f"photons is {values.mean():.4g}, the reference {reference.value:.4g} "
+            f"({offset / se:+.1f} standard errors)"
+        )
+    return ""
+
+
 def tolerances_from_measured(
     measured: Mapping[str, Estimate | float],
     *,
     source: Source,
     dof: float,
     check_photons: int | None = None,
+    calibration: Sequence[Mapping[str, Estimate]] = (),
     level: float = 0.95,
 ) -> dict[str, Tolerance]:
     """Reference entries from a reference run's measurements, one per quantity, none dropped.
@@ -362,12 +415,25 @@ def tolerances_from_measured(
     source : Source
         Provenance of the reference run (``source.photons`` photons per b).
     dof : float
-        Degrees of freedom of the reference's standard errors (seed batches - 1).
+        Degrees of freedom of the standard errors (seed batches - 1), of the reference and of the
+        calibration runs.
     check_photons : int, optional
-        The photon count per b of the runs the file will check (default ``source.photons``). An entry
-        whose predicted ``level`` half-width at that count, ``t stderr sqrt(photons / check_photons)``,
-        exceeds ``resolution_limit / RESOLUTION_MARGIN`` is marked informational with the prediction as
-        the reason; so is a NaN or an entry without a standard error, with its reason.
+        The photon count per b of the runs the file will check (default ``source.photons``).
+    calibration : sequence of mappings
+        Independent runs at ``check_photons`` (other seeds than the reference's and than any run the
+        file is then shown to pass), each ``{name: Estimate}``; at least 2 to be used.
+
+    An entry is informational, with the reason, when
+
+    * it is NaN, or has no standard error, in the reference run;
+    * its predicted ``level`` half-width at ``check_photons``, ``t stderr sqrt(photons /
+      check_photons)``, exceeds ``resolution_limit / RESOLUTION_MARGIN``;
+    * with calibration runs: one of them has it NaN or without an interval; or their widest half-width
+      exceeds ``resolution_limit / CALIBRATION_MARGIN``; or their values scatter by more than
+      ``MAX_SCATTER_RATIO`` times their rms standard error (the interval is not honest there); or their
+      mean differs from the reference by more than the Bonferroni critical value of the combined
+      error (the estimator's value depends on the photon count, so a run at ``check_photons`` would
+      be judged against a value it cannot reach).
 
     >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
     >>> t = tolerances_from_measured({"s0[b=0.2]": Estimate(7.1, 7.0, 7.2, stderr=0.04),
@@ -379,6 +445,8 @@ def tolerances_from_measured(
     check = source.photons if check_photons is None else int(check_photons)
     if not check > 0:
         raise ValueError(f"check_photons = {check_photons!r} is not valid; expected > 0")
+    if len(calibration) == 1:
+        raise ValueError("calibration has 1 run; give none or at least 2 (their scatter is compared)")
     scale = math.sqrt(source.photons / check)
     t = t_quantile(level, dof)
     out: dict[str, Tolerance] = {}
@@ -390,14 +458,14 @@ def tolerances_from_measured(
             reason = f"NaN in the reference run: {est.reason or 'no reason given'}"
         elif not math.isfinite(stderr):
             reason = f"no interval in the reference run: {est.reason or 'no reason given'}"
-        else:
-            predicted = t * stderr * scale
+        elif t * stderr * scale > resolution_limit(name, est.value) / RESOLUTION_MARGIN:
             limit = resolution_limit(name, est.value)
-            if predicted > limit / RESOLUTION_MARGIN:
-                reason = (
-                    f"may be unresolved at {check:.2g} photons: predicted {level:.0%} half-width "
-                    f"{predicted:.3g} against the limit {limit:.3g} ({RESOLUTION:.0%} of the value or "
-                    f"the floor) / {RESOLUTION_MARGIN:g}"
-                )
+            reason = (
+                f"may be unresolved at {check:.2g} photons: predicted {level:.0%} half-width "
+                f"{t * stderr * scale:.3g}, above the limit {limit:.3g} / {RESOLUTION_MARGIN:g}"
+            )
+        elif calibration:
+            runs = [as_estimate(run.get(name, Estimate.failed("not measured"))) for run in calibration]
+            reason = _calibration_reason(name, est, stderr, dof, runs, check, len(measured))
         out[name] = Tolerance(name, est.value, stderr, dof, source=source, informational=reason)
     return out

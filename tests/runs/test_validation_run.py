@@ -48,7 +48,7 @@ def reference_run(tmp_path_factory):
     """One tiny run that writes its own reference tolerances (b = 0.01: c_eff's fit range starts at
     3 / c = 291 mm, beyond the 184 mm tank)."""
     tmp_path = tmp_path_factory.mktemp("validate")
-    status = main_validate(_args(tmp_path, "--update-reference"))
+    status = main_validate(_args(tmp_path, "--update-reference", "--calibration-runs", "2"))
     return tmp_path, status
 
 

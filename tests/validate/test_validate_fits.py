@@ -179,7 +179,8 @@ def test_attenuation_bad_inputs() -> None:
 def test_shift_factor_from_batched_profiles() -> None:
     # Gaussian beam profiles with sigma^2 = k w1^2(x - s0/b), 8 Poisson batches of 2e5 photons per
     # column, 0.1 mm z bins, single x columns (window 0). The FWHM extraction is unbiased to ~0.3 %, so
-    # s0 is expected within 0.05 mfp and k within 1.5 %; the jackknife intervals must be usable and
+    # s0 is expected within 0.05 mfp and k within 1.5 %; with statistical weights the jackknife intervals
+    # must be usable and
     # agree with the covariance ones within a factor 2.5.
     b, s0, k = 0.4611, 8.0, 2.0 / 3.0
     x = np.arange(0.5, 60.0, 1.0)
@@ -200,7 +201,13 @@ def test_shift_factor_from_batched_profiles() -> None:
     profiles, reasons = cross_sections(tally, x, z, distances, window=0.0)
     assert not any(reasons)
     fit = shift_factor_from_profiles(
-        distances, z, profiles, scattering=b, w1_squared=w1_for(b), n_resamples=100
+        distances,
+        z,
+        profiles,
+        scattering=b,
+        w1_squared=w1_for(b),
+        weights="statistical",
+        relative_error_floor=0.0,
     )
     assert fit.ok, fit.reason
     assert fit.s0.value == pytest.approx(s0, abs=0.05)

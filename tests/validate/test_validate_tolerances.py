@@ -100,7 +100,7 @@ def test_false_alarm_rate_of_the_rule_is_at_most_alpha() -> None:
     assert caught >= 48, caught
 
 
-def test_unresolved_fails_unless_informational() -> None:
+def test_unresolved_fails_and_informational_never_does() -> None:
     name = "s0[b=0.4611]"
     wide = est(6.2, 0.4)  # half-width 0.95 > 10 % of 6.2
     r = check({name: wide}, reference(), run_dof=7, photons=10**6)
@@ -109,7 +109,8 @@ def test_unresolved_fails_unless_informational() -> None:
     info = {name: Tolerance(name, 6.2, 0.03, 7, source=SRC, informational="slab estimator, noisy at 1e7")}
     r = check({name: wide}, info, run_dof=7)[0]
     assert r.status == "informational" and r.passed and "slab estimator" in r.message
-    assert check({name: est(9.0, 0.03)}, info, run_dof=7)[0].status == "fail"  # resolved: compared
+    moved = check({name: est(9.0, 0.03)}, info, run_dof=7)[0]  # resolved and far off: still only reported
+    assert moved.status == "informational" and "(fail)" in moved.message and moved.score > 10
 
 
 def test_nan_missing_and_unreferenced_fail_naming_the_quantity() -> None:
@@ -220,3 +221,26 @@ def test_quantity_names() -> None:
     assert quantity_name("fwhm", b=0.1, x=50) == "fwhm[b=0.1,x=50]"
     with pytest.raises(ValueError, match="name"):
         quantity_name("s0[b]")
+
+
+def test_calibration_runs_mark_what_the_check_could_not_trust() -> None:
+    """Ten calibration runs at the check's photon count: an entry whose runs scatter beyond their
+    errors, one whose runs sit off the reference, and one with an unresolved run are informational,
+    each with its reason; an honest entry stays checked."""
+    rng = np.random.default_rng(5)
+    names = ["honest[b=1]", "overdispersed[b=1]", "offset[b=1]", "wide[b=1]"]
+    reference = {n: est(10.0, 0.05) for n in names}
+    runs = []
+    for _ in range(10):
+        run = {n: est(10.0 + rng.normal(0, 0.1), 0.1) for n in names}
+        run["overdispersed[b=1]"] = est(10.0 + rng.normal(0, 0.4), 0.1)
+        run["offset[b=1]"] = est(11.0 + rng.normal(0, 0.1), 0.1)
+        runs.append(run)
+    runs[3]["wide[b=1]"] = est(10.0, 0.5)  # half-width 1.2 > 10 % of 10 / 1.2
+    tol = tolerances_from_measured(reference, source=SRC, dof=7, check_photons=10**7, calibration=runs)
+    assert tol["honest[b=1]"].checked
+    assert "understate the scatter" in tol["overdispersed[b=1]"].informational
+    assert "depends on the photon count" in tol["offset[b=1]"].informational
+    assert "unresolved" in tol["wide[b=1]"].informational
+    with pytest.raises(ValueError, match="calibration has 1 run"):
+        tolerances_from_measured(reference, source=SRC, dof=7, calibration=runs[:1])

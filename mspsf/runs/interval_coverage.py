@@ -28,7 +28,7 @@ from mspsf.store import Store
 from mspsf.validate import Estimate
 from mspsf.validate.tolerances import base_name
 
-__all__ = ["FAMILIES", "coverage_rows", "family", "seed_measurements"]
+__all__ = ["FAMILIES", "coverage_rows", "family", "quantity_coverage", "seed_measurements"]
 
 FAMILIES = {
     "widths": ("fwhm", "rms_radius", "r50", "r90"),
@@ -80,6 +80,30 @@ def _share_interval(covered: int, cases: int) -> tuple[float, float]:
         return math.nan, math.nan
     ci = stats.binomtest(covered, cases).proportion_ci(0.95, method="exact")
     return float(ci.low), float(ci.high)
+
+
+def quantity_coverage(measurements: dict[int, dict[str, Estimate]]) -> dict[str, tuple[float, float, int]]:
+    """Per quantity finite in every seed: (coverage of the all-seeds mean, scatter over the seeds /
+    median standard error, number of intervals).
+
+    >>> m = {s: {"k[b=1]": Estimate(v, v - 0.5, v + 0.5, stderr=0.25)} for s, v in enumerate([1.0, 1.2, 0.9])}
+    >>> quantity_coverage(m)["k[b=1]"][0]
+    1.0
+    """
+    seeds = list(measurements)
+    out = {}
+    for name in dict.fromkeys(n for s in seeds for n in measurements[s]):
+        estimates = [measurements[s].get(name, Estimate.failed("not measured")) for s in seeds]
+        values = np.array([e.value for e in estimates])
+        with_interval = [e for e in estimates if e.ok and e.has_interval]
+        if len(with_interval) < 2 or not np.isfinite(values).all():
+            continue
+        target = float(values.mean())
+        covered = sum(e.low <= target <= e.high for e in with_interval) / len(with_interval)
+        stderr = float(np.median([e.stderr for e in with_interval]))
+        ratio = float(values.std(ddof=1) / stderr) if stderr > 0 else math.nan
+        out[name] = (covered, ratio, len(with_interval))
+    return out
 
 
 def coverage_rows(measurements: dict[int, dict[str, Estimate]]) -> list[dict[str, Any]]:

@@ -40,6 +40,7 @@ from mspsf.runs.validation import (
 )
 from mspsf.runs.validation_theories import theory_section
 from mspsf.store import Store, content_key
+from mspsf.validate.regression import calibrate
 from mspsf.version import code_version
 
 
@@ -111,8 +112,11 @@ def config_from_args(args: argparse.Namespace) -> ValidationConfig:
     return ValidationConfig(**kwargs)
 
 
-CALIBRATION_RUNS = 10
-"""Independent quick-default runs ``--update-reference`` measures to decide the informational entries."""
+CALIBRATION_RUNS = 20
+"""Independent quick-default runs ``--update-reference`` measures to decide the informational entries:
+an entry the check fails in one of them is informational. With K runs an entry that fails a run with
+probability p stays checked with probability (1 - p)^K, so it adds at most 1 / (e (K + 1)), 1.8 %
+for K = 20, to the false-alarm rate."""
 CALIBRATION_SEED = 2000
 """The first calibration run's seed (main runs only; the job's own runs use seed to seed + 5)."""
 TOLERANCE_SECTION = "The regression check: this run against the reference run"
@@ -160,15 +164,17 @@ def reference_tolerances(
     """Reference entries with this run's values and standard errors; informational (with the reason)
     where the reference has no value, where the quick default (or this run's photon count, if smaller)
     is predicted not to resolve them, or where the calibration runs show it cannot be trusted to
-    (:func:`mspsf.validate.tolerances.tolerances_from_measured`)."""
+    (:func:`mspsf.validate.tolerances.tolerances_from_measured`), and where a calibration run fails
+    the check (:func:`mspsf.validate.regression.calibrate`)."""
     source = va.Source(run_id, config.photons, dt.date.today().isoformat(), code_version())
-    return va.tolerances_from_measured(
+    entries = va.tolerances_from_measured(
         measured,
         source=source,
         dof=config.batches - 1,
         check_photons=_check_photons(config),
         calibration=calibration,
     )
+    return calibrate(entries, calibration, run_dof=config.batches - 1, photons=_check_photons(config))
 
 
 def _disagreement(row: dict[str, Any]) -> str:

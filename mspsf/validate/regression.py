@@ -24,6 +24,7 @@ gives is measured in ``docs/validation.md``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -38,6 +39,7 @@ __all__ = [
     "FAMILY_WISE_ALPHA",
     "CheckResult",
     "all_passed",
+    "calibrate",
     "check",
     "critical_value",
     "summarize",
@@ -286,3 +288,39 @@ def summarize(results: list[CheckResult]) -> str:
         counts[r.status] = counts.get(r.status, 0) + 1
     head = f"{len(results)} checked: " + ", ".join(f"{n} {s}" for s, n in counts.items())
     return "\n".join([head, *(r.message for r in results if not r.passed)])
+
+
+def calibrate(
+    tolerances: Mapping[str, Tolerance],
+    calibration: list[Mapping[str, Estimate]],
+    *,
+    run_dof: float,
+    photons: int,
+    alpha: float = FAMILY_WISE_ALPHA,
+) -> dict[str, Tolerance]:
+    """The reference entries with every entry that fails :func:`check` in any calibration run (an
+    independent run at the photon count the file will check) marked informational, with the count.
+
+    The file is then known to pass its calibration runs; its false-alarm rate is measured on other
+    seeds (``docs/validation.md``).
+
+    >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
+    >>> tol = {"k[b=1]": Tolerance("k[b=1]", 0.5, 0.001, 7, source=src)}
+    >>> runs = [{"k[b=1]": Estimate(v, v - 0.01, v + 0.01, stderr=0.004)} for v in (0.5, 0.7)]
+    >>> calibrate(tol, runs, run_dof=7, photons=10**7)["k[b=1]"].informational.split(":")[0]
+    'failed the check in 1 of 2 calibration runs at 1e+07 photons'
+    """
+    failures: dict[str, list[str]] = {}
+    for run in calibration:
+        for result in check(run, tolerances, run_dof=run_dof, photons=photons, alpha=alpha):
+            if result.name in tolerances and not result.passed:
+                shown = f"{result.score:+.1f} sigma" if math.isfinite(result.score) else result.status
+                failures.setdefault(result.name, []).append(shown)
+    out = dict(tolerances)
+    for name, outcomes in failures.items():
+        reason = (
+            f"failed the check in {len(outcomes)} of {len(calibration)} calibration runs at {photons:.2g} "
+            f"photons: {', '.join(outcomes)}"
+        )
+        out[name] = dataclasses.replace(tolerances[name], informational=reason)
+    return out

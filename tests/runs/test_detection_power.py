@@ -20,7 +20,7 @@ EXPECTED = {
     "g=0.89": "k_radial_slice",  # a family expected among the failures (widths grow with 1 - g)
     "b+3%": "c_eff",
     "a*10": "c_eff",
-    "x+quarter-bin": "s0_radial_slice",
+    "x+quarter-bin": "c_eff",  # the fixed fit window (3-23 mfp of x) sees another part of the decay
 }
 
 

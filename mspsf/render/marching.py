@@ -34,7 +34,10 @@ from mspsf.render.pyramid import LightPyramid
 from mspsf.render.tables import ELL_MAX, ELL_MIN
 from mspsf.render.weights import MSWeight, transport_coefficient
 
-__all__ = ["MarchSteps", "higher_orders", "march_multiple", "march_single", "share_after_first_event"]
+__all__ = [
+    "MarchSteps", "higher_orders", "march_diffuse", "march_multiple", "march_single",
+    "share_after_first_event",
+]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -95,6 +98,40 @@ def march_single(k: Kernels, light: Any, grid: GridSpec, column: np.ndarray, ste
     emission = dr.select(sees_sphere, radiance * dr.exp(-tau), 0.0)
     dr.eval(acc, emission)
     return k.reduce_pixels(acc, steps.spp), k.reduce_pixels(emission, steps.spp)
+
+
+def march_diffuse(
+    k: Kernels, grid: GridSpec, fluence: np.ndarray, flux: np.ndarray, steps: MarchSteps
+) -> np.ndarray:
+    """The camera's in-scattering of the diffuse field (:mod:`mspsf.render.diffuse`): at fixed jittered
+    steps like :func:`march_single`, ``b (phi + 3 g F . w) / (4 pi)`` toward the camera ``w = -d``,
+    times the exact camera transmittance; ``phi``, ``F`` looked up trilinearly on ``grid``."""
+    dr, m = k.dr, k.m
+    o, d, rng = k.camera_rays(steps.spp, steps.seed)
+    t0, t1, _ = k.ray_span(o, d)
+    xi = rng.next_float32()
+    phi = _flat(k, fluence)
+    fx, fy, fz = (_flat(k, flux[i]) for i in range(3))
+    c_ext, c_sca, step = k.c_ext, k.c_sca, float(steps.step)
+    g = float(getattr(k.scene.medium.phase, "g", 0.0))
+
+    def at(data: Any, x: Any) -> Any:
+        return k.trilinear(data, x, grid.origin, grid.h, grid.dims)
+
+    def body(t: Any, tau: Any, acc: Any) -> tuple[Any, Any, Any]:
+        seg = dr.minimum(step, t1 - t)
+        ts = t + xi * seg
+        x = o + d * ts
+        rho = k.density(x)
+        sig_t = c_ext * rho
+        toward = -(at(fx, x) * d[0] + at(fy, x) * d[1] + at(fz, x) * d[2])
+        radiance = dr.maximum(at(phi, x) + 3.0 * g * toward, 0.0) / (4.0 * math.pi)
+        acc = acc + (c_sca * rho * seg) * dr.exp(-(tau + sig_t * xi * seg)) * radiance
+        return t + seg, tau + sig_t * seg, acc
+
+    _, _, acc = dr.while_loop((m.Float(t0), m.Float(0.0), m.Float(0.0)), lambda t, tau, a: t < t1, body)
+    dr.eval(acc)
+    return k.reduce_pixels(acc, steps.spp)
 
 
 def march_multiple(

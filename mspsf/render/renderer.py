@@ -26,12 +26,13 @@ from typing import Any
 
 import numpy as np
 
+from mspsf.render.diffuse import DiffuseField, diffuse_field
 from mspsf.render.kernels import GridSpec, Kernels
-from mspsf.render.marching import MarchSteps, higher_orders, march_multiple, march_single
+from mspsf.render.marching import MarchSteps, higher_orders, march_diffuse, march_multiple, march_single
 from mspsf.render.pyramid import LightPyramid, build_pyramid
 from mspsf.render.scene import RenderScene
 from mspsf.render.tables import ModelTables, model_tables
-from mspsf.render.weights import MSWeight, higher_order_share, scattered_share
+from mspsf.render.weights import MSWeight, higher_order_share, scattered_share, transport_coefficient
 from mspsf.scene import check_positive
 
 __all__ = [
@@ -54,6 +55,8 @@ class RenderSettings:
     all_levels: build the pyramid down to one voxel instead of stopping at the scene's largest width
         (for measuring what the cut saves).
     light_skip: skip a light that reaches no medium (see :meth:`Renderer.render`).
+    diffuse_resolution: voxels along the box's longest side of the grid the diffuse field is solved on
+        (:mod:`mspsf.render.diffuse`; only for readings with ``diffuse``).
     ms_skip: skip a light's multiple scattering when the reading's share of higher orders at the
         largest number of events a path from that light can collect is below this (0: never skip;
         only for readings that exclude single scattering, which makes the term that small in thin media).
@@ -71,15 +74,17 @@ class RenderSettings:
     all_levels: bool = False
     light_skip: bool = True
     ms_skip: float = 0.01
+    diffuse_resolution: int = 32
     backend: str | None = None
 
     def __post_init__(self) -> None:
-        for name, lo in (("resolution", 2), ("spp", 1), ("seed", 0)):
+        for name, lo in (("resolution", 2), ("diffuse_resolution", 2), ("spp", 1), ("seed", 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
                 raise ValueError(f"{name} = {value!r}; valid: an integer >= {lo}")
-        if self.resolution > 1024:
-            raise ValueError(f"resolution = {self.resolution!r}; valid: an integer from 2 to 1024")
+        for name in ("resolution", "diffuse_resolution"):
+            if getattr(self, name) > 1024:
+                raise ValueError(f"{name} = {getattr(self, name)!r}; valid: an integer from 2 to 1024")
         if self.step is not None:
             check_positive("step", self.step, "mm")
         if self.max_step is not None:
@@ -105,6 +110,7 @@ class LightData:
     pyramids: dict[str, LightPyramid]
     max_width: float
     seconds: float
+    diffuse: DiffuseField | None = None
 
     @property
     def pyramid(self) -> LightPyramid:
@@ -145,6 +151,7 @@ class Renderer:
         self.settings = settings or RenderSettings()
         self.k = Kernels(scene, self.settings.backend)
         self.grid = light_grid(scene, self.settings.resolution)
+        self.diffuse_grid = light_grid(scene, self.settings.diffuse_resolution)
         cell = float(np.min(self.k.cell))
         self.step = self.settings.step or 0.5 * min(cell, self.grid.h)
         self.max_step = self.settings.max_step or 0.25 * scene.diagonal
@@ -184,12 +191,42 @@ class Renderer:
         names = weight.light_volumes
         source = med.scattering * cols["density"] if weight.source == "eq16" else 1.0
         pyramids = {name: build_pyramid(volumes[name] * source, self.grid.h, top) for name in names}
+        field = self._diffuse(light, g) if weight.diffuse else None
         data = LightData(
             self.grid, cols["column"], cols["s2"], volumes["unscattered"].astype(np.float32),
-            volumes["scattered"].astype(np.float32), pyramids, width, time.perf_counter() - t,
+            volumes["scattered"].astype(np.float32), pyramids, width, time.perf_counter() - t, field,
         )  # fmt: skip
         self._lights[index] = data
         return data
+
+    def _diffuse(self, light: Any, g: float) -> DiffuseField:
+        """The diffuse field of the energy ``b (1 - g) D`` that the forward part loses
+        (:mod:`mspsf.render.diffuse`) on :attr:`diffuse_grid`; voxel centres inside occluders hold no
+        light."""
+        med = self.scene.medium
+        self.k.r_min = 0.5 * self.diffuse_grid.h
+        cols = self.k.columns(light, self.diffuse_grid)
+        self.k.r_min = 0.5 * self.grid.h
+        rho = cols["density"].astype(np.float64)
+        scattered = (
+            cols["irradiance"]
+            * cols["visibility"]
+            * scattered_share(cols["column"], med.absorption, med.scattering, g)
+        )
+        kappa = transport_coefficient(med.absorption, med.scattering, g) * rho
+        source = med.scattering * (1.0 - g) * rho * scattered
+        grid = self.diffuse_grid
+        return diffuse_field(source, kappa, med.absorption * rho, grid.h, self._free_voxels(grid))
+
+    def _free_voxels(self, g: GridSpec) -> np.ndarray:
+        """True at ``g``'s voxel centres that are not inside an occluder."""
+        axes = [g.origin[i] + (np.arange(g.dims[i]) + 0.5) * g.h for i in range(3)]
+        x, y, z = np.meshgrid(*axes, indexing="ij")
+        free = np.ones(g.dims, bool)
+        for occ in self.scene.occluders:
+            lo, hi = occ.min, occ.max
+            free &= ~((x > lo[0]) & (x < hi[0]) & (y > lo[1]) & (y < hi[1]) & (z > lo[2]) & (z < hi[2]))
+        return free
 
     # ------------------------------------------------------------------ the passes
     def _steps(self, seed: int) -> MarchSteps:
@@ -210,10 +247,15 @@ class Renderer:
         data = self.prepare_light(index)
         steps = self._steps(self.settings.seed * 7919 + index + 104729)
         volumes = {"column": data.column, "s2": data.s2}
-        return march_multiple(
+        image = march_multiple(
             self.k, self.scene.lights[index], data.grid, volumes, data.pyramids, self.tables,
             self.settings.ms_weight, steps, 0.5 * self.grid.h,
         )  # fmt: skip
+        if data.diffuse is None:
+            return image
+        fixed = MarchSteps(float(self.step), float(self.step), 1.0, steps.spp, steps.seed + 1)
+        field = data.diffuse
+        return image + march_diffuse(self.k, self.diffuse_grid, field.fluence, field.flux, fixed)
 
     def _higher_orders(self, ell: Any) -> Any:
         """:func:`higher_order_share` on a Dr.Jit array (float32)."""

@@ -81,6 +81,7 @@ class MSWeight:
     angular: str = "poisson"
     light_leg: bool = False
     exclude_single: bool = True
+    diffuse: bool = True
 
     def __post_init__(self) -> None:
         if self.transport not in TRANSPORTS:
@@ -95,6 +96,11 @@ class MSWeight:
                 f"camera_leg = {self.camera_leg!r}; valid with transport {self.transport!r}: "
                 f"{', '.join(legs)}"
             )
+        if self.diffuse and (self.transport != "similarity" or self.camera_leg != "extinction"):
+            raise ValueError(
+                f"diffuse = True with transport {self.transport!r}, camera_leg {self.camera_leg!r}; valid: "
+                "transport 'similarity' with camera_leg 'extinction' (its source is that reading's D)"
+            )
         if self.transport == "similarity" and (self.light_leg or not self.exclude_single):
             raise ValueError(
                 f"light_leg = {self.light_leg!r}, exclude_single = {self.exclude_single!r}; valid with "
@@ -107,24 +113,32 @@ class MSWeight:
         excluded, the curvature term, ``P_MS``; eq. 17's source (``b`` at ``x_i``, line 4's ``d ell`` as
         the measure)."""
         return cls(
-            "extinction", source, "extinction", True, False, "tw", light_leg=True, exclude_single=False
-        )
+            "extinction", source, "extinction", True, False, "tw", light_leg=True, exclude_single=False,
+            diffuse=False,
+        )  # fmt: skip
 
     @classmethod
     def previous(cls, source: str = "eq17") -> MSWeight:
         """The default before the similarity reading: light leg once, ``1 - e^-ell``, curvature on."""
-        return cls("extinction", source, "extinction", True, False, "tw")
+        return cls("extinction", source, "extinction", True, False, "tw", diffuse=False)
 
     @classmethod
     def both_legs(cls, source: str = "eq16") -> MSWeight:
         """The similarity transport on both legs (two pyramids), ``P_MS``, no curvature: it counts
         the camera leg's events twice near a small light (see the module docstring)."""
-        return cls("similarity", source, "transport", False, False, "tw")
+        return cls("similarity", source, "transport", False, False, "tw", diffuse=False)
 
     @classmethod
     def corrected(cls, source: str = "eq16") -> MSWeight:
-        """The default: first scattering as the source, the transport extinction on the light leg, the
-        camera leg exact, the turn after the event at ``x_i`` and at least one more (Poisson HG)."""
+        """The default before the diffuse field: first scattering as the source, the transport
+        extinction on the light leg, the camera leg exact, the turn after the event at ``x_i`` and at
+        least one more (Poisson HG)."""
+        return cls(source=source, diffuse=False)
+
+    @classmethod
+    def diffusive(cls, source: str = "eq16") -> MSWeight:
+        """The default: :meth:`corrected` plus the diffuse field of the energy its forward part loses
+        at ``b (1 - g)`` (:mod:`mspsf.render.diffuse`)."""
         return cls(source=source)
 
     @property
@@ -135,22 +149,22 @@ class MSWeight:
             return ("unscattered",)
         return ("scattered",) if self.camera_leg == "extinction" else ("scattered", "unscattered")
 
-    READINGS: ClassVar[tuple[str, ...]] = ("paper", "previous", "both_legs", "corrected")
+    READINGS: ClassVar[tuple[str, ...]] = ("paper", "previous", "both_legs", "corrected", "diffusive")
 
     @property
     def label(self) -> str:
-        """A short name: the named reading and its source, or the corrected one and what differs."""
+        """A short name: the named reading and its source, or the default one and what differs."""
         for name in self.READINGS:
             for source in SOURCES:
                 if self == getattr(MSWeight, name)(source):
                     return f"{name}, {source}"
-        base = MSWeight.corrected(self.source)
+        base = MSWeight.diffusive(self.source)
         changes = [
             f"{f.name} {getattr(self, f.name)}"
             for f in fields(self)
             if getattr(self, f.name) != getattr(base, f.name)
         ]
-        return ", ".join([f"corrected, {self.source}", *changes])
+        return ", ".join([f"diffusive, {self.source}", *changes])
 
 
 def higher_order_share(ell: float) -> float:

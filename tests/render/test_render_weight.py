@@ -92,9 +92,9 @@ def test_dropping_a_factor_only_brightens(change):
 
 def test_camera_leg_events_only_brighten():
     """Both legs' transport (e^{-kappa col1} >= e^{-c col1}, plus the first events on the camera leg)
-    is at least the default's exact camera leg, pixel by pixel."""
-    base = _render(0.02, MSWeight())[1]
-    both = _render(0.02, dataclasses.replace(MSWeight(), camera_leg="transport"))[1]
+    is at least the corrected reading's exact camera leg, pixel by pixel."""
+    base = _render(0.02, MSWeight.corrected())[1]
+    both = _render(0.02, dataclasses.replace(MSWeight.corrected(), camera_leg="transport"))[1]
     assert np.all(both >= base * (1 - 1e-5))
     assert both.sum() > 1.05 * base.sum()
 
@@ -120,22 +120,26 @@ def test_sources_agree_in_homogeneous_media_only():
 
 
 def test_named_readings_and_labels():
-    assert MSWeight() == MSWeight.corrected()
-    assert MSWeight.paper() == MSWeight("extinction", "eq17", "extinction", True, False, "tw", True, False)
+    assert MSWeight() == MSWeight.diffusive()
+    assert MSWeight.corrected() == dataclasses.replace(MSWeight(), diffuse=False)
+    paper = MSWeight("extinction", "eq17", "extinction", True, False, "tw", True, False, False)
+    assert MSWeight.paper() == paper
     assert MSWeight.paper().label == "paper, eq17"
     assert MSWeight.previous("eq16").label == "previous, eq16"
-    assert MSWeight().label == "corrected, eq16"
+    assert MSWeight().label == "diffusive, eq16"
+    assert MSWeight.corrected("eq17").label == "corrected, eq17"
     assert MSWeight().light_volumes == ("scattered",)
     assert MSWeight.both_legs().light_volumes == ("scattered", "unscattered")
     assert PREVIOUS.light_volumes == ("unscattered",)
-    assert MSWeight(angular="tw").label == "corrected, eq16, angular tw"
+    assert MSWeight(angular="tw").label == "diffusive, eq16, angular tw"
 
 
 @pytest.mark.parametrize(
     "kwargs, name",
     [({"camera_leg": "none"}, "camera_leg"), ({"camera_leg": "absorption"}, "camera_leg"),
      ({"source": "eq15"}, "source"), ({"transport": "diffusion"}, "transport"),
-     ({"angular": "exact"}, "angular"), ({"light_leg": True}, "light_leg")],
+     ({"angular": "exact"}, "angular"), ({"light_leg": True}, "light_leg"),
+     ({"camera_leg": "transport"}, "diffuse"), ({"transport": "extinction"}, "diffuse")],
 )  # fmt: skip
 def test_bad_weight_is_refused(kwargs, name):
     with pytest.raises(ValueError, match=name):

@@ -1,0 +1,132 @@
+"""The diffuse light field: flux-limited diffusion of the energy that the forward part loses (numpy/scipy).
+
+The similarity transport (:mod:`mspsf.render.weights`) carries the scattered light ``D`` forward with
+``kappa = a + b (1 - g)``: of its decay rate, ``a`` is absorption and ``b (1 - g)`` the rate at which the
+light leaves the forward direction (HG moments multiply: the energy after a path ``s`` is down by
+``e^{-a s}``, the forward flux by ``e^{-kappa s}``). That energy is not lost; it is the source of a
+diffuse field. Per unit volume ``Q = b (1 - g) D`` (irradiance units per mm), and its fluence ``phi``
+solves the diffusion equation (P1: radiance ``(phi + 3 F . w) / (4 pi)``, flux ``F = -D_c grad phi``)
+
+    -div(D_c grad phi) + a phi = Q,     D_c = 1 / (3 kappa + |grad phi| / phi)
+
+with Wilson's sum flux limiter (Levermore and Pomraning, ApJ 248 (1981) 321; used for rendering by
+Koerner et al., CGF 33 (2014)): where the medium is thin the limiter caps the flux at ``|F| <= phi``, the
+free-streaming limit (a point source in vacuum: ``phi = |F| = P / (4 pi r^2)``), so empty parts of the
+box carry the light away instead of diffusing it. Outside the box and inside occluders there is no
+medium and nothing comes back: Marshak's condition, the outgoing flux through such a face is
+``phi_face / 2``. Discretised on the light grid with cell-centred finite volumes (face coefficients the
+harmonic mean of the two cells' ``D_c``), solved by conjugate gradients with a Jacobi preconditioner;
+the limiter is updated from the previous solution (Picard iterations, at most :data:`MAX_ITERATIONS`,
+until the fluence changes by less than :data:`TOLERANCE` relative in its sum of squares).
+
+The camera scores the in-scattering of this field with the HG phase: ``b (phi + 3 g F . w) / (4 pi)``
+toward direction ``w`` (:func:`mspsf.render.marching.march_diffuse`). Nothing is fitted.
+Lengths in mm, coefficients in 1/mm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+from scipy.sparse import linalg
+
+__all__ = ["MAX_ITERATIONS", "RTOL", "TOLERANCE", "DiffuseField", "diffuse_field"]
+
+MAX_ITERATIONS = 16
+TOLERANCE = 1e-2
+RTOL = 1e-4
+"""The conjugate gradients' relative residual per solve."""
+
+
+@dataclass(frozen=True)
+class DiffuseField:
+    """The fluence ``phi`` (irradiance units) and flux ``F`` (3 x grid) on the light grid, and how the
+    solve went."""
+
+    fluence: np.ndarray
+    flux: np.ndarray
+    iterations: int
+    change: float
+
+
+def _coefficient(kappa: np.ndarray, phi: np.ndarray | None, h: float) -> np.ndarray:
+    """``D_c = 1 / (3 kappa + |grad phi| / phi)`` (mm); before the first solve the limiter is ``1 / h``."""
+    if phi is None:
+        return 1.0 / (3.0 * kappa + 1.0 / h)
+    grad = np.stack(np.gradient(phi, h), axis=0) if min(phi.shape) > 1 else np.zeros((3, *phi.shape))
+    ratio = np.linalg.norm(grad, axis=0) / np.maximum(phi, 1e-30 * max(float(phi.max()), 1e-300))
+    return 1.0 / (3.0 * kappa + np.minimum(ratio, 2.0 / h))
+
+
+def _system(coef: np.ndarray, absorption: np.ndarray, medium: np.ndarray, h: float) -> sparse.csr_matrix:
+    """The finite-volume matrix (1/mm^2) over all voxels; voxels outside ``medium`` are held at 0."""
+    dims = coef.shape
+    n = coef.size
+    index = np.arange(n).reshape(dims)
+    diag = absorption.astype(np.float64).ravel().copy()
+    rows, cols, vals = [], [], []
+    boundary = 1.0 / (h * (2.0 + 0.5 * h / coef))  # Marshak: flux phi / (2 + h / (2 D_c)), per h
+    for axis in range(3):
+        for side in (0, -1):  # the box's faces on this axis
+            face = [slice(None)] * 3
+            face[axis] = side
+            np.add.at(diag, index[tuple(face)].ravel(), boundary[tuple(face)].ravel())
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[axis], hi[axis] = slice(0, -1), slice(1, None)
+        a, b = coef[tuple(lo)], coef[tuple(hi)]
+        ma, mb = medium[tuple(lo)], medium[tuple(hi)]
+        inner = ma & mb
+        g_inner = 2.0 * a * b / (a + b) / (h * h)
+        ia, ib = index[tuple(lo)], index[tuple(hi)]
+        for src, dst, c_src, own, other in ((ia, ib, a, ma, mb), (ib, ia, b, mb, ma)):
+            np.add.at(diag, src[inner], g_inner[inner])
+            to_void = own & ~other  # the neighbour is an occluder: Marshak from this side
+            np.add.at(diag, src[to_void], (1.0 / (h * (2.0 + 0.5 * h / c_src)))[to_void])
+            rows.append(src[inner])
+            cols.append(dst[inner])
+            vals.append(-g_inner[inner])
+    off = ~medium.ravel()
+    diag[off] = 1.0
+    matrix = sparse.coo_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+    ).tocsr()
+    return (matrix + sparse.diags(diag)).tocsr()
+
+
+def diffuse_field(
+    source: np.ndarray, kappa: np.ndarray, absorption: np.ndarray, h: float, medium: np.ndarray | None = None
+) -> DiffuseField:
+    """Solve for the diffuse field of ``source`` (``Q``, irradiance units per mm) on cubic voxels of
+    ``h`` mm with per-voxel ``kappa`` and ``absorption`` (1/mm); ``medium`` marks the voxels that are not
+    inside an occluder (default all)."""
+    if h <= 0:
+        raise ValueError(f"h = {h!r} mm; valid: > 0")
+    q = np.asarray(source, dtype=np.float64)
+    if q.shape != np.shape(kappa) or q.shape != np.shape(absorption):
+        shapes = f"{q.shape}, {np.shape(kappa)}, {np.shape(absorption)}"
+        raise ValueError(f"source, kappa, absorption shapes = {shapes}; valid: all the same")
+    inside = np.ones(q.shape, bool) if medium is None else np.asarray(medium, bool)
+    rhs = np.where(inside, q, 0.0).ravel()
+    phi, change, done = None, np.inf, 0
+    if not np.any(rhs > 0):
+        zero = np.zeros(q.shape)
+        return DiffuseField(zero, np.zeros((3, *q.shape)), 0, 0.0)
+    while done < MAX_ITERATIONS and change >= TOLERANCE:
+        done += 1
+        coef = _coefficient(np.asarray(kappa, np.float64), phi, h)
+        matrix = _system(coef, np.asarray(absorption, np.float64), inside, h)
+        jacobi = sparse.diags(1.0 / matrix.diagonal())
+        x0 = None if phi is None else phi.ravel()
+        sol, info = linalg.cg(matrix, rhs, x0=x0, rtol=RTOL, maxiter=2000, M=jacobi)
+        if info < 0:
+            raise RuntimeError(f"diffusion solve failed (cg info {info})")
+        new = np.maximum(sol, 0.0).reshape(q.shape)
+        if phi is not None:
+            change = float(np.sqrt(np.sum((new - phi) ** 2) / max(np.sum(new**2), 1e-300)))
+        phi = new
+    coef = _coefficient(np.asarray(kappa, np.float64), phi, h)
+    grad = np.stack(np.gradient(phi, h), axis=0) if min(q.shape) > 1 else np.zeros((3, *q.shape))
+    return DiffuseField(phi, -coef * grad, done, change)

@@ -10,12 +10,13 @@ every run shows the check able to fail.
 Measured (renderer 16^3 light grid, 2 spp; this file's seeds):
 
 - thin: a 200 mm box of optical depth 0.55 (HG g = 0.9) with a small point light 30 mm above it,
-  seen from the side, 16x16, volpath 8 x 2048 spp: the default -3.5 +- 3.9 %; the similarity
-  transport on both legs counts the camera leg's events twice near the light (+44 %), the previous
-  default is too dark (-56 %), the printed weight too bright (+305 %). Bound +-25 % (the issue's target).
-- dense: the plume at 16x16 (optical depth up to 3), volpath 4 x 256 spp: the default -34 +- 3 %, the
-  previous and printed readings -95 % and -97 %. Bound +-45 %: the default does not reach the +-25 %
-  target here.
+  seen from the side, 16x16, volpath 8 x 2048 spp: the default (diffusive) -0.1 +- 3.9 %, the
+  corrected reading without the diffuse field -3.5 %; the similarity transport on both legs counts
+  the camera leg's events twice near the light (+44 %), the previous default is too dark (-56 %), the
+  printed weight too bright (+305 %). Bound +-25 % (the issue's target).
+- dense: the plume at 16x16 (optical depth up to 3), volpath 4 x 256 spp: the default -10.9 +- 3.0 %;
+  without the diffuse field (the corrected reading, the default before it) -34 %, both legs -47 %,
+  the previous and printed readings -95 % and -97 %. Bound +-25 % (the issue's target).
 """
 
 import numpy as np
@@ -40,9 +41,13 @@ def _thin() -> RenderScene:
     )  # fmt: skip
 
 
+def _dense() -> RenderScene:
+    return build_scene("plume", 16, 16, 16)
+
+
 CASES = {
     "thin": (_thin, 2048, 8, 0.25, ("previous", "paper", "both_legs")),
-    "dense": (lambda: build_scene("plume", 16, 16, 16), 256, 4, 0.45, ("previous", "paper")),
+    "dense": (_dense, 256, 4, 0.25, ("previous", "paper", "both_legs", "corrected")),
 }
 
 

@@ -46,9 +46,13 @@ the total turn after ``ell`` events, so the term counts the angular penalty twic
 ``corner``: ``P_MS`` of the turn after the event at ``x_i`` and at least one more, the mean number of
 events ``1 + ell / (1 - e^-ell)`` instead of ``ell / (1 - e^-ell)`` (:func:`corner_ell`).
 
+``diffuse``: add the diffuse field of the energy that the forward part ``D`` loses at ``b (1 - g)``
+(:mod:`mspsf.render.diffuse`); only with the similarity transport and the exact camera leg.
+
 Named readings: :meth:`MSWeight.paper` (Algorithm 2 as printed, eq. 17's source),
-:meth:`MSWeight.previous` (the default before the similarity reading), :meth:`MSWeight.corrected`
-(the default). Nothing is fitted to the references.
+:meth:`MSWeight.previous` (the default before the similarity reading), :meth:`MSWeight.both_legs`,
+:meth:`MSWeight.corrected` (the default before the diffuse field), :meth:`MSWeight.diffusive` (the
+default). Nothing is fitted to the references.
 """
 
 from __future__ import annotations

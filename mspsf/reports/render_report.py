@@ -114,10 +114,12 @@ def write_render_report(folder: Path) -> Path:
         "Named readings (docs/renderer.md), each with eq. 17's source (L blurred, b at the sample) and "
         "eq. 16's (b L blurred): 'paper': Algorithm 2 as printed; 'previous': the default before issue "
         "13 (light leg once, 1 - e^-ell, curvature); 'both_legs': the similarity transport kappa = a + "
-        "b(1 - g) on both legs with P_MS; 'corrected' (the default): the similarity transport on the "
-        "light leg, the camera leg exact, the Poisson-HG angular table with the event at the sample. The "
-        "last two rows are the default with P_MS instead of the Poisson table and without the event at "
-        "the sample. Same references for every row; nothing is fitted.",
+        "b(1 - g) on both legs with P_MS; 'corrected' (the default before the diffuse field): the "
+        "similarity transport on the light leg, the camera leg exact, the Poisson-HG angular table with "
+        "the event at the sample. The default ('diffusive', the main table above) adds to 'corrected' the "
+        "flux-limited diffusion of the energy its forward part loses at b(1 - g). The last two rows are "
+        "the default with P_MS instead of the Poisson table and without the event at the sample. Same "
+        "references for every row; nothing is fitted.",
     )
     parts += _json_section(
         folder / "shortcuts.json",

@@ -58,7 +58,7 @@ class RenderSettings:
         (for measuring what the cut saves).
     light_skip: skip a light that reaches no medium (see :meth:`Renderer.render`).
     diffuse_resolution: voxels along the box's longest side of the grid the diffuse field is solved on
-        (:mod:`mspsf.render.diffuse`; only for readings with ``diffuse``).
+        (:mod:`mspsf.render.diffuse`; only for readings with ``diffuse``), at most ``resolution``.
     ms_skip: skip a light's multiple scattering when the reading's share of higher orders at the
         largest number of events a path from that light can collect is below this (0: never skip;
         only for readings that exclude single scattering, which makes the term that small in thin media).
@@ -153,7 +153,7 @@ class Renderer:
         self.settings = settings or RenderSettings()
         self.k = Kernels(scene, self.settings.backend)
         self.grid = light_grid(scene, self.settings.resolution)
-        self.diffuse_grid = light_grid(scene, self.settings.diffuse_resolution)
+        self.diffuse_grid = light_grid(scene, min(self.settings.diffuse_resolution, self.settings.resolution))
         cell = float(np.min(self.k.cell))
         self.step = self.settings.step or 0.5 * min(cell, self.grid.h)
         self.max_step = self.settings.max_step or 0.25 * scene.diagonal

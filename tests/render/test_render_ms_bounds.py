@@ -14,7 +14,7 @@ Measured (renderer 16^3 light grid, 2 spp; this file's seeds):
   corrected reading without the diffuse field -3.5 %; the similarity transport on both legs counts
   the camera leg's events twice near the light (+44 %), the previous default is too dark (-56 %), the
   printed weight too bright (+305 %). Bound +-25 % (the issue's target).
-- dense: the plume at 16x16 (optical depth up to 3), volpath 4 x 256 spp: the default -10.9 +- 3.0 %;
+- dense: the plume at 16x16 (optical depth up to 3), volpath 4 x 256 spp: the default -15.0 +- 3.0 %;
   without the diffuse field (the corrected reading, the default before it) -34 %, both legs -47 %,
   the previous and printed readings -95 % and -97 %. Bound +-25 % (the issue's target).
 """

@@ -17,7 +17,9 @@ medium and nothing comes back: Marshak's condition, the outgoing flux through su
 ``phi_face / 2``. Discretised on the light grid with cell-centred finite volumes (face coefficients the
 harmonic mean of the two cells' ``D_c``), solved by conjugate gradients with a Jacobi preconditioner;
 the limiter is updated from the previous solution (Picard iterations, at most :data:`MAX_ITERATIONS`,
-until the fluence changes by less than :data:`TOLERANCE` relative in its sum of squares).
+until ``kappa phi`` changes by less than :data:`TOLERANCE` relative in its sum of squares: the
+camera scores ``b phi``, and ``b`` is proportional to ``kappa``; in empty voxels the fluence is not seen;
+without any medium, uniformly).
 
 The camera scores the in-scattering of this field with the HG phase: ``b (phi + 3 g F . w) / (4 pi)``
 toward direction ``w`` (:func:`mspsf.render.marching.march_diffuse`). Nothing is fitted.
@@ -111,6 +113,8 @@ def diffuse_field(
     inside = np.ones(q.shape, bool) if medium is None else np.asarray(medium, bool)
     rhs = np.where(inside, q, 0.0).ravel()
     phi, change, done = None, np.inf, 0
+    kap = np.asarray(kappa, np.float64)
+    kap = kap if np.any(kap > 0) else np.ones_like(kap)  # no medium at all: every voxel counts
     if not np.any(rhs > 0):
         zero = np.zeros(q.shape)
         return DiffuseField(zero, np.zeros((3, *q.shape)), 0, 0.0)
@@ -124,8 +128,8 @@ def diffuse_field(
         if info < 0:
             raise RuntimeError(f"diffusion solve failed (cg info {info})")
         new = np.maximum(sol, 0.0).reshape(q.shape)
-        if phi is not None:
-            change = float(np.sqrt(np.sum((new - phi) ** 2) / max(np.sum(new**2), 1e-300)))
+        if phi is not None:  # where the camera sees it: weighted by kappa (proportional to b)
+            change = float(np.sqrt(np.sum((kap * (new - phi)) ** 2) / max(np.sum((kap * new) ** 2), 1e-300)))
         phi = new
     coef = _coefficient(np.asarray(kappa, np.float64), phi, h)
     grad = np.stack(np.gradient(phi, h), axis=0) if min(q.shape) > 1 else np.zeros((3, *q.shape))

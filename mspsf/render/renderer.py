@@ -193,7 +193,7 @@ class Renderer:
         names = weight.light_volumes
         source = med.scattering * cols["density"] if weight.source == "eq16" else 1.0
         pyramids = {name: build_pyramid(volumes[name] * source, self.grid.h, top) for name in names}
-        field = self._diffuse(light, g) if weight.diffuse else None
+        field = self._diffuse(light, g) if weight.diffuse and self.settings.multiple else None
         data = LightData(
             self.grid, cols["column"], cols["s2"], volumes["unscattered"].astype(np.float32),
             volumes["scattered"].astype(np.float32), pyramids, width, time.perf_counter() - t, field,

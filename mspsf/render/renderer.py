@@ -102,7 +102,8 @@ class RenderSettings:
 class LightData:
     """Algorithm 1's output for one light (numpy, float32): ``pyramids`` holds those of the reading's
     :attr:`~mspsf.render.weights.MSWeight.light_volumes`: ``unscattered`` (of ``U`` or ``b U``),
-    ``scattered`` (of ``D`` or ``b D``)."""
+    ``scattered`` (of ``D`` or ``b D``); ``diffuse``: the diffusive reading's field, solved at the
+    light's first multiple-scattering pass."""
 
     grid: GridSpec
     column: np.ndarray
@@ -193,10 +194,9 @@ class Renderer:
         names = weight.light_volumes
         source = med.scattering * cols["density"] if weight.source == "eq16" else 1.0
         pyramids = {name: build_pyramid(volumes[name] * source, self.grid.h, top) for name in names}
-        field = self._diffuse(light, g) if weight.diffuse and self.settings.multiple else None
         data = LightData(
             self.grid, cols["column"], cols["s2"], volumes["unscattered"].astype(np.float32),
-            volumes["scattered"].astype(np.float32), pyramids, width, time.perf_counter() - t, field,
+            volumes["scattered"].astype(np.float32), pyramids, width, time.perf_counter() - t,
         )  # fmt: skip
         self._lights[index] = data
         return data
@@ -253,8 +253,11 @@ class Renderer:
             self.k, self.scene.lights[index], data.grid, volumes, data.pyramids, self.tables,
             self.settings.ms_weight, steps, 0.5 * self.grid.h,
         )  # fmt: skip
-        if data.diffuse is None:
+        if not self.settings.ms_weight.diffuse:
             return image
+        if data.diffuse is None:  # solved at first use: not for lights whose multiple scattering is skipped
+            g = float(getattr(self.scene.medium.phase, "g", 0.0))
+            data.diffuse = self._diffuse(self.scene.lights[index], g)
         fixed = MarchSteps(float(self.step), float(self.step), 1.0, steps.spp, steps.seed + 1)
         field = data.diffuse
         return image + march_diffuse(self.k, self.diffuse_grid, field.fluence, field.flux, fixed)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from mspsf.render.diffuse import diffuse_field
+from mspsf.render.renderer import RenderSettings
 
 N = 33
 C = N // 2
@@ -55,3 +56,9 @@ def test_bad_input_is_refused(kwargs, name):
     }
     with pytest.raises(ValueError, match=name):
         diffuse_field(**(args | kwargs))
+
+
+@pytest.mark.parametrize("value", [1, 2000, 3.5])
+def test_bad_diffuse_resolution_is_refused(value):
+    with pytest.raises(ValueError, match="diffuse_resolution"):
+        RenderSettings(diffuse_resolution=value)

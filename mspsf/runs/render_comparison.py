@@ -39,12 +39,15 @@ READINGS = (
     MSWeight.both_legs("eq16"),
     MSWeight.corrected("eq17"),
     MSWeight.corrected("eq16"),
+    MSWeight.diffusive("eq17"),
+    MSWeight.diffusive("eq16"),
     MSWeight(angular="tw"),
     MSWeight(corner=False),
 )
-"""Algorithm 2 as printed, the previous default, the similarity transport on both legs and the
-corrected default, each with eq. 17's and eq. 16's source; then the default with ``P_MS`` instead of
-the Poisson angular table, and without the event at the sample in the angular table."""
+"""Algorithm 2 as printed, the previous default, the similarity transport on both legs, the corrected
+reading and the diffusive default (docs/renderer.md), each with eq. 17's and eq. 16's source; then the
+default with ``P_MS`` instead of the Poisson angular table, and without the event at the sample in the
+angular table."""
 
 
 def add_render_report_arguments(parser: argparse.ArgumentParser) -> None:

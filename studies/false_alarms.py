@@ -3,7 +3,8 @@
     .venv/bin/python studies/false_alarms.py --runs 10 --store /tmp/false-alarms
 
 Each run is the quick default's main Monte Carlo of every b (1e7 photons per b in 8 batches) at seed
-20, 30, ... (the reference is seed 7, the default seed 1), measured exactly as `mspsf validate`
+20, 30, ... (``--first-seed``; the reference is seed 7, the default seed 1, the calibration runs
+2000-2019), measured exactly as `mspsf validate`
 measures it (:func:`mspsf.runs.validation.measure_main`) and checked against the shipped reference
 file. The comparisons of the two engines and the volpath spot check, which `mspsf validate` also
 runs, have their own false-alarm control (99.9 % bounds) and are not part of this count.
@@ -25,12 +26,17 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=10, help="independent seeds (>= 1)")
     parser.add_argument("--store", default="store", help="result cache folder")
+    parser.add_argument("--first-seed", type=int, default=20, help="first seed (then every 10th)")
     args = parser.parse_args()
     if args.runs < 1:
         parser.error(f"--runs {args.runs}: need >= 1")
     config = ValidationConfig()
     references = va.load_tolerances(REFERENCE_TOLERANCES)
-    seeds = range(20, 20 + 10 * args.runs, 10)
+    if args.first_seed < 20 or args.first_seed % 10:
+        parser.error(
+            f"--first-seed {args.first_seed}: need a multiple of 10, >= 20 (below are the job's own)"
+        )
+    seeds = range(args.first_seed, args.first_seed + 10 * args.runs, 10)
     start = time.perf_counter()
     measurements = seed_measurements(
         config,

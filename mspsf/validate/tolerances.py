@@ -31,9 +31,10 @@ batches - 1), the unit, and where it came from. The check itself is :mod:`mspsf.
     dof = 7
     informational = "NaN in the reference run: fit range [200, 174] mm is empty"
 
-An ``informational`` entry carries the reason it may be unresolved (or NaN): it is reported and, when
-both runs resolve it, compared like any other, but being unresolved does not fail the job. A quantity
-the reference could not measure is kept as an informational NaN entry, never dropped.
+An ``informational`` entry carries the reason it cannot be trusted (NaN in the reference, predicted or
+found unresolved at the quick default, or failing calibration runs): it is reported with the outcome
+it would have had and never fails the job. A quantity the reference could not measure is kept as an
+informational NaN entry, never dropped.
 
 Quantity names follow :func:`mspsf.validate.quantities.quantity_name`. Reading uses :mod:`tomllib`
 (Python >= 3.11) or ``tomli`` (3.10); writing uses ``tomli-w``.
@@ -82,10 +83,10 @@ RESOLUTION_FLOORS = {"missed_fraction": 0.01}
 """...or at most this absolute floor (the quantity's unit), for families whose values can approach 0."""
 CALIBRATION_MARGIN = 1.2
 """An entry is informational when the widest half-width of its calibration runs exceeds
-``resolution_limit / CALIBRATION_MARGIN`` (the widest of 10 runs is already the upper tail)."""
+``resolution_limit / CALIBRATION_MARGIN`` (the widest of 20 runs is already the upper tail)."""
 MAX_SCATTER_RATIO = 2.0
 """An entry is informational when its calibration runs scatter by more than this many times their
-standard errors (for honest errors the ratio of 10 runs lies within 0.5-1.5 in 98 % of cases)."""
+standard errors (for honest errors the ratio over 20 runs lies within 0.6-1.4 in 98 % of cases)."""
 RESOLUTION_MARGIN = 1.7
 """``tolerances_from_measured`` marks an entry informational when its predicted half-width at the
 check's photon count exceeds ``resolution_limit / RESOLUTION_MARGIN``: a jackknife standard error over

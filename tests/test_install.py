@@ -54,11 +54,13 @@ def test_regular_install_checks_the_shipped_tolerances(tmp_path):
     assert _run([mspsf, "--version"], outside).stdout.startswith("mspsf 0.1.0")
     assert "--tolerances" in _run([mspsf, "validate", "--help"], outside).stdout
 
-    # a tiny run against the shipped references: checked (so it fails them, naming the quantities)
+    # a tiny run against the shipped references: checked, and too small to resolve them, so it fails
+    # naming the quantities it cannot resolve at 2e4 photons
     tiny = ["-q", "-n", "20000", "--batches", "3", "--reference-photons", "9000", "--side-view-photons"]
     tiny += ["20000", "--volpath-spp", "64", "-b", "0.2", "--store", "store", "--reports", "reports"]
     run = _run([mspsf, "validate", *tiny], outside)
     assert run.returncode == 1, run.stderr[-2000:]
     assert "site-packages" in run.stdout and "tolerances.toml" in run.stdout
-    assert "REGRESSION" in run.stderr and "[b=0.2" in run.stderr and "Traceback" not in run.stderr
+    assert "UNRESOLVED" in run.stderr and "[b=0.2" in run.stderr and "at 2e+04 photons" in run.stderr
+    assert "Traceback" not in run.stderr
     assert "nothing checked" not in run.stdout

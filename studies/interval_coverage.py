@@ -63,13 +63,13 @@ def main() -> int:
             f"{r['family']:<16}{r['quantities']:>11}{r['cases']:>7}{r['coverage']:>10.3f}  {interval:<16}"
             f"{r['scatter / stderr (median)']:>11.2f}"
         )
-    worst = {n: c for n, c in quantity_coverage(measurements).items() if c[0] < WORST}
+    worst = {n: c for n, c in quantity_coverage(measurements).items() if c.share < WORST}
     print(
         f"quantities whose own coverage is below {WORST} (for an exact 95 % interval and 20 seeds the "
         "chance is 0.3 %):"
     )
-    for name, (covered, ratio, n) in sorted(worst.items(), key=lambda item: item[1][0]):
-        print(f"  {name:<40} coverage {covered:.2f} over {n}, scatter / stderr {ratio:.2f}")
+    for name, c in sorted(worst.items(), key=lambda item: item[1].share):
+        print(f"  {name:<40} coverage {c.share:.2f} over {c.cases}, scatter / stderr {c.ratio:.2f}")
     if args.json:
         values = {s: {n: e.to_dict() for n, e in m.items()} for s, m in measurements.items()}
         with open(args.json, "w") as f:

@@ -55,16 +55,22 @@ MAX_VOXELS = 512
 """The most voxels per axis of a density grid or light volume (512^3 float32 is 0.5 GiB per copy)."""
 
 
-def check_render_arguments(args: argparse.Namespace) -> None:
-    """ValueError naming the option for an image size, grid, sample count or step out of range."""
+def check_image_arguments(args: argparse.Namespace) -> None:
+    """ValueError naming the option for an image width, grid, light volume or sample count out of
+    range (the options `mspsf render` and `mspsf render-report` share)."""
     cli_checks.count(args.width, "--width", high=MAX_PIXELS)
-    if args.height is not None:
-        cli_checks.count(args.height, "--height", high=MAX_PIXELS)
     cli_checks.count(args.grid, "--grid", low=2, high=MAX_VOXELS)
     cli_checks.count(args.resolution, "--resolution", low=2, high=MAX_VOXELS)
     cli_checks.count(args.spp, "--spp", high=2**16)
     cli_checks.count(args.ref_spp, "--ref-spp", high=2**20)
     cli_checks.count(args.ref_batches, "--ref-batches", low=2, high=1000)
+
+
+def check_render_arguments(args: argparse.Namespace) -> None:
+    """ValueError naming the option for an image size, grid, sample count or step out of range."""
+    check_image_arguments(args)
+    if args.height is not None:
+        cli_checks.count(args.height, "--height", high=MAX_PIXELS)
     if not (math.isfinite(args.step_scale) and args.step_scale > 0):
         raise ValueError(f"--step-scale = {args.step_scale!r} is not valid; valid: a finite factor > 0")
     cli_checks.seed(args.seed)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Iterable
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy import stats
@@ -28,7 +28,14 @@ from mspsf.store import Store
 from mspsf.validate import Estimate
 from mspsf.validate.tolerances import base_name
 
-__all__ = ["FAMILIES", "coverage_rows", "family", "quantity_coverage", "seed_measurements"]
+__all__ = [
+    "FAMILIES",
+    "QuantityCoverage",
+    "coverage_rows",
+    "family",
+    "quantity_coverage",
+    "seed_measurements",
+]
 
 FAMILIES = {
     "widths": ("fwhm", "rms_radius", "r50", "r90"),
@@ -82,12 +89,27 @@ def _share_interval(covered: int, cases: int) -> tuple[float, float]:
     return float(ci.low), float(ci.high)
 
 
-def quantity_coverage(measurements: dict[int, dict[str, Estimate]]) -> dict[str, tuple[float, float, int]]:
-    """Per quantity finite in every seed: (coverage of the all-seeds mean, scatter over the seeds /
-    median standard error, number of intervals).
+class QuantityCoverage(NamedTuple):
+    """How one quantity's intervals did over the seeds."""
+
+    covered: int
+    """Intervals holding the all-seeds mean."""
+    cases: int
+    """Seeds whose estimate has an interval."""
+    ratio: float
+    """Scatter of the values over the seeds / their median standard error (NaN if that is 0)."""
+
+    @property
+    def share(self) -> float:
+        return self.covered / self.cases
+
+
+def quantity_coverage(measurements: dict[int, dict[str, Estimate]]) -> dict[str, QuantityCoverage]:
+    """Per quantity finite in every seed (and with an interval in at least two): its coverage of the
+    all-seeds mean and the scatter of its values against their standard errors.
 
     >>> m = {s: {"k[b=1]": Estimate(v, v - 0.5, v + 0.5, stderr=0.25)} for s, v in enumerate([1.0, 1.2, 0.9])}
-    >>> quantity_coverage(m)["k[b=1]"][0]
+    >>> quantity_coverage(m)["k[b=1]"].share
     1.0
     """
     seeds = list(measurements)
@@ -99,17 +121,17 @@ def quantity_coverage(measurements: dict[int, dict[str, Estimate]]) -> dict[str,
         if len(with_interval) < 2 or not np.isfinite(values).all():
             continue
         target = float(values.mean())
-        covered = sum(e.low <= target <= e.high for e in with_interval) / len(with_interval)
+        covered = sum(e.low <= target <= e.high for e in with_interval)
         stderr = float(np.median([e.stderr for e in with_interval]))
         ratio = float(values.std(ddof=1) / stderr) if stderr > 0 else math.nan
-        out[name] = (covered, ratio, len(with_interval))
+        out[name] = QuantityCoverage(covered, len(with_interval), ratio)
     return out
 
 
 def coverage_rows(measurements: dict[int, dict[str, Estimate]]) -> list[dict[str, Any]]:
     """One row per family: quantities, cases (seed x quantity with an interval), the share covering the
-    all-seeds mean with its 95 % interval, and the ratio of the seeds' scatter to the median standard
-    error (1 for honest errors).
+    all-seeds mean with its 95 % interval, and the median over its quantities of the ratio of the
+    seeds' scatter to the median standard error (1 for honest errors); from :func:`quantity_coverage`.
 
     >>> m = {s: {"k[b=1]": Estimate(v, v - 0.5, v + 0.5, stderr=0.25)} for s, v in enumerate([1.0, 1.2, 0.9])}
     >>> row = coverage_rows(m)[0]
@@ -117,22 +139,14 @@ def coverage_rows(measurements: dict[int, dict[str, Estimate]]) -> list[dict[str
     ('k', 3, 3)
     """
     seeds = list(measurements)
-    names = list(dict.fromkeys(n for s in seeds for n in measurements[s]))
     tally: dict[str, dict[str, Any]] = {}
-    for name in names:
-        estimates = [measurements[s][name] for s in seeds if name in measurements[s]]
-        values = np.array([e.value for e in estimates])
-        with_interval = [e for e in estimates if e.ok and e.has_interval]
-        if len(with_interval) < 2 or not np.isfinite(values).all():
-            continue
-        target = float(values.mean())
+    for name, result in quantity_coverage(measurements).items():
         row = tally.setdefault(family(name), {"quantities": 0, "cases": 0, "covered": 0, "ratios": []})
         row["quantities"] += 1
-        row["cases"] += len(with_interval)
-        row["covered"] += sum(e.low <= target <= e.high for e in with_interval)
-        stderr = np.median([e.stderr for e in with_interval])
-        if stderr > 0:
-            row["ratios"].append(float(values.std(ddof=1) / stderr))
+        row["cases"] += result.cases
+        row["covered"] += result.covered
+        if math.isfinite(result.ratio):
+            row["ratios"].append(result.ratio)
     rows = []
     for label in FAMILIES:
         if label not in tally:

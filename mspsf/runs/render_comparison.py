@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from mspsf import cli_checks
-from mspsf.render.cli_job import MAX_PIXELS, MAX_VOXELS
+from mspsf.render.cli_job import check_image_arguments
 from mspsf.render.compare import rmse_text
 from mspsf.render.mitsuba_ref import reference_cache
 from mspsf.render.renderer import MSWeight, RenderSettings
@@ -103,12 +103,7 @@ def run_render_comparison(
 
 def main_render_report(args: argparse.Namespace) -> int:
     """Run ``mspsf render-report``; returns the exit status (0)."""
-    cli_checks.count(args.width, "--width", high=MAX_PIXELS)
-    cli_checks.count(args.grid, "--grid", low=2, high=MAX_VOXELS)
-    cli_checks.count(args.resolution, "--resolution", low=2, high=MAX_VOXELS)
-    cli_checks.count(args.spp, "--spp", high=2**16)
-    cli_checks.count(args.ref_spp, "--ref-spp", high=2**20)
-    cli_checks.count(args.ref_batches, "--ref-batches", low=2, high=1000)
+    check_image_arguments(args)
     scenes = [name.strip() for name in args.scenes.split(",") if name.strip()]
     unknown = [name for name in scenes if name not in SCENES]
     if not scenes or unknown:

@@ -183,12 +183,17 @@ class MainMeasurement:
     radial: Any
 
 
+def _fit_options(config: ValidationConfig) -> dict[str, Any]:
+    """The options of every s0/k fit of the run (the main one and the sensitivity rows)."""
+    return {"n_resamples": config.n_resamples, "relative_error_floor": config.fwhm_error_floor}
+
+
 def measure_main(config: ValidationConfig, b: float, main: xr.Dataset) -> MainMeasurement:
     """The checked quantities of one b from its main run (slab and radial widths, s0/k, c_eff, the
     missed fraction), each with its jackknife interval over the seed batches."""
     distances = _fwhm_distances(main)
     opts = {"n_resamples": config.n_resamples}
-    fit_opts = {**opts, "relative_error_floor": config.fwhm_error_floor}
+    fit_opts = _fit_options(config)
     measured: dict[str, va.Estimate] = {}
     fits = {}
     widths = {}
@@ -234,8 +239,7 @@ def analyse(
     per_b: list[xr.Dataset] = []
     sensitivity_rows: list[dict] = []
     tables: dict[str, list[dict]] = {"sensitivity": sensitivity_rows, "radial_widths": [], "first_order": []}
-    opts = {"n_resamples": config.n_resamples}
-    fit_opts = {**opts, "relative_error_floor": config.fwhm_error_floor}
+    fit_opts = _fit_options(config)
     fits_bar = _stage("fits per b", len(config.scatterings), progress)
     for b in config.scatterings:
         main = runs[("main", b, config.max_angle)]

@@ -23,13 +23,13 @@ from numpy.typing import ArrayLike, NDArray
 from mspsf.validate.estimate import Estimate
 from mspsf.validate.fit_common import (
     MIN_POINTS,
-    NOT_COMPUTED,
     check_positive,
     check_range,
     check_series,
     covariance_estimates,
     empty_range,
     not_computed,
+    uses_batch_intervals,
 )
 from mspsf.validate.quantities import C_EFF, C_EFF_RATIO, quantity_name
 
@@ -95,9 +95,7 @@ class AttenuationFit:
     def quantities(self, interval: str = "batches") -> dict[str, Estimate]:
         """``{"c_eff[b=...]": ..., "c_eff_over_c[b=...]": ...}`` (labelled by c when b is unknown);
         ``interval`` as in :meth:`mspsf.validate.shift_factor.ShiftFactorFit.quantities`."""
-        if interval not in ("batches", "covariance"):
-            raise ValueError(f"interval = {interval!r} is unknown; valid: 'batches', 'covariance'")
-        batched = interval == "batches" and self.c_eff_interval.reason != NOT_COMPUTED
+        batched = uses_batch_intervals(interval, self.c_eff_interval)
         c_eff = self.c_eff_interval if batched else self.c_eff
         ratio = self.ratio_interval if batched else self.ratio
         labels = {"b": self.scattering} if math.isfinite(self.scattering) else {"c": self.extinction}

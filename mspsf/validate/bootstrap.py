@@ -340,8 +340,7 @@ def jackknife(
     value, reason = _scalar(statistic(array.mean(axis=0)))
     if not math.isfinite(value):
         return Estimate.failed(reason or "statistic is NaN on the combined estimate")
-    total = array.sum(axis=0)
-    replicates = np.array([_scalar(statistic((total - b) / (n - 1)))[0] for b in array])
+    replicates = np.array([_scalar(statistic(mean))[0] for mean in replicate_means(array)])
     return jackknife_interval(value, replicates, level=level)
 
 
@@ -368,7 +367,7 @@ def jackknife_interval(
     bad = int((~np.isfinite(reps)).sum())
     if bad:
         return Estimate(value, reason=f"{bad} of {n} {what} are NaN: no interval", note=note)
-    se = float(math.sqrt((n - 1) / n * np.sum((reps - reps.mean()) ** 2)))
+    se = float(replicate_stderr(reps))
     t = t_quantile(level, n - 1)
     return Estimate(
         value, value - t * se, value + t * se, stderr=se, level=level, method="jackknife-t", note=note

@@ -25,6 +25,7 @@ __all__ = [
     "covariance_estimates",
     "empty_range",
     "not_computed",
+    "uses_batch_intervals",
 ]
 
 MIN_POINTS = 3
@@ -36,6 +37,19 @@ NOT_COMPUTED = "not computed (no batches given)"
 def not_computed(reason: str = NOT_COMPUTED) -> Estimate:
     """A NaN estimate with ``reason`` (the default of the fits' batch-interval fields)."""
     return Estimate.failed(reason)
+
+
+def uses_batch_intervals(interval: str, batch_estimate: Estimate) -> bool:
+    """Whether a fit's ``quantities(interval)`` reports its intervals over seed batches: for
+    ``"batches"`` when they were computed (even if they failed, so that a failed one is not replaced
+    by the covariance interval), never for ``"covariance"``; ValueError for any other ``interval``.
+
+    >>> uses_batch_intervals("batches", not_computed()), uses_batch_intervals("covariance", Estimate(1.0))
+    (False, False)
+    """
+    if interval not in ("batches", "covariance"):
+        raise ValueError(f"interval = {interval!r} is unknown; valid: 'batches', 'covariance'")
+    return interval == "batches" and batch_estimate.reason != NOT_COMPUTED
 
 
 def check_positive(name: str, value: float) -> float:

@@ -34,12 +34,12 @@ from scipy import optimize
 from mspsf.validate.estimate import Estimate
 from mspsf.validate.fit_common import (
     MIN_POINTS,
-    NOT_COMPUTED,
     check_positive,
     check_range,
     check_series,
     covariance_estimates,
     not_computed,
+    uses_batch_intervals,
 )
 from mspsf.validate.half_maximum import GAUSSIAN_FWHM
 from mspsf.validate.quantities import S0, K, quantity_name
@@ -209,9 +209,7 @@ class ShiftFactorFit:
         precision the batches did not show); ``"covariance"`` the fit's covariance intervals (a fit
         without batches).
         """
-        if interval not in ("batches", "covariance"):
-            raise ValueError(f"interval = {interval!r} is unknown; valid: 'batches', 'covariance'")
-        batched = interval == "batches" and self.s0_interval.reason != NOT_COMPUTED
+        batched = uses_batch_intervals(interval, self.s0_interval)
         s0 = self.s0_interval if batched else self.s0
         k = self.k_interval if batched else self.k
         return {quantity_name(S0, b=self.scattering): s0, quantity_name(K, b=self.scattering): k}

@@ -10,7 +10,8 @@ Multiple scattering (:func:`march_multiple`, Algorithm 2), per sample ``x_i`` of
 ``s1`` = path length in the box from the camera (or box entry) to ``x_i``, ``s2`` from the volume
 (the in-box length to the light: lines 1-2 print distances to the camera and the light, which would
 count empty space outside the box as blurring path), ``ell_1 += b(x_i) step``, ``ell_2`` from the
-volume, ``ell = ell_1 + ell_2``; the width ``w = (s1 + s2) F(ell)`` from eq. 18 (the model's table);
+volume, ``ell = ell_1 + ell_2``; the width ``w = (s1 + s2) F(ell)`` from eq. 18 (the model's table;
+with the reading's ``blur_path = "light_leg"``, ``w = s2 F(ell_2)`` and the turn's ``ell = ell_2``);
 the pyramids looked up at ``x_i`` trilinearly in the two levels whose widths bracket ``w``, blended
 with the weight that gives the blend the variance ``w^2`` (levels mix as Gaussians: the mixture's
 variance is the weighted sum); widths beyond the top level use the top level. ``theta`` = angle
@@ -177,6 +178,7 @@ def march_multiple(
     kappa = transport_coefficient(c_abs, c_sca, g)
     ratio = (c_ext if weight.camera_leg == "extinction" else c_abs) / c_sca
     alpha_c = tables.alpha if weight.curvature else 0.0
+    light_leg_only = weight.blur_path == "light_leg"
     step, max_step, scale = float(steps.step), float(steps.max_step), float(steps.step_scale)
     k.r_min = r_min
 
@@ -242,8 +244,12 @@ def march_multiple(
         ell1 = ell_acc + b * xi * seg
         ell2 = c_sca * k.trilinear(column, x, grid.origin, grid.h, grid.dims)
         s2 = k.trilinear(s2vol, x, grid.origin, grid.h, grid.dims)
-        ell = dr.maximum(ell1 + ell2, ELL_MIN)
-        w = ((ts - t0) + s2) * table1(width_table, ell)
+        if light_leg_only:  # the camera leg is the ray itself: neither blurs nor turns
+            ell = dr.maximum(ell2, ELL_MIN)
+            w = s2 * table1(width_table, ell)
+        else:
+            ell = dr.maximum(ell1 + ell2, ELL_MIN)
+            w = ((ts - t0) + s2) * table1(width_table, ell)
         dl, _, _ = k.light_at(light, x)
         theta = dr.acos(dr.clip(dr.dot(dl, -d), -1.0, 1.0))
         angular = dr.exp(-alpha_c * theta * theta / ell) * ms_phase(ell, theta)

@@ -188,7 +188,9 @@ class Renderer:
         unshadowed = cols["irradiance"].astype(np.float64) * cols["visibility"]
         volumes = {"unscattered": unshadowed * np.exp(-self.k.c_ext * cols["column"])}
         g = float(getattr(med.phase, "g", 0.0))
-        volumes["scattered"] = unshadowed * scattered_share(cols["column"], med.absorption, med.scattering, g)
+        forward = g if weight.first_split else 1.0
+        share = scattered_share(cols["column"], med.absorption, med.scattering, g)
+        volumes["scattered"] = forward * unshadowed * share
         width = self.max_width()
         top = math.inf if self.settings.all_levels else width
         names = weight.light_volumes
@@ -210,13 +212,14 @@ class Renderer:
         cols = self.k.columns(light, self.diffuse_grid)
         self.k.r_min = 0.5 * self.grid.h
         rho = cols["density"].astype(np.float64)
-        scattered = (
-            cols["irradiance"]
-            * cols["visibility"]
-            * scattered_share(cols["column"], med.absorption, med.scattering, g)
-        )
+        unshadowed = cols["irradiance"] * cols["visibility"]
+        share = scattered_share(cols["column"], med.absorption, med.scattering, g)
+        if self.settings.ms_weight.first_split:  # the forward part g D, and the first event's 1 - g too
+            carried = g * share + np.exp(-(med.absorption + med.scattering) * cols["column"])
+        else:
+            carried = share
         kappa = transport_coefficient(med.absorption, med.scattering, g) * rho
-        source = med.scattering * (1.0 - g) * rho * scattered
+        source = med.scattering * (1.0 - g) * rho * unshadowed * carried
         grid = self.diffuse_grid
         return diffuse_field(source, kappa, med.absorption * rho, grid.h, self._free_voxels(grid))
 

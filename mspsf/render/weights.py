@@ -49,10 +49,24 @@ events ``1 + ell / (1 - e^-ell)`` instead of ``ell / (1 - e^-ell)`` (:func:`corn
 ``diffuse``: add the diffuse field of the energy that the forward part ``D`` loses at ``b (1 - g)``
 (:mod:`mspsf.render.diffuse`); only with the similarity transport and the exact camera leg.
 
+``first_split``: split the first event as every later one: of the first scattering ``b U`` the share
+``g`` (the first HG moment) goes into the forward part, ``D = g E V b T(col2)``, and ``1 - g`` into the
+diffuse field's source, ``Q = b (1 - g) (U + D)``; without it the first event puts all of ``b U`` into
+``D``, whose Poisson-HG turn spreads it in angle but whose blur keeps it near the line to the light.
+Energy is kept either way; only with ``diffuse``.
+
+``blur_path``: ``"whole"`` takes the width ``(s1 + s2) F(ell)`` and the turn's ``ell = ell_1 + ell_2``
+over the whole path (lines 1-8); ``"light_leg"`` over the light leg alone, ``s2 F(ell_2)`` and
+``ell_2``: with the camera leg exact (``e^{-c col1}``, the last event at ``x_i``) the path from ``x_i``
+to the camera is the ray itself, which neither blurs nor turns. Only with the similarity transport and
+the exact camera leg.
+
 Named readings: :meth:`MSWeight.paper` (Algorithm 2 as printed, eq. 17's source),
 :meth:`MSWeight.previous` (the default before the similarity reading), :meth:`MSWeight.both_legs`,
 :meth:`MSWeight.corrected` (the default before the diffuse field), :meth:`MSWeight.diffusive` (the
-default). Nothing is fitted to the references.
+default before the split), :meth:`MSWeight.split` (the default, eq. 17's source: the last event is at
+``x_i``, so ``b(x_i)`` belongs there, and ``D`` already holds the first event's ``b`` along the light
+leg). Nothing is fitted to the references.
 """
 
 from __future__ import annotations
@@ -69,6 +83,7 @@ __all__ = [
 
 SOURCES = ("eq16", "eq17")
 TRANSPORTS = ("extinction", "similarity")
+BLUR_PATHS = ("whole", "light_leg")
 ANGULARS = ("tw", "poisson")
 CAMERA_LEGS = {"extinction": ("extinction", "absorption"), "similarity": ("transport", "extinction")}
 
@@ -78,7 +93,7 @@ class MSWeight:
     """How Algorithm 2's contribution (lines 9-15) is read; see the module docstring."""
 
     transport: str = "similarity"
-    source: str = "eq16"
+    source: str = "eq17"
     camera_leg: str = "extinction"
     curvature: bool = False
     corner: bool = True
@@ -86,6 +101,8 @@ class MSWeight:
     light_leg: bool = False
     exclude_single: bool = True
     diffuse: bool = True
+    blur_path: str = "light_leg"
+    first_split: bool = True
 
     def __post_init__(self) -> None:
         if self.transport not in TRANSPORTS:
@@ -105,6 +122,19 @@ class MSWeight:
                 f"diffuse = True with transport {self.transport!r}, camera_leg {self.camera_leg!r}; valid: "
                 "transport 'similarity' with camera_leg 'extinction' (its source is that reading's D)"
             )
+        if self.blur_path not in BLUR_PATHS:
+            raise ValueError(f"blur_path = {self.blur_path!r}; valid: {', '.join(BLUR_PATHS)}")
+        exact_camera_leg = (self.transport, self.camera_leg) == ("similarity", "extinction")
+        if self.blur_path == "light_leg" and not exact_camera_leg:
+            raise ValueError(
+                f"blur_path 'light_leg' with transport {self.transport!r}, camera_leg {self.camera_leg!r}; "
+                "valid: transport 'similarity' with camera_leg 'extinction' (the camera leg exact)"
+            )
+        if self.first_split and not self.diffuse:
+            raise ValueError(
+                "first_split = True with diffuse = False; valid: diffuse True (the first event's share 1 - g "
+                "goes to the diffuse field)"
+            )
         if self.transport == "similarity" and (self.light_leg or not self.exclude_single):
             raise ValueError(
                 f"light_leg = {self.light_leg!r}, exclude_single = {self.exclude_single!r}; valid with "
@@ -118,31 +148,45 @@ class MSWeight:
         the measure)."""
         return cls(
             "extinction", source, "extinction", True, False, "tw", light_leg=True, exclude_single=False,
-            diffuse=False,
+            diffuse=False, blur_path="whole", first_split=False,
         )  # fmt: skip
 
     @classmethod
     def previous(cls, source: str = "eq17") -> MSWeight:
         """The default before the similarity reading: light leg once, ``1 - e^-ell``, curvature on."""
-        return cls("extinction", source, "extinction", True, False, "tw", diffuse=False)
+        return cls(
+            "extinction", source, "extinction", True, False, "tw", diffuse=False, blur_path="whole",
+            first_split=False,
+        )  # fmt: skip
 
     @classmethod
     def both_legs(cls, source: str = "eq16") -> MSWeight:
         """The similarity transport on both legs (two pyramids), ``P_MS``, no curvature: it counts
         the camera leg's events twice near a small light (see the module docstring)."""
-        return cls("similarity", source, "transport", False, False, "tw", diffuse=False)
+        return cls(
+            "similarity", source, "transport", False, False, "tw", diffuse=False, blur_path="whole",
+            first_split=False,
+        )  # fmt: skip
 
     @classmethod
     def corrected(cls, source: str = "eq16") -> MSWeight:
         """The default before the diffuse field: first scattering as the source, the transport
         extinction on the light leg, the camera leg exact, the turn after the event at ``x_i`` and at
         least one more (Poisson HG)."""
-        return cls(source=source, diffuse=False)
+        return cls(source=source, diffuse=False, blur_path="whole", first_split=False)
 
     @classmethod
     def diffusive(cls, source: str = "eq16") -> MSWeight:
-        """The default: :meth:`corrected` plus the diffuse field of the energy its forward part loses
-        at ``b (1 - g)`` (:mod:`mspsf.render.diffuse`)."""
+        """The default before :meth:`split`: :meth:`corrected` plus the diffuse field of the energy its
+        forward part loses at ``b (1 - g)`` (:mod:`mspsf.render.diffuse`)."""
+        return cls(source=source, blur_path="whole", first_split=False)
+
+    @classmethod
+    def split(cls, source: str = "eq17") -> MSWeight:
+        """The default: :meth:`diffusive` with every event, the first included, split the same way (the
+        share ``g`` stays in the forward part, ``1 - g`` feeds the diffuse field), the blur's width and the
+        turn taken over the light leg (the camera leg is the ray itself), and eq. 17's source (the last
+        event, at the sample, needs ``b`` there)."""
         return cls(source=source)
 
     @property
@@ -153,7 +197,9 @@ class MSWeight:
             return ("unscattered",)
         return ("scattered",) if self.camera_leg == "extinction" else ("scattered", "unscattered")
 
-    READINGS: ClassVar[tuple[str, ...]] = ("paper", "previous", "both_legs", "corrected", "diffusive")
+    READINGS: ClassVar[tuple[str, ...]] = (
+        "paper", "previous", "both_legs", "corrected", "diffusive", "split",
+    )  # fmt: skip
 
     @property
     def label(self) -> str:
@@ -162,13 +208,13 @@ class MSWeight:
             for source in SOURCES:
                 if self == getattr(MSWeight, name)(source):
                     return f"{name}, {source}"
-        base = MSWeight.diffusive(self.source)
+        base = MSWeight.split(self.source)
         changes = [
             f"{f.name} {getattr(self, f.name)}"
             for f in fields(self)
             if getattr(self, f.name) != getattr(base, f.name)
         ]
-        return ", ".join([f"diffusive, {self.source}", *changes])
+        return ", ".join([f"split, {self.source}", *changes])
 
 
 def higher_order_share(ell: float) -> float:

@@ -116,10 +116,12 @@ def write_render_report(folder: Path) -> Path:
         "13 (light leg once, 1 - e^-ell, curvature); 'both_legs': the similarity transport kappa = a + "
         "b(1 - g) on both legs with P_MS; 'corrected' (the default before the diffuse field): the "
         "similarity transport on the light leg, the camera leg exact, the Poisson-HG angular table with "
-        "the event at the sample. The default ('diffusive', the main table above) adds to 'corrected' the "
-        "flux-limited diffusion of the energy its forward part loses at b(1 - g). The last two rows are "
-        "the default with P_MS instead of the Poisson table and without the event at the sample. Same "
-        "references for every row; nothing is fitted.",
+        "the event at the sample; 'diffusive' adds to 'corrected' the flux-limited diffusion of the energy "
+        "its forward part loses at b(1 - g). The default ('split', the main table above) splits the "
+        "first event the same way (g forward, 1 - g diffuse) and takes the blur and the turn over the "
+        "light leg alone; its own source is eq. 17's. The last two rows are the default with P_MS "
+        "instead of the Poisson table and without the event at the sample. Same references for every "
+        "row; nothing is fitted.",
     )
     parts += _json_section(
         folder / "shortcuts.json",

@@ -41,11 +41,14 @@ READINGS = (
     MSWeight.corrected("eq16"),
     MSWeight.diffusive("eq17"),
     MSWeight.diffusive("eq16"),
+    MSWeight.split("eq17"),
+    MSWeight.split("eq16"),
     MSWeight(angular="tw"),
     MSWeight(corner=False),
 )
 """Algorithm 2 as printed, the previous default, the similarity transport on both legs, the corrected
-reading and the diffusive default (docs/renderer.md), each with eq. 17's and eq. 16's source; then the
+reading, the diffusive reading (the default before the split) and the split default (docs/renderer.md),
+each with eq. 17's and eq. 16's source; then the
 default with ``P_MS`` instead of the Poisson angular table, and without the event at the sample in the
 angular table."""
 

@@ -7,16 +7,18 @@ default reading must lie inside it with two standard errors to spare (about 95 %
 readings that the bound is meant to reject outside it by more than two standard errors, so that
 every run shows the check able to fail.
 
-Measured (renderer 16^3 light grid, 2 spp; this file's seeds):
+Measured (renderer 32^3 light grid and diffuse grid, 2 spp; this file's seeds):
 
 - thin: a 200 mm box of optical depth 0.55 (HG g = 0.9) with a small point light 30 mm above it,
-  seen from the side, 16x16, volpath 8 x 2048 spp: the default (diffusive) -0.1 +- 3.9 %, the
-  corrected reading without the diffuse field -3.5 %; the similarity transport on both legs counts
-  the camera leg's events twice near the light (+44 %), the previous default is too dark (-56 %), the
-  printed weight too bright (+305 %). Bound +-25 % (the issue's target).
-- dense: the plume at 16x16 (optical depth up to 3), volpath 4 x 256 spp: the default -15.0 +- 3.0 %;
-  without the diffuse field (the corrected reading, the default before it) -34 %, both legs -47 %,
-  the previous and printed readings -95 % and -97 %. Bound +-25 % (the issue's target).
+  seen from the side, 16x16, volpath 8 x 2048 spp: the default (split) +9.1 +- 3.9 %, the diffusive
+  reading (the default before it) -1.8 %, the corrected reading without the diffuse field -5.2 %; the
+  similarity transport on both legs counts the camera leg's events twice near the light (+42 %), the
+  previous default is too dark (-58 %), the printed weight too bright (+295 %). Bound +-25 % (the
+  issue's target).
+- dense: the plume at 16x16 (optical depth up to 3), volpath 4 x 256 spp: the default -9.0 +- 3.0 %
+  (-21.3 % on 16^3 grids); the diffusive reading -13.3 % (with eq. 17's source -35 %: the first event's
+  share 1 - g is what it lacks), without the diffuse field (the corrected reading) -36 %, both legs
+  -47 %, the previous and printed readings -94 % and -96 %. Bound +-25 % (the issue's target).
 """
 
 import numpy as np
@@ -47,7 +49,7 @@ def _dense() -> RenderScene:
 
 CASES = {
     "thin": (_thin, 2048, 8, 0.25, ("previous", "paper", "both_legs")),
-    "dense": (_dense, 256, 4, 0.25, ("previous", "paper", "both_legs", "corrected")),
+    "dense": (_dense, 256, 4, 0.25, ("previous", "paper", "both_legs", "corrected", "diffusive eq17")),
 }
 
 
@@ -57,7 +59,7 @@ def references():
 
 
 def _bias(scene: RenderScene, weight: MSWeight, ref) -> tuple[float, float]:
-    psf = render(scene, RenderSettings(resolution=16, spp=2, ms_weight=weight, ms_skip=0.0))
+    psf = render(scene, RenderSettings(resolution=32, spp=2, ms_weight=weight, ms_skip=0.0))
     m = image_metrics(psf.multiple, ref.mean, ref.stderr)
     return m["rel_bias"], m["rel_bias_err"]
 
@@ -73,7 +75,8 @@ def test_default_multiple_scattering_is_within_its_bound(case, references):
 @pytest.mark.parametrize("case, reading", [(c, r) for c, (*_, rejected) in CASES.items() for r in rejected])
 def test_rejected_readings_fall_outside_the_bound(case, reading, references):
     make, _, _, bound, _ = CASES[case]
-    bias, err = _bias(make(), getattr(MSWeight, reading)(), references[case])
+    name, *source = reading.split()  # "name" or "name source"
+    bias, err = _bias(make(), getattr(MSWeight, name)(*source), references[case])
     assert abs(bias) - 2 * err > bound, f"{case} {reading}: bias {bias:+.3f} +- {err:.3f}, bound {bound}"
 
 

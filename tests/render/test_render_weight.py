@@ -120,18 +120,23 @@ def test_sources_agree_in_homogeneous_media_only():
 
 
 def test_named_readings_and_labels():
-    assert MSWeight() == MSWeight.diffusive()
-    assert MSWeight.corrected() == dataclasses.replace(MSWeight(), diffuse=False)
-    paper = MSWeight("extinction", "eq17", "extinction", True, False, "tw", True, False, False)
+    assert MSWeight() == MSWeight.split()
+    diffusive = MSWeight.diffusive()
+    assert diffusive == dataclasses.replace(MSWeight(), source="eq16", blur_path="whole", first_split=False)
+    assert MSWeight.corrected() == dataclasses.replace(diffusive, diffuse=False)
+    paper = MSWeight(
+        "extinction", "eq17", "extinction", True, False, "tw", True, False, False, "whole", False
+    )
     assert MSWeight.paper() == paper
     assert MSWeight.paper().label == "paper, eq17"
     assert MSWeight.previous("eq16").label == "previous, eq16"
-    assert MSWeight().label == "diffusive, eq16"
+    assert MSWeight().label == "split, eq17"
+    assert MSWeight.diffusive().label == "diffusive, eq16"
     assert MSWeight.corrected("eq17").label == "corrected, eq17"
     assert MSWeight().light_volumes == ("scattered",)
     assert MSWeight.both_legs().light_volumes == ("scattered", "unscattered")
     assert PREVIOUS.light_volumes == ("unscattered",)
-    assert MSWeight(angular="tw").label == "diffusive, eq16, angular tw"
+    assert MSWeight(angular="tw").label == "split, eq17, angular tw"
 
 
 @pytest.mark.parametrize(
@@ -139,7 +144,9 @@ def test_named_readings_and_labels():
     [({"camera_leg": "none"}, "camera_leg"), ({"camera_leg": "absorption"}, "camera_leg"),
      ({"source": "eq15"}, "source"), ({"transport": "diffusion"}, "transport"),
      ({"angular": "exact"}, "angular"), ({"light_leg": True}, "light_leg"),
-     ({"camera_leg": "transport"}, "diffuse"), ({"transport": "extinction"}, "diffuse")],
+     ({"camera_leg": "transport"}, "diffuse"), ({"transport": "extinction"}, "diffuse"),
+     ({"blur_path": "camera"}, "blur_path"), ({"diffuse": False}, "first_split"),
+     ({"camera_leg": "transport", "diffuse": False, "first_split": False}, "blur_path")],
 )  # fmt: skip
 def test_bad_weight_is_refused(kwargs, name):
     with pytest.raises(ValueError, match=name):

@@ -4,7 +4,8 @@ The similarity transport (:mod:`mspsf.render.weights`) carries the scattered lig
 ``kappa = a + b (1 - g)``: of its decay rate, ``a`` is absorption and ``b (1 - g)`` the rate at which the
 light leaves the forward direction (HG moments multiply: the energy after a path ``s`` is down by
 ``e^{-a s}``, the forward flux by ``e^{-kappa s}``). That energy is not lost; it is the source of a
-diffuse field. Per unit volume ``Q = b (1 - g) D`` (irradiance units per mm), and its fluence ``phi``
+diffuse field. Per unit volume ``Q = b (1 - g) D`` (irradiance units per mm; the renderer's split
+reading adds the first event's share, ``b (1 - g) (U + g D)``), and its fluence ``phi``
 solves the diffusion equation (P1: radiance ``(phi + 3 F . w) / (4 pi)``, flux ``F = -D_c grad phi``)
 
     -div(D_c grad phi) + a phi = Q,     D_c = 1 / (3 kappa + |grad phi| / phi)

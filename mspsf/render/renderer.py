@@ -10,9 +10,10 @@ the medium path length to the light ``s2`` (mm), and the attenuated light volume
 ``S_max`` twice the box diagonal and ``ell_max = C_sca max(rho) S_max``) are built for what the reading
 needs: ``U`` (eq. 17's source) or ``b U`` (eq. 16's), and for the similarity
 transport also the scattered light ``D = E V b T(column)`` or ``b D``
-(:func:`mspsf.render.weights.scattered_share`), and for the diffusive reading the diffuse field of
-``b (1 - g) D`` on its own grid (``diffuse_resolution``; :mod:`mspsf.render.diffuse`), whose
-in-scattering is added to the multiple-scattering image.
+(:func:`mspsf.render.weights.scattered_share`; times ``g`` with the reading's ``first_split``), and for
+the diffusive readings the diffuse field of ``b (1 - g) D`` (with ``first_split``: ``b (1 - g) (U + g D)``)
+on its own grid (``diffuse_resolution``; :mod:`mspsf.render.diffuse`), whose in-scattering is added to
+the multiple-scattering image.
 
 The marching kernels are in :mod:`mspsf.render.marching`, the readings of the weight in
 :mod:`mspsf.render.weights`. ``emission`` is the reference sphere of a point light with
@@ -204,7 +205,8 @@ class Renderer:
         return data
 
     def _diffuse(self, light: Any, g: float) -> DiffuseField:
-        """The diffuse field of the energy ``b (1 - g) D`` that the forward part loses
+        """The diffuse field of the energy that leaves the forward part, ``b (1 - g) D`` (with the
+        reading's ``first_split`` also the first event's share: ``b (1 - g) (U + g D)``)
         (:mod:`mspsf.render.diffuse`) on :attr:`diffuse_grid`; voxel centres inside occluders hold no
         light."""
         med = self.scene.medium

@@ -50,8 +50,8 @@ events ``1 + ell / (1 - e^-ell)`` instead of ``ell / (1 - e^-ell)`` (:func:`corn
 (:mod:`mspsf.render.diffuse`); only with the similarity transport and the exact camera leg.
 
 ``first_split``: split the first event as every later one: of the first scattering ``b U`` the share
-``g`` (the first HG moment) goes into the forward part, ``D = g E V b T(col2)``, and ``1 - g`` into the
-diffuse field's source, ``Q = b (1 - g) (U + D)``; without it the first event puts all of ``b U`` into
+``g`` (the first HG moment) goes into the forward part, ``g D``, and ``1 - g`` into the diffuse field,
+whose source becomes ``Q = b (1 - g) (U + g D)``; without it the first event puts all of ``b U`` into
 ``D``, whose Poisson-HG turn spreads it in angle but whose blur keeps it near the line to the light.
 Energy is kept either way; only with ``diffuse``.
 

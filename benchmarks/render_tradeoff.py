@@ -1,6 +1,7 @@
 """The trade, measured: relative RMSE vs seconds for volpath at rising spp, the PSF renderer at several
-step scales and light-volume resolutions, and single scattering alone, against one high-spp volpath
-reference (cached; the same as `mspsf render-report`'s with the same arguments).
+step scales, light-volume and diffusion-grid resolutions, and single scattering alone, against one
+high-spp volpath reference (cached; the same as `mspsf render-report`'s with the same arguments).
+The PSF setting reported is the one with the largest measured speed-up (below).
 
 Errors are relative RMSE over the image (pixels that see a light sphere masked out) with the
 reference's own noise subtracted in quadrature.
@@ -69,6 +70,13 @@ def _measured_lower_bound(vol: list[dict], best: dict) -> float:
     return max(slower, default=0.0) / best["seconds"]
 
 
+def _measured_speedup(vol: list[dict], point: dict) -> float:
+    """The measured speed-up of one PSF setting: at volpath's measured crossing of its error, else the
+    measured lower bound (:func:`_measured_lower_bound`)."""
+    crossing = _first_crossing(vol, point["rel_rmse"])
+    return crossing / point["seconds"] if crossing is not None else _measured_lower_bound(vol, point)
+
+
 def _psf_point(scene, ref, settings, mask, part="total"):
     r = Renderer(scene, settings)
     r.render()  # warm-up: Dr.Jit compiles the kernels once per process
@@ -107,15 +115,19 @@ def main() -> None:
         vol = _volpath_curve(scene, ref, [1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024], mask)
         psf = []
         for res in (32, 64):
-            for scale in (0.5, 1.0, 2.0, 4.0):
-                s = RenderSettings(resolution=res, spp=4, step_scale=scale)
-                psf.append({"resolution": res, "step_scale": scale, **_psf_point(scene, ref, s, mask)})
+            for diffuse in (16, 32):
+                for scale in (0.5, 1.0, 2.0, 4.0):
+                    s = RenderSettings(resolution=res, spp=4, step_scale=scale, diffuse_resolution=diffuse)
+                    point = _psf_point(scene, ref, s, mask)
+                    psf.append(
+                        {"resolution": res, "diffuse_resolution": diffuse, "step_scale": scale, **point}
+                    )
         ss = _psf_point(scene, ref, RenderSettings(resolution=64, spp=4, multiple=False), mask, part="single")
         t = np.array([v["seconds"] for v in vol])
         e = np.array([v["rel_rmse"] for v in vol])
         ok = e > 0
         amp = float(np.exp(np.mean(np.log(e[ok]) + 0.5 * np.log(t[ok]))))  # e = A / sqrt(t)
-        best = min(psf, key=lambda q: q["rel_rmse"])
+        best = max(psf, key=lambda q: _measured_speedup(vol, q))
         t_equal = (amp / max(best["rel_rmse"], 1e-12)) ** 2
         t_crossing = _first_crossing(vol, best["rel_rmse"])
         summary[name] = {
@@ -135,13 +147,13 @@ def main() -> None:
         }
         ax.loglog(t, e, "o-", label="volpath (1..1024 spp)")
         ax.loglog(t, amp / np.sqrt(t), ":", color="grey", label="A / sqrt(t)")
-        for res, marker in ((32, "s"), (64, "^")):
-            pts = [q for q in psf if q["resolution"] == res]
+        for (res, diffuse), marker in zip(((32, 16), (32, 32), (64, 16), (64, 32)), "sDv^", strict=True):
+            pts = [q for q in psf if (q["resolution"], q["diffuse_resolution"]) == (res, diffuse)]
             ax.loglog(
                 [q["seconds"] for q in pts],
                 [q["rel_rmse"] for q in pts],
                 marker,
-                label=f"PSF {res}^3, step x0.5..4",
+                label=f"PSF {res}^3, diffuse {diffuse}^3, step x0.5..4",
             )
         ax.loglog([ss["seconds"]], [ss["rel_rmse"]], "kx", label="single scattering only")
         ax.set_title(
@@ -151,7 +163,8 @@ def main() -> None:
         ax.set_ylabel("relative RMSE vs volpath reference")
         ax.legend(fontsize=7)
         print(
-            f"{name}: best PSF rel RMSE {best['rel_rmse']:.3f} in {best['seconds']:.2f} s; "
+            f"{name}: best PSF setting (grids {best['resolution']} / {best['diffuse_resolution']}, "
+            f"step x{best['step_scale']}) rel RMSE {best['rel_rmse']:.3f} in {best['seconds']:.2f} s; "
             f"volpath reaches it in {t_equal:.3g} s (fit); speed-up {t_equal / best['seconds']:.3g}x"
             + (" (extrapolated)" if summary[name]["extrapolated"] else "")
             + (

@@ -102,11 +102,15 @@ def march_single(k: Kernels, light: Any, grid: GridSpec, column: np.ndarray, ste
 
 
 def march_diffuse(
-    k: Kernels, grid: GridSpec, fluence: np.ndarray, flux: np.ndarray, steps: MarchSteps
+    k: Kernels, grid: GridSpec, fluence: np.ndarray, flux: np.ndarray, steps: MarchSteps, closure: str = "hg"
 ) -> np.ndarray:
-    """The camera's in-scattering of the diffuse field (:mod:`mspsf.render.diffuse`): at fixed jittered
-    steps like :func:`march_single`, ``b (phi + 3 g F . w) / (4 pi)`` toward the camera ``w = -d``,
-    times the exact camera transmittance; ``phi``, ``F`` looked up trilinearly on ``grid``."""
+    """The camera's in-scattering of the diffuse field (:mod:`mspsf.render.diffuse`) toward the camera
+    ``w = -d``, at fixed jittered steps like :func:`march_single`, times the exact camera transmittance;
+    ``phi``, ``F`` looked up trilinearly on ``grid``. ``closure`` is the radiance that the two moments
+    stand for: ``"p1"`` ``(phi + 3 F . w') / (4 pi)``, in-scattered ``b (phi + 3 g F . w) / (4 pi)``
+    (clipped at 0); ``"hg"`` an HG lobe about ``F`` with mean cosine ``f = |F| / phi`` (same two
+    moments, positive, a beam as ``f -> 1``), in-scattered exactly: the HG phase convolved with it is the
+    HG lobe of mean cosine ``f g`` (HG Legendre moments multiply), ``b phi HG_{f g}(F / |F| . w)``."""
     dr, m = k.dr, k.m
     o, d, rng = k.camera_rays(steps.spp, steps.seed)
     t0, t1, _ = k.ray_span(o, d)
@@ -125,8 +129,16 @@ def march_diffuse(
         x = o + d * ts
         rho = k.density(x)
         sig_t = c_ext * rho
-        toward = -(at(fx, x) * d[0] + at(fy, x) * d[1] + at(fz, x) * d[2])
-        radiance = dr.maximum(at(phi, x) + 3.0 * g * toward, 0.0) / (4.0 * math.pi)
+        fluence_x, flux_x = at(phi, x), [at(f, x) for f in (fx, fy, fz)]
+        toward = -(flux_x[0] * d[0] + flux_x[1] * d[1] + flux_x[2] * d[2])  # F . w
+        if closure == "p1":
+            radiance = dr.maximum(fluence_x + 3.0 * g * toward, 0.0) / (4.0 * math.pi)
+        else:
+            norm = dr.sqrt(flux_x[0] ** 2 + flux_x[1] ** 2 + flux_x[2] ** 2)
+            mean_cos = g * dr.clip(norm / dr.maximum(fluence_x, 1e-30), 0.0, 0.999)
+            cos_t = dr.clip(toward / dr.maximum(norm, 1e-30), -1.0, 1.0)
+            denom = 1.0 + mean_cos * mean_cos - 2.0 * mean_cos * cos_t
+            radiance = fluence_x * (1.0 - mean_cos * mean_cos) / (4.0 * math.pi * denom * dr.sqrt(denom))
         acc = acc + (c_sca * rho * seg) * dr.exp(-(tau + sig_t * xi * seg)) * radiance
         return t + seg, tau + sig_t * seg, acc
 

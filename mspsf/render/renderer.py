@@ -265,7 +265,8 @@ class Renderer:
             data.diffuse = self._diffuse(self.scene.lights[index], g)
         fixed = MarchSteps(float(self.step), float(self.step), 1.0, steps.spp, steps.seed + 1)
         field = data.diffuse
-        return image + march_diffuse(self.k, self.diffuse_grid, field.fluence, field.flux, fixed)
+        closure = self.settings.ms_weight.closure
+        return image + march_diffuse(self.k, self.diffuse_grid, field.fluence, field.flux, fixed, closure)
 
     def _higher_orders(self, ell: Any) -> Any:
         """:func:`higher_order_share` on a Dr.Jit array (float32)."""

@@ -55,6 +55,13 @@ whose source becomes ``Q = b (1 - g) (U + g D)``; without it the first event put
 ``D``, whose Poisson-HG turn spreads it in angle but whose blur keeps it near the line to the light.
 Energy is kept either way; only with ``diffuse``.
 
+``closure``: the radiance that the diffuse field's two moments ``phi``, ``F`` stand for when the camera
+scores them (:func:`mspsf.render.marching.march_diffuse`): ``"p1"``, ``(phi + 3 F . w) / (4 pi)``, which
+goes negative (clipped) and puts a free-streaming beam's light at every angle; ``"hg"``, an HG lobe about
+``F`` with mean cosine ``|F| / phi`` (the same two moments, positive, the beam itself in the
+free-streaming limit), whose in-scattering with the HG phase is exactly the HG lobe of mean cosine
+``g |F| / phi``. Only with ``diffuse``.
+
 ``blur_path``: ``"whole"`` takes the width ``(s1 + s2) F(ell)`` and the turn's ``ell = ell_1 + ell_2``
 over the whole path (lines 1-8); ``"light_leg"`` over the light leg alone, ``s2 F(ell_2)`` and
 ``ell_2``: with the camera leg exact (``e^{-c col1}``, the last event at ``x_i``) the path from ``x_i``
@@ -77,13 +84,14 @@ from typing import ClassVar
 import numpy as np
 
 __all__ = [
-    "ANGULARS", "CAMERA_LEGS", "SOURCES", "TRANSPORTS", "MSWeight", "corner_ell", "higher_order_share",
-    "scattered_share", "transport_coefficient",
+    "ANGULARS", "BLUR_PATHS", "CAMERA_LEGS", "CLOSURES", "SOURCES", "TRANSPORTS", "MSWeight", "corner_ell",
+    "higher_order_share", "scattered_share", "transport_coefficient",
 ]  # fmt: skip
 
 SOURCES = ("eq16", "eq17")
 TRANSPORTS = ("extinction", "similarity")
 BLUR_PATHS = ("whole", "light_leg")
+CLOSURES = ("p1", "hg")
 ANGULARS = ("tw", "poisson")
 CAMERA_LEGS = {"extinction": ("extinction", "absorption"), "similarity": ("transport", "extinction")}
 
@@ -103,6 +111,7 @@ class MSWeight:
     diffuse: bool = True
     blur_path: str = "light_leg"
     first_split: bool = True
+    closure: str = "hg"
 
     def __post_init__(self) -> None:
         if self.transport not in TRANSPORTS:
@@ -122,6 +131,8 @@ class MSWeight:
                 f"diffuse = True with transport {self.transport!r}, camera_leg {self.camera_leg!r}; valid: "
                 "transport 'similarity' with camera_leg 'extinction' (its source is that reading's D)"
             )
+        if self.closure not in CLOSURES:
+            raise ValueError(f"closure = {self.closure!r}; valid: {', '.join(CLOSURES)}")
         if self.blur_path not in BLUR_PATHS:
             raise ValueError(f"blur_path = {self.blur_path!r}; valid: {', '.join(BLUR_PATHS)}")
         exact_camera_leg = (self.transport, self.camera_leg) == ("similarity", "extinction")
@@ -173,20 +184,21 @@ class MSWeight:
         """The default before the diffuse field: first scattering as the source, the transport
         extinction on the light leg, the camera leg exact, the turn after the event at ``x_i`` and at
         least one more (Poisson HG)."""
-        return cls(source=source, diffuse=False, blur_path="whole", first_split=False)
+        return cls(source=source, diffuse=False, blur_path="whole", first_split=False, closure="p1")
 
     @classmethod
     def diffusive(cls, source: str = "eq16") -> MSWeight:
         """The default before :meth:`split`: :meth:`corrected` plus the diffuse field of the energy its
         forward part loses at ``b (1 - g)`` (:mod:`mspsf.render.diffuse`)."""
-        return cls(source=source, blur_path="whole", first_split=False)
+        return cls(source=source, blur_path="whole", first_split=False, closure="p1")
 
     @classmethod
     def split(cls, source: str = "eq17") -> MSWeight:
         """The default: :meth:`diffusive` with every event, the first included, split the same way (the
         share ``g`` stays in the forward part, ``1 - g`` feeds the diffuse field), the blur's width and the
-        turn taken over the light leg (the camera leg is the ray itself), and eq. 17's source (the last
-        event, at the sample, needs ``b`` there)."""
+        turn taken over the light leg (the camera leg is the ray itself), eq. 17's source (the last
+        event, at the sample, needs ``b`` there), and the diffuse field's radiance an HG lobe
+        (``closure "hg"``) instead of P1."""
         return cls(source=source)
 
     @property

@@ -119,8 +119,9 @@ def write_render_report(folder: Path) -> Path:
         "the event at the sample; 'diffusive' adds to 'corrected' the flux-limited diffusion of the energy "
         "its forward part loses at b(1 - g). The default ('split', the main table above) splits the "
         "first event the same way (g forward, 1 - g diffuse) and takes the blur and the turn over the "
-        "light leg alone; its own source is eq. 17's. The last two rows are the default with P_MS "
-        "instead of the Poisson table and without the event at the sample. Same references for every "
+        "light leg alone, and reads the diffuse field's radiance as an HG lobe instead of P1; its own "
+        "source is eq. 17's. The last three rows are the default with P_MS instead of the Poisson "
+        "table, without the event at the sample, and with the P1 radiance. Same references for every "
         "row; nothing is fitted.",
     )
     parts += _json_section(

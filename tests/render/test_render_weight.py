@@ -122,10 +122,11 @@ def test_sources_agree_in_homogeneous_media_only():
 def test_named_readings_and_labels():
     assert MSWeight() == MSWeight.split()
     diffusive = MSWeight.diffusive()
-    assert diffusive == dataclasses.replace(MSWeight(), source="eq16", blur_path="whole", first_split=False)
+    old = {"source": "eq16", "blur_path": "whole", "first_split": False, "closure": "p1"}
+    assert diffusive == dataclasses.replace(MSWeight(), **old)
     assert MSWeight.corrected() == dataclasses.replace(diffusive, diffuse=False)
     paper = MSWeight(
-        "extinction", "eq17", "extinction", True, False, "tw", True, False, False, "whole", False
+        "extinction", "eq17", "extinction", True, False, "tw", True, False, False, "whole", False, "hg"
     )
     assert MSWeight.paper() == paper
     assert MSWeight.paper().label == "paper, eq17"
@@ -145,7 +146,8 @@ def test_named_readings_and_labels():
      ({"source": "eq15"}, "source"), ({"transport": "diffusion"}, "transport"),
      ({"angular": "exact"}, "angular"), ({"light_leg": True}, "light_leg"),
      ({"camera_leg": "transport"}, "diffuse"), ({"transport": "extinction"}, "diffuse"),
-     ({"blur_path": "camera"}, "blur_path"), ({"diffuse": False}, "first_split"),
+     ({"blur_path": "camera"}, "blur_path"), ({"closure": "p3"}, "closure"),
+     ({"diffuse": False}, "first_split"),
      ({"camera_leg": "transport", "diffuse": False, "first_split": False}, "blur_path")],
 )  # fmt: skip
 def test_bad_weight_is_refused(kwargs, name):

@@ -1,10 +1,13 @@
-"""The camera-ray marchers: single scattering and Algorithm 2 (multiple scattering), as Dr.Jit loops.
+"""The camera-ray marchers: single scattering, the diffuse field and Algorithm 2 (multiple
+scattering), as Dr.Jit loops. All three march the same camera rays with one jittered sample per step
+(the same jitter offset for all steps of a ray, a fresh one per ray).
 
-Single scattering (:func:`march_single`): fixed steps ``step`` (mm), one jittered sample per step (the
-same jitter offset for all steps of a ray, a fresh one per ray), camera transmittance accumulated
-exactly for piecewise-constant density along the steps, the light's transmittance ``exp(-c column)``
-looked up trilinearly in the column volume, occluder shadows tested exactly, and the irradiance of
-the light evaluated at the sample.
+Single scattering (:func:`march_single`) and the diffuse field (:func:`march_diffuse`) share one
+fixed-step loop (``_march_fixed``): steps ``step`` (mm), camera transmittance accumulated exactly for
+piecewise-constant density along the steps, and a per-sample radiance toward the camera that each
+marcher supplies. Single scattering scores the light's irradiance at the sample, its transmittance
+``exp(-c column)`` looked up trilinearly in the column volume, occluder shadows tested exactly, times
+the phase function; the diffuse field scores ``(phi + 3 g F . w) / (4 pi)`` from its fluence and flux.
 
 Multiple scattering (:func:`march_multiple`, Algorithm 2), per sample ``x_i`` of the camera ray:
 ``s1`` = path length in the box from the camera (or box entry) to ``x_i``, ``s2`` from the volume
@@ -25,6 +28,7 @@ and light direction, ``sin`` floored at 0.05), kept between ``step`` and ``max_s
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -70,32 +74,75 @@ def share_after_first_event(k: Kernels, col: Any, kappa: float) -> Any:
     return k.c_sca * col * dr.exp(-kappa * col) * ratio
 
 
-def march_single(k: Kernels, light: Any, grid: GridSpec, column: np.ndarray, steps: MarchSteps) -> tuple:
-    """(single-scattering image, emission image) of one light; ``column`` the light's column volume."""
-    dr, m = k.dr, k.m
+@dataclass(frozen=True)
+class _CameraRays:
+    """One pass's camera rays (Dr.Jit arrays, one lane per ray): origins ``o``, unit directions ``d``,
+    the span ``t0 .. t1`` (mm) marched in the medium box, the first opaque hit ``t_opaque`` (mm, 1e30 if
+    none; see :meth:`~mspsf.render.kernels.Kernels.ray_span`) and the ray's jitter ``xi`` in [0, 1)."""
+
+    o: Any
+    d: Any
+    t0: Any
+    t1: Any
+    t_opaque: Any
+    xi: Any
+
+    def sample(self, dr: Any, t: Any, step: Any) -> tuple[Any, Any, Any]:
+        """(segment length, its sample's ``t``, the sample point) of the step of length ``step`` (mm) from
+        ``t``, cut at ``t1``: the sample lies at the ray's jitter ``xi`` into the segment."""
+        seg = dr.minimum(step, self.t1 - t)
+        ts = t + self.xi * seg
+        return seg, ts, self.o + self.d * ts
+
+
+def _camera_rays(k: Kernels, steps: MarchSteps) -> _CameraRays:
+    """``steps.spp`` jittered camera rays per pixel, their span in the box and one jitter per ray."""
     o, d, rng = k.camera_rays(steps.spp, steps.seed)
     t0, t1, t_opaque = k.ray_span(o, d)
-    t_sphere, radiance = k.sphere_hit(o, d)
-    xi = rng.next_float32()
-    col_data = _flat(k, column)
-    c_ext, c_sca, step = k.c_ext, k.c_sca, float(steps.step)
-    k.r_min = 1e-3
+    return _CameraRays(o, d, t0, t1, t_opaque, rng.next_float32())
+
+
+def _march_fixed(k: Kernels, rays: _CameraRays, step: float, radiance_at: Callable[[Any, Any], Any]) -> tuple:
+    """(optical depth to ``t1``, in-scattered radiance) along ``rays`` at fixed steps ``step`` (mm).
+
+    Per step, one sample ``x`` (:meth:`_CameraRays.sample`) scores ``b(x) seg T(x) radiance_at(x, d)``:
+    ``T`` the camera transmittance, exact for density constant along each step; ``radiance_at(x, d)``
+    the radiance a unit scattering coefficient at ``x`` sends toward the camera (along ``-d``), traced
+    once into the Dr.Jit loop.
+    """
+    dr, m = k.dr, k.m
+    c_ext, c_sca = k.c_ext, k.c_sca
 
     def body(t: Any, tau: Any, acc: Any) -> tuple[Any, Any, Any]:
-        seg = dr.minimum(step, t1 - t)
-        ts = t + xi * seg
-        x = o + d * ts
+        seg, _, x = rays.sample(dr, t, step)
         rho = k.density(x)
         sig_t = c_ext * rho
+        transmittance = dr.exp(-(tau + sig_t * rays.xi * seg))
+        acc = acc + (c_sca * rho * seg) * transmittance * radiance_at(x, rays.d)
+        return t + seg, tau + sig_t * seg, acc
+
+    state = (m.Float(rays.t0), m.Float(0.0), m.Float(0.0))
+    _, tau, acc = dr.while_loop(state, lambda t, tau, a: t < rays.t1, body)
+    return tau, acc
+
+
+def march_single(k: Kernels, light: Any, grid: GridSpec, column: np.ndarray, steps: MarchSteps) -> tuple:
+    """(single-scattering image, emission image) of one light; ``column`` the light's column volume."""
+    dr = k.dr
+    rays = _camera_rays(k, steps)
+    col_data = _flat(k, column)
+    c_ext = k.c_ext
+    k.r_min = 1e-3
+
+    def in_scattered(x: Any, d: Any) -> Any:
         dl, dist, irr = k.light_at(light, x)
         col = k.trilinear(col_data, x, grid.origin, grid.h, grid.dims)
         li = irr * dr.exp(-c_ext * col) * k.visible(x, -dl, dist)
-        phase = k.phase_pdf(dr.dot(dl, -d))
-        acc = acc + (c_sca * rho * seg) * dr.exp(-(tau + sig_t * xi * seg)) * phase * li
-        return t + seg, tau + sig_t * seg, acc
+        return k.phase_pdf(dr.dot(dl, -d)) * li
 
-    _, tau, acc = dr.while_loop((m.Float(t0), m.Float(0.0), m.Float(0.0)), lambda t, tau, a: t < t1, body)
-    sees_sphere = (t_sphere < 1e29) & (t_sphere <= t_opaque)
+    tau, acc = _march_fixed(k, rays, float(steps.step), in_scattered)
+    t_sphere, radiance = k.sphere_hit(rays.o, rays.d)
+    sees_sphere = (t_sphere < 1e29) & (t_sphere <= rays.t_opaque)
     emission = dr.select(sees_sphere, radiance * dr.exp(-tau), 0.0)
     dr.eval(acc, emission)
     return k.reduce_pixels(acc, steps.spp), k.reduce_pixels(emission, steps.spp)
@@ -107,30 +154,19 @@ def march_diffuse(
     """The camera's in-scattering of the diffuse field (:mod:`mspsf.render.diffuse`): at fixed jittered
     steps like :func:`march_single`, ``b (phi + 3 g F . w) / (4 pi)`` toward the camera ``w = -d``,
     times the exact camera transmittance; ``phi``, ``F`` looked up trilinearly on ``grid``."""
-    dr, m = k.dr, k.m
-    o, d, rng = k.camera_rays(steps.spp, steps.seed)
-    t0, t1, _ = k.ray_span(o, d)
-    xi = rng.next_float32()
+    dr = k.dr
     phi = _flat(k, fluence)
     fx, fy, fz = (_flat(k, flux[i]) for i in range(3))
-    c_ext, c_sca, step = k.c_ext, k.c_sca, float(steps.step)
     g = float(getattr(k.scene.medium.phase, "g", 0.0))
 
     def at(data: Any, x: Any) -> Any:
         return k.trilinear(data, x, grid.origin, grid.h, grid.dims)
 
-    def body(t: Any, tau: Any, acc: Any) -> tuple[Any, Any, Any]:
-        seg = dr.minimum(step, t1 - t)
-        ts = t + xi * seg
-        x = o + d * ts
-        rho = k.density(x)
-        sig_t = c_ext * rho
+    def diffuse_radiance(x: Any, d: Any) -> Any:
         toward = -(at(fx, x) * d[0] + at(fy, x) * d[1] + at(fz, x) * d[2])
-        radiance = dr.maximum(at(phi, x) + 3.0 * g * toward, 0.0) / (4.0 * math.pi)
-        acc = acc + (c_sca * rho * seg) * dr.exp(-(tau + sig_t * xi * seg)) * radiance
-        return t + seg, tau + sig_t * seg, acc
+        return dr.maximum(at(phi, x) + 3.0 * g * toward, 0.0) / (4.0 * math.pi)
 
-    _, _, acc = dr.while_loop((m.Float(t0), m.Float(0.0), m.Float(0.0)), lambda t, tau, a: t < t1, body)
+    _, acc = _march_fixed(k, _camera_rays(k, steps), float(steps.step), diffuse_radiance)
     dr.eval(acc)
     return k.reduce_pixels(acc, steps.spp)
 
@@ -153,9 +189,7 @@ def march_multiple(
     ``tables``: a :class:`~mspsf.render.tables.ModelTables` filled for this reading's angular table.
     """
     dr, m = k.dr, k.m
-    o, d, rng = k.camera_rays(steps.spp, steps.seed)
-    t0, t1, _ = k.ray_span(o, d)
-    xi = rng.next_float32()
+    rays = _camera_rays(k, steps)
     column, s2vol = _flat(k, volumes["column"]), _flat(k, volumes["s2"])
     pyr = next(iter(pyramids.values()))  # the levels' geometry (all pyramids share it)
     offsets = np.cumsum([0] + [lv.size for lv in pyr.levels])[:-1]
@@ -237,11 +271,9 @@ def march_multiple(
         return value * higher_orders(k, ell) if weight.exclude_single else value
 
     def body(t: Any, delta: Any, ell_acc: Any, acc: Any) -> tuple[Any, Any, Any, Any]:
-        seg = dr.minimum(delta, t1 - t)
-        ts = t + xi * seg
-        x = o + d * ts
+        seg, ts, x = rays.sample(dr, t, delta)
         b = c_sca * k.density(x)
-        ell1 = ell_acc + b * xi * seg
+        ell1 = ell_acc + b * rays.xi * seg
         ell2 = c_sca * k.trilinear(column, x, grid.origin, grid.h, grid.dims)
         s2 = k.trilinear(s2vol, x, grid.origin, grid.h, grid.dims)
         if light_leg_only:  # the camera leg is the ray itself: neither blurs nor turns
@@ -249,17 +281,17 @@ def march_multiple(
             w = s2 * table1(width_table, ell)
         else:
             ell = dr.maximum(ell1 + ell2, ELL_MIN)
-            w = ((ts - t0) + s2) * table1(width_table, ell)
+            w = ((ts - rays.t0) + s2) * table1(width_table, ell)
         dl, _, _ = k.light_at(light, x)
-        theta = dr.acos(dr.clip(dr.dot(dl, -d), -1.0, 1.0))
+        theta = dr.acos(dr.clip(dr.dot(dl, -rays.d), -1.0, 1.0))
         angular = dr.exp(-alpha_c * theta * theta / ell) * ms_phase(ell, theta)
         measure = b * seg if weight.source == "eq17" else seg
         acc = acc + measure * angular * light_term(x, w, ell, ell1, ell2)
-        sin_phi = dr.maximum(dr.norm(dr.cross(d, dl)), 0.05)
+        sin_phi = dr.maximum(dr.norm(dr.cross(rays.d, dl)), 0.05)
         nxt = dr.clip(scale * 2.0 * w / sin_phi, step, max_step)
         return t + seg, nxt, ell_acc + b * seg, acc
 
-    state = (m.Float(t0), m.Float(step), m.Float(0.0), m.Float(0.0))
-    *_, acc = dr.while_loop(state, lambda t, dl, e, a: t < t1, body)
+    state = (m.Float(rays.t0), m.Float(step), m.Float(0.0), m.Float(0.0))
+    *_, acc = dr.while_loop(state, lambda t, dl, e, a: t < rays.t1, body)
     dr.eval(acc)
     return k.reduce_pixels(acc, steps.spp)

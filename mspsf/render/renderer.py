@@ -216,7 +216,7 @@ class Renderer:
         rho = cols["density"].astype(np.float64)
         unshadowed = cols["irradiance"] * cols["visibility"]
         share = scattered_share(cols["column"], med.absorption, med.scattering, g)
-        if self.settings.ms_weight.first_split:  # the forward part g D, and the first event's 1 - g too
+        if self.settings.ms_weight.first_split:  # U + g D = E V e^{-kappa col}: the reduced beam
             carried = g * share + np.exp(-(med.absorption + med.scattering) * cols["column"])
         else:
             carried = share

@@ -53,6 +53,10 @@ def test_scattered_share_is_the_first_event_integral():
     np.testing.assert_allclose(got, want, rtol=2e-5)
     # g -> 0: kappa -> c and the share is b col e^{-c col} (the paper's attenuation times ell)
     np.testing.assert_allclose(scattered_share(cols, a, b, 0.0), b * cols * np.exp(-c * cols), rtol=1e-9)
+    # the split's forward part: g b T(col) + e^{-c col} = e^{-kappa col}, the transport approximation's
+    # reduced beam (c - kappa = g b); with all of b U forward (no split) it is more than that
+    np.testing.assert_allclose(g * scattered_share(cols, a, b, g) + np.exp(-c * cols), np.exp(-kappa * cols))
+    assert np.all(scattered_share(cols, a, b, g) + np.exp(-c * cols) > np.exp(-kappa * cols))
 
 
 def test_corner_ell_adds_one_event():

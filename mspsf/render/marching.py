@@ -37,7 +37,7 @@ import numpy as np
 from mspsf.render.kernels import GridSpec, Kernels
 from mspsf.render.pyramid import LightPyramid
 from mspsf.render.tables import ELL_MAX, ELL_MIN
-from mspsf.render.weights import MSWeight, transport_coefficient
+from mspsf.render.weights import CLOSURES, MSWeight, transport_coefficient
 
 __all__ = [
     "MarchSteps", "higher_orders", "march_diffuse", "march_multiple", "march_single",
@@ -70,7 +70,8 @@ def share_after_first_event(k: Kernels, col: Any, kappa: float) -> Any:
     """``b T(col)`` (:func:`mspsf.render.weights.scattered_share`) on a Dr.Jit array (float32)."""
     dr = k.dr
     y = (k.c_ext - kappa) * col
-    ratio = dr.select(y < 1e-3, 1.0 - y * (0.5 - y / 6.0), (1.0 - dr.exp(-y)) / dr.maximum(y, 1e-3))
+    small = dr.abs(y) < 1e-3
+    ratio = dr.select(small, 1.0 - y * (0.5 - y / 6.0), (1.0 - dr.exp(-y)) / dr.select(small, 1.0, y))
     return k.c_sca * col * dr.exp(-kappa * col) * ratio
 
 
@@ -158,6 +159,8 @@ def march_diffuse(
     (clipped at 0); ``"hg"`` an HG lobe about ``F`` with mean cosine ``f = |F| / phi`` (same two
     moments, positive, a beam as ``f -> 1``), in-scattered exactly: the HG phase convolved with it is the
     HG lobe of mean cosine ``f g`` (HG Legendre moments multiply), ``b phi HG_{f g}(F / |F| . w)``."""
+    if closure not in CLOSURES:
+        raise ValueError(f"closure = {closure!r}; valid: {', '.join(CLOSURES)}")
     dr = k.dr
     phi = _flat(k, fluence)
     fx, fy, fz = (_flat(k, flux[i]) for i in range(3))
@@ -174,7 +177,7 @@ def march_diffuse(
         norm = dr.sqrt(flux_x[0] ** 2 + flux_x[1] ** 2 + flux_x[2] ** 2)
         mean_cos = g * dr.clip(norm / dr.maximum(fluence_x, 1e-30), 0.0, 0.999)
         cos_t = dr.clip(toward / dr.maximum(norm, 1e-30), -1.0, 1.0)
-        denom = 1.0 + mean_cos * mean_cos - 2.0 * mean_cos * cos_t
+        denom = (1.0 - mean_cos) ** 2 + 2.0 * mean_cos * (1.0 - cos_t)  # 1 + m^2 - 2 m cos, in float32
         return fluence_x * (1.0 - mean_cos * mean_cos) / (4.0 * math.pi * denom * dr.sqrt(denom))
 
     _, acc = _march_fixed(k, _camera_rays(k, steps), float(steps.step), diffuse_radiance)

@@ -103,8 +103,8 @@ class RenderSettings:
 class LightData:
     """Algorithm 1's output for one light (numpy, float32): ``pyramids`` holds those of the reading's
     :attr:`~mspsf.render.weights.MSWeight.light_volumes`: ``unscattered`` (of ``U`` or ``b U``),
-    ``scattered`` (of ``D`` or ``b D``); ``diffuse``: the diffusive reading's field, solved at the
-    light's first multiple-scattering pass."""
+    ``scattered`` (of ``D`` or ``b D``; ``g D`` with the reading's ``first_split``); ``diffuse``: the
+    diffusive readings' field, solved at the light's first multiple-scattering pass."""
 
     grid: GridSpec
     column: np.ndarray
@@ -215,12 +215,12 @@ class Renderer:
         self.k.r_min = 0.5 * self.grid.h
         rho = cols["density"].astype(np.float64)
         unshadowed = cols["irradiance"] * cols["visibility"]
-        share = scattered_share(cols["column"], med.absorption, med.scattering, g)
+        kappa_unit = transport_coefficient(med.absorption, med.scattering, g)
         if self.settings.ms_weight.first_split:  # U + g D = E V e^{-kappa col}: the reduced beam
-            carried = g * share + np.exp(-(med.absorption + med.scattering) * cols["column"])
+            carried = np.exp(-kappa_unit * cols["column"])
         else:
-            carried = share
-        kappa = transport_coefficient(med.absorption, med.scattering, g) * rho
+            carried = scattered_share(cols["column"], med.absorption, med.scattering, g)
+        kappa = kappa_unit * rho
         source = med.scattering * (1.0 - g) * rho * unshadowed * carried
         grid = self.diffuse_grid
         return diffuse_field(source, kappa, med.absorption * rho, grid.h, self._free_voxels(grid))

@@ -238,6 +238,12 @@ class RenderScene:
     def __post_init__(self) -> None:
         if not isinstance(self.medium, Medium):
             raise ValueError(f"medium = {self.medium!r} is not a Medium; valid: mspsf.scene.Medium")
+        g = float(getattr(self.medium.phase, "g", 0.0))
+        if g < 0:
+            raise ValueError(
+                f"phase g = {g!r}; valid for the renderer: 0 <= g < 1 (its forward part and P_MS assume "
+                "forward scattering)"
+            )
         lo, hi = _vec3("box_min", self.box_min), _vec3("box_max", self.box_max)
         if not all(a < b for a, b in zip(lo, hi, strict=True)):
             raise ValueError(f"box_min = {lo} is not below box_max = {hi} on every axis; valid: min < max")

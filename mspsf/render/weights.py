@@ -126,7 +126,8 @@ class MSWeight:
                 f"camera_leg = {self.camera_leg!r}; valid with transport {self.transport!r}: "
                 f"{', '.join(legs)}"
             )
-        if self.diffuse and (self.transport != "similarity" or self.camera_leg != "extinction"):
+        exact_camera_leg = (self.transport, self.camera_leg) == ("similarity", "extinction")
+        if self.diffuse and not exact_camera_leg:
             raise ValueError(
                 f"diffuse = True with transport {self.transport!r}, camera_leg {self.camera_leg!r}; valid: "
                 "transport 'similarity' with camera_leg 'extinction' (its source is that reading's D)"
@@ -135,16 +136,21 @@ class MSWeight:
             raise ValueError(f"closure = {self.closure!r}; valid: {', '.join(CLOSURES)}")
         if self.blur_path not in BLUR_PATHS:
             raise ValueError(f"blur_path = {self.blur_path!r}; valid: {', '.join(BLUR_PATHS)}")
-        exact_camera_leg = (self.transport, self.camera_leg) == ("similarity", "extinction")
         if self.blur_path == "light_leg" and not exact_camera_leg:
             raise ValueError(
-                f"blur_path 'light_leg' with transport {self.transport!r}, camera_leg {self.camera_leg!r}; "
-                "valid: transport 'similarity' with camera_leg 'extinction' (the camera leg exact)"
+                f"blur_path = 'light_leg' with transport {self.transport!r}, camera_leg {self.camera_leg!r}; "
+                "valid: transport 'similarity' with camera_leg 'extinction' (its camera leg is exact and "
+                "its source the first event on the light leg; the extinction transport's ell is the whole "
+                "path's)"
             )
         if self.first_split and not self.diffuse:
             raise ValueError(
                 "first_split = True with diffuse = False; valid: diffuse True (the first event's share 1 - g "
                 "goes to the diffuse field)"
+            )
+        if self.closure != "p1" and not self.diffuse:
+            raise ValueError(
+                f"closure = {self.closure!r} with diffuse = False; valid: 'p1' (no diffuse field)"
             )
         if self.transport == "similarity" and (self.light_leg or not self.exclude_single):
             raise ValueError(
@@ -159,7 +165,7 @@ class MSWeight:
         the measure)."""
         return cls(
             "extinction", source, "extinction", True, False, "tw", light_leg=True, exclude_single=False,
-            diffuse=False, blur_path="whole", first_split=False,
+            diffuse=False, blur_path="whole", first_split=False, closure="p1",
         )  # fmt: skip
 
     @classmethod
@@ -167,7 +173,7 @@ class MSWeight:
         """The default before the similarity reading: light leg once, ``1 - e^-ell``, curvature on."""
         return cls(
             "extinction", source, "extinction", True, False, "tw", diffuse=False, blur_path="whole",
-            first_split=False,
+            first_split=False, closure="p1",
         )  # fmt: skip
 
     @classmethod
@@ -176,7 +182,7 @@ class MSWeight:
         the camera leg's events twice near a small light (see the module docstring)."""
         return cls(
             "similarity", source, "transport", False, False, "tw", diffuse=False, blur_path="whole",
-            first_split=False,
+            first_split=False, closure="p1",
         )  # fmt: skip
 
     @classmethod
@@ -248,7 +254,8 @@ def scattered_share(column: np.ndarray, absorption: float, scattering: float, g:
     col = np.asarray(column, dtype=np.float64)
     c = absorption + scattering
     y = (c - transport_coefficient(absorption, scattering, g)) * col
-    ratio = np.where(y > 1e-8, -np.expm1(-y) / np.where(y > 1e-8, y, 1.0), 1.0 - 0.5 * y)
+    big = np.abs(y) > 1e-8
+    ratio = np.where(big, -np.expm1(-y) / np.where(big, y, 1.0), 1.0 - 0.5 * y)
     return scattering * col * np.exp(-transport_coefficient(absorption, scattering, g) * col) * ratio
 
 

@@ -7,6 +7,7 @@ import pytest
 import mspsf  # noqa: F401
 from mspsf.render.renderer import Renderer, RenderSettings
 from mspsf.render.scene import Camera, DirectionalLight, Occluder, PointLight, RenderScene, SpotLight
+from mspsf.render.weights import MSWeight
 from mspsf.scene import DensityGrid, HenyeyGreenstein, Isotropic, Medium
 
 CAM_OUT = Camera((50, -150, 50), (50, 50, 50), width=10, height=10)
@@ -41,7 +42,9 @@ def test_optical_depth_1e4(camera):
 
 def test_widths_beyond_the_top_level():
     # almost no absorption, many mean free paths: w far exceeds the 1-voxel top of a 4^3 pyramid
-    result, renderer = _render(Medium(1e-9, 2.0, Isotropic()), DirectionalLight((0, 0, -1)), resolution=4)
+    # the corrected reading: no diffuse field (the split default's forward part is g D = 0 for g = 0)
+    result, renderer = _render(Medium(1e-9, 2.0, Isotropic()), DirectionalLight((0, 0, -1)), resolution=4,
+                               ms_weight=MSWeight.corrected())  # fmt: skip
     data = renderer.prepare_light(0)
     assert renderer.max_width() > data.pyramid.widths[-1]
     assert data.pyramid.levels[-1].shape == (1, 1, 1)
@@ -69,3 +72,8 @@ def test_light_that_misses_the_box():
     assert result.single.max() == 0 and result.multiple.max() == 0
     assert result.info["skipped_lights"] == [0]
     assert result.timings["single"] == 0 and result.timings["multiple"] == 0
+
+
+def test_backward_scattering_is_refused():
+    with pytest.raises(ValueError, match=r"phase g = -0\.5"):
+        _render(Medium(0.01, 0.1, HenyeyGreenstein(-0.5)), PointLight((50, 50, 50)))

@@ -130,7 +130,7 @@ def test_named_readings_and_labels():
     assert diffusive == dataclasses.replace(MSWeight(), **old)
     assert MSWeight.corrected() == dataclasses.replace(diffusive, diffuse=False)
     paper = MSWeight(
-        "extinction", "eq17", "extinction", True, False, "tw", True, False, False, "whole", False, "hg"
+        "extinction", "eq17", "extinction", True, False, "tw", True, False, False, "whole", False, "p1"
     )
     assert MSWeight.paper() == paper
     assert MSWeight.paper().label == "paper, eq17"
@@ -151,7 +151,7 @@ def test_named_readings_and_labels():
      ({"angular": "exact"}, "angular"), ({"light_leg": True}, "light_leg"),
      ({"camera_leg": "transport"}, "diffuse"), ({"transport": "extinction"}, "diffuse"),
      ({"blur_path": "camera"}, "blur_path"), ({"closure": "p3"}, "closure"),
-     ({"diffuse": False}, "first_split"),
+     ({"diffuse": False}, "first_split"), ({"diffuse": False, "first_split": False}, "closure"),
      ({"camera_leg": "transport", "diffuse": False, "first_split": False}, "blur_path")],
 )  # fmt: skip
 def test_bad_weight_is_refused(kwargs, name):

@@ -1,16 +1,19 @@
 """The trade, measured: relative RMSE vs seconds for volpath at rising spp, the PSF renderer at several
 step scales, light-volume and diffusion-grid resolutions, and single scattering alone, against one
 high-spp volpath reference (cached; the same as `mspsf render-report`'s with the same arguments).
-The PSF setting reported is the one with the largest measured speed-up (below).
+The PSF setting reported is the one with the largest measured speed-up (below) among those whose
+error is resolved, timed again on its own with other seeds, so that the choice does not pick a lucky
+timing.
 
 Errors are relative RMSE over the image (pixels that see a light sphere masked out) with the
 reference's own noise subtracted in quadrature.
 Volpath's error is fitted as ``A / sqrt(seconds)`` (its Monte Carlo rate) and the speed-up at equal
 error is ``(A / err_psf)^2 / seconds_psf``; where the PSF error is outside the range of volpath's
-measured errors (1 to 1024 spp) the speed-up extrapolates the fit and is flagged as such. Beside the
-fit, the speed-up where volpath's measured curve first reaches the PSF error (log-log interpolation
-between runs) is printed, and the measured lower bound: volpath's slowest run that is still worse than
-the PSF renderer, over the PSF's time. The reference's own noise (relative RMSE) is printed: errors
+measured errors (1 to 1024 spp, and on up to 16384 while volpath is still worse than the PSF) the
+speed-up extrapolates the fit and is flagged as such. Beside the fit, the speed-up where volpath's
+measured curve first reaches the PSF error (log-log interpolation between runs) is printed, and the
+measured lower bound: volpath's slowest run that is still worse than the PSF renderer, over the PSF's
+time. The reference's own noise (relative RMSE) is printed: errors
 well below it are not resolved. Times on this machine, one process; ratios are what matters.
 
 Writes tradeoff.png and tradeoff.json into --out and, when ``mspsf render-report`` has written its
@@ -36,17 +39,24 @@ from mspsf.render.scenes import build_scene
 from mspsf.render.side_by_side import light_mask
 from mspsf.reports.render_report import write_render_report
 
+MAX_SPP = 16384
+"""Volpath's curve goes past 1024 spp, up to this, only while it has not reached the PSF's error."""
 
-def _volpath_curve(scene, ref, spps, mask, seed=1000):
+
+def _volpath_curve(scene, ref, mask, until: float, seed=1000):
+    """Volpath's error and time at 1, 2, 4, ... 1024 spp, then doubling up to MAX_SPP while its error
+    is still above ``until`` (the PSF's smallest resolved error), so that the curve reaches it."""
     mi = _mi()
     mscene = mi.load_dict(mitsuba_scene_dict(scene, -1))
     mi.render(mscene, spp=1, seed=seed - 1)  # compile once outside the timings
     rows = []
-    for spp in spps:
+    spp = 1
+    while spp <= 1024 or (spp <= MAX_SPP and rows[-1]["rel_rmse"] > until):
         t = time.perf_counter()
         img = np.asarray(mi.render(mscene, spp=spp, seed=seed + spp), dtype=np.float64)[..., 0]
         seconds = time.perf_counter() - t
         rows.append({"spp": spp, "seconds": seconds, **image_metrics(img, ref.mean, ref.stderr, mask)})
+        spp *= 2
     return rows
 
 
@@ -112,7 +122,6 @@ def main() -> None:
         ref = reference(scene, args.ref_spp, args.ref_batches, max_depth=-1, seed=1)
         probe = Renderer(scene, RenderSettings(resolution=16, spp=4, multiple=False)).render()
         mask = light_mask(probe.emission)  # as in mspsf render-report: pixels seeing a light sphere out
-        vol = _volpath_curve(scene, ref, [1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024], mask)
         psf = []
         for res in (32, 64):
             for diffuse in (16, 32):
@@ -123,11 +132,21 @@ def main() -> None:
                         {"resolution": res, "diffuse_resolution": diffuse, "step_scale": scale, **point}
                     )
         ss = _psf_point(scene, ref, RenderSettings(resolution=64, spp=4, multiple=False), mask, part="single")
+        smallest = min((q["rel_rmse"] for q in psf if q["rel_rmse_resolved"]), default=0.0)
+        vol = _volpath_curve(scene, ref, mask, smallest)
         t = np.array([v["seconds"] for v in vol])
         e = np.array([v["rel_rmse"] for v in vol])
         ok = e > 0
         amp = float(np.exp(np.mean(np.log(e[ok]) + 0.5 * np.log(t[ok]))))  # e = A / sqrt(t)
-        best = max(psf, key=lambda q: _measured_speedup(vol, q))
+        resolved = [q for q in psf if q["rel_rmse_resolved"]]
+        if not resolved:
+            print(f"{name}: no PSF setting's error is resolved against the reference; skipped", flush=True)
+            continue
+        chosen = max(resolved, key=lambda q: _measured_speedup(vol, q))
+        # timed again on its own: picking the fastest of 16 by the same timings would favour it
+        retimed = RenderSettings(**{k: chosen[k] for k in ("resolution", "diffuse_resolution", "step_scale")},
+                                 spp=4, seed=100)  # fmt: skip
+        best = {**chosen, **_psf_point(scene, ref, retimed, mask)}
         t_equal = (amp / max(best["rel_rmse"], 1e-12)) ** 2
         t_crossing = _first_crossing(vol, best["rel_rmse"])
         summary[name] = {
@@ -145,7 +164,7 @@ def main() -> None:
             "speedup_measured_lower_bound": _measured_lower_bound(vol, best),
             "extrapolated": bool(not e[ok].min() <= best["rel_rmse"] <= e.max()),
         }
-        ax.loglog(t, e, "o-", label="volpath (1..1024 spp)")
+        ax.loglog(t, e, "o-", label=f"volpath (1..{vol[-1]['spp']} spp)")
         ax.loglog(t, amp / np.sqrt(t), ":", color="grey", label="A / sqrt(t)")
         for (res, diffuse), marker in zip(((32, 16), (32, 32), (64, 16), (64, 32)), "sDv^", strict=True):
             pts = [q for q in psf if (q["resolution"], q["diffuse_resolution"]) == (res, diffuse)]

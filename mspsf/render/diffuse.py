@@ -22,8 +22,9 @@ until ``kappa phi`` changes by less than :data:`TOLERANCE` relative in its sum o
 camera scores ``b phi``, and ``b`` is proportional to ``kappa``; in empty voxels the fluence is not seen;
 without any medium, uniformly).
 
-The camera scores the in-scattering of this field with the HG phase: ``b (phi + 3 g F . w) / (4 pi)``
-toward direction ``w`` (:func:`mspsf.render.marching.march_diffuse`). Nothing is fitted.
+The camera scores the in-scattering of this field with the HG phase toward direction ``w``
+(:func:`mspsf.render.marching.march_diffuse`): read as P1, ``b (phi + 3 g F . w) / (4 pi)``; read as an
+HG lobe about ``F`` (the renderer's default), ``b phi HG_{g |F| / phi}(F / |F| . w)``. Nothing is fitted.
 Lengths in mm, coefficients in 1/mm.
 """
 

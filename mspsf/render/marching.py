@@ -7,7 +7,8 @@ fixed-step loop (``_march_fixed``): steps ``step`` (mm), camera transmittance ac
 piecewise-constant density along the steps, and a per-sample radiance toward the camera that each
 marcher supplies. Single scattering scores the light's irradiance at the sample, its transmittance
 ``exp(-c column)`` looked up trilinearly in the column volume, occluder shadows tested exactly, times
-the phase function; the diffuse field scores ``(phi + 3 g F . w) / (4 pi)`` from its fluence and flux.
+the phase function; the diffuse field scores its fluence and flux read as P1 or as an HG lobe
+(:func:`march_diffuse`).
 
 Multiple scattering (:func:`march_multiple`, Algorithm 2), per sample ``x_i`` of the camera ray:
 ``s1`` = path length in the box from the camera (or box entry) to ``x_i``, ``s2`` from the volume

@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from mspsf.render.compare import image_metrics
+from mspsf.render.compare import image_metrics, rmse_text
 from mspsf.render.mitsuba_ref import multiple_reference, reference
 from mspsf.render.renderer import Renderer, RenderSettings
 from mspsf.render.scenes import build_scene
@@ -34,9 +34,8 @@ MS_BOUND = 0.25
 
 
 def _line(label: str, metrics: dict) -> str:
-    rmse = f"{metrics['rel_rmse']:.3f}" if metrics["rel_rmse_resolved"] else "unresolved"
     return (
-        f"{label}: relative RMSE {rmse} (raw {metrics['rel_rmse_raw']:.3f}, reference noise "
+        f"{label}: relative RMSE {rmse_text(metrics)} (raw {metrics['rel_rmse_raw']:.3f}, reference noise "
         f"{metrics['ref_noise_rmse']:.3f}); bias {metrics['rel_bias']:+.4f} +- {metrics['rel_bias_err']:.4f}"
     )
 

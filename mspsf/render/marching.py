@@ -165,7 +165,7 @@ def march_diffuse(
     dr = k.dr
     phi = _flat(k, fluence)
     fx, fy, fz = (_flat(k, flux[i]) for i in range(3))
-    g = float(getattr(k.scene.medium.phase, "g", 0.0))
+    g = k.scene.medium.phase.mean_cosine
 
     def at(data: Any, x: Any) -> Any:
         return k.trilinear(data, x, grid.origin, grid.h, grid.dims)
@@ -223,7 +223,7 @@ def march_multiple(
     log0 = float(tables.log_ell[0])
     dlog = float(tables.log_ell[1] - tables.log_ell[0])
     c_ext, c_sca, c_abs = k.c_ext, k.c_sca, k.c_abs
-    g = float(getattr(k.scene.medium.phase, "g", 0.0))
+    g = k.scene.medium.phase.mean_cosine
     kappa = transport_coefficient(c_abs, c_sca, g)
     ratio = (c_ext if weight.camera_leg == "extinction" else c_abs) / c_sca
     alpha_c = tables.alpha if weight.curvature else 0.0

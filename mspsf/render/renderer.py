@@ -188,7 +188,7 @@ class Renderer:
         cols = self.k.columns(light, self.grid)
         unshadowed = cols["irradiance"].astype(np.float64) * cols["visibility"]
         volumes = {"unscattered": unshadowed * np.exp(-self.k.c_ext * cols["column"])}
-        g = float(getattr(med.phase, "g", 0.0))
+        g = med.phase.mean_cosine
         forward = g if weight.first_split else 1.0
         share = scattered_share(cols["column"], med.absorption, med.scattering, g)
         volumes["scattered"] = forward * unshadowed * share
@@ -204,12 +204,13 @@ class Renderer:
         self._lights[index] = data
         return data
 
-    def _diffuse(self, light: Any, g: float) -> DiffuseField:
+    def _diffuse(self, light: Any) -> DiffuseField:
         """The diffuse field of the energy that leaves the forward part, ``b (1 - g) D`` (with the
         reading's ``first_split`` also the first event's share: ``b (1 - g) (U + g D)``)
         (:mod:`mspsf.render.diffuse`) on :attr:`diffuse_grid`; voxel centres inside occluders hold no
         light."""
         med = self.scene.medium
+        g = med.phase.mean_cosine
         self.k.r_min = 0.5 * self.diffuse_grid.h
         cols = self.k.columns(light, self.diffuse_grid)
         self.k.r_min = 0.5 * self.grid.h
@@ -261,8 +262,7 @@ class Renderer:
         if not self.settings.ms_weight.diffuse:
             return image
         if data.diffuse is None:  # solved at first use: not for lights whose multiple scattering is skipped
-            g = float(getattr(self.scene.medium.phase, "g", 0.0))
-            data.diffuse = self._diffuse(self.scene.lights[index], g)
+            data.diffuse = self._diffuse(self.scene.lights[index])
         fixed = MarchSteps(float(self.step), float(self.step), 1.0, steps.spp, steps.seed + 1)
         field = data.diffuse
         closure = self.settings.ms_weight.closure

@@ -238,7 +238,7 @@ class RenderScene:
     def __post_init__(self) -> None:
         if not isinstance(self.medium, Medium):
             raise ValueError(f"medium = {self.medium!r} is not a Medium; valid: mspsf.scene.Medium")
-        g = float(getattr(self.medium.phase, "g", 0.0))
+        g = self.medium.phase.mean_cosine
         if g < 0:
             raise ValueError(
                 f"phase g = {g!r}; valid for the renderer: 0 <= g < 1 (its forward part and P_MS assume "

@@ -90,7 +90,7 @@ def model_tables(medium: Medium, corner: bool = False, angular: str = "tw") -> M
     u = np.linspace(0.0, 1.0, N_THETA)
     theta = np.pi * u * u
     if angular == "poisson":
-        pms = poisson_phase(ell, theta, float(getattr(medium.phase, "g", 0.0)), corner)
+        pms = poisson_phase(ell, theta, medium.phase.mean_cosine, corner)
     else:
         ell_phase = corner_ell(ell) if corner else ell
         pms = np.asarray(model.ms_phase(ell_phase[:, None], theta[None, :], medium.phase), dtype=np.float64)

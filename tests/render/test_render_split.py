@@ -76,7 +76,7 @@ def test_first_split_diffuse_source_is_the_reduced_beam(monkeypatch):
     )
     for weight in (MSWeight(), MSWeight.diffusive("eq17")):
         r = Renderer(_scene(), RenderSettings(resolution=8, spp=1, diffuse_resolution=8, ms_weight=weight))
-        r._diffuse(r.scene.lights[0], G)
+        r._diffuse(r.scene.lights[0])
     cols = r.k.columns(r.scene.lights[0], r.diffuse_grid)
     kappa = A + B * (1 - G)
     unit = B * (1 - G) * cols["density"] * cols["irradiance"] * cols["visibility"]

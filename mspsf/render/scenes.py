@@ -18,6 +18,9 @@ Lengths in mm, coefficients in 1/mm.
 - ``enclosure`` (Fig. 13): a Cornell-like box (black walls: the medium box seen through an open
   front) with an inhomogeneous medium (denser at the bottom, plus noise; optical depth across up
   to 1.8) and a light inside it (reference sphere 12 mm) above a black block.
+
+Not in :data:`SCENES`: :func:`homogeneous_cube`, a dense homogeneous cube for checking the model
+without heterogeneity (``studies/homogeneous_cubes.py``, ``tests/render/test_render_homogeneous.py``).
 """
 
 from __future__ import annotations
@@ -28,9 +31,9 @@ import numpy as np
 from scipy import ndimage
 
 from mspsf.render.scene import Camera, DirectionalLight, Occluder, PointLight, RenderScene, SpotLight
-from mspsf.scene import DensityGrid, HenyeyGreenstein, Medium
+from mspsf.scene import DensityGrid, HenyeyGreenstein, Medium, check_positive
 
-__all__ = ["SCENES", "build_scene"]
+__all__ = ["SCENES", "build_scene", "homogeneous_cube"]
 
 
 def _coords(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -154,6 +157,22 @@ def enclosure(width: int = 64, height: int = 64, resolution: int = 32) -> Render
         camera=Camera((250.0, -650.0, 250.0), (250.0, 250.0, 250.0), fov=40.0, width=width, height=height),
         occluders=walls,
         name="enclosure",
+    )
+
+
+def homogeneous_cube(optical_depth: float, g: float, width: int = 64) -> RenderScene:
+    """A 1000 mm cube of homogeneous medium, ``optical_depth`` across (albedo 0.99, HG ``g``), lit by the
+    cloud's sun and seen face-on from the cloud's camera (``width`` x ``width`` pixels): a dense scene
+    without heterogeneity, for checking the model alone (not in :data:`SCENES`)."""
+    check_positive("optical_depth", optical_depth)
+    c = optical_depth / 1000.0
+    return RenderScene(
+        Medium(absorption=0.01 * c, scattering=0.99 * c, phase=HenyeyGreenstein(g)),
+        (0.0, 0.0, 0.0),
+        (1000.0, 1000.0, 1000.0),
+        lights=(DirectionalLight((0.4, 0.3, -0.87), irradiance=1.0),),
+        camera=Camera((500.0, -1600.0, 450.0), (500.0, 500.0, 450.0), fov=55.0, width=width, height=width),
+        name=f"cube tau {optical_depth:g}, g {g:g}",
     )
 
 

@@ -62,6 +62,16 @@ goes negative (clipped) and puts a free-streaming beam's light at every angle; `
 free-streaming limit), whose in-scattering with the HG phase is exactly the HG lobe of mean cosine
 ``g |F| / phi``. Only with ``diffuse``.
 
+``angular``: the direction distribution of the light arriving at ``x_i`` (before the event there):
+``"tw"`` Tessendorf-Wasson's ``P_MS`` (the paper's), ``"poisson"`` the direction after a Poisson number
+of HG events (:func:`mspsf.render.tables.poisson_phase`), ``"collimated"`` the light's own direction:
+with ``first_split`` the forward part ``g D`` carries exactly the first moment of all the scattered
+light (``e^{-b (1 - g) s} - e^{-b s}``, HG moments multiply) while the diffuse field's source is
+isotropic, so in the transport approximation whose bookkeeping the split follows the forward part keeps
+its direction, and the event at ``x_i`` (``corner``) is its only turn, ``HG(theta)``. The Poisson turn
+also gives the forward part the wide angles that the diffuse field already carries (measured in
+homogeneous cubes: docs/renderer.md). Only with ``first_split`` and ``corner``.
+
 ``blur_path``: ``"whole"`` takes the width ``(s1 + s2) F(ell)`` and the turn's ``ell = ell_1 + ell_2``
 over the whole path (lines 1-8); ``"light_leg"`` over the light leg alone, ``s2 F(ell_2)`` and
 ``ell_2``: with the camera leg exact (``e^{-c col1}``, the last event at ``x_i``) the path from ``x_i``
@@ -92,7 +102,7 @@ SOURCES = ("eq16", "eq17")
 TRANSPORTS = ("extinction", "similarity")
 BLUR_PATHS = ("whole", "light_leg")
 CLOSURES = ("p1", "hg")
-ANGULARS = ("tw", "poisson")
+ANGULARS = ("tw", "poisson", "collimated")
 CAMERA_LEGS = {"extinction": ("extinction", "absorption"), "similarity": ("transport", "extinction")}
 
 
@@ -151,6 +161,12 @@ class MSWeight:
         if self.closure != "p1" and not self.diffuse:
             raise ValueError(
                 f"closure = {self.closure!r} with diffuse = False; valid: 'p1' (no diffuse field)"
+            )
+        if self.angular == "collimated" and not (self.first_split and self.corner):
+            raise ValueError(
+                f"angular 'collimated' with first_split {self.first_split!r}, corner {self.corner!r}; valid: "
+                "both True (the forward part keeps the light's direction only when it carries the first "
+                "moment, and the event at x_i is then its only turn)"
             )
         if self.transport == "similarity" and (self.light_leg or not self.exclude_single):
             raise ValueError(

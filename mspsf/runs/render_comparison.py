@@ -44,14 +44,15 @@ READINGS = (
     MSWeight.split("eq17"),
     MSWeight.split("eq16"),
     MSWeight(angular="tw"),
+    MSWeight(angular="collimated"),
     MSWeight(corner=False),
     MSWeight(closure="p1"),
 )
 """Algorithm 2 as printed, the previous default, the similarity transport on both legs, the corrected
 reading, the diffusive reading (the default before the split) and the split default (docs/renderer.md),
-each with eq. 17's and eq. 16's source; then the
-default with ``P_MS`` instead of the Poisson angular table, without the event at the sample in the
-angular table, and with the diffuse field's P1 radiance instead of the HG lobe."""
+each with eq. 17's and eq. 16's source; then the default with ``P_MS`` instead of the Poisson angular
+table, with the forward part collimated, without the event at the sample in the angular table, and with
+the diffuse field's P1 radiance instead of the HG lobe."""
 
 
 def add_render_report_arguments(parser: argparse.ArgumentParser) -> None:

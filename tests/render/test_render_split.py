@@ -12,6 +12,7 @@ from mspsf.render import renderer as renderer_module
 from mspsf.render.marching import MarchSteps, march_diffuse
 from mspsf.render.renderer import Renderer, RenderSettings
 from mspsf.render.scene import Camera, PointLight, RenderScene
+from mspsf.render.tables import collimated_phase, model_tables
 from mspsf.render.weights import MSWeight
 from mspsf.scene import HenyeyGreenstein, Medium
 
@@ -82,3 +83,17 @@ def test_first_split_diffuse_source_is_the_reduced_beam(monkeypatch):
     unit = B * (1 - G) * cols["density"] * cols["irradiance"] * cols["visibility"]
     np.testing.assert_allclose(captured[0], unit * np.exp(-kappa * cols["column"]), rtol=1e-6)
     assert np.all(captured[1] <= captured[0]) and captured[1].sum() < 0.9 * captured[0].sum()
+
+
+def test_collimated_table_is_the_hg_phase_in_every_row():
+    """The forward part keeps the light's direction: every row of the angular table is HG(theta), the
+    one event at the sample; it integrates to 1 over the sphere."""
+    medium = Medium(0.001, 0.01, HenyeyGreenstein(0.8))
+    tables = model_tables(medium, corner=True, angular="collimated")
+    theta = np.pi * tables.u_theta**2
+    hg = (1 - 0.64) / (4 * np.pi * (1.64 - 1.6 * np.cos(theta)) ** 1.5)
+    np.testing.assert_allclose(tables.ms_phase, np.broadcast_to(hg, tables.ms_phase.shape), rtol=1e-12)
+    x = np.linspace(0.0, np.pi, 200001)
+    assert 2 * np.pi * np.trapezoid(collimated_phase(x, 0.8) * np.sin(x), x) == pytest.approx(1.0, rel=1e-4)
+    with pytest.raises(ValueError, match="corner"):
+        model_tables(medium, corner=False, angular="collimated")

@@ -142,6 +142,7 @@ def test_named_readings_and_labels():
     assert MSWeight.both_legs().light_volumes == ("scattered", "unscattered")
     assert PREVIOUS.light_volumes == ("unscattered",)
     assert MSWeight(angular="tw").label == "split, eq17, angular tw"
+    assert MSWeight(angular="collimated").label == "split, eq17, angular collimated"
 
 
 @pytest.mark.parametrize(
@@ -152,7 +153,9 @@ def test_named_readings_and_labels():
      ({"camera_leg": "transport"}, "diffuse"), ({"transport": "extinction"}, "diffuse"),
      ({"blur_path": "camera"}, "blur_path"), ({"closure": "p3"}, "closure"),
      ({"diffuse": False}, "first_split"), ({"diffuse": False, "first_split": False}, "closure"),
-     ({"camera_leg": "transport", "diffuse": False, "first_split": False}, "blur_path")],
+     ({"camera_leg": "transport", "diffuse": False, "first_split": False}, "blur_path"),
+     ({"angular": "collimated", "corner": False}, "corner"),
+     ({"angular": "collimated", "first_split": False}, "first_split")],
 )  # fmt: skip
 def test_bad_weight_is_refused(kwargs, name):
     with pytest.raises(ValueError, match=name):

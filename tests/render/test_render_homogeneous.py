@@ -1,0 +1,51 @@
+"""The multiple-scattering image in dense homogeneous cubes, where only the model can be wrong.
+
+:func:`mspsf.render.scenes.homogeneous_cube` at 16x16 pixels (optical depth 2.25 with HG g = 0.8, and 5
+with g = 0.85; albedo 0.99, lit by a sun at 107 degrees from the camera direction), renderer on 32^3
+light and diffusion grids, 2 spp, against :func:`mspsf.render.mitsuba_ref.multiple_reference` (volpath
+8 x 256 spp, same-seed difference). Measured (this file's seed): the forward part collimated,
+``MSWeight(angular="collimated")``, -1.4 +- 2.1 % and +8.1 +- 2.1 %; the default, whose forward part
+turns as after the light leg's Poisson number of HG events, +29.0 % and +33.6 % (the turn gives the
+forward part the wide angles that the diffuse field's isotropic source already carries); with 4 x 256
+spp the diffusive reading (the default before the split) was +17.3 % and +31.5 %. At 64x64 (``studies/
+homogeneous_cubes.py``) the collimated reading is -3.9 % / whole-image RMSE 0.073 and +4.4 % / 0.093,
+within 1 % of that on a 64^3 diffusion grid. Bound +-15 %: the collimated reading inside with two
+standard errors to spare, the default outside by more than two.
+"""
+
+import pytest
+
+import mspsf  # noqa: F401
+from mspsf.render.compare import image_metrics
+from mspsf.render.mitsuba_ref import multiple_reference
+from mspsf.render.renderer import RenderSettings, render
+from mspsf.render.scenes import homogeneous_cube
+from mspsf.render.weights import MSWeight
+
+CUBES = {"tau 2.25": (2.25, 0.8), "tau 5": (5.0, 0.85)}
+BOUND = 0.15
+
+
+@pytest.fixture(scope="module")
+def references():
+    return {name: multiple_reference(homogeneous_cube(*c, 16), 256, 8, seed=3) for name, c in CUBES.items()}
+
+
+def _bias(name: str, weight: MSWeight, ref) -> tuple[float, float]:
+    settings = RenderSettings(resolution=32, diffuse_resolution=32, spp=2, ms_weight=weight, ms_skip=0.0)
+    psf = render(homogeneous_cube(*CUBES[name], width=16), settings)
+    m = image_metrics(psf.multiple, ref.mean, ref.stderr)
+    return m["rel_bias"], m["rel_bias_err"]
+
+
+@pytest.mark.parametrize("name", list(CUBES))
+def test_collimated_forward_part_is_within_the_bound(name, references):
+    bias, err = _bias(name, MSWeight(angular="collimated"), references[name])
+    assert err < 0.05  # the reference resolves the bias
+    assert abs(bias) + 2 * err <= BOUND, f"{name}: bias {bias:+.3f} +- {err:.3f}, bound {BOUND}"
+
+
+@pytest.mark.parametrize("name", list(CUBES))
+def test_poisson_turn_of_the_forward_part_falls_outside_the_bound(name, references):
+    bias, err = _bias(name, MSWeight(), references[name])
+    assert abs(bias) - 2 * err > BOUND, f"{name}: bias {bias:+.3f} +- {err:.3f}, bound {BOUND}"

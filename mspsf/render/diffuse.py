@@ -33,15 +33,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import sparse
+from scipy import fft, sparse
 from scipy.sparse import linalg
 
-__all__ = ["MAX_ITERATIONS", "RTOL", "TOLERANCE", "DiffuseField", "diffuse_field"]
+__all__ = [
+    "FREE_OPTICAL_DEPTH", "MAX_ITERATIONS", "RTOL", "TOLERANCE", "DiffuseField", "diffuse_field",
+    "extinction_nodes", "first_collision_field", "first_flight",
+]  # fmt: skip
 
 MAX_ITERATIONS = 16
 TOLERANCE = 1e-2
 RTOL = 1e-4
 """The conjugate gradients' relative residual per solve."""
+FREE_OPTICAL_DEPTH = 0.05
+"""Below this optical depth across the grid's diagonal an extinction is treated as none (first flight)."""
 
 
 @dataclass(frozen=True)
@@ -136,3 +141,91 @@ def diffuse_field(
     coef = _coefficient(np.asarray(kappa, np.float64), phi, h)
     grad = np.stack(np.gradient(phi, h), axis=0) if min(q.shape) > 1 else np.zeros((3, *q.shape))
     return DiffuseField(phi, -coef * grad, done, change)
+
+
+def extinction_nodes(extinction: np.ndarray, h: float) -> np.ndarray:
+    """The extinctions (1/mm) at which :func:`first_flight` convolves: 0 and ``c_max 2^-k`` down to an
+    optical depth of :data:`FREE_OPTICAL_DEPTH` across the grid's diagonal (factor-2 steps)."""
+    c_max = float(np.max(extinction))
+    diagonal = h * float(np.sqrt(np.sum(np.square(np.shape(extinction)))))
+    if c_max <= 0:
+        return np.zeros(1)
+    halvings = int(np.ceil(np.log2(max(c_max * diagonal / FREE_OPTICAL_DEPTH, 1.0))))
+    return np.concatenate([[0.0], c_max * 2.0 ** -np.arange(halvings, -1, -1)])
+
+
+def _kernels(shape: tuple[int, ...], h: float, c: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The first-flight kernel ``e^{-c r} / (4 pi r^2) h^3`` and its flux ``times r / |r|`` on the
+    zero-padded grid (signed offsets), in Fourier space. The voxel itself: the kernel integrated over the
+    sphere of the voxel's volume (radius ``R``), ``(1 - e^{-c R}) / c`` per ``4 pi R^3 / 3``."""
+    axes = [fft.fftfreq(2 * n, 1.0 / (2 * n)) * h for n in shape]
+    offsets = np.meshgrid(*axes, indexing="ij")
+    r = np.sqrt(sum(x * x for x in offsets))
+    radius = h * (3.0 / (4.0 * np.pi)) ** (1.0 / 3.0)
+    centre = r == 0
+    r[centre] = 1.0
+    kernel = np.exp(-c * r) / (4.0 * np.pi * r * r) * h**3
+    flux = [kernel * x / r for x in offsets]
+    reach = (-np.expm1(-c * radius) / c) if c > 0 else radius
+    kernel[centre] = reach * h**3 / (4.0 * np.pi * radius**3 / 3.0)
+    padded = tuple(2 * n for n in shape)
+    return fft.rfftn(kernel, padded), [fft.rfftn(f, padded) for f in flux]
+
+
+def first_flight(source: np.ndarray, extinction: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """The uncollided fluence (irradiance units) and flux (3 x grid) of the isotropic volume source
+    ``source`` (per mm) on cubic voxels of ``h`` mm: ``phi(x) = int Q(x') e^{-c |x - x'|} /
+    (4 pi |x - x'|^2) dV'``, exact where the medium is homogeneous. In a heterogeneous medium the
+    attenuation is that of the receiving voxel's extinction ``c(x)`` (1/mm): the convolution is done by
+    FFT at each of :func:`extinction_nodes` and interpolated linearly in ``c`` per voxel. Nothing beyond
+    the grid comes back."""
+    q = np.asarray(source, dtype=np.float64)
+    c = np.asarray(extinction, dtype=np.float64)
+    if q.shape != c.shape:
+        raise ValueError(f"source, extinction shapes = {q.shape}, {c.shape}; valid: the same")
+    if h <= 0:
+        raise ValueError(f"h = {h!r} mm; valid: > 0")
+    nodes = extinction_nodes(c, h)
+    q_hat = fft.rfftn(q, tuple(2 * n for n in q.shape))
+    inner = tuple(slice(0, n) for n in q.shape)
+    upper = np.clip(np.searchsorted(nodes, c, side="right"), 1, max(len(nodes) - 1, 1))
+    fluence, flux = np.zeros(q.shape), np.zeros((3, *q.shape))
+    padded = tuple(2 * n for n in q.shape)
+    for k, node in enumerate(nodes):
+        kernel, kernel_flux = _kernels(q.shape, h, float(node))
+        if len(nodes) == 1:
+            weight = np.ones(q.shape)
+        else:  # the hat function of node k on the nodes' grid in c
+            lo, hi = nodes[upper - 1], nodes[upper]
+            t = np.clip((c - lo) / (hi - lo), 0.0, 1.0)
+            weight = np.where(upper == k, t, 0.0) + np.where(upper - 1 == k, 1.0 - t, 0.0)
+        if not np.any(weight > 0):
+            continue
+        fluence += weight * fft.irfftn(q_hat * kernel, padded)[inner]
+        for axis in range(3):
+            flux[axis] += weight * fft.irfftn(q_hat * kernel_flux[axis], padded)[inner]
+    return np.maximum(fluence, 0.0), flux
+
+
+def first_collision_field(
+    source: np.ndarray,
+    extinction: np.ndarray,
+    scattering: np.ndarray,
+    kappa: np.ndarray,
+    absorption: np.ndarray,
+    h: float,
+    medium: np.ndarray | None = None,
+) -> DiffuseField:
+    """The diffuse field of ``source`` split at its first collision: the uncollided light
+    (:func:`first_flight` with the full ``extinction``) plus the flux-limited diffusion
+    (:func:`diffuse_field`) of what it scatters, ``scattering * phi_u``. Flux-limited diffusion alone
+    assumes the light streams away from where it is brightest, which in transport-thin media (where every
+    point sees sources in many directions) underestimates the fluence; the first flight is exact there.
+    Coefficients in 1/mm; ``medium`` as for :func:`diffuse_field` (no source and no uncollided light
+    inside occluders; the uncollided light is not shadowed by them)."""
+    inside = np.ones(np.shape(source), bool) if medium is None else np.asarray(medium, bool)
+    fluence, flux = first_flight(np.where(inside, source, 0.0), extinction, h)
+    fluence, flux = np.where(inside, fluence, 0.0), np.where(inside[None], flux, 0.0)
+    collided = diffuse_field(np.asarray(scattering) * fluence, kappa, absorption, h, inside)
+    total, total_flux = fluence + collided.fluence, flux + collided.flux
+    return DiffuseField(total, total_flux, collided.iterations, collided.change)

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from mspsf.render.diffuse import DiffuseField, diffuse_field
+from mspsf.render.diffuse import DiffuseField, diffuse_field, first_collision_field
 from mspsf.render.kernels import GridSpec, Kernels
 from mspsf.render.marching import MarchSteps, higher_orders, march_diffuse, march_multiple, march_single
 from mspsf.render.pyramid import LightPyramid, build_pyramid
@@ -207,8 +207,8 @@ class Renderer:
     def _diffuse(self, light: Any) -> DiffuseField:
         """The diffuse field of the energy that leaves the forward part, ``b (1 - g) D`` (with the
         reading's ``first_split`` also the first event's share: ``b (1 - g) (U + g D)``)
-        (:mod:`mspsf.render.diffuse`) on :attr:`diffuse_grid`; voxel centres inside occluders hold no
-        light."""
+        (:mod:`mspsf.render.diffuse`; with ``first_flight`` its uncollided light exact and the rest
+        diffused) on :attr:`diffuse_grid`; voxel centres inside occluders hold no light."""
         med = self.scene.medium
         g = med.phase.mean_cosine
         self.k.r_min = 0.5 * self.diffuse_grid.h
@@ -224,7 +224,11 @@ class Renderer:
         kappa = kappa_unit * rho
         source = med.scattering * (1.0 - g) * rho * unshadowed * carried
         grid = self.diffuse_grid
-        return diffuse_field(source, kappa, med.absorption * rho, grid.h, self._free_voxels(grid))
+        absorption, free = med.absorption * rho, self._free_voxels(grid)
+        if self.settings.ms_weight.first_flight:
+            extinction, scattering = (med.absorption + med.scattering) * rho, med.scattering * rho
+            return first_collision_field(source, extinction, scattering, kappa, absorption, grid.h, free)
+        return diffuse_field(source, kappa, absorption, grid.h, free)
 
     def _free_voxels(self, g: GridSpec) -> np.ndarray:
         """True at ``g``'s voxel centres that are not inside an occluder."""

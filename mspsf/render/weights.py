@@ -115,13 +115,14 @@ class MSWeight:
     camera_leg: str = "extinction"
     curvature: bool = False
     corner: bool = True
-    angular: str = "poisson"
+    angular: str = "collimated"
     light_leg: bool = False
     exclude_single: bool = True
     diffuse: bool = True
     blur_path: str = "light_leg"
     first_split: bool = True
     closure: str = "hg"
+    first_flight: bool = True
 
     def __post_init__(self) -> None:
         if self.transport not in TRANSPORTS:
@@ -158,6 +159,10 @@ class MSWeight:
                 "first_split = True with diffuse = False; valid: diffuse True (the first event's share 1 - g "
                 "goes to the diffuse field)"
             )
+        if self.first_flight and not self.diffuse:
+            raise ValueError(
+                "first_flight = True with diffuse = False; valid: diffuse True (it is the diffuse field's)"
+            )
         if self.closure != "p1" and not self.diffuse:
             raise ValueError(
                 f"closure = {self.closure!r} with diffuse = False; valid: 'p1' (no diffuse field)"
@@ -181,7 +186,7 @@ class MSWeight:
         the measure)."""
         return cls(
             "extinction", source, "extinction", True, False, "tw", light_leg=True, exclude_single=False,
-            diffuse=False, blur_path="whole", first_split=False, closure="p1",
+            diffuse=False, blur_path="whole", first_split=False, closure="p1", first_flight=False,
         )  # fmt: skip
 
     @classmethod
@@ -189,7 +194,7 @@ class MSWeight:
         """The default before the similarity reading: light leg once, ``1 - e^-ell``, curvature on."""
         return cls(
             "extinction", source, "extinction", True, False, "tw", diffuse=False, blur_path="whole",
-            first_split=False, closure="p1",
+            first_split=False, closure="p1", first_flight=False,
         )  # fmt: skip
 
     @classmethod
@@ -198,7 +203,7 @@ class MSWeight:
         the camera leg's events twice near a small light (see the module docstring)."""
         return cls(
             "similarity", source, "transport", False, False, "tw", diffuse=False, blur_path="whole",
-            first_split=False, closure="p1",
+            first_split=False, closure="p1", first_flight=False,
         )  # fmt: skip
 
     @classmethod
@@ -206,21 +211,35 @@ class MSWeight:
         """The default before the diffuse field: first scattering as the source, the transport
         extinction on the light leg, the camera leg exact, the turn after the event at ``x_i`` and at
         least one more (Poisson HG)."""
-        return cls(source=source, diffuse=False, blur_path="whole", first_split=False, closure="p1")
+        return cls(
+            source=source, angular="poisson", diffuse=False, blur_path="whole", first_split=False,
+            closure="p1", first_flight=False,
+        )  # fmt: skip
 
     @classmethod
     def diffusive(cls, source: str = "eq16") -> MSWeight:
         """The default before :meth:`split`: :meth:`corrected` plus the diffuse field of the energy its
         forward part loses at ``b (1 - g)`` (:mod:`mspsf.render.diffuse`)."""
-        return cls(source=source, blur_path="whole", first_split=False, closure="p1")
+        return cls(
+            source=source, angular="poisson", blur_path="whole", first_split=False, closure="p1",
+            first_flight=False,
+        )  # fmt: skip
 
     @classmethod
     def split(cls, source: str = "eq17") -> MSWeight:
-        """The default: :meth:`diffusive` with every event, the first included, split the same way (the
-        share ``g`` stays in the forward part, ``1 - g`` feeds the diffuse field), the blur's width and the
-        turn taken over the light leg (the camera leg is the ray itself), eq. 17's source (the last
-        event, at the sample, needs ``b`` there), and the diffuse field's radiance an HG lobe
-        (``closure "hg"``) instead of P1."""
+        """The default before :meth:`collimated`: :meth:`diffusive` with every event, the first included,
+        split the same way (the share ``g`` stays in the forward part, ``1 - g`` feeds the diffuse field),
+        the blur's width and the turn taken over the light leg (the camera leg is the ray itself), eq. 17's
+        source (the last event, at the sample, needs ``b`` there), and the diffuse field's radiance an HG
+        lobe (``closure "hg"``) instead of P1; the forward part turns as after the light leg's Poisson
+        number of HG events."""
+        return cls(source=source, angular="poisson", first_flight=False)
+
+    @classmethod
+    def collimated(cls, source: str = "eq17") -> MSWeight:
+        """The default: :meth:`split` with the forward part collimated (``angular "collimated"``: it
+        carries the first moment of all the scattered light, the diffuse field the rest) and the diffuse
+        field's first flight exact (``first_flight``; :func:`mspsf.render.diffuse.first_collision_field`)."""
         return cls(source=source)
 
     @property
@@ -232,7 +251,7 @@ class MSWeight:
         return ("scattered",) if self.camera_leg == "extinction" else ("scattered", "unscattered")
 
     READINGS: ClassVar[tuple[str, ...]] = (
-        "paper", "previous", "both_legs", "corrected", "diffusive", "split",
+        "paper", "previous", "both_legs", "corrected", "diffusive", "split", "collimated",
     )  # fmt: skip
 
     @property
@@ -242,13 +261,13 @@ class MSWeight:
             for source in SOURCES:
                 if self == getattr(MSWeight, name)(source):
                     return f"{name}, {source}"
-        base = MSWeight.split(self.source)
+        base = MSWeight.collimated(self.source)
         changes = [
             f"{f.name} {getattr(self, f.name)}"
             for f in fields(self)
             if getattr(self, f.name) != getattr(base, f.name)
         ]
-        return ", ".join([f"split, {self.source}", *changes])
+        return ", ".join([f"collimated, {self.source}", *changes])
 
 
 def higher_order_share(ell: float) -> float:

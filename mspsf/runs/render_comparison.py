@@ -43,16 +43,18 @@ READINGS = (
     MSWeight.diffusive("eq16"),
     MSWeight.split("eq17"),
     MSWeight.split("eq16"),
+    MSWeight.collimated("eq17"),
+    MSWeight.collimated("eq16"),
+    MSWeight(angular="poisson"),
     MSWeight(angular="tw"),
-    MSWeight(angular="collimated"),
-    MSWeight(corner=False),
+    MSWeight(first_flight=False),
     MSWeight(closure="p1"),
 )
 """Algorithm 2 as printed, the previous default, the similarity transport on both legs, the corrected
-reading, the diffusive reading (the default before the split) and the split default (docs/renderer.md),
-each with eq. 17's and eq. 16's source; then the default with ``P_MS`` instead of the Poisson angular
-table, with the forward part collimated, without the event at the sample in the angular table, and with
-the diffuse field's P1 radiance instead of the HG lobe."""
+reading, the diffusive reading, the split reading and the collimated default (docs/renderer.md), each
+with eq. 17's and eq. 16's source; then the default with the forward part turned as after the light
+leg's Poisson number of HG events, with ``P_MS`` for that turn, without the exact first flight, and
+with the diffuse field's P1 radiance instead of the HG lobe."""
 
 
 def add_render_report_arguments(parser: argparse.ArgumentParser) -> None:

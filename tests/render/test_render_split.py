@@ -75,7 +75,7 @@ def test_first_split_diffuse_source_is_the_reduced_beam(monkeypatch):
     monkeypatch.setattr(
         renderer_module, "diffuse_field", lambda q, *a, **k: captured.append(q) or real(q, *a, **k)
     )
-    for weight in (MSWeight(), MSWeight.diffusive("eq17")):
+    for weight in (MSWeight(first_flight=False), MSWeight.diffusive("eq17")):
         r = Renderer(_scene(), RenderSettings(resolution=8, spp=1, diffuse_resolution=8, ms_weight=weight))
         r._diffuse(r.scene.lights[0])
     cols = r.k.columns(r.scene.lights[0], r.diffuse_grid)
@@ -83,6 +83,22 @@ def test_first_split_diffuse_source_is_the_reduced_beam(monkeypatch):
     unit = B * (1 - G) * cols["density"] * cols["irradiance"] * cols["visibility"]
     np.testing.assert_allclose(captured[0], unit * np.exp(-kappa * cols["column"]), rtol=1e-6)
     assert np.all(captured[1] <= captured[0]) and captured[1].sum() < 0.9 * captured[0].sum()
+
+
+def test_first_flight_takes_the_same_source(monkeypatch):
+    """With ``first_flight`` the renderer hands the same diffuse source to the first-collision field."""
+    captured = []
+    real_plain, real_first = renderer_module.diffuse_field, renderer_module.first_collision_field
+    monkeypatch.setattr(
+        renderer_module, "diffuse_field", lambda q, *a: captured.append(q) or real_plain(q, *a)
+    )
+    monkeypatch.setattr(
+        renderer_module, "first_collision_field", lambda q, *a: captured.append(q) or real_first(q, *a)
+    )
+    for weight in (MSWeight(first_flight=False), MSWeight()):
+        r = Renderer(_scene(), RenderSettings(resolution=8, spp=1, diffuse_resolution=8, ms_weight=weight))
+        r._diffuse(r.scene.lights[0])
+    np.testing.assert_allclose(captured[1], captured[0], rtol=1e-12)
 
 
 def test_collimated_table_is_the_hg_phase_in_every_row():

@@ -124,25 +124,28 @@ def test_sources_agree_in_homogeneous_media_only():
 
 
 def test_named_readings_and_labels():
-    assert MSWeight() == MSWeight.split()
+    assert MSWeight() == MSWeight.collimated()
+    assert MSWeight.split() == MSWeight(angular="poisson", first_flight=False)
     diffusive = MSWeight.diffusive()
-    old = {"source": "eq16", "blur_path": "whole", "first_split": False, "closure": "p1"}
+    old = {"source": "eq16", "blur_path": "whole", "first_split": False, "closure": "p1",
+           "angular": "poisson", "first_flight": False}  # fmt: skip
     assert diffusive == dataclasses.replace(MSWeight(), **old)
     assert MSWeight.corrected() == dataclasses.replace(diffusive, diffuse=False)
     paper = MSWeight(
-        "extinction", "eq17", "extinction", True, False, "tw", True, False, False, "whole", False, "p1"
+        "extinction", "eq17", "extinction", True, False, "tw", True, False, False, "whole", False, "p1", False
     )
     assert MSWeight.paper() == paper
     assert MSWeight.paper().label == "paper, eq17"
     assert MSWeight.previous("eq16").label == "previous, eq16"
-    assert MSWeight().label == "split, eq17"
+    assert MSWeight().label == "collimated, eq17"
+    assert MSWeight.split().label == "split, eq17"
     assert MSWeight.diffusive().label == "diffusive, eq16"
     assert MSWeight.corrected("eq17").label == "corrected, eq17"
     assert MSWeight().light_volumes == ("scattered",)
     assert MSWeight.both_legs().light_volumes == ("scattered", "unscattered")
     assert PREVIOUS.light_volumes == ("unscattered",)
-    assert MSWeight(angular="tw").label == "split, eq17, angular tw"
-    assert MSWeight(angular="collimated").label == "split, eq17, angular collimated"
+    assert MSWeight(angular="tw").label == "collimated, eq17, angular tw"
+    assert MSWeight(first_flight=False).label == "collimated, eq17, first_flight False"
 
 
 @pytest.mark.parametrize(
@@ -152,8 +155,10 @@ def test_named_readings_and_labels():
      ({"angular": "exact"}, "angular"), ({"light_leg": True}, "light_leg"),
      ({"camera_leg": "transport"}, "diffuse"), ({"transport": "extinction"}, "diffuse"),
      ({"blur_path": "camera"}, "blur_path"), ({"closure": "p3"}, "closure"),
-     ({"diffuse": False}, "first_split"), ({"diffuse": False, "first_split": False}, "closure"),
-     ({"camera_leg": "transport", "diffuse": False, "first_split": False}, "blur_path"),
+     ({"diffuse": False}, "first_split"), ({"diffuse": False, "first_split": False}, "first_flight"),
+     ({"diffuse": False, "first_split": False, "first_flight": False}, "closure"),
+     ({"camera_leg": "transport", "diffuse": False, "first_split": False, "first_flight": False},
+      "blur_path"),
      ({"angular": "collimated", "corner": False}, "corner"),
      ({"angular": "collimated", "first_split": False}, "first_split")],
 )  # fmt: skip

@@ -9,9 +9,9 @@ Nothing here is heterogeneous, so what is left of the error is the model's and t
 discretisation (the diffusion grid, ``--grids``). Per cube, reading and diffusion grid: the multiple
 scattering's mean relative bias against volpath full minus ``max_depth = 2`` (independent seeds,
 ``--batches`` x ``--ref-spp`` each, cached; one standard error) and the whole image's relative RMSE with
-the reference noise subtracted. Readings: the default (the forward part with the Poisson-HG turn of the
-light leg) and the same with the forward part collimated (``MSWeight(angular="collimated")``). Lengths
-in mm.
+the reference noise subtracted. Readings: the split reading (the default before: the forward part with the
+Poisson-HG turn of the light leg), the forward part collimated without the diffuse field's first flight,
+and the default (collimated, the first flight exact). Lengths in mm.
 """
 
 from __future__ import annotations
@@ -29,7 +29,11 @@ from mspsf.render.weights import MSWeight
 CUBES = ((2.25, 0.8), (5.0, 0.85), (20.0, 0.85))
 """(optical depth across, HG g)."""
 
-READINGS = {"split (default)": MSWeight(), "collimated": MSWeight(angular="collimated")}
+READINGS = {
+    "split (the default before)": MSWeight.split(),
+    "collimated without the first flight": MSWeight(first_flight=False),
+    "collimated (default)": MSWeight(),
+}
 
 
 def main() -> None:

@@ -22,6 +22,13 @@ until ``kappa phi`` changes by less than :data:`TOLERANCE` relative in its sum o
 camera scores ``b phi``, and ``b`` is proportional to ``kappa``; in empty voxels the fluence is not seen;
 without any medium, uniformly).
 
+Flux-limited diffusion has the light streaming down the gradient of ``phi``; where the medium is thin
+in transport terms every point sees sources in many directions and that underestimates the fluence (a
+uniform source in a thin sphere: 0.32 of the exact ``q R`` at the centre). :func:`first_collision_field`
+therefore splits the field at its first collision: the uncollided light of ``Q``
+(:func:`first_flight`, a convolution with ``e^{-c r} / (4 pi r^2)`` by FFT, the attenuation that of the
+receiving voxel) plus the flux-limited diffusion of what that light scatters, ``b phi_u``.
+
 The camera scores the in-scattering of this field with the HG phase toward direction ``w``
 (:func:`mspsf.render.marching.march_diffuse`): read as P1, ``b (phi + 3 g F . w) / (4 pi)``; read as an
 HG lobe about ``F`` (the renderer's default), ``b phi HG_{g |F| / phi}(F / |F| . w)``. Nothing is fitted.

@@ -12,8 +12,9 @@ needs: ``U`` (eq. 17's source) or ``b U`` (eq. 16's), and for the similarity
 transport also the scattered light ``D = E V b T(column)`` or ``b D``
 (:func:`mspsf.render.weights.scattered_share`; times ``g`` with the reading's ``first_split``), and for
 the diffusive readings the diffuse field of ``b (1 - g) D`` (with ``first_split``: ``b (1 - g) (U + g D)``)
-on its own grid (``diffuse_resolution``; :mod:`mspsf.render.diffuse`), whose in-scattering is added to
-the multiple-scattering image.
+on its own grid (``diffuse_resolution``; :mod:`mspsf.render.diffuse`; with ``first_flight`` its
+uncollided light by convolution, the rest diffused), whose in-scattering is added to the
+multiple-scattering image.
 
 The marching kernels are in :mod:`mspsf.render.marching`, the readings of the weight in
 :mod:`mspsf.render.weights`. ``emission`` is the reference sphere of a point light with

@@ -72,6 +72,12 @@ its direction, and the event at ``x_i`` (``corner``) is its only turn, ``HG(thet
 also gives the forward part the wide angles that the diffuse field already carries (measured in
 homogeneous cubes: docs/renderer.md). Only with ``first_split`` and ``corner``.
 
+``first_flight``: the diffuse field's uncollided light computed exactly (a convolution with
+``e^{-c r} / (4 pi r^2)``) and only what it scatters diffused
+(:func:`mspsf.render.diffuse.first_collision_field`): flux-limited diffusion alone has the light
+streaming down the gradient and is too dark where the medium is thin in transport terms. Only with
+``diffuse``.
+
 ``blur_path``: ``"whole"`` takes the width ``(s1 + s2) F(ell)`` and the turn's ``ell = ell_1 + ell_2``
 over the whole path (lines 1-8); ``"light_leg"`` over the light leg alone, ``s2 F(ell_2)`` and
 ``ell_2``: with the camera leg exact (``e^{-c col1}``, the last event at ``x_i``) the path from ``x_i``
@@ -81,9 +87,10 @@ the exact camera leg.
 Named readings: :meth:`MSWeight.paper` (Algorithm 2 as printed, eq. 17's source),
 :meth:`MSWeight.previous` (the default before the similarity reading), :meth:`MSWeight.both_legs`,
 :meth:`MSWeight.corrected` (the default before the diffuse field), :meth:`MSWeight.diffusive` (the
-default before the split), :meth:`MSWeight.split` (the default, eq. 17's source: the last event is at
-``x_i``, so ``b(x_i)`` belongs there, and ``D`` already holds the first event's ``b`` along the light
-leg). Nothing is fitted to the references.
+default before the split), :meth:`MSWeight.split` (eq. 17's source: the last event is at ``x_i``, so
+``b(x_i)`` belongs there, and ``D`` already holds the first event's ``b`` along the light leg),
+:meth:`MSWeight.collimated` (the default: the split with the forward part collimated and the diffuse
+field's first flight exact). Nothing is fitted to the references.
 """
 
 from __future__ import annotations

@@ -53,7 +53,8 @@ TOLERANCE = 1e-2
 RTOL = 1e-4
 """The conjugate gradients' relative residual per solve."""
 FREE_OPTICAL_DEPTH = 0.05
-"""Below this optical depth across the grid's diagonal an extinction is treated as none (first flight)."""
+"""The first flight's smallest nonzero extinction node: this optical depth across the grid's diagonal
+(below it the convolution is interpolated between that node and none)."""
 
 
 @dataclass(frozen=True)
@@ -118,8 +119,8 @@ def diffuse_field(
     """Solve for the diffuse field of ``source`` (``Q``, irradiance units per mm) on cubic voxels of
     ``h`` mm with per-voxel ``kappa`` and ``absorption`` (1/mm); ``medium`` marks the voxels that are not
     inside an occluder (default all)."""
-    if h <= 0:
-        raise ValueError(f"h = {h!r} mm; valid: > 0")
+    if not (np.isfinite(h) and h > 0):
+        raise ValueError(f"h = {h!r} mm; valid: finite, > 0")
     q = np.asarray(source, dtype=np.float64)
     if q.shape != np.shape(kappa) or q.shape != np.shape(absorption):
         shapes = f"{q.shape}, {np.shape(kappa)}, {np.shape(absorption)}"
@@ -161,22 +162,56 @@ def extinction_nodes(extinction: np.ndarray, h: float) -> np.ndarray:
     return np.concatenate([[0.0], c_max * 2.0 ** -np.arange(halvings, -1, -1)])
 
 
-def _kernels(shape: tuple[int, ...], h: float, c: float) -> tuple[np.ndarray, list[np.ndarray]]:
-    """The first-flight kernel ``e^{-c r} / (4 pi r^2) h^3`` and its flux ``times r / |r|`` on the
-    zero-padded grid (signed offsets), in Fourier space. The voxel itself: the kernel integrated over the
-    sphere of the voxel's volume (radius ``R``), ``(1 - e^{-c R}) / c`` per ``4 pi R^3 / 3``."""
+def _offsets(shape: tuple[int, ...], h: float) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """The signed offsets (mm) of the zero-padded grid, their length ``r`` (1 at the origin) and the
+    origin's mask."""
     axes = [fft.fftfreq(2 * n, 1.0 / (2 * n)) * h for n in shape]
     offsets = np.meshgrid(*axes, indexing="ij")
     r = np.sqrt(sum(x * x for x in offsets))
-    radius = h * (3.0 / (4.0 * np.pi)) ** (1.0 / 3.0)
     centre = r == 0
     r[centre] = 1.0
+    return offsets, r, centre
+
+
+def _kernels(
+    geometry: tuple[list[np.ndarray], np.ndarray, np.ndarray], h: float, c: float
+) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The first-flight kernel ``e^{-c r} / (4 pi r^2) h^3`` and its flux ``times r / |r|`` on the
+    zero-padded grid (:func:`_offsets`), in Fourier space. The voxel itself: the kernel integrated over
+    the sphere of the voxel's volume (radius ``R``), ``(1 - e^{-c R}) / c`` per ``4 pi R^3 / 3``."""
+    offsets, r, centre = geometry
+    radius = h * (3.0 / (4.0 * np.pi)) ** (1.0 / 3.0)
     kernel = np.exp(-c * r) / (4.0 * np.pi * r * r) * h**3
     flux = [kernel * x / r for x in offsets]
     reach = (-np.expm1(-c * radius) / c) if c > 0 else radius
     kernel[centre] = reach * h**3 / (4.0 * np.pi * radius**3 / 3.0)
-    padded = tuple(2 * n for n in shape)
+    padded = r.shape
     return fft.rfftn(kernel, padded), [fft.rfftn(f, padded) for f in flux]
+
+
+def _node_weights(c: np.ndarray, nodes: np.ndarray) -> list[np.ndarray]:
+    """Per node, its weight at every voxel of extinction ``c``: hat functions on the nodes, linear in
+    ``1 / c`` between two nonzero nodes (exact for ``phi`` of an unbounded homogeneous medium, which goes
+    as ``1 / c``) and linear in ``c`` between 0 and the first; they sum to 1."""
+    if len(nodes) == 1:
+        return [np.ones(c.shape)]
+    upper = np.clip(np.searchsorted(nodes, c, side="right"), 1, len(nodes) - 1)
+    lo, hi = nodes[upper - 1], nodes[upper]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        reciprocal = (1.0 / lo - 1.0 / np.maximum(c, lo)) / (1.0 / lo - 1.0 / hi)
+    t = np.clip(np.where(lo > 0, reciprocal, (c - lo) / (hi - lo)), 0.0, 1.0)
+    return [np.where(upper == k, t, 0.0) + np.where(upper - 1 == k, 1.0 - t, 0.0) for k in range(len(nodes))]
+
+
+def _check_grid(name: str, value: np.ndarray, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    """``value`` as float64, a 3-D array of finite values >= 0 (of ``shape`` when given)."""
+    array = np.asarray(value, dtype=np.float64)
+    if array.ndim != 3 or (shape is not None and array.shape != shape):
+        want = "a 3-D array" if shape is None else f"shape {shape}"
+        raise ValueError(f"{name} shape = {array.shape}; valid: {want}")
+    if not np.all(np.isfinite(array)) or np.any(array < 0):
+        raise ValueError(f"{name} has values that are negative or not finite; valid: finite, >= 0")
+    return array
 
 
 def first_flight(source: np.ndarray, extinction: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -184,30 +219,23 @@ def first_flight(source: np.ndarray, extinction: np.ndarray, h: float) -> tuple[
     ``source`` (per mm) on cubic voxels of ``h`` mm: ``phi(x) = int Q(x') e^{-c |x - x'|} /
     (4 pi |x - x'|^2) dV'``, exact where the medium is homogeneous. In a heterogeneous medium the
     attenuation is that of the receiving voxel's extinction ``c(x)`` (1/mm): the convolution is done by
-    FFT at each of :func:`extinction_nodes` and interpolated linearly in ``c`` per voxel. Nothing beyond
-    the grid comes back."""
-    q = np.asarray(source, dtype=np.float64)
-    c = np.asarray(extinction, dtype=np.float64)
-    if q.shape != c.shape:
-        raise ValueError(f"source, extinction shapes = {q.shape}, {c.shape}; valid: the same")
-    if h <= 0:
-        raise ValueError(f"h = {h!r} mm; valid: > 0")
+    FFT at each of :func:`extinction_nodes` and interpolated per voxel (:func:`_node_weights`). A thin
+    voxel next to a dense region therefore sees that region's light unattenuated by it (too bright there;
+    its own ``b`` is small, so the camera sees little of it). Nothing beyond the grid comes back."""
+    q = _check_grid("source", source)
+    c = _check_grid("extinction", extinction, q.shape)
+    if not (np.isfinite(h) and h > 0):
+        raise ValueError(f"h = {h!r} mm; valid: finite, > 0")
     nodes = extinction_nodes(c, h)
-    q_hat = fft.rfftn(q, tuple(2 * n for n in q.shape))
+    geometry = _offsets(q.shape, h)
+    padded = geometry[1].shape
+    q_hat = fft.rfftn(q, padded)
     inner = tuple(slice(0, n) for n in q.shape)
-    upper = np.clip(np.searchsorted(nodes, c, side="right"), 1, max(len(nodes) - 1, 1))
     fluence, flux = np.zeros(q.shape), np.zeros((3, *q.shape))
-    padded = tuple(2 * n for n in q.shape)
-    for k, node in enumerate(nodes):
-        kernel, kernel_flux = _kernels(q.shape, h, float(node))
-        if len(nodes) == 1:
-            weight = np.ones(q.shape)
-        else:  # the hat function of node k on the nodes' grid in c
-            lo, hi = nodes[upper - 1], nodes[upper]
-            t = np.clip((c - lo) / (hi - lo), 0.0, 1.0)
-            weight = np.where(upper == k, t, 0.0) + np.where(upper - 1 == k, 1.0 - t, 0.0)
+    for node, weight in zip(nodes, _node_weights(c, nodes), strict=True):
         if not np.any(weight > 0):
             continue
+        kernel, kernel_flux = _kernels(geometry, h, float(node))
         fluence += weight * fft.irfftn(q_hat * kernel, padded)[inner]
         for axis in range(3):
             flux[axis] += weight * fft.irfftn(q_hat * kernel_flux[axis], padded)[inner]
@@ -227,12 +255,17 @@ def first_collision_field(
     (:func:`first_flight` with the full ``extinction``) plus the flux-limited diffusion
     (:func:`diffuse_field`) of what it scatters, ``scattering * phi_u``. Flux-limited diffusion alone
     assumes the light streams away from where it is brightest, which in transport-thin media (where every
-    point sees sources in many directions) underestimates the fluence; the first flight is exact there.
-    Coefficients in 1/mm; ``medium`` as for :func:`diffuse_field` (no source and no uncollided light
-    inside occluders; the uncollided light is not shadowed by them)."""
-    inside = np.ones(np.shape(source), bool) if medium is None else np.asarray(medium, bool)
-    fluence, flux = first_flight(np.where(inside, source, 0.0), extinction, h)
+    point sees sources in many directions) underestimates the fluence; the first flight is exact there
+    where the medium is homogeneous (:func:`first_flight`). Coefficients in 1/mm; ``medium`` as for
+    :func:`diffuse_field` (no source and no uncollided light inside occluders; the uncollided light is
+    not shadowed by them)."""
+    q = _check_grid("source", source)
+    _check_grid("scattering", scattering, q.shape)
+    inside = np.ones(q.shape, bool) if medium is None else np.asarray(medium, bool)
+    if inside.shape != q.shape:
+        raise ValueError(f"medium shape = {inside.shape}; valid: {q.shape}")
+    fluence, flux = first_flight(np.where(inside, q, 0.0), extinction, h)
     fluence, flux = np.where(inside, fluence, 0.0), np.where(inside[None], flux, 0.0)
     collided = diffuse_field(np.asarray(scattering) * fluence, kappa, absorption, h, inside)
-    total, total_flux = fluence + collided.fluence, flux + collided.flux
+    total, total_flux = fluence + collided.fluence, np.where(inside[None], flux + collided.flux, 0.0)
     return DiffuseField(total, total_flux, collided.iterations, collided.change)

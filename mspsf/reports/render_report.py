@@ -117,12 +117,14 @@ def write_render_report(folder: Path) -> Path:
         "b(1 - g) on both legs with P_MS; 'corrected' (the default before the diffuse field): the "
         "similarity transport on the light leg, the camera leg exact, the Poisson-HG angular table with "
         "the event at the sample; 'diffusive' adds to 'corrected' the flux-limited diffusion of the energy "
-        "its forward part loses at b(1 - g). The default ('split', the main table above) splits the "
-        "first event the same way (g forward, 1 - g diffuse) and takes the blur and the turn over the "
-        "light leg alone, and reads the diffuse field's radiance as an HG lobe instead of P1; its own "
-        "source is eq. 17's. The last three rows are the default with P_MS instead of the Poisson "
-        "table, without the event at the sample, and with the P1 radiance. Same references for every "
-        "row; nothing is fitted.",
+        "its forward part loses at b(1 - g). 'split' splits the first event the same way (g forward, "
+        "1 - g diffuse), takes the blur and the turn over the light leg alone and reads the diffuse "
+        "field's radiance as an HG lobe instead of P1. The default ('collimated', the main table above) "
+        "keeps the forward part along the light's direction (turned only at the sample) and computes "
+        "the diffuse field's first flight by convolution (exact where the medium is homogeneous), "
+        "diffusing only what it scatters; its own source is eq. 17's. The last four rows are the default "
+        "with the Poisson-HG turn of the forward part, with P_MS for that turn, without the first "
+        "flight, and with the P1 radiance. Same references for every row; nothing is fitted.",
     )
     parts += _json_section(
         folder / "shortcuts.json",

@@ -7,7 +7,8 @@
   that at the centre (measured, 16^3 voxels of 10 mm, R = 70 mm); the first-collision field (uncollided
   plus the diffusion of what it scatters) gives 0.99.
 - Heterogeneous extinction: a voxel whose extinction is one of the nodes gets exactly that node's
-  convolution.
+  convolution, and one between two nodes their blend, linear in ``1 / c``.
+- Occluded voxels hold no source and no light; bad input is refused with the name of what is wrong.
 """
 
 import numpy as np
@@ -61,8 +62,46 @@ def test_heterogeneous_extinction_is_interpolated_between_nodes():
         np.testing.assert_allclose(mixed[half], alone[half], rtol=1e-9)
 
 
+def test_between_nodes_the_blend_is_linear_in_one_over_c():
+    """A voxel between two nodes gets the blend of their convolutions with weights linear in ``1 / c``
+    (exact for the fluence ``Q / c`` deep in a homogeneous medium)."""
+    n, h = 10, 20.0
+    q = np.random.default_rng(5).random((n, n, n))
+    c = np.full((n, n, n), 0.04)
+    c[3, 4, 5] = 0.03  # between the nodes 0.02 and 0.04
+    nodes = extinction_nodes(c, h)
+    assert 0.02 in nodes and 0.04 in nodes
+    mixed, _ = first_flight(q, c, h)
+    lo, _ = first_flight(q, np.full(c.shape, 0.02), h)
+    hi, _ = first_flight(q, np.full(c.shape, 0.04), h)
+    t = (1 / 0.02 - 1 / 0.03) / (1 / 0.02 - 1 / 0.04)
+    assert mixed[3, 4, 5] == pytest.approx((1 - t) * lo[3, 4, 5] + t * hi[3, 4, 5], rel=1e-9)
+
+
+def test_occluded_voxels_hold_no_source_and_no_light():
+    n, h = 8, 10.0
+    q = np.ones((n, n, n))
+    c = np.full((n, n, n), 0.01)
+    free = np.ones((n, n, n), bool)
+    free[:2] = False
+    field = first_collision_field(q, c, 0.5 * c, 0.6 * c, 0.5 * c, h, free)
+    assert np.all(field.fluence[:2] == 0) and np.all(field.flux[:, :2] == 0)
+    alone, _ = first_flight(np.where(free, q, 0.0), c, h)
+    assert np.all(field.fluence[2:] >= alone[2:]) and field.fluence[2:].sum() > alone[2:].sum()
+
+
 def test_bad_input_is_refused():
-    with pytest.raises(ValueError, match="shapes"):
+    with pytest.raises(ValueError, match="extinction shape"):
         first_flight(np.zeros((2, 2, 2)), np.zeros((2, 2, 3)), 1.0)
-    with pytest.raises(ValueError, match="h = "):
-        first_flight(np.zeros((2, 2, 2)), np.zeros((2, 2, 2)), 0.0)
+    with pytest.raises(ValueError, match="source shape"):
+        first_flight(np.zeros((2, 2)), np.zeros((2, 2)), 1.0)
+    with pytest.raises(ValueError, match="negative or not finite"):
+        first_flight(np.zeros((2, 2, 2)), np.full((2, 2, 2), -1.0), 1.0)
+    with pytest.raises(ValueError, match="negative or not finite"):
+        first_flight(np.full((2, 2, 2), np.nan), np.zeros((2, 2, 2)), 1.0)
+    for h in (0.0, float("nan")):
+        with pytest.raises(ValueError, match="h = "):
+            first_flight(np.zeros((2, 2, 2)), np.zeros((2, 2, 2)), h)
+    with pytest.raises(ValueError, match="medium shape"):
+        first_collision_field(np.ones((2, 2, 2)), np.ones((2, 2, 2)), np.ones((2, 2, 2)), np.ones((2, 2, 2)),
+                              np.ones((2, 2, 2)), 1.0, np.ones((2, 2), bool))  # fmt: skip

@@ -1,5 +1,6 @@
-"""The split default's pieces on their own: the forward part and the diffuse source of the first split,
-and the HG closure of the diffuse field against the closed form on one ray."""
+"""The pieces of the split and collimated readings on their own: the forward part and the diffuse source
+of the first split, the HG closure of the diffuse field against the closed form on one ray, the
+collimated angular table and what the first flight is given."""
 
 import dataclasses
 import math
@@ -92,13 +93,23 @@ def test_first_flight_takes_the_same_source(monkeypatch):
     monkeypatch.setattr(
         renderer_module, "diffuse_field", lambda q, *a: captured.append(q) or real_plain(q, *a)
     )
-    monkeypatch.setattr(
-        renderer_module, "first_collision_field", lambda q, *a: captured.append(q) or real_first(q, *a)
-    )
+    first_args = []
+
+    def first(q, *a):
+        captured.append(q)
+        first_args.append(a[:3])
+        return real_first(q, *a)
+
+    monkeypatch.setattr(renderer_module, "first_collision_field", first)
     for weight in (MSWeight(first_flight=False), MSWeight()):
         r = Renderer(_scene(), RenderSettings(resolution=8, spp=1, diffuse_resolution=8, ms_weight=weight))
         r._diffuse(r.scene.lights[0])
     np.testing.assert_allclose(captured[1], captured[0], rtol=1e-12)
+    extinction, scattering, kappa = first_args[0]
+    rho = r.k.columns(r.scene.lights[0], r.diffuse_grid)["density"]
+    np.testing.assert_allclose(extinction, (A + B) * rho, rtol=1e-6)
+    np.testing.assert_allclose(scattering, B * rho, rtol=1e-6)
+    np.testing.assert_allclose(kappa, (A + B * (1 - G)) * rho, rtol=1e-6)
 
 
 def test_collimated_table_is_the_hg_phase_in_every_row():

@@ -16,9 +16,9 @@ Measured (renderer 32^3 light grid and diffuse grid, 2 spp; this file's seeds):
   similarity transport on both legs counts the camera leg's events twice near the light (+42 %), the
   previous default is too dark (-58 %), the printed weight too bright (+295 %). Bound +-25 % (the
   issue's target).
-- dense: the plume at 16x16 (optical depth up to 3), volpath 4 x 256 spp: the default -3.0 +- 3.0 %
+- dense: the plume at 16x16 (optical depth up to 3), volpath 4 x 256 spp: the default -5.3 +- 3.0 %
   (without the first flight -29.6 %: flux-limited diffusion alone is too dark in this transport-thin
-  plume; with the Poisson turn +18.9 %; with the P1 radiance -3.9 %); the split reading -7.7 %
+  plume; with the Poisson turn +16.6 %; with the P1 radiance -6.2 %); the split reading -7.7 %
   (-9.0 % with the P1 radiance of the diffuse field, -21.3 % with it on 16^3 grids); the diffusive
   reading -13.3 % (with eq. 17's source -35 %: the first event's share 1 - g is what it lacks),
   without the diffuse field (the corrected reading) -36 %, both legs -47 %, the previous and printed

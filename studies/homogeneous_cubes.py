@@ -19,21 +19,17 @@ from __future__ import annotations
 import argparse
 import os
 
-from mspsf.render.compare import image_metrics, rmse_text
-from mspsf.render.mitsuba_ref import reference
-from mspsf.render.renderer import RenderSettings, render
+from mspsf.render.compare import rmse_text
+from mspsf.render.renderer import RenderSettings
 from mspsf.render.scenes import homogeneous_cube
-from mspsf.render.side_by_side import light_mask
+from mspsf.render.side_by_side import compare_readings
 from mspsf.render.weights import MSWeight
 
 CUBES = ((2.25, 0.8), (5.0, 0.85), (20.0, 0.85))
 """(optical depth across, HG g)."""
 
-READINGS = {
-    "split (the default before)": MSWeight.split(),
-    "collimated without the first flight": MSWeight(first_flight=False),
-    "collimated (default)": MSWeight(),
-}
+READINGS = (MSWeight.split(), MSWeight(first_flight=False), MSWeight())
+"""The split reading (the default before), the collimated one without the first flight, the default."""
 
 
 def main() -> None:
@@ -43,25 +39,22 @@ def main() -> None:
     p.add_argument("--batches", type=int, default=4, help="volpath batches (default 4)")
     p.add_argument("--grids", default="32,64", help="diffusion grids to try, comma-separated (default 32,64)")
     a = p.parse_args()
-    grids = [int(v) for v in a.grids.split(",")]
-    if a.width < 4 or a.ref_spp < 1 or a.batches < 2 or not grids or min(grids) < 2:
+    try:
+        grids = [int(v) for v in a.grids.split(",")]
+    except ValueError:
+        p.error(f"--grids {a.grids!r}; valid: comma-separated integers >= 2")
+    if a.width < 4 or a.ref_spp < 1 or a.batches < 2 or min(grids) < 2:
         p.error("valid: --width >= 4, --ref-spp >= 1, --batches >= 2, --grids integers >= 2")
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     print(f"volpath {a.batches} x {a.ref_spp} spp per reference, {a.width}x{a.width} pixels, light grid 64^3")
     for tau, g in CUBES:
         scene = homogeneous_cube(tau, g, a.width)
-        full = reference(scene, a.ref_spp, a.batches, max_depth=-1, seed=1)
-        depth2 = reference(scene, a.ref_spp, a.batches, max_depth=2, seed=2)
-        ms_ref, ms_err = full.mean - depth2.mean, (full.stderr**2 + depth2.stderr**2) ** 0.5
-        for label, weight in READINGS.items():
-            for grid in grids:
-                settings = RenderSettings(resolution=max(64, grid), diffuse_resolution=grid, ms_weight=weight)
-                psf = render(scene, settings)
-                mask = light_mask(psf.emission)
-                ms = image_metrics(psf.multiple, ms_ref, ms_err, mask)
-                whole = image_metrics(psf.total, full.mean, full.stderr, mask)
+        for grid in grids:
+            settings = RenderSettings(resolution=max(64, grid), diffuse_resolution=grid)
+            for row in compare_readings(scene, settings, READINGS, a.ref_spp, a.batches):
+                ms, whole = row["multiple"], row["whole"]
                 print(
-                    f"{scene.name}, {label}, diffusion grid {grid}^3: multiple scattering bias "
+                    f"{scene.name}, {row['reading']}, diffusion grid {grid}^3: multiple scattering bias "
                     f"{ms['rel_bias']:+.3f} +- {ms['rel_bias_err']:.3f}; whole-image RMSE {rmse_text(whole)} "
                     f"(reference noise {whole['ref_noise_rmse']:.3f})",
                     flush=True,

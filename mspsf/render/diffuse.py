@@ -43,6 +43,8 @@ import numpy as np
 from scipy import fft, sparse
 from scipy.sparse import linalg
 
+from mspsf.scene import check_positive
+
 __all__ = [
     "FREE_OPTICAL_DEPTH", "MAX_ITERATIONS", "RTOL", "TOLERANCE", "DiffuseField", "diffuse_field",
     "extinction_nodes", "first_collision_field", "first_flight",
@@ -119,8 +121,7 @@ def diffuse_field(
     """Solve for the diffuse field of ``source`` (``Q``, irradiance units per mm) on cubic voxels of
     ``h`` mm with per-voxel ``kappa`` and ``absorption`` (1/mm); ``medium`` marks the voxels that are not
     inside an occluder (default all)."""
-    if not (np.isfinite(h) and h > 0):
-        raise ValueError(f"h = {h!r} mm; valid: finite, > 0")
+    h = check_positive("h", h, "mm")
     q = np.asarray(source, dtype=np.float64)
     if q.shape != np.shape(kappa) or q.shape != np.shape(absorption):
         shapes = f"{q.shape}, {np.shape(kappa)}, {np.shape(absorption)}"
@@ -224,8 +225,7 @@ def first_flight(source: np.ndarray, extinction: np.ndarray, h: float) -> tuple[
     its own ``b`` is small, so the camera sees little of it). Nothing beyond the grid comes back."""
     q = _check_grid("source", source)
     c = _check_grid("extinction", extinction, q.shape)
-    if not (np.isfinite(h) and h > 0):
-        raise ValueError(f"h = {h!r} mm; valid: finite, > 0")
+    h = check_positive("h", h, "mm")
     nodes = extinction_nodes(c, h)
     geometry = _offsets(q.shape, h)
     padded = geometry[1].shape
@@ -265,7 +265,7 @@ def first_collision_field(
     if inside.shape != q.shape:
         raise ValueError(f"medium shape = {inside.shape}; valid: {q.shape}")
     fluence, flux = first_flight(np.where(inside, q, 0.0), extinction, h)
-    fluence, flux = np.where(inside, fluence, 0.0), np.where(inside[None], flux, 0.0)
+    fluence = np.where(inside, fluence, 0.0)
     collided = diffuse_field(np.asarray(scattering) * fluence, kappa, absorption, h, inside)
     total, total_flux = fluence + collided.fluence, np.where(inside[None], flux + collided.flux, 0.0)
     return DiffuseField(total, total_flux, collided.iterations, collided.change)

@@ -76,13 +76,6 @@ def poisson_phase(ell: np.ndarray, theta: np.ndarray, g: float, corner: bool = F
     return np.maximum((moments * (2 * order + 1) / (4 * np.pi)) @ vander.T, 0.0)
 
 
-def collimated_phase(theta: np.ndarray, g: float) -> np.ndarray:
-    """The direction distribution (per sr) of collimated light after one HG event of mean cosine ``g``, at
-    angles ``theta`` (rad): ``HG_g(theta)``, whatever the number of events before it."""
-    denom = 1.0 + g * g - 2.0 * g * np.cos(np.asarray(theta, dtype=np.float64))
-    return (1.0 - g * g) / (4.0 * np.pi * denom * np.sqrt(denom))
-
-
 def model_tables(medium: Medium, corner: bool = False, angular: str = "tw") -> ModelTables:
     """Fill the tables for ``medium`` by calling the model package (eq. 18, P_MS, eq. 2).
 
@@ -90,8 +83,8 @@ def model_tables(medium: Medium, corner: bool = False, angular: str = "tw") -> M
     ``P_MS`` at :func:`mspsf.render.weights.corner_ell`; ``"poisson"``: one more HG event).
     ``angular``: ``"tw"`` (Tessendorf-Wasson ``P_MS``, the paper's), ``"poisson"``
     (:func:`poisson_phase`, Henyey-Greenstein or isotropic phase only) or ``"collimated"``
-    (:func:`collimated_phase` in every row: the light keeps its direction up to the event at the sample;
-    ``corner`` must be True)."""
+    (the medium's phase function in every row: the light keeps its direction up to the event at the
+    sample; ``corner`` must be True)."""
     if angular == "collimated" and not corner:
         raise ValueError("angular = 'collimated' with corner = False; valid: corner True (the only turn)")
     from mspsf.render.weights import corner_ell
@@ -105,7 +98,7 @@ def model_tables(medium: Medium, corner: bool = False, angular: str = "tw") -> M
     if angular == "poisson":
         pms = poisson_phase(ell, theta, medium.phase.mean_cosine, corner)
     elif angular == "collimated":
-        pms = np.tile(collimated_phase(theta, medium.phase.mean_cosine), (ell.size, 1))
+        pms = np.tile(medium.phase.pdf(np.cos(theta)), (ell.size, 1))
     else:
         ell_phase = corner_ell(ell) if corner else ell
         pms = np.asarray(model.ms_phase(ell_phase[:, None], theta[None, :], medium.phase), dtype=np.float64)

@@ -13,7 +13,7 @@ from mspsf.render import renderer as renderer_module
 from mspsf.render.marching import MarchSteps, march_diffuse
 from mspsf.render.renderer import Renderer, RenderSettings
 from mspsf.render.scene import Camera, PointLight, RenderScene
-from mspsf.render.tables import collimated_phase, model_tables
+from mspsf.render.tables import model_tables
 from mspsf.render.weights import MSWeight
 from mspsf.scene import HenyeyGreenstein, Medium
 
@@ -121,6 +121,7 @@ def test_collimated_table_is_the_hg_phase_in_every_row():
     hg = (1 - 0.64) / (4 * np.pi * (1.64 - 1.6 * np.cos(theta)) ** 1.5)
     np.testing.assert_allclose(tables.ms_phase, np.broadcast_to(hg, tables.ms_phase.shape), rtol=1e-12)
     x = np.linspace(0.0, np.pi, 200001)
-    assert 2 * np.pi * np.trapezoid(collimated_phase(x, 0.8) * np.sin(x), x) == pytest.approx(1.0, rel=1e-4)
+    row = medium.phase.pdf(np.cos(x))  # what the table is filled from, on a fine grid
+    assert 2 * np.pi * np.trapezoid(row * np.sin(x), x) == pytest.approx(1.0, rel=1e-4)
     with pytest.raises(ValueError, match="corner"):
         model_tables(medium, corner=False, angular="collimated")

@@ -42,6 +42,11 @@ class GridSpec:
     h: float
     dims: tuple[int, int, int]
 
+    def centres(self) -> np.ndarray:
+        """The voxel centres (3 x dims, mm)."""
+        axes = [self.origin[i] + (np.arange(self.dims[i]) + 0.5) * self.h for i in range(3)]
+        return np.stack(np.meshgrid(*axes, indexing="ij"), axis=0)
+
 
 class Kernels:
     """The renderer's Dr.Jit code for one scene on one backend."""

@@ -41,7 +41,7 @@ from mspsf.render.tables import ELL_MAX, ELL_MIN
 from mspsf.render.weights import CLOSURES, MSWeight, transport_coefficient
 
 __all__ = [
-    "MarchSteps", "higher_orders", "march_diffuse", "march_multiple", "march_single",
+    "MarchSteps", "higher_orders", "march_diffuse", "march_field", "march_multiple", "march_single",
     "share_after_first_event",
 ]  # fmt: skip
 
@@ -183,6 +183,19 @@ def march_diffuse(
 
     _, acc = _march_fixed(k, _camera_rays(k, steps), float(steps.step), diffuse_radiance)
     dr.eval(acc)
+    return k.reduce_pixels(acc, steps.spp)
+
+
+def march_field(k: Kernels, grid: GridSpec, radiance: np.ndarray, steps: MarchSteps) -> np.ndarray:
+    """The camera's in-scattering of ``radiance`` (on ``grid``, looked up trilinearly): the radiance that a
+    unit scattering coefficient at ``x`` sends toward the camera (:mod:`mspsf.render.ordinates`), at fixed
+    jittered steps like :func:`march_single`, times the exact camera transmittance."""
+    data = _flat(k, radiance)
+    _, acc = _march_fixed(
+        k, _camera_rays(k, steps), float(steps.step),
+        lambda x, d: k.trilinear(data, x, grid.origin, grid.h, grid.dims),
+    )  # fmt: skip
+    k.dr.eval(acc)
     return k.reduce_pixels(acc, steps.spp)
 
 

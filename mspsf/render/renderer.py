@@ -32,9 +32,17 @@ import numpy as np
 
 from mspsf.render.diffuse import DiffuseField, diffuse_field, first_collision_field
 from mspsf.render.kernels import GridSpec, Kernels
-from mspsf.render.marching import MarchSteps, higher_orders, march_diffuse, march_multiple, march_single
+from mspsf.render.marching import (
+    MarchSteps,
+    higher_orders,
+    march_diffuse,
+    march_field,
+    march_multiple,
+    march_single,
+)
+from mspsf.render.ordinates import camera_radiance, delta_eddington, solve_ordinates
 from mspsf.render.pyramid import LightPyramid, build_pyramid
-from mspsf.render.scene import RenderScene
+from mspsf.render.scene import RenderScene, light_directions
 from mspsf.render.tables import ModelTables, model_tables
 from mspsf.render.weights import MSWeight, higher_order_share, scattered_share, transport_coefficient
 from mspsf.scene import check_positive
@@ -60,7 +68,10 @@ class RenderSettings:
         (for measuring what the cut saves).
     light_skip: skip a light that reaches no medium (see :meth:`Renderer.render`).
     diffuse_resolution: voxels along the box's longest side of the grid the diffuse field is solved on
-        (:mod:`mspsf.render.diffuse`; only for readings with ``diffuse``), at most ``resolution``.
+        (:mod:`mspsf.render.diffuse`, :mod:`mspsf.render.ordinates`; only for readings with
+        ``diffuse``), at most ``resolution``.
+    directions: discrete ordinates of the diffuse light (>= 8; only for readings with ``solver``
+        ``"ordinates"``).
     ms_skip: skip a light's multiple scattering when the reading's share of higher orders at the
         largest number of events a path from that light can collect is below this (0: never skip;
         only for readings that exclude single scattering, which makes the term that small in thin media).
@@ -79,16 +90,18 @@ class RenderSettings:
     light_skip: bool = True
     ms_skip: float = 0.01
     diffuse_resolution: int = 32
+    directions: int = 64
     backend: str | None = None
 
     def __post_init__(self) -> None:
-        for name, lo in (("resolution", 2), ("diffuse_resolution", 2), ("spp", 1), ("seed", 0)):
+        minima = (("resolution", 2), ("diffuse_resolution", 2), ("directions", 8), ("spp", 1), ("seed", 0))
+        for name, lo in minima:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
                 raise ValueError(f"{name} = {value!r}; valid: an integer >= {lo}")
-        for name in ("resolution", "diffuse_resolution"):
+        for name, lo in (("resolution", 2), ("diffuse_resolution", 2), ("directions", 8)):
             if getattr(self, name) > 1024:
-                raise ValueError(f"{name} = {getattr(self, name)!r}; valid: an integer from 2 to 1024")
+                raise ValueError(f"{name} = {getattr(self, name)!r}; valid: an integer from {lo} to 1024")
         if self.step is not None:
             check_positive("step", self.step, "mm")
         if self.max_step is not None:
@@ -115,7 +128,7 @@ class LightData:
     pyramids: dict[str, LightPyramid]
     max_width: float
     seconds: float
-    diffuse: DiffuseField | None = None
+    diffuse: DiffuseField | np.ndarray | None = None
 
     @property
     def pyramid(self) -> LightPyramid:
@@ -189,10 +202,9 @@ class Renderer:
         cols = self.k.columns(light, self.grid)
         unshadowed = cols["irradiance"].astype(np.float64) * cols["visibility"]
         volumes = {"unscattered": unshadowed * np.exp(-self.k.c_ext * cols["column"])}
-        g = med.phase.mean_cosine
-        forward = g if weight.first_split else 1.0
-        share = scattered_share(cols["column"], med.absorption, med.scattering, g)
-        volumes["scattered"] = forward * unshadowed * share
+        kept = weight.forward_fraction(med.phase.mean_cosine)
+        share = scattered_share(cols["column"], med.absorption, med.scattering, kept)
+        volumes["scattered"] = (kept if weight.first_split else 1.0) * unshadowed * share
         width = self.max_width()
         top = math.inf if self.settings.all_levels else width
         names = weight.light_volumes
@@ -205,36 +217,61 @@ class Renderer:
         self._lights[index] = data
         return data
 
-    def _diffuse(self, light: Any) -> DiffuseField:
-        """The diffuse field of the energy that leaves the forward part, ``b (1 - g) D`` (with the
-        reading's ``first_split`` also the first event's share: ``b (1 - g) (U + g D)``)
-        (:mod:`mspsf.render.diffuse`; with ``first_flight`` its uncollided light exact and the rest
-        diffused) on :attr:`diffuse_grid`; voxel centres inside occluders hold no light."""
+    def _diffuse(self, light: Any) -> DiffuseField | np.ndarray:
+        """The diffuse light of ``light`` on :attr:`diffuse_grid` (voxel centres inside occluders hold
+        none). Solver ``"diffusion"``: the field of the energy that leaves the forward part,
+        ``b (1 - g) D`` (with the reading's ``first_split`` also the first event's share:
+        ``b (1 - g) (U + g D)``) (:mod:`mspsf.render.diffuse`; with ``first_flight`` its uncollided light
+        exact and the rest diffused). Solver ``"ordinates"``: the radiance toward the camera per unit
+        scattering coefficient (:mod:`mspsf.render.ordinates`) of the delta-Eddington split's diffuse
+        light, whose source is ``b (1 - f) R`` with the reduced beam ``R = E V e^{-(a + b (1 - f)) col}``."""
         med = self.scene.medium
         g = med.phase.mean_cosine
-        self.k.r_min = 0.5 * self.diffuse_grid.h
-        cols = self.k.columns(light, self.diffuse_grid)
+        weight = self.settings.ms_weight
+        grid = self.diffuse_grid
+        self.k.r_min = 0.5 * grid.h
+        cols = self.k.columns(light, grid)
         self.k.r_min = 0.5 * self.grid.h
         rho = cols["density"].astype(np.float64)
         unshadowed = cols["irradiance"] * cols["visibility"]
+        free = self._free_voxels(grid)
+        if weight.solver == "ordinates":
+            return self._ordinates(light, grid, rho, unshadowed, cols["column"], free)
         kappa_unit = transport_coefficient(med.absorption, med.scattering, g)
-        if self.settings.ms_weight.first_split:  # U + g D = E V e^{-kappa col}: the reduced beam
+        if weight.first_split:  # U + g D = E V e^{-kappa col}: the reduced beam
             carried = np.exp(-kappa_unit * cols["column"])
         else:
             carried = scattered_share(cols["column"], med.absorption, med.scattering, g)
         kappa = kappa_unit * rho
         source = med.scattering * (1.0 - g) * rho * unshadowed * carried
-        grid = self.diffuse_grid
-        absorption, free = med.absorption * rho, self._free_voxels(grid)
-        if self.settings.ms_weight.first_flight:
+        absorption = med.absorption * rho
+        if weight.first_flight:
             extinction, scattering = (med.absorption + med.scattering) * rho, med.scattering * rho
             return first_collision_field(source, extinction, scattering, kappa, absorption, grid.h, free)
         return diffuse_field(source, kappa, absorption, grid.h, free)
 
+    def _ordinates(
+        self, light: Any, grid: GridSpec, rho: np.ndarray, unshadowed: np.ndarray, column: np.ndarray,
+        free: np.ndarray,
+    ) -> np.ndarray:  # fmt: skip
+        """:meth:`_diffuse` for solver ``"ordinates"``."""
+        med = self.scene.medium
+        f, g_rest = delta_eddington(med.phase.mean_cosine)
+        reduced_unit = transport_coefficient(med.absorption, med.scattering, f)  # a + b (1 - f)
+        scattering = med.scattering * (1.0 - f) * rho
+        source = scattering * unshadowed * np.exp(-reduced_unit * column)
+        centres = grid.centres()
+        field = solve_ordinates(
+            source, light_directions(light, centres), scattering, reduced_unit * rho, g_rest, grid.h,
+            self.settings.directions, free,
+        )  # fmt: skip
+        toward = np.asarray(self.scene.camera.origin, np.float64)[:, None, None, None] - centres
+        toward /= np.linalg.norm(toward, axis=0)
+        return camera_radiance(field, toward, f, g_rest)
+
     def _free_voxels(self, g: GridSpec) -> np.ndarray:
         """True at ``g``'s voxel centres that are not inside an occluder."""
-        axes = [g.origin[i] + (np.arange(g.dims[i]) + 0.5) * g.h for i in range(3)]
-        x, y, z = np.meshgrid(*axes, indexing="ij")
+        x, y, z = g.centres()
         free = np.ones(g.dims, bool)
         for occ in self.scene.occluders:
             lo, hi = occ.min, occ.max
@@ -270,6 +307,8 @@ class Renderer:
             data.diffuse = self._diffuse(self.scene.lights[index])
         fixed = MarchSteps(float(self.step), float(self.step), 1.0, steps.spp, steps.seed + 1)
         field = data.diffuse
+        if isinstance(field, np.ndarray):  # the ordinates solver's radiance toward the camera
+            return image + march_field(self.k, self.diffuse_grid, field, fixed)
         closure = self.settings.ms_weight.closure
         return image + march_diffuse(self.k, self.diffuse_grid, field.fluence, field.flux, fixed, closure)
 

@@ -31,6 +31,7 @@ __all__ = [
     "PointLight",
     "RenderScene",
     "SpotLight",
+    "light_directions",
 ]
 
 
@@ -143,6 +144,17 @@ class DirectionalLight:
 
 
 Light = PointLight | SpotLight | DirectionalLight
+
+
+def light_directions(light: Light, points: np.ndarray) -> np.ndarray:
+    """The unit direction (3 x ...) in which ``light``'s unscattered light travels at ``points``
+    (3 x ..., mm): its direction for a directional light, away from the light's position otherwise."""
+    points = np.asarray(points, np.float64)
+    shape = (3,) + (1,) * (points.ndim - 1)
+    if isinstance(light, DirectionalLight):
+        return np.broadcast_to(np.reshape(light.direction, shape), points.shape).copy()
+    away = points - np.reshape(light.position, shape)
+    return away / np.maximum(np.linalg.norm(away, axis=0), 1e-12)
 
 
 @dataclass(frozen=True)

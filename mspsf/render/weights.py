@@ -101,8 +101,8 @@ from typing import ClassVar
 import numpy as np
 
 __all__ = [
-    "ANGULARS", "BLUR_PATHS", "CAMERA_LEGS", "CLOSURES", "SOURCES", "TRANSPORTS", "MSWeight", "corner_ell",
-    "higher_order_share", "scattered_share", "transport_coefficient",
+    "ANGULARS", "BLUR_PATHS", "CAMERA_LEGS", "CLOSURES", "SOLVERS", "SOURCES", "TRANSPORTS", "MSWeight",
+    "corner_ell", "higher_order_share", "scattered_share", "transport_coefficient",
 ]  # fmt: skip
 
 SOURCES = ("eq16", "eq17")
@@ -110,6 +110,7 @@ TRANSPORTS = ("extinction", "similarity")
 BLUR_PATHS = ("whole", "light_leg")
 CLOSURES = ("p1", "hg")
 ANGULARS = ("tw", "poisson", "collimated")
+SOLVERS = ("diffusion", "ordinates")
 CAMERA_LEGS = {"extinction": ("extinction", "absorption"), "similarity": ("transport", "extinction")}
 
 
@@ -129,7 +130,8 @@ class MSWeight:
     blur_path: str = "light_leg"
     first_split: bool = True
     closure: str = "hg"
-    first_flight: bool = True
+    first_flight: bool = False
+    solver: str = "ordinates"
 
     def __post_init__(self) -> None:
         if self.transport not in TRANSPORTS:
@@ -152,6 +154,21 @@ class MSWeight:
             )
         if self.closure not in CLOSURES:
             raise ValueError(f"closure = {self.closure!r}; valid: {', '.join(CLOSURES)}")
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver = {self.solver!r}; valid: {', '.join(SOLVERS)}")
+        if self.diffuse and self.solver == "ordinates":
+            if not (self.first_split and self.angular == "collimated"):
+                raise ValueError(
+                    f"solver 'ordinates' with first_split {self.first_split!r}, angular {self.angular!r}; "
+                    "valid: first_split True, angular 'collimated' (its forward part is the delta of the "
+                    "delta-Eddington split, which keeps the light's direction)"
+                )
+            if self.first_flight or self.closure != "hg":
+                raise ValueError(
+                    f"solver 'ordinates' with first_flight {self.first_flight!r}, closure {self.closure!r}; "
+                    "valid: first_flight False, closure 'hg' (both belong to solver 'diffusion', whose field "
+                    "has only two moments)"
+                )
         if self.blur_path not in BLUR_PATHS:
             raise ValueError(f"blur_path = {self.blur_path!r}; valid: {', '.join(BLUR_PATHS)}")
         if self.blur_path == "light_leg" and not exact_camera_leg:
@@ -229,7 +246,7 @@ class MSWeight:
         forward part loses at ``b (1 - g)`` (:mod:`mspsf.render.diffuse`)."""
         return cls(
             source=source, angular="poisson", blur_path="whole", first_split=False, closure="p1",
-            first_flight=False,
+            first_flight=False, solver="diffusion",
         )  # fmt: skip
 
     @classmethod
@@ -240,14 +257,29 @@ class MSWeight:
         source (the last event, at the sample, needs ``b`` there), and the diffuse field's radiance an HG
         lobe (``closure "hg"``) instead of P1; the forward part turns as after the light leg's Poisson
         number of HG events."""
-        return cls(source=source, angular="poisson", first_flight=False)
+        return cls(source=source, angular="poisson", first_flight=False, solver="diffusion")
 
     @classmethod
     def collimated(cls, source: str = "eq17") -> MSWeight:
-        """The default: :meth:`split` with the forward part collimated (``angular "collimated"``: it
-        carries the first moment of all the scattered light, the diffuse field the rest) and the diffuse
-        field's first flight exact (``first_flight``; :func:`mspsf.render.diffuse.first_collision_field`)."""
+        """The default before :meth:`ordinates`: :meth:`split` with the forward part collimated
+        (``angular "collimated"``: it carries the first moment of all the scattered light, the diffuse
+        field the rest) and the diffuse field's first flight exact (``first_flight``;
+        :func:`mspsf.render.diffuse.first_collision_field`)."""
+        return cls(source=source, first_flight=True, solver="diffusion")
+
+    @classmethod
+    def ordinates(cls, source: str = "eq17") -> MSWeight:
+        """The default: :meth:`collimated` with the delta-Eddington split (the forward part takes the
+        share ``g^2`` of every event) and the rest of the scattered light solved by discrete ordinates
+        (``solver "ordinates"``; :mod:`mspsf.render.ordinates`), which lets the once-scattered light
+        leave the beam as an HG lobe instead of isotropically."""
         return cls(source=source)
+
+    def forward_fraction(self, g: float) -> float:
+        """``f``, the share of every later scattering event that stays in the forward part (which then
+        decays with ``a + b (1 - f)``): ``g^2`` for the delta-Eddington split of the ordinates solver,
+        else ``g`` (the transport approximation); with ``first_split`` the first event is split so too."""
+        return g * g if self.diffuse and self.solver == "ordinates" else g
 
     @property
     def light_volumes(self) -> tuple[str, ...]:
@@ -258,7 +290,7 @@ class MSWeight:
         return ("scattered",) if self.camera_leg == "extinction" else ("scattered", "unscattered")
 
     READINGS: ClassVar[tuple[str, ...]] = (
-        "paper", "previous", "both_legs", "corrected", "diffusive", "split", "collimated",
+        "paper", "previous", "both_legs", "corrected", "diffusive", "split", "collimated", "ordinates",
     )  # fmt: skip
 
     @property
@@ -268,13 +300,13 @@ class MSWeight:
             for source in SOURCES:
                 if self == getattr(MSWeight, name)(source):
                     return f"{name}, {source}"
-        base = MSWeight.collimated(self.source)
+        base = MSWeight.ordinates(self.source)
         changes = [
             f"{f.name} {getattr(self, f.name)}"
             for f in fields(self)
             if getattr(self, f.name) != getattr(base, f.name)
         ]
-        return ", ".join([f"collimated, {self.source}", *changes])
+        return ", ".join([f"ordinates, {self.source}", *changes])
 
 
 def higher_order_share(ell: float) -> float:

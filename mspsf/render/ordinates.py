@@ -1,0 +1,224 @@
+"""The diffuse light by discrete ordinates after a delta-Eddington split of the phase function (numpy).
+
+The HG phase function is split as ``p_g = f delta + (1 - f) HG_{g'}`` with ``f = g^2`` and
+``g' = g / (1 + g)`` (the delta-Eddington split: the sum keeps the mean cosine ``g``; Joseph, Wiscombe
+and Weinman, J. Atmos. Sci. 33 (1976) 2452). Light scattered into the delta goes on as if unscattered,
+so the *reduced beam* ``R = E V e^{-c* col}`` with ``c* = a + b (1 - f)`` (per unit density) holds the
+unscattered light ``U`` and the forward part ``F = R - U``, which the renderer carries along the light's
+direction (:mod:`mspsf.render.weights`, ``solver = "ordinates"``). What is left, the diffuse radiance
+``L(x, w)``, solves
+
+    w . grad L = -c* L + b (1 - f) int HG_{g'}(w . w') L(w') dw' + b (1 - f) HG_{g'}(w . w_L) R
+
+(``w_L`` the light's direction of travel at ``x``) with no light coming in from outside the grid or out
+of occluders. Its phase function is broad (``g'`` = 0.44 for ``g`` = 0.8), so a few dozen directions
+carry it. With ``f = g`` and ``g' = 0`` this is the split of the diffusion solver
+(:mod:`mspsf.render.diffuse`), whose isotropic source puts the once-scattered light in every direction
+at once; here it leaves the beam as the HG lobe it is.
+
+Discretisation: ``n`` directions on a Fibonacci sphere with equal weights ``4 pi / n``
+(:func:`directions`); per direction a semi-Lagrangian upwind sweep on the voxel centres, plane by plane
+along the direction's dominant axis (:func:`sweep`: bilinear interpolation in the previous plane, the
+source averaged over the step, the attenuation exact for the step's mean extinction); source iteration,
+one scattering generation per iteration, until a generation's scattered power is below
+:data:`TOLERANCE` of the sum; the rest summed as the geometric series of the last two generations'
+ratio. The discrete phase matrix is normalised by rows and columns, so scattering keeps energy and an
+isotropic radiance stays isotropic.
+
+The camera (:func:`camera_radiance`): a pinhole sees voxel ``x`` along one direction ``w_c(x)``, so the
+radiance that a unit scattering coefficient at ``x`` sends to it is a field on the grid, scored with the
+same split phase: ``(1 - f) sum_k w_k HG_{g'}(w_k . w_c) L_k + f L(w_c)``, ``L(w_c)`` interpolated between
+the directions with a von Mises-Fisher kernel of concentration ``n / pi`` (a spread of half the
+directions' spacing ``sqrt(4 pi / n)``; the spot's whole-image error at 64x64 is within 0.02 of its
+least for concentrations from 0.6 to 2 times that, measured at 64 and 128 directions). Lengths in mm,
+coefficients in 1/mm, radiance in the light's irradiance units per steradian.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "MAX_GENERATIONS", "TOLERANCE", "OrdinatesField", "camera_radiance", "delta_eddington", "directions",
+    "solve_ordinates", "sweep",
+]  # fmt: skip
+
+TOLERANCE = 1e-3
+"""A generation's scattered power, relative to the sum so far, below which the iteration stops."""
+MAX_GENERATIONS = 400
+SINKHORN = 30
+"""Alternating row and column normalisations of the discrete phase matrix."""
+OPAQUE = 1e3
+"""The extinction (1/mm) given to voxels inside occluders: light that reaches them stops there."""
+
+
+def delta_eddington(g: float) -> tuple[float, float]:
+    """``(f, g')``: the delta's share ``g^2`` and the mean cosine ``g / (1 + g)`` of what is left."""
+    return g * g, g / (1.0 + g)
+
+
+def directions(n: int) -> np.ndarray:
+    """``n`` unit directions (n x 3) on a Fibonacci sphere; each stands for the solid angle ``4 pi / n``."""
+    if int(n) != n or n < 8:
+        raise ValueError(f"directions = {n!r}; valid: an integer >= 8")
+    i = np.arange(int(n)) + 0.5
+    z = 1.0 - 2.0 * i / n
+    azimuth = np.pi * (1.0 + np.sqrt(5.0)) * i
+    r = np.sqrt(1.0 - z * z)
+    return np.stack([r * np.cos(azimuth), r * np.sin(azimuth), z], axis=1)
+
+
+def _hg(g: float, mu: np.ndarray) -> np.ndarray:
+    """The HG phase function (1/sr) at cosine ``mu``."""
+    return (1.0 - g * g) / (4.0 * np.pi * (1.0 + g * g - 2.0 * g * mu) ** 1.5)
+
+
+def _shifted(p: np.ndarray, step: int, axis: int) -> np.ndarray:
+    """``out[..., u, ...] = p[..., u - step, ...]`` along ``axis`` (``step`` +-1), zero where that is
+    outside."""
+    out = np.zeros_like(p)
+    src, dst = [slice(None)] * p.ndim, [slice(None)] * p.ndim
+    src[axis], dst[axis] = (slice(0, -1), slice(1, None)) if step > 0 else (slice(1, None), slice(0, -1))
+    out[tuple(dst)] = p[tuple(src)]
+    return out
+
+
+def _upwind(p: np.ndarray, du: np.ndarray, dv: np.ndarray, su: int, sv: int) -> np.ndarray:
+    """``p`` (m x nu x nv) read at ``(u - du, v - dv)`` per direction (bilinear; ``|du|, |dv| <= 1`` with
+    the signs ``su``, ``sv``; zero outside)."""
+    fu, fv = np.abs(du)[:, None, None], np.abs(dv)[:, None, None]
+    pu = _shifted(p, su, 1)
+    near = (1 - fv) * p + fv * _shifted(p, sv, 2)
+    return (1 - fu) * near + fu * ((1 - fv) * pu + fv * _shifted(pu, sv, 2))
+
+
+def _groups(dirs: np.ndarray) -> dict[tuple[int, int, int, int], np.ndarray]:
+    """The directions' indices by (dominant axis, its sign, the signs of the two other components)."""
+    axis = np.argmax(np.abs(dirs), axis=1)
+    keys: dict[tuple[int, int, int, int], list[int]] = {}
+    for j, (w, a) in enumerate(zip(dirs, axis, strict=True)):
+        u, v = (i for i in range(3) if i != a)
+        key = (int(a), 1 if w[a] > 0 else -1, 1 if w[u] >= 0 else -1, 1 if w[v] >= 0 else -1)
+        keys.setdefault(key, []).append(j)
+    return {k: np.array(v) for k, v in keys.items()}
+
+
+def sweep(source: np.ndarray, extinction: np.ndarray, dirs: np.ndarray, h: float) -> np.ndarray:
+    """The radiance (n x grid) along each of ``dirs`` (n x 3, unit) of the volume sources ``source``
+    (n x grid, radiance per mm) in a medium of ``extinction`` (grid, 1/mm) on cubic voxels of ``h`` mm,
+    with nothing coming in from outside the grid: per step of ``h / |w_a|`` along the dominant axis
+    ``a``, ``L = L_up e^{-c s} + S (1 - e^{-c s}) / c`` with ``L_up``, and the step's mean ``S`` and
+    ``c``, read bilinearly in the previous plane (the first plane's step is half, from the grid's face)."""
+    out = np.zeros_like(source)
+    for (a, sign, su, sv), index in _groups(dirs).items():
+        u, v = (i for i in range(3) if i != a)
+        w = dirs[index]
+        du, dv = w[:, u] / np.abs(w[:, a]), w[:, v] / np.abs(w[:, a])
+        ds = (h / np.abs(w[:, a]))[:, None, None]
+        order = [a, u, v]
+        src = np.transpose(source[index], [0] + [1 + i for i in order])
+        ext = np.transpose(extinction, order)
+        if sign < 0:
+            src, ext = src[:, ::-1], ext[::-1]
+        rad = np.zeros_like(src)
+        prev_l = prev_s = prev_c = None
+        for i in range(src.shape[1]):
+            if i == 0:
+                c_mean, s_mean, l_up, step = ext[0][None], src[:, 0], 0.0, 0.5 * ds
+            else:
+                c_up = _upwind(np.broadcast_to(prev_c, prev_s.shape), du, dv, su, sv)
+                c_mean = 0.5 * (ext[i][None] + c_up)
+                s_mean = 0.5 * (src[:, i] + _upwind(prev_s, du, dv, su, sv))
+                l_up, step = _upwind(prev_l, du, dv, su, sv), ds
+            tau = c_mean * step
+            gain = np.where(tau > 1e-7, -np.expm1(-tau) / np.maximum(c_mean, 1e-300), step)
+            rad[:, i] = l_up * np.exp(-tau) + s_mean * gain
+            prev_l, prev_s, prev_c = rad[:, i], src[:, i], ext[i]
+        if sign < 0:
+            rad = rad[:, ::-1]
+        out[index] = np.transpose(rad, [0] + [1 + order.index(i) for i in range(3)])
+    return out
+
+
+@dataclass(frozen=True)
+class OrdinatesField:
+    """The diffuse radiance (n x grid) along :attr:`dirs` (n x 3), and how the solve went."""
+
+    radiance: np.ndarray
+    dirs: np.ndarray
+    generations: int
+    seconds: float
+
+    @property
+    def fluence(self) -> np.ndarray:
+        """``sum_k (4 pi / n) L_k`` on the grid."""
+        return np.sum(self.radiance, axis=0) * (4.0 * np.pi / len(self.dirs))
+
+
+def solve_ordinates(
+    source: np.ndarray,
+    light_dirs: np.ndarray,
+    scattering: np.ndarray,
+    extinction: np.ndarray,
+    g: float,
+    h: float,
+    n: int = 64,
+    medium: np.ndarray | None = None,
+) -> OrdinatesField:
+    """The diffuse radiance of a beam whose scattering ``source`` (grid, ``b (1 - f) R`` per mm) leaves
+    along the HG lobe of mean cosine ``g`` about ``light_dirs`` (3 x grid, unit, the light's direction of
+    travel), in a medium of ``scattering`` (``b (1 - f)``) and ``extinction`` (``c*``; both 1/mm, grid)
+    scattering by that same lobe; cubic voxels of ``h`` mm, ``n`` directions, ``medium`` the voxels
+    outside occluders (default all; the others are opaque)."""
+    q = np.asarray(source, np.float64)
+    inside = np.ones(q.shape, bool) if medium is None else np.asarray(medium, bool)
+    for name, value in (("scattering", scattering), ("extinction", extinction), ("medium", inside)):
+        if np.shape(value) != q.shape:
+            raise ValueError(f"{name} shape = {np.shape(value)}; valid: {q.shape} (the source's)")
+    if np.shape(light_dirs) != (3, *q.shape):
+        raise ValueError(f"light_dirs shape = {np.shape(light_dirs)}; valid: {(3, *q.shape)}")
+    if not -1.0 < g < 1.0:
+        raise ValueError(f"g = {g!r}; valid: -1 < g < 1")
+    t = time.perf_counter()
+    dirs = directions(n)
+    weight = 4.0 * np.pi / len(dirs)
+    b = np.where(inside, np.asarray(scattering, np.float64), 0.0)
+    c = np.where(inside, np.asarray(extinction, np.float64), OPAQUE)
+    emit = _hg(g, np.einsum("jc,c...->j...", dirs, light_dirs))
+    emit /= weight * np.sum(emit, axis=0, keepdims=True)
+    phase = _hg(g, dirs @ dirs.T)
+    for _ in range(SINKHORN):  # rows and columns sum to 1: scattering keeps energy and isotropy
+        phase /= np.sum(phase, axis=0, keepdims=True)
+        phase /= np.sum(phase, axis=1, keepdims=True)
+    src = np.where(inside, q, 0.0)[None] * emit
+    total = np.zeros_like(src)
+    powers: list[float] = []
+    rad = src
+    while len(powers) < MAX_GENERATIONS:
+        rad = np.where(inside[None], sweep(src, c, dirs, h), 0.0)
+        total += rad
+        powers.append(float(np.sum(b[None] * rad)))
+        if powers[-1] <= TOLERANCE * sum(powers):
+            break
+        src = b[None] * np.tensordot(phase, rad, axes=(1, 0))
+    if len(powers) >= 2 and 0.0 < powers[-1] < powers[-2]:
+        ratio = powers[-1] / powers[-2]
+        total += rad * (ratio / (1.0 - ratio))
+    return OrdinatesField(total, dirs, len(powers), time.perf_counter() - t)
+
+
+def camera_radiance(field: OrdinatesField, camera_dirs: np.ndarray, f: float, g: float) -> np.ndarray:
+    """The radiance (grid) that a unit scattering coefficient at each voxel sends along ``camera_dirs``
+    (3 x grid, unit, toward the camera) out of ``field``, with the split phase ``f delta + (1 - f)
+    HG_g``: ``(1 - f) sum_k w_k HG_g(w_k . w_c) L_k + f L(w_c)``."""
+    n = len(field.dirs)
+    mu = np.einsum("jc,c...->j...", field.dirs, camera_dirs)
+    lobe = _hg(g, mu)
+    lobe /= np.sum(lobe, axis=0, keepdims=True)
+    concentration = n / np.pi  # a spread of half the directions' spacing sqrt(4 pi / n)
+    along = np.exp(concentration * (mu - 1.0))
+    along /= np.sum(along, axis=0, keepdims=True)
+    return np.sum(((1.0 - f) * lobe + f * along) * field.radiance, axis=0)

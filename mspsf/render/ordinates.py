@@ -41,6 +41,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mspsf.scene import check_positive
+
 __all__ = [
     "MAX_GENERATIONS", "TOLERANCE", "OrdinatesField", "camera_radiance", "delta_eddington", "directions",
     "solve_ordinates", "sweep",
@@ -182,6 +184,7 @@ def solve_ordinates(
         raise ValueError(f"light_dirs shape = {np.shape(light_dirs)}; valid: {(3, *q.shape)}")
     if not -1.0 < g < 1.0:
         raise ValueError(f"g = {g!r}; valid: -1 < g < 1")
+    h = check_positive("h", h, "mm")
     t = time.perf_counter()
     dirs = directions(n)
     weight = 4.0 * np.pi / len(dirs)

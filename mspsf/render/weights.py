@@ -295,18 +295,22 @@ class MSWeight:
 
     @property
     def label(self) -> str:
-        """A short name: the named reading and its source, or the default one and what differs."""
+        """A short name: the named reading and its source, or the nearest named one (the fewest fields
+        differ; the earlier one on a tie) and what differs."""
         for name in self.READINGS:
             for source in SOURCES:
                 if self == getattr(MSWeight, name)(source):
                     return f"{name}, {source}"
-        base = MSWeight.ordinates(self.source)
-        changes = [
-            f"{f.name} {getattr(self, f.name)}"
-            for f in fields(self)
-            if getattr(self, f.name) != getattr(base, f.name)
-        ]
-        return ", ".join([f"ordinates, {self.source}", *changes])
+
+        def changes(base: MSWeight) -> list[str]:
+            return [
+                f"{f.name} {getattr(self, f.name)}"
+                for f in fields(self)
+                if getattr(self, f.name) != getattr(base, f.name)
+            ]
+
+        nearest = min(self.READINGS, key=lambda name: len(changes(getattr(MSWeight, name)(self.source))))
+        return ", ".join([f"{nearest}, {self.source}", *changes(getattr(MSWeight, nearest)(self.source))])
 
 
 def higher_order_share(ell: float) -> float:

@@ -13,6 +13,7 @@ fast PSF side.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -45,16 +46,18 @@ READINGS = (
     MSWeight.split("eq16"),
     MSWeight.collimated("eq17"),
     MSWeight.collimated("eq16"),
-    MSWeight(angular="poisson"),
-    MSWeight(angular="tw"),
-    MSWeight(first_flight=False),
-    MSWeight(closure="p1"),
+    MSWeight.ordinates("eq17"),
+    MSWeight.ordinates("eq16"),
+    dataclasses.replace(MSWeight.collimated(), angular="poisson"),
+    dataclasses.replace(MSWeight.collimated(), angular="tw"),
+    dataclasses.replace(MSWeight.collimated(), first_flight=False),
+    dataclasses.replace(MSWeight.collimated(), closure="p1"),
 )
 """Algorithm 2 as printed, the previous default, the similarity transport on both legs, the corrected
-reading, the diffusive reading, the split reading and the collimated default (docs/renderer.md), each
-with eq. 17's and eq. 16's source; then the default with the forward part turned as after the light
-leg's Poisson number of HG events, with ``P_MS`` for that turn, without the exact first flight, and
-with the diffuse field's P1 radiance instead of the HG lobe."""
+reading, the diffusive reading, the split reading, the collimated reading and the ordinates default
+(docs/renderer.md), each with eq. 17's and eq. 16's source; then the collimated reading with the forward
+part turned as after the light leg's Poisson number of HG events, with ``P_MS`` for that turn, without
+the exact first flight, and with the diffuse field's P1 radiance instead of the HG lobe."""
 
 
 def add_render_report_arguments(parser: argparse.ArgumentParser) -> None:

@@ -14,6 +14,8 @@ HG events at 107 degrees (docs/renderer.md). Bound +-25 % (issue 13's target): t
 two standard errors to spare, the Poisson turn outside by more than two.
 """
 
+import dataclasses
+
 import pytest
 
 import mspsf  # noqa: F401
@@ -48,5 +50,5 @@ def test_default_is_within_the_bound(name, references):
 
 @pytest.mark.parametrize("name", list(CUBES))
 def test_poisson_turn_of_the_forward_part_falls_outside_the_bound(name, references):
-    bias, err = _bias(name, MSWeight(angular="poisson"), references[name])
+    bias, err = _bias(name, dataclasses.replace(MSWeight.collimated(), angular="poisson"), references[name])
     assert abs(bias) - 2 * err > BOUND, f"{name}: bias {bias:+.3f} +- {err:.3f}, bound {BOUND}"

@@ -59,7 +59,7 @@ def test_bad_closure_is_refused():
 
 
 def test_first_split_keeps_g_of_the_forward_part():
-    settings = RenderSettings(resolution=8, spp=1)
+    settings = RenderSettings(resolution=8, spp=1, ms_weight=MSWeight.collimated())
     split = Renderer(_scene(), settings).prepare_light(0)
     whole = Renderer(
         _scene(), dataclasses.replace(settings, ms_weight=MSWeight.diffusive("eq17"))
@@ -76,7 +76,7 @@ def test_first_split_diffuse_source_is_the_reduced_beam(monkeypatch):
     monkeypatch.setattr(
         renderer_module, "diffuse_field", lambda q, *a, **k: captured.append(q) or real(q, *a, **k)
     )
-    for weight in (MSWeight(first_flight=False), MSWeight.diffusive("eq17")):
+    for weight in (MSWeight(solver="diffusion"), MSWeight.diffusive("eq17")):
         r = Renderer(_scene(), RenderSettings(resolution=8, spp=1, diffuse_resolution=8, ms_weight=weight))
         r._diffuse(r.scene.lights[0])
     cols = r.k.columns(r.scene.lights[0], r.diffuse_grid)
@@ -101,7 +101,7 @@ def test_first_flight_takes_the_same_source(monkeypatch):
         return real_first(q, *a)
 
     monkeypatch.setattr(renderer_module, "first_collision_field", first)
-    for weight in (MSWeight(first_flight=False), MSWeight()):
+    for weight in (MSWeight(solver="diffusion"), MSWeight.collimated()):
         r = Renderer(_scene(), RenderSettings(resolution=8, spp=1, diffuse_resolution=8, ms_weight=weight))
         r._diffuse(r.scene.lights[0])
     np.testing.assert_allclose(captured[1], captured[0], rtol=1e-12)
@@ -110,6 +110,37 @@ def test_first_flight_takes_the_same_source(monkeypatch):
     np.testing.assert_allclose(extinction, (A + B) * rho, rtol=1e-6)
     np.testing.assert_allclose(scattering, B * rho, rtol=1e-6)
     np.testing.assert_allclose(kappa, (A + B * (1 - G)) * rho, rtol=1e-6)
+
+
+def test_ordinates_forward_part_and_source_follow_the_delta_eddington_split(monkeypatch):
+    """With solver ``ordinates`` the forward part is the delta's, ``E V (e^{-c* col} - e^{-c col})`` with
+    ``c* = a + b (1 - g^2)``, and the ordinates get the source ``b (1 - g^2) rho E V e^{-c* col}``, the
+    lobe ``g / (1 + g)`` about the light's direction of travel and the extinction ``c* rho``."""
+    r = Renderer(_scene(), RenderSettings(resolution=8, spp=1, diffuse_resolution=8))
+    data = r.prepare_light(0)
+    cols = r.k.columns(r.scene.lights[0], r.grid)
+    reduced = A + B * (1 - G * G)
+    lit = cols["irradiance"] * cols["visibility"]
+    forward = lit * (np.exp(-reduced * cols["column"]) - np.exp(-(A + B) * cols["column"]))
+    np.testing.assert_allclose(data.scattered_volume, forward, rtol=1e-5, atol=1e-7 * forward.max())
+    captured = {}
+    real = renderer_module.solve_ordinates
+
+    def spy(q, dirs, scattering, extinction, g, h, n, medium):
+        captured.update(q=q, dirs=dirs, scattering=scattering, extinction=extinction, g=g, n=n)
+        return real(q, dirs, scattering, extinction, g, h, n, medium)
+
+    monkeypatch.setattr(renderer_module, "solve_ordinates", spy)
+    r._diffuse(r.scene.lights[0])
+    cols = r.k.columns(r.scene.lights[0], r.diffuse_grid)
+    rho = cols["density"]
+    beam = cols["irradiance"] * cols["visibility"] * np.exp(-reduced * cols["column"])
+    np.testing.assert_allclose(captured["q"], B * (1 - G * G) * rho * beam, rtol=1e-6)
+    np.testing.assert_allclose(captured["scattering"], B * (1 - G * G) * rho, rtol=1e-6)
+    np.testing.assert_allclose(captured["extinction"], reduced * rho, rtol=1e-6)
+    assert captured["g"] == pytest.approx(G / (1 + G)) and captured["n"] == 64
+    away = r.diffuse_grid.centres() - np.reshape(r.scene.lights[0].position, (3, 1, 1, 1))
+    np.testing.assert_allclose(captured["dirs"], away / np.linalg.norm(away, axis=0), rtol=1e-9)
 
 
 def test_collimated_table_is_the_hg_phase_in_every_row():

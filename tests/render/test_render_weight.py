@@ -124,28 +124,39 @@ def test_sources_agree_in_homogeneous_media_only():
 
 
 def test_named_readings_and_labels():
-    assert MSWeight() == MSWeight.collimated()
-    assert MSWeight.split() == MSWeight(angular="poisson", first_flight=False)
+    assert MSWeight() == MSWeight.ordinates()
+    assert MSWeight.collimated() == MSWeight(first_flight=True, solver="diffusion")
+    assert MSWeight.split() == MSWeight(angular="poisson", solver="diffusion")
     diffusive = MSWeight.diffusive()
     old = {"source": "eq16", "blur_path": "whole", "first_split": False, "closure": "p1",
-           "angular": "poisson", "first_flight": False}  # fmt: skip
+           "angular": "poisson", "solver": "diffusion"}  # fmt: skip
     assert diffusive == dataclasses.replace(MSWeight(), **old)
-    assert MSWeight.corrected() == dataclasses.replace(diffusive, diffuse=False)
+    assert MSWeight.corrected() == dataclasses.replace(diffusive, diffuse=False, solver="ordinates")
     paper = MSWeight(
         "extinction", "eq17", "extinction", True, False, "tw", True, False, False, "whole", False, "p1", False
     )
     assert MSWeight.paper() == paper
     assert MSWeight.paper().label == "paper, eq17"
     assert MSWeight.previous("eq16").label == "previous, eq16"
-    assert MSWeight().label == "collimated, eq17"
+    assert MSWeight().label == "ordinates, eq17"
+    assert MSWeight.collimated().label == "collimated, eq17"
     assert MSWeight.split().label == "split, eq17"
     assert MSWeight.diffusive().label == "diffusive, eq16"
     assert MSWeight.corrected("eq17").label == "corrected, eq17"
     assert MSWeight().light_volumes == ("scattered",)
     assert MSWeight.both_legs().light_volumes == ("scattered", "unscattered")
     assert PREVIOUS.light_volumes == ("unscattered",)
-    assert MSWeight(angular="tw").label == "collimated, eq17, angular tw"
-    assert MSWeight(first_flight=False).label == "collimated, eq17, first_flight False"
+    assert dataclasses.replace(MSWeight.collimated(), angular="tw").label == "collimated, eq17, angular tw"
+    assert MSWeight(solver="diffusion").label == "split, eq17, angular collimated"
+
+
+def test_forward_fraction_is_the_split_of_the_solver():
+    """The forward part keeps ``g`` of each event with the diffusion solver (its diffuse source is
+    isotropic) and ``g^2`` with the ordinates solver (the delta-Eddington split), also without a diffuse
+    field (the transport approximation's ``g``)."""
+    assert MSWeight().forward_fraction(0.8) == pytest.approx(0.64)
+    assert MSWeight.collimated().forward_fraction(0.8) == pytest.approx(0.8)
+    assert MSWeight.corrected().forward_fraction(0.8) == pytest.approx(0.8)
 
 
 @pytest.mark.parametrize(
@@ -155,12 +166,16 @@ def test_named_readings_and_labels():
      ({"angular": "exact"}, "angular"), ({"light_leg": True}, "light_leg"),
      ({"camera_leg": "transport"}, "diffuse"), ({"transport": "extinction"}, "diffuse"),
      ({"blur_path": "camera"}, "blur_path"), ({"closure": "p3"}, "closure"),
-     ({"diffuse": False}, "first_split"), ({"diffuse": False, "first_split": False}, "first_flight"),
+     ({"diffuse": False}, "first_split"),
+     ({"diffuse": False, "first_split": False, "first_flight": True}, "first_flight"),
      ({"diffuse": False, "first_split": False, "first_flight": False}, "closure"),
      ({"camera_leg": "transport", "diffuse": False, "first_split": False, "first_flight": False},
       "blur_path"),
      ({"angular": "collimated", "corner": False}, "corner"),
-     ({"angular": "collimated", "first_split": False}, "first_split")],
+     ({"angular": "collimated", "first_split": False}, "first_split"),
+     ({"solver": "monte_carlo"}, "solver"), ({"first_flight": True}, "first_flight"),
+     ({"angular": "poisson"}, "angular 'poisson'"), ({"closure": "p1"}, "closure 'p1'"),
+     ({"solver": "diffusion", "angular": "collimated", "first_split": False}, "first_split")],
 )  # fmt: skip
 def test_bad_weight_is_refused(kwargs, name):
     with pytest.raises(ValueError, match=name):

@@ -1,0 +1,116 @@
+"""The discrete-ordinates solver of the diffuse light (:mod:`mspsf.render.ordinates`) against closed forms.
+
+- One sweep: a uniform source in a homogeneous medium: ``L = (S / c) (1 - e^{-c s})`` with ``s`` the
+  path back to the face the direction enters by, exact (to rounding) at every voxel none of whose
+  interpolations reads a cell next to a side face, for an axis direction and for oblique ones: this
+  checks the geometry, the half first step and the step's attenuation.
+- Energy: a uniform source, emitted along an HG lobe, deep in a homogeneous medium of albedo 0.8: the
+  fluence there is ``Q / a`` whatever the phase function (every generation and the geometric tail).
+- A uniform source in a thin sphere of radius ``R`` without extinction: the fluence at the centre is
+  ``q R`` (the same closed form as the first flight's test).
+- The camera's radiance of an HG-lobed field with a split HG phase: the HG lobes' Legendre moments
+  multiply, so a lobe of mean cosine ``g1`` scattered by the phase ``f delta + (1 - f) HG_{g2}`` is
+  ``f HG_{g1} + (1 - f) sum_l (2 l + 1) (g1 g2)^l P_l(mu) / (4 pi)``.
+- The delta-Eddington split keeps the mean cosine; bad input is refused with the name of what is wrong.
+"""
+
+import numpy as np
+import pytest
+from numpy.polynomial import legendre
+
+from mspsf.render.ordinates import (
+    OrdinatesField,
+    camera_radiance,
+    delta_eddington,
+    directions,
+    solve_ordinates,
+    sweep,
+)  # fmt: skip
+
+
+def _hg(g, mu):
+    return (1 - g * g) / (4 * np.pi * (1 + g * g - 2 * g * mu) ** 1.5)
+
+
+@pytest.mark.parametrize("w", [(0.0, 0.0, 1.0), (0.3, -0.2, 0.93), (-0.8, 0.35, -0.45)])
+def test_sweep_of_a_uniform_source_is_exact_where_the_side_faces_are_out_of_reach(w):
+    n, h, c, s = 32, 2.0, 0.15, 3.0
+    w = np.array(w) / np.linalg.norm(w)
+    out = sweep(np.full((1, n, n, n), s), np.full((n, n, n), c), w[None], h)[0]
+    a = int(np.argmax(np.abs(w)))
+    index = np.stack(np.meshgrid(*[np.arange(n)] * 3, indexing="ij"))
+    steps = index[a] if w[a] > 0 else n - 1 - index[a]  # planes swept since the entry face
+    back = (steps + 0.5) * h / abs(w[a])  # the path back to the entry face (mm)
+    clear = np.ones(out.shape, bool)
+    for i in (i for i in range(3) if i != a):  # every cell the interpolations read is inside the grid
+        foot = index[i] - steps * w[i] / abs(w[a])
+        clear &= (foot - steps >= 0) & (foot + steps <= n - 1)
+    assert clear.sum() > 500
+    exact = s / c * -np.expm1(-c * back)
+    np.testing.assert_allclose(out[clear], exact[clear], rtol=1e-9)
+    assert np.all(out <= s / c * -np.expm1(-c * back) + 1e-12)  # what left by a side face is missing
+
+
+def test_scattering_keeps_energy_deep_in_a_homogeneous_medium():
+    n, h, c, albedo = 16, 1.0, 3.0, 0.8
+    shape = (n, n, n)
+    light = np.zeros((3, *shape))
+    light[2] = -1.0
+    field = solve_ordinates(
+        np.ones(shape), light, np.full(shape, albedo * c), np.full(shape, c), 0.5, h, n=48
+    )  # fmt: skip
+    centre = field.fluence[6:10, 6:10, 6:10].mean()
+    assert centre == pytest.approx(1.0 / ((1 - albedo) * c), rel=0.01)
+    assert field.generations > 10
+
+
+def test_thin_sphere_fluence_at_the_centre():
+    n, h, radius = 24, 10.0, 100.0
+    centres = (np.arange(n) + 0.5) * h - n * h / 2
+    x, y, z = np.meshgrid(centres, centres, centres, indexing="ij")
+    inside = np.sqrt(x * x + y * y + z * z) < radius
+    light = np.stack([np.ones(x.shape), np.zeros(x.shape), np.zeros(x.shape)])
+    zero = np.zeros(x.shape)
+    field = solve_ordinates(np.where(inside, 1.0, 0.0), light, zero, zero, 0.0, h, n=128)
+    core = slice(n // 2 - 1, n // 2 + 1)
+    assert field.fluence[core, core, core].mean() == pytest.approx(radius, rel=0.05)
+    assert field.generations == 1
+
+
+@pytest.mark.parametrize("f", [0.0, 0.5])
+def test_camera_radiance_of_an_hg_lobe_multiplies_the_moments(f):
+    g1, g2, n = 0.4, 0.45, 96
+    dirs = directions(n)
+    axis = np.array([0.0, 0.6, 0.8])
+    lobe = _hg(g1, dirs @ axis)
+    field = OrdinatesField(lobe[:, None, None, None] * np.ones((n, 1, 1, 3)), dirs, 1, 0.0)
+    angles = np.array([0.0, 0.6, 1.4, 2.5])
+    toward = np.stack([np.zeros(3), np.sin(angles[:3]), np.cos(angles[:3])])  # three voxels
+    got = camera_radiance(field, toward[:, None, None, :], f, g2)[0, 0]
+    mu = np.cos(angles[:3] - np.arctan2(0.6, 0.8))
+    series = legendre.legval(mu, [(2 * k + 1) * (g1 * g2) ** k / (4 * np.pi) for k in range(60)])
+    exact = f * _hg(g1, mu) + (1 - f) * series
+    # the delta's L(w_c) is interpolated with a kernel of half the directions' spacing, which rounds the
+    # lobe's peak off by 4-6 % (measured); the lobe's own part is a quadrature, within 2 %
+    np.testing.assert_allclose(got, exact, rtol=0.07 if f else 0.02)
+
+
+def test_delta_eddington_split_keeps_the_mean_cosine():
+    for g in (0.0, 0.5, 0.85):
+        f, rest = delta_eddington(g)
+        assert f + (1 - f) * rest == pytest.approx(g)
+        assert f == pytest.approx(g * g)
+
+
+def test_bad_input_is_refused():
+    shape = (4, 4, 4)
+    ones, light = np.ones(shape), np.zeros((3, *shape))
+    light[0] = 1.0
+    with pytest.raises(ValueError, match="directions"):
+        directions(4)
+    with pytest.raises(ValueError, match="scattering shape"):
+        solve_ordinates(ones, light, np.ones((4, 4, 3)), ones, 0.5, 1.0)
+    with pytest.raises(ValueError, match="light_dirs shape"):
+        solve_ordinates(ones, light[:2], ones, ones, 0.5, 1.0)
+    with pytest.raises(ValueError, match="g = "):
+        solve_ordinates(ones, light, ones, ones, 1.0, 1.0)

@@ -9,9 +9,10 @@ Nothing here is heterogeneous, so what is left of the error is the model's and t
 discretisation (the diffusion grid, ``--grids``). Per cube, reading and diffusion grid: the multiple
 scattering's mean relative bias against volpath full minus ``max_depth = 2`` (independent seeds,
 ``--batches`` x ``--ref-spp`` each, cached; one standard error) and the whole image's relative RMSE with
-the reference noise subtracted. Readings: the split reading (the default before: the forward part with the
-Poisson-HG turn of the light leg), the forward part collimated without the diffuse field's first flight,
-and the default (collimated, the first flight exact). Lengths in mm.
+the reference noise subtracted. Readings: the split reading (the forward part with the Poisson-HG turn of
+the light leg), the forward part collimated without the diffuse field's first flight, the collimated
+reading (the default before: the first flight exact) and the default (ordinates: the delta-Eddington split
+with the rest solved by discrete ordinates). Lengths in mm.
 """
 
 from __future__ import annotations
@@ -28,8 +29,8 @@ from mspsf.render.weights import MSWeight
 CUBES = ((2.25, 0.8), (5.0, 0.85), (20.0, 0.85))
 """(optical depth across, HG g)."""
 
-READINGS = (MSWeight.split(), MSWeight(first_flight=False), MSWeight())
-"""The split reading (the default before), the collimated one without the first flight, the default."""
+READINGS = (MSWeight.split(), MSWeight(solver="diffusion"), MSWeight.collimated(), MSWeight())
+"""The split reading, the collimated one without the first flight, the collimated one, the default."""
 
 
 def main() -> None:

@@ -34,8 +34,8 @@ def add_render_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--step-scale", type=float, default=1.0, help="factor on the MS step (default 1)")
     parser.add_argument("--no-multiple", action="store_true", help="single scattering only")
     parser.add_argument(
-        "--reading", choices=MSWeight.READINGS, default="collimated",
-        help="how Algorithm 2's contribution is read (docs/renderer.md; default collimated)",
+        "--reading", choices=MSWeight.READINGS, default="ordinates",
+        help="how Algorithm 2's contribution is read (docs/renderer.md; default ordinates)",
     )  # fmt: skip
     parser.add_argument(
         "--source", choices=SOURCES, default=None,

@@ -44,8 +44,8 @@ import numpy as np
 from mspsf.scene import check_positive
 
 __all__ = [
-    "MAX_GENERATIONS", "TOLERANCE", "OrdinatesField", "camera_radiance", "delta_eddington", "directions",
-    "solve_ordinates", "sweep",
+    "MAX_GENERATIONS", "TOLERANCE", "OrdinatesField", "Sweeps", "camera_radiance", "delta_eddington",
+    "directions", "solve_ordinates", "sweep",
 ]  # fmt: skip
 
 TOLERANCE = 1e-3
@@ -78,71 +78,89 @@ def _hg(g: float, mu: np.ndarray) -> np.ndarray:
     return (1.0 - g * g) / (4.0 * np.pi * (1.0 + g * g - 2.0 * g * mu) ** 1.5)
 
 
-def _shifted(p: np.ndarray, step: int, axis: int) -> np.ndarray:
-    """``out[..., u, ...] = p[..., u - step, ...]`` along ``axis`` (``step`` +-1), zero where that is
-    outside."""
-    out = np.zeros_like(p)
-    src, dst = [slice(None)] * p.ndim, [slice(None)] * p.ndim
-    src[axis], dst[axis] = (slice(0, -1), slice(1, None)) if step > 0 else (slice(1, None), slice(0, -1))
-    out[tuple(dst)] = p[tuple(src)]
+def _upwind(p: np.ndarray, weights: tuple[np.ndarray, ...]) -> np.ndarray:
+    """``p`` (m x ... x nu x nv) read at ``(u - du, v - dv)`` per direction, bilinearly (``0 <= du, dv
+    <= 1``; ``weights`` the four corners' ``(1 - du)(1 - dv)``, ``du (1 - dv)``, ``(1 - du) dv``,
+    ``du dv``, each m x 1 ...); zero where that is outside the last two axes."""
+    w00, w10, w01, w11 = weights
+    out = w00 * p
+    out[..., 1:, :] += w10 * p[..., :-1, :]
+    out[..., :, 1:] += w01 * p[..., :, :-1]
+    out[..., 1:, 1:] += w11 * p[..., :-1, :-1]
     return out
 
 
-def _upwind(p: np.ndarray, du: np.ndarray, dv: np.ndarray, su: int, sv: int) -> np.ndarray:
-    """``p`` (m x nu x nv) read at ``(u - du, v - dv)`` per direction (bilinear; ``|du|, |dv| <= 1`` with
-    the signs ``su``, ``sv``; zero outside)."""
-    fu, fv = np.abs(du)[:, None, None], np.abs(dv)[:, None, None]
-    pu = _shifted(p, su, 1)
-    near = (1 - fv) * p + fv * _shifted(p, sv, 2)
-    return (1 - fu) * near + fu * ((1 - fv) * pu + fv * _shifted(pu, sv, 2))
+def _oriented(array: np.ndarray, flips: list[tuple[bool, bool, bool]]) -> np.ndarray:
+    """Per direction ``k``, ``array[k]`` (3-D) flipped along the axes where ``flips[k]`` is True."""
+    return np.stack(
+        [
+            a[tuple(slice(None, None, -1) if f else slice(None) for f in flip)]
+            for a, flip in zip(array, flips, strict=True)
+        ]
+    )
 
 
-def _groups(dirs: np.ndarray) -> dict[tuple[int, int, int, int], np.ndarray]:
-    """The directions' indices by (dominant axis, its sign, the signs of the two other components)."""
-    axis = np.argmax(np.abs(dirs), axis=1)
-    keys: dict[tuple[int, int, int, int], list[int]] = {}
-    for j, (w, a) in enumerate(zip(dirs, axis, strict=True)):
-        u, v = (i for i in range(3) if i != a)
-        key = (int(a), 1 if w[a] > 0 else -1, 1 if w[u] >= 0 else -1, 1 if w[v] >= 0 else -1)
-        keys.setdefault(key, []).append(j)
-    return {k: np.array(v) for k, v in keys.items()}
+class Sweeps:
+    """The transport sweeps along ``dirs`` (n x 3, unit) through a medium of ``extinction`` (grid, 1/mm)
+    on cubic voxels of ``h`` mm, with nothing coming in from outside the grid; the geometry and the
+    attenuation are prepared once, for every source that is then swept (:meth:`__call__`).
+
+    Per step of ``h / |w_a|`` along the dominant axis ``a``: ``L = L_up e^{-c s} + S (1 - e^{-c s}) / c``
+    with ``L_up``, and the step's mean ``S`` and ``c``, read bilinearly in the previous plane (the first
+    plane's step is half, from the grid's face). The directions that share a dominant axis are swept
+    together, each turned (its grid flipped) so that it runs toward increasing indices."""
+
+    def __init__(self, extinction: np.ndarray, dirs: np.ndarray, h: float) -> None:
+        self.dirs = np.asarray(dirs, np.float64)
+        self.shape = np.shape(extinction)
+        dominant = np.argmax(np.abs(self.dirs), axis=1)
+        self.groups = []
+        for a in range(3):
+            index = np.flatnonzero(dominant == a)
+            if index.size == 0:
+                continue
+            u, v = (i for i in range(3) if i != a)
+            w = self.dirs[index]
+            order = [a, u, v]
+            flips = [(bool(x[a] < 0), bool(x[u] < 0), bool(x[v] < 0)) for x in w]
+            ext = _oriented(
+                np.broadcast_to(
+                    np.transpose(extinction, order), (len(index), *np.transpose(extinction, order).shape)
+                ),
+                flips,
+            )
+            du, dv = (np.abs(w[:, i] / w[:, a])[:, None, None, None] for i in (u, v))
+            corners = ((1 - du) * (1 - dv), du * (1 - dv), (1 - du) * dv, du * dv)
+            step = np.broadcast_to((h / np.abs(w[:, a]))[:, None, None, None], ext.shape).copy()
+            step[:, 0] *= 0.5
+            c_mean = ext.copy()
+            c_mean[:, 1:] = 0.5 * (ext[:, 1:] + _upwind(ext[:, :-1], corners))
+            tau = c_mean * step
+            reach = np.where(tau > 1e-7, -np.expm1(-tau) / np.maximum(c_mean, 1e-300), step)
+            self.groups.append((index, order, flips, corners, np.exp(-tau), reach))
+
+    def __call__(self, source: np.ndarray) -> np.ndarray:
+        """The radiance (n x grid) of the volume sources ``source`` (n x grid, radiance per mm)."""
+        out = np.zeros_like(source, dtype=np.float64)
+        for index, order, flips, corners, decay, reach in self.groups:
+            src = _oriented(np.transpose(source[index], [0] + [1 + i for i in order]), flips)
+            gain = src.copy()
+            gain[:, 1:] = 0.5 * (src[:, 1:] + _upwind(src[:, :-1], corners))
+            gain *= reach
+            plane = tuple(c[:, 0] for c in corners)
+            rad = np.empty_like(gain)
+            rad[:, 0] = gain[:, 0]
+            for i in range(1, rad.shape[1]):
+                rad[:, i] = _upwind(rad[:, i - 1], plane) * decay[:, i] + gain[:, i]
+            out[index] = np.transpose(_oriented(rad, flips), [0] + [1 + order.index(i) for i in range(3)])
+        return out
 
 
 def sweep(source: np.ndarray, extinction: np.ndarray, dirs: np.ndarray, h: float) -> np.ndarray:
     """The radiance (n x grid) along each of ``dirs`` (n x 3, unit) of the volume sources ``source``
-    (n x grid, radiance per mm) in a medium of ``extinction`` (grid, 1/mm) on cubic voxels of ``h`` mm,
-    with nothing coming in from outside the grid: per step of ``h / |w_a|`` along the dominant axis
-    ``a``, ``L = L_up e^{-c s} + S (1 - e^{-c s}) / c`` with ``L_up``, and the step's mean ``S`` and
-    ``c``, read bilinearly in the previous plane (the first plane's step is half, from the grid's face)."""
-    out = np.zeros_like(source)
-    for (a, sign, su, sv), index in _groups(dirs).items():
-        u, v = (i for i in range(3) if i != a)
-        w = dirs[index]
-        du, dv = w[:, u] / np.abs(w[:, a]), w[:, v] / np.abs(w[:, a])
-        ds = (h / np.abs(w[:, a]))[:, None, None]
-        order = [a, u, v]
-        src = np.transpose(source[index], [0] + [1 + i for i in order])
-        ext = np.transpose(extinction, order)
-        if sign < 0:
-            src, ext = src[:, ::-1], ext[::-1]
-        rad = np.zeros_like(src)
-        prev_l = prev_s = prev_c = None
-        for i in range(src.shape[1]):
-            if i == 0:
-                c_mean, s_mean, l_up, step = ext[0][None], src[:, 0], 0.0, 0.5 * ds
-            else:
-                c_up = _upwind(np.broadcast_to(prev_c, prev_s.shape), du, dv, su, sv)
-                c_mean = 0.5 * (ext[i][None] + c_up)
-                s_mean = 0.5 * (src[:, i] + _upwind(prev_s, du, dv, su, sv))
-                l_up, step = _upwind(prev_l, du, dv, su, sv), ds
-            tau = c_mean * step
-            gain = np.where(tau > 1e-7, -np.expm1(-tau) / np.maximum(c_mean, 1e-300), step)
-            rad[:, i] = l_up * np.exp(-tau) + s_mean * gain
-            prev_l, prev_s, prev_c = rad[:, i], src[:, i], ext[i]
-        if sign < 0:
-            rad = rad[:, ::-1]
-        out[index] = np.transpose(rad, [0] + [1 + order.index(i) for i in range(3)])
-    return out
+    (n x grid, radiance per mm) through ``extinction`` (grid, 1/mm) on voxels of ``h`` mm
+    (:class:`Sweeps`)."""
+    return Sweeps(extinction, dirs, h)(source)
 
 
 @dataclass(frozen=True)
@@ -197,11 +215,12 @@ def solve_ordinates(
         phase /= np.sum(phase, axis=0, keepdims=True)
         phase /= np.sum(phase, axis=1, keepdims=True)
     src = np.where(inside, q, 0.0)[None] * emit
+    sweeps = Sweeps(c, dirs, h)
     total = np.zeros_like(src)
     powers: list[float] = []
     rad = src
     while len(powers) < MAX_GENERATIONS:
-        rad = np.where(inside[None], sweep(src, c, dirs, h), 0.0)
+        rad = np.where(inside[None], sweeps(src), 0.0)
         total += rad
         powers.append(float(np.sum(b[None] * rad)))
         if powers[-1] <= TOLERANCE * sum(powers):

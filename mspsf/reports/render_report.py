@@ -119,12 +119,15 @@ def write_render_report(folder: Path) -> Path:
         "the event at the sample; 'diffusive' adds to 'corrected' the flux-limited diffusion of the energy "
         "its forward part loses at b(1 - g). 'split' splits the first event the same way (g forward, "
         "1 - g diffuse), takes the blur and the turn over the light leg alone and reads the diffuse "
-        "field's radiance as an HG lobe instead of P1. The default ('collimated', the main table above) "
-        "keeps the forward part along the light's direction (turned only at the sample) and computes "
-        "the diffuse field's first flight by convolution (exact where the medium is homogeneous), "
-        "diffusing only what it scatters; its own source is eq. 17's. The last four rows are the default "
-        "with the Poisson-HG turn of the forward part, with P_MS for that turn, without the first "
-        "flight, and with the P1 radiance. Same references for every row; nothing is fitted.",
+        "field's radiance as an HG lobe instead of P1. 'collimated' keeps the forward part along the "
+        "light's direction (turned only at the sample) and computes the diffuse field's first flight by "
+        "convolution (exact where the medium is homogeneous), diffusing only what it scatters. The "
+        "default ('ordinates', the main table above) splits every event delta-Eddington style (the share "
+        "g^2 stays in the forward part) and solves the rest of the scattered light by discrete ordinates, "
+        "so that the once-scattered light leaves the beam as an HG lobe; its own source is eq. 17's. The "
+        "last four rows are 'collimated' with the Poisson-HG turn of the forward part, with P_MS for that "
+        "turn, without the first flight, and with the P1 radiance. Same references for every row; "
+        "nothing is fitted.",
     )
     parts += _json_section(
         folder / "shortcuts.json",

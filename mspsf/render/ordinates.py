@@ -44,8 +44,8 @@ import numpy as np
 from mspsf.scene import check_positive
 
 __all__ = [
-    "MAX_GENERATIONS", "TOLERANCE", "OrdinatesField", "Sweeps", "camera_radiance", "delta_eddington",
-    "directions", "solve_ordinates", "sweep",
+    "MAX_GENERATIONS", "MAX_VALUES", "TOLERANCE", "OrdinatesField", "Sweeps", "camera_radiance",
+    "delta_eddington", "directions", "solve_ordinates", "sweep",
 ]  # fmt: skip
 
 TOLERANCE = 1e-3
@@ -53,6 +53,9 @@ TOLERANCE = 1e-3
 MAX_GENERATIONS = 400
 SINKHORN = 30
 """Alternating row and column normalisations of the discrete phase matrix."""
+MAX_VALUES = 2**25
+"""The most radiance values (voxels x directions) a solve may hold: it keeps about ten arrays of that
+many float64 values (2^25: 64^3 voxels and 128 directions, some 3 GB)."""
 OPAQUE = 1e3
 """The extinction (1/mm) given to voxels inside occluders: light that reaches them stops there."""
 
@@ -203,6 +206,11 @@ def solve_ordinates(
     if not -1.0 < g < 1.0:
         raise ValueError(f"g = {g!r}; valid: -1 < g < 1")
     h = check_positive("h", h, "mm")
+    if q.ndim != 3 or q.size * n > MAX_VALUES:
+        raise ValueError(
+            f"source shape {q.shape} with {n} directions; valid: a 3-D grid with voxels x directions <= "
+            f"{MAX_VALUES} (MAX_VALUES)"
+        )
     t = time.perf_counter()
     dirs = directions(n)
     weight = 4.0 * np.pi / len(dirs)

@@ -10,11 +10,14 @@ the medium path length to the light ``s2`` (mm), and the attenuated light volume
 ``S_max`` twice the box diagonal and ``ell_max = C_sca max(rho) S_max``) are built for what the reading
 needs: ``U`` (eq. 17's source) or ``b U`` (eq. 16's), and for the similarity
 transport also the scattered light ``D = E V b T(column)`` or ``b D``
-(:func:`mspsf.render.weights.scattered_share`; times ``g`` with the reading's ``first_split``), and for
-the diffusive readings the diffuse field of ``b (1 - g) D`` (with ``first_split``: ``b (1 - g) (U + g D)``)
-on its own grid (``diffuse_resolution``; :mod:`mspsf.render.diffuse`; with ``first_flight`` its
-uncollided light by convolution, the rest diffused), whose in-scattering is added to the
-multiple-scattering image.
+(:func:`mspsf.render.weights.scattered_share`; times ``g`` with the reading's ``first_split``; for the
+ordinates solver the delta-Eddington forward part ``E V (e^{-(a + b (1 - g^2)) col} - e^{-c col})``), and
+for the diffusive readings the diffuse light on its own grid (``diffuse_resolution``): for the diffusion
+solver the field of ``b (1 - g) D`` (with ``first_split``: ``b (1 - g) (U + g D)``;
+:mod:`mspsf.render.diffuse`; with ``first_flight`` its uncollided light by convolution, the rest
+diffused), for the ordinates solver (the default) the radiance toward the camera of the rest of the
+scattered light (:mod:`mspsf.render.ordinates`); its in-scattering is added to the multiple-scattering
+image.
 
 The marching kernels are in :mod:`mspsf.render.marching`, the readings of the weight in
 :mod:`mspsf.render.weights`. ``emission`` is the reference sphere of a point light with
@@ -40,7 +43,7 @@ from mspsf.render.marching import (
     march_multiple,
     march_single,
 )
-from mspsf.render.ordinates import camera_radiance, delta_eddington, solve_ordinates
+from mspsf.render.ordinates import MAX_VALUES, camera_radiance, delta_eddington, solve_ordinates
 from mspsf.render.pyramid import LightPyramid, build_pyramid
 from mspsf.render.scene import RenderScene, light_directions
 from mspsf.render.tables import ModelTables, model_tables
@@ -111,14 +114,23 @@ class RenderSettings:
             raise ValueError(f"ms_skip = {self.ms_skip!r}; valid: 0 <= ms_skip < 1")
         if not isinstance(self.ms_weight, MSWeight):
             raise ValueError(f"ms_weight = {self.ms_weight!r}; valid: an MSWeight")
+        values = min(self.diffuse_resolution, self.resolution) ** 3 * self.directions
+        if self.ms_weight.diffuse and self.ms_weight.solver == "ordinates" and values > MAX_VALUES:
+            raise ValueError(
+                f"diffuse_resolution = {self.diffuse_resolution}, directions = {self.directions}: "
+                f"{values} radiance values; valid for solver 'ordinates': diffuse_resolution^3 x directions "
+                f"<= {MAX_VALUES} (e.g. 64 with 128 directions)"
+            )
 
 
 @dataclass
 class LightData:
     """Algorithm 1's output for one light (numpy, float32): ``pyramids`` holds those of the reading's
     :attr:`~mspsf.render.weights.MSWeight.light_volumes`: ``unscattered`` (of ``U`` or ``b U``),
-    ``scattered`` (of ``D`` or ``b D``; ``g D`` with the reading's ``first_split``); ``diffuse``: the
-    diffusive readings' field, solved at the light's first multiple-scattering pass."""
+    ``scattered`` (of ``D`` or ``b D``; ``f D`` with the reading's ``first_split``); ``diffuse``: the
+    diffusive readings' field (the diffusion solver's :class:`~mspsf.render.diffuse.DiffuseField`, or the
+    ordinates solver's radiance toward the camera), solved at the light's first multiple-scattering
+    pass."""
 
     grid: GridSpec
     column: np.ndarray

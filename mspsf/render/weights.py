@@ -78,6 +78,14 @@ homogeneous cubes: docs/renderer.md). Only with ``first_split`` and ``corner``.
 streaming down the gradient and is too dark where the medium is thin in transport terms. Only with
 ``diffuse``.
 
+``solver``: how the diffuse light is solved (only with ``diffuse``). ``"diffusion"``: the split above
+(``g`` of every event forward, ``1 - g`` into an isotropic source) and flux-limited diffusion
+(:mod:`mspsf.render.diffuse`, with ``first_flight`` and ``closure``). ``"ordinates"`` (the default):
+the delta-Eddington split, ``f = g^2`` of every event forward (the forward part decays with
+``a + b (1 - f)``: :meth:`MSWeight.forward_fraction`) and the rest, which leaves the beam along
+``HG_{g / (1 + g)}``, solved by discrete ordinates (:mod:`mspsf.render.ordinates`); with ``first_split``
+and ``angular "collimated"`` only (the delta's light keeps the light's direction).
+
 ``blur_path``: ``"whole"`` takes the width ``(s1 + s2) F(ell)`` and the turn's ``ell = ell_1 + ell_2``
 over the whole path (lines 1-8); ``"light_leg"`` over the light leg alone, ``s2 F(ell_2)`` and
 ``ell_2``: with the camera leg exact (``e^{-c col1}``, the last event at ``x_i``) the path from ``x_i``
@@ -89,8 +97,9 @@ Named readings: :meth:`MSWeight.paper` (Algorithm 2 as printed, eq. 17's source)
 :meth:`MSWeight.corrected` (the default before the diffuse field), :meth:`MSWeight.diffusive` (the
 default before the split), :meth:`MSWeight.split` (eq. 17's source: the last event is at ``x_i``, so
 ``b(x_i)`` belongs there, and ``D`` already holds the first event's ``b`` along the light leg),
-:meth:`MSWeight.collimated` (the default: the split with the forward part collimated and the diffuse
-field's first flight exact). Nothing is fitted to the references.
+:meth:`MSWeight.collimated` (the split with the forward part collimated and the diffuse field's first
+flight exact), :meth:`MSWeight.ordinates` (the default: the collimated reading with the delta-Eddington
+split and the rest by discrete ordinates). Nothing is fitted to the references.
 """
 
 from __future__ import annotations

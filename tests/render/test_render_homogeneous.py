@@ -3,15 +3,16 @@
 :func:`mspsf.render.scenes.homogeneous_cube` at 16x16 pixels (optical depth 2.25 with HG g = 0.8, and 5
 with g = 0.85; albedo 0.99, lit by a sun at 107 degrees from the camera direction), renderer on 32^3
 light and diffusion grids, 2 spp, against :func:`mspsf.render.mitsuba_ref.multiple_reference` (volpath
-8 x 1024 spp, same-seed difference). Measured (this file's seed): the default (the forward part
-collimated, the diffuse field's first flight exact) +10.9 +- 1.0 % and +16.7 +- 1.0 %; the same with the
+8 x 1024 spp, same-seed difference). Measured (this file's seed): the default (ordinates: the
+delta-Eddington split, the rest by discrete ordinates) +8.7 +- 1.0 % and +8.9 +- 1.0 %; the collimated
+reading (the default before: the forward part collimated, the diffuse field's first flight exact)
++10.9 % and +16.7 % (its transport approximation's isotropic share ``1 - g`` of each event puts
+1.2-1.25x the light of two HG events at 107 degrees, docs/renderer.md); the collimated reading with the
 forward part turned as after the light leg's Poisson number of HG events, ``angular "poisson"``, +40.8 %
 and +42.0 % (that turn gives the forward part the wide angles that the diffuse field's isotropic source
-already carries); without the first flight -2.7 % and +7.0 %; the split reading (the default before)
-+27.2 % and +32.2 %; the diffusive reading +17.0 % and +30.9 %. The default's excess here is the
-transport approximation's: its isotropic share ``1 - g`` of each event puts 1.2-1.25x the light of two
-HG events at 107 degrees (docs/renderer.md). Bound +-25 % (issue 13's target): the default inside with
-two standard errors to spare, the Poisson turn outside by more than two.
+already carries); the collimated reading without the first flight -2.7 % and +7.0 %; the split reading
++27.2 % and +32.2 %; the diffusive reading +17.0 % and +30.9 %. Bound +-25 % (issue 13's target): the
+default inside with two standard errors to spare, the Poisson turn outside by more than two.
 """
 
 import dataclasses

@@ -10,19 +10,20 @@ every run shows the check able to fail.
 Measured (renderer 32^3 light grid and diffuse grid, 2 spp; this file's seeds):
 
 - thin: a 200 mm box of optical depth 0.55 (HG g = 0.9) with a small point light 30 mm above it,
-  seen from the side, 16x16, volpath 8 x 2048 spp: the default (collimated) -13.4 +- 3.9 % (without
-  the first flight -19.9 %, with the Poisson turn +7.2 %), the split reading (the default before it)
+  seen from the side, 16x16, volpath 8 x 2048 spp: the default (ordinates) -6.5 +- 3.9 %; the collimated
+  reading (the default before it) -13.4 % (without the first flight -19.9 %, with the Poisson turn
+  +7.2 %), the split reading (the default before that)
   +0.7 %, the diffusive reading -1.8 %, the corrected reading without the diffuse field -5.2 %; the
   similarity transport on both legs counts the camera leg's events twice near the light (+42 %), the
   previous default is too dark (-58 %), the printed weight too bright (+295 %). Bound +-25 % (the
   issue's target).
-- dense: the plume at 16x16 (optical depth up to 3), volpath 4 x 256 spp: the default -5.3 +- 3.0 %
-  (without the first flight -29.6 %: flux-limited diffusion alone is too dark in this transport-thin
-  plume; with the Poisson turn +16.6 %; with the P1 radiance -6.2 %); the split reading -7.7 %
-  (-9.0 % with the P1 radiance of the diffuse field, -21.3 % with it on 16^3 grids); the diffusive
-  reading -13.3 % (with eq. 17's source -35 %: the first event's share 1 - g is what it lacks),
-  without the diffuse field (the corrected reading) -36 %, both legs -47 %, the previous and printed
-  readings -94 % and -96 %. Bound +-25 % (the issue's target).
+- dense: the plume at 16x16 (optical depth up to 3), volpath 4 x 256 spp: the default -8.8 +- 3.0 %; the
+  collimated reading -5.3 % (without the first flight -29.6 %: flux-limited diffusion alone is too dark
+  in this transport-thin plume; with the Poisson turn +16.6 %; with the P1 radiance -6.2 %); the split
+  reading -7.7 % (-9.0 % with the P1 radiance of the diffuse field, -21.3 % with it on 16^3 grids); the
+  diffusive reading -13.3 % (with eq. 17's source -35 %: the first event's share 1 - g is what it
+  lacks), without the diffuse field (the corrected reading) -36 %, both legs -47 %, the previous and
+  printed readings -94 % and -96 %. Bound +-25 % (the issue's target).
 """
 
 import numpy as np

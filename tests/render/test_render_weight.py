@@ -185,3 +185,16 @@ def test_bad_weight_is_refused(kwargs, name):
 def test_bad_settings_weight_is_refused():
     with pytest.raises(ValueError, match="ms_weight"):
         RenderSettings(ms_weight="paper")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [({"directions": 4}, "directions"), ({"directions": 2000}, "directions"),
+     ({"directions": 64.5}, "directions"),
+     ({"resolution": 128, "diffuse_resolution": 128}, "diffuse_resolution = 128, directions = 64")],
+)  # fmt: skip
+def test_bad_ordinates_settings_are_refused(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        RenderSettings(**kwargs)
+    if "diffuse_resolution" in kwargs:  # the diffusion solver holds no radiance per direction
+        RenderSettings(**kwargs, ms_weight=MSWeight.collimated())

@@ -45,7 +45,7 @@ from mspsf.scene import check_positive
 
 __all__ = [
     "MAX_GENERATIONS", "MAX_VALUES", "TOLERANCE", "OrdinatesField", "Sweeps", "camera_radiance",
-    "delta_eddington", "directions", "solve_ordinates", "sweep",
+    "delta_eddington", "directions", "phase_matrix", "solve_ordinates", "sweep",
 ]  # fmt: skip
 
 TOLERANCE = 1e-3
@@ -56,8 +56,6 @@ SINKHORN = 30
 MAX_VALUES = 2**25
 """The most radiance values (voxels x directions) a solve may hold: it keeps about ten arrays of that
 many float64 values (2^25: 64^3 voxels and 128 directions, some 3 GB)."""
-OPAQUE = 1e3
-"""The extinction (1/mm) given to voxels inside occluders: light that reaches them stops there."""
 
 
 def delta_eddington(g: float) -> tuple[float, float]:
@@ -110,11 +108,18 @@ class Sweeps:
 
     Per step of ``h / |w_a|`` along the dominant axis ``a``: ``L = L_up e^{-c s} + S (1 - e^{-c s}) / c``
     with ``L_up``, and the step's mean ``S`` and ``c``, read bilinearly in the previous plane (the first
-    plane's step is half, from the grid's face). The directions that share a dominant axis are swept
-    together, each turned (its grid flipped) so that it runs toward increasing indices."""
+    plane's step is half, from the grid's face). ``medium`` marks the voxels outside occluders (default
+    all): inside them the radiance is zero, and an occluder's face is like the grid's (nothing comes out
+    of it; its voxels count as extinction 0 in the step's mean, which makes the step after it the half
+    step from a face). The directions that share a dominant axis are swept together, each turned (its
+    grid flipped) so that it runs toward increasing indices."""
 
-    def __init__(self, extinction: np.ndarray, dirs: np.ndarray, h: float) -> None:
+    def __init__(
+        self, extinction: np.ndarray, dirs: np.ndarray, h: float, medium: np.ndarray | None = None
+    ) -> None:
         self.dirs = np.asarray(dirs, np.float64)
+        inside = np.ones(np.shape(extinction), bool) if medium is None else np.asarray(medium, bool)
+        extinction = np.where(inside, extinction, 0.0)  # an occluder's face is the grid's face
         self.shape = np.shape(extinction)
         dominant = np.argmax(np.abs(self.dirs), axis=1)
         self.groups = []
@@ -140,23 +145,37 @@ class Sweeps:
             c_mean[:, 1:] = 0.5 * (ext[:, 1:] + _upwind(ext[:, :-1], corners))
             tau = c_mean * step
             reach = np.where(tau > 1e-7, -np.expm1(-tau) / np.maximum(c_mean, 1e-300), step)
-            self.groups.append((index, order, flips, corners, np.exp(-tau), reach))
+            keep = _oriented(np.broadcast_to(np.transpose(inside, order), ext.shape), flips)
+            self.groups.append((index, order, flips, corners, np.exp(-tau), reach, keep))
 
     def __call__(self, source: np.ndarray) -> np.ndarray:
         """The radiance (n x grid) of the volume sources ``source`` (n x grid, radiance per mm)."""
         out = np.zeros_like(source, dtype=np.float64)
-        for index, order, flips, corners, decay, reach in self.groups:
+        for index, order, flips, corners, decay, reach, keep in self.groups:
             src = _oriented(np.transpose(source[index], [0] + [1 + i for i in order]), flips)
             gain = src.copy()
             gain[:, 1:] = 0.5 * (src[:, 1:] + _upwind(src[:, :-1], corners))
             gain *= reach
             plane = tuple(c[:, 0] for c in corners)
             rad = np.empty_like(gain)
-            rad[:, 0] = gain[:, 0]
+            rad[:, 0] = np.where(keep[:, 0], gain[:, 0], 0.0)
             for i in range(1, rad.shape[1]):
-                rad[:, i] = _upwind(rad[:, i - 1], plane) * decay[:, i] + gain[:, i]
+                rad[:, i] = np.where(
+                    keep[:, i], _upwind(rad[:, i - 1], plane) * decay[:, i] + gain[:, i], 0.0
+                )
             out[index] = np.transpose(_oriented(rad, flips), [0] + [1 + order.index(i) for i in range(3)])
         return out
+
+
+def phase_matrix(dirs: np.ndarray, g: float) -> np.ndarray:
+    """The discrete HG phase function between ``dirs`` (n x 3): ``P[j, k]``, the share of the light
+    along ``k`` that a scattering sends along ``j``, ``HG_g(w_j . w_k)`` normalised by rows and columns
+    (:data:`SINKHORN` times), so that every row and every column sums to 1."""
+    phase = _hg(g, dirs @ dirs.T)
+    for _ in range(SINKHORN):
+        phase /= np.sum(phase, axis=0, keepdims=True)
+        phase /= np.sum(phase, axis=1, keepdims=True)
+    return phase
 
 
 def sweep(source: np.ndarray, extinction: np.ndarray, dirs: np.ndarray, h: float) -> np.ndarray:
@@ -215,15 +234,12 @@ def solve_ordinates(
     dirs = directions(n)
     weight = 4.0 * np.pi / len(dirs)
     b = np.where(inside, np.asarray(scattering, np.float64), 0.0)
-    c = np.where(inside, np.asarray(extinction, np.float64), OPAQUE)
+    c = np.asarray(extinction, np.float64)
     emit = _hg(g, np.einsum("jc,c...->j...", dirs, light_dirs))
     emit /= weight * np.sum(emit, axis=0, keepdims=True)
-    phase = _hg(g, dirs @ dirs.T)
-    for _ in range(SINKHORN):  # rows and columns sum to 1: scattering keeps energy and isotropy
-        phase /= np.sum(phase, axis=0, keepdims=True)
-        phase /= np.sum(phase, axis=1, keepdims=True)
+    phase = phase_matrix(dirs, g)
     src = np.where(inside, q, 0.0)[None] * emit
-    sweeps = Sweeps(c, dirs, h)
+    sweeps = Sweeps(c, dirs, h, inside)
     total = np.zeros_like(src)
     powers: list[float] = []
     rad = src

@@ -114,13 +114,6 @@ class RenderSettings:
             raise ValueError(f"ms_skip = {self.ms_skip!r}; valid: 0 <= ms_skip < 1")
         if not isinstance(self.ms_weight, MSWeight):
             raise ValueError(f"ms_weight = {self.ms_weight!r}; valid: an MSWeight")
-        values = min(self.diffuse_resolution, self.resolution) ** 3 * self.directions
-        if self.ms_weight.diffuse and self.ms_weight.solver == "ordinates" and values > MAX_VALUES:
-            raise ValueError(
-                f"diffuse_resolution = {self.diffuse_resolution}, directions = {self.directions}: "
-                f"{values} radiance values; valid for solver 'ordinates': diffuse_resolution^3 x directions "
-                f"<= {MAX_VALUES} (e.g. 64 with 128 directions)"
-            )
 
 
 @dataclass
@@ -182,6 +175,14 @@ class Renderer:
         self.k = Kernels(scene, self.settings.backend)
         self.grid = light_grid(scene, self.settings.resolution)
         self.diffuse_grid = light_grid(scene, min(self.settings.diffuse_resolution, self.settings.resolution))
+        weight, values = self.settings.ms_weight, math.prod(self.diffuse_grid.dims) * self.settings.directions
+        if weight.diffuse and weight.solver == "ordinates" and values > MAX_VALUES:
+            raise ValueError(
+                f"diffuse_resolution = {self.settings.diffuse_resolution}, directions = "
+                f"{self.settings.directions}: {values} radiance values on {self.diffuse_grid.dims} voxels; "
+                f"valid for solver 'ordinates': voxels x directions <= {MAX_VALUES} (e.g. 64^3 with 128 "
+                "directions)"
+            )
         cell = float(np.min(self.k.cell))
         self.step = self.settings.step or 0.5 * min(cell, self.grid.h)
         self.max_step = self.settings.max_step or 0.25 * scene.diagonal
@@ -278,7 +279,7 @@ class Renderer:
             self.settings.directions, free,
         )  # fmt: skip
         toward = np.asarray(self.scene.camera.origin, np.float64)[:, None, None, None] - centres
-        toward /= np.linalg.norm(toward, axis=0)
+        toward /= np.maximum(np.linalg.norm(toward, axis=0), 1e-12)  # the camera at a voxel centre: any
         return camera_radiance(field, toward, f, g_rest)
 
     def _free_voxels(self, g: GridSpec) -> np.ndarray:

@@ -5,12 +5,16 @@
   interpolations reads a cell next to a side face, for an axis direction and for oblique ones: this
   checks the geometry, the half first step and the step's attenuation.
 - Energy: a uniform source, emitted along an HG lobe, deep in a homogeneous medium of albedo 0.8: the
-  fluence there is ``Q / a`` whatever the phase function (every generation and the geometric tail).
+  fluence there is ``Q / a`` whatever the phase function, within 0.3 % at 16 and 48 directions (the bare
+  quadrature of the phase matrix, not normalised, gives 1.26x at 16; without the geometric tail it is
+  0.6 % low). The phase matrix's sums and mean cosine; a beam emits along its direction of travel.
 - A uniform source in a thin sphere of radius ``R`` without extinction: the fluence at the centre is
   ``q R`` (the same closed form as the first flight's test).
 - The camera's radiance of an HG-lobed field with a split HG phase: the HG lobes' Legendre moments
   multiply, so a lobe of mean cosine ``g1`` scattered by the phase ``f delta + (1 - f) HG_{g2}`` is
   ``f HG_{g1} + (1 - f) sum_l (2 l + 1) (g1 g2)^l P_l(mu) / (4 pi)``.
+- An occluder's face is like the grid's face: the medium beyond a black block is solved exactly as a
+  grid that starts there.
 - The delta-Eddington split keeps the mean cosine; bad input is refused with the name of what is wrong.
 """
 
@@ -23,6 +27,7 @@ from mspsf.render.ordinates import (
     camera_radiance,
     delta_eddington,
     directions,
+    phase_matrix,
     solve_ordinates,
     sweep,
 )  # fmt: skip
@@ -51,17 +56,59 @@ def test_sweep_of_a_uniform_source_is_exact_where_the_side_faces_are_out_of_reac
     assert np.all(out <= s / c * -np.expm1(-c * back) + 1e-12)  # what left by a side face is missing
 
 
-def test_scattering_keeps_energy_deep_in_a_homogeneous_medium():
+@pytest.mark.parametrize("directions", [16, 48])
+def test_scattering_keeps_energy_deep_in_a_homogeneous_medium(directions):
     n, h, c, albedo = 16, 1.0, 3.0, 0.8
     shape = (n, n, n)
     light = np.zeros((3, *shape))
     light[2] = -1.0
     field = solve_ordinates(
-        np.ones(shape), light, np.full(shape, albedo * c), np.full(shape, c), 0.5, h, n=48
+        np.ones(shape), light, np.full(shape, albedo * c), np.full(shape, c), 0.5, h, n=directions
     )  # fmt: skip
     centre = field.fluence[6:10, 6:10, 6:10].mean()
-    assert centre == pytest.approx(1.0 / ((1 - albedo) * c), rel=0.01)
+    assert centre == pytest.approx(1.0 / ((1 - albedo) * c), rel=0.003)
     assert field.generations > 10
+
+
+@pytest.mark.parametrize("n", [32, 64, 128])
+def test_phase_matrix_keeps_energy_and_the_mean_cosine(n):
+    """Rows and columns sum to 1, and the light scattered out of each direction has the mean cosine
+    ``g`` of its lobe within 4 % (the quadrature's; at 16 directions it is 0.459 against 0.44)."""
+    g, dirs = 0.44, directions(n)
+    phase = phase_matrix(dirs, g)
+    np.testing.assert_allclose(phase.sum(axis=0), 1.0, atol=1e-12)
+    np.testing.assert_allclose(phase.sum(axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(np.sum(phase * (dirs @ dirs.T), axis=0), g, rtol=0.04)
+
+
+def test_the_beam_emits_along_its_direction():
+    """One source voxel whose light travels along +x, no scattering: the fluence 3 voxels downstream is
+    the HG lobe's forward/backward ratio ``((1 + g) / (1 - g))^3`` (18 for g = 0.45) above the fluence 3
+    voxels upstream, within the directions' resolution."""
+    shape = (15, 15, 15)
+    q = np.zeros(shape)
+    q[7, 7, 7] = 1.0
+    light = np.zeros((3, *shape))
+    light[0] = 1.0
+    zero = np.zeros(shape)
+    phi = solve_ordinates(q, light, zero, zero, 0.45, 1.0, n=128).fluence
+    assert 6.0 < phi[10, 7, 7] / phi[4, 7, 7] < 54.0
+    assert phi[7, 10, 7] == pytest.approx(phi[7, 4, 7], rel=0.1)  # sideways it is symmetric
+
+
+def test_an_occluder_face_is_like_the_grid_face():
+    """A black occluder filling the first 4 x-planes leaves the medium beyond it exactly as a grid that
+    starts there: nothing comes out of either, and the radiance inside the occluder is zero."""
+    shape, cut = (16, 12, 10), 4
+    light = np.zeros((3, *shape))
+    light[0] = 1.0
+    medium = np.ones(shape, bool)
+    medium[:cut] = False
+    args = (np.ones(shape), light, np.full(shape, 0.15), np.full(shape, 0.2), 0.45, 1.0, 32)
+    occluded = solve_ordinates(*args, medium=medium)
+    trimmed = solve_ordinates(*(a[..., cut:, :, :] if np.ndim(a) > 2 else a for a in args))
+    np.testing.assert_allclose(occluded.radiance[:, cut:], trimmed.radiance, rtol=1e-9, atol=1e-12)
+    assert np.all(occluded.radiance[:, :cut] == 0)
 
 
 def test_thin_sphere_fluence_at_the_centre():

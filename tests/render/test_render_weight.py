@@ -187,14 +187,23 @@ def test_bad_settings_weight_is_refused():
         RenderSettings(ms_weight="paper")  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize(
-    "kwargs, name",
-    [({"directions": 4}, "directions"), ({"directions": 2000}, "directions"),
-     ({"directions": 64.5}, "directions"),
-     ({"resolution": 128, "diffuse_resolution": 128}, "diffuse_resolution = 128, directions = 64")],
-)  # fmt: skip
-def test_bad_ordinates_settings_are_refused(kwargs, name):
-    with pytest.raises(ValueError, match=name):
-        RenderSettings(**kwargs)
-    if "diffuse_resolution" in kwargs:  # the diffusion solver holds no radiance per direction
-        RenderSettings(**kwargs, ms_weight=MSWeight.collimated())
+@pytest.mark.parametrize("value", [4, 2000, 64.5])
+def test_bad_directions_are_refused(value):
+    with pytest.raises(ValueError, match="directions"):
+        RenderSettings(directions=value)
+
+
+def test_an_ordinates_solve_too_large_is_refused():
+    """voxels x directions above MAX_VALUES (2^25) is refused for the ordinates solver, counted on the
+    diffusion grid's real dims: a 128 x 128 x 64 grid with 64 directions is 2^26; 128 x 64 x 64 fits."""
+    medium = Medium(0.001, 0.01, HenyeyGreenstein(0.8))
+    cam = Camera((50, -200, 50), (50, 50, 50), fov=40.0, width=4, height=4)
+    light = (PointLight((50, 50, 80), 1.0),)
+    settings = RenderSettings(resolution=128, diffuse_resolution=128)
+    with pytest.raises(ValueError, match="voxels x directions"):
+        Renderer(RenderScene(medium, (0, 0, 0), (100, 100, 50), lights=light, camera=cam), settings)
+    Renderer(RenderScene(medium, (0, 0, 0), (100, 50, 50), lights=light, camera=cam), settings)
+    Renderer(
+        RenderScene(medium, (0, 0, 0), (100, 100, 50), lights=light, camera=cam),
+        dataclasses.replace(settings, ms_weight=MSWeight.collimated()),
+    )  # the diffusion solver holds no radiance per direction

@@ -18,7 +18,7 @@ at once; here it leaves the beam as the HG lobe it is.
 
 Discretisation: ``n`` directions on a Fibonacci sphere with equal weights ``4 pi / n``
 (:func:`directions`); per direction a semi-Lagrangian upwind sweep on the voxel centres, plane by plane
-along the direction's dominant axis (:func:`sweep`: bilinear interpolation in the previous plane, the
+along the direction's dominant axis (:class:`Sweeps`: bilinear interpolation in the previous plane, the
 source averaged over the step, the attenuation exact for the step's mean extinction); source iteration,
 one scattering generation per iteration, until a generation's scattered power is below
 :data:`TOLERANCE` of the sum; the rest summed as the geometric series of the last two generations'
@@ -45,7 +45,7 @@ from mspsf.scene import check_positive
 
 __all__ = [
     "MAX_GENERATIONS", "MAX_VALUES", "TOLERANCE", "OrdinatesField", "Sweeps", "camera_radiance",
-    "delta_eddington", "directions", "phase_matrix", "solve_ordinates", "sweep",
+    "delta_eddington", "directions", "phase_matrix", "solve_ordinates",
 ]  # fmt: skip
 
 TOLERANCE = 1e-3
@@ -178,13 +178,6 @@ def phase_matrix(dirs: np.ndarray, g: float) -> np.ndarray:
     return phase
 
 
-def sweep(source: np.ndarray, extinction: np.ndarray, dirs: np.ndarray, h: float) -> np.ndarray:
-    """The radiance (n x grid) along each of ``dirs`` (n x 3, unit) of the volume sources ``source``
-    (n x grid, radiance per mm) through ``extinction`` (grid, 1/mm) on voxels of ``h`` mm
-    (:class:`Sweeps`)."""
-    return Sweeps(extinction, dirs, h)(source)
-
-
 @dataclass(frozen=True)
 class OrdinatesField:
     """The diffuse radiance (n x grid) along :attr:`dirs` (n x 3), and how the solve went."""
@@ -214,7 +207,7 @@ def solve_ordinates(
     along the HG lobe of mean cosine ``g`` about ``light_dirs`` (3 x grid, unit, the light's direction of
     travel), in a medium of ``scattering`` (``b (1 - f)``) and ``extinction`` (``c*``; both 1/mm, grid)
     scattering by that same lobe; cubic voxels of ``h`` mm, ``n`` directions, ``medium`` the voxels
-    outside occluders (default all; the others are opaque)."""
+    outside occluders (default all; occluders are black: :class:`Sweeps`)."""
     q = np.asarray(source, np.float64)
     inside = np.ones(q.shape, bool) if medium is None else np.asarray(medium, bool)
     for name, value in (("scattering", scattering), ("extinction", extinction), ("medium", inside)):

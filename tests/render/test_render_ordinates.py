@@ -24,12 +24,12 @@ from numpy.polynomial import legendre
 
 from mspsf.render.ordinates import (
     OrdinatesField,
+    Sweeps,
     camera_radiance,
     delta_eddington,
     directions,
     phase_matrix,
     solve_ordinates,
-    sweep,
 )  # fmt: skip
 
 
@@ -41,7 +41,7 @@ def _hg(g, mu):
 def test_sweep_of_a_uniform_source_is_exact_where_the_side_faces_are_out_of_reach(w):
     n, h, c, s = 32, 2.0, 0.15, 3.0
     w = np.array(w) / np.linalg.norm(w)
-    out = sweep(np.full((1, n, n, n), s), np.full((n, n, n), c), w[None], h)[0]
+    out = Sweeps(np.full((n, n, n), c), w[None], h)(np.full((1, n, n, n), s))[0]
     a = int(np.argmax(np.abs(w)))
     index = np.stack(np.meshgrid(*[np.arange(n)] * 3, indexing="ij"))
     steps = index[a] if w[a] > 0 else n - 1 - index[a]  # planes swept since the entry face

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mspsf.scene import check_positive
+from mspsf.scene import HenyeyGreenstein, check_positive
 
 __all__ = [
     "MAX_GENERATIONS", "MAX_VALUES", "TOLERANCE", "OrdinatesField", "Sweeps", "camera_radiance",
@@ -72,11 +72,6 @@ def directions(n: int) -> np.ndarray:
     azimuth = np.pi * (1.0 + np.sqrt(5.0)) * i
     r = np.sqrt(1.0 - z * z)
     return np.stack([r * np.cos(azimuth), r * np.sin(azimuth), z], axis=1)
-
-
-def _hg(g: float, mu: np.ndarray) -> np.ndarray:
-    """The HG phase function (1/sr) at cosine ``mu``."""
-    return (1.0 - g * g) / (4.0 * np.pi * (1.0 + g * g - 2.0 * g * mu) ** 1.5)
 
 
 def _upwind(p: np.ndarray, weights: tuple[np.ndarray, ...]) -> np.ndarray:
@@ -171,7 +166,7 @@ def phase_matrix(dirs: np.ndarray, g: float) -> np.ndarray:
     """The discrete HG phase function between ``dirs`` (n x 3): ``P[j, k]``, the share of the light
     along ``k`` that a scattering sends along ``j``, ``HG_g(w_j . w_k)`` normalised by rows and columns
     (:data:`SINKHORN` times), so that every row and every column sums to 1."""
-    phase = _hg(g, dirs @ dirs.T)
+    phase = HenyeyGreenstein(g).pdf(dirs @ dirs.T)
     for _ in range(SINKHORN):
         phase /= np.sum(phase, axis=0, keepdims=True)
         phase /= np.sum(phase, axis=1, keepdims=True)
@@ -228,7 +223,7 @@ def solve_ordinates(
     weight = 4.0 * np.pi / len(dirs)
     b = np.where(inside, np.asarray(scattering, np.float64), 0.0)
     c = np.asarray(extinction, np.float64)
-    emit = _hg(g, np.einsum("jc,c...->j...", dirs, light_dirs))
+    emit = HenyeyGreenstein(g).pdf(np.einsum("jc,c...->j...", dirs, light_dirs))
     emit /= weight * np.sum(emit, axis=0, keepdims=True)
     phase = phase_matrix(dirs, g)
     src = np.where(inside, q, 0.0)[None] * emit
@@ -255,7 +250,7 @@ def camera_radiance(field: OrdinatesField, camera_dirs: np.ndarray, f: float, g:
     HG_g``: ``(1 - f) sum_k w_k HG_g(w_k . w_c) L_k + f L(w_c)``."""
     n = len(field.dirs)
     mu = np.einsum("jc,c...->j...", field.dirs, camera_dirs)
-    lobe = _hg(g, mu)
+    lobe = HenyeyGreenstein(g).pdf(mu)
     lobe /= np.sum(lobe, axis=0, keepdims=True)
     concentration = n / np.pi  # a spread of half the directions' spacing sqrt(4 pi / n)
     along = np.exp(concentration * (mu - 1.0))

@@ -97,14 +97,15 @@ class RenderSettings:
     backend: str | None = None
 
     def __post_init__(self) -> None:
-        minima = (("resolution", 2), ("diffuse_resolution", 2), ("directions", 8), ("spp", 1), ("seed", 0))
-        for name, lo in minima:
+        ranges = (("resolution", 2, 1024), ("diffuse_resolution", 2, 1024), ("directions", 8, 1024),
+                  ("spp", 1, None), ("seed", 0, None))  # fmt: skip
+        for name, lo, _ in ranges:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
                 raise ValueError(f"{name} = {value!r}; valid: an integer >= {lo}")
-        for name, lo in (("resolution", 2), ("diffuse_resolution", 2), ("directions", 8)):
-            if getattr(self, name) > 1024:
-                raise ValueError(f"{name} = {getattr(self, name)!r}; valid: an integer from {lo} to 1024")
+        for name, lo, hi in ranges:
+            if hi is not None and getattr(self, name) > hi:
+                raise ValueError(f"{name} = {getattr(self, name)!r}; valid: an integer from {lo} to {hi}")
         if self.step is not None:
             check_positive("step", self.step, "mm")
         if self.max_step is not None:

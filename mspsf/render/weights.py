@@ -311,15 +311,16 @@ class MSWeight:
                 if self == getattr(MSWeight, name)(source):
                     return f"{name}, {source}"
 
-        def changes(base: MSWeight) -> list[str]:
-            return [
+        changes = {
+            name: [
                 f"{f.name} {getattr(self, f.name)}"
                 for f in fields(self)
-                if getattr(self, f.name) != getattr(base, f.name)
+                if getattr(self, f.name) != getattr(getattr(MSWeight, name)(self.source), f.name)
             ]
-
-        nearest = min(self.READINGS, key=lambda name: len(changes(getattr(MSWeight, name)(self.source))))
-        return ", ".join([f"{nearest}, {self.source}", *changes(getattr(MSWeight, nearest)(self.source))])
+            for name in self.READINGS
+        }
+        nearest = min(self.READINGS, key=lambda name: len(changes[name]))  # the earlier one on a tie
+        return ", ".join([f"{nearest}, {self.source}", *changes[nearest]])
 
 
 def higher_order_share(ell: float) -> float:

@@ -5,7 +5,10 @@ parameters, e.g. ``b`` and ``g``, and ``distance`` in mm) and returns a matplotl
 here runs a simulation. A map shows two swept parameters as a grid of cells, one cell per point
 (equally spaced whatever the values, labelled by the values); the other swept parameters are taken
 at their first value, named in the title. Cells of failed points or NaN values are grey and say why
-in one word; on the error maps a cell whose |error| is under 10 % has a bold green frame.
+in one word; on the error maps a cell whose |error| is under 10 % has a bold green frame. On the fit
+maps a fit whose 95 % interval is missing or wider than the paper's value (:func:`fit_resolved`) is
+grey, labelled "unresolved" with its interval, and left out of the colour scale; a resolved fit shows
+its value and 95 % half-width.
 
 A list sweep (``[[points]]``, dimension ``point``) has no grid: :func:`figure_point_results` shows it
 point by point instead (s0, k, c_eff / c with their 95 % intervals, and the model's FWHM error per
@@ -31,12 +34,28 @@ from mspsf.validate.width_regimes import resolved
 
 __all__ = [
     "GOOD_ERROR", "figure_fit_maps", "figure_fwhm_error_maps", "figure_point_results", "figure_theory_maps",
-    "map_dims", "write_sweep_figures",
+    "fit_resolved", "map_dims", "write_sweep_figures",
 ]  # fmt: skip
 
 GOOD_ERROR = 0.10
 """|relative FWHM error| under which a cell is marked as 'model holds'."""
 PAPER = {"s0": 8.0, "k": 2.0 / 3.0, "c_eff_over_c": 0.45}
+"""The paper's values (s0 in mean free paths): the scale a fit's interval is judged resolved against."""
+
+
+def fit_resolved(ds: xr.Dataset, name: str) -> xr.DataArray:
+    """Where the fitted ``name`` (``s0``, ``k`` or ``c_eff_over_c``) is resolved: finite with a finite
+    95 % interval (``name_low``, ``name_high``) whose half-width is under the paper's value
+    (:data:`PAPER`): a wider interval cannot tell the paper's value from zero or from twice it.
+
+    For k and c_eff / c, which are positive by construction, an interval reaching 0 is unresolved too
+    (the data do not fix the factor, and s0 runs off along its correlation with k).
+    """
+    value, low, high = (ds[v].astype(np.float64) for v in (name, f"{name}_low", f"{name}_high"))
+    ok = np.isfinite(value) & np.isfinite(low) & np.isfinite(high) & ((high - low) / 2 < PAPER[name])
+    if name != "s0":
+        ok &= low > 0
+    return ok
 
 
 def map_dims(ds: xr.Dataset) -> tuple[str, str | None, dict[str, int]]:
@@ -87,9 +106,17 @@ def _map(
     vmax: float,
     fmt: str,
     good: np.ndarray | None = None,
+    labels: dict[tuple[int, int], str] | None = None,
+    unresolved: np.ndarray | None = None,
 ):
-    """One map panel: coloured cells with their values written in, failed cells grey with a word."""
+    """One map panel: coloured cells with their values written in, failed cells grey with a word.
+
+    ``labels`` replaces the text of cells (j, i); cells where ``unresolved`` is True are grey (no colour).
+    """
     errors = _cells(ds, "error", x, y, rest)
+    labels = labels or {}
+    if unresolved is not None:
+        values = np.where(unresolved, np.nan, values)
     finite = np.isfinite(values)
     shown = np.ma.masked_invalid(np.clip(values, vmin, vmax))
     colormap = plt.get_cmap(cmap).with_extremes(bad="0.85")
@@ -105,6 +132,8 @@ def _map(
         for i in range(values.shape[1]):
             if errors[j, i]:
                 text = "failed"
+            elif (j, i) in labels:
+                text = labels[j, i]
             elif not finite[j, i]:
                 text = "no fit"
             else:
@@ -126,25 +155,41 @@ def _map(
 
 
 def figure_fit_maps(ds: xr.Dataset) -> Figure:
-    """Maps of the fitted shift ``s0`` (mfp), factor ``k`` and ``c_eff_over_c`` (paper: 8, 2/3, ~0.45)."""
+    """Maps of the fitted shift ``s0`` (mfp), factor ``k`` and ``c_eff_over_c`` (paper: 8, 2/3, ~0.45),
+    each resolved cell with its 95 % half-width, unresolved ones (:func:`fit_resolved`) grey and flagged."""
     x, y, rest = map_dims(ds)
     names = [
-        ("s0", "shift s0 [mfp]", "viridis", "{:.1f}"),
-        ("k", "factor k", "viridis", "{:.2f}"),
-        ("c_eff_over_c", "c_eff / c", "viridis", "{:.2f}"),
+        ("s0", "shift s0", "mean free paths", "{:.1f}"),
+        ("k", "factor k", "1", "{:.2f}"),
+        ("c_eff_over_c", "c_eff / c", "1", "{:.2f}"),
     ]
     nx = ds.sizes[x]
     fig, axes = plt.subplots(1, 3, figsize=(3 * max(3.2, 0.75 * nx + 1.5), 3.6), layout="constrained")
-    for ax, (name, title, cmap, fmt) in zip(axes, names, strict=True):
+    for ax, (name, title, unit, fmt) in zip(axes, names, strict=True):
         values = _cells(ds, name, x, y, rest).astype(np.float64)
-        finite = values[np.isfinite(values)]
-        low, high = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
-        if high <= low:
-            low, high = low - 0.5, high + 0.5
-        mesh = _map(ax, ds, values, x, y, rest, cmap=cmap, vmin=low, vmax=high, fmt=fmt)
-        fig.colorbar(mesh, ax=ax, shrink=0.9)
+        low, high = (_cells(ds, f"{name}_{end}", x, y, rest).astype(np.float64) for end in ("low", "high"))
+        resolved = _cells(ds.assign(resolved=fit_resolved(ds, name)), "resolved", x, y, rest).astype(bool)
+        labels = {}
+        for j, i in zip(*np.nonzero(np.isfinite(values)), strict=True):
+            if resolved[j, i]:
+                labels[j, i] = f"{fmt.format(values[j, i])}\n±{fmt.format((high[j, i] - low[j, i]) / 2)}"
+            else:
+                labels[j, i] = f"unresolved\n[{low[j, i]:.3g}, {high[j, i]:.3g}]"
+        shown = values[resolved]
+        vmin, vmax = (float(shown.min()), float(shown.max())) if shown.size else (0.0, 1.0)
+        if vmax <= vmin:
+            vmin, vmax = vmin - 0.5, vmax + 0.5
+        mesh = _map(
+            ax, ds, values, x, y, rest, cmap="viridis", vmin=vmin, vmax=vmax, fmt=fmt, labels=labels,
+            unresolved=~resolved,
+        )  # fmt: skip
+        fig.colorbar(mesh, ax=ax, shrink=0.9, label=f"{title} [{unit}]")
         ax.set_title(f"{title} (paper {PAPER[name]:.3g})", fontsize=10)
-    fig.suptitle(f"Fits of the slice FWHM and the axial attenuation{_fixed_note(ds, rest)}", fontsize=11)
+    fig.suptitle(
+        f"Fits of the slice FWHM and the axial attenuation{_fixed_note(ds, rest)}: value ± 95 % half-width; "
+        "grey 'unresolved': interval missing, wider than the paper's value or reaching 0 (k, c_eff / c)",
+        fontsize=10,
+    )
     return fig
 
 
@@ -264,18 +309,35 @@ def _point_labels(ds: xr.Dataset) -> list[str]:
 
 
 def figure_point_results(ds: xr.Dataset) -> Figure:
-    """A list sweep point by point: s0, k and c_eff / c with their intervals, and the FWHM error."""
+    """A list sweep point by point: s0, k and c_eff / c with their intervals, and the FWHM error.
+
+    Resolved fits (:func:`fit_resolved`) are filled dots with their 95 % intervals; unresolved ones are
+    not drawn as values: their tick label says "unresolved" for that panel, with the interval.
+    """
     if ds["error"].dims != ("point",):
         raise ValueError("figure_point_results draws a list sweep (dimension 'point'); a grid gets maps")
     n = ds.sizes["point"]
     x = np.arange(n)
     fig, axes = plt.subplots(1, 4, figsize=(4 * max(3.0, 0.5 * n + 1.5), 3.8), layout="constrained")
+    labels = _point_labels(ds)
+    for i, message in enumerate(ds["error"].values):
+        if message:
+            labels[i] += "\nfailed"
+    for ax in axes:
+        ax.set_xticks(x, labels, fontsize=7)
     for ax, (name, title) in zip(axes, (("s0", "shift s0 [mfp]"), ("k", "factor k"),
                                         ("c_eff_over_c", "c_eff / c")), strict=False):  # fmt: skip
-        value = ds[name].values.astype(np.float64)
+        resolved = fit_resolved(ds, name).values
+        value = np.where(resolved, ds[name].values.astype(np.float64), np.nan)
+        low, high = (ds[f"{name}_{end}"].values.astype(np.float64) for end in ("low", "high"))
         ax.plot(x, value, "o", color="C0")
-        ax.vlines(x, ds[f"{name}_low"].values, ds[f"{name}_high"].values, color="C0", label="95 % interval")
+        ax.vlines(x, np.where(resolved, low, np.nan), np.where(resolved, high, np.nan), color="C0",
+                  label="95 % interval")  # fmt: skip
         ax.axhline(PAPER[name], color="grey", ls="--", lw=1, label=f"paper {PAPER[name]:.3g}")
+        ax.set_xticks(x, [
+            label if resolved[i] or not np.isfinite(ds[name].values[i])
+            else f"{label}\nunresolved\n[{low[i]:.3g}, {high[i]:.3g}]" for i, label in enumerate(labels)
+        ], fontsize=7)  # fmt: skip
         ax.set_title(title, fontsize=10)
         ax.legend(fontsize=8)
     ax = axes[3]
@@ -285,12 +347,6 @@ def figure_point_results(ds: xr.Dataset) -> Figure:
     ax.set_yscale("symlog", linthresh=GOOD_ERROR)  # errors run from a few % to -50 and beyond
     ax.set_title("model FWHM error (MC - model) / MC", fontsize=10)
     ax.legend(fontsize=8)
-    labels = _point_labels(ds)
-    for i, message in enumerate(ds["error"].values):
-        if message:
-            labels[i] += "\nfailed"
-    for ax in axes:
-        ax.set_xticks(x, labels, fontsize=7)
     fig.suptitle("Sweep over a list of points", fontsize=11)
     return fig
 

@@ -29,6 +29,7 @@ from tqdm import tqdm
 from mspsf import cli_checks
 from mspsf import validate as va
 from mspsf.runs.interval_coverage import seed_measurements
+from mspsf.runs.run_folders import claim_run_folder
 from mspsf.runs.validation import (
     PAPER,
     QUICK_PHOTONS,
@@ -413,7 +414,8 @@ def main_validate(args: argparse.Namespace) -> int:
         target = _tolerance_target(args, config)
     elif not args.no_check:
         tolerance_name, references = _load_references(args, config)
-    run_id = f"{time.strftime('%Y%m%d-%H%M%S')}-{content_key(config.to_dict())[:8]}"
+    run_dir = claim_run_folder(reports, content_key(config.to_dict())[:8])
+    run_id = run_dir.name
     start = time.perf_counter()
     progress = not args.quiet
     runs = simulate_all(config, store, args.backend, progress=progress)
@@ -447,8 +449,6 @@ def main_validate(args: argparse.Namespace) -> int:
         time.perf_counter() - start,
         note,
     )
-    run_dir = reports / run_id
-    run_dir.mkdir(parents=True, exist_ok=True)
     analysis.to_netcdf(run_dir / "analysis.nc", engine="h5netcdf")
     report = write_report(run_dir, summary, analysis, progress=progress)
     _print_table(summary)

@@ -25,6 +25,7 @@ from mspsf import model
 from mspsf import validate as va
 from mspsf.runs.claims import claims_rows
 from mspsf.runs.mc_batches import RunSpec, run_batches
+from mspsf.runs.progress_messages import messages_above_bars
 from mspsf.runs.radial_validation import radial_convergence, radial_results
 from mspsf.runs.references import compare_references, reference_specs
 from mspsf.runs.side_views import VOLPATH_RENDERS, side_view_analysis, side_view_specs
@@ -146,19 +147,25 @@ def _specs(config: ValidationConfig) -> dict[tuple[str, float, Any], RunSpec]:
 
 
 def simulate_all(config: ValidationConfig, store: Store, backend: str | None, progress: bool) -> dict:
-    """Run (or load) every batch of every run, with one progress bar over all batches."""
+    """Run (or load) every batch of every run, with one progress bar over all batches that counts the
+    batches simulated here and those loaded from the store (saved earlier or meanwhile by another run).
+    Log messages (e.g. a corrupted store entry) print on their own line above the bar."""
     specs = _specs(config)
     total = sum(spec.batches for spec in specs.values())
     bar = tqdm(total=total, desc="Monte Carlo batches", unit="batch", disable=not progress, file=sys.stderr)
+    counts = {"simulated": 0, "loaded": 0}
 
     def advance(dataset: xr.Dataset, cached: bool) -> None:
-        bar.set_postfix_str("cached" if cached else f"{float(dataset.attrs['seconds']):.1f} s")
+        counts["loaded" if cached else "simulated"] += 1
+        bar.set_postfix_str(f"{counts['simulated']} simulated, {counts['loaded']} loaded", refresh=False)
         bar.update()
 
     try:
-        return {
-            key: run_batches(spec, store, backend=backend, on_batch=advance) for key, spec in specs.items()
-        }
+        with messages_above_bars():
+            return {
+                key: run_batches(spec, store, backend=backend, on_batch=advance)
+                for key, spec in specs.items()
+            }
     finally:
         bar.close()
 

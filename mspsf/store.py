@@ -1,20 +1,31 @@
-"""A content-addressed cache of results on disk.
+"""A content-addressed cache of results on disk, safe to share between processes.
 
 Each result is an xarray Dataset saved as NetCDF under a key that is the SHA-256 of a canonical JSON
 description of what produced it (scene, photons, seed, tallies, engine revision). Files are written
 atomically (temporary file, fsync, rename) and listed with their own SHA-256 in a small JSON sidecar
 written after the data, so an interrupted write or a corrupted file is detected on load and the
 result recomputed, never read as data.
+
+Processes (and threads) that share a store claim an entry before they judge, write or compute it: an
+exclusive ``flock`` on the entry's lock file ``<key>.lock``. A second process that needs an entry
+being computed waits for it and loads the result instead of computing it again
+(:meth:`Store.obtain`); :meth:`Store.busy` lets a caller do other work first. An entry is only called
+corrupted, and removed, under its claim, so a write in progress elsewhere is never mistaken for a
+corrupted file. A holder that dies releases its claim with its file descriptors (the kernel does it);
+the lock file it leaves behind is taken and removed by the next holder. ``flock`` is Linux/BSD; on a
+network file system it needs NFSv4 or ``local_lock=none`` (the kernel then maps it to byte-range locks).
 """
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import logging
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -56,6 +67,42 @@ def _write_atomically(path: Path, write: Callable[[Path], None]) -> None:
         tmp.unlink(missing_ok=True)
 
 
+@contextmanager
+def _exclusive(lock: Path, *, wait: bool = True) -> Iterator[bool]:
+    """Hold an exclusive ``flock`` on the file ``lock`` while the block runs and yield True; with
+    ``wait`` False, yield False at once (holding nothing) when someone else holds it.
+
+    The holder removes the file before it lets go, so a waiter that then gets the lock of a file no
+    longer at ``lock`` opens the path again. A lock file left by a holder that died is not held by
+    anyone: the next caller takes it at once.
+    """
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    while True:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX if wait else fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            fd = -1
+            break
+        try:
+            current = os.stat(lock)
+        except FileNotFoundError:
+            current = None
+        opened = os.fstat(fd)
+        if current is not None and (current.st_dev, current.st_ino) == (opened.st_dev, opened.st_ino):
+            break
+        os.close(fd)
+    if fd < 0:
+        yield False
+        return
+    try:
+        yield True
+    finally:
+        lock.unlink(missing_ok=True)
+        os.close(fd)
+
+
 class Store:
     """Results on disk under ``root`` (default ``$MSPSF_STORE`` or ``./store``), one file per key.
 
@@ -77,9 +124,17 @@ class Store:
     def _sidecar(self, kind: str, key: str) -> Path:
         return self.path(kind, key).with_suffix(".json")
 
+    def _claim(self, kind: str, key: str, *, wait: bool = True) -> AbstractContextManager[bool]:
+        return _exclusive(self.path(kind, key).with_suffix(".lock"), wait=wait)
+
     def has(self, kind: str, key: str) -> bool:
         """True when a complete, uncorrupted result is stored under ``key``."""
         return self._verified(kind, key)
+
+    def busy(self, kind: str, key: str) -> bool:
+        """True when another process (or thread) holds the claim on ``key`` now, e.g. computing it."""
+        with self._claim(kind, key, wait=False) as held:
+            return not held
 
     def _verified(self, kind: str, key: str) -> bool:
         data, sidecar = self.path(kind, key), self._sidecar(kind, key)
@@ -89,23 +144,46 @@ class Store:
             expected = json.loads(sidecar.read_text())["sha256"]
         except (OSError, ValueError, KeyError):
             return False
-        return _file_sha256(data) == expected
+        try:
+            return _file_sha256(data) == expected
+        except FileNotFoundError:
+            return False
 
-    def load(self, kind: str, key: str) -> xr.Dataset | None:
-        """The stored Dataset (fully loaded into memory), or None if absent or corrupted.
+    def _present(self, kind: str, key: str) -> bool:
+        return self.path(kind, key).exists() or self._sidecar(kind, key).exists()
 
-        A corrupted or half-written entry is removed so that it is recomputed.
-        """
+    def _read(self, kind: str, key: str) -> xr.Dataset | None:
         if not self._verified(kind, key):
-            if self.path(kind, key).exists() or self._sidecar(kind, key).exists():
-                log.warning("store entry %s/%s is incomplete or corrupted; it will be recomputed", kind, key)
-                self.discard(kind, key)
             return None
         with xr.open_dataset(self.path(kind, key), engine="h5netcdf") as ds:
             return ds.load()
 
+    def _read_or_discard(self, kind: str, key: str) -> xr.Dataset | None:
+        """Under the claim: the verified entry, or None after removing an incomplete or corrupted one."""
+        dataset = self._read(kind, key)
+        if dataset is None and self._present(kind, key):
+            log.warning("store entry %s/%s is incomplete or corrupted; it will be recomputed", kind, key)
+            self._remove(kind, key)
+        return dataset
+
+    def load(self, kind: str, key: str) -> xr.Dataset | None:
+        """The stored Dataset (fully loaded into memory), or None if absent or corrupted.
+
+        An entry that does not verify is judged again under its claim (a write in progress elsewhere
+        finishes first); one that is still incomplete or corrupted is removed so that it is recomputed.
+        """
+        dataset = self._read(kind, key)
+        if dataset is not None or not self._present(kind, key):
+            return dataset
+        with self._claim(kind, key):
+            return self._read_or_discard(kind, key)
+
     def save(self, kind: str, key: str, dataset: xr.Dataset, meta: dict[str, Any] | None = None) -> Path:
         """Write ``dataset`` atomically under ``key``, then its checksum sidecar; return the data path."""
+        with self._claim(kind, key):
+            return self._write(kind, key, dataset, meta)
+
+    def _write(self, kind: str, key: str, dataset: xr.Dataset, meta: dict[str, Any] | None) -> Path:
         path = self.path(kind, key)
         _write_atomically(path, lambda tmp: dataset.to_netcdf(tmp, engine="h5netcdf"))
         sidecar = json.dumps({"sha256": _file_sha256(path), "meta": meta or {}}, indent=1, default=str)
@@ -114,8 +192,36 @@ class Store:
 
     def discard(self, kind: str, key: str) -> None:
         """Remove the entry ``key`` (data and sidecar) if present."""
+        with self._claim(kind, key):
+            self._remove(kind, key)
+
+    def _remove(self, kind: str, key: str) -> None:
         self.path(kind, key).unlink(missing_ok=True)
         self._sidecar(kind, key).unlink(missing_ok=True)
+
+    def obtain(
+        self,
+        kind: str,
+        key: str,
+        compute: Callable[[], xr.Dataset],
+        meta: dict[str, Any] | None = None,
+    ) -> tuple[xr.Dataset, bool]:
+        """The result under ``key`` and whether it was stored already (True) or computed now (False).
+
+        Missing or corrupted, it is computed under the entry's claim and saved; a process that asks
+        for it meanwhile waits, then loads it (True), so every entry is computed once however many
+        processes share the store.
+        """
+        dataset = self._read(kind, key)
+        if dataset is not None:
+            return dataset, True
+        with self._claim(kind, key):
+            dataset = self._read_or_discard(kind, key)
+            if dataset is not None:
+                return dataset, True
+            dataset = compute()
+            self._write(kind, key, dataset, meta)
+            return dataset, False
 
     def get_or_compute(
         self,
@@ -124,10 +230,6 @@ class Store:
         compute: Callable[[], xr.Dataset],
         meta: dict[str, Any] | None = None,
     ) -> xr.Dataset:
-        """The stored result under ``key``, computing and saving it first when missing or corrupted."""
-        cached = self.load(kind, key)
-        if cached is not None:
-            return cached
-        dataset = compute()
-        self.save(kind, key, dataset, meta)
-        return dataset
+        """The stored result under ``key``, computing and saving it first when missing or corrupted
+        (:meth:`obtain` without the flag)."""
+        return self.obtain(kind, key, compute, meta)[0]

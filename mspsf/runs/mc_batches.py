@@ -3,7 +3,8 @@
 A *run* is one tank simulated with ``photons`` photons in ``batches`` batches of equal size; batch
 ``i`` uses the seed ``seed * SEED_STRIDE + i``. Every finished batch is saved to the store at once
 under a key made of everything that determines it, so an interrupted run resumes where it stopped
-and a repeated configuration costs nothing.
+and a repeated configuration costs nothing. Runs that share a store at the same time (two ``mspsf
+validate``, a sweep's Dask workers) simulate each batch once between them: see :mod:`mspsf.store`.
 """
 
 from __future__ import annotations
@@ -66,11 +67,8 @@ class RunSpec:
         )
 
 
-def simulate_batch(spec: RunSpec, index: int, store: Store, backend: str | None = None) -> xr.Dataset:
-    """Simulate batch ``index`` of ``spec`` (always; no cache lookup) and save it to the store at once.
-
-    The store write is atomic with a checksum sidecar, so a batch is either complete on disk or absent.
-    """
+def simulate_batch(spec: RunSpec, index: int, backend: str | None = None) -> xr.Dataset:
+    """Simulate batch ``index`` of ``spec`` (always; neither reads nor writes the store)."""
     from mspsf.mc import simulate
 
     result = simulate(
@@ -84,19 +82,22 @@ def simulate_batch(spec: RunSpec, index: int, store: Store, backend: str | None 
         grid=spec.grid,
         engine=spec.engine,
     )
-    dataset = result.to_dataset()
-    store.save("mc", spec.batch_key(index), dataset, meta={"seed": spec.batch_seed(index)})
-    return dataset
+    return result.to_dataset()
 
 
 def batch_dataset(
     spec: RunSpec, index: int, store: Store, backend: str | None = None
 ) -> tuple[xr.Dataset, bool]:
-    """Batch ``index`` of ``spec`` from the store, or simulated and saved; also whether it was cached."""
-    cached = store.load("mc", spec.batch_key(index))
-    if cached is not None:
-        return cached, True
-    return simulate_batch(spec, index, store, backend), False
+    """Batch ``index`` of ``spec`` from the store, or simulated and saved at once; also whether it was
+    stored already. Another process simulating the same batch is waited for, not repeated
+    (:meth:`Store.obtain`); the store write is atomic with a checksum sidecar, so a batch is either
+    complete on disk or absent."""
+    return store.obtain(
+        "mc",
+        spec.batch_key(index),
+        lambda: simulate_batch(spec, index, backend),
+        meta={"seed": spec.batch_seed(index)},
+    )
 
 
 def stack_batches(spec: RunSpec, datasets: list[xr.Dataset]) -> xr.Dataset:
@@ -119,12 +120,30 @@ def run_batches(
 ) -> xr.Dataset:
     """All batches of ``spec`` stacked along a new ``batch`` dimension (loaded from or saved to the store).
 
+    Batches that another process is simulating at the time (:meth:`Store.busy`) are left to the end,
+    then waited for and loaded, so runs sharing a store divide the batches instead of repeating them.
     ``on_batch(dataset, cached)`` is called after each batch, e.g. to advance a progress bar.
     """
-    datasets = []
+    datasets: dict[int, xr.Dataset] = {}
+    later = []
     for index in range(spec.batches):
-        dataset, cached = batch_dataset(spec, index, store, backend)
-        datasets.append(dataset)
-        if on_batch is not None:
-            on_batch(dataset, cached)
-    return stack_batches(spec, datasets)
+        if store.busy("mc", spec.batch_key(index)):
+            later.append(index)
+            continue
+        datasets[index] = _one_batch(spec, index, store, backend, on_batch)
+    for index in later:
+        datasets[index] = _one_batch(spec, index, store, backend, on_batch)
+    return stack_batches(spec, [datasets[index] for index in range(spec.batches)])
+
+
+def _one_batch(
+    spec: RunSpec,
+    index: int,
+    store: Store,
+    backend: str | None,
+    on_batch: Callable[[xr.Dataset, bool], None] | None,
+) -> xr.Dataset:
+    dataset, cached = batch_dataset(spec, index, store, backend)
+    if on_batch is not None:
+        on_batch(dataset, cached)
+    return dataset

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
 
-from mspsf import cli_checks
+from mspsf import cli_checks, job_budget
 from mspsf.backend import BackendUnavailable
 from mspsf.mc.tallies import DEFAULT_TALLIES, TALLY_NAMES
 from mspsf.scene import HenyeyGreenstein, Isotropic, Medium, PhaseFunction
@@ -62,16 +65,26 @@ def _command_model(args: argparse.Namespace) -> int:
     fwhm = model.spread_fwhm(distances, medium, shift=args.shift)
     short = np.sqrt(model.tessendorf_short_limit(distances, medium))
     long = np.sqrt(model.tessendorf_long_limit(distances, medium))
+    b = medium.scattering
+    shift = f"shift = {args.shift:g}/b = {args.shift / b:.4g} mm" if b > 0 else "no shift (b = 0)"
     print(
-        f"medium: a = {medium.absorption:g} /mm, b = {medium.scattering:g} /mm, {medium.phase!r}, "
-        f"<theta^2> = {theta2:.5f} (eq. 2), shift = {args.shift:g}/b = "
-        f"{args.shift / medium.scattering if medium.scattering > 0 else float('inf'):.4g} mm"
+        f"medium: a = {medium.absorption:g} /mm, b = {b:g} /mm, {medium.phase!r}, "
+        f"<theta^2> = {theta2:.5f} (eq. 2), {shift}"
     )
     header = ("S [mm]", "w eq.1 [mm]", "w 2/3 [mm]", "FWHM shifted", "w Tess. short", "w Tess. long")
-    print("".join(f"{h:>15}" for h in header))
-    for row in zip(distances, w_raw, w_corrected, fwhm, short, long, strict=True):
-        print("".join(f"{value:>15.5g}" for value in row))
+    print("".join(f"{h:>15}" for h in header) + "  range")
+    outside = w_corrected > distances
+    for *row, out in zip(distances, w_raw, w_corrected, fwhm, short, long, outside, strict=True):
+        print("".join(f"{value:>15.5g}" for value in row) + ("  outside" if out else ""))
     print("w: std of the beam cross-section in one lateral coordinate; FWHM = 2.35482 w(S - shift/b).")
+    if b == 0:
+        print("b = 0: no scattering, so no spread (w = 0); the long limit S/(2a) needs S >> l, here l = inf.")
+    if outside.any():
+        print(
+            "outside: the model is outside its range there: the width exceeds the distance travelled "
+            "(w > S), so the light is no longer a forward beam and the small-angle closed form does not "
+            "apply (docs/model.md)."
+        )
     return 0
 
 
@@ -112,7 +125,7 @@ def _default_mc_name(args: argparse.Namespace) -> str:
     """``mc_<engine>_b<b>_<phase>_seed<seed>_<key>.nc``: the key hashes every option that changes the
     result (medium, tank, density file, photons, tallies, filter), so different runs never share a name."""
     phase = "iso" if args.isotropic else f"g{0.9 if args.g is None else args.g:g}"
-    options = {k: v for k, v in vars(args).items() if k not in ("out", "quiet", "backend", "handler")}
+    options = {k: v for k, v in vars(args).items() if k not in ("out", "quiet", "yes", "backend", "handler")}
     return f"mc_{args.engine}_b{args.scattering:g}_{phase}_seed{args.seed}_{content_key(options)[:8]}.nc"
 
 
@@ -126,6 +139,13 @@ def _command_mc(args: argparse.Namespace) -> int:
     out = cli_checks.writable_file(args.out or _default_mc_name(args), "--out")
     tank = _tank(args)
     TallyGrid().resolve(tank)
+    job_budget.announce(
+        job_budget.JobEstimate(
+            f"mc: {photons:.3g} photons at b = {tank.medium.scattering:g} /mm, {args.engine} engine",
+            job_budget.mc_seconds(tank, photons, args.engine),
+        ),
+        go_on=args.yes,
+    )
     result = simulate(
         tank,
         photons=photons,
@@ -206,7 +226,9 @@ def build_parser() -> argparse.ArgumentParser:
         "against photon Monte Carlo. Lengths in mm, coefficients in 1/mm.",
     )
     parser.add_argument("--version", action="version", version=f"mspsf {code_version()}")
+    parser.set_defaults(on_interrupt="nothing was saved")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    kept = "finished Monte Carlo batches are kept in the store: the same command resumes from them"
 
     model = commands.add_parser("model", help="table of the closed-form spread width vs distance")
     _add_medium_arguments(model, scattering_default=0.2)
@@ -238,10 +260,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", "-o", default=None, help="NetCDF file to write (default: a name from the options)"
     )
     mc.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    job_budget.add_yes_argument(mc)
     mc.add_argument(
         "--engine", choices=["custom", "mitsuba"], default="custom", help="Monte Carlo reference to run"
     )
-    mc.set_defaults(handler=_command_mc)
+    mc.set_defaults(handler=_command_mc, on_interrupt="nothing was saved (mc writes its file at the end)")
 
     export = commands.add_parser("export-scene", help="write the tank as a Mitsuba 3 XML scene")
     _add_tank_arguments(export)
@@ -262,46 +285,60 @@ def build_parser() -> argparse.ArgumentParser:
         "not mean the paper is right (its claims are judged in the report's first table).",
     )
     add_validate_arguments(validate)
-    validate.set_defaults(handler=_command_validate)
+    validate.set_defaults(handler=_command_validate, on_interrupt=kept)
 
     sweep = commands.add_parser(
         "sweep", help="run the validation over a grid of media from a TOML file (local or on a Dask cluster)"
     )
     add_sweep_arguments(sweep)
-    sweep.set_defaults(handler=_command_sweep)
+    sweep.set_defaults(handler=_command_sweep, on_interrupt=kept)
 
     render = commands.add_parser(
         "render", help="render a scene with the PSF method (Algorithms 1-2), optionally beside volpath"
     )
     add_render_arguments(render)
-    render.set_defaults(handler=_command_render)
+    references_kept = "finished volpath references are kept in their cache"
+    render.set_defaults(handler=_command_render, on_interrupt=references_kept)
 
     report = commands.add_parser(
         "render-report", help="every scene beside volpath, the readings of line 13 and the shortcuts (HTML)"
     )
     add_render_report_arguments(report)
-    report.set_defaults(handler=_command_render_report)
+    report.set_defaults(handler=_command_render_report, on_interrupt=references_kept)
     return parser
+
+
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    """A warning as ``mspsf: warning: ...`` on a line of its own (no file name, no source line)."""
+    return f"mspsf: warning: {message}\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``mspsf`` command; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    shown_as, warnings.formatwarning = warnings.formatwarning, _one_line_warning
     try:
-        return int(args.handler(args))
+        status = int(args.handler(args))
+        sys.stdout.flush()  # inside the try: a reader gone away is seen here, not at exit
+        return status
     except BackendUnavailable as error:
         print(f"mspsf: {error}", file=sys.stderr)
         return 3
     except ValueError as error:
         print(f"mspsf: error: {error}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader of our output went away (`mspsf model | head -1`): as `yes | head`
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+        return 128 + signal.SIGPIPE
     except OSError as error:  # a file system failure during the work (a full disk, a vanished folder)
         print(f"mspsf: error: {error}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("mspsf: interrupted; finished pieces are kept in the store", file=sys.stderr)
+        print(f"mspsf: interrupted; {args.on_interrupt}", file=sys.stderr)
         return 130
+    finally:
+        warnings.formatwarning = shown_as
 
 
 if __name__ == "__main__":

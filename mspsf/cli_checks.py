@@ -17,6 +17,8 @@ import numpy as np
 
 MAX_PHOTONS = 10**12
 """The most photons one command accepts: about 9 days of the Dr.Jit engine on 2 cores."""
+NPY_MAGIC = b"\x93NUMPY"
+"""The first bytes of every ``.npy`` file (NumPy's format specification)."""
 MAX_SEED = 2**62
 """Seeds of derived runs (offsets, batch indices) stay below the engine's 2**63."""
 
@@ -28,21 +30,35 @@ def _reason(error: OSError) -> str:
 def writable_folder(path: str | os.PathLike[str], option: str) -> Path:
     """Create the folder ``path`` (with its parents) and check that a file can be written in it."""
     folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"{option} {str(folder)!r} is a file, not a folder")
     try:
         folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        reason = _reason(error)
+        raise ValueError(f"{option} {str(folder)!r} cannot be created as a folder ({reason})") from None
+    try:
         with tempfile.TemporaryFile(dir=folder):
             pass
     except OSError as error:
-        raise ValueError(f"{option} {str(folder)!r} is not a writable folder ({_reason(error)})") from None
+        raise ValueError(
+            f"{option} {str(folder)!r} is a folder no file can be written in ({_reason(error)}); "
+            "give a folder you can write to"
+        ) from None
     return folder
 
 
 def writable_file(path: str | os.PathLike[str], option: str) -> Path:
     """Check that the file ``path`` can be written (its folder is created); an existing folder is refused."""
     file = Path(path)
-    if str(path) == "" or file.is_dir():
-        raise ValueError(f"{option} {str(path)!r} is not a file name; give the path of a file to write")
-    writable_folder(file.parent, option)
+    if str(path) == "":
+        raise ValueError(f"{option} '' is empty; give the path of a file to write")
+    if file.is_dir():
+        raise ValueError(
+            f"{option} {str(path)!r} is an existing folder; give the path of a file to write "
+            f"(e.g. {str(file / 'NAME')!r})"
+        )
+    writable_folder(file.parent, f"{option} {str(file)!r}: its folder")
     if file.exists() and not os.access(file, os.W_OK):
         raise ValueError(f"{option} {str(file)!r} exists and cannot be overwritten")
     return file
@@ -66,6 +82,11 @@ def readable_file(path: str | os.PathLike[str], option: str) -> Path:
 def density_array(path: str | os.PathLike[str], option: str = "--density") -> np.ndarray:
     """The array of a ``.npy`` file (no pickles); ValueError naming ``option`` when it is not one."""
     file = readable_file(path, option)
+    with open(file, "rb") as stream:
+        if stream.read(len(NPY_MAGIC)) != NPY_MAGIC:
+            raise ValueError(
+                f"{option} {str(file)!r} is not a .npy array file (no .npy header; write one with numpy.save)"
+            )
     try:
         return np.load(file, allow_pickle=False)
     except (ValueError, OSError, EOFError) as error:

@@ -33,9 +33,13 @@ __all__ = [
 
 TIME_LIMIT_S = 3600.0
 """The longest estimated wall time, s, a job starts without ``--yes``."""
+SILENT_BELOW_S = 10.0
+"""A job estimated shorter than this, s, starts without a word."""
 MEMORY_FRACTION = 0.8
 """The largest estimated peak memory, as a fraction of physical memory, a job starts without ``--yes``."""
 
+MC_STARTUP_S = 2.0
+"""Seconds a Monte Carlo run costs before its first photon (compiling the kernel)."""
 SECONDS_PER_PHOTON = {"custom": 1.0e-7, "mitsuba": 2.0e-6}
 """Fixed cost per photon, s (launch, tallies of the uncollided light), per engine; measured with
 ``mspsf mc -n 4e6`` at b = 0.05 / 0.4611 / 2 /mm (custom) and ``-n 4e5`` at b = 0.2 (mitsuba)."""
@@ -78,7 +82,7 @@ def duration_text(seconds: float) -> str:
     ``"21 days"``."""
     if seconds < 90:
         return f"{seconds:.0f} s"
-    if seconds < 5400:
+    if seconds < 3600:
         return f"{seconds / 60:.0f} min"
     if seconds < 2 * 86400:
         return f"{seconds / 3600:.1f} h"
@@ -92,16 +96,16 @@ def physical_memory_bytes() -> float:
 
 def mc_seconds(tank: Tank, photons: float, engine: str = "custom") -> float:
     """Estimated wall time, s, of ``photons`` photons through ``tank`` on ``engine`` (this 2-core
-    machine, LLVM backend): a fixed cost per photon and one per event, the events per photon
-    :data:`EVENTS_PER_OPTICAL_DEPTH` times the tank's optical depth b L (the density grid's mean where
-    there is one)."""
+    machine, LLVM backend): :data:`MC_STARTUP_S`, a fixed cost per photon and one per event, the
+    events per photon :data:`EVENTS_PER_OPTICAL_DEPTH` times the tank's optical depth b L (the density
+    grid's mean where there is one)."""
     if engine not in SECONDS_PER_EVENT:
         raise ValueError(f"engine = {engine!r} is not valid; valid: {', '.join(SECONDS_PER_EVENT)}")
     depth = tank.medium.scattering * tank.length
     if tank.density is not None:
         depth *= float(tank.density.values.mean())
     events = 1.0 + EVENTS_PER_OPTICAL_DEPTH * depth
-    return photons * (SECONDS_PER_PHOTON[engine] + events * SECONDS_PER_EVENT[engine])
+    return MC_STARTUP_S + photons * (SECONDS_PER_PHOTON[engine] + events * SECONDS_PER_EVENT[engine])
 
 
 def add_yes_argument(parser: argparse.ArgumentParser) -> None:
@@ -115,8 +119,9 @@ def add_yes_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def announce(estimate: JobEstimate, *, go_on: bool) -> None:
-    """Print the estimate on one line (standard error); raise :class:`JobTooLarge` when it exceeds
-    :data:`TIME_LIMIT_S` or :data:`MEMORY_FRACTION` of physical memory and ``go_on`` is false."""
+    """Print the estimate on one line (standard error; silent under :data:`SILENT_BELOW_S`); raise
+    :class:`JobTooLarge` when it exceeds :data:`TIME_LIMIT_S` or :data:`MEMORY_FRACTION` of physical
+    memory and ``go_on`` is false."""
     memory_limit = MEMORY_FRACTION * physical_memory_bytes()
     over = []
     if estimate.seconds > TIME_LIMIT_S:
@@ -126,4 +131,5 @@ def announce(estimate: JobEstimate, *, go_on: bool) -> None:
     line = f"estimate: {estimate.text()} ({estimate.what})"
     if over and not go_on:
         raise JobTooLarge(f"{line} is beyond {' and '.join(over)}; nothing has run. Give --yes to start it")
-    print(f"mspsf: {line}", file=sys.stderr, flush=True)
+    if estimate.seconds >= SILENT_BELOW_S:
+        print(f"mspsf: {line}", file=sys.stderr, flush=True)

@@ -192,7 +192,7 @@ class DensityGrid:
         if not np.all(np.isfinite(values)):
             raise ValueError("density grid holds non-finite values; valid range: finite and >= 0")
         if values.min() < 0:
-            raise ValueError(f"density grid minimum = {values.min()!r} is negative; valid range: >= 0")
+            raise ValueError(f"density grid minimum = {float(values.min()):g} is negative; valid range: >= 0")
         values.setflags(write=False)
         object.__setattr__(self, "values", values)
 

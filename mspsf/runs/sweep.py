@@ -51,7 +51,7 @@ import numpy as np
 import xarray as xr
 from tqdm import tqdm
 
-from mspsf import __version__, cli_checks, model
+from mspsf import __version__, cli_checks, job_budget, model
 from mspsf import validate as va
 from mspsf.model.diffusion import diffusion_axis, diffusion_fwhm, transport_depth
 from mspsf.runs.mc_batches import ENGINE_REVISION, RunSpec, batch_dataset, stack_batches
@@ -627,6 +627,22 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--reports", default="reports", help="folder for reports/sweep-<name>/")
     parser.add_argument("--backend", choices=["llvm", "cuda"], default=None)
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress bars")
+    job_budget.add_yes_argument(parser)
+
+
+ANALYSIS_SECONDS_PER_POINT = 5.0
+"""Analysis of one sweep point (profiles, widths, fits), s, on this 2-core machine (an upper estimate)."""
+
+
+def sweep_estimate(spec: SweepSpec) -> job_budget.JobEstimate:
+    """The sweep's estimated wall time: every point's Monte Carlo (:func:`mspsf.job_budget.mc_seconds`)
+    and its analysis, as if nothing were in the store yet."""
+    runs = [spec.run_spec(point) for point in spec.points()]
+    seconds = sum(
+        job_budget.mc_seconds(run.tank, run.photons, run.engine) + ANALYSIS_SECONDS_PER_POINT for run in runs
+    )
+    photons = sum(run.photons for run in runs)
+    return job_budget.JobEstimate(f"sweep: {len(runs)} points, {photons:.3g} photons in all", seconds)
 
 
 def _check_scheduler(address: str, timeout: float = 5.0) -> None:
@@ -662,6 +678,7 @@ def main_sweep(args: argparse.Namespace) -> int:
     out = cli_checks.writable_folder(Path(args.reports) / f"sweep-{spec.name}", "--reports")
     if args.scheduler is not None:
         _check_scheduler(args.scheduler)
+    job_budget.announce(sweep_estimate(spec), go_on=args.yes)
     start = time.perf_counter()
     dataset = run_sweep(
         spec,

@@ -52,6 +52,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from mspsf import cli_checks
 from mspsf.runs.mc_batches import RunSpec
 
 if sys.version_info >= (3, 11):
@@ -198,6 +199,7 @@ class SweepSpec:
         from mspsf.scene import HenyeyGreenstein, Isotropic, Medium, Tank
 
         p = point.params
+        cli_checks.count(p["photons"], "photons")
         if not p["b"] > 0:
             raise ValueError(f"b = {p['b']!r} is not valid; the sweep's fits need b > 0 1/mm")
         phase = Isotropic() if p["phase"] == "isotropic" else HenyeyGreenstein(p["g"])

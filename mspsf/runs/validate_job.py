@@ -26,7 +26,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from mspsf import cli_checks
+from mspsf import cli_checks, job_budget
 from mspsf import validate as va
 from mspsf.runs.interval_coverage import seed_measurements
 from mspsf.runs.run_folders import claim_run_folder
@@ -37,18 +37,22 @@ from mspsf.runs.validation import (
     REFERENCE_TOLERANCES,
     ValidationConfig,
     analyse,
+    job_estimate,
     simulate_all,
 )
 from mspsf.runs.validation_theories import theory_section
 from mspsf.store import Store, content_key
 from mspsf.validate.regression import calibrate
+from mspsf.validate.tolerances import predicted_unresolved
 from mspsf.version import code_version
 
 
 def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``mspsf validate``."""
     parser.add_argument("--photons", "-n", type=float, default=QUICK_PHOTONS, help="photons per b (e.g. 3e7)")
-    parser.add_argument("--batches", type=int, default=8, help="independent seed batches per run (>= 2)")
+    parser.add_argument(
+        "--batches", type=int, default=8, help="independent seed batches per run (3 to 1000; default 8)"
+    )
     parser.add_argument(
         "--reference-photons",
         type=float,
@@ -92,6 +96,7 @@ def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--backend", choices=["llvm", "cuda"], default=None)
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    job_budget.add_yes_argument(parser)
 
 
 def config_from_args(args: argparse.Namespace) -> ValidationConfig:
@@ -323,8 +328,11 @@ def _summary(
 
 
 def _print_table(summary: dict[str, Any]) -> None:
+    """The regression check's rows that fail the job (all rows in the report)."""
     (section,) = [s for s in summary["sections"] if s["title"] == TOLERANCE_SECTION]
-    rows = section["rows"]
+    rows = [row for row in section["rows"] if row.get("status") in va.FAILING]
+    if not rows:
+        return
     print(f"{'quantity':<40}{'value':>11}{'95% interval':>24}{'paper':>9}{'score':>8}  check")
     for row in rows:
         interval = f"[{row['low']:.4g}, {row['high']:.4g}]" if math.isfinite(row["low"]) else ""
@@ -334,6 +342,38 @@ def _print_table(summary: dict[str, Any]) -> None:
         status = row.get("status", "")
         status = status.upper() if status in va.FAILING else status
         print(f"{row['quantity']:<40}{row['value']:>11.4g}{interval:>24}{paper:>9}{shown:>8}  {status}")
+
+
+def verdict_line(summary: dict[str, Any], checks: list[va.CheckResult], report: Path) -> str:
+    """The run's verdict in one line: PASS or FAIL, the counts behind it, the report's path and the time."""
+    checked = [c for c in checks if c.status != "informational"]
+    failed = sum(not c.passed for c in checks)
+    others = len(summary["failures"]) - failed
+    counts = (
+        f"{len(checked) - failed} of {len(checked)} checked quantities as the reference run"
+        if checks
+        else "not checked (--no-check)"
+    )
+    if others:
+        counts += f", {others} disagreement{'s' if others > 1 else ''} of the Monte Carlo references"
+    verdict = "PASS" if summary["passed"] else "FAIL"
+    return f"{verdict}: {counts}; report: {report} ({summary['seconds']:.0f} s)"
+
+
+def _say_unresolved(references: dict[str, va.Tolerance], photons: int) -> None:
+    """Before any work: the checked entries the reference file predicts unresolved at ``photons`` per b
+    (each fails the check), and the photons per b that would resolve them all."""
+    unresolved = predicted_unresolved(references, photons)
+    if not unresolved:
+        return
+    names = sorted(unresolved, key=unresolved.get, reverse=True)
+    shown = ", ".join(names[:4]) + (f" and {len(names) - 4} more" if len(names) > 4 else "")
+    print(
+        f"mspsf: warning: at {photons:.3g} photons per b, {len(names)} checked quantities are predicted "
+        f"unresolved and will fail the check ({shown}); --photons {max(unresolved.values()):.2g} or more "
+        "resolves them",
+        file=sys.stderr,
+    )
 
 
 def _b_label(name: str) -> str | None:
@@ -354,6 +394,7 @@ def _tolerance_target(args: argparse.Namespace, config: ValidationConfig) -> Pat
             "give --tolerances PATH to write the new references to"
         )
     target = cli_checks.writable_file(target, "--tolerances")
+    print(f"mspsf: --update-reference rewrites {target} when the run ends", file=sys.stderr)
     if config.photons < REFERENCE_PHOTONS:
         print(
             f"mspsf: warning: --update-reference from {config.photons:.1e} photons per b, fewer than the "
@@ -416,6 +457,10 @@ def main_validate(args: argparse.Namespace) -> int:
         tolerance_name, references = _load_references(args, config)
     run_dir = claim_run_folder(reports, content_key(config.to_dict())[:8])
     run_id = run_dir.name
+    if not (args.no_check or args.update_reference):
+        _say_unresolved(references, config.photons)
+    calibration_count = args.calibration_runs if args.update_reference else 0
+    job_budget.announce(job_estimate(config, store, calibration_count), go_on=args.yes)
     start = time.perf_counter()
     progress = not args.quiet
     runs = simulate_all(config, store, args.backend, progress=progress)
@@ -454,5 +499,6 @@ def main_validate(args: argparse.Namespace) -> int:
     _print_table(summary)
     for message in summary["failures"]:
         print(message, file=sys.stderr)
-    print(f"{note}\nreport: {report}  ({summary['seconds']:.0f} s)")
+    print(note)
+    print(verdict_line(summary, checks, report))
     return 0 if summary["passed"] else 1

@@ -21,7 +21,7 @@ import numpy as np
 import xarray as xr
 from tqdm import tqdm
 
-from mspsf import model
+from mspsf import job_budget, model
 from mspsf import validate as va
 from mspsf.runs.claims import claims_rows
 from mspsf.runs.mc_batches import RunSpec, run_batches
@@ -144,6 +144,32 @@ def _specs(config: ValidationConfig) -> dict[tuple[str, float, Any], RunSpec]:
     specs.update(reference_specs(config, grid))
     specs.update(side_view_specs(config))
     return specs
+
+
+ANALYSIS_SECONDS_PER_B = 30.0
+"""Analysis of one b (profiles, widths, fits, the engines' comparison), s, on this 2-core machine."""
+VOLPATH_SECONDS_PER_SPP = 2.0e-3
+"""The volpath spot check's renders, s per sample per pixel (16 renders of 16384 spp: about 32 s)."""
+
+
+def job_estimate(config: ValidationConfig, store: Store, calibration_runs: int = 0) -> job_budget.JobEstimate:
+    """The validation's estimated wall time: the Monte Carlo batches not yet in ``store``
+    (:func:`mspsf.job_budget.mc_seconds`), the volpath renders, the analysis of every b, and
+    ``calibration_runs`` main runs of every b with their analysis (``--update-reference``)."""
+    seconds = VOLPATH_SECONDS_PER_SPP * config.volpath_spp
+    seconds += ANALYSIS_SECONDS_PER_B * len(config.scatterings) * (1 + calibration_runs)
+    missing = 0
+    for spec in _specs(config).values():
+        absent = sum(not store.path("mc", spec.batch_key(i)).exists() for i in range(spec.batches))
+        missing += absent
+        if absent:
+            seconds += job_budget.mc_seconds(spec.tank, absent * spec.photons_per_batch, spec.engine)
+    for b in config.scatterings:
+        main = main_run_spec(config, b)
+        seconds += calibration_runs * job_budget.mc_seconds(main.tank, main.photons, main.engine)
+    calibration = f", {calibration_runs} calibration runs" if calibration_runs else ""
+    what = f"validate: {len(config.scatterings)} b values, {missing} Monte Carlo batches to run{calibration}"
+    return job_budget.JobEstimate(what, seconds)
 
 
 def simulate_all(config: ValidationConfig, store: Store, backend: str | None, progress: bool) -> dict:

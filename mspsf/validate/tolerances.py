@@ -70,6 +70,8 @@ __all__ = [
     "Tolerance",
     "base_name",
     "load_tolerances",
+    "predicted_half_width",
+    "predicted_unresolved",
     "resolution_limit",
     "stderr_of",
     "tolerances_from_measured",
@@ -398,6 +400,32 @@ def _calibration_reason(
     return ""
 
 
+def predicted_half_width(
+    stderr: float, dof: float, photons: float, at_photons: float, level: float = 0.95
+) -> float:
+    """The ``level`` interval half-width expected at ``at_photons`` photons of a quantity whose standard
+    error is ``stderr`` at ``photons`` (``dof`` degrees of freedom): ``t stderr sqrt(photons /
+    at_photons)``."""
+    return t_quantile(level, dof) * stderr * math.sqrt(photons / at_photons)
+
+
+def predicted_unresolved(tolerances: Mapping[str, Tolerance], photons: float) -> dict[str, float]:
+    """The checked entries predicted unresolved at ``photons`` per b (their predicted 95 % half-width
+    above :func:`resolution_limit`), each with the photons per b that would resolve it with
+    :data:`RESOLUTION_MARGIN` to spare."""
+    out = {}
+    for name, tol in tolerances.items():
+        if not tol.checked or tol.source is None:
+            continue
+        limit = resolution_limit(name, tol.reference)
+        if predicted_half_width(tol.stderr, tol.dof, tol.source.photons, photons) > limit:
+            ratio = (
+                predicted_half_width(tol.stderr, tol.dof, tol.source.photons, 1.0) * RESOLUTION_MARGIN / limit
+            )
+            out[name] = float(ratio**2)
+    return out
+
+
 def tolerances_from_measured(
     measured: Mapping[str, Estimate | float],
     *,
@@ -448,8 +476,6 @@ def tolerances_from_measured(
         raise ValueError(f"check_photons = {check_photons!r} is not valid; expected > 0")
     if len(calibration) == 1:
         raise ValueError("calibration has 1 run; give none or at least 2 (their scatter is compared)")
-    scale = math.sqrt(source.photons / check)
-    t = t_quantile(level, dof)
     out: dict[str, Tolerance] = {}
     for name, value in measured.items():
         est = as_estimate(value)
@@ -459,11 +485,13 @@ def tolerances_from_measured(
             reason = f"NaN in the reference run: {est.reason or 'no reason given'}"
         elif not math.isfinite(stderr):
             reason = f"no interval in the reference run: {est.reason or 'no reason given'}"
-        elif t * stderr * scale > resolution_limit(name, est.value) / RESOLUTION_MARGIN:
+        elif (half := predicted_half_width(stderr, dof, source.photons, check, level)) > resolution_limit(
+            name, est.value
+        ) / RESOLUTION_MARGIN:
             limit = resolution_limit(name, est.value)
             reason = (
                 f"may be unresolved at {check:.2g} photons: predicted {level:.0%} half-width "
-                f"{t * stderr * scale:.3g}, above the limit {limit:.3g} / {RESOLUTION_MARGIN:g}"
+                f"{half:.3g}, above the limit {limit:.3g} / {RESOLUTION_MARGIN:g}"
             )
         elif calibration:
             runs = [as_estimate(run.get(name, Estimate.failed("not measured"))) for run in calibration]

@@ -1,0 +1,246 @@
+"""What a new user tripped on (issue 26): jobs that start without a word, messages that mislead.
+
+Each test fails on the behaviour the trial found (named in its docstring). Work that must not start is
+replaced by a function that fails the test; work that may start raises :class:`Started`.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import mspsf.mc
+import mspsf.runs.sweep
+import mspsf.runs.validate_job
+import mspsf.runs.validation
+from mspsf import job_budget
+from mspsf.cli import build_parser, main
+from mspsf.runs.validation import QUICK_PHOTONS, REFERENCE_TOLERANCES, ValidationConfig, job_estimate
+from mspsf.scene import HenyeyGreenstein, Medium, Tank
+from mspsf.store import Store
+from mspsf.validate import CheckResult, Estimate, load_tolerances
+from mspsf.validate.tolerances import predicted_unresolved
+
+
+class Started(Exception):
+    """Raised by a stand-in for the work: the job got past its checks."""
+
+
+def _start(*args, **kwargs):
+    raise Started
+
+
+@pytest.fixture(autouse=True)
+def work_is_watched(monkeypatch, tmp_path):
+    """The Monte Carlo, the validation's batches and the sweep raise :class:`Started`."""
+    for module, name in (
+        (mspsf.mc, "simulate"),
+        (mspsf.runs.validate_job, "simulate_all"),
+        (mspsf.runs.sweep, "run_sweep"),
+    ):
+        monkeypatch.setattr(module, name, _start)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("MSPSF_STORE", raising=False)
+
+
+def _refused(capsys, argv: list[str], *expected: str) -> str:
+    """``mspsf argv`` exits 2 before any work with one line holding every ``expected`` text."""
+    status = main(argv)
+    err = capsys.readouterr().err
+    assert status == 2, err
+    assert err.count("\n") == 1 and err.startswith("mspsf: error: "), err
+    for text in expected:
+        assert text in err, err
+    return err
+
+
+def _sweep(tmp_path: Path, photons: str) -> str:
+    path = tmp_path / "big.toml"
+    path.write_text(
+        textwrap.dedent(
+            f"""
+            name = "big"
+            batches = 4
+            [fixed]
+            photons = {photons}
+            [grid]
+            b = [0.1, 0.2]
+            """
+        )
+    )
+    return str(path)
+
+
+# -- items 1 and 2: estimates before work, refused beyond the limit unless --yes ---------------------
+def test_mc_of_1e12_photons_prints_its_estimate_and_stops(capsys):
+    """The trial: ``mc -b 0.2 -n 1e12`` started a job of about 8.6 days without a word."""
+    err = _refused(capsys, ["mc", "-b", "0.2", "-n", "1e12", "-q"], "estimate: about", "days", "--yes")
+    assert "nothing has run" in err
+
+
+def test_mc_beyond_the_limit_starts_with_yes(capsys):
+    with pytest.raises(Started):
+        main(["mc", "-b", "0.2", "-n", "1e11", "-q", "--yes"])
+    assert "estimate: about" in capsys.readouterr().err
+
+
+def test_sweep_with_1e13_photons_is_refused(capsys, tmp_path):
+    """The trial: ``photons = 1e13`` under ``[fixed]`` was accepted and ran, while ``mc -n 1e13`` was not."""
+    _refused(capsys, ["sweep", _sweep(tmp_path, "1e13"), "-q"], "photons", "1e+12")
+
+
+def test_sweep_beyond_the_time_limit_prints_its_estimate_and_stops(capsys, tmp_path):
+    _refused(capsys, ["sweep", _sweep(tmp_path, "1e11"), "-q"], "estimate: about", "2 points", "--yes")
+    with pytest.raises(Started):
+        main(["sweep", _sweep(tmp_path, "1e11"), "-q", "--yes"])
+
+
+def test_validate_beyond_the_time_limit_prints_its_estimate_and_stops(capsys):
+    _refused(capsys, ["validate", "-q", "-n", "1e12"], "estimate: about", "272 Monte Carlo batches")
+
+
+def test_the_quick_default_and_its_update_are_within_the_limit(tmp_path):
+    """The README's main job must start without ``--yes``; the reference update's estimate names its
+    calibration runs (the trial: about an hour with no word of time)."""
+    store = Store(tmp_path)
+    quick = job_estimate(ValidationConfig(), store)
+    update = job_estimate(ValidationConfig(photons=3 * 10**7), store, calibration_runs=20)
+    assert 30 < quick.seconds < job_budget.TIME_LIMIT_S / 4, quick
+    assert quick.seconds < update.seconds and "20 calibration runs" in update.what
+
+
+def test_a_cached_batch_is_not_estimated_again(tmp_path):
+    """The validation's estimate counts only the batches the store lacks."""
+    store = Store(tmp_path)
+    config = ValidationConfig(scatterings=(0.2,))
+    before = job_estimate(config, store)
+    spec = mspsf.runs.validation.main_run_spec(config, 0.2)
+    path = store.path("mc", spec.batch_key(0))
+    path.parent.mkdir(parents=True)
+    path.write_bytes(b"")
+    after = job_estimate(config, store)
+    assert after.seconds < before.seconds
+    assert int(before.what.split()[4]) - int(after.what.split()[4]) == 1, (before.what, after.what)
+
+
+def test_the_monte_carlo_estimate_grows_with_photons_and_optical_depth():
+    def tank(b: float) -> Tank:
+        return Tank(Medium(0.0003, b, HenyeyGreenstein(0.9)), length=184.0)
+
+    assert job_budget.mc_seconds(tank(0.2), 2e6) > job_budget.mc_seconds(tank(0.2), 1e6)
+    assert job_budget.mc_seconds(tank(0.4), 1e6) > job_budget.mc_seconds(tank(0.2), 1e6)
+    assert job_budget.mc_seconds(tank(0.2), 1e6, "mitsuba") > job_budget.mc_seconds(tank(0.2), 1e6)
+    with pytest.raises(ValueError, match="engine"):
+        job_budget.mc_seconds(tank(0.2), 1e6, "numpy")
+
+
+def test_memory_beyond_the_limit_is_refused():
+    too_much = job_budget.JobEstimate("x", 1.0, memory_bytes=job_budget.physical_memory_bytes())
+    with pytest.raises(job_budget.JobTooLarge, match="memory"):
+        job_budget.announce(too_much, go_on=False)
+    job_budget.announce(too_much, go_on=True)
+
+
+# -- items 5 and 6: the verdict in one line; unresolved entries said before the work -----------------
+def _check(status: str) -> CheckResult:
+    nan = math.nan
+    return CheckResult("q", status, 1.0, Estimate(1.0, 0.9, 1.1), nan, nan, nan, nan, message=status)
+
+
+def test_the_verdict_is_one_line_with_counts_and_the_report():
+    summary = {"passed": True, "failures": [], "seconds": 12.0}
+    line = mspsf.runs.validate_job.verdict_line(summary, [_check("pass")] * 3, Path("r/index.html"))
+    assert line == "PASS: 3 of 3 checked quantities as the reference run; report: r/index.html (12 s)"
+    failed = {"passed": False, "failures": ["a", "DISAGREEMENT"], "seconds": 12.0}
+    checks = [_check("pass"), _check("fail"), _check("informational")]
+    line = mspsf.runs.validate_job.verdict_line(failed, checks, Path("r/index.html"))
+    assert line.startswith("FAIL: 1 of 2 checked quantities") and "1 disagreement of the" in line
+
+
+def test_fewer_photons_say_which_entries_will_not_resolve(capsys):
+    """The trial: ``-n 2e6`` failed after 126 s with 5 unresolved entries the reference file predicts."""
+    references = load_tolerances(REFERENCE_TOLERANCES)
+    assert predicted_unresolved(references, QUICK_PHOTONS) == {}
+    unresolved = predicted_unresolved(references, 2e6)
+    assert unresolved and all(QUICK_PHOTONS / 4 < n < 2 * QUICK_PHOTONS for n in unresolved.values())
+    mspsf.runs.validate_job._say_unresolved(references, 2_000_000)
+    err = capsys.readouterr().err
+    assert f"{len(unresolved)} checked quantities are predicted unresolved" in err
+    assert f"--photons {max(unresolved.values()):.2g}" in err
+
+
+# -- items 7, 10-13: messages ------------------------------------------------------------------------
+def test_an_interrupted_mc_does_not_promise_a_store(capsys, monkeypatch):
+    """The trial: Ctrl-C of ``mc`` said "finished pieces are kept in the store"; mc has no store."""
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(mspsf.mc, "simulate", interrupted)
+    assert main(["mc", "-b", "0.2", "-n", "100", "-q"]) == 130
+    err = capsys.readouterr().err
+    assert "nothing was saved" in err and "store" not in err
+
+
+def test_batches_help_states_the_accepted_range(capsys):
+    """The trial: the help said ">= 2"; 2 is refused ("valid: an integer 3 to 1000")."""
+    (validate,) = [
+        action.choices["validate"] for action in build_parser()._actions if getattr(action, "choices", None)
+    ]
+    (batches,) = [a for a in validate._actions if "--batches" in a.option_strings]
+    assert "3 to 1000" in batches.help
+    _refused(capsys, ["validate", "-q", "--batches", "2"], "an integer 3 to 1000")
+
+
+def test_output_cut_short_by_the_reader_is_silent():
+    """The trial: ``mspsf model ... | head -1`` printed "[Errno 32] Broken pipe" and exited 1."""
+    command = f"{sys.executable} -m mspsf.cli model -S $(seq 1 3000) | head -1; exit ${{PIPESTATUS[0]}}"
+    proc = subprocess.run(["bash", "-c", command], capture_output=True, text=True)
+    assert proc.stdout.startswith("medium:") and proc.stdout.count("\n") == 1
+    assert proc.stderr == "" and proc.returncode == 141, (proc.returncode, proc.stderr)
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected", "not_expected"),
+    [
+        (["-o", "."], "is an existing folder", "not a file name"),
+        (["-o", "/proc/x.nc"], "no file can be written in", "No such file or directory)\n"),
+        (["--density", "text.npy"], "no .npy header", "allow_pickle"),
+        (["--density", "negative.npy"], "minimum = -1 is negative", "np.float64"),
+    ],
+)
+def test_messages_say_what_is_wrong(capsys, argv, expected, not_expected):
+    """The trial's item 12: each message named the wrong cause or showed a Python repr."""
+    Path("text.npy").write_text("not an array\n")
+    np.save("negative.npy", -np.ones((2, 2, 2)))
+    err = _refused(capsys, ["mc", "-b", "0.2", "-n", "100", "-q", *argv], expected)
+    assert not_expected not in err
+
+
+def test_truncation_warning_is_one_line_without_source(tmp_path):
+    """The trial: the truncation warning printed a line of Python source after the message."""
+    argv = ["mc", "-b", "1", "-n", "200", "-q", "--max-events", "2", "--length", "20", "-o", "t.nc"]
+    proc = subprocess.run(
+        [sys.executable, "-m", "mspsf.cli", *argv], capture_output=True, text=True, cwd=tmp_path
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr.count("\n") == 1 and proc.stderr.startswith("mspsf: warning: 200 of 200 photons")
+
+
+def test_model_says_where_it_is_outside_its_range(capsys):
+    """The trial: ``-b 0`` printed "8/b = inf mm"; ``-b 1e3`` an FWHM of 1301 mm with no word."""
+    assert main(["model", "-b", "0"]) == 0
+    out = capsys.readouterr().out
+    assert "inf mm" not in out and "no scattering" in out
+    assert main(["model", "-b", "1e3"]) == 0
+    out = capsys.readouterr().out
+    rows = [line for line in out.splitlines() if line.strip()[:1].isdigit()]
+    assert all(row.endswith("outside") for row in rows) and "outside its range" in out
+    assert main(["model"]) == 0
+    assert "outside" not in capsys.readouterr().out

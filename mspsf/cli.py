@@ -301,7 +301,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.set_defaults(handler=_command_render, on_interrupt=references_kept)
 
     report = commands.add_parser(
-        "render-report", help="every scene beside volpath, the readings of line 13 and the shortcuts (HTML)"
+        "render-report", help="every scene beside volpath: errors, times, what each shortcut saves (HTML)"
     )
     add_render_report_arguments(report)
     report.set_defaults(handler=_command_render_report, on_interrupt=references_kept)

@@ -7,6 +7,7 @@ replaced by a function that fails the test; work that may start raises :class:`S
 from __future__ import annotations
 
 import math
+import shlex
 import subprocess
 import sys
 import textwrap
@@ -244,3 +245,31 @@ def test_model_says_where_it_is_outside_its_range(capsys):
     assert all(row.endswith("outside") for row in rows) and "outside its range" in out
     assert main(["model"]) == 0
     assert "outside" not in capsys.readouterr().out
+
+
+# -- items 14 and 15: help without jargon, a README for newcomers ------------------------------------
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_every_command_in_the_readme_parses():
+    """A README command with a stale flag or subcommand fails here, not in a newcomer's shell."""
+    commands = [
+        shlex.split(line.split("#")[0])
+        for line in README.read_text().splitlines()
+        if line.startswith("    mspsf ")
+    ]
+    assert len(commands) >= 8
+    for argv in commands:
+        build_parser().parse_args(argv[1:])
+
+
+def test_the_readme_is_short_and_has_its_two_set_up_commands():
+    text = README.read_text()
+    assert len(text.splitlines()) <= 150
+    assert "    bash bootstrap.sh run " in text and "    bash bootstrap.sh test " in text
+
+
+def test_help_speaks_without_the_papers_line_numbers(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert "line 13" not in capsys.readouterr().out

@@ -141,7 +141,8 @@ def radial_convergence(
     Groups of m consecutive batches (m from ``group_sizes``, keeping those with at least 2 groups)
     are averaged; each group's statistic is measured and their spread (std over groups) is the
     standard error at m batches' photons. Returns ``convergence_rel_error`` (statistic, distance, photons) and
-    ``convergence_seconds`` (photons), for ``radial_slice`` with first collisions left out.
+    ``convergence_seconds`` (photons), for ``radial_slice`` with first collisions left out; the statistics
+    are named as in the quantities and tables (:data:`QUANTITY_PREFIX`: ``fwhm_core``, ``rms_radius`` ...).
     """
     n = main.sizes["batch"]
     edges = radial_edges(main)
@@ -167,5 +168,9 @@ def radial_convergence(
             "convergence_rel_error": (("statistic", "distance", "photons"), errors),
             "convergence_seconds": ("photons", seconds),
         },
-        coords={"statistic": list(CONVERGENCE_STATISTICS), "distance": list(distances), "photons": photons},
+        coords={
+            "statistic": [QUANTITY_PREFIX[stat] for stat in CONVERGENCE_STATISTICS],
+            "distance": list(distances),
+            "photons": photons,
+        },
     )

@@ -310,16 +310,16 @@ def analyse(
     fits_bar.close()
     tables["claims"] = claims_rows(config, runs, measured, sensitivity_rows)
     analysis = xr.concat(per_b, dim="b", combine_attrs="override", coords="minimal", compat="override")
-    images = [
-        runs[("main", b, config.max_angle)]["slice"]
-        .mean("batch")
-        .sel(z=slice(-SLICE_IMAGE_HALF, SLICE_IMAGE_HALF))
+    slices = [
+        runs[("main", b, config.max_angle)]["slice"].sel(z=slice(-SLICE_IMAGE_HALF, SLICE_IMAGE_HALF))
         for b in config.scatterings
     ]
-    image = xr.concat(images, dim=xr.DataArray(list(config.scatterings), dims="b"))
-    analysis["slice_image"] = image.rename({"x": "x_image", "z": "z_image"}).assign_attrs(
-        units="1/mm^3 per photon"
-    )
+    per_b = xr.DataArray(list(config.scatterings), dims="b")
+    image = xr.concat([s.mean("batch") for s in slices], dim=per_b)
+    error = xr.concat([s.std("batch", ddof=1) / np.sqrt(s.sizes["batch"]) for s in slices], dim=per_b)
+    for name, values in (("slice_image", image), ("slice_image_stderr", error)):
+        images = values.rename({"x": "x_image", "z": "z_image"})
+        analysis[name] = images.assign_attrs(units="1/mm^3 per photon")
     analysis.attrs.update(max_angle_deg="none" if config.max_angle is None else config.max_angle)
     with _stage("reference permutation tests per b", len(config.scatterings), progress) as bar:
         agreement, curves = compare_references(config, runs, analysis["x"].values, on_b=bar.update)

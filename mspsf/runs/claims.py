@@ -3,10 +3,11 @@
 Each row states a claim (s0 = 8 mean free paths, k = 2/3, c_eff / c about 0.45 for the densest
 medium, the model's FWHM at each checked distance), the measured value with its 95 % interval, the
 definition used, and a verdict: ``consistent`` when the claimed value lies inside the interval,
-``inconsistent`` when it does not, ``unresolved`` (with the reason) when the run has no value or no
-interval. Rows with other choices a reader could make (estimator, direction filter, fit range)
-follow the default row of the same claim, so the report shows how the verdict moves. The exit code
-of ``mspsf validate`` stays about regressions (:mod:`mspsf.validate.tolerances`).
+``inconsistent`` when it does not, ``unresolved`` (with the reason) when the run has no value, no
+interval, or one too wide to tell the claimed value from one 10 % away (:func:`verdict`). Rows
+with other choices a reader could make (estimator, direction filter, fit range) follow the default
+row of the same claim, so the report shows how the verdict moves. The exit code of ``mspsf
+validate`` stays about regressions (:mod:`mspsf.validate.tolerances`).
 """
 
 from __future__ import annotations
@@ -18,11 +19,15 @@ import xarray as xr
 from mspsf import model
 from mspsf import validate as va
 
-__all__ = ["PAPER_CLAIMS", "claims_rows", "verdict"]
+__all__ = ["CLAIM_RESOLUTION", "PAPER_CLAIMS", "claims_rows", "verdict"]
 
 PAPER_CLAIMS = {"s0": 8.0, "k": 2.0 / 3.0, "c_eff_over_c": 0.45}
 """The paper's values: the onset shift in mean free paths (section 3.3), the correction factor on
 eq. 1's variance (section 3.2), the effective attenuation of the densest medium (Fig. 5)."""
+CLAIM_RESOLUTION = 0.10
+"""The largest interval half-width, as a share of the paper's value, at which a claim is judged: the
+interval then tells the paper's value from one 10 % away (the same share as the regression check's
+resolution limit, :data:`mspsf.validate.tolerances.RESOLUTION`)."""
 DECADES = (1.0, 2.0, 3.0)
 """Ranges of the axial signal for c_eff, in decades below its first bin (the paper: Beer-Lambert
 fits 'for the first several orders of magnitude')."""
@@ -32,15 +37,30 @@ def verdict(estimate: va.Estimate, claimed: float) -> str:
     """``"consistent"``, ``"inconsistent"`` or ``"unresolved: <why>"`` for ``claimed`` against
     ``estimate``'s interval.
 
+    A claim is judged only where the interval can tell the paper's value from one
+    :data:`CLAIM_RESOLUTION` away from it: its half-width at most that share of the paper's value (of
+    the measured value where the paper's is 0, e.g. a model FWHM before the 8/b onset). A wider
+    interval is ``"unresolved: interval +-X ..."``, so that no claim is called consistent on noise.
+
     >>> verdict(va.Estimate(0.7, 0.68, 0.72), 2 / 3)
     'inconsistent'
     >>> verdict(va.Estimate(8.2, 7.9, 8.5), 8.0)
     'consistent'
+    >>> print(verdict(va.Estimate(-10.5, -101.5, 80.6), 8.0))
+    unresolved: interval +-91 is wider than 0.8 (10% of the paper's 8)
     """
     if not estimate.ok:
         return f"unresolved: {estimate.reason or 'no value'}"
     if not estimate.has_interval:
         return f"unresolved: no interval ({estimate.reason or 'not computed'})"
+    scale, of = (abs(claimed), "the paper's") if claimed != 0 else (abs(estimate.value), "the measured")
+    limit = CLAIM_RESOLUTION * scale
+    if not estimate.half_width <= limit:
+        value = f"{claimed:.3g}" if claimed != 0 else f"{estimate.value:.3g}"
+        return (
+            f"unresolved: interval +-{estimate.half_width:.2g} is wider than {limit:.2g} "
+            f"({CLAIM_RESOLUTION:.0%} of {of} {value})"
+        )
     return "consistent" if estimate.low <= claimed <= estimate.high else "inconsistent"
 
 

@@ -256,8 +256,10 @@ def _summary(
                 "text": (
                     "Each claim of the paper against the measurement: consistent when the paper's value lies "
                     "inside the 95 % interval, inconsistent when it does not, unresolved when the run has no "
-                    "value or interval. The first row of each claim uses the default estimator; the rows "
-                    "after it show how the verdict moves with the choices a reader could make. These are "
+                    "value or interval or when the interval's half-width exceeds 10 % of the paper's value "
+                    "(it could not tell the paper's value from one 10 % away). The first row of each claim "
+                    "uses the default estimator; the rows after it show how the verdict moves with the "
+                    "choices a reader could make. These are "
                     "findings about the paper, not failures of this run: the exit code is about regressions."
                 ),
                 "columns": list(tables["claims"][0]) if tables["claims"] else [],

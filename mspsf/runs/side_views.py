@@ -136,16 +136,13 @@ def spot_check_row(config: Any, renders: np.ndarray, tracer_strip: np.ndarray) -
 def side_view_analysis(
     config: Any, runs: dict, backend: str | None, on_render: Callable[[], Any] | None = None
 ) -> tuple[xr.Dataset, dict[str, Any]]:
-    """The side views (fig1_b, view_z, view_x) with their standard errors over the batches, the volpath
-    strip beside the tracer's (means, and every render / batch for their errors), the ratio of the
-    strips' totals with its 95 % interval, and the agreement row; ``on_render`` is called after each
-    volpath render (progress)."""
-    batches = [runs[("side_view", b, BEAM_RADIUS)]["side_view"] for b in FIG1_B]
-    views = xr.concat([v.mean("batch", keep_attrs=True) for v in batches], dim="fig1_b")
-    errors = xr.concat(
-        [v.std("batch", ddof=1, keep_attrs=True) / np.sqrt(v.sizes["batch"]) for v in batches], dim="fig1_b"
-    )
-    views, errors = (a.assign_coords(fig1_b=list(FIG1_B)) for a in (views, errors))
+    """The side views (fig1_b, view_z, view_x) and every batch of them (float32, for their errors), the
+    volpath strip beside the tracer's (means, and every render / batch for their errors), the ratio of
+    the strips' totals with its 95 % interval, and the agreement row; ``on_render`` is called after
+    each volpath render (progress)."""
+    batches = xr.concat([runs[("side_view", b, BEAM_RADIUS)]["side_view"] for b in FIG1_B], dim="fig1_b")
+    batches = batches.assign_coords(fig1_b=list(FIG1_B))
+    views = batches.mean("batch", keep_attrs=True)
     tracer = runs[("side_view", VOLPATH_B, VOLPATH_BEAM_RADIUS)]["side_view"].values
     strip_tracer = tracer_spot_strip(config, tracer)
     renders = volpath_spot_renders(config, backend, on_render)
@@ -155,7 +152,7 @@ def side_view_analysis(
         coords={"strip_x": VOLPATH_PIXEL * (np.arange(CROP_COLUMNS) + 0.5)},
         data_vars={
             "fig1_side_view": views.rename("fig1_side_view"),
-            "fig1_side_view_stderr": errors.rename("fig1_side_view_stderr"),
+            "fig1_side_view_batches": batches.astype(np.float32).rename({"batch": "view_batch"}),
             "volpath_strip": (strip, renders.mean(axis=0)),
             "volpath_strip_renders": (("volpath_render", *strip), renders),
             "tracer_strip": (strip, strip_tracer.mean(axis=0)),

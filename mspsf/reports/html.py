@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt
 import xarray as xr
 from tqdm import tqdm
 
-from mspsf.reports.figures import ALL_FIGURES
+from mspsf.reports.figures import ALL_FIGURES, CAPTIONS
 
 STYLE = """
 body { font-family: system-ui, sans-serif; max-width: 1200px; margin: 2em auto; color: #222; }
@@ -28,6 +28,7 @@ th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }
 th { background: #f3f3f3; } td.text { text-align: left; }
 .pass { color: #176617; font-weight: bold; } .fail { color: #b01515; font-weight: bold; }
 img { max-width: 100%; } code { background: #f3f3f3; padding: 0 0.2em; }
+figure { margin: 1.5em 0; } figcaption { font-size: 0.9em; max-width: 900px; color: #333; }
 """
 
 
@@ -56,11 +57,16 @@ def _figure_png(figure: plt.Figure) -> bytes:
 
 
 def _figure(run_dir: Path, name: str, draw: Any, analysis: xr.Dataset) -> str:
-    """Draw one figure, save its PNG beside the report and return its embedded HTML."""
+    """Draw one figure, save its PNG beside the report and return its embedded HTML: its title, the
+    image and its caption (:data:`mspsf.reports.figures.CAPTIONS`), naming the PNG file."""
     png = _figure_png(draw(analysis))
     (run_dir / f"{name}.png").write_bytes(png)
     encoded = base64.b64encode(png).decode()
-    return f"<h3>{html.escape(name)}</h3><img alt='{name}' src='data:image/png;base64,{encoded}'>"
+    title, caption = CAPTIONS[name]
+    return (
+        f"<figure><h3>{html.escape(title)}</h3><img alt='{name}' src='data:image/png;base64,{encoded}'>"
+        f"<figcaption>{html.escape(caption)} <i>({name}.png)</i></figcaption></figure>"
+    )
 
 
 def _section(section: dict[str, Any], folded: bool) -> str:
@@ -80,8 +86,9 @@ def write_report(
     """Write ``index.html``, ``summary.json`` and the figures' PNGs into ``run_dir``; return the HTML path.
 
     The page reads top-down: the verdict and its failures, the first section (the paper's claims
-    judged), the paper's figures (names starting ``fig``), then every other section and figure folded
-    in ``<details>``. ``progress`` shows a bar over the figures on stderr.
+    judged), the paper's figures (names starting ``fig``, in the paper's order 1, 3, 4, 5, each with
+    its title and caption), then every other section and figure folded in ``<details>``. ``progress``
+    shows a bar over the figures on stderr.
     """
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=True, default=str))

@@ -6,8 +6,8 @@ here runs a simulation. A map shows two swept parameters as a grid of cells, one
 (equally spaced whatever the values, labelled by the values); the other swept parameters are taken
 at their first value, named in the title. Cells of failed points or NaN values are grey and say why
 in one word; on the error maps a cell whose |error| is under 10 % has a bold green frame. On the fit
-maps a fit whose 95 % interval is missing or wider than the paper's value (:func:`fit_resolved`) is
-grey, labelled "unresolved" with its interval, and left out of the colour scale; a resolved fit shows
+maps a fit whose 95 % interval is missing or wider than +-10 % of the paper's value (:func:`fit_resolved`)
+is grey, labelled "unresolved" with its interval, and left out of the colour scale; a resolved fit shows
 its value and 95 % half-width.
 
 A list sweep (``[[points]]``, dimension ``point``) has no grid: :func:`figure_point_results` shows it
@@ -30,6 +30,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from mspsf.validate.radial_moments import fills_cone
+from mspsf.validate.tolerances import RESOLUTION
 from mspsf.validate.width_regimes import resolved
 
 __all__ = [
@@ -45,14 +46,17 @@ PAPER = {"s0": 8.0, "k": 2.0 / 3.0, "c_eff_over_c": 0.45}
 
 def fit_resolved(ds: xr.Dataset, name: str) -> xr.DataArray:
     """Where the fitted ``name`` (``s0``, ``k`` or ``c_eff_over_c``) is resolved: finite with a finite
-    95 % interval (``name_low``, ``name_high``) whose half-width is under the paper's value
-    (:data:`PAPER`): a wider interval cannot tell the paper's value from zero or from twice it.
+    95 % interval (``name_low``, ``name_high``) whose half-width is at most :data:`RESOLUTION` (10 %)
+    of the paper's value (:data:`PAPER`), the rule by which the validation report judges a claim
+    (:func:`mspsf.runs.claims.verdict`): a wider interval cannot tell the paper's value from one 10 %
+    away.
 
     For k and c_eff / c, which are positive by construction, an interval reaching 0 is unresolved too
     (the data do not fix the factor, and s0 runs off along its correlation with k).
     """
     value, low, high = (ds[v].astype(np.float64) for v in (name, f"{name}_low", f"{name}_high"))
-    ok = np.isfinite(value) & np.isfinite(low) & np.isfinite(high) & ((high - low) / 2 < PAPER[name])
+    limit = RESOLUTION * PAPER[name]
+    ok = np.isfinite(value) & np.isfinite(low) & np.isfinite(high) & ((high - low) / 2 <= limit)
     if name != "s0":
         ok &= low > 0
     return ok
@@ -187,7 +191,7 @@ def figure_fit_maps(ds: xr.Dataset) -> Figure:
         ax.set_title(f"{title} (paper {PAPER[name]:.3g})", fontsize=10)
     fig.suptitle(
         f"Fits of the slice FWHM and the axial attenuation{_fixed_note(ds, rest)}: value ± 95 % half-width; "
-        "grey 'unresolved': interval missing, wider than the paper's value or reaching 0 (k, c_eff / c)",
+        "grey 'unresolved': interval missing, wider than ±10 % of the paper's or reaching 0 (k, c_eff / c)",
         fontsize=10,
     )
     return fig

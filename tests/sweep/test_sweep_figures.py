@@ -116,19 +116,20 @@ def test_an_unresolved_fit_is_flagged_not_printed_as_a_number(sweep):
     [-1237, 1365]) as plain numbers. Unresolved cells say so with their interval, are grey and stay out
     of the colour scale; a resolved cell shows its value and 95 % half-width."""
     ds = sweep.copy(deep=True)
-    nonsense, fitted = {"b": 1, "g": 0, "a": 0}, {"b": 2, "g": 1, "a": 0}
+    nonsense, fitted, loose = {"b": 1, "g": 0, "a": 0}, {"b": 2, "g": 1, "a": 0}, {"b": 2, "g": 0, "a": 0}
     _set_fit(ds, nonsense, "s0", -121.7, -1237.0, 1365.0)
     _set_fit(ds, nonsense, "k", 63.95, -300.0, 428.0)
-    _set_fit(ds, fitted, "s0", 7.6, 6.0, 9.2)
-    _set_fit(ds, fitted, "k", 0.39, 0.06, 0.72)
+    _set_fit(ds, fitted, "s0", 7.6, 7.0, 8.2)
+    _set_fit(ds, fitted, "k", 0.39, 0.35, 0.43)
+    _set_fit(ds, loose, "k", 0.39, 0.06, 0.72)  # the report's claims call this unresolved too
     s0_axis, k_axis = figure_fit_maps(ds).axes[:2]
     s0_texts = [t.get_text() for t in s0_axis.texts]
     assert "unresolved\n[-1.24e+03, 1.36e+03]" in s0_texts
     assert not any("-121.7" in text for text in s0_texts)
-    assert "7.6\n±1.6" in s0_texts
+    assert "7.6\n±0.6" in s0_texts
     k_texts = [t.get_text() for t in k_axis.texts]
     assert "unresolved\n[-300, 428]" in k_texts and not any("63.9" in text for text in k_texts)
-    assert "0.39\n±0.33" in k_texts
+    assert "0.39\n±0.04" in k_texts and "unresolved\n[0.06, 0.72]" in k_texts
     s0_mesh = s0_axis.collections[0]
     assert s0_mesh.norm.vmin > -121.7 and s0_mesh.norm.vmax < 1365.0
     assert np.ma.getmaskarray(s0_mesh.get_array()).reshape(2, 3)[0, 1]  # (g = 0.5, b = 0.1): grey
@@ -137,17 +138,18 @@ def test_an_unresolved_fit_is_flagged_not_printed_as_a_number(sweep):
 @pytest.mark.parametrize(
     ("name", "low", "high", "expected"),
     [
-        ("s0", 0.0, 15.9, True),  # half-width 7.95 < 8 mfp
-        ("s0", 0.0, 16.1, False),  # wider than the paper's 8 mfp
-        ("s0", -3.0, 3.0, True),  # s0 may be 0 or negative
-        ("k", 0.01, 1.3, True),
-        ("k", -0.01, 1.3, False),  # k's interval reaches 0
-        ("k", 0.01, np.nan, False),  # no interval
-        ("c_eff_over_c", 0.05, 0.9, True),
-        ("c_eff_over_c", 0.0, 0.9, False),
+        ("s0", 7.25, 8.8, True),  # half-width 0.775 mfp, under 10 % of the paper's 8
+        ("s0", 7.0, 8.9, False),  # half-width 0.95 mfp
+        ("s0", -0.5, 0.5, True),  # s0 may be 0 or negative
+        ("k", 0.5, 0.63, True),  # half-width 0.065 < 0.0667
+        ("k", 0.5, 0.64, False),
+        ("k", -0.01, 0.1, False),  # k's interval reaches 0
+        ("k", 0.5, np.nan, False),  # no interval
+        ("c_eff_over_c", 0.30, 0.38, True),  # half-width 0.04 < 0.045
+        ("c_eff_over_c", 0.30, 0.40, False),
     ],
 )
-def test_fit_resolved_against_the_papers_value(sweep, name, low, high, expected):
+def test_fit_resolved_as_the_reports_claims(sweep, name, low, high, expected):
     ds = sweep.copy(deep=True)
     point = {"b": 1, "g": 0, "a": 0}
     _set_fit(ds, point, name, (low + high) / 2 if np.isfinite(high) else low, low, high)

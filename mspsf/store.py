@@ -12,8 +12,9 @@ being computed waits for it and loads the result instead of computing it again
 (:meth:`Store.obtain`); :meth:`Store.busy` lets a caller do other work first. An entry is only called
 corrupted, and removed, under its claim, so a write in progress elsewhere is never mistaken for a
 corrupted file. A holder that dies releases its claim with its file descriptors (the kernel does it);
-the lock file it leaves behind is taken and removed by the next holder. ``flock`` is Linux/BSD; on a
-network file system it needs NFSv4 or ``local_lock=none`` (the kernel then maps it to byte-range locks).
+the lock file it leaves behind is taken and removed by the next holder. ``flock`` is Unix-only (Linux,
+BSD); on NFS, Linux makes it a byte-range lock the server coordinates between machines, unless the
+store is mounted ``nolock`` or ``local_lock=flock|all`` (claims then hold on one machine only).
 """
 
 from __future__ import annotations

@@ -51,7 +51,7 @@ def _volpath_curve(scene, ref, mask, until: float, seed=1000):
     mi.render(mscene, spp=1, seed=seed - 1)  # compile once outside the timings
     rows = []
     spp = 1
-    while spp <= 1024 or (spp <= MAX_SPP and rows[-1]["rel_rmse"] > until):
+    while spp <= 1024 or (spp <= MAX_SPP and _upper_error(rows[-1]) > until):
         t = time.perf_counter()
         img = np.asarray(mi.render(mscene, spp=spp, seed=seed + spp), dtype=np.float64)[..., 0]
         seconds = time.perf_counter() - t
@@ -60,15 +60,22 @@ def _volpath_curve(scene, ref, mask, until: float, seed=1000):
     return rows
 
 
+def _upper_error(row: dict) -> float:
+    """A run's relative RMSE, or where it is unresolved the reference noise it is below."""
+    return float(row["rel_rmse"] if row["rel_rmse_resolved"] else row["rel_rmse_bound"])
+
+
 def _first_crossing(vol: list[dict], error: float) -> float | None:
     """Seconds at which volpath's measured curve first reaches ``error`` (log-log interpolation between
-    the two runs around it; None if no run reaches it)."""
+    the two runs around it; a run whose error is unresolved counts as its reference-noise bound; None if
+    no run reaches it)."""
     for before, after in zip([None, *vol[:-1]], vol, strict=True):
-        if after["rel_rmse"] > error:
+        if _upper_error(after) > error:
             continue
-        if before is None or before["rel_rmse"] <= error:
+        if before is None or _upper_error(before) <= error:
             return float(after["seconds"])
-        f = np.log(before["rel_rmse"] / error) / np.log(before["rel_rmse"] / max(after["rel_rmse"], 1e-12))
+        high, low = _upper_error(before), max(_upper_error(after), 1e-12)
+        f = np.log(high / error) / np.log(high / low)
         return float(np.exp(np.log(before["seconds"]) + f * np.log(after["seconds"] / before["seconds"])))
     return None
 

@@ -274,7 +274,8 @@ def test_unresolved_rmse_is_not_printed_as_zero():
 
     reference = np.full((4, 4), 1.0)
     noisy = image_metrics(np.zeros((4, 4)), reference, stderr=np.full((4, 4), 2.0))
-    assert noisy["rel_rmse"] == 0.0 and not noisy["rel_rmse_resolved"]
+    assert math.isnan(noisy["rel_rmse"]) and not noisy["rel_rmse_resolved"]
+    assert noisy["rel_rmse_bound"] == pytest.approx(2.0)
     assert rmse_text(noisy) == "unresolved (< 2.000, the reference noise)"
     clear = image_metrics(np.zeros((4, 4)), reference, stderr=np.full((4, 4), 0.1))
     assert clear["rel_rmse_resolved"] and rmse_text(clear) == f"{math.sqrt(1 - 0.01):.3f}"

@@ -20,7 +20,8 @@ Lengths in mm, coefficients in 1/mm.
   to 1.8) and a light inside it (reference sphere 12 mm) above a black block.
 
 Not in :data:`SCENES`: :func:`homogeneous_cube`, a dense homogeneous cube for checking the model
-without heterogeneity (``studies/homogeneous_cubes.py``, ``tests/render/test_render_homogeneous.py``).
+without heterogeneity (``studies/homogeneous_cubes.py``, ``tests/render/test_render_homogeneous.py``),
+and :func:`thin_box`, a thin box near a small light (``tests/render/test_render_ms_bounds.py``).
 """
 
 from __future__ import annotations
@@ -174,6 +175,18 @@ def homogeneous_cube(optical_depth: float, g: float, width: int = 64) -> RenderS
         camera=Camera((500.0, -1600.0, 450.0), (500.0, 500.0, 450.0), fov=55.0, width=width, height=width),
         name=f"cube tau {optical_depth:g}, g {g:g}",
     )
+
+
+def thin_box(width: int = 16) -> RenderScene:
+    """A 200 mm box of homogeneous medium, optical depth 0.55 across (HG g = 0.9, albedo 0.91), lit by a
+    point light 30 mm above it and seen from the side (``width`` x ``width`` pixels): multiple scattering
+    in a thin medium near a small light (not in :data:`SCENES`)."""
+    return RenderScene(
+        Medium(0.00025, 0.0025, HenyeyGreenstein(0.9)), (0.0, 0.0, 0.0), (200.0, 200.0, 200.0),
+        lights=(PointLight((100.0, 120.0, 230.0), 1e3),),
+        camera=Camera((100.0, -260.0, 110.0), (100.0, 100.0, 110.0), fov=50.0, width=width, height=width),
+        name="thin",
+    )  # fmt: skip
 
 
 SCENES: dict[str, Callable[..., RenderScene]] = {

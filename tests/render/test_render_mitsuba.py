@@ -1,12 +1,13 @@
 """The Mitsuba translation of a render scene (the reference renderer sees the same scene)."""
 
+import json
 import math
 
 import numpy as np
 import pytest
 
 import mspsf  # noqa: F401
-from mspsf.render.compare import image_metrics
+from mspsf.render.compare import image_metrics, resolved_rmse
 from mspsf.render.mitsuba_ref import NO_ROULETTE, mitsuba_scene_dict
 from mspsf.render.scenes import build_scene
 
@@ -45,5 +46,20 @@ def test_metrics_subtract_reference_noise():
     ref = truth + noise * rng.standard_normal(truth.shape)
     m = image_metrics(truth, ref, noise)
     assert m["rel_rmse_raw"] == pytest.approx(0.05, rel=0.05)
-    assert m["rel_rmse"] < 0.01  # the exact image scores ~0 once the reference noise is taken out
+    # the exact image scores ~0 once the reference noise is taken out: below 0.01 or unresolved (NaN)
+    assert m["rel_rmse"] < 0.01 if m["rel_rmse_resolved"] else np.isnan(m["rel_rmse"])
     assert abs(m["rel_bias"]) < 3 * m["rel_bias_err"]
+
+
+def test_an_unresolved_rmse_is_nan_with_its_bound_and_a_check_that_needs_it_fails():
+    """Where the difference is within the reference noise, ``rel_rmse`` is NaN (not 0, which any bound
+    reads as perfect) with ``rel_rmse_bound`` the noise beside it; :func:`resolved_rmse` refuses it. An
+    image 20 % off with 1 % noise is resolved: 0.2."""
+    reference = np.ones((8, 8))
+    within = image_metrics(np.full((8, 8), 1.01), reference, np.full((8, 8), 0.05))
+    assert np.isnan(within["rel_rmse"]) and within["rel_rmse_bound"] == pytest.approx(0.05)
+    assert json.loads(json.dumps(within))["rel_rmse"] != 0.0  # stored as NaN in metrics.json
+    with pytest.raises(ValueError, match="unresolved"):
+        resolved_rmse(within, "enclosure")
+    off = image_metrics(np.full((8, 8), 1.2), reference, np.full((8, 8), 0.01))
+    assert resolved_rmse(off) == pytest.approx(np.sqrt(0.04 - 0.0001))

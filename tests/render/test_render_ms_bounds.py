@@ -1,29 +1,33 @@
-"""The multiple-scattering image against volpath on two small scenes, each within a stated bound.
+"""The multiple-scattering image against volpath on two small scenes, each at its measured model error.
 
 The reference is :func:`mspsf.render.mitsuba_ref.multiple_reference` (volpath full minus
-``max_depth = 2`` with the same seeds: exactly the paths with two or more events), fixed seeds. The
-bound is on the mean relative bias of the multiple-scattering image, ``sum (x - r) / sum r``: the
-default reading must lie inside it with two standard errors to spare (about 95 % confidence), and the
-readings that the bound is meant to reject outside it by more than two standard errors, so that
-every run shows the check able to fail.
+``max_depth = 2`` with the same seeds: exactly the paths with two or more events), fixed seeds; the
+renderer on 32^3 light and diffuse grids at 32 spp. The quantity is the mean relative bias of the
+multiple-scattering image, ``sum (x - r) / sum r``. Its expected value is the model's error in that
+scene, ``MODEL_ERROR``, measured on 10 seed sets nobody chose (reference and renderer seeds drawn at
+random by studies/render_bias_seeds.py: 10705, 982548, 254759, 51973, 881748, 523409, 805744, 584109,
+865397, 242247), and ``SPREAD`` the standard deviation over those sets (both Monte Carlos' noise: on
+the reference of seed 3 the renderer's own spread over 6 seeds is 3.7 % in thin and 1.3 % in dense,
+the reference's stated error 1.7 % and 0.8 %). The test: ``|bias - MODEL_ERROR| <= 4 SPREAD`` (3
+spreads, widened for the spread's own uncertainty from 10 sets; the 10 sets' largest deviation is 1.9
+and 1.7 spreads). A change of the renderer that moves the bias by more fails, in either direction:
 
-Measured (renderer 32^3 light grid and diffuse grid, 2 spp; this file's seeds):
+- thin: a 200 mm box of optical depth 0.55 (HG g = 0.9) with a small point light 30 mm above it, seen
+  from the side, 16x16, volpath 16 x 4096 spp: -5.6 % (spread 2.8 %, range -10.9 to -1.7 %);
+  window +-11.3 %;
+- dense: the plume at 16x16 (optical depth up to 3), volpath 16 x 1024 spp: -0.7 % (spread 1.7 %,
+  range -3.5 to +2.1 %); window +-6.8 %.
 
-- thin: a 200 mm box of optical depth 0.55 (HG g = 0.9) with a small point light 30 mm above it,
-  seen from the side, 16x16, volpath 8 x 2048 spp: the default (ordinates) -6.5 +- 3.9 %; the collimated
-  reading (the default before it) -13.4 % (without the first flight -19.9 %, with the Poisson turn
-  +7.2 %), the split reading (the default before that)
-  +0.7 %, the diffusive reading -1.8 %, the corrected reading without the diffuse field -5.2 %; the
-  similarity transport on both legs counts the camera leg's events twice near the light (+42 %), the
-  previous default is too dark (-58 %), the printed weight too bright (+295 %). Bound +-25 % (the
-  issue's target).
-- dense: the plume at 16x16 (optical depth up to 3), volpath 4 x 256 spp: the default -8.8 +- 3.0 %; the
-  collimated reading -5.3 % (without the first flight -29.6 %: flux-limited diffusion alone is too dark
-  in this transport-thin plume; with the Poisson turn +16.6 %; with the P1 radiance -6.2 %); the split
-  reading -7.7 % (-9.0 % with the P1 radiance of the diffuse field, -21.3 % with it on 16^3 grids); the
-  diffusive reading -13.3 % (with eq. 17's source -35 %: the first event's share 1 - g is what it
-  lacks), without the diffuse field (the corrected reading) -36 %, both legs -47 %, the previous and
-  printed readings -94 % and -96 %. Bound +-25 % (the issue's target).
+This file's seeds give thin -4.1 +- 1.7 %, dense +2.3 +- 0.8 %. Mutations of the code caught here
+(each applied to the code in a throwaway run; the bias they gave with this file's seeds): the diffuse
+field x1.15 (dense +15.8 %), the beam's emission lobe at 0.75 g (dense +11.5 %) or toward the light
+(+30.6 %), the camera leg without the delta's share (+18.5 %), the diffuse source from the unscattered
+light only (-14.8 %), the camera's direction reversed (thin -25.5 %, dense +10.0 %), the rest
+scattered with the medium's g instead of g' (thin -19.6 %, dense -30.4 %). The camera leg scored with
+the full g instead of g' (dense -6.3 %) is inside; test_render_homogeneous.py and
+test_render_ordinates.py catch it. The readings that the tests must reject fall far outside (thin:
+previous -62 %, printed +249 %, both legs +46 %; dense: previous -92 %, printed -96 %, both legs
+-43 %, corrected -33 %, diffusive with eq. 17 -27 %).
 """
 
 import numpy as np
@@ -33,56 +37,50 @@ import mspsf  # noqa: F401
 from mspsf.render.compare import image_metrics
 from mspsf.render.mitsuba_ref import multiple_reference
 from mspsf.render.renderer import RenderSettings, render
-from mspsf.render.scene import Camera, PointLight, RenderScene
-from mspsf.render.scenes import build_scene
+from mspsf.render.scene import RenderScene
+from mspsf.render.scenes import build_scene, thin_box
 from mspsf.render.weights import MSWeight
-from mspsf.scene import HenyeyGreenstein, Medium
-
-
-def _thin() -> RenderScene:
-    return RenderScene(
-        Medium(0.00025, 0.0025, HenyeyGreenstein(0.9)), (0, 0, 0), (200, 200, 200),
-        lights=(PointLight((100.0, 120.0, 230.0), 1e3),),
-        camera=Camera((100.0, -260.0, 110.0), (100.0, 100.0, 110.0), fov=50.0, width=16, height=16),
-        name="thin",
-    )  # fmt: skip
 
 
 def _dense() -> RenderScene:
     return build_scene("plume", 16, 16, 16)
 
 
-CASES = {
-    "thin": (_thin, 2048, 8, 0.25, ("previous", "paper", "both_legs")),
-    "dense": (_dense, 256, 4, 0.25, ("previous", "paper", "both_legs", "corrected", "diffusive eq17")),
-}
+SPP = 32
+CASES = {  # scene, volpath spp per batch, batches, MODEL_ERROR, SPREAD, readings to reject
+    "thin": (thin_box, 4096, 16, -0.056, 0.028, ("previous", "paper", "both_legs")),
+    "dense": (_dense, 1024, 16, -0.007, 0.017,
+              ("previous", "paper", "both_legs", "corrected", "diffusive eq17")),
+}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
 def references():
-    return {name: multiple_reference(make(), spp, n, seed=3) for name, (make, spp, n, _, _) in CASES.items()}
+    return {name: multiple_reference(make(), spp, n, seed=3) for name, (make, spp, n, *_) in CASES.items()}
 
 
 def _bias(scene: RenderScene, weight: MSWeight, ref) -> tuple[float, float]:
-    psf = render(scene, RenderSettings(resolution=32, spp=2, ms_weight=weight, ms_skip=0.0))
+    psf = render(scene, RenderSettings(resolution=32, spp=SPP, ms_weight=weight, ms_skip=0.0))
     m = image_metrics(psf.multiple, ref.mean, ref.stderr)
     return m["rel_bias"], m["rel_bias_err"]
 
 
 @pytest.mark.parametrize("case", list(CASES))
-def test_default_multiple_scattering_is_within_its_bound(case, references):
-    make, _, _, bound, _ = CASES[case]
+def test_default_multiple_scattering_is_at_its_measured_model_error(case, references):
+    make, _, _, model_error, spread, _ = CASES[case]
     bias, err = _bias(make(), MSWeight(), references[case])
-    assert err < 0.1  # the reference resolves the bias
-    assert abs(bias) + 2 * err <= bound, f"{case}: bias {bias:+.3f} +- {err:.3f}, bound {bound}"
+    assert err < spread  # the reference's own noise is below the measured spread
+    assert abs(bias - model_error) <= 4 * spread, (
+        f"{case}: bias {bias:+.3f} +- {err:.3f}; measured model error {model_error:+.3f}, spread {spread}"
+    )
 
 
 @pytest.mark.parametrize("case, reading", [(c, r) for c, (*_, rejected) in CASES.items() for r in rejected])
-def test_rejected_readings_fall_outside_the_bound(case, reading, references):
-    make, _, _, bound, _ = CASES[case]
+def test_rejected_readings_fall_outside_the_window(case, reading, references):
+    make, _, _, model_error, spread, _ = CASES[case]
     name, *source = reading.split()  # "name" or "name source"
     bias, err = _bias(make(), getattr(MSWeight, name)(*source), references[case])
-    assert abs(bias) - 2 * err > bound, f"{case} {reading}: bias {bias:+.3f} +- {err:.3f}, bound {bound}"
+    assert abs(bias - model_error) > 4 * spread, f"{case} {reading}: bias {bias:+.3f} +- {err:.3f}"
 
 
 def test_same_seed_difference_has_no_negative_pixels(references):

@@ -13,6 +13,8 @@
 - The camera's radiance of an HG-lobed field with a split HG phase: the HG lobes' Legendre moments
   multiply, so a lobe of mean cosine ``g1`` scattered by the phase ``f delta + (1 - f) HG_{g2}`` is
   ``f HG_{g1} + (1 - f) sum_l (2 l + 1) (g1 g2)^l P_l(mu) / (4 pi)``.
+- The emission lobe (its mean cosine, its direction, its fluence) and the renderer's camera leg (the
+  split phase of the medium's g: f = g^2, g' = g / (1 + g)) against closed forms.
 - An occluder's face is like the grid's face: the medium beyond a black block is solved exactly as a
   grid that starts there.
 - The delta-Eddington split keeps the mean cosine; bad input is refused with the name of what is wrong.
@@ -22,6 +24,7 @@ import numpy as np
 import pytest
 from numpy.polynomial import legendre
 
+import mspsf.render.renderer as renderer_module
 from mspsf.render.ordinates import (
     OrdinatesField,
     Sweeps,
@@ -31,6 +34,8 @@ from mspsf.render.ordinates import (
     phase_matrix,
     solve_ordinates,
 )  # fmt: skip
+from mspsf.render.renderer import Renderer, RenderSettings
+from mspsf.render.scenes import homogeneous_cube
 
 
 def _hg(g, mu):
@@ -81,18 +86,42 @@ def test_phase_matrix_keeps_energy_and_the_mean_cosine(n):
     np.testing.assert_allclose(np.sum(phase * (dirs @ dirs.T), axis=0), g, rtol=0.04)
 
 
+@pytest.mark.parametrize("w", [(0.0, 0.0, 1.0), (0.3, -0.5, 0.81), (-0.9, 0.2, 0.1)])
+@pytest.mark.parametrize("g", [0.2, 0.44])
+def test_the_emission_lobe_has_the_beam_direction_and_mean_cosine(w, g):
+    """A uniform source in a purely absorbing homogeneous medium (``c h = 1``): deep inside, each
+    direction's radiance is the source's lobe over ``c`` (the sweep is exact for a uniform source), so the
+    radiance's mean cosine about the light's direction of travel is the lobe's ``g``, its first moment
+    points along that direction, and the fluence is ``q / c``. Measured at 64 directions: mean cosine
+    within 0.5 % of ``g``, direction within 0.6 degrees, fluence within 0.05 % (the faces 7 voxels away);
+    bounds 2 %, 2 degrees, 0.2 %. Catches a lobe at ``0.75 g`` (25 % low) or one toward the light."""
+    shape, c = (14, 14, 14), 1.0
+    w = np.array(w) / np.linalg.norm(w)
+    light = np.broadcast_to(w[:, None, None, None], (3, *shape)).copy()
+    zero = np.zeros(shape)
+    field = solve_ordinates(np.ones(shape), light, zero, np.full(shape, c), g, 1.0, n=64)
+    radiance = field.radiance[:, 7, 7, 7]
+    moment = radiance @ field.dirs / radiance.sum()
+    assert moment @ w == pytest.approx(g, rel=0.02)
+    assert np.degrees(np.arccos(min(1.0, moment @ w / np.linalg.norm(moment)))) < 2.0
+    assert field.fluence[7, 7, 7] == pytest.approx(1.0 / c, rel=0.002)
+
+
 def test_the_beam_emits_along_its_direction():
-    """One source voxel whose light travels along +x, no scattering: the fluence 3 voxels downstream is
-    the HG lobe's forward/backward ratio ``((1 + g) / (1 - g))^3`` (18 for g = 0.45) above the fluence 3
-    voxels upstream, within the directions' resolution."""
+    """One source voxel whose light travels along +x, no medium: the fluence 3 voxels downstream over the
+    fluence 3 voxels upstream is the HG lobe's forward/backward ratio ``((1 + g) / (1 - g))^3`` (18.3 for
+    g = 0.45) lowered by the sweep's numerical diffusion (the bilinear reads spread a point source's
+    light sideways, which fills the backward side more than the forward): measured 0.78 (64 directions),
+    0.80 (128), 0.80 (256) of it; bounds 0.7-1.0. A lobe at ``0.75 g`` gives 7.2 (0.39)."""
+    g = 0.45
     shape = (15, 15, 15)
     q = np.zeros(shape)
     q[7, 7, 7] = 1.0
     light = np.zeros((3, *shape))
     light[0] = 1.0
     zero = np.zeros(shape)
-    phi = solve_ordinates(q, light, zero, zero, 0.45, 1.0, n=128).fluence
-    assert 6.0 < phi[10, 7, 7] / phi[4, 7, 7] < 54.0
+    phi = solve_ordinates(q, light, zero, zero, g, 1.0, n=128).fluence
+    assert 0.7 < phi[10, 7, 7] / phi[4, 7, 7] / ((1 + g) / (1 - g)) ** 3 < 1.0
     assert phi[7, 10, 7] == pytest.approx(phi[7, 4, 7], rel=0.1)  # sideways it is symmetric
 
 
@@ -140,6 +169,34 @@ def test_camera_radiance_of_an_hg_lobe_multiplies_the_moments(f):
     # the delta's L(w_c) is interpolated with a kernel of half the directions' spacing, which rounds the
     # lobe's peak off by 4-6 % (measured); the lobe's own part is a quadrature, within 2 %
     np.testing.assert_allclose(got, exact, rtol=0.07 if f else 0.02)
+
+
+@pytest.mark.parametrize("axis", [(0.0, 1.0, 0.0), (1.0, 1.0, 0.0)])
+def test_the_renderer_scores_the_camera_leg_with_the_split_phase(axis, monkeypatch):
+    """The renderer's camera leg, closed form: with the solve replaced by a known field (an HG lobe of mean
+    cosine ``g1 = 0.5`` about ``axis`` at every voxel), the field :class:`Renderer` marches is the lobe
+    scattered toward the camera by the delta-Eddington split of the medium's ``g = 0.8``: ``f = g^2``,
+    ``g' = g / (1 + g)`` (Joseph et al. 1976), ``f HG_{g1}(mu) + (1 - f) sum_l (2 l + 1) (g1 g')^l P_l(mu)
+    / (4 pi)``, ``mu`` the cosine between ``axis`` and the voxel's direction to the camera (-1 to -0.5
+    here, where the delta's interpolation is smooth). Measured within 1.6 % at 96 directions; bound 3 %.
+    Scored with the full ``g`` instead of ``g'`` it is 17-23 % off, without the delta's share 48-58 %."""
+    g, g1, n = 0.8, 0.5, 96
+    axis = np.array(axis) / np.linalg.norm(axis)
+
+    def known_field(source, *_args):
+        dirs = directions(n)
+        return OrdinatesField(_hg(g1, dirs @ axis)[:, None, None, None] * np.ones((1, *source.shape)), dirs,
+                              1, 0.0)  # fmt: skip
+
+    monkeypatch.setattr(renderer_module, "solve_ordinates", known_field)
+    scene = homogeneous_cube(2.25, g, 4)
+    renderer = Renderer(scene, RenderSettings(resolution=8, diffuse_resolution=8, directions=n))
+    got = renderer._diffuse(scene.lights[0])
+    toward = np.asarray(scene.camera.origin)[:, None, None, None] - renderer.diffuse_grid.centres()
+    mu = np.einsum("c,c...->...", axis, toward / np.linalg.norm(toward, axis=0))
+    f, g_rest = g * g, g / (1 + g)
+    series = legendre.legval(mu, [(2 * k + 1) * (g1 * g_rest) ** k / (4 * np.pi) for k in range(60)])
+    np.testing.assert_allclose(got, f * _hg(g1, mu) + (1 - f) * series, rtol=0.03)
 
 
 def test_delta_eddington_split_keeps_the_mean_cosine():

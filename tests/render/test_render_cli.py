@@ -2,6 +2,7 @@
 
 import argparse
 import json
+import math
 
 import numpy as np
 import pytest
@@ -45,7 +46,13 @@ def test_compare_writes_metrics(tmp_path, monkeypatch):
     assert main_render(args) == 0
     metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
     for part in ("whole", "single", "multiple"):
-        assert set(metrics[part]) >= {"rel_rmse", "rel_bias", "rel_bias_err"}
+        m = metrics[part]
+        assert set(m) >= {"rel_rmse", "rel_rmse_resolved", "rel_rmse_bound", "rel_bias", "rel_bias_err"}
+        # an unresolved RMSE is stored as NaN with the reference noise it is below, never as 0
+        if m["rel_rmse_resolved"]:
+            assert m["rel_rmse"] > 0 and math.isnan(m["rel_rmse_bound"])
+        else:
+            assert math.isnan(m["rel_rmse"]) and m["rel_rmse_bound"] == m["ref_noise_rmse"] > 0
     assert (tmp_path / "out" / "side_by_side.png").exists()
     assert list((tmp_path / "store" / "render").glob("ref_*.npz"))  # the references were cached
 

@@ -1,0 +1,469 @@
+"""The radiative transfer equation for the tank's pencil beam, solved deterministically (numpy/scipy).
+
+A beam of unit power enters a laterally infinite slab ``0 <= x <= length`` at the origin along +x
+(absorption a, scattering b, phase function HG or isotropic; vacuum at both faces). The solver returns
+what the Monte Carlo's radial tallies hold, on the same (annulus, x) bins and per launched photon:
+the scattered fluence (1/mm^2) and the direction-filtered scattering-event density (1/mm^3: events at
+rate b of photons arriving within ``max_angle`` of +x, the paper's estimator), with order 0 (the
+uncollided beam, a line on the axis, and its first collisions) apart. See docs/transport.md.
+
+Method. The once-scattered light is exact in real space (:mod:`mspsf.model.transport_single`). The
+rest is solved in the lateral Fourier domain: with the lateral frequency k along y the radiance
+``L(k, x, mu, phi)`` obeys
+
+    mu dL/dx + (c + i k s cos phi) L = b int p L' dOmega' + b exp(-c x) p(mu),    s = sqrt(1 - mu^2),
+
+a one-dimensional slab problem for every k. Directions are discrete ordinates in mu (panels in the polar
+angle, the filter's cone a whole panel) and cosine modes in phi (:mod:`mspsf.model.transport_angles`);
+``i cos phi`` couples mode m to m +- 1 and becomes real after the substitution ``L_m -> (-i)^m L_m``.
+The resulting constant-coefficient linear system in x is solved exactly (no x grid) by its
+eigenvectors, halved in size by the mu -> -mu symmetry as in DISORT (Stamnes et al. 1988), with
+exponentials scaled from the face where they start. The discrete system's own once-scattered part is
+subtracted in the same discretisation and the exact one added back, which removes the ray effects of
+discrete ordinates from the singly scattered light. The annulus means follow from the encircled power
+``P(R) = R int_0^inf F(k) J1(k R) dk`` of a cubic spline of F in ln k.
+Lengths in mm, coefficients in 1/mm, angles in rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy import interpolate, special
+
+from mspsf.model._validation import check_medium
+from mspsf.model.transport_angles import AngularGrid, azimuthal_kernel
+from mspsf.model.transport_single import single_scattered_bins
+from mspsf.scene import Medium, check_positive
+
+__all__ = [
+    "SlabBalance",
+    "TransportDiscretisation",
+    "TransportTallies",
+    "slab_balance",
+    "transport_tallies",
+    "transport_transform",
+]
+
+_X_NODES, _X_WEIGHTS = np.polynomial.legendre.leggauss(4)
+_K_NODES, _K_WEIGHTS = np.polynomial.legendre.leggauss(16)
+
+
+@dataclass(frozen=True)
+class TransportDiscretisation:
+    """Orders of the solver: polar nodes per panel, azimuthal modes, lateral frequencies.
+
+    Attributes
+    ----------
+    nodes : int
+        Gauss-Legendre nodes per polar panel and hemisphere (default 4).
+    modes : int
+        Highest azimuthal cosine mode (default 8).
+    k_per_decade : int
+        Lateral frequencies per decade between ``k_min`` and ``k_max`` (default 12), plus k = 0.
+    k_min, k_max : float
+        Range of the lateral frequencies (1/mm; defaults 1e-4 and 10).
+    psi_points : int
+        Trapezoid intervals of the azimuthal kernel integral (default 720).
+    """
+
+    nodes: int = 4
+    modes: int = 8
+    k_per_decade: int = 12
+    k_min: float = 1e-4
+    k_max: float = 10.0
+    psi_points: int = 720
+
+    def __post_init__(self) -> None:
+        for name, low, high in (("nodes", 1, 64), ("modes", 0, 128), ("k_per_decade", 2, 200)):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and low <= value <= high):
+                raise ValueError(f"{name} = {value!r} is not valid; valid range: integers {low} to {high}")
+        check_positive("k_min", self.k_min, "1/mm")
+        check_positive("k_max", self.k_max, "1/mm")
+        if not self.k_max > self.k_min:
+            raise ValueError(f"k_max = {self.k_max!r} 1/mm is not above k_min = {self.k_min!r} 1/mm")
+
+    def refined(self, factor: int = 2) -> TransportDiscretisation:
+        """Every order multiplied by ``factor`` (the convergence study's doubling)."""
+        return replace(
+            self,
+            nodes=self.nodes * factor,
+            modes=self.modes * factor,
+            k_per_decade=self.k_per_decade * factor,
+            psi_points=self.psi_points * factor,
+        )
+
+    @cached_property
+    def frequencies(self) -> NDArray[np.float64]:
+        """The lateral frequencies solved (1/mm): 0, then log-spaced from k_min to k_max."""
+        decades = math.log10(self.k_max / self.k_min)
+        count = max(2, math.ceil(decades * self.k_per_decade) + 1)
+        return np.concatenate([[0.0], np.geomspace(self.k_min, self.k_max, count)])
+
+
+def polar_panels(max_angle: float | None) -> tuple[float, ...]:
+    """Polar panel edges (rad) of the forward hemisphere: 0, the cone (default 5 degrees), two more of
+    its width, then widths growing by 1.5 up to pi/2 (0, 5, 10, 15, 22.5, 33.8, 50.6, 75.9, 90 deg)."""
+    first = math.radians(5.0) if max_angle is None else max_angle
+    if not 0.0 < first <= math.pi / 2:
+        raise ValueError(f"max_angle = {max_angle!r} rad is not valid; valid range: 0 < max_angle <= pi/2")
+    edges = [0.0, first, 2.0 * first, 3.0 * first]
+    while edges[-1] < math.pi / 2:
+        edges.append(1.5 * edges[-1])
+    edges = [e for e in edges if e < math.pi / 2 - 0.5 * first] + [math.pi / 2]
+    return tuple(edges)
+
+
+def _azimuthal_coupling(modes: int) -> NDArray[np.float64]:
+    """The real matrix of ``i cos(phi)`` on the modes ``(-i)^m L_m`` of ``L = sum_m L_m cos(m phi)``.
+
+    ``cos(phi) L`` has the modes ``L_1 / 2`` (m = 0), ``L_0 + L_2 / 2`` (m = 1) and
+    ``(L_{m-1} + L_{m+1}) / 2``; the substitution turns ``i`` times that into ``+T[m, m+1]`` above and
+    ``-T[m, m-1]`` below the diagonal. Modes above ``modes`` are dropped.
+    """
+    k = np.zeros((modes + 1, modes + 1))
+    for m in range(modes):
+        k[m, m + 1] = 0.5
+        k[m + 1, m] = -(1.0 if m == 0 else 0.5)
+    return k
+
+
+def _bin_nodes(x_edges: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """4-point Gauss nodes in every x bin and the weights of the bin mean, shapes (nx, 4)."""
+    lo, hi = x_edges[:-1, None], x_edges[1:, None]
+    return lo + (_X_NODES + 1.0) * (hi - lo) / 2.0, np.broadcast_to(_X_WEIGHTS / 2.0, (lo.size, 4))
+
+
+@dataclass(frozen=True)
+class _Slab:
+    """Everything that does not depend on k: medium, geometry, directions, kernel."""
+
+    medium: Medium
+    length: float
+    max_angle: float | None
+    disc: TransportDiscretisation
+
+    @cached_property
+    def grid(self) -> AngularGrid:
+        return AngularGrid(polar_panels(self.max_angle), self.disc.nodes)
+
+    @cached_property
+    def kernel(self) -> NDArray[np.float64]:
+        g = self.grid
+        mu = np.concatenate([g.mu, -g.mu])
+        w = np.concatenate([g.weights, g.weights])
+        return azimuthal_kernel(self.medium.phase, mu, w, self.disc.modes, self.disc.psi_points)
+
+    @cached_property
+    def readouts(self) -> dict[str, NDArray[np.float64]]:
+        """Weights over (hemisphere, node, mode), flattened to (2, N), of the fluence (``2 pi w`` on
+        mode 0), of the radiance within the cone and of the net flux along +x (``+-2 pi w mu``)."""
+        g, m1 = self.grid, self.disc.modes + 1
+        flu = np.zeros((2, g.mu.size, m1))
+        flu[:, :, 0] = 2.0 * math.pi * g.weights
+        cone = np.zeros_like(flu)
+        if self.max_angle is None:
+            cone[:] = flu
+        else:
+            inside = g.cone(self.max_angle)
+            cone[0, inside, 0] = 2.0 * math.pi * g.weights[inside]
+        flux = np.zeros_like(flu)
+        flux[0, :, 0] = 2.0 * math.pi * g.weights * g.mu
+        flux[1, :, 0] = -flux[0, :, 0]
+        return {name: w.reshape(2, -1) for name, w in (("fluence", flu), ("cone", cone), ("flux", flux))}
+
+    def operators(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``alpha`` at k = 0, the k-coefficient ``diag(s) (x) K`` and ``beta`` (N x N, N = n (modes + 1))."""
+        g, m1 = self.grid, self.disc.modes + 1
+        n = g.mu.size
+        b, c = self.medium.scattering, self.medium.extinction
+        kern = self.kernel  # (m, 2n, 2n)
+        alpha = np.zeros((n, m1, n, m1))
+        beta = np.zeros((n, m1, n, m1))
+        for m in range(m1):
+            alpha[:, m, :, m] = -b * kern[m, :n, :n]
+            beta[:, m, :, m] = -b * kern[m, :n, n:]
+        alpha = alpha.reshape(n * m1, n * m1) + c * np.eye(n * m1)
+        s = np.sqrt(1.0 - g.mu**2)
+        coupling = np.kron(np.diag(s), _azimuthal_coupling(self.disc.modes))
+        return alpha, coupling, beta.reshape(n * m1, n * m1)
+
+    def sources(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """First-collision source ``b p(+-mu_i)`` on mode 0, per hemisphere, flattened (N,), scaled to
+        integrate to b on the grid (the discrete system conserves the first collisions' energy)."""
+        g, m1 = self.grid, self.disc.modes + 1
+        b = self.medium.scattering
+        q = np.zeros((2, g.mu.size, m1))
+        forward, backward = self.medium.phase.pdf(g.mu), self.medium.phase.pdf(-g.mu)
+        total = 2.0 * math.pi * float(g.weights @ (forward + backward))  # 1 but for the rule's error
+        q[0, :, 0] = b * forward / total
+        q[1, :, 0] = b * backward / total
+        return q[0].ravel(), q[1].ravel()
+
+
+def _solve_all_orders(
+    slab: _Slab, k: NDArray[np.float64], x: NDArray[np.float64], names: tuple[str, ...] = ("fluence", "cone")
+) -> list[NDArray[np.float64]]:
+    """The readouts ``names`` of the discrete system's scattered radiance at (k, x): (nk, nx) each."""
+    alpha0, coupling, beta = slab.operators()
+    q_plus, q_minus = slab.sources()
+    g, m1 = slab.grid, slab.disc.modes + 1
+    inv_mu = np.repeat(1.0 / g.mu, m1)
+    c, length = slab.medium.extinction, slab.length
+    nn = inv_mu.size
+    readouts = [slab.readouts[name] for name in names]
+    outs = [np.empty((k.size, x.size)) for _ in names]
+    eye = np.eye(nn)
+    for chunk in np.array_split(np.arange(k.size), max(1, k.size // 16)):
+        kk = k[chunk][:, None, None]
+        xmat = inv_mu[:, None] * (alpha0[None] + kk * coupling[None])
+        ymat = np.broadcast_to(inv_mu[:, None] * beta, xmat.shape)
+        lam2, v = np.linalg.eig((xmat - ymat) @ (xmat + ymat))
+        lam = np.sqrt(lam2.astype(complex))
+        u = ((xmat + ymat) @ v) / lam[:, None, :]
+        gp_plus, gp_minus = (v + u) / 2.0, (v - u) / 2.0  # modes exp(-lam x)
+        decay = np.exp(-lam * length)
+        # Particular solution Z exp(-c x): [[X - c, Y], [Y, X + c]] Z = [q+/mu, q-/mu].
+        big = np.block([[xmat - c * eye, ymat], [ymat, xmat + c * eye]])
+        rhs = np.concatenate([inv_mu * q_plus, inv_mu * q_minus])
+        z = np.linalg.solve(big, np.broadcast_to(rhs, (len(chunk), 2 * nn))[..., None])[..., 0]
+        # Boundary conditions: L+(0) = 0, L-(length) = 0; modes exp(-lam x) (A) and exp(-lam (L - x)) (B).
+        bc = np.block(
+            [
+                [gp_plus, gp_minus * decay[:, None, :]],
+                [gp_minus * decay[:, None, :], gp_plus],
+            ]
+        )
+        bc_rhs = -np.concatenate([z[:, :nn], z[:, nn:] * math.exp(-c * length)], axis=1)
+        coef = np.linalg.solve(bc, bc_rhs[..., None].astype(complex))[..., 0]
+        a_coef, b_coef = coef[:, :nn], coef[:, nn:]
+        for readout, out in zip(readouts, outs, strict=True):
+            ra = readout[0] @ gp_plus + readout[1] @ gp_minus  # (nk, modes): modes exp(-lam x)
+            rb = readout[0] @ gp_minus + readout[1] @ gp_plus  # modes exp(-lam (L - x))
+            rz = z[:, :nn] @ readout[0] + z[:, nn:] @ readout[1]
+            value = (
+                np.einsum("kj,kjx->kx", a_coef * ra, np.exp(-lam[:, :, None] * x[None, None, :]))
+                + np.einsum("kj,kjx->kx", b_coef * rb, np.exp(-lam[:, :, None] * (length - x)[None, None, :]))
+                + rz[:, None] * np.exp(-c * x)[None, :]
+            )
+            out[chunk] = value.real
+    return outs
+
+
+def _solve_first_order(slab: _Slab, k: NDArray[np.float64], x: NDArray[np.float64]):
+    """The discrete system's once-scattered part (no scattering operator), same readouts, (nk, nx)."""
+    g = slab.grid
+    coupling = _azimuthal_coupling(slab.disc.modes)
+    kappa, w = np.linalg.eig(coupling)
+    weight0 = w[0, :] * np.linalg.inv(w)[:, 0]  # mode-0 response to a mode-0 source, per eigenvalue
+    c, length = slab.medium.extinction, slab.length
+    q_plus, q_minus = (q.reshape(g.mu.size, -1)[:, 0] for q in slab.sources())
+    s = np.sqrt(1.0 - g.mu**2)
+    out_f = np.zeros((k.size, x.size))
+    out_c = np.zeros((k.size, x.size))
+    inside = np.ones(g.mu.size, bool) if slab.max_angle is None else g.cone(slab.max_angle)
+    xx = x[None, None, :]
+    for i in range(g.mu.size):
+        sigma = (c + k[:, None, None] * s[i] * kappa[None, :, None]) / g.mu[i]  # (nk, modes, 1)
+        for sign, source in ((1.0, q_plus[i]), (-1.0, q_minus[i])):
+            if sign > 0:
+                rate, span = sigma - c, xx
+            else:
+                rate, span = sigma + c, length - xx
+            small = np.abs(rate * span) < 1e-8
+            safe = np.where(small, 1.0, rate)
+            factor = np.where(small, span, -np.expm1(-rate * span) / safe)
+            value = (source / g.mu[i]) * np.exp(-c * xx) * factor
+            total = np.einsum("j,kjx->kx", weight0, value).real * 2.0 * math.pi * g.weights[i]
+            out_f += total
+            if sign > 0 and inside[i]:
+                out_c += total
+    return out_f, out_c
+
+
+def transport_transform(
+    medium: Medium,
+    length: float,
+    x: ArrayLike,
+    max_angle: float | None = math.radians(5.0),
+    discretisation: TransportDiscretisation = TransportDiscretisation(),
+    *,
+    orders: str = "multiple",
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Lateral Fourier transforms at ``x`` (mm) of the discrete system's scattered light.
+
+    Returns ``(k, fluence, cone)``: the frequencies (1/mm), the transformed fluence (per unit power,
+    dimensionless: its value at k = 0 is the fluence integrated over the plane, 1/mm^2 * mm^2) and the
+    transformed radiance integrated over the cone, shapes (nk, nx). ``orders``: ``"all"`` (every
+    scattered order of the discrete system), ``"first"`` (its once-scattered part) or ``"multiple"``
+    (the difference: twice and more).
+    """
+    slab = _slab(medium, length, max_angle, discretisation)
+    xx = np.asarray(x, dtype=np.float64)
+    if xx.ndim != 1 or np.any(xx < 0) or np.any(xx > slab.length):
+        raise ValueError(f"x = {x!r} is not valid; expected a 1-D array of depths in [0, {slab.length}] mm")
+    if orders not in ("all", "first", "multiple"):
+        raise ValueError(f"orders = {orders!r} is not valid; valid: 'all', 'first', 'multiple'")
+    k = discretisation.frequencies
+    if orders == "first":
+        return (k, *_solve_first_order(slab, k, xx))
+    f_all, c_all = _solve_all_orders(slab, k, xx)
+    if orders == "all":
+        return k, f_all, c_all
+    f_one, c_one = _solve_first_order(slab, k, xx)
+    return k, f_all - f_one, c_all - c_one
+
+
+@dataclass(frozen=True)
+class SlabBalance:
+    """Where the beam's power goes in the discrete system (fractions of the launched power, k = 0).
+
+    ``reflected`` leaves through x = 0, ``transmitted`` through x = length (uncollided included),
+    ``absorbed`` is ``a`` times the plane-integrated fluence integrated over the slab.
+    """
+
+    reflected: float
+    transmitted: float
+    absorbed: float
+
+
+def slab_balance(
+    medium: Medium,
+    length: float,
+    max_angle: float | None = math.radians(5.0),
+    discretisation: TransportDiscretisation = TransportDiscretisation(),
+    *,
+    panels: int = 40,
+) -> SlabBalance:
+    """Reflected, transmitted and absorbed fractions of a unit beam from the solver's net flux and fluence.
+
+    The fluence is integrated over x by Gauss-Legendre panels (8 nodes) graded geometrically towards
+    both faces, where the exponentials of the grazing directions live (``panels`` per half).
+    """
+    slab = _slab(medium, length, max_angle, discretisation)
+    half = 0.5 * slab.length
+    inner = half * np.geomspace(1e-7, 1.0, panels + 1)
+    edges = np.concatenate([[0.0], inner, slab.length - inner[-2::-1], [slab.length]])
+    t, w = np.polynomial.legendre.leggauss(8)
+    lo, hi = edges[:-1, None], edges[1:, None]
+    xq = (lo + (t + 1.0) * (hi - lo) / 2.0).ravel()
+    wq = (w * (hi - lo) / 2.0).ravel()
+    x = np.concatenate([[0.0, slab.length], xq])
+    fluence, flux = _solve_all_orders(slab, np.zeros(1), x, ("fluence", "flux"))
+    c, a = slab.medium.extinction, slab.medium.absorption
+    uncollided_absorbed = a * (-math.expm1(-c * slab.length) / c if c > 0 else slab.length)
+    return SlabBalance(
+        reflected=float(-flux[0, 0]),
+        transmitted=float(flux[0, 1] + math.exp(-c * slab.length)),
+        absorbed=float(a * fluence[0, 2:] @ wq + uncollided_absorbed),
+    )
+
+
+def _slab(medium: Medium, length: float, max_angle: float | None, disc: TransportDiscretisation) -> _Slab:
+    medium = check_medium(medium)
+    length = check_positive("length", length, "mm")
+    if max_angle is not None:
+        max_angle = check_positive("max_angle", max_angle, "rad")
+        if max_angle > math.pi / 2:
+            raise ValueError(
+                f"max_angle = {max_angle!r} rad is not valid; valid range: 0 < max_angle <= pi/2"
+            )
+    if not isinstance(disc, TransportDiscretisation):
+        raise ValueError(f"discretisation = {disc!r} is not a TransportDiscretisation")
+    return _Slab(medium, length, max_angle, disc)
+
+
+def annulus_means(k: NDArray[np.float64], transform: NDArray[np.float64], r_edges: NDArray[np.float64]):
+    """Mean over each annulus of the inverse Hankel transform of ``transform`` (nk, ...) on ``k`` (1/mm).
+
+    ``P(R) = R int F(k) J1(k R) dk`` (the power within R) from a cubic spline of F in ln k (F constant
+    below the first nonzero k, zero above the last), by 16-point Gauss-Legendre panels of at most a
+    quarter period of J1 at the largest radius; the annulus mean is ``dP / (pi d(R^2))``.
+    """
+    positive = k > 0
+    lk = np.log(k[positive])
+    spline = interpolate.CubicSpline(lk, transform[positive], axis=0)
+    r_max = float(r_edges[-1])
+    step = min(0.5 * math.pi / r_max, 0.05)
+    panels = np.arange(0.0, k[-1] + step, step)
+    panels[-1] = k[-1]
+    lo, hi = panels[:-1, None], panels[1:, None]
+    nodes = (lo + (_K_NODES + 1.0) * (hi - lo) / 2.0).ravel()
+    weights = (_K_WEIGHTS * (hi - lo) / 2.0).ravel()
+    first = k[positive][0]
+    power = np.zeros((r_edges.size, *transform.shape[1:]))
+    for part in np.array_split(np.arange(nodes.size), max(1, nodes.size * r_edges.size // 2_000_000)):
+        values = spline(np.log(np.maximum(nodes[part], first)))
+        bessel = r_edges[None, :] * special.j1(nodes[part, None] * r_edges[None, :])  # (nodes, edges)
+        power += np.tensordot(bessel * weights[part, None], values, axes=(0, 0))  # (edges, ...)
+    return np.diff(power, axis=0) / (math.pi * np.diff(r_edges**2))[:, None]
+
+
+@dataclass(frozen=True)
+class TransportTallies:
+    """The solver's answer on the Monte Carlo's bins, per launched photon (see :func:`transport_tallies`).
+
+    ``radial_fluence`` (1/mm^2) and ``radial_slice`` (1/mm^3) have shape (2, nr, nx) like the Monte
+    Carlo's radial tallies: order 0 the uncollided beam (fluence) or its first collisions (events), all
+    in the first annulus; order 1 everything scattered. ``single_*`` are the exact once-scattered
+    parts (nr, nx), included in order 1.
+    """
+
+    r_edges: NDArray[np.float64]
+    x_edges: NDArray[np.float64]
+    radial_fluence: NDArray[np.float64]
+    radial_slice: NDArray[np.float64]
+    single_fluence: NDArray[np.float64]
+    single_slice: NDArray[np.float64]
+
+
+def _check_edges(name: str, edges: ArrayLike, low: float, high: float) -> NDArray[np.float64]:
+    e = np.asarray(edges, dtype=np.float64)
+    if e.ndim != 1 or e.size < 2 or not np.all(np.isfinite(e)) or np.any(np.diff(e) <= 0):
+        raise ValueError(f"{name} = {edges!r} is not valid; expected >= 2 increasing finite edges in mm")
+    if e[0] < low or e[-1] > high:
+        raise ValueError(f"{name} spans [{e[0]}, {e[-1]}] mm; valid range: [{low}, {high}] mm")
+    return e
+
+
+def transport_tallies(
+    medium: Medium,
+    length: float,
+    r_edges: ArrayLike,
+    x_edges: ArrayLike,
+    max_angle: float | None = math.radians(5.0),
+    discretisation: TransportDiscretisation = TransportDiscretisation(),
+) -> TransportTallies:
+    """Scattered fluence and filtered event density of the tank's beam on (annulus, x) bins.
+
+    ``medium`` (1/mm), slab ``length`` (mm), ``r_edges`` (mm, from 0), ``x_edges`` (mm, within the slab),
+    ``max_angle`` (rad, the filter's cone half-angle, at most pi/2; None: no filter). Bin means per
+    launched photon: see :class:`TransportTallies`.
+    """
+    slab = _slab(medium, length, max_angle, discretisation)
+    r_e = _check_edges("r_edges", r_edges, 0.0, math.inf)
+    if r_e[0] != 0.0:
+        raise ValueError(f"r_edges[0] = {r_e[0]!r}; the annuli must start on the axis (r_edges[0] = 0)")
+    x_e = _check_edges("x_edges", x_edges, 0.0, slab.length)
+    xg, wg = _bin_nodes(x_e)
+    k, fluence_k, cone_k = transport_transform(
+        slab.medium, slab.length, xg.ravel(), max_angle, discretisation, orders="multiple"
+    )
+    b, c = slab.medium.scattering, slab.medium.extinction
+    multiple = annulus_means(k, np.concatenate([fluence_k, b * cone_k], axis=1), r_e)
+    nx = x_e.size - 1
+    mean = (multiple.reshape(r_e.size - 1, 2, nx, 4) * wg[None, None]).sum(axis=-1)
+    single_f, single_s = single_scattered_bins(slab.medium, slab.length, r_e, x_e, max_angle)
+    uncollided = (np.exp(-c * xg) * wg).sum(axis=1) / (math.pi * r_e[1] ** 2)
+    fluence = np.zeros((2, r_e.size - 1, nx))
+    events = np.zeros_like(fluence)
+    fluence[0, 0] = uncollided
+    events[0, 0] = b * uncollided
+    fluence[1] = mean[:, 0] + single_f
+    events[1] = mean[:, 1] + single_s
+    return TransportTallies(r_e, x_e, fluence, events, single_f, single_s)

@@ -1,0 +1,182 @@
+"""The slab transport solver (mspsf.model.transport) against closed forms and independent solutions.
+
+References, none computed by mspsf.model.transport: the uncollided beam ``exp(-c x)``; the
+once-scattered light by scipy's adaptive double quadrature of its definition in real space (a line
+source ``b exp(-c x')`` seen at distance d under the angle Theta); the reflectance of a thick
+isotropically scattering slab, ``1 - H(1) sqrt(1 - omega)`` with Chandrasekhar's H function solved
+here from its integral equation (and checked on his moment identity); energy conservation; the Hankel
+pair (annulus means integrated over the plane against the transform at k = 0). Each check is also run
+on a deliberately wrong input (b or omega changed by 1 %, the phase kernel left unscaled) to show
+that it fails.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import integrate
+
+from mspsf.model import transport_angles
+from mspsf.model.transport import (
+    TransportDiscretisation,
+    slab_balance,
+    transport_tallies,
+    transport_transform,
+)
+from mspsf.model.transport_single import single_scattered_bins
+from mspsf.scene import HenyeyGreenstein, Isotropic, Medium
+
+CONE = math.radians(5.0)
+COARSE = TransportDiscretisation(nodes=3, modes=4, k_per_decade=6)
+
+
+def _hg(cos_theta: float, g: float) -> float:
+    """Henyey-Greenstein pdf per steradian, written out here."""
+    d = 1.0 + g * g - 2.0 * g * cos_theta
+    return (1.0 - g * g) / (4.0 * math.pi * d * math.sqrt(d))
+
+
+def _single_point(b: float, c: float, g: float, length: float, x: float, r: float, cone: bool) -> float:
+    """Once-scattered fluence (1/mm^2) at (x, r) from its definition: a line source on the axis."""
+
+    def integrand(xs: float) -> float:
+        d = math.hypot(x - xs, r)
+        cos_theta = (x - xs) / d
+        if cone and cos_theta < math.cos(CONE):
+            return 0.0
+        return b * math.exp(-c * xs) * _hg(cos_theta, g) * math.exp(-c * d) / d**2
+
+    cut = x - r / math.tan(CONE)
+    points = [p for p in (x, cut) if 0.0 < p < length] if cone else [x]
+    return integrate.quad(integrand, 0.0, length, points=points, limit=400, epsabs=0.0, epsrel=1e-9)[0]
+
+
+def _single_annulus(b, c, g, length, x, r_lo, r_hi, cone=False):
+    """Annulus mean of :func:`_single_point` by adaptive quadrature in r (1/mm^2)."""
+    area = math.pi * (r_hi**2 - r_lo**2)
+    value = integrate.quad(
+        lambda r: 2.0 * math.pi * r * _single_point(b, c, g, length, x, r, cone),
+        r_lo,
+        r_hi,
+        epsabs=0.0,
+        epsrel=1e-8,
+        limit=200,
+    )[0]
+    return value / area
+
+
+def _chandrasekhar_h(omega: float, mu: float, nodes: int = 400) -> tuple[float, float]:
+    """H(mu) of isotropic scattering with albedo ``omega`` < 1 and its zeroth moment ``int_0^1 H dmu``.
+
+    Iterates ``H(mu) = 1 + (omega / 2) mu H(mu) int_0^1 H(mu') / (mu + mu') dmu'`` (Chandrasekhar,
+    Radiative Transfer, 1960, ch. V) on Gauss-Legendre nodes, then evaluates the equation at ``mu``.
+    """
+    t, w = np.polynomial.legendre.leggauss(nodes)
+    m, w = (t + 1.0) / 2.0, w / 2.0
+    h = np.ones(nodes)
+    for _ in range(5000):
+        h_new = 1.0 + 0.5 * omega * m * h * ((h * w)[None, :] / (m[:, None] + m)).sum(axis=1)
+        if np.max(np.abs(h_new - h)) < 1e-14:
+            break
+        h = h_new
+    return 1.0 / (1.0 - 0.5 * omega * mu * float(((h * w) / (mu + m)).sum())), float(h @ w)
+
+
+# --- closed forms -------------------------------------------------------------------------------
+
+
+def test_no_scattering_leaves_the_uncollided_beam_only() -> None:
+    medium = Medium(0.01, 0.0, HenyeyGreenstein(0.9))
+    r_edges, x_edges = np.arange(0.0, 6.0), np.array([0.0, 20.0, 60.0, 100.0])
+    t = transport_tallies(medium, 100.0, r_edges, x_edges, CONE, COARSE)
+    assert np.all(t.radial_fluence[1] == 0.0) and np.all(t.radial_slice == 0.0)
+    expected = (
+        (np.exp(-0.01 * x_edges[:-1]) - np.exp(-0.01 * x_edges[1:])) / (0.01 * np.diff(x_edges)) / math.pi
+    )
+    np.testing.assert_allclose(t.radial_fluence[0, 0], expected, rtol=1e-6)
+    assert np.all(t.radial_fluence[0, 1:] == 0.0)
+
+
+@pytest.mark.parametrize(("x", "r_lo", "r_hi"), [(30.0, 0.0, 1.0), (90.0, 4.0, 5.0), (150.0, 10.0, 11.0)])
+def test_once_scattered_matches_adaptive_quadrature(x: float, r_lo: float, r_hi: float) -> None:
+    """The t-substitution quadrature against scipy's adaptive quadrature in (r, x'), at one x.
+
+    At r = 4-5 mm (x = 90) and 10-11 mm (x = 150) the cone's edge cuts the source line inside the slab.
+    Measured: agreement to 1e-10 (fluence and cone); a scattering coefficient 1 % off is 1 % off.
+    """
+    b, a, g, length = 0.1, 0.0003, 0.9, 184.0
+    medium = Medium(a, b, HenyeyGreenstein(g))
+    x_edges = np.array([x - 1e-4, x + 1e-4])  # a thin bin: its mean is the value at x to 1e-9
+    r_edges = np.array([0.0, r_lo, r_hi]) if r_lo > 0 else np.array([0.0, r_hi])
+    fluence, filtered = single_scattered_bins(medium, length, r_edges, x_edges, CONE)
+    ref_f = _single_annulus(b, a + b, g, length, x, r_lo, r_hi)
+    ref_s = b * _single_annulus(b, a + b, g, length, x, r_lo, r_hi, cone=True)
+    assert ref_s > 0.0
+    assert fluence[-1, 0] == pytest.approx(ref_f, rel=1e-7)
+    assert filtered[-1, 0] == pytest.approx(ref_s, rel=1e-7)
+    wrong, _ = single_scattered_bins(Medium(a, 1.01 * b, HenyeyGreenstein(g)), length, r_edges, x_edges, CONE)
+    assert abs(wrong[-1, 0] / ref_f - 1.0) > 5e-3
+
+
+# --- energy -------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "medium",
+    [
+        Medium(0.01, 0.2, HenyeyGreenstein(0.9)),
+        Medium(0.001, 0.1, HenyeyGreenstein(0.5)),
+        Medium(0.005, 0.1, Isotropic()),
+    ],
+    ids=["hg0.9", "hg0.5", "isotropic"],
+)
+def test_energy_balance(medium: Medium) -> None:
+    """Reflected + transmitted + absorbed = 1 (from the net flux at the faces and the fluence inside)."""
+    balance = slab_balance(medium, 184.0, CONE, COARSE)
+    total = balance.reflected + balance.transmitted + balance.absorbed
+    assert total == pytest.approx(1.0, abs=1e-6)
+    assert min(balance.reflected, balance.transmitted, balance.absorbed) > 0.0
+
+
+def test_energy_balance_fails_without_the_symmetric_kernel_scaling(monkeypatch) -> None:
+    """The same balance with the phase kernel left unscaled on the coarse grid misses by > 1e-3."""
+    monkeypatch.setattr(transport_angles, "_symmetric_scaling", lambda s, weights: np.ones(weights.size))
+    balance = slab_balance(Medium(0.01, 0.2, HenyeyGreenstein(0.9)), 184.0, CONE, COARSE)
+    assert abs(balance.reflected + balance.transmitted + balance.absorbed - 1.0) > 1e-3
+
+
+def test_thick_isotropic_slab_reflects_one_minus_h_sqrt_one_minus_omega() -> None:
+    """Semi-infinite plane albedo at normal incidence: ``1 - H(1) sqrt(1 - omega)`` (omega = 0.9, 60 mfp).
+
+    The H solver is checked on Chandrasekhar's moment identity ``int H = (2 / omega)(1 - sqrt(1 - omega))``.
+    Measured: the solver's reflectance 4e-8 from 0.414947 (6 nodes per panel; 2 nodes: 7e-5);
+    omega = 0.89 at the same extinction is 4.2 % lower.
+    """
+    omega = 0.9
+    h1, moment = _chandrasekhar_h(omega, 1.0)
+    assert moment == pytest.approx(2.0 / omega * (1.0 - math.sqrt(1.0 - omega)), rel=1e-9)
+    expected = 1.0 - h1 * math.sqrt(1.0 - omega)
+    disc = TransportDiscretisation(nodes=6, modes=0)
+    balance = slab_balance(Medium((1.0 - omega) * 0.1, omega * 0.1, Isotropic()), 600.0, None, disc)
+    assert balance.transmitted < 1e-9
+    assert balance.reflected == pytest.approx(expected, rel=1e-6)
+    wrong = slab_balance(Medium(0.011, 0.089, Isotropic()), 600.0, None, disc)
+    assert abs(wrong.reflected / expected - 1.0) > 1e-2
+
+
+def test_plane_integrated_fluence_is_k_zero() -> None:
+    """The annulus means integrated over the plane give the transform at k = 0 (the Hankel pair).
+
+    Measured at b = 0.2 /mm, x = 90 mm: 5.5 % of the twice-and-more scattered light lies beyond 300 mm,
+    0.15 % beyond 600 mm, 1e-6 beyond 1200 mm; out to 1500 mm the sum matches to 1e-5.
+    """
+    medium = Medium(0.0003, 0.2, HenyeyGreenstein(0.9))
+    k, fluence, _ = transport_transform(medium, 184.0, np.array([90.0]), CONE, COARSE, orders="multiple")
+    r_edges = np.arange(0.0, 1501.0, 5.0)
+    t = transport_tallies(medium, 184.0, r_edges, np.array([90.0 - 1e-3, 90.0 + 1e-3]), CONE, COARSE)
+    power = (t.radial_fluence[1, :, 0] - t.single_fluence[:, 0]) * math.pi * np.diff(r_edges**2)
+    assert k[0] == 0.0
+    assert float(power.sum()) == pytest.approx(fluence[0, 0], rel=1e-4)
+    assert float(power[:60].sum()) < 0.99 * fluence[0, 0]  # within 300 mm: visibly short

@@ -14,13 +14,11 @@ grids, 64 directions, 32 spp):
   ``b (1 - f)`` and HG ``g'``. Per batch (same seed for all four renders) the split's multiple
   scattering minus HG's (full minus ``max_depth = 2``), over HG's (``multiple_reference``): how much
   the split alone moves the multiple scattering, mean and standard error over the batches.
-  The renderer scores the forward part (light that has had delta events only on the light leg) with
-  the exact HG at its one other event instead of ``(1 - f) HG_{g'}``. For a directional light (the
-  cubes) the second number reweights all paths with one HG event and delta events (the split medium's
-  single scattering minus that with extinction ``c``) per pixel by the ratio of the two phases at the
-  central ray's angle; those include the paths whose delta events are on the camera leg, which the
-  renderer scores with the split phase, so the renderer's form of the split lies between the two
-  numbers.
+  The renderer differs from the split phase in one place: it scores its forward part (light that has
+  had delta events only, on the light leg) with the exact HG at its one other event instead of
+  ``(1 - f) HG_{g'}``. For a directional light (the cubes) that adds the renderer's forward term (the
+  default without the diffuse field's march) times ``1 - 1 / ratio`` per pixel, ``ratio`` the two
+  phases' ratio at the central ray's angle: the split in the renderer's form.
 - ``directions``: the default's multiple-scattering bias against ``multiple_reference`` at 64, 128 and
   256 directions (the ray effects and the phase matrix's resolution).
 - ``grid``: the same at light / diffuse grids of 32 / 16, 32 / 32, 64 / 32 and 64 / 64 voxels along the
@@ -38,10 +36,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+from unittest import mock
 
 import numpy as np
 from render_bias_seeds import CASES
 
+import mspsf.render.renderer as renderer_module
 from mspsf.render.compare import image_metrics
 from mspsf.render.mitsuba_ref import _mi, mitsuba_scene_dict, multiple_reference
 from mspsf.render.ordinates import Sweeps, delta_eddington, directions, solve_ordinates
@@ -54,10 +54,9 @@ PARTS = ("split", "directions", "grid", "point", "beam")
 
 def _split_share(
     scene: RenderScene, multiple: float, spp: int, batches: int, seed: int
-) -> tuple[tuple[float, float], tuple[float, float] | None]:
+) -> tuple[float, float]:
     """Over batches, (mean, standard error) of the split phase's multiple scattering minus HG's, over
-    ``multiple`` (HG's, the reference's sum); and the same for the renderer's mix (None unless the
-    scene's one light is directional)."""
+    ``multiple`` (HG's, the reference's sum)."""
     mi = _mi()
     med = scene.medium
     f, g_rest = delta_eddington(med.phase.mean_cosine)
@@ -65,20 +64,31 @@ def _split_share(
     split = dataclasses.replace(scene, medium=Medium(med.absorption, med.scattering * (1.0 - f), rest))
     once = dataclasses.replace(scene, medium=Medium(med.absorption + med.scattering * f,
                                                     med.scattering * (1.0 - f), rest))  # fmt: skip
-    cases = ((split, -1), (split, 2), (once, 2), (scene, -1), (scene, 2))
-    renders = [mi.load_dict(mitsuba_scene_dict(s, d)) for s, d in cases]
-    ratio = _last_event_ratio(scene, f, g_rest)
-    pure, mixed = [], []
+    renders = [
+        mi.load_dict(mitsuba_scene_dict(s, d)) for s, d in ((split, -1), (once, 2), (scene, -1), (scene, 2))
+    ]
+    diffs = []
     for b in range(batches):
-        total, forward, single, hg, hg_single = (
-            np.asarray(mi.render(r, spp=spp, seed=seed * 1000 + b), np.float64)[..., 0] for r in renders
+        total, single, hg, hg_single = (
+            float(np.sum(np.asarray(mi.render(r, spp=spp, seed=seed * 1000 + b), np.float64)[..., 0]))
+            for r in renders
         )
-        pure.append(float(np.sum(total - single - hg + hg_single)))
-        if ratio is not None:
-            mixed.append(float(np.sum(total - forward + (forward - single) * ratio - hg + hg_single)))
-    out = [np.array(d) / multiple for d in (pure, mixed)]
-    stats = [(float(d.mean()), float(d.std(ddof=1) / np.sqrt(batches))) if d.size else None for d in out]
-    return stats[0], stats[1]
+        diffs.append((total - single) - (hg - hg_single))
+    d = np.array(diffs) / multiple
+    return float(d.mean()), float(d.std(ddof=1) / np.sqrt(batches))
+
+
+def _forward_correction(scene: RenderScene, multiple: float) -> float | None:
+    """What the renderer's HG at the forward part's event adds to the split phase's multiple scattering,
+    over ``multiple``: its forward term (the default without the diffuse field's march) times ``1 - 1 /
+    ratio`` per pixel (:func:`_last_event_ratio`); None unless the scene's one light is directional."""
+    f, g_rest = delta_eddington(scene.medium.phase.mean_cosine)
+    ratio = _last_event_ratio(scene, f, g_rest)
+    if ratio is None:
+        return None
+    with mock.patch.object(renderer_module, "march_field", lambda *_args: 0.0):
+        forward = render(scene, RenderSettings(resolution=32, spp=32, ms_skip=0.0)).multiple
+    return float(np.sum(forward * (1.0 - 1.0 / ratio)) / multiple)
 
 
 def _last_event_ratio(scene: RenderScene, f: float, g_rest: float) -> np.ndarray | None:
@@ -166,10 +176,12 @@ def main() -> None:
         ref = multiple_reference(make(), spp, batches, seed=args.seed)
         head = f"{name} (volpath {batches} x {spp} spp)"
         if "split" in parts:
-            (share, err), mixed = _split_share(make(), float(ref.mean.sum()), spp, args.batches, args.seed)
+            share, err = _split_share(make(), float(ref.mean.sum()), spp, args.batches, args.seed)
             text = f"{head}: split phase - HG = {share:+.3f} +- {err:.3f} of the multiple scattering"
-            if mixed is not None:
-                text += f"; its forward part's last event HG (renderer) {mixed[0]:+.3f} +- {mixed[1]:.3f}"
+            if (extra := _forward_correction(make(), float(ref.mean.sum()))) is not None:
+                text += (
+                    f"; the renderer's form (its forward part's event HG: {extra:+.3f}) {share + extra:+.3f}"
+                )
             print(text, flush=True)
         if "directions" in parts:
             rows = [f"{n}: {_bias(make(), ref, directions=n)}" for n in (64, 128, 256)]

@@ -97,7 +97,8 @@ def slab_weights(r_edges: ArrayLike, z: ArrayLike, dy: float, *, samples: int = 
     in annulus j, so that for a density constant within each annulus the slab bin's mean density is
     ``sum_j W[i, j] density[j]``. The slab beyond the last annulus gets no weight (rows then sum to
     less than one). Areas by the midpoint rule over ``samples`` points per z bin (exact to ~1e-6 of a
-    bin for the default).
+    bin for the default). ``z`` must be evenly spaced (the bin edges are the midpoints): a ValueError
+    names a gap or an uneven spacing.
 
     >>> w = slab_weights(np.arange(0.0, 11.0), [0.0, 5.0], 2.0)
     >>> np.round(w.sum(axis=1), 6)
@@ -105,6 +106,13 @@ def slab_weights(r_edges: ArrayLike, z: ArrayLike, dy: float, *, samples: int = 
     """
     edges = check_axis("r_edges", r_edges)
     zc = check_axis("z", z, min_size=2)
+    spacing = np.diff(zc)
+    if not np.allclose(spacing, spacing[0], rtol=1e-6, atol=0.0):
+        raise ValueError(
+            f"z has gaps or uneven spacing (bin spacings {spacing.min():g} to {spacing.max():g} mm), so "
+            "its bin edges would be wrong; give the whole, evenly spaced z axis and select rows of the "
+            "weights afterwards"
+        )
     if not (np.isfinite(dy) and dy > 0):
         raise ValueError(f"dy = {dy!r} is not valid; expected a slab thickness > 0 mm")
     z_edges = bin_edges(zc)

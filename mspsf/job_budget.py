@@ -31,8 +31,10 @@ __all__ = [
     "physical_memory_bytes",
 ]
 
-TIME_LIMIT_S = 3600.0
-"""The longest estimated wall time, s, a job starts without ``--yes``."""
+TIME_LIMIT_S = 900.0
+"""The longest estimated wall time, s, a job starts without ``--yes``: 15 min, so that with estimates good
+to a factor of 2-3 nothing longer than about 45 min starts unconfirmed (the main job is estimated at
+about 9 min on the 2-core machine under load, the example sweep at 6 min, a 8192^2 render at 25 min)."""
 SILENT_BELOW_S = 10.0
 """A job estimated shorter than this, s, starts without a word."""
 MEMORY_FRACTION = 0.8
@@ -114,7 +116,7 @@ def add_yes_argument(parser: argparse.ArgumentParser) -> None:
         "--yes",
         action="store_true",
         help=f"start even when the estimated time exceeds {duration_text(TIME_LIMIT_S)} or the memory "
-        f"{MEMORY_FRACTION:.0%} of this machine's",
+        f"{MEMORY_FRACTION * 100:.0f}%% of this machine's",  # %% : argparse formats help with %
     )
 
 

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import mspsf.mc
+import mspsf.render.scenes
 import mspsf.runs.sweep
 import mspsf.runs.validate_job
 import mspsf.runs.validation
@@ -39,9 +40,10 @@ def _start(*args, **kwargs):
 
 @pytest.fixture(autouse=True)
 def work_is_watched(monkeypatch, tmp_path):
-    """The Monte Carlo, the validation's batches and the sweep raise :class:`Started`."""
+    """The Monte Carlo, the validation's batches, the sweep and a render's scene raise :class:`Started`."""
     for module, name in (
         (mspsf.mc, "simulate"),
+        (mspsf.render.scenes, "build_scene"),
         (mspsf.runs.validate_job, "simulate_all"),
         (mspsf.runs.sweep, "run_sweep"),
     ):
@@ -108,12 +110,13 @@ def test_validate_beyond_the_time_limit_prints_its_estimate_and_stops(capsys):
 
 def test_the_quick_default_and_its_update_are_within_the_limit(tmp_path):
     """The README's main job must start without ``--yes``; the reference update's estimate names its
-    calibration runs (the trial: about an hour with no word of time)."""
+    calibration runs (the trial: about an hour with no word of time) and needs ``--yes``. (The estimate
+    is the cost model's, the same on every machine: about 9 min for the main job.)"""
     store = Store(tmp_path)
     quick = job_estimate(ValidationConfig(), store)
     update = job_estimate(ValidationConfig(photons=3 * 10**7), store, calibration_runs=20)
-    assert 30 < quick.seconds < job_budget.TIME_LIMIT_S / 4, quick
-    assert quick.seconds < update.seconds and "20 calibration runs" in update.what
+    assert 30 < quick.seconds < job_budget.TIME_LIMIT_S, quick
+    assert update.seconds > job_budget.TIME_LIMIT_S and "20 calibration runs" in update.what
 
 
 def test_a_cached_batch_is_not_estimated_again(tmp_path):
@@ -139,6 +142,54 @@ def test_the_monte_carlo_estimate_grows_with_photons_and_optical_depth():
     assert job_budget.mc_seconds(tank(0.2), 1e6, "mitsuba") > job_budget.mc_seconds(tank(0.2), 1e6)
     with pytest.raises(ValueError, match="engine"):
         job_budget.mc_seconds(tank(0.2), 1e6, "numpy")
+
+
+# -- item 3: a render estimates its time and memory ---------------------------------------------------
+def test_render_of_8192_pixels_prints_its_estimate_and_stops(capsys):
+    """The trial: ``render cloud --width 8192`` printed nothing for 240 s and held 5.5 GB when stopped.
+    Its estimate (about 25 min and 9.6 GB here) is beyond the 15 min limit: refused before the scene
+    is built."""
+    err = _refused(capsys, ["render", "cloud", "--width", "8192"], "estimate: about", "min", "GB", "--yes")
+    assert "67,108,864 pixels x 4 spp" in err and "nothing has run" in err
+
+
+def test_render_beyond_the_limit_starts_with_yes_and_a_small_one_without_a_word(capsys):
+    with pytest.raises(Started):
+        main(["render", "cloud", "--width", "8192", "--yes"])
+    assert "estimate: about" in capsys.readouterr().err
+    with pytest.raises(Started):
+        main(["render", "cloud", "--width", "64"])
+    assert capsys.readouterr().err == ""
+
+
+def test_the_render_estimate_grows_with_its_inputs():
+    """Time and memory grow with pixels, samples, voxels; the diffuse solve only with multiple
+    scattering; volpath's time with its samples and the scene's optical depth (cloud over haze)."""
+    from mspsf.render.cost import render_estimate, volpath_estimate
+
+    def estimate(pixels=128**2, spp=4, light=64**3, grid=64**3, multiple=True):
+        return render_estimate("cloud", pixels, spp, light_voxels=light, grid_voxels=grid, multiple=multiple)
+
+    base = estimate()
+    for bigger in (estimate(pixels=256**2), estimate(spp=16), estimate(light=128**3), estimate(grid=128**3)):
+        assert bigger.seconds > base.seconds and bigger.memory_bytes > base.memory_bytes
+    assert estimate(multiple=False).seconds < base.seconds
+    assert volpath_estimate("cloud", 4096, 512).seconds > volpath_estimate("haze", 4096, 512).seconds
+    assert volpath_estimate("cloud", 4096, 0).seconds == 0
+
+
+def test_cached_volpath_references_are_not_estimated_again(monkeypatch, tmp_path):
+    """``render --compare`` estimates only the references its cache lacks (full depth and two events)."""
+    from mspsf.render.mitsuba_ref import reference_path
+    from mspsf.render.side_by_side import REFERENCE_RUNS, uncached_reference_spp
+
+    monkeypatch.setenv("MSPSF_STORE", str(tmp_path / "store"))
+    scene = mspsf.render.scenes.SCENES["haze"](16, 16, 8)  # not build_scene: the fixture replaced it
+    assert uncached_reference_spp(scene, 64, 2) == 2 * 64 * 2
+    path = reference_path(scene, 64, 2, *REFERENCE_RUNS[0])
+    path.parent.mkdir(parents=True)
+    path.write_bytes(b"")
+    assert uncached_reference_spp(scene, 64, 2) == 64 * 2
 
 
 def test_memory_beyond_the_limit_is_refused():
@@ -263,13 +314,21 @@ def test_every_command_in_the_readme_parses():
         build_parser().parse_args(argv[1:])
 
 
+SUBCOMMANDS = ("mc", "validate", "sweep", "model", "render", "render-report", "export-scene")
+
+
 def test_the_readme_is_short_and_has_its_two_set_up_commands():
     text = README.read_text()
     assert len(text.splitlines()) <= 150
     assert "    bash bootstrap.sh run " in text and "    bash bootstrap.sh test " in text
 
 
-def test_help_speaks_without_the_papers_line_numbers(capsys):
-    with pytest.raises(SystemExit):
-        main(["--help"])
-    assert "line 13" not in capsys.readouterr().out
+@pytest.mark.parametrize("command", [[], *([c] for c in SUBCOMMANDS)])
+def test_every_help_prints_and_speaks_without_the_papers_line_numbers(capsys, command):
+    """Each subcommand's ``--help`` exits 0 (a "%" in a help text once made argparse raise TypeError
+    for ``mc``, ``validate`` and ``sweep``) and has no "line 13" jargon."""
+    with pytest.raises(SystemExit) as stop:
+        main([*command, "--help"])
+    assert stop.value.code == 0
+    out = capsys.readouterr().out
+    assert "usage: mspsf" in out and "line 13" not in out

@@ -14,8 +14,9 @@ import json
 import math
 from pathlib import Path
 
-from mspsf import cli_checks
+from mspsf import cli_checks, job_budget
 from mspsf.render.compare import rmse_text
+from mspsf.render.cost import render_estimate, volpath_estimate
 from mspsf.render.mitsuba_ref import reference_cache
 from mspsf.render.scenes import SCENES
 from mspsf.render.weights import SOURCES, MSWeight
@@ -47,6 +48,7 @@ def add_render_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--compare", action="store_true", help="also render volpath references and metrics")
     parser.add_argument("--ref-spp", type=int, default=256, help="volpath spp per batch (default 256)")
     parser.add_argument("--ref-batches", type=int, default=4, help="volpath batches (default 4)")
+    job_budget.add_yes_argument(parser)
 
 
 MAX_PIXELS = 8192
@@ -95,6 +97,13 @@ def main_render(args: argparse.Namespace) -> int:
     out = cli_checks.writable_folder(args.out or Path("reports") / "render" / args.scene, "--out")
     if args.compare:
         cli_checks.writable_folder(reference_cache(), "MSPSF_STORE (volpath reference cache)")
+    job_budget.announce(
+        render_estimate(
+            args.scene, args.width * height, args.spp, light_voxels=args.resolution**3,
+            grid_voxels=args.grid**3, multiple=not args.no_multiple,
+        ),
+        go_on=args.yes,
+    )  # fmt: skip
     scene = build_scene(args.scene, args.width, height, args.grid)
     settings = RenderSettings(
         resolution=args.resolution,
@@ -106,7 +115,10 @@ def main_render(args: argparse.Namespace) -> int:
         backend=args.backend,
     )
     if args.compare:
-        from mspsf.render.side_by_side import compare_scene
+        from mspsf.render.side_by_side import compare_scene, uncached_reference_spp
+
+        volpath_spp = uncached_reference_spp(scene, args.ref_spp, args.ref_batches)
+        job_budget.announce(volpath_estimate(args.scene, args.width * height, volpath_spp), go_on=args.yes)
 
         metrics = compare_scene(scene, settings, out, ref_spp=args.ref_spp, ref_batches=args.ref_batches)
         for part in ("whole", "single", "multiple"):

@@ -34,7 +34,7 @@ import numpy as np
 from mspsf.render.scene import DirectionalLight, PointLight, RenderScene, SpotLight
 from mspsf.scene import HenyeyGreenstein
 
-__all__ = ["Reference", "mitsuba_scene_dict", "multiple_reference", "reference"]
+__all__ = ["Reference", "mitsuba_scene_dict", "multiple_reference", "reference", "reference_path"]
 
 NO_ROULETTE = 1_000_000
 
@@ -188,6 +188,17 @@ def reference_cache() -> Path:
     return Path(os.environ.get("MSPSF_STORE", "store")) / "render"
 
 
+def reference_path(scene: RenderScene, spp: int, batches: int, max_depth: int = -1, seed: int = 0) -> Path:
+    """Where :func:`reference` caches the volpath reference of these settings (it may not exist yet)."""
+    mi = _mi()
+    key = json.dumps(
+        {"scene": scene.digest(), "spp": spp, "batches": batches, "depth": max_depth, "seed": seed,
+         "mitsuba": mi.__version__, "variant": mi.variant(), "v": 1},
+        sort_keys=True,
+    )  # fmt: skip
+    return reference_cache() / f"ref_{hashlib.sha256(key.encode()).hexdigest()[:32]}.npz"
+
+
 def reference(
     scene: RenderScene, spp: int, batches: int = 4, max_depth: int = -1, seed: int = 0, cache: bool = True
 ) -> Reference:
@@ -195,12 +206,7 @@ def reference(
     if spp < 1 or batches < 2:
         raise ValueError(f"spp = {spp}, batches = {batches}; valid: spp >= 1, batches >= 2 (for the error)")
     mi = _mi()
-    key = json.dumps(
-        {"scene": scene.digest(), "spp": spp, "batches": batches, "depth": max_depth, "seed": seed,
-         "mitsuba": mi.__version__, "variant": mi.variant(), "v": 1},
-        sort_keys=True,
-    )  # fmt: skip
-    path = reference_cache() / f"ref_{hashlib.sha256(key.encode()).hexdigest()[:32]}.npz"
+    path = reference_path(scene, spp, batches, max_depth, seed)
     if cache and path.exists():
         z = np.load(path)
         return Reference(z["mean"], z["stderr"], spp, batches, max_depth, float(z["seconds"]))

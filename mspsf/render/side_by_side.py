@@ -33,11 +33,11 @@ from scipy import ndimage
 
 from mspsf.render.compare import image_metrics, rmse_text
 from mspsf.render.images import tonemap, write_exr, write_png
-from mspsf.render.mitsuba_ref import Reference, reference
+from mspsf.render.mitsuba_ref import Reference, reference, reference_path
 from mspsf.render.renderer import MSWeight, RenderSettings, render
 from mspsf.render.scene import RenderScene
 
-__all__ = ["compare_readings", "compare_scene", "light_mask"]
+__all__ = ["compare_readings", "compare_scene", "light_mask", "uncached_reference_spp"]
 
 
 @dataclass
@@ -54,10 +54,23 @@ class _References:
         return np.sqrt(self.full.stderr**2 + self.single.stderr**2)
 
 
+REFERENCE_RUNS = ((-1, 1), (2, 2))
+"""(max_depth, seed) of the two volpath references: full depth, and single scattering (two events)."""
+
+
 def _references(scene: RenderScene, ref_spp: int, ref_batches: int, cache: bool) -> _References:
     return _References(
-        reference(scene, ref_spp, ref_batches, max_depth=-1, seed=1, cache=cache),
-        reference(scene, ref_spp, ref_batches, max_depth=2, seed=2, cache=cache),
+        *(reference(scene, ref_spp, ref_batches, max_depth=d, seed=s, cache=cache) for d, s in REFERENCE_RUNS)
+    )
+
+
+def uncached_reference_spp(scene: RenderScene, ref_spp: int, ref_batches: int) -> int:
+    """Volpath samples per pixel that :func:`compare_scene` will render for ``scene``: those of its
+    references not in the cache."""
+    return sum(
+        ref_spp * ref_batches
+        for depth, seed in REFERENCE_RUNS
+        if not reference_path(scene, ref_spp, ref_batches, depth, seed).exists()
     )
 
 

@@ -3,9 +3,10 @@
 **Rule.** Quantity i passes when ``|value_i - reference_i| <= t* sqrt(se_run,i^2 + se_ref,i^2)``, with
 both standard errors from their runs' seed batches (so a run with more photons is judged more
 tightly). ``t*`` is the Student-t quantile at ``1 - alpha / (2 m)`` for the Welch-Satterthwaite degrees
-of freedom of the two standard errors, ``m`` the number of entries in the reference file (Bonferroni):
-when nothing changed, the probability that any of the m entries fails is at most ``alpha`` (5 %),
-whatever their correlation. ``alpha`` was fixed before any run was compared; the false-alarm rate it
+of freedom of the two standard errors, ``m`` the number of checked (not informational) entries in the
+reference file (Bonferroni): when nothing changed, the probability that any of the m entries fails is
+at most ``alpha`` (5 %), whatever their correlation. Informational entries never fail, so counting them
+would only loosen the bound. ``alpha`` was fixed before any run was compared; the false-alarm rate it
 gives is measured in ``docs/validation.md``.
 
 **Before the comparison**, in this order:
@@ -211,7 +212,7 @@ def check(
     if not run_dof > 0:
         raise ValueError(f"run_dof = {run_dof!r} is not valid; expected > 0 (seed batches - 1)")
     shown_photons = "this photon count" if photons is None else f"{photons:.3g} photons"
-    n_entries = max(1, len(tolerances))
+    n_entries = max(1, sum(not tol.informational for tol in tolerances.values()))
     results: list[CheckResult] = []
     nan = math.nan
     for name, tol in tolerances.items():

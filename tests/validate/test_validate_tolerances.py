@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -68,6 +69,20 @@ def test_the_bound_is_t_star_combined_standard_errors() -> None:
     )
     precise = check({name: est(6.2 + 0.9 * allowed, 0.003)}, tol, run_dof=7)[0]
     assert precise.status == "fail"  # more photons in the run: a tighter bound
+
+
+def test_bonferroni_counts_the_checked_entries_only() -> None:
+    """Informational entries never fail, so the family-wise bound is over the checked ones: with two of
+    the four entries informational, t* is the quantile for 2 entries (it was for 4)."""
+    tol = reference()
+    for name in ("k[b=0.4611]", "c_eff_over_c[b=0.4611]"):
+        tol[name] = dataclasses.replace(tol[name], informational="a reason")
+    name = "s0[b=0.4611]"
+    allowed = critical_value(2, 14.0) * math.hypot(0.03, 0.03)
+    assert allowed < critical_value(4, 14.0) * math.hypot(0.03, 0.03)
+    outside = check({name: est(6.2 + 1.01 * allowed, 0.03)}, tol, run_dof=7)[0]
+    assert outside.status == "fail" and "family-wise over 2 entries" in outside.message
+    assert check({name: est(6.2 + 0.99 * allowed, 0.03)}, tol, run_dof=7)[0].passed
 
 
 def test_false_alarm_rate_of_the_rule_is_at_most_alpha() -> None:

@@ -18,6 +18,7 @@ import pytest
 
 import mspsf.mc
 import mspsf.render.scenes
+import mspsf.runs.render_comparison
 import mspsf.runs.sweep
 import mspsf.runs.validate_job
 import mspsf.runs.validation
@@ -176,6 +177,24 @@ def test_the_render_estimate_grows_with_its_inputs():
     assert estimate(multiple=False).seconds < base.seconds
     assert volpath_estimate("cloud", 4096, 512).seconds > volpath_estimate("haze", 4096, 512).seconds
     assert volpath_estimate("cloud", 4096, 0).seconds == 0
+
+
+def test_the_render_report_estimates_every_render_and_reference(monkeypatch, tmp_path):
+    """``render-report`` renders each scene 1 + len(READINGS) + SHORTCUT_RENDERS times beside two volpath
+    references: its estimate counts them (more scenes, more pixels: longer), before any of it runs."""
+    from mspsf.render.renderer import RenderSettings
+    from mspsf.runs.render_comparison import report_estimates
+
+    monkeypatch.setenv("MSPSF_STORE", str(tmp_path / "store"))
+    makers = mspsf.render.scenes.SCENES  # build_scene itself is the fixture's stand-in
+    monkeypatch.setattr(mspsf.runs.render_comparison, "build_scene", lambda name, *size: makers[name](*size))
+
+    def seconds(scenes, width=64):
+        psf, volpath = report_estimates(scenes, RenderSettings(), width, 8, 256, 4)
+        return psf.seconds, volpath.seconds
+
+    one, two, wide = seconds(["haze"]), seconds(["haze", "cloud"]), seconds(["haze"], 128)
+    assert two[0] > one[0] and two[1] > one[1] and wide[0] > one[0] and wide[1] > one[1]
 
 
 def test_cached_volpath_references_are_not_estimated_again(monkeypatch, tmp_path):

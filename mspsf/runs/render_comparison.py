@@ -19,14 +19,15 @@ import time
 from pathlib import Path
 from typing import Any
 
-from mspsf import cli_checks
+from mspsf import cli_checks, job_budget
 from mspsf.render.cli_job import check_image_arguments
 from mspsf.render.compare import rmse_text
+from mspsf.render.cost import STARTUP_S, render_estimate, volpath_estimate
 from mspsf.render.mitsuba_ref import reference_cache
 from mspsf.render.renderer import MSWeight, RenderSettings
 from mspsf.render.scenes import SCENES, build_scene
 from mspsf.render.shortcuts import measure_shortcuts
-from mspsf.render.side_by_side import compare_readings, compare_scene
+from mspsf.render.side_by_side import compare_readings, compare_scene, uncached_reference_spp
 from mspsf.reports.render_report import write_render_report
 
 __all__ = ["READINGS", "add_render_report_arguments", "main_render_report", "run_render_comparison"]
@@ -70,6 +71,34 @@ def add_render_report_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ref-batches", type=int, default=4, help="volpath batches (default 4)")
     parser.add_argument("--scenes", default=",".join(SCENES), help="comma-separated names (default all)")
     parser.add_argument("--out", type=Path, default=Path("reports/render"), help="output folder")
+    job_budget.add_yes_argument(parser)
+
+
+SHORTCUT_RENDERS = 16
+"""PSF renders :func:`mspsf.render.shortcuts.measure_shortcuts` makes per scene (at most five settings,
+three repeats each, and the pyramid's uncut render)."""
+
+
+def report_estimates(
+    scenes: list[str], settings: RenderSettings, width: int, grid: int, ref_spp: int, ref_batches: int
+) -> tuple[job_budget.JobEstimate, job_budget.JobEstimate]:
+    """(the PSF renders, the volpath references not yet cached) of :func:`run_render_comparison`: per
+    scene the default render, one per reading of :data:`READINGS` and :data:`SHORTCUT_RENDERS`."""
+    renders = 1 + len(READINGS) + SHORTCUT_RENDERS
+    psf, volpath = STARTUP_S, 0.0
+    for name in scenes:
+        one = render_estimate(name, width * width, settings.spp, light_voxels=settings.resolution**3,
+                              grid_voxels=grid**3)  # fmt: skip
+        psf += renders * (one.seconds - STARTUP_S)
+        spp = uncached_reference_spp(build_scene(name, width, width, grid), ref_spp, ref_batches)
+        volpath += volpath_estimate(name, width * width, spp).seconds
+    count = f"{len(scenes)} scenes at {width}x{width}"
+    return (
+        job_budget.JobEstimate(
+            f"render-report: {renders} PSF renders of each of {count}", psf, one.memory_bytes
+        ),
+        job_budget.JobEstimate(f"render-report: the volpath references not cached of {count}", volpath),
+    )
 
 
 def run_render_comparison(
@@ -123,6 +152,8 @@ def main_render_report(args: argparse.Namespace) -> int:
     cli_checks.writable_folder(args.out, "--out")
     cli_checks.writable_folder(reference_cache(), "MSPSF_STORE (volpath reference cache)")
     settings = RenderSettings(resolution=args.resolution, spp=args.spp)
+    psf, volpath = report_estimates(scenes, settings, args.width, args.grid, args.ref_spp, args.ref_batches)
+    job_budget.announce(psf + volpath, go_on=args.yes)
     result = run_render_comparison(
         scenes, settings, args.out, args.width, args.grid, args.ref_spp, args.ref_batches
     )

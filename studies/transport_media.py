@@ -21,6 +21,8 @@ MAX_ANGLE = 5.0
 DX = 4.0
 DR = 1.0
 BATCHES = 8
+WIDTH = 1000.0
+R_MAX = 500.0
 SEED = 25
 MEDIA = {
     "b0.05_g0.9": Medium(ABSORPTION, 0.05, HenyeyGreenstein(0.9)),
@@ -34,38 +36,41 @@ MEDIA = {
 diffusion (transport depth 4.5 and 3.6 at 180 mm)."""
 
 
-def run_spec(medium: Medium, photons: int, seed: int = SEED):
-    """The Monte Carlo run of one medium: radial tallies, the validation's tank and filter."""
+def run_spec(medium: Medium, photons: int, seed: int = SEED, width: float = WIDTH):
+    """The Monte Carlo run of one medium: radial tallies to 500 mm, the validation's filter, a tank of
+    ``width`` x ``width`` mm (default: the default tank, whose annuli end at its walls; a wider tank
+    tests the walls' effect on the same annuli)."""
     from mspsf.mc import TallyGrid
     from mspsf.runs.mc_batches import RunSpec
 
     return RunSpec(
-        Tank(medium, length=LENGTH),
+        Tank(medium, length=LENGTH, width=width, height=width),
         photons,
         BATCHES,
         seed,
         ("radial",),
         MAX_ANGLE,
-        TallyGrid(dx=DX, dr=DR),
+        TallyGrid(dx=DX, dr=DR) if width == WIDTH else TallyGrid(dx=DX, dr=DR, r_max=R_MAX),
     )
 
 
-def mc_dataset(medium: Medium, photons: int):
+def mc_dataset(medium: Medium, photons: int, width: float = WIDTH):
     """The stacked batches of one medium (simulated, or loaded from the store)."""
     from mspsf.runs.mc_batches import run_batches
     from mspsf.store import Store
 
-    return run_batches(run_spec(medium, photons), Store())
+    return run_batches(run_spec(medium, photons, width=width), Store())
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--photons", type=float, default=1e7, help="photons per medium (8 batches)")
     parser.add_argument("--only", nargs="+", choices=list(MEDIA), default=list(MEDIA))
+    parser.add_argument("--width", type=float, default=WIDTH, help="tank width and height, mm")
     args = parser.parse_args()
     for name in args.only:
         start = time.perf_counter()
-        ds = mc_dataset(MEDIA[name], int(args.photons))
+        ds = mc_dataset(MEDIA[name], int(args.photons), args.width)
         print(
             f"{name}: {ds.attrs['photons']:.3g} photons, simulated {ds.attrs['seconds']:.1f} s, "
             f"this call {time.perf_counter() - start:.1f} s",

@@ -62,20 +62,21 @@ class TransportDiscretisation:
     nodes : int
         Gauss-Legendre nodes per polar panel and hemisphere (default 4).
     modes : int
-        Highest azimuthal cosine mode (default 8).
+        Highest azimuthal cosine mode (default 24: at b = 0.2 /mm, g = 0.9, x = 30 mm the scattered
+        fluence of the first annulus is 22 % too high with 8 modes, 2 % with 16, 0.2 % with 24).
     k_per_decade : int
-        Lateral frequencies per decade between ``k_min`` and ``k_max`` (default 12), plus k = 0.
+        Lateral frequencies per decade between ``k_min`` and ``k_max`` (default 8), plus k = 0.
     k_min, k_max : float
-        Range of the lateral frequencies (1/mm; defaults 1e-4 and 10).
+        Range of the lateral frequencies (1/mm; defaults 1e-4 and 20).
     psi_points : int
         Trapezoid intervals of the azimuthal kernel integral (default 720).
     """
 
     nodes: int = 4
-    modes: int = 8
-    k_per_decade: int = 12
+    modes: int = 24
+    k_per_decade: int = 8
     k_min: float = 1e-4
-    k_max: float = 10.0
+    k_max: float = 20.0
     psi_points: int = 720
 
     def __post_init__(self) -> None:

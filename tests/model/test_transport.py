@@ -13,6 +13,7 @@ that it fails.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -27,6 +28,7 @@ from mspsf.model.transport import (
 )
 from mspsf.model.transport_single import single_scattered_bins
 from mspsf.scene import HenyeyGreenstein, Isotropic, Medium
+from mspsf.validate.radial import RADIAL_STATISTICS
 
 CONE = math.radians(5.0)
 COARSE = TransportDiscretisation(nodes=3, modes=4, k_per_decade=6)
@@ -180,3 +182,46 @@ def test_plane_integrated_fluence_is_k_zero() -> None:
     assert k[0] == 0.0
     assert float(power.sum()) == pytest.approx(fluence[0, 0], rel=1e-4)
     assert float(power[:60].sum()) < 0.99 * fluence[0, 0]  # within 300 mm: visibly short
+
+
+# --- convergence --------------------------------------------------------------------------------
+
+CONVERGENCE_MEDIUM = Medium(0.0003, 0.05, HenyeyGreenstein(0.5))
+CONVERGENCE_BASE = TransportDiscretisation(nodes=3, modes=8)
+
+
+def _widths(disc: TransportDiscretisation) -> np.ndarray:
+    """rms radius, r50 and r90 (mm) of the scattered fluence and filtered events at 60, 120, 180 mm."""
+    r_edges = np.arange(0.0, 501.0)
+    x_edges = np.array([58.0, 62.0, 118.0, 122.0, 178.0, 182.0])
+    t = transport_tallies(CONVERGENCE_MEDIUM, 184.0, r_edges, x_edges, CONE, disc)
+    out = []
+    for tally in (t.radial_fluence, t.radial_slice):
+        for column in (0, 2, 4):
+            profile = tally[1, :, column]
+            for stat in ("rms_radius", "r50", "r90"):
+                out.append(RADIAL_STATISTICS[stat](r_edges, profile).value)
+    return np.array(out)
+
+
+@pytest.fixture(scope="module")
+def base_widths() -> np.ndarray:
+    return _widths(CONVERGENCE_BASE)
+
+
+@pytest.mark.parametrize("order", ["nodes", "modes", "k_per_decade"])
+def test_widths_converge_when_an_order_is_doubled(order: str, base_widths: np.ndarray) -> None:
+    """Doubling polar nodes, azimuthal modes or frequencies per decade moves no width by 0.1 %.
+
+    Medium b = 0.05 /mm, g = 0.5 (transport depth 4.5 at 180 mm), coarse base (3 nodes per panel, 8
+    modes, 8 frequencies per decade). Measured largest changes: nodes 0.003 %, modes 0.014 %,
+    frequencies 0.022 % (6 per decade from 1e-3 /mm: 0.13 %, which fails).
+    """
+    doubled = _widths(replace(CONVERGENCE_BASE, **{order: 2 * getattr(CONVERGENCE_BASE, order)}))
+    assert np.max(np.abs(doubled / base_widths - 1.0)) < 1e-3
+
+
+def test_widths_move_when_the_modes_are_halved(base_widths: np.ndarray) -> None:
+    """The same comparison fails for a coarser grid: 4 modes move a width by 0.14 %."""
+    halved = _widths(replace(CONVERGENCE_BASE, modes=4))
+    assert np.max(np.abs(halved / base_widths - 1.0)) > 1e-3

@@ -1,0 +1,115 @@
+"""Cost of the transport solver beside the Monte Carlo's for the same precision, one medium, all distances.
+
+    OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python benchmarks/transport_cost.py
+
+Both run side by side in one process on the tank of ``studies/transport_media.py`` (b = 0.2 /mm,
+g = 0.9, a = 0.0003 /mm, 184 mm, 1 mm annuli to 500 mm, 4 mm x bins over the whole slab, the 5 degree
+filter). The solver (default discretisation) is timed over ``--repeats`` calls. Its precision,
+``--precision``, is the largest change of a width (rms radius, r50, r90 of the scattered fluence and of
+the filtered event density at 30-180 mm) when an order of the discretisation is doubled, as measured
+by ``studies/transport_convergence.py`` (too slow to repeat here). The Monte Carlo runs ``--photons``
+in 8 seed batches (timed, fresh seeds, a temporary store); the photons it would need for a 95 %
+jackknife half-width equal to that precision on the worst of the same widths follow from the
+1/sqrt(N) law, and its time from the measured seconds. Seconds on this machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "studies"))
+from transport_media import DX, LENGTH, MAX_ANGLE, MEDIA, run_spec
+
+from mspsf.model.transport import TransportDiscretisation, transport_tallies
+from mspsf.validate.radial import RADIAL_STATISTICS, radial_width_table
+from mspsf.validate.radial_profiles import radial_profiles
+
+DISTANCES = (30.0, 60.0, 90.0, 120.0, 150.0, 180.0)
+STATISTICS = ("rms_radius", "r50", "r90")
+VARIABLES = ("radial_fluence", "radial_slice")
+R_EDGES = np.arange(0.0, 501.0)
+X_EDGES = np.arange(0.0, LENGTH + DX / 2, DX)
+X = 0.5 * (X_EDGES[1:] + X_EDGES[:-1])
+PRECISION = 0.0054
+"""The solver's width precision at this medium: the largest change of an rms radius, r50 or r90 when an
+order is doubled (polar nodes: slice r90 0.54 %; studies/transport_convergence.py, docs/transport.md)."""
+
+
+def solver_widths(disc: TransportDiscretisation) -> tuple[np.ndarray, float]:
+    """Widths (variable, statistic, distance) of the solver's profiles (mm) and the solve's seconds."""
+    start = time.perf_counter()
+    tallies = transport_tallies(MEDIA["b0.2_g0.9"], LENGTH, R_EDGES, X_EDGES, math.radians(MAX_ANGLE), disc)
+    seconds = time.perf_counter() - start
+    out = np.empty((len(VARIABLES), len(STATISTICS), len(DISTANCES)))
+    for v, variable in enumerate(VARIABLES):
+        profiles = radial_profiles(getattr(tallies, variable), X, DISTANCES)
+        for s, stat in enumerate(STATISTICS):
+            out[v, s] = [RADIAL_STATISTICS[stat](R_EDGES, p).value for p in profiles]
+    return out, seconds
+
+
+def mc_half_widths(photons: int) -> tuple[np.ndarray, float]:
+    """Relative 95 % jackknife half-widths (variable, statistic, distance) of the Monte Carlo, seconds."""
+    from mspsf.runs.mc_batches import run_batches
+    from mspsf.store import Store
+
+    with tempfile.TemporaryDirectory() as folder:
+        start = time.perf_counter()
+        ds = run_batches(
+            run_spec(MEDIA["b0.2_g0.9"], photons, seed=int(time.time()) % 100_000), Store(folder)
+        )
+        seconds = time.perf_counter() - start
+    out = np.empty((len(VARIABLES), len(STATISTICS), len(DISTANCES)))
+    for v, variable in enumerate(VARIABLES):
+        tally = ds[variable].transpose("batch", "order", "r", "x").values[:, :, : R_EDGES.size - 1]
+        profiles = radial_profiles(tally, ds["x"].values, DISTANCES)  # (batch, d, r)
+        for d in range(len(DISTANCES)):
+            table = radial_width_table(R_EDGES, profiles[:, d], statistics=STATISTICS)
+            for s, stat in enumerate(STATISTICS):
+                est = table[stat]
+                out[v, s, d] = 0.5 * (est.high - est.low) / est.value
+    return out, seconds
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--photons", type=float, default=1e7, help="Monte Carlo photons (8 batches)")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--precision", type=float, default=PRECISION, help="the solver's relative width precision"
+    )
+    args = parser.parse_args()
+    base = TransportDiscretisation()
+    times = []
+    for _ in range(args.repeats):
+        _, seconds = solver_widths(base)
+        times.append(seconds)
+    precision = args.precision
+    print(
+        f"solver {base}: best of {args.repeats} {min(times):.2f} s "
+        f"(all {', '.join(f'{t:.2f}' for t in times)})"
+    )
+    half, mc_seconds = mc_half_widths(int(args.photons))
+    worst = float(np.nanmax(half))
+    needed = args.photons * (worst / precision) ** 2
+    print(
+        f"Monte Carlo {args.photons:.3g} photons: {mc_seconds:.1f} s, worst relative 95 % half-width "
+        f"{100 * worst:.3f} % (median {100 * float(np.nanmedian(half)):.3f} %)"
+    )
+    print(
+        f"  for a half-width of {100 * precision:.3f} %: {needed:.3g} photons, about "
+        f"{mc_seconds * needed / args.photons:.3g} s; "
+        f"ratio to the solver {mc_seconds * needed / args.photons / min(times):.3g}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

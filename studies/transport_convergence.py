@@ -1,0 +1,84 @@
+"""How the transport solver's widths move when each order of its discretisation is doubled.
+
+    OPENBLAS_NUM_THREADS=1 .venv/bin/python studies/transport_convergence.py --only b0.2_g0.9
+
+For each medium of :mod:`transport_media` the widths (smooth-core FWHM, rms radius, r50, r90) of the
+scattered fluence and of the filtered event density at 30-180 mm are computed with the default
+:class:`~mspsf.model.transport.TransportDiscretisation` and with each of its orders doubled alone
+(polar nodes, azimuthal modes, frequencies per decade), and with all doubled; the table prints the
+largest relative change of each statistic over the distances, and the solve times. Lengths in mm.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import time
+
+import numpy as np
+from transport_media import DX, LENGTH, MAX_ANGLE, MEDIA
+
+from mspsf.model.transport import TransportDiscretisation, transport_tallies
+from mspsf.validate.radial import RADIAL_STATISTICS
+
+DISTANCES = (30.0, 60.0, 90.0, 120.0, 150.0, 180.0)
+STATISTICS = ("fwhm_smooth", "rms_radius", "r50", "r90")
+
+
+def widths(medium, disc: TransportDiscretisation, r_max: float = 500.0) -> tuple[np.ndarray, float]:
+    """Widths (variable, statistic, distance) at DISTANCES (one 4 mm x bin each) and the solve's seconds."""
+    r_edges = np.arange(0.0, r_max + 0.5)
+    x_edges = np.sort(np.concatenate([np.asarray(DISTANCES) - DX / 2, np.asarray(DISTANCES) + DX / 2]))
+    start = time.perf_counter()
+    tallies = transport_tallies(medium, LENGTH, r_edges, x_edges, math.radians(MAX_ANGLE), disc)
+    seconds = time.perf_counter() - start
+    out = np.empty((2, len(STATISTICS), len(DISTANCES)))
+    for v, variable in enumerate(("radial_fluence", "radial_slice")):
+        profiles = getattr(tallies, variable)[1][:, ::2]  # the bins centred on DISTANCES
+        for s, stat in enumerate(STATISTICS):
+            for d in range(len(DISTANCES)):
+                out[v, s, d] = RADIAL_STATISTICS[stat](r_edges, profiles[:, d]).value
+    return out, seconds
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", nargs="+", choices=list(MEDIA), default=list(MEDIA))
+    parser.add_argument("--nodes", type=int, default=TransportDiscretisation().nodes)
+    parser.add_argument("--modes", type=int, default=TransportDiscretisation().modes)
+    parser.add_argument("--k-per-decade", type=int, default=TransportDiscretisation().k_per_decade)
+    parser.add_argument("--all", action="store_true", help="also double every order at once")
+    args = parser.parse_args()
+    base = TransportDiscretisation(nodes=args.nodes, modes=args.modes, k_per_decade=args.k_per_decade)
+    variants = {
+        "nodes x2": dataclasses.replace(base, nodes=2 * base.nodes),
+        "modes x2": dataclasses.replace(base, modes=2 * base.modes),
+        "k x2": dataclasses.replace(base, k_per_decade=2 * base.k_per_decade, psi_points=2 * base.psi_points),
+    }
+    if args.all:
+        variants["all x2"] = base.refined()
+    print(f"base: {base}")
+    for name in args.only:
+        ref, seconds = widths(MEDIA[name], base)
+        print(f"\n{name}: base {seconds:.1f} s")
+        for label, disc in variants.items():
+            other, sec = widths(MEDIA[name], disc)
+            change = np.abs(other / ref - 1.0)
+            cells = []
+            for v, variable in enumerate(("fluence", "slice")):
+                for s, stat in enumerate(STATISTICS):
+                    cells.append(f"{variable} {stat} {100 * np.nanmax(change[v, s]):.3f} %")
+            print(f"  {label:<9} ({sec:6.1f} s): " + ", ".join(cells), flush=True)
+        for v, variable in enumerate(("fluence", "slice")):
+            print(
+                f"  base widths {variable}: "
+                + "; ".join(
+                    f"{stat} " + " ".join(f"{w:.2f}" for w in ref[v, s]) for s, stat in enumerate(STATISTICS)
+                )
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -19,10 +19,16 @@ import matplotlib.pyplot as plt
 import xarray as xr
 from tqdm import tqdm
 
+from mspsf.reports.claims_figure import CAPTION as CLAIMS_CAPTION
+from mspsf.reports.claims_figure import TITLE as CLAIMS_TITLE
+from mspsf.reports.claims_figure import figure_claims
 from mspsf.reports.figures import ALL_FIGURES, CAPTIONS
 
 STYLE = """
-body { font-family: system-ui, sans-serif; max-width: 1200px; margin: 2em auto; color: #222; }
+body { font-family: system-ui, sans-serif; max-width: 1200px; margin: 1em auto; color: #222; }
+h1 { font-size: 1.4em; margin: 0.3em 0; } p.verdict { font-size: 1.15em; margin: 0.4em 0; }
+#claims td, #claims th { padding: 0.1em 0.5em; text-align: left; } #claims { margin: 0.4em 0; }
+td.line { color: #555; font-style: italic; } p.about { font-size: 0.85em; color: #444; }
 table { border-collapse: collapse; margin: 1em 0; font-size: 0.9em; }
 th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }
 th { background: #f3f3f3; } td.text { text-align: left; }
@@ -42,11 +48,23 @@ def _cell(value: Any) -> str:
     return f'<td class="text">{html.escape(str(value))}</td>'
 
 
-def html_table(rows: list[dict[str, Any]], columns: list[str]) -> str:
-    """An HTML table of ``rows`` (dicts) with the given column keys; booleans show pass/FAIL."""
+def _row(row: dict[str, Any], columns: list[str]) -> str:
+    """One table row; a row with a ``line`` (text) shows it in one cell across the columns it lacks."""
+    if "line" not in row:
+        return "<tr>" + "".join(_cell(row.get(c)) for c in columns) + "</tr>"
+    shown = [c for c in columns if c in row]
+    span = len(columns) - len(shown)
+    line = f'<td class="text line" colspan="{span}">{html.escape(str(row["line"]))}</td>'
+    return "<tr>" + "".join(_cell(row[c]) for c in shown) + line + "</tr>"
+
+
+def html_table(rows: list[dict[str, Any]], columns: list[str], table_id: str = "") -> str:
+    """An HTML table of ``rows`` (dicts) with the given column keys; booleans show pass/FAIL; a row
+    with a ``line`` key spans it over the columns it has no value for (e.g. why a claim has no value)."""
     head = "".join(f"<th>{html.escape(c)}</th>" for c in columns)
-    body = "".join("<tr>" + "".join(_cell(row.get(c)) for c in columns) + "</tr>" for row in rows)
-    return f"<table><tr>{head}</tr>{body}</table>"
+    body = "".join(_row(row, columns) for row in rows)
+    attribute = f" id='{html.escape(table_id)}'" if table_id else ""
+    return f"<table{attribute}><tr>{head}</tr>{body}</table>"
 
 
 def _figure_png(figure: plt.Figure) -> bytes:
@@ -69,15 +87,37 @@ def _figure(run_dir: Path, name: str, draw: Any, analysis: xr.Dataset) -> str:
     )
 
 
-def _section(section: dict[str, Any], folded: bool) -> str:
+def _section(section: dict[str, Any], folded: bool, table_id: str = "") -> str:
     """A report section: title, text and table; ``folded`` puts it in a collapsed ``<details>``."""
     body = f"<p>{html.escape(section['text'])}</p>" if section.get("text") else ""
     if section.get("rows"):
-        body += html_table(section["rows"], section["columns"])
+        body += html_table(section["rows"], section["columns"], table_id)
     title = html.escape(section["title"])
     if folded:
         return f"<details><summary><b>{title}</b></summary>{body}</details>"
     return f"<h2>{title}</h2>{body}"
+
+
+def _claims_figure(run_dir: Path, claims: list[dict[str, Any]]) -> str:
+    """The claims figure (:mod:`mspsf.reports.claims_figure`) saved as ``claims.png`` and embedded."""
+    png = _figure_png(figure_claims(claims))
+    (run_dir / "claims.png").write_bytes(png)
+    encoded = base64.b64encode(png).decode()
+    return (
+        f"<figure id='claims-figure'><img alt='claims' src='data:image/png;base64,{encoded}'>"
+        f"<figcaption><b>{html.escape(CLAIMS_TITLE)}.</b> {html.escape(CLAIMS_CAPTION)} "
+        "<i>(claims.png)</i></figcaption></figure>"
+    )
+
+
+def _verdict(summary: dict[str, Any]) -> str:
+    """The verdict line (PASS or FAIL with its counts) and the run's failures, if any."""
+    status = "pass" if summary["passed"] else "fail"
+    parts = [f"<p id='verdict' class='verdict {status}'>{html.escape(summary['verdict'])}</p>"]
+    if summary["failures"]:
+        items = "".join(f"<li>{html.escape(f)}</li>" for f in summary["failures"])
+        parts.append(f"<ul class='fail'>{items}</ul>")
+    return "".join(parts)
 
 
 def write_report(
@@ -85,26 +125,25 @@ def write_report(
 ) -> Path:
     """Write ``index.html``, ``summary.json`` and the figures' PNGs into ``run_dir``; return the HTML path.
 
-    The page reads top-down: the verdict and its failures, the first section (the paper's claims
-    judged), the paper's figures (names starting ``fig``, in the paper's order 1, 3, 4, 5, each with
-    its title and caption), then every other section and figure folded in ``<details>``. ``progress``
-    shows a bar over the figures on stderr.
+    The page reads top-down. The first screen: the verdict line (``summary["verdict"]``) and its
+    failures, the first section (the compact claims table) and the claims figure drawn from
+    ``summary["claims"]``. Below them the second section (every claim row) folded, the run's
+    provenance and what a pass means, the paper's figures (names starting ``fig``, in the paper's order
+    1, 3, 4, 5, each with its title and caption), then every other section and figure folded in
+    ``<details>``. ``progress`` shows a bar over the figures on stderr.
     """
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=True, default=str))
     parts = [f"<h1>mspsf validation report <code>{html.escape(summary['run_id'])}</code></h1>"]
+    parts.append(_verdict(summary))
+    first, every, *rest = summary["sections"]
+    parts.append(_section(first, folded=False, table_id="claims"))
+    parts.append(_claims_figure(run_dir, summary["claims"]))
+    parts.append(_section(every, folded=True))
     parts.append(
-        f"<p>code version <code>{html.escape(summary['code_version'])}</code>, created "
-        f"{html.escape(summary['created'])}, regression check: "
-        f"<span class='{'pass' if summary['passed'] else 'fail'}'>"
-        f"{'pass' if summary['passed'] else 'FAIL'}</span>. "
-        f"{html.escape(summary.get('pass_meaning', ''))}</p>"
+        f"<p class='about'>code version <code>{html.escape(summary['code_version'])}</code>, created "
+        f"{html.escape(summary['created'])}. {html.escape(summary.get('pass_meaning', ''))}</p>"
     )
-    if summary["failures"]:
-        items = "".join(f"<li>{html.escape(f)}</li>" for f in summary["failures"])
-        parts.append(f"<ul class='fail'>{items}</ul>")
-    first, *rest = summary["sections"]
-    parts.append(_section(first, folded=False))
     figures = tqdm(ALL_FIGURES.items(), desc="figures", disable=not progress, file=sys.stderr)
     drawn = {name: _figure(run_dir, name, draw, analysis) for name, draw in figures}
     parts.append("<h2>The paper's figures</h2>")

@@ -12,6 +12,7 @@ validate`` stays about regressions (:mod:`mspsf.validate.tolerances`).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import xarray as xr
@@ -19,7 +20,16 @@ import xarray as xr
 from mspsf import model
 from mspsf import validate as va
 
-__all__ = ["CLAIM_RESOLUTION", "PAPER_CLAIMS", "claims_rows", "verdict"]
+__all__ = [
+    "CLAIM_RESOLUTION",
+    "DEFAULT_MARK",
+    "PAPER_CLAIMS",
+    "claims_rows",
+    "compact_rows",
+    "interval_text",
+    "is_default",
+    "verdict",
+]
 
 PAPER_CLAIMS = {"s0": 8.0, "k": 2.0 / 3.0, "c_eff_over_c": 0.45}
 """The paper's values: the onset shift in mean free paths (section 3.3), the correction factor on
@@ -28,6 +38,8 @@ CLAIM_RESOLUTION = 0.10
 """The largest interval half-width, as a share of the paper's value, at which a claim is judged: the
 interval then tells the paper's value from one 10 % away (the same share as the regression check's
 resolution limit, :data:`mspsf.validate.tolerances.RESOLUTION`)."""
+DEFAULT_MARK = "(default)"
+"""How a row's definition ends when it uses the default estimator (the row the compact table shows)."""
 DECADES = (1.0, 2.0, 3.0)
 """Ranges of the axial signal for c_eff, in decades below its first bin (the paper: Beer-Lambert
 fits 'for the first several orders of magnitude')."""
@@ -108,6 +120,8 @@ def _fit_rows(b: float, measured: dict[str, va.Estimate], sensitivity: list[dict
 def _attenuation_rows(
     config: Any, main: xr.Dataset, measured: dict[str, va.Estimate], b: float
 ) -> list[dict]:
+    from mspsf.runs.validation import attenuation_range  # that module imports this one
+
     claim, claimed = "c_eff / c about 0.45 (densest medium)", PAPER_CLAIMS["c_eff_over_c"]
     where = {"b [1/mm]": b}
     rows = [
@@ -117,6 +131,7 @@ def _attenuation_rows(
             "axial energy density, unweighted log-linear fit over 3 to 23 mean free paths (default)",
             measured[va.quantity_name("c_eff_over_c", b=b)],
             **where,
+            **_range_columns(attenuation_range(config, b)),
         )
     ]
     first = float(main["x"].values[0])
@@ -127,8 +142,13 @@ def _attenuation_rows(
         estimate = fit.ratio_interval if fit.ratio_interval.has_interval else fit.ratio
         lo, hi = fit.fit_range
         definition = f"the same fit over the first {decades:g} decade(s) of the signal, {lo:.3g}-{hi:.3g} mm"
-        rows.append(_row(claim, claimed, definition, estimate, **where))
+        rows.append(_row(claim, claimed, definition, estimate, **where, **_range_columns(fit.fit_range)))
     return rows
+
+
+def _range_columns(fit_range: tuple[float, float]) -> dict[str, float]:
+    """The fit range of a c_eff row as two columns (mm), for the claims figure."""
+    return {"fit from [mm]": float(fit_range[0]), "fit to [mm]": float(fit_range[1])}
 
 
 def _fwhm_rows(config: Any, measured: dict[str, va.Estimate], b: float) -> list[dict]:
@@ -161,3 +181,80 @@ def claims_rows(
     for b in config.scatterings:
         rows += _fwhm_rows(config, measured, b)
     return rows
+
+
+def _decimals(half_width: float) -> int:
+    """Decimals that show a 95 % half-width to two significant digits (0 to 6)."""
+    if not half_width > 0:
+        return 3
+    return int(min(6, max(0, 1 - math.floor(math.log10(half_width)))))
+
+
+def interval_text(row: dict) -> str:
+    """A claim row's measurement as ``"value [low, high]"``, to the precision of its interval; a value
+    without an interval says so; no value is ``"no value"``."""
+    value, low, high = row["measured"], row["low"], row["high"]
+    if not math.isfinite(value):
+        return "no value"
+    if not (math.isfinite(low) and math.isfinite(high)):
+        return f"{value:.3g} (no interval)"
+    d = _decimals((high - low) / 2)
+    return f"{value:.{d}f} [{low:.{d}f}, {high:.{d}f}]"
+
+
+def is_default(row: dict) -> bool:
+    """Whether a claim row uses the default estimator (its definition ends with :data:`DEFAULT_MARK`)."""
+    return row["definition"].endswith(DEFAULT_MARK)
+
+
+def _no_value_line(row: dict) -> str:
+    return "no value: " + row["verdict"].removeprefix("unresolved: ")
+
+
+def _fwhm_compact(claim: str, b: float, rows: list[dict]) -> dict:
+    """One compact row for the model FWHM claim at one b: the distances joined with ``/`` (the claim's
+    parenthesis, the model's definition, left to the full table)."""
+    distances = " / ".join(f"{row['x [mm]']:g}" for row in rows)
+    head = {"claim": f"{claim.split(' (')[0]} at x = {distances} mm", "b [1/mm]": f"{b:g}"}
+    if not any(math.isfinite(row["measured"]) for row in rows):
+        return head | {"line": "; ".join(f"x = {row['x [mm]']:g} mm: {_no_value_line(row)}" for row in rows)}
+    return head | {
+        "paper": " / ".join(f"{row['paper']:.3g}" for row in rows),
+        "measured": " / ".join(interval_text(row) for row in rows),
+        "verdict": " / ".join(row["verdict"].split(":")[0] for row in rows),
+    }
+
+
+def compact_rows(rows: list[dict]) -> list[dict]:
+    """The report's first table: one row per claim and b from the default-estimator rows of
+    :func:`claims_rows`, as text (columns ``claim``, ``b [1/mm]``, ``paper``, ``measured`` with its 95 %
+    interval, ``verdict``). A claim without a value is one ``line`` saying why instead of the last three
+    columns; the model FWHM's distances share one row per b (``/`` between them, their reasons in the
+    full table).
+
+    >>> row = {"claim": "k = 2/3", "b [1/mm]": 0.2, "paper": 2 / 3, "measured": 0.7075, "low": 0.6871,
+    ...        "high": 0.7279, "verdict": "inconsistent", "definition": "radial (default)"}
+    >>> compact_rows([row])[0]["measured"], compact_rows([{**row, "definition": "slab"}])
+    ('0.708 [0.687, 0.728]', [])
+    """
+    defaults = [row for row in rows if is_default(row)]
+    compact: list[dict] = []
+    fwhm: dict[tuple[str, float], list[dict]] = {}
+    for row in defaults:
+        if "x [mm]" in row:
+            fwhm.setdefault((row["claim"], row["b [1/mm]"]), []).append(row)
+            continue
+        head = {"claim": row["claim"], "b [1/mm]": f"{row['b [1/mm]']:g}"}
+        if math.isfinite(row["measured"]):
+            shown = {
+                "paper": f"{row['paper']:.3g}",
+                "measured": interval_text(row),
+                "verdict": row["verdict"],
+            }
+            compact.append(head | shown)
+        else:
+            compact.append(head | {"line": _no_value_line(row)})
+    claims = list(dict.fromkeys(row["claim"] for row in compact))
+    compact.sort(key=lambda row: claims.index(row["claim"]))  # stable: each claim's b in order
+    compact += [_fwhm_compact(claim, b, group) for (claim, b), group in fwhm.items()]
+    return compact

@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from mspsf import cli_checks, job_budget
 from mspsf import validate as va
+from mspsf.runs.claims import compact_rows
 from mspsf.runs.interval_coverage import seed_measurements
 from mspsf.runs.run_folders import claim_run_folder
 from mspsf.runs.validation import (
@@ -192,6 +193,53 @@ def _disagreement(row: dict[str, Any]) -> str:
     return f"DISAGREEMENT of the two Monte Carlo references: {where}: {detail}"
 
 
+CLAIMS_TEXT = (
+    "The default estimator's measurement of each claim with its 95 % interval: consistent when the "
+    "paper's value lies inside it, inconsistent when not, unresolved when the run has no value or "
+    "interval or when its half-width exceeds 10 % of the paper's value. Findings about the paper, not "
+    "failures of this run (the exit code is about regressions)."
+)
+"""What the first table says (under its title)."""
+EVERY_CLAIM_TEXT = (
+    "Every claim row: the default estimator first, then the choices a reader could make (estimator, "
+    "direction filter, fit range), so that the table shows how the verdict moves; with the reason "
+    "where a claim is unresolved and the definition of each measurement."
+)
+
+
+def claims_sections(claims: list[dict]) -> list[dict[str, Any]]:
+    """The report's two claim sections from the rows of :func:`mspsf.runs.claims.claims_rows`: the
+    compact table (:func:`mspsf.runs.claims.compact_rows`, the report's first screen) and every row
+    (folded in the report)."""
+    compact = compact_rows(claims)
+    columns = ["claim", "b [1/mm]", "paper", "measured", "verdict"]
+    every = list(dict.fromkeys(key for row in claims for key in row))
+    return [
+        {"title": "The paper's claims judged", "text": CLAIMS_TEXT, "columns": columns, "rows": compact},
+        {
+            "title": "Every claim row: the alternative estimators, filters and fit ranges",
+            "text": EVERY_CLAIM_TEXT,
+            "columns": every,
+            "rows": claims,
+        },
+    ]
+
+
+def _verdict_counts(checks: list[va.CheckResult], failures: list[str]) -> str:
+    """The report's verdict line: PASS or FAIL and the counts behind it."""
+    checked = [c for c in checks if c.status != "informational"]
+    failed = sum(not c.passed for c in checks)
+    counts = (
+        f"{len(checked) - failed} of {len(checked)} checked quantities as the reference run"
+        if checks
+        else "not checked (--no-check)"
+    )
+    others = len(failures) - failed
+    if others:
+        counts += f", {others} disagreement{'s' if others > 1 else ''} of the Monte Carlo references"
+    return f"{'PASS' if not failures else 'FAIL'}: {counts}"
+
+
 def _summary(
     config: ValidationConfig,
     run_id: str,
@@ -245,26 +293,14 @@ def _summary(
         "created": dt.datetime.now().isoformat(timespec="seconds"),
         "config": config.to_dict(),
         "passed": not failures,
+        "verdict": _verdict_counts(checks, failures),
         "pass_meaning": PASS_MEANING,
         "failures": failures,
         "seconds": seconds,
         "quantities": {name: estimate.to_dict() for name, estimate in measured.items()},
         "claims": tables["claims"],
         "sections": [
-            {
-                "title": "The paper's claims judged",
-                "text": (
-                    "Each claim of the paper against the measurement: consistent when the paper's value lies "
-                    "inside the 95 % interval, inconsistent when it does not, unresolved when the run has no "
-                    "value or interval or when the interval's half-width exceeds 10 % of the paper's value "
-                    "(it could not tell the paper's value from one 10 % away). The first row of each claim "
-                    "uses the default estimator; the rows after it show how the verdict moves with the "
-                    "choices a reader could make. These are "
-                    "findings about the paper, not failures of this run: the exit code is about regressions."
-                ),
-                "columns": list(tables["claims"][0]) if tables["claims"] else [],
-                "rows": tables["claims"],
-            },
+            *claims_sections(tables["claims"]),
             {
                 "title": TOLERANCE_SECTION,
                 "text": (

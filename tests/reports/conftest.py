@@ -93,3 +93,49 @@ def analysis() -> xr.Dataset:
     ds["slice_image"].attrs["units"] = "1/mm^3 per photon"
     ds["fig1_side_view"].attrs["units"] = "1/(mm^2 sr)"
     return ds
+
+
+def _claim(claim: str, b: float, paper: float, estimate, definition: str, **where) -> dict:
+    """A claim row as :func:`mspsf.runs.claims.claims_rows` makes it (its keys and verdict)."""
+    from mspsf.runs.claims import verdict
+
+    return {
+        "claim": claim, "b [1/mm]": b, **where, "paper": paper, "measured": estimate.value,
+        "low": estimate.low, "high": estimate.high, "verdict": verdict(estimate, paper),
+        "definition": definition,
+    }  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def claim_rows() -> list[dict]:
+    """Claim rows shaped like a quick-default run's (values typed from one, the 18:22 run of 2026-12-21):
+    b = 0.05 without s0/k (its fit range is empty), a default and an alternative row per claim and b,
+    c_eff / c of the densest medium over two fit ranges, the model FWHM at two distances with one NaN."""
+    from mspsf.validate import Estimate
+
+    empty = Estimate.failed("fit range [200, 174] mm is empty (distances end before 10 mfp)")
+    default, slab = "radial estimator, core FWHM (default)", "slab |y| < 2 mm, naive FWHM"
+    fits = {  # b: (s0, k) of the default estimator
+        0.05: (empty, empty),
+        0.1: (Estimate(6.234, 6.151, 6.317), Estimate(0.431, 0.403, 0.459)),
+        0.2: (Estimate(7.121, 7.029, 7.212), Estimate(0.7075, 0.6871, 0.7279)),
+        0.4611: (Estimate(6.170, 6.048, 6.292), Estimate(0.438, 0.4289, 0.447)),
+    }
+    rows = []
+    for b, (s0, k) in fits.items():
+        rows.append(_claim("s0 = 8 mean free paths", b, 8.0, s0, default))
+        rows.append(_claim("s0 = 8 mean free paths", b, 8.0, Estimate(8.59, -2.23, 19.41), slab))
+        rows.append(_claim("k = 2/3", b, 2 / 3, k, default))
+        rows.append(_claim("k = 2/3", b, 2 / 3, Estimate(0.0003, -183.6, 183.6), slab))
+    ceff = "c_eff / c about 0.45 (densest medium)"
+    rows.append(_claim(ceff, 0.4611, 0.45, Estimate(0.3009, 0.3003, 0.3014), "3 to 23 mfp (default)",
+                       **{"fit from [mm]": 6.5, "fit to [mm]": 49.8}))  # fmt: skip
+    rows.append(_claim(ceff, 0.4611, 0.45, Estimate(0.4373, 0.4368, 0.4379), "first decade, 2-10 mm",
+                       **{"fit from [mm]": 2.0, "fit to [mm]": 10.0}))  # fmt: skip
+    fwhm = "model FWHM (eq. 1 x 2/3, shifted 8/b)"
+    for b in fits:
+        no_fwhm = Estimate.failed("core window holds 3 bins")
+        rows.append(_claim(fwhm, b, 0.0, no_fwhm, default, **{"x [mm]": 60.0}))
+        rows.append(_claim(fwhm, b, 75.58, Estimate(90.56, 89.23, 91.90), default, **{"x [mm]": 120.0}))
+        rows.append(_claim(fwhm, b, 75.58, Estimate(68.9, 15.2, 122.6), slab, **{"x [mm]": 120.0}))
+    return rows

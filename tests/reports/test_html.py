@@ -1,4 +1,5 @@
-"""The HTML report's figure section: titles and captions, the paper's order (issue 26, item 8)."""
+"""The HTML report's layout: the first screen's order (issue 23) and the figures' titles, captions and
+the paper's order (issue 26, item 8)."""
 
 from __future__ import annotations
 
@@ -6,24 +7,26 @@ import html
 
 from mspsf.reports.figures import ALL_FIGURES, CAPTIONS
 from mspsf.reports.html import write_report
+from mspsf.runs.validate_job import claims_sections
 
 
-def _summary() -> dict:
-    section = {"title": "The claims", "text": "claims", "columns": ["claim"], "rows": [{"claim": "x"}]}
+def _summary(claim_rows: list[dict]) -> dict:
     details = {"title": "Details table", "text": "more", "columns": ["a"], "rows": [{"a": 1.0}]}
     return {
         "run_id": "test-run",
         "code_version": "0",
         "created": "2026-12-20T12:00:00",
         "passed": True,
+        "verdict": "PASS: 2 of 2 checked quantities as the reference run",
         "pass_meaning": "",
         "failures": [],
-        "sections": [section, details],
+        "claims": claim_rows,
+        "sections": [*claims_sections(claim_rows), details],
     }
 
 
-def test_figures_have_captions_in_the_papers_order(analysis, tmp_path):
-    page = write_report(tmp_path, _summary(), analysis).read_text()
+def test_figures_have_captions_in_the_papers_order(analysis, claim_rows, tmp_path):
+    page = write_report(tmp_path, _summary(claim_rows), analysis).read_text()
     positions = []
     for name in ALL_FIGURES:
         title, caption = CAPTIONS[name]
@@ -36,3 +39,26 @@ def test_figures_have_captions_in_the_papers_order(analysis, tmp_path):
                                                       "fig5_attenuation")]  # fmt: skip
     assert paper == sorted(paper)
     assert max(paper) < page.index("<h2>Details</h2>") < min(set(positions) - set(paper))
+
+
+def test_the_page_opens_with_the_verdict_the_compact_table_and_the_claims_figure(
+    analysis, claim_rows, tmp_path
+):
+    """In the page's order: the verdict line, the compact table (one line, spanning three columns, for
+    a claim without a value), the claims figure (saved as claims.png), every claim row folded, then the
+    paper's figures."""
+    page = write_report(tmp_path, _summary(claim_rows), analysis).read_text()
+    order = [
+        page.index("id='verdict'"),
+        page.index("<table id='claims'>"),
+        page.index("<figure id='claims-figure'>"),
+        page.index("<details><summary><b>Every claim row"),
+        page.index("alt='fig1_side_views'"),
+    ]
+    assert order == sorted(order)
+    assert page.index("<table") == order[1]  # the compact table is the page's first
+    compact = page[order[1] : page.index("</table>", order[1])]
+    assert compact.count("<tr>") == 1 + 13
+    assert compact.count('colspan="3">no value: fit range [200, 174] mm is empty') == 2
+    assert "nan" not in compact.lower()
+    assert (tmp_path / "claims.png").stat().st_size > 1000

@@ -23,6 +23,7 @@ from mspsf.reports.claims_figure import CAPTION as CLAIMS_CAPTION
 from mspsf.reports.claims_figure import TITLE as CLAIMS_TITLE
 from mspsf.reports.claims_figure import figure_claims
 from mspsf.reports.figures import ALL_FIGURES, CAPTIONS
+from mspsf.reports.fit_quality import fit_quality_section
 
 STYLE = """
 body { font-family: system-ui, sans-serif; max-width: 1200px; margin: 1em auto; color: #222; }
@@ -127,18 +128,23 @@ def write_report(
 
     The page reads top-down. The first screen: the verdict line (``summary["verdict"]``) and its
     failures, the first section (the compact claims table) and the claims figure drawn from
-    ``summary["claims"]``. Below them the second section (every claim row) folded, the run's
+    ``summary["claims"]``. Below them how well the paper's form fits the widths behind s0 and k
+    (:mod:`mspsf.reports.fit_quality`, from ``analysis`` and ``summary["config"]``; its rows are added
+    to ``summary.json`` as ``fit_quality``), the second section (every claim row) folded, the run's
     provenance and what a pass means, the paper's figures (names starting ``fig``, in the paper's order
     1, 3, 4, 5, each with its title and caption), then every other section and figure folded in
     ``<details>``. ``progress`` shows a bar over the figures on stderr.
     """
     run_dir.mkdir(parents=True, exist_ok=True)
+    fit_quality = fit_quality_section(analysis, summary["config"])
+    summary = {**summary, "fit_quality": fit_quality["rows"]}
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=True, default=str))
     parts = [f"<h1>mspsf validation report <code>{html.escape(summary['run_id'])}</code></h1>"]
     parts.append(_verdict(summary))
     first, every, *rest = summary["sections"]
     parts.append(_section(first, folded=False, table_id="claims"))
     parts.append(_claims_figure(run_dir, summary["claims"]))
+    parts.append(_section(fit_quality, folded=False))
     parts.append(_section(every, folded=True))
     parts.append(
         f"<p class='about'>code version <code>{html.escape(summary['code_version'])}</code>, created "

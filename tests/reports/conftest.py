@@ -139,3 +139,24 @@ def claim_rows() -> list[dict]:
         rows.append(_claim(fwhm, b, 75.58, Estimate(90.56, 89.23, 91.90), default, **{"x [mm]": 120.0}))
         rows.append(_claim(fwhm, b, 75.58, Estimate(68.9, 15.2, 122.6), slab, **{"x [mm]": 120.0}))
     return rows
+
+
+@pytest.fixture(scope="module")
+def report_summary(claim_rows) -> dict:
+    """A summary as :mod:`mspsf.runs.validate_job` writes it, with the claim rows above and one section
+    of details."""
+    from mspsf.runs.validate_job import claims_sections
+
+    details = {"title": "Details table", "text": "more", "columns": ["a"], "rows": [{"a": 1.0}]}
+    return {
+        "run_id": "test-run",
+        "code_version": "0",
+        "created": "2026-12-21T12:00:00",
+        "config": {"absorption": 0.0003, "g": 0.9, "batches": 8},
+        "passed": True,
+        "verdict": "PASS: 123 of 123 checked quantities as the reference run",
+        "pass_meaning": "A pass means ...",
+        "failures": [],
+        "claims": claim_rows,
+        "sections": [*claims_sections(claim_rows), details],
+    }

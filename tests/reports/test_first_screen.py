@@ -23,7 +23,6 @@ from pathlib import Path
 import pytest
 
 from mspsf.reports.html import write_report
-from mspsf.runs.validate_job import claims_sections
 
 CHROMIUM = shutil.which("chromium")
 WINDOW = (1400, 1000)
@@ -89,26 +88,9 @@ def screen_problems(screen: dict) -> list[str]:
     CHROMIUM is None, reason="Debian's chromium is not installed (apt-get install -y chromium)"
 )
 def test_the_first_screen_shows_the_verdict_the_claims_table_and_the_claims_figure(
-    analysis, claim_rows, tmp_path
+    analysis, report_summary, tmp_path
 ):
-    details = {
-        "title": "The regression check",
-        "text": "rows",
-        "columns": ["value"],
-        "rows": [{"value": 1.0}],
-    }
-    summary = {
-        "run_id": "test-run",
-        "code_version": "0",
-        "created": "2026-12-21T12:00:00",
-        "passed": True,
-        "verdict": "PASS: 123 of 123 checked quantities as the reference run",
-        "pass_meaning": "A pass means ...",
-        "failures": [],
-        "claims": claim_rows,
-        "sections": [*claims_sections(claim_rows), details],
-    }
-    screen = first_screen(write_report(tmp_path, summary, analysis))
+    screen = first_screen(write_report(tmp_path, report_summary, analysis))
     assert (screen["width"], screen["height"]) <= WINDOW and screen["height"] > 0.8 * WINDOW[1]
     assert screen_problems(screen) == []
     assert any("no value: fit range [200, 174] mm is empty" in text for text in screen["seen"])

@@ -4,29 +4,15 @@ the paper's order (issue 26, item 8)."""
 from __future__ import annotations
 
 import html
+import json
 
 from mspsf.reports.figures import ALL_FIGURES, CAPTIONS
+from mspsf.reports.fit_quality import TITLE as FIT_TITLE
 from mspsf.reports.html import write_report
-from mspsf.runs.validate_job import claims_sections
 
 
-def _summary(claim_rows: list[dict]) -> dict:
-    details = {"title": "Details table", "text": "more", "columns": ["a"], "rows": [{"a": 1.0}]}
-    return {
-        "run_id": "test-run",
-        "code_version": "0",
-        "created": "2026-12-20T12:00:00",
-        "passed": True,
-        "verdict": "PASS: 2 of 2 checked quantities as the reference run",
-        "pass_meaning": "",
-        "failures": [],
-        "claims": claim_rows,
-        "sections": [*claims_sections(claim_rows), details],
-    }
-
-
-def test_figures_have_captions_in_the_papers_order(analysis, claim_rows, tmp_path):
-    page = write_report(tmp_path, _summary(claim_rows), analysis).read_text()
+def test_figures_have_captions_in_the_papers_order(analysis, report_summary, tmp_path):
+    page = write_report(tmp_path, report_summary, analysis).read_text()
     positions = []
     for name in ALL_FIGURES:
         title, caption = CAPTIONS[name]
@@ -42,16 +28,17 @@ def test_figures_have_captions_in_the_papers_order(analysis, claim_rows, tmp_pat
 
 
 def test_the_page_opens_with_the_verdict_the_compact_table_and_the_claims_figure(
-    analysis, claim_rows, tmp_path
+    analysis, report_summary, tmp_path
 ):
     """In the page's order: the verdict line, the compact table (one line, spanning three columns, for
-    a claim without a value), the claims figure (saved as claims.png), every claim row folded, then the
-    paper's figures."""
-    page = write_report(tmp_path, _summary(claim_rows), analysis).read_text()
+    a claim without a value), the claims figure (saved as claims.png), the fit of the paper's form
+    (its rows also in summary.json), every claim row folded, then the paper's figures."""
+    page = write_report(tmp_path, report_summary, analysis).read_text()
     order = [
         page.index("id='verdict'"),
         page.index("<table id='claims'>"),
         page.index("<figure id='claims-figure'>"),
+        page.index(f"<h2>{html.escape(FIT_TITLE)}</h2>"),
         page.index("<details><summary><b>Every claim row"),
         page.index("alt='fig1_side_views'"),
     ]
@@ -62,3 +49,5 @@ def test_the_page_opens_with_the_verdict_the_compact_table_and_the_claims_figure
     assert compact.count('colspan="3">no value: fit range [200, 174] mm is empty') == 2
     assert "nan" not in compact.lower()
     assert (tmp_path / "claims.png").stat().st_size > 1000
+    stored = json.loads((tmp_path / "summary.json").read_text())
+    assert [row["b [1/mm]"] for row in stored["fit_quality"]] == [0.05, 0.1, 0.2, 0.4611]

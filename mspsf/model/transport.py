@@ -70,6 +70,8 @@ class TransportDiscretisation:
         Range of the lateral frequencies (1/mm; defaults 1e-4 and 20).
     psi_points : int
         Trapezoid intervals of the azimuthal kernel integral (default 720).
+    adaptive_modes : bool
+        Solve frequency k with only ``modes_at(k, c)`` modes (default True; see :meth:`modes_at`).
     """
 
     nodes: int = 4
@@ -78,6 +80,7 @@ class TransportDiscretisation:
     k_min: float = 1e-4
     k_max: float = 20.0
     psi_points: int = 720
+    adaptive_modes: bool = True
 
     def __post_init__(self) -> None:
         for name, low, high in (("nodes", 1, 64), ("modes", 0, 128), ("k_per_decade", 2, 200)):
@@ -98,6 +101,20 @@ class TransportDiscretisation:
             k_per_decade=self.k_per_decade * factor,
             psi_points=self.psi_points * factor,
         )
+
+    def modes_at(self, k: NDArray[np.float64], extinction: float) -> NDArray[np.int64]:
+        """Highest azimuthal mode solved at each frequency ``k`` (1/mm) in a medium of extinction c.
+
+        ``min(modes, ceil(4 + 8 log2(1 + k / c)))``: 4 modes at low k, 9 at ``k / c = 0.5``, 15 at 1.5,
+        24 from 4.7 on (all at every k when ``adaptive_modes`` is False). Measured at b = 0.2 /mm,
+        g = 0.9 against 24 modes: 4 modes leave the transform within 3e-6 of its k = 0 value up to
+        k / c = 0.15, 8 within 4e-7 at 0.5, 16 within 6e-8 at 1.5; beyond, all 24 are needed (16 modes:
+        8e-4 at k / c = 50). The default solve is 2.4-2.7x faster, its bins within 7e-5 of all modes.
+        """
+        if not self.adaptive_modes:
+            return np.full(k.shape, self.modes)
+        wanted = np.ceil(4.0 + 8.0 * np.log2(1.0 + k / extinction))
+        return np.minimum(self.modes, wanted).astype(np.int64)
 
     @cached_property
     def frequencies(self) -> NDArray[np.float64]:
@@ -160,11 +177,10 @@ class _Slab:
         w = np.concatenate([g.weights, g.weights])
         return azimuthal_kernel(self.medium.phase, mu, w, self.disc.modes, self.disc.psi_points)
 
-    @cached_property
-    def readouts(self) -> dict[str, NDArray[np.float64]]:
-        """Weights over (hemisphere, node, mode), flattened to (2, N), of the fluence (``2 pi w`` on
-        mode 0), of the radiance within the cone and of the net flux along +x (``+-2 pi w mu``)."""
-        g, m1 = self.grid, self.disc.modes + 1
+    def readouts(self, modes: int) -> dict[str, NDArray[np.float64]]:
+        """Weights over (hemisphere, node, mode 0..modes), flattened to (2, N), of the fluence (``2 pi w``
+        on mode 0), of the radiance within the cone and of the net flux along +x (``+-2 pi w mu``)."""
+        g, m1 = self.grid, modes + 1
         flu = np.zeros((2, g.mu.size, m1))
         flu[:, :, 0] = 2.0 * math.pi * g.weights
         cone = np.zeros_like(flu)
@@ -178,9 +194,10 @@ class _Slab:
         flux[1, :, 0] = -flux[0, :, 0]
         return {name: w.reshape(2, -1) for name, w in (("fluence", flu), ("cone", cone), ("flux", flux))}
 
-    def operators(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """``alpha`` at k = 0, the k-coefficient ``diag(s) (x) K`` and ``beta`` (N x N, N = n (modes + 1))."""
-        g, m1 = self.grid, self.disc.modes + 1
+    def operators(self, modes: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``alpha`` at k = 0, the k-coefficient ``diag(s) (x) K`` and ``beta`` on modes 0..modes
+        (N x N, N = n (modes + 1))."""
+        g, m1 = self.grid, modes + 1
         n = g.mu.size
         b, c = self.medium.scattering, self.medium.extinction
         kern = self.kernel  # (m, 2n, 2n)
@@ -191,13 +208,14 @@ class _Slab:
             beta[:, m, :, m] = -b * kern[m, :n, n:]
         alpha = alpha.reshape(n * m1, n * m1) + c * np.eye(n * m1)
         s = np.sqrt(1.0 - g.mu**2)
-        coupling = np.kron(np.diag(s), _azimuthal_coupling(self.disc.modes))
+        coupling = np.kron(np.diag(s), _azimuthal_coupling(modes))
         return alpha, coupling, beta.reshape(n * m1, n * m1)
 
-    def sources(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """First-collision source ``b p(+-mu_i)`` on mode 0, per hemisphere, flattened (N,), scaled to
-        integrate to b on the grid (the discrete system conserves the first collisions' energy)."""
-        g, m1 = self.grid, self.disc.modes + 1
+    def sources(self, modes: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """First-collision source ``b p(+-mu_i)`` on mode 0 of 0..modes, per hemisphere, flattened (N,),
+        scaled to integrate to b on the grid (the discrete system conserves the first collisions'
+        energy)."""
+        g, m1 = self.grid, modes + 1
         b = self.medium.scattering
         q = np.zeros((2, g.mu.size, m1))
         forward, backward = self.medium.phase.pdf(g.mu), self.medium.phase.pdf(-g.mu)
@@ -207,20 +225,41 @@ class _Slab:
         return q[0].ravel(), q[1].ravel()
 
 
+def _by_modes(slab: _Slab, k: NDArray[np.float64]) -> list[tuple[int, NDArray[np.int64]]]:
+    """The frequencies grouped by the number of modes they are solved with: (modes, indices into k)."""
+    modes = slab.disc.modes_at(k, slab.medium.extinction)
+    return [(int(m), np.flatnonzero(modes == m)) for m in np.unique(modes)]
+
+
 def _solve_all_orders(
     slab: _Slab, k: NDArray[np.float64], x: NDArray[np.float64], names: tuple[str, ...] = ("fluence", "cone")
 ) -> list[NDArray[np.float64]]:
     """The readouts ``names`` of the discrete system's scattered radiance at (k, x): (nk, nx) each."""
-    alpha0, coupling, beta = slab.operators()
-    q_plus, q_minus = slab.sources()
-    g, m1 = slab.grid, slab.disc.modes + 1
+    outs = [np.empty((k.size, x.size)) for _ in names]
+    for modes, indices in _by_modes(slab, k):
+        _solve_modes(slab, modes, k, indices, x, names, outs)
+    return outs
+
+
+def _solve_modes(
+    slab: _Slab,
+    modes: int,
+    k: NDArray[np.float64],
+    indices: NDArray[np.int64],
+    x: NDArray[np.float64],
+    names: tuple[str, ...],
+    outs: list[NDArray[np.float64]],
+) -> None:
+    """:func:`_solve_all_orders` for the frequencies ``k[indices]`` on modes 0..modes, into ``outs``."""
+    alpha0, coupling, beta = slab.operators(modes)
+    q_plus, q_minus = slab.sources(modes)
+    g, m1 = slab.grid, modes + 1
     inv_mu = np.repeat(1.0 / g.mu, m1)
     c, length = slab.medium.extinction, slab.length
     nn = inv_mu.size
-    readouts = [slab.readouts[name] for name in names]
-    outs = [np.empty((k.size, x.size)) for _ in names]
+    readouts = [slab.readouts(modes)[name] for name in names]
     eye = np.eye(nn)
-    for chunk in np.array_split(np.arange(k.size), max(1, k.size // 16)):
+    for chunk in np.array_split(indices, max(1, indices.size // 16)):
         kk = k[chunk][:, None, None]
         xmat = inv_mu[:, None] * (alpha0[None] + kk * coupling[None])
         ymat = np.broadcast_to(inv_mu[:, None] * beta, xmat.shape)
@@ -253,17 +292,24 @@ def _solve_all_orders(
                 + rz[:, None] * np.exp(-c * x)[None, :]
             )
             out[chunk] = value.real
-    return outs
 
 
 def _solve_first_order(slab: _Slab, k: NDArray[np.float64], x: NDArray[np.float64]):
     """The discrete system's once-scattered part (no scattering operator), same readouts, (nk, nx)."""
+    out_f = np.zeros((k.size, x.size))
+    out_c = np.zeros((k.size, x.size))
+    for modes, indices in _by_modes(slab, k):
+        out_f[indices], out_c[indices] = _first_order_modes(slab, modes, k[indices], x)
+    return out_f, out_c
+
+
+def _first_order_modes(slab: _Slab, modes: int, k: NDArray[np.float64], x: NDArray[np.float64]):
+    """:func:`_solve_first_order` for the frequencies ``k`` on modes 0..modes."""
     g = slab.grid
-    coupling = _azimuthal_coupling(slab.disc.modes)
-    kappa, w = np.linalg.eig(coupling)
+    kappa, w = np.linalg.eig(_azimuthal_coupling(modes))
     weight0 = w[0, :] * np.linalg.inv(w)[:, 0]  # mode-0 response to a mode-0 source, per eigenvalue
     c, length = slab.medium.extinction, slab.length
-    q_plus, q_minus = (q.reshape(g.mu.size, -1)[:, 0] for q in slab.sources())
+    q_plus, q_minus = (q.reshape(g.mu.size, -1)[:, 0] for q in slab.sources(modes))
     s = np.sqrt(1.0 - g.mu**2)
     out_f = np.zeros((k.size, x.size))
     out_c = np.zeros((k.size, x.size))

@@ -184,6 +184,28 @@ def test_plane_integrated_fluence_is_k_zero() -> None:
     assert float(power[:60].sum()) < 0.99 * fluence[0, 0]  # within 300 mm: visibly short
 
 
+def test_adaptive_modes_match_all_modes() -> None:
+    """Fewer modes at low k (``modes_at``) change no bin above 1e-4 of its column's peak by 1e-4.
+
+    Measured with the default discretisation (all 46 x bins to 500 mm): 7e-5 of a bin at b = 0.05 and
+    6e-5 at b = 0.2 (g = 0.9), widths within 0.002 %, 2.4-2.7x faster. Here a coarse grid: 6e-7. The
+    same comparison between 4 and 12 modes, all at every k, differs by more than 1e-2.
+    """
+    medium = Medium(0.0003, 0.2, HenyeyGreenstein(0.9))
+    r_edges, x_edges = np.arange(0.0, 301.0), np.array([28.0, 32.0, 88.0, 92.0, 178.0, 182.0])
+    disc = TransportDiscretisation(nodes=3, modes=12, k_per_decade=6)
+
+    def bins(d: TransportDiscretisation) -> np.ndarray:
+        t = transport_tallies(medium, 184.0, r_edges, x_edges, CONE, d)
+        return np.concatenate([t.radial_fluence[1], t.radial_slice[1]], axis=1)
+
+    full = bins(replace(disc, adaptive_modes=False))
+    used = full >= 1e-4 * full.max(axis=0, keepdims=True)
+    assert np.max(np.abs(bins(disc) / full - 1.0)[used]) < 1e-4
+    coarse = bins(replace(disc, modes=4, adaptive_modes=False))
+    assert np.max(np.abs(coarse / full - 1.0)[used]) > 1e-2
+
+
 # --- convergence --------------------------------------------------------------------------------
 
 CONVERGENCE_MEDIUM = Medium(0.0003, 0.05, HenyeyGreenstein(0.5))

@@ -2,7 +2,8 @@
 # Set up mspsf on a fresh Debian/Ubuntu machine, then run the main job or the tests.
 #   bash bootstrap.sh run    install everything, then run `mspsf validate` (the quick default)
 #   bash bootstrap.sh test   install everything, then run ruff and the fast test tier
-# Needs root or sudo for the system packages (python3-venv, libllvm19 when no libLLVM >= 16 exists).
+# Needs root or sudo for the system packages (python3-venv, libllvm19 when no libLLVM >= 16 exists;
+# for the tests chromium).
 set -euo pipefail
 
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
@@ -40,6 +41,15 @@ install_system_packages() {
   fi
 }
 
+# The packages only the tests need: Debian's chromium (the report's first screen is checked in a real
+# headless browser), only where it is missing.
+install_test_packages() {
+  if ! command -v chromium >/dev/null 2>&1; then
+    echo "bootstrap: installing chromium (the tests open the report in a headless browser)"
+    apt_install chromium
+  fi
+}
+
 # Sourced (e.g. by the tests): define the functions only.
 if [ "${BASH_SOURCE[0]}" != "$0" ]; then return 0; fi
 
@@ -52,6 +62,7 @@ install_system_packages
 case "$mode" in
   run)  shift || true; exec .venv/bin/mspsf validate "$@" ;;
   test) shift || true
+        install_test_packages
         .venv/bin/ruff check .
         exec .venv/bin/python -m pytest "$@" ;;
   *) echo "usage: bash bootstrap.sh run|test [args...]" >&2; exit 2 ;;

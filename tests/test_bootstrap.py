@@ -63,3 +63,16 @@ def test_no_apt_get_when_everything_is_present(tmp_path):
     result = _bash("have_llvm16() { return 1; }; install_system_packages", tmp_path, stubs)
     assert result.returncode == 0, result.stderr
     assert "apt-get install -y -qq libllvm19" in log.read_text()
+
+
+def test_the_tests_browser_is_installed_only_where_missing(tmp_path):
+    """``bootstrap.sh test`` installs chromium (the first-screen test's browser) where it is absent, and
+    calls no apt-get where a ``chromium`` is on the PATH."""
+    stubs, log = _apt_stub(tmp_path)
+    (stubs / "chromium").write_text("#!/bin/sh\n")
+    (stubs / "chromium").chmod(0o755)
+    assert _bash("install_test_packages", tmp_path, stubs).returncode == 0
+    assert not log.exists()
+    result = _bash("command() { return 1; }; install_test_packages", tmp_path, stubs)
+    assert result.returncode == 0, result.stderr
+    assert "apt-get install -y -qq chromium" in log.read_text()

@@ -190,7 +190,7 @@ def figure_fit_maps(ds: xr.Dataset) -> Figure:
         fig.colorbar(mesh, ax=ax, shrink=0.9, label=f"{title} [{unit}]")
         ax.set_title(f"{title} (paper {PAPER[name]:.3g})", fontsize=10)
     fig.suptitle(
-        f"Fits of the slice FWHM and the axial attenuation{_fixed_note(ds, rest)}: value ± 95 % half-width; "
+        f"Fits of the slice FWHM and the axial attenuation{_fixed_note(ds, rest)}: value ± 95 % half-width\n"
         "grey 'unresolved': interval missing, wider than ±10 % of the paper's or reaching 0 (k, c_eff / c)",
         fontsize=10,
     )
@@ -292,8 +292,8 @@ def figure_theory_maps(ds: xr.Dataset) -> Figure:
                 ax.set_ylabel(f"{y} [{ds[y].attrs.get('units', '')}]")
             ax.set_title(f"{quantity}, S = {distance:g} mm", fontsize=9)
     fig.suptitle(
-        f"Which theory is within {100 * GOOD_ERROR:.0f} % of the Monte Carlo (paper's model, SAA, both, "
-        f"neither; grey: MC width not resolved){_fixed_note(ds, rest)}",
+        f"Which theory is within {100 * GOOD_ERROR:.0f} % of the Monte Carlo{_fixed_note(ds, rest)}\n"
+        "(paper's model, SAA, both, neither; grey: MC width not resolved)",
         fontsize=11,
     )
     return fig

@@ -154,3 +154,13 @@ def test_fit_resolved_as_the_reports_claims(sweep, name, low, high, expected):
     point = {"b": 1, "g": 0, "a": 0}
     _set_fit(ds, point, name, (low + high) / 2 if np.isfinite(high) else low, low, high)
     assert bool(fit_resolved(ds, name)[point]) is expected
+
+
+@pytest.mark.parametrize("draw", [figure_fit_maps, figure_fwhm_error_maps, figure_theory_maps])
+def test_the_title_fits_in_the_figure(sweep, draw):
+    """The trial: the fit maps' one-line title was cut at both edges of a two-point sweep's figure."""
+    for ds in (sweep, sweep.isel(b=[0, 1], g=[0])):
+        fig = draw(ds)
+        fig.canvas.draw()
+        box = fig._suptitle.get_window_extent()
+        assert box.x0 >= 0 and box.x1 <= fig.bbox.width, (draw.__name__, box, fig.bbox.width)

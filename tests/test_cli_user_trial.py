@@ -163,6 +163,20 @@ def test_render_beyond_the_limit_starts_with_yes_and_a_small_one_without_a_word(
     assert capsys.readouterr().err == ""
 
 
+def test_a_render_reports_each_phase_as_it_starts():
+    """The trial's render printed nothing while it worked: the renderer names each light's phases in
+    order (what ``mspsf render`` shows on its progress line when the job is estimated over 10 s)."""
+    from mspsf.render.renderer import RenderSettings, render
+
+    phases: list[str] = []
+    render(mspsf.render.scenes.SCENES["spot"](8, 8, 8), RenderSettings(resolution=8), on_phase=phases.append)
+    lights = phases[0].split(":")[0].split(" of ")[1]
+    expected = [
+        f"light 1 of {lights}: {p}" for p in ("light volume", "single scattering", "multiple scattering")
+    ]
+    assert phases[:3] == expected, phases
+
+
 def test_the_render_estimate_grows_with_its_inputs():
     """Time and memory grow with pixels, samples, voxels; the diffuse solve only with multiple
     scattering; volpath's time with its samples and the scene's optical depth (cloud over haze)."""

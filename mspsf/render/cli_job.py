@@ -12,7 +12,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
+
+from tqdm import tqdm
 
 from mspsf import cli_checks, job_budget
 from mspsf.render.compare import rmse_text
@@ -97,13 +100,11 @@ def main_render(args: argparse.Namespace) -> int:
     out = cli_checks.writable_folder(args.out or Path("reports") / "render" / args.scene, "--out")
     if args.compare:
         cli_checks.writable_folder(reference_cache(), "MSPSF_STORE (volpath reference cache)")
-    job_budget.announce(
-        render_estimate(
-            args.scene, args.width * height, args.spp, light_voxels=args.resolution**3,
-            grid_voxels=args.grid**3, multiple=not args.no_multiple,
-        ),
-        go_on=args.yes,
+    estimate = render_estimate(
+        args.scene, args.width * height, args.spp, light_voxels=args.resolution**3,
+        grid_voxels=args.grid**3, multiple=not args.no_multiple,
     )  # fmt: skip
+    job_budget.announce(estimate, go_on=args.yes)
     scene = build_scene(args.scene, args.width, height, args.grid)
     settings = RenderSettings(
         resolution=args.resolution,
@@ -127,12 +128,19 @@ def main_render(args: argparse.Namespace) -> int:
                   f"+- {m['rel_bias_err']:.4f}")  # fmt: skip
         print(f"wrote {out}")
         return 0
-    result = render(scene, settings)
-    out.mkdir(parents=True, exist_ok=True)
-    images = {"psf": result.total, "single": result.emission + result.single, "multiple": result.multiple}
-    for name, img in images.items():
-        write_exr(out / f"{name}.exr", img)
-        write_png(out / f"{name}.png", img)
+    long = estimate.seconds >= job_budget.SILENT_BELOW_S
+    with tqdm(bar_format="{desc} [{elapsed}]", file=sys.stderr, disable=not long) as bar:
+
+        def phase(text: str) -> None:
+            bar.set_description_str(f"render {args.scene}: {text}")
+
+        result = render(scene, settings, on_phase=phase)
+        phase("writing the images")
+        out.mkdir(parents=True, exist_ok=True)
+        images = {"psf": result.total, "single": result.emission + result.single, "multiple": result.multiple}
+        for name, img in images.items():
+            write_exr(out / f"{name}.exr", img)
+            write_png(out / f"{name}.png", img)
     info = {"scene": scene.name, "timings_s": result.timings, **result.info}
     (out / "render.json").write_text(json.dumps(info, indent=2))
     t = result.timings

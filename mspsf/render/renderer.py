@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -361,8 +362,9 @@ class Renderer:
         return index == 0 and any(getattr(lt, "reference_radius", 0) > 0 for lt in self.scene.lights)
 
     # ------------------------------------------------------------------ all lights
-    def render(self) -> RenderResult:
-        """All lights: emission, single and multiple scattering summed over the lights.
+    def render(self, on_phase: Callable[[str], None] | None = None) -> RenderResult:
+        """All lights: emission, single and multiple scattering summed over the lights; ``on_phase``
+        (if given) is called with a short text as each light's phase starts (for progress display).
 
         A light whose attenuated light volume is zero at every voxel centre (it reaches no medium,
         e.g. a spot pointing away, or one fully blocked) is skipped for both scattering terms; its
@@ -376,7 +378,10 @@ class Renderer:
         emission, single, multi = np.zeros(shape), np.zeros(shape), np.zeros(shape)
         timings = {"tables": self.table_seconds, "precompute": 0.0, "single": 0.0, "multiple": 0.0}
         levels, skipped, ms_skipped = [], [], []
-        for index in range(len(self.scene.lights)):
+        lights = len(self.scene.lights)
+        phase = on_phase or (lambda text: None)
+        for index in range(lights):
+            phase(f"light {index + 1} of {lights}: light volume")
             data = self.prepare_light(index)
             timings["precompute"] += data.seconds
             levels.append(len(data.pyramid.levels))
@@ -384,6 +389,7 @@ class Renderer:
             if dark and self.settings.light_skip:
                 skipped.append(index)  # the light reaches no voxel centre of the medium: skip it
                 continue
+            phase(f"light {index + 1} of {lights}: single scattering")
             t = time.perf_counter()
             ss, em = self.single(index)
             single += ss
@@ -394,6 +400,7 @@ class Renderer:
                 if not self.needs_multiple(index):
                     ms_skipped.append(index)
                     continue
+                phase(f"light {index + 1} of {lights}: multiple scattering")
                 t = time.perf_counter()
                 multi += self.multiple(index)
                 timings["multiple"] += time.perf_counter() - t
@@ -407,9 +414,12 @@ class Renderer:
         return RenderResult(emission, single, multi, timings, info)
 
 
-def render(scene: RenderScene, settings: RenderSettings | None = None) -> RenderResult:
-    """Render ``scene``: emission, single and multiple scattering images (linear, float64).
+def render(
+    scene: RenderScene, settings: RenderSettings | None = None, on_phase: Callable[[str], None] | None = None
+) -> RenderResult:
+    """Render ``scene``: emission, single and multiple scattering images (linear, float64);
+    ``on_phase`` as in :meth:`Renderer.render`.
 
     >>> # see mspsf.render.scenes for ready-made scenes
     """
-    return Renderer(scene, settings).render()
+    return Renderer(scene, settings).render(on_phase)

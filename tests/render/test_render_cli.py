@@ -63,9 +63,9 @@ def test_weight_flags_reach_the_settings(tmp_path, monkeypatch):
 
     real = renderer.render
 
-    def spy(scene, settings):
+    def spy(scene, settings, on_phase=None):
         seen.append(settings)
-        return real(scene, settings)
+        return real(scene, settings, on_phase)
 
     monkeypatch.setattr(renderer, "render", spy)
     args = _parse(["haze", "--width", "8", "--grid", "8", "--resolution", "8", "--spp", "1", "--reading",

@@ -263,25 +263,27 @@ def _solve_modes(
         kk = k[chunk][:, None, None]
         xmat = inv_mu[:, None] * (alpha0[None] + kk * coupling[None])
         ymat = np.broadcast_to(inv_mu[:, None] * beta, xmat.shape)
-        lam2, v = np.linalg.eig((xmat - ymat) @ (xmat + ymat))
+        minus, plus = xmat - ymat, xmat + ymat
+        product = minus @ plus
+        lam2, v = np.linalg.eig(product)
         lam = np.sqrt(lam2.astype(complex))
-        u = ((xmat + ymat) @ v) / lam[:, None, :]
+        u = (plus @ v) / lam[:, None, :]
         gp_plus, gp_minus = (v + u) / 2.0, (v - u) / 2.0  # modes exp(-lam x)
         decay = np.exp(-lam * length)
-        # Particular solution Z exp(-c x): [[X - c, Y], [Y, X + c]] Z = [q+/mu, q-/mu].
-        big = np.block([[xmat - c * eye, ymat], [ymat, xmat + c * eye]])
-        rhs = np.concatenate([inv_mu * q_plus, inv_mu * q_minus])
-        z = np.linalg.solve(big, np.broadcast_to(rhs, (len(chunk), 2 * nn))[..., None])[..., 0]
-        # Boundary conditions: L+(0) = 0, L-(length) = 0; modes exp(-lam x) (A) and exp(-lam (L - x)) (B).
-        bc = np.block(
-            [
-                [gp_plus, gp_minus * decay[:, None, :]],
-                [gp_minus * decay[:, None, :], gp_plus],
-            ]
-        )
-        bc_rhs = -np.concatenate([z[:, :nn], z[:, nn:] * math.exp(-c * length)], axis=1)
-        coef = np.linalg.solve(bc, bc_rhs[..., None].astype(complex))[..., 0]
-        a_coef, b_coef = coef[:, :nn], coef[:, nn:]
+        # Particular solution Z exp(-c x) of [[X - c, Y], [Y, X + c]] Z = [q+/mu, q-/mu] in the sum S and
+        # difference D of its halves: ((X - Y)(X + Y) - c^2) S = (X - Y)(q+ + q-)/mu + c (q+ - q-)/mu,
+        # (X - Y) D = (q+ - q-)/mu + c S.
+        q_sum, q_diff = inv_mu * (q_plus + q_minus), inv_mu * (q_plus - q_minus)
+        z_sum = np.linalg.solve(product - c**2 * eye, (minus @ q_sum + c * q_diff)[..., None])[..., 0]
+        z_diff = np.linalg.solve(minus, (q_diff + c * z_sum)[..., None])[..., 0]
+        z = np.concatenate([z_sum + z_diff, z_sum - z_diff], axis=1) / 2.0
+        # Boundary conditions L+(0) = 0, L-(length) = 0 on the modes exp(-lam x) (A) and exp(-lam (L - x))
+        # (B): [[G+, G- E], [G- E, G+]] [A, B] = [r+, r-], solved for A + B and A - B.
+        shifted = gp_minus * decay[:, None, :]
+        r_plus, r_minus = -z[:, :nn], -z[:, nn:] * math.exp(-c * length)
+        a_plus_b = np.linalg.solve(gp_plus + shifted, (r_plus + r_minus)[..., None].astype(complex))[..., 0]
+        a_minus_b = np.linalg.solve(gp_plus - shifted, (r_plus - r_minus)[..., None].astype(complex))[..., 0]
+        a_coef, b_coef = (a_plus_b + a_minus_b) / 2.0, (a_plus_b - a_minus_b) / 2.0
         for readout, out in zip(readouts, outs, strict=True):
             ra = readout[0] @ gp_plus + readout[1] @ gp_minus  # (nk, modes): modes exp(-lam x)
             rb = readout[0] @ gp_minus + readout[1] @ gp_plus  # modes exp(-lam (L - x))

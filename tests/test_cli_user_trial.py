@@ -96,7 +96,8 @@ def test_mc_beyond_the_limit_starts_with_yes(capsys):
 
 def test_sweep_with_1e13_photons_is_refused(capsys, tmp_path):
     """The trial: ``photons = 1e13`` under ``[fixed]`` was accepted and ran, while ``mc -n 1e13`` was not."""
-    _refused(capsys, ["sweep", _sweep(tmp_path, "1e13"), "-q"], "photons", "1e+12")
+    err = _refused(capsys, ["sweep", _sweep(tmp_path, "1e13"), "-q"], "every point (2)", "photons", "1e+12")
+    assert err.count("is not valid") == 1  # said once, not once per point
 
 
 def test_sweep_beyond_the_time_limit_prints_its_estimate_and_stops(capsys, tmp_path):

@@ -666,6 +666,9 @@ def main_sweep(args: argparse.Namespace) -> int:
 
     spec = load_sweep(args.sweep)
     invalid = spec.invalid_points()
+    messages = list(dict.fromkeys(message for _, message in invalid))
+    if len(messages) == 1 and len(invalid) == len(spec.points()):  # e.g. a [fixed] value: say it once
+        raise ValueError(f"sweep file {args.sweep}: every point ({len(invalid)}): {messages[0]}")
     if invalid:
         listed = "; ".join(f"{point.label()}: {message}" for point, message in invalid[:3])
         more = f" (and {len(invalid) - 3} more)" if len(invalid) > 3 else ""

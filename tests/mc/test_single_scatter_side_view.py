@@ -22,6 +22,11 @@ pixels' total within 1 % of the closed form's (the test also requires the total'
 below 0.25 %, so the bound is at least 4 standard errors). The same estimates against the closed
 form of a wrong medium (g 0.89 instead of 0.9, or b 5 % high) must fail both. Lengths in mm,
 coefficients in 1/mm.
+
+Measured on the test's seeds and five bases drawn at random (922430706, 43976080, 3895154, 235665216,
+325495039; ``studies/side_view_test_seeds.py``), all three estimators: max |t| 1.40-4.24 against the
+bound 5.73, the total 0.9967-1.0015 of the closed form's; against g 0.89, max |t| 40-84 and totals
+0.897-0.902; against b 5 % high, max |t| 9.7-31 and totals 1.022-1.027.
 """
 
 from __future__ import annotations
@@ -98,11 +103,11 @@ def _agrees(s: dict) -> bool:
     return s["max_abs_z"] < s["z_bound"] and abs(s["total_ratio"] - 1) < TOTAL_BOUND
 
 
-def _tracer_views(engine: str) -> np.ndarray:
+def _tracer_views(engine: str, base: int = 0) -> np.ndarray:
     views = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", TruncationWarning)  # every photon stops after one event, by design
-        for seed in range(K):
+        for seed in range(base, base + K):
             r = simulate(
                 _tank(),
                 200_000,
@@ -117,16 +122,21 @@ def _tracer_views(engine: str) -> np.ndarray:
     return np.array(views)
 
 
-@pytest.fixture(scope="module")
-def single_scatter_views() -> dict[str, np.ndarray]:
-    """K estimates (K, view_z, view_x) of each estimator, once-scattered light only."""
+def single_scatter_views(base: int = 0) -> dict[str, np.ndarray]:
+    """K estimates (K, view_z, view_x) of each estimator, once-scattered light only, seeds ``base`` to
+    ``base + K - 1``."""
     return {
-        "custom": _tracer_views("custom"),
-        "mitsuba": _tracer_views("mitsuba"),
+        "custom": _tracer_views("custom", base),
+        "mitsuba": _tracer_views("mitsuba", base),
         "volpath": np.array(
-            [volpath_side_view(_tank(), 8192, seed, grid=GRID, max_depth=2) for seed in range(K)]
+            [volpath_side_view(_tank(), 8192, seed, grid=GRID, max_depth=2) for seed in range(base, base + K)]
         ),
     }
+
+
+@pytest.fixture(scope="module", name="single_scatter_views")
+def views_at_the_tests_seeds() -> dict[str, np.ndarray]:
+    return single_scatter_views(0)
 
 
 ESTIMATORS = ["custom", "mitsuba", "volpath"]

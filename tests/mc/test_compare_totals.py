@@ -31,28 +31,35 @@ def _normal(rng: np.random.Generator, k: int) -> np.ndarray:
     return rng.normal(1.0, 0.3, size=(k, BINS))
 
 
-def test_cv_cut_selects_against_skewed_batches_and_totals_do_not():
-    """The mechanism of the volpath spot check's old bias: 4 skewed against 4 normal batches, the pooled
-    CV cut keeps the bins without a rare large value, so the kept bins' ratio is low; the totals' is not.
-    Over 100 repeats (standard error of either mean ratio about 0.005): the kept-bin ratio's mean is
-    below 0.985, the totals' within 0.015 of 1 (3 standard errors)."""
-    rng = np.random.default_rng(12)
+def cv_cut_ratios(seed: int) -> tuple[float, float]:
+    """(mean kept-bin ratio, mean totals' ratio) of 4 skewed against 4 normal batches over 100 repeats,
+    the pooled CV cut at 0.5."""
+    rng = np.random.default_rng(seed)
     kept, total = [], []
     for _ in range(100):
         a, b = _skewed(rng, 4), _normal(rng, 4)
         s = compare_batches(a, b, max_cv=0.5)
         kept.append(s["mean_a"].sum() / s["mean_b"].sum())
         total.append(compare_totals(a, b)["ratio"])
-    print("kept-bin ratio", np.mean(kept), "totals ratio", np.mean(total), "+-", np.std(total) / np.sqrt(100))
-    assert np.mean(kept) < 0.985
-    assert abs(np.mean(total) - 1) < 0.015
+    return float(np.mean(kept)), float(np.mean(total))
 
 
-def test_compare_totals_false_alarms_and_power_on_skewed_batches():
-    """16 skewed batches against 8 normal ones, 400 repeats: at alpha = 0.05 the false-alarm count is
-    within the 99.9 % binomial range of 5 % (7 to 35 of 400); a 15 % scale error is found in more than
-    90 % of the repeats."""
-    rng = np.random.default_rng(13)
+def test_cv_cut_selects_against_skewed_batches_and_totals_do_not():
+    """The mechanism of the volpath spot check's old bias: 4 skewed against 4 normal batches, the pooled
+    CV cut keeps the bins without a rare large value, so the kept bins' ratio is low; the totals' is not.
+    Over 100 repeats (standard error of either mean ratio about 0.005): the kept-bin ratio's mean is
+    below 0.985, the totals' within 0.015 of 1 (3 standard errors). Measured at the test's seed and
+    five random ones (254417404, 470484821, 512141660, 954890392, 901853524;
+    ``studies/compare_totals_seeds.py``): kept-bin ratio 0.959-0.974, totals' ratio 0.995-1.006."""
+    kept, total = cv_cut_ratios(12)
+    assert kept < 0.985
+    assert abs(total - 1) < 0.015
+
+
+def false_alarms_and_found(seed: int) -> tuple[int, int]:
+    """Of 400 repeats of 16 skewed against 8 normal batches at alpha = 0.05: (how many the totals'
+    comparison calls different, how many it calls different when the skewed ones are 15 % low)."""
+    rng = np.random.default_rng(seed)
     false_alarms = sum(
         not compare_totals(_skewed(rng, 16), _normal(rng, 8), alpha=0.05)["agree"] for _ in range(400)
     )
@@ -60,7 +67,15 @@ def test_compare_totals_false_alarms_and_power_on_skewed_batches():
         not compare_totals(_skewed(rng, 16, scale=0.85), _normal(rng, 8), alpha=0.05)["agree"]
         for _ in range(400)
     )
-    print("false alarms", false_alarms, "found", found)
+    return false_alarms, found
+
+
+def test_compare_totals_false_alarms_and_power_on_skewed_batches():
+    """16 skewed batches against 8 normal ones, 400 repeats: at alpha = 0.05 the false-alarm count is
+    within the 99.9 % binomial range of 5 % (7 to 35 of 400); a 15 % scale error is found in more than
+    90 % of the repeats. Measured at the tests' seeds and the same five random ones: false alarms 12-30,
+    found 399-400."""
+    false_alarms, found = false_alarms_and_found(13)
     assert 7 <= false_alarms <= 35
     assert found > 360
 

@@ -18,7 +18,9 @@ def _run():
 def test_physics_perturbations_move_the_engine_and_are_undone():
     """Same seed, same photons: the unperturbed run is reproduced exactly after each perturbation.
     a x10 raises the absorbed fraction ~10x (a x 60 mm is small); g 0.89 and b +3 % lower the forward
-    escape through x+ (more, wider scattering)."""
+    escape through x+ (more, wider scattering). Measured at the test's seed and five random ones
+    (267585776, 559954319, 866955157, 338550307, 224275459): absorbed x8.84-8.85; x+ escape 0.430-0.437,
+    with g 0.89 lower by 0.029-0.030 and with b +3 % by 0.008-0.010."""
     base = _run()
     moved = {}
     for name in ("g=0.89", "b+3%", "a*10"):

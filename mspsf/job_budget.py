@@ -29,6 +29,7 @@ __all__ = [
     "duration_text",
     "mc_seconds",
     "physical_memory_bytes",
+    "refuse_if_too_large",
 ]
 
 TIME_LIMIT_S = 900.0
@@ -120,18 +121,30 @@ def add_yes_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def announce(estimate: JobEstimate, *, go_on: bool) -> None:
-    """Print the estimate on one line (standard error; silent under :data:`SILENT_BELOW_S`); raise
-    :class:`JobTooLarge` when it exceeds :data:`TIME_LIMIT_S` or :data:`MEMORY_FRACTION` of physical
-    memory and ``go_on`` is false."""
+def refuse_if_too_large(estimate: JobEstimate, *, go_on: bool) -> None:
+    """Raise :class:`JobTooLarge` (its message the estimate's line) when ``estimate`` exceeds
+    :data:`TIME_LIMIT_S` or :data:`MEMORY_FRACTION` of physical memory and ``go_on`` is false; print
+    nothing (for a part of a job that must be refused before the work that completes its estimate)."""
     memory_limit = MEMORY_FRACTION * physical_memory_bytes()
     over = []
     if estimate.seconds > TIME_LIMIT_S:
         over.append(f"the {duration_text(TIME_LIMIT_S)} time limit")
     if estimate.memory_bytes > memory_limit:
         over.append(f"{memory_limit / 1e9:.3g} GB ({MEMORY_FRACTION:.0%} of this machine's memory)")
-    line = f"estimate: {estimate.text()} ({estimate.what})"
     if over and not go_on:
-        raise JobTooLarge(f"{line} is beyond {' and '.join(over)}; nothing has run. Give --yes to start it")
+        raise JobTooLarge(
+            f"{_line(estimate)} is beyond {' and '.join(over)}; nothing has run. Give --yes to start it"
+        )
+
+
+def announce(estimate: JobEstimate, *, go_on: bool) -> None:
+    """Print the estimate on one line (standard error; silent under :data:`SILENT_BELOW_S`); raise
+    :class:`JobTooLarge` when it exceeds :data:`TIME_LIMIT_S` or :data:`MEMORY_FRACTION` of physical
+    memory and ``go_on`` is false (:func:`refuse_if_too_large`)."""
+    refuse_if_too_large(estimate, go_on=go_on)
     if estimate.seconds >= SILENT_BELOW_S:
-        print(f"mspsf: {line}", file=sys.stderr, flush=True)
+        print(f"mspsf: {_line(estimate)}", file=sys.stderr, flush=True)
+
+
+def _line(estimate: JobEstimate) -> str:
+    return f"estimate: {estimate.text()} ({estimate.what})"

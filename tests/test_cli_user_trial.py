@@ -198,18 +198,34 @@ def test_the_render_report_estimates_every_render_and_reference(monkeypatch, tmp
     """``render-report`` renders each scene 1 + len(READINGS) + SHORTCUT_RENDERS times beside two volpath
     references: its estimate counts them (more scenes, more pixels: longer), before any of it runs."""
     from mspsf.render.renderer import RenderSettings
-    from mspsf.runs.render_comparison import report_estimates
+    from mspsf.runs.render_comparison import psf_estimate, volpath_estimate_of_scenes
 
     monkeypatch.setenv("MSPSF_STORE", str(tmp_path / "store"))
     makers = mspsf.render.scenes.SCENES  # build_scene itself is the fixture's stand-in
     monkeypatch.setattr(mspsf.runs.render_comparison, "build_scene", lambda name, *size: makers[name](*size))
 
     def seconds(scenes, width=64):
-        psf, volpath = report_estimates(scenes, RenderSettings(), width, 8, 256, 4)
-        return psf.seconds, volpath.seconds
+        psf = psf_estimate(scenes, RenderSettings(), width, 8)
+        return psf.seconds, volpath_estimate_of_scenes(scenes, width, 8, 256, 4).seconds
 
     one, two, wide = seconds(["haze"]), seconds(["haze", "cloud"]), seconds(["haze"], 128)
     assert two[0] > one[0] and two[1] > one[1] and wide[0] > one[0] and wide[1] > one[1]
+
+
+def test_a_render_report_beyond_the_limit_builds_no_scene(capsys, monkeypatch):
+    """The PSF renders' estimate is said before any scene is built (finding the references' cache
+    entries builds each scene, which takes minutes on a 512^3 grid)."""
+    monkeypatch.setattr(mspsf.runs.render_comparison, "build_scene", _start)
+    _refused(capsys, ["render-report", "--width", "4096", "--grid", "512"], "estimate: about", "--yes")
+
+
+def test_a_render_report_is_judged_on_its_renders_and_references_together(capsys, monkeypatch):
+    """Renders and references each under the 15 min limit, together over it: refused, in one line."""
+    half = job_budget.JobEstimate("part", 0.6 * job_budget.TIME_LIMIT_S)
+    monkeypatch.setattr(mspsf.runs.render_comparison, "psf_estimate", lambda *args: half)
+    monkeypatch.setattr(mspsf.runs.render_comparison, "volpath_estimate_of_scenes", lambda *args: half)
+    monkeypatch.setattr(mspsf.runs.render_comparison, "run_render_comparison", _start)
+    _refused(capsys, ["render-report"], "estimate: about 18 min", "part; part", "nothing has run")
 
 
 def test_cached_volpath_references_are_not_estimated_again(monkeypatch, tmp_path):

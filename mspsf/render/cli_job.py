@@ -104,7 +104,9 @@ def main_render(args: argparse.Namespace) -> int:
         args.scene, args.width * height, args.spp, light_voxels=args.resolution**3,
         grid_voxels=args.grid**3, multiple=not args.no_multiple,
     )  # fmt: skip
-    job_budget.announce(estimate, go_on=args.yes)
+    job_budget.refuse_if_too_large(estimate, go_on=args.yes)  # before the scene is built
+    if not args.compare:
+        job_budget.announce(estimate, go_on=args.yes)
     scene = build_scene(args.scene, args.width, height, args.grid)
     settings = RenderSettings(
         resolution=args.resolution,
@@ -119,7 +121,8 @@ def main_render(args: argparse.Namespace) -> int:
         from mspsf.render.side_by_side import compare_scene, uncached_reference_spp
 
         volpath_spp = uncached_reference_spp(scene, args.ref_spp, args.ref_batches)
-        job_budget.announce(volpath_estimate(args.scene, args.width * height, volpath_spp), go_on=args.yes)
+        volpath = volpath_estimate(args.scene, args.width * height, volpath_spp)
+        job_budget.announce(estimate + volpath, go_on=args.yes)
 
         metrics = compare_scene(scene, settings, out, ref_spp=args.ref_spp, ref_batches=args.ref_batches)
         for part in ("whole", "single", "multiple"):

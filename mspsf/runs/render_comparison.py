@@ -79,25 +79,30 @@ SHORTCUT_RENDERS = 16
 three repeats each, and the pyramid's uncut render)."""
 
 
-def report_estimates(
-    scenes: list[str], settings: RenderSettings, width: int, grid: int, ref_spp: int, ref_batches: int
-) -> tuple[job_budget.JobEstimate, job_budget.JobEstimate]:
-    """(the PSF renders, the volpath references not yet cached) of :func:`run_render_comparison`: per
-    scene the default render, one per reading of :data:`READINGS` and :data:`SHORTCUT_RENDERS`."""
+def psf_estimate(
+    scenes: list[str], settings: RenderSettings, width: int, grid: int
+) -> job_budget.JobEstimate:
+    """The PSF renders of :func:`run_render_comparison`: per scene the default render, one per reading
+    of :data:`READINGS` and :data:`SHORTCUT_RENDERS` (a render's cost does not depend on the scene)."""
     renders = 1 + len(READINGS) + SHORTCUT_RENDERS
-    psf, volpath = STARTUP_S, 0.0
+    one = render_estimate("each scene", width * width, settings.spp, light_voxels=settings.resolution**3,
+                          grid_voxels=grid**3)  # fmt: skip
+    seconds = STARTUP_S + len(scenes) * renders * (one.seconds - STARTUP_S)
+    what = f"render-report: {renders} PSF renders of each of {len(scenes)} scenes at {width}x{width}"
+    return job_budget.JobEstimate(what, seconds, one.memory_bytes)
+
+
+def volpath_estimate_of_scenes(
+    scenes: list[str], width: int, grid: int, ref_spp: int, ref_batches: int
+) -> job_budget.JobEstimate:
+    """The volpath references of :func:`run_render_comparison` not yet cached (each scene is built to
+    find its references' cache entries)."""
+    seconds = 0.0
     for name in scenes:
-        one = render_estimate(name, width * width, settings.spp, light_voxels=settings.resolution**3,
-                              grid_voxels=grid**3)  # fmt: skip
-        psf += renders * (one.seconds - STARTUP_S)
         spp = uncached_reference_spp(build_scene(name, width, width, grid), ref_spp, ref_batches)
-        volpath += volpath_estimate(name, width * width, spp).seconds
-    count = f"{len(scenes)} scenes at {width}x{width}"
-    return (
-        job_budget.JobEstimate(
-            f"render-report: {renders} PSF renders of each of {count}", psf, one.memory_bytes
-        ),
-        job_budget.JobEstimate(f"render-report: the volpath references not cached of {count}", volpath),
+        seconds += volpath_estimate(name, width * width, spp).seconds
+    return job_budget.JobEstimate(
+        f"render-report: the volpath references not cached of {len(scenes)} scenes", seconds
     )
 
 
@@ -152,7 +157,9 @@ def main_render_report(args: argparse.Namespace) -> int:
     cli_checks.writable_folder(args.out, "--out")
     cli_checks.writable_folder(reference_cache(), "MSPSF_STORE (volpath reference cache)")
     settings = RenderSettings(resolution=args.resolution, spp=args.spp)
-    psf, volpath = report_estimates(scenes, settings, args.width, args.grid, args.ref_spp, args.ref_batches)
+    psf = psf_estimate(scenes, settings, args.width, args.grid)
+    job_budget.refuse_if_too_large(psf, go_on=args.yes)  # before any scene is built
+    volpath = volpath_estimate_of_scenes(scenes, args.width, args.grid, args.ref_spp, args.ref_batches)
     job_budget.announce(psf + volpath, go_on=args.yes)
     result = run_render_comparison(
         scenes, settings, args.out, args.width, args.grid, args.ref_spp, args.ref_batches

@@ -41,7 +41,7 @@ import itertools
 from typing import Any
 
 import numpy as np
-from scipy import stats
+from scipy import special, stats
 
 __all__ = ["batch_features", "compare_batches", "compare_totals"]
 
@@ -71,14 +71,66 @@ def batch_features(results: list[Any], tally: str) -> np.ndarray:
     return np.array(rows, dtype=np.float64)
 
 
+def _normal_scores(difference: np.ndarray, va: np.ndarray, vb: np.ndarray, ka: int, kb: int) -> np.ndarray:
+    """Welch's t of ``difference`` (a's mean minus b's) with squared standard errors ``va``, ``vb``,
+    mapped to the standard normal score with the same upper tail probability."""
+    se2 = va + vb
+    t = difference / np.sqrt(se2)
+    nu = se2**2 / (va**2 / (ka - 1) + vb**2 / (kb - 1))
+    return -special.ndtri(special.stdtr(nu, -t))
+
+
 def _scores(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
     ka, kb = len(a), len(b)
     va, vb = a.var(axis=0, ddof=1) / ka, b.var(axis=0, ddof=1) / kb
-    se2 = va + vb
-    t = (a.mean(axis=0) - b.mean(axis=0)) / np.sqrt(se2)
-    nu = se2**2 / (va**2 / (ka - 1) + vb**2 / (kb - 1))
-    z = stats.norm.isf(stats.t.sf(t, nu))
+    z = _normal_scores(a.mean(axis=0) - b.mean(axis=0), va, vb, ka, kb)
     return z, float(np.sum(z**2))
+
+
+def _relabellings(n: int, ka: int) -> np.ndarray:
+    """Every split of ``n`` batches into groups of ``ka`` and ``n - ka``, each once, as (splits, n)
+    rows of 0/1 (1: the first group). Batch 0 sits in the first group; for unequal groups also in the
+    second, since those splits are distinct then."""
+    sizes = ((ka, 1.0),) if 2 * ka == n else ((ka, 1.0), (n - ka, 0.0))
+    rows = []
+    for size, first in sizes:
+        for group in itertools.combinations(range(1, n), size - 1):
+            row = np.full(n, 1.0 - first)
+            row[[0, *group]] = first
+            rows.append(row)
+    return np.array(rows)
+
+
+def _permutation_chi2(pooled: np.ndarray, ka: int, threshold: float, block: int = 1 << 21) -> np.ndarray:
+    """The chi-square ``sum z^2`` of every relabelling of the ``pooled`` (n, bins) batches into ``ka``
+    and ``n - ka`` (:func:`_relabellings`), in array operations over blocks of ``block`` elements.
+
+    Group means and variances come from matrix products of the relabellings with the batches centred
+    on the pooled mean (a shift changes neither the difference of means nor the variances, and keeps
+    the sums of squares free of cancellation). Since a Student t's tails are heavier than the normal's,
+    ``|z| <= |t|``: a relabelling with ``sum t^2`` below ``threshold`` is returned as that sum (it cannot
+    reach the threshold) without the costlier normal scores."""
+    n, bins = pooled.shape
+    kb = n - ka
+    centred = pooled - pooled.mean(axis=0)
+    squares = centred**2
+    total, total_sq = centred.sum(axis=0), squares.sum(axis=0)
+    masks = _relabellings(n, ka)
+    chi2 = np.empty(len(masks))
+    step = max(1, block // max(bins, 1))
+    for start in range(0, len(masks), step):
+        rows = masks[start : start + step]
+        sum_a, sq_a = rows @ centred, rows @ squares
+        mean_a, mean_b = sum_a / ka, (total - sum_a) / kb
+        va = np.maximum(sq_a - ka * mean_a**2, 0.0) / ((ka - 1) * ka)
+        vb = np.maximum(total_sq - sq_a - kb * mean_b**2, 0.0) / ((kb - 1) * kb)
+        difference = mean_a - mean_b
+        t_chi2 = np.sum(difference**2 / (va + vb), axis=1)
+        near = t_chi2 >= threshold
+        z = _normal_scores(difference[near], va[near], vb[near], ka, kb)
+        chi2[start : start + step] = t_chi2
+        chi2[start : start + step][near] = np.sum(z**2, axis=1)
+    return chi2
 
 
 def _check_batches(a: Any, b: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -111,19 +163,8 @@ def compare_batches(
         raise ValueError("no bin has enough counts in every batch; use more photons or larger bins")
     a, b, pooled = a[:, keep], b[:, keep], pooled[:, keep]
     z, chi2 = _scores(a, b)
-    n, ka = len(pooled), len(a)
-    perms = []
-    for group in itertools.combinations(range(1, n), ka - 1):
-        mask = np.zeros(n, dtype=bool)
-        mask[[0, *group]] = True
-        perms.append(_scores(pooled[mask], pooled[~mask])[1])
-    if len(a) != len(b):  # splits with index 0 in either group are distinct then
-        for group in itertools.combinations(range(1, n), len(b) - 1):
-            mask = np.zeros(n, dtype=bool)
-            mask[[0, *group]] = True
-            perms.append(_scores(pooled[~mask], pooled[mask])[1])
-    perms_arr = np.array(perms)
-    p_perm = float(np.mean(perms_arr >= chi2 * (1 - 1e-9)))
+    threshold = chi2 * (1 - 1e-9)
+    p_perm = float(np.mean(_permutation_chi2(pooled, len(a), threshold) >= threshold))
     bound = float(stats.norm.isf(alpha / (2 * z.size)))
     max_z = float(np.abs(z).max())
     return {

@@ -1,0 +1,50 @@
+"""The engine cross-check's permutation test (:func:`mspsf.mc.mitsuba_compare.compare_batches`) against
+an independent exact computation: scipy's ``permutation_test`` over every split of the pooled batches,
+with each bin's score from scipy's Welch test (``ttest_ind(equal_var=False)``)."""
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from mspsf.mc.mitsuba_compare import compare_batches
+
+
+def _chi2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """sum over bins (last axis) of z^2, z the normal score of Welch's one-sided p (batches on the
+    second last axis)."""
+    p = stats.ttest_ind(a, b, equal_var=False, alternative="greater", axis=-2).pvalue
+    return np.sum(stats.norm.isf(p) ** 2, axis=-1)
+
+
+def _scipy_p(a: np.ndarray, b: np.ndarray) -> float:
+    """scipy's exact permutation p-value of the chi-square, relabelling the batches' indices."""
+    pooled = np.vstack([a, b])
+    result = stats.permutation_test(
+        (np.arange(len(a)), np.arange(len(a), len(pooled))),
+        lambda i, j, axis: _chi2(pooled[i], pooled[j]),
+        permutation_type="independent",
+        vectorized=True,
+        n_resamples=np.inf,
+        alternative="greater",
+    )
+    return float(result.pvalue)
+
+
+@pytest.mark.parametrize(("ka", "kb", "shift"), [(6, 6, 0.0), (5, 7, 0.0), (6, 6, 0.8), (7, 4, 0.5)])
+def test_permutation_p_equals_scipys_exact_permutation_test(ka, kb, shift):
+    """Equal and unequal groups, with and without a real difference: the same p-value (to rounding:
+    scipy counts a relabelling as reaching the observed value within a relative 1e-14, ours 1e-9)."""
+    rng = np.random.default_rng(ka * 100 + kb + int(10 * shift))
+    a = rng.gamma(4.0, 1.0, (ka, 25)) + shift
+    b = rng.gamma(4.0, 1.0, (kb, 25))
+    ours = compare_batches(a, b, max_cv=None)["p_perm"]
+    assert ours == pytest.approx(_scipy_p(a, b), rel=1e-12, abs=1e-12)
+
+
+def test_permutation_p_tells_a_shift_from_noise():
+    """8 + 8 batches of 40 bins: a 10 % shift of every bin gives the smallest attainable p, 1 / 6435;
+    the same batches unshifted a p far from it."""
+    rng = np.random.default_rng(7)
+    a, b = rng.normal(10.0, 1.0, (8, 40)), rng.normal(10.0, 1.0, (8, 40))
+    assert compare_batches(a, b)["p_perm"] > 0.01
+    assert compare_batches(a * 1.1, b)["p_perm"] == pytest.approx(1 / 6435)

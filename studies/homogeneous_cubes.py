@@ -6,13 +6,12 @@
 phase) lit by the cloud scene's sun and seen face-on from the cloud's camera, at three optical depths
 across: 2.25 (HG g = 0.8, the spot's optical depth and phase), 5 and 20 (g = 0.85, the cloud's phase).
 Nothing here is heterogeneous, so what is left of the error is the model's and the diffuse field's
-discretisation (the diffusion grid, ``--grids``). Per cube, reading and diffusion grid: the multiple
+discretisation (the diffuse grid, ``--grids``). Per cube, reading and diffuse grid: the multiple
 scattering's mean relative bias against volpath full minus ``max_depth = 2`` (independent seeds,
 ``--batches`` x ``--ref-spp`` each, cached; one standard error) and the whole image's relative RMSE with
-the reference noise subtracted. Readings: the split reading (the forward part with the Poisson-HG turn of
-the light leg), the forward part collimated without the diffuse field's first flight, the collimated
-reading (the default before: the first flight exact) and the default (ordinates: the delta-Eddington split
-with the rest solved by discrete ordinates). Lengths in mm.
+the reference noise subtracted. Readings: the corrected reading (no diffuse light) and the default
+(ordinates: the delta-Eddington split with the rest solved by discrete ordinates); the retired readings'
+numbers are in docs/renderer.md. Lengths in mm.
 """
 
 from __future__ import annotations
@@ -29,8 +28,8 @@ from mspsf.render.weights import MSWeight
 CUBES = ((2.25, 0.8), (5.0, 0.85), (20.0, 0.85))
 """(optical depth across, HG g)."""
 
-READINGS = (MSWeight.split(), MSWeight(solver="diffusion"), MSWeight.collimated(), MSWeight())
-"""The split reading, the collimated one without the first flight, the collimated one, the default."""
+READINGS = (MSWeight.corrected(), MSWeight())
+"""The corrected reading, the default."""
 
 
 def main() -> None:
@@ -38,7 +37,7 @@ def main() -> None:
     p.add_argument("--width", type=int, default=64, help="image width and height, pixels (default 64)")
     p.add_argument("--ref-spp", type=int, default=256, help="volpath spp per batch (default 256)")
     p.add_argument("--batches", type=int, default=4, help="volpath batches (default 4)")
-    p.add_argument("--grids", default="32,64", help="diffusion grids to try, comma-separated (default 32,64)")
+    p.add_argument("--grids", default="32,64", help="diffuse grids to try, comma-separated (default 32,64)")
     a = p.parse_args()
     try:
         grids = [int(v) for v in a.grids.split(",")]
@@ -55,7 +54,7 @@ def main() -> None:
             for row in compare_readings(scene, settings, READINGS, a.ref_spp, a.batches):
                 ms, whole = row["multiple"], row["whole"]
                 print(
-                    f"{scene.name}, {row['reading']}, diffusion grid {grid}^3: multiple scattering bias "
+                    f"{scene.name}, {row['reading']}, diffuse grid {grid}^3: multiple scattering bias "
                     f"{ms['rel_bias']:+.3f} +- {ms['rel_bias_err']:.3f}; whole-image RMSE {rmse_text(whole)} "
                     f"(reference noise {whole['ref_noise_rmse']:.3f})",
                     flush=True,

@@ -1,14 +1,14 @@
-"""The camera-ray marchers: single scattering, the diffuse field and Algorithm 2 (multiple
+"""The camera-ray marchers: single scattering, the diffuse light and Algorithm 2 (multiple
 scattering), as Dr.Jit loops. All three march the same camera rays with one jittered sample per step
 (the same jitter offset for all steps of a ray, a fresh one per ray).
 
-Single scattering (:func:`march_single`) and the diffuse field (:func:`march_diffuse`) share one
+Single scattering (:func:`march_single`) and the diffuse light (:func:`march_field`) share one
 fixed-step loop (``_march_fixed``): steps ``step`` (mm), camera transmittance accumulated exactly for
 piecewise-constant density along the steps, and a per-sample radiance toward the camera that each
 marcher supplies. Single scattering scores the light's irradiance at the sample, its transmittance
 ``exp(-c column)`` looked up trilinearly in the column volume, occluder shadows tested exactly, times
-the phase function; the diffuse field scores its fluence and flux read as P1 or as an HG lobe
-(:func:`march_diffuse`).
+the phase function; the diffuse light scores the discrete-ordinates solver's radiance toward the camera
+(:mod:`mspsf.render.ordinates`), looked up trilinearly.
 
 Multiple scattering (:func:`march_multiple`, Algorithm 2), per sample ``x_i`` of the camera ray:
 ``s1`` = path length in the box from the camera (or box entry) to ``x_i``, ``s2`` from the volume
@@ -38,12 +38,9 @@ import numpy as np
 from mspsf.render.kernels import GridSpec, Kernels
 from mspsf.render.pyramid import LightPyramid
 from mspsf.render.tables import ELL_MAX, ELL_MIN
-from mspsf.render.weights import CLOSURES, MSWeight, transport_coefficient
+from mspsf.render.weights import MSWeight, transport_coefficient
 
-__all__ = [
-    "MarchSteps", "higher_orders", "march_diffuse", "march_field", "march_multiple", "march_single",
-    "share_after_first_event",
-]  # fmt: skip
+__all__ = ["MarchSteps", "march_field", "march_multiple", "march_single", "share_after_first_event"]
 
 
 @dataclass(frozen=True)
@@ -59,12 +56,6 @@ class MarchSteps:
 
 def _flat(k: Kernels, array: np.ndarray) -> Any:
     return k.m.Float(np.ascontiguousarray(array, dtype=np.float32).ravel())
-
-
-def higher_orders(k: Kernels, ell: Any) -> Any:
-    """``1 - e^-ell`` on a Dr.Jit array (float32; series below 0.05 against cancellation)."""
-    series = ell * (1.0 - ell * (0.5 - ell / 6.0))  # next term: ell^4 / 24
-    return k.dr.select(ell < 0.05, series, 1.0 - k.dr.exp(-ell))
 
 
 def share_after_first_event(k: Kernels, col: Any, kappa: float) -> Any:
@@ -150,42 +141,6 @@ def march_single(k: Kernels, light: Any, grid: GridSpec, column: np.ndarray, ste
     return k.reduce_pixels(acc, steps.spp), k.reduce_pixels(emission, steps.spp)
 
 
-def march_diffuse(
-    k: Kernels, grid: GridSpec, fluence: np.ndarray, flux: np.ndarray, steps: MarchSteps, closure: str = "hg"
-) -> np.ndarray:
-    """The camera's in-scattering of the diffuse field (:mod:`mspsf.render.diffuse`) toward the camera
-    ``w = -d``, at fixed jittered steps like :func:`march_single`, times the exact camera transmittance;
-    ``phi``, ``F`` looked up trilinearly on ``grid``. ``closure`` is the radiance that the two moments
-    stand for: ``"p1"`` ``(phi + 3 F . w') / (4 pi)``, in-scattered ``b (phi + 3 g F . w) / (4 pi)``
-    (clipped at 0); ``"hg"`` an HG lobe about ``F`` with mean cosine ``f = |F| / phi`` (same two
-    moments, positive, a beam as ``f -> 1``), in-scattered exactly: the HG phase convolved with it is the
-    HG lobe of mean cosine ``f g`` (HG Legendre moments multiply), ``b phi HG_{f g}(F / |F| . w)``."""
-    if closure not in CLOSURES:
-        raise ValueError(f"closure = {closure!r}; valid: {', '.join(CLOSURES)}")
-    dr = k.dr
-    phi = _flat(k, fluence)
-    fx, fy, fz = (_flat(k, flux[i]) for i in range(3))
-    g = k.scene.medium.phase.mean_cosine
-
-    def at(data: Any, x: Any) -> Any:
-        return k.trilinear(data, x, grid.origin, grid.h, grid.dims)
-
-    def diffuse_radiance(x: Any, d: Any) -> Any:
-        fluence_x, flux_x = at(phi, x), [at(f, x) for f in (fx, fy, fz)]
-        toward = -(flux_x[0] * d[0] + flux_x[1] * d[1] + flux_x[2] * d[2])  # F . w
-        if closure == "p1":
-            return dr.maximum(fluence_x + 3.0 * g * toward, 0.0) / (4.0 * math.pi)
-        norm = dr.sqrt(flux_x[0] ** 2 + flux_x[1] ** 2 + flux_x[2] ** 2)
-        mean_cos = g * dr.clip(norm / dr.maximum(fluence_x, 1e-30), 0.0, 0.999)
-        cos_t = dr.clip(toward / dr.maximum(norm, 1e-30), -1.0, 1.0)
-        denom = (1.0 - mean_cos) ** 2 + 2.0 * mean_cos * (1.0 - cos_t)  # 1 + m^2 - 2 m cos, in float32
-        return fluence_x * (1.0 - mean_cos * mean_cos) / (4.0 * math.pi * denom * dr.sqrt(denom))
-
-    _, acc = _march_fixed(k, _camera_rays(k, steps), float(steps.step), diffuse_radiance)
-    dr.eval(acc)
-    return k.reduce_pixels(acc, steps.spp)
-
-
 def march_field(k: Kernels, grid: GridSpec, radiance: np.ndarray, steps: MarchSteps) -> np.ndarray:
     """The camera's in-scattering of ``radiance`` (on ``grid``, looked up trilinearly): the radiance that a
     unit scattering coefficient at ``x`` sends toward the camera (:mod:`mspsf.render.ordinates`), at fixed
@@ -238,7 +193,6 @@ def march_multiple(
     c_ext, c_sca, c_abs = k.c_ext, k.c_sca, k.c_abs
     g = k.scene.medium.phase.mean_cosine
     kappa = transport_coefficient(c_abs, c_sca, g)
-    ratio = (c_ext if weight.camera_leg == "extinction" else c_abs) / c_sca
     alpha_c = tables.alpha if weight.curvature else 0.0
     light_leg_only = weight.blur_path == "light_leg"
     step, max_step, scale = float(steps.step), float(steps.max_step), float(steps.step_scale)
@@ -283,7 +237,7 @@ def march_multiple(
         p11 = dr.gather(m.Float, pms, base + n_theta + 1)
         return dr.lerp(dr.lerp(p00, p01, fv), dr.lerp(p10, p11, fv), fu)
 
-    def light_term(x: Any, w: Any, ell: Any, ell1: Any, ell2: Any) -> Any:
+    def light_term(x: Any, w: Any, ell: Any, ell1: Any) -> Any:
         """The light the sample scores, times the reading's attenuation."""
         if weight.transport == "similarity":
             col1 = ell1 / c_sca
@@ -293,10 +247,7 @@ def march_multiple(
             return scattered + pyramid(pyr_data["unscattered"], x, w) * share_after_first_event(
                 k, col1, kappa
             )
-        unscattered = pyramid(pyr_data["unscattered"], x, w)
-        optical = ratio * ell1 + ((c_ext / c_sca) * ell2 if weight.light_leg else 0.0)
-        value = unscattered * dr.exp(-optical)
-        return value * higher_orders(k, ell) if weight.exclude_single else value
+        return pyramid(pyr_data["unscattered"], x, w) * dr.exp(-(c_ext / c_sca) * ell)  # line 13 as printed
 
     def body(t: Any, delta: Any, ell_acc: Any, acc: Any) -> tuple[Any, Any, Any, Any]:
         seg, ts, x = rays.sample(dr, t, delta)
@@ -314,7 +265,7 @@ def march_multiple(
         theta = dr.acos(dr.clip(dr.dot(dl, -rays.d), -1.0, 1.0))
         angular = dr.exp(-alpha_c * theta * theta / ell) * ms_phase(ell, theta)
         measure = b * seg if weight.source == "eq17" else seg
-        acc = acc + measure * angular * light_term(x, w, ell, ell1, ell2)
+        acc = acc + measure * angular * light_term(x, w, ell, ell1)
         sin_phi = dr.maximum(dr.norm(dr.cross(rays.d, dl)), 0.05)
         nxt = dr.clip(scale * 2.0 * w / sin_phi, step, max_step)
         return t + seg, nxt, ell_acc + b * seg, acc

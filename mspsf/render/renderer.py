@@ -10,14 +10,10 @@ the medium path length to the light ``s2`` (mm), and the attenuated light volume
 ``S_max`` twice the box diagonal and ``ell_max = C_sca max(rho) S_max``) are built for what the reading
 needs: ``U`` (eq. 17's source) or ``b U`` (eq. 16's), and for the similarity
 transport also the scattered light ``D = E V b T(column)`` or ``b D``
-(:func:`mspsf.render.weights.scattered_share`; times ``g`` with the reading's ``first_split``; for the
-ordinates solver the delta-Eddington forward part ``E V (e^{-(a + b (1 - g^2)) col} - e^{-c col})``), and
-for the diffusive readings the diffuse light on its own grid (``diffuse_resolution``): for the diffusion
-solver the field of ``b (1 - g) D`` (with ``first_split``: ``b (1 - g) (U + g D)``;
-:mod:`mspsf.render.diffuse`; with ``first_flight`` its uncollided light by convolution, the rest
-diffused), for the ordinates solver (the default) the radiance toward the camera of the rest of the
-scattered light (:mod:`mspsf.render.ordinates`); its in-scattering is added to the multiple-scattering
-image.
+(:func:`mspsf.render.weights.scattered_share`; for the readings with ``diffuse`` the delta-Eddington
+forward part ``E V (e^{-(a + b (1 - g^2)) col} - e^{-c col})``), and for those readings (the default) the
+radiance toward the camera of the rest of the scattered light on its own grid (``diffuse_resolution``;
+:mod:`mspsf.render.ordinates`), whose in-scattering is added to the multiple-scattering image.
 
 The marching kernels are in :mod:`mspsf.render.marching`, the readings of the weight in
 :mod:`mspsf.render.weights`. ``emission`` is the reference sphere of a point light with
@@ -34,26 +30,16 @@ from typing import Any
 
 import numpy as np
 
-from mspsf.render.diffuse import DiffuseField, diffuse_field, first_collision_field
 from mspsf.render.kernels import GridSpec, Kernels
-from mspsf.render.marching import (
-    MarchSteps,
-    higher_orders,
-    march_diffuse,
-    march_field,
-    march_multiple,
-    march_single,
-)
+from mspsf.render.marching import MarchSteps, march_field, march_multiple, march_single
 from mspsf.render.ordinates import MAX_VALUES, camera_radiance, delta_eddington, solve_ordinates
 from mspsf.render.pyramid import LightPyramid, build_pyramid
 from mspsf.render.scene import RenderScene, light_directions
 from mspsf.render.tables import ModelTables, model_tables
-from mspsf.render.weights import MSWeight, higher_order_share, scattered_share, transport_coefficient
+from mspsf.render.weights import MSWeight, scattered_share, transport_coefficient
 from mspsf.scene import check_positive
 
-__all__ = [
-    "LightData", "MSWeight", "RenderResult", "RenderSettings", "Renderer", "higher_order_share", "render",
-]  # fmt: skip
+__all__ = ["LightData", "MSWeight", "RenderResult", "RenderSettings", "Renderer", "render"]
 
 
 @dataclass(frozen=True)
@@ -71,11 +57,9 @@ class RenderSettings:
     all_levels: build the pyramid down to one voxel instead of stopping at the scene's largest width
         (for measuring what the cut saves).
     light_skip: skip a light that reaches no medium (see :meth:`Renderer.render`).
-    diffuse_resolution: voxels along the box's longest side of the grid the diffuse field is solved on
-        (:mod:`mspsf.render.diffuse`, :mod:`mspsf.render.ordinates`; only for readings with
-        ``diffuse``), at most ``resolution``.
-    directions: discrete ordinates of the diffuse light (>= 8; only for readings with ``solver``
-        ``"ordinates"``).
+    diffuse_resolution: voxels along the box's longest side of the grid the diffuse light is solved on
+        (:mod:`mspsf.render.ordinates`; only for readings with ``diffuse``), at most ``resolution``.
+    directions: discrete ordinates of the diffuse light (>= 8; only for readings with ``diffuse``).
     ms_skip: skip a light's multiple scattering when the reading's share of higher orders at the
         largest number of events a path from that light can collect is below this (0: never skip;
         only for readings that exclude single scattering, which makes the term that small in thin media).
@@ -122,10 +106,9 @@ class RenderSettings:
 class LightData:
     """Algorithm 1's output for one light (numpy, float32): ``pyramids`` holds those of the reading's
     :attr:`~mspsf.render.weights.MSWeight.light_volumes`: ``unscattered`` (of ``U`` or ``b U``),
-    ``scattered`` (of ``D`` or ``b D``; ``f D`` with the reading's ``first_split``); ``diffuse``: the
-    diffusive readings' field (the diffusion solver's :class:`~mspsf.render.diffuse.DiffuseField`, or the
-    ordinates solver's radiance toward the camera), solved at the light's first multiple-scattering
-    pass."""
+    ``scattered`` (of ``D`` or ``b D``; the delta's forward part with the reading's ``diffuse``);
+    ``diffuse``: the diffuse light's radiance toward the camera (:mod:`mspsf.render.ordinates`), solved at
+    the light's first multiple-scattering pass."""
 
     grid: GridSpec
     column: np.ndarray
@@ -135,7 +118,7 @@ class LightData:
     pyramids: dict[str, LightPyramid]
     max_width: float
     seconds: float
-    diffuse: DiffuseField | np.ndarray | None = None
+    diffuse: np.ndarray | None = None
 
     @property
     def pyramid(self) -> LightPyramid:
@@ -178,11 +161,11 @@ class Renderer:
         self.grid = light_grid(scene, self.settings.resolution)
         self.diffuse_grid = light_grid(scene, min(self.settings.diffuse_resolution, self.settings.resolution))
         weight, values = self.settings.ms_weight, math.prod(self.diffuse_grid.dims) * self.settings.directions
-        if weight.diffuse and weight.solver == "ordinates" and values > MAX_VALUES:
+        if weight.diffuse and values > MAX_VALUES:
             raise ValueError(
                 f"diffuse_resolution = {self.settings.diffuse_resolution}, directions = "
                 f"{self.settings.directions}: {values} radiance values on {self.diffuse_grid.dims} voxels; "
-                f"valid for solver 'ordinates': voxels x directions <= {MAX_VALUES} (e.g. 64^3 with 128 "
+                f"valid for the diffuse light: voxels x directions <= {MAX_VALUES} (e.g. 64^3 with 128 "
                 "directions)"
             )
         cell = float(np.min(self.k.cell))
@@ -219,7 +202,7 @@ class Renderer:
         volumes = {"unscattered": unshadowed * np.exp(-self.k.c_ext * cols["column"])}
         kept = weight.forward_fraction(med.phase.mean_cosine)
         share = scattered_share(cols["column"], med.absorption, med.scattering, kept)
-        volumes["scattered"] = (kept if weight.first_split else 1.0) * unshadowed * share
+        volumes["scattered"] = (kept if weight.diffuse else 1.0) * unshadowed * share
         width = self.max_width()
         top = math.inf if self.settings.all_levels else width
         names = weight.light_volumes
@@ -232,44 +215,24 @@ class Renderer:
         self._lights[index] = data
         return data
 
-    def _diffuse(self, light: Any) -> DiffuseField | np.ndarray:
+    def _diffuse(self, light: Any) -> np.ndarray:
         """The diffuse light of ``light`` on :attr:`diffuse_grid` (voxel centres inside occluders hold
-        none). Solver ``"diffusion"``: the field of the energy that leaves the forward part,
-        ``b (1 - g) D`` (with the reading's ``first_split`` also the first event's share:
-        ``b (1 - g) (U + g D)``) (:mod:`mspsf.render.diffuse`; with ``first_flight`` its uncollided light
-        exact and the rest diffused). Solver ``"ordinates"``: the radiance toward the camera per unit
-        scattering coefficient (:mod:`mspsf.render.ordinates`) of the delta-Eddington split's diffuse
-        light, whose source is ``b (1 - f) R`` with the reduced beam ``R = E V e^{-(a + b (1 - f)) col}``."""
-        med = self.scene.medium
-        g = med.phase.mean_cosine
-        weight = self.settings.ms_weight
+        none): the radiance toward the camera per unit scattering coefficient
+        (:mod:`mspsf.render.ordinates`) of the delta-Eddington split's diffuse light, whose source is
+        ``b (1 - f) R`` with the reduced beam ``R = E V e^{-(a + b (1 - f)) col}``."""
         grid = self.diffuse_grid
         self.k.r_min = 0.5 * grid.h
         cols = self.k.columns(light, grid)
         self.k.r_min = 0.5 * self.grid.h
         rho = cols["density"].astype(np.float64)
         unshadowed = cols["irradiance"] * cols["visibility"]
-        free = self._free_voxels(grid)
-        if weight.solver == "ordinates":
-            return self._ordinates(light, grid, rho, unshadowed, cols["column"], free)
-        kappa_unit = transport_coefficient(med.absorption, med.scattering, g)
-        if weight.first_split:  # U + g D = E V e^{-kappa col}: the reduced beam
-            carried = np.exp(-kappa_unit * cols["column"])
-        else:
-            carried = scattered_share(cols["column"], med.absorption, med.scattering, g)
-        kappa = kappa_unit * rho
-        source = med.scattering * (1.0 - g) * rho * unshadowed * carried
-        absorption = med.absorption * rho
-        if weight.first_flight:
-            extinction, scattering = (med.absorption + med.scattering) * rho, med.scattering * rho
-            return first_collision_field(source, extinction, scattering, kappa, absorption, grid.h, free)
-        return diffuse_field(source, kappa, absorption, grid.h, free)
+        return self._ordinates(light, grid, rho, unshadowed, cols["column"], self._free_voxels(grid))
 
     def _ordinates(
         self, light: Any, grid: GridSpec, rho: np.ndarray, unshadowed: np.ndarray, column: np.ndarray,
         free: np.ndarray,
     ) -> np.ndarray:  # fmt: skip
-        """:meth:`_diffuse` for solver ``"ordinates"``."""
+        """The discrete-ordinates solve of :meth:`_diffuse`."""
         med = self.scene.medium
         f, g_rest = delta_eddington(med.phase.mean_cosine)
         reduced_unit = transport_coefficient(med.absorption, med.scattering, f)  # a + b (1 - f)
@@ -321,15 +284,7 @@ class Renderer:
         if data.diffuse is None:  # solved at first use: not for lights whose multiple scattering is skipped
             data.diffuse = self._diffuse(self.scene.lights[index])
         fixed = MarchSteps(float(self.step), float(self.step), 1.0, steps.spp, steps.seed + 1)
-        field = data.diffuse
-        if isinstance(field, np.ndarray):  # the ordinates solver's radiance toward the camera
-            return image + march_field(self.k, self.diffuse_grid, field, fixed)
-        closure = self.settings.ms_weight.closure
-        return image + march_diffuse(self.k, self.diffuse_grid, field.fluence, field.flux, fixed, closure)
-
-    def _higher_orders(self, ell: Any) -> Any:
-        """:func:`higher_order_share` on a Dr.Jit array (float32)."""
-        return higher_orders(self.k, ell)
+        return image + march_field(self.k, self.diffuse_grid, data.diffuse, fixed)
 
     def max_events(self, index: int) -> float:
         """An upper bound on the scattering events (``ell``) that Algorithm 2 sees for light ``index``:
@@ -343,13 +298,11 @@ class Renderer:
 
     def higher_order_bound(self, index: int) -> float:
         """An upper bound on the reading's factor for paths of more than one event, light ``index``:
-        ``1 - e^-ell`` (extinction transport) or ``ell`` (similarity: ``b T <= b col``), at
-        :meth:`max_events`; 1 where the reading keeps single scattering."""
-        weight = self.settings.ms_weight
-        if weight.transport == "extinction" and not weight.exclude_single:
+        ``ell`` at :meth:`max_events` for the similarity transport (``b T <= b col``); 1 for line 13 as
+        printed, which keeps single scattering."""
+        if self.settings.ms_weight.transport == "extinction":
             return 1.0
-        ell = self.max_events(index)
-        return higher_order_share(ell) if weight.transport == "extinction" else ell
+        return self.max_events(index)
 
     def needs_multiple(self, index: int) -> bool:
         """False where light ``index``'s multiple scattering is negligible (``settings.ms_skip``)."""

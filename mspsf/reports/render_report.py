@@ -111,23 +111,15 @@ def write_render_report(folder: Path) -> Path:
         folder / "readings.json",
         _readings_rows,
         "Readings of line 13's weight",
-        "Named readings (docs/renderer.md), each with eq. 17's source (L blurred, b at the sample) and "
-        "eq. 16's (b L blurred): 'paper': Algorithm 2 as printed; 'previous': the default before issue "
-        "13 (light leg once, 1 - e^-ell, curvature); 'both_legs': the similarity transport kappa = a + "
-        "b(1 - g) on both legs with P_MS; 'corrected' (the default before the diffuse field): the "
-        "similarity transport on the light leg, the camera leg exact, the Poisson-HG angular table with "
-        "the event at the sample; 'diffusive' adds to 'corrected' the flux-limited diffusion of the energy "
-        "its forward part loses at b(1 - g). 'split' splits the first event the same way (g forward, "
-        "1 - g diffuse), takes the blur and the turn over the light leg alone and reads the diffuse "
-        "field's radiance as an HG lobe instead of P1. 'collimated' keeps the forward part along the "
-        "light's direction (turned only at the sample) and computes the diffuse field's first flight by "
-        "convolution (exact where the medium is homogeneous), diffusing only what it scatters. The "
-        "default ('ordinates', the main table above) splits every event delta-Eddington style (the share "
-        "g^2 stays in the forward part) and solves the rest of the scattered light by discrete ordinates, "
-        "so that the once-scattered light leaves the beam as an HG lobe; its own source is eq. 17's. The "
-        "last four rows are 'collimated' with the Poisson-HG turn of the forward part, with P_MS for that "
-        "turn, without the first flight, and with the P1 radiance. Same references for every row; "
-        "nothing is fitted.",
+        "The named readings (docs/renderer.md), each with its own source (eq. 17: L blurred, b at the "
+        "sample; eq. 16: b L blurred): 'paper': Algorithm 2 as printed; 'both_legs': the similarity "
+        "transport kappa = a + b(1 - g) on both legs with P_MS, which counts the camera leg's events twice "
+        "near a small light; 'corrected': the similarity transport on the light leg, the camera leg exact, "
+        "the Poisson-HG angular table with the event at the sample, and no diffuse light (too dark in dense "
+        "media); the default ('ordinates', the main table above) splits every event delta-Eddington style "
+        "(the share g^2 stays in the forward part, collimated) and solves the rest of the scattered light "
+        "by discrete ordinates. The readings retired in issue 24 and their numbers are in "
+        "docs/renderer.md. Same references for every row; nothing is fitted.",
     )
     parts += _json_section(
         folder / "shortcuts.json",

@@ -13,7 +13,6 @@ fast PSF side.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import time
 from pathlib import Path
@@ -32,33 +31,11 @@ from mspsf.reports.render_report import write_render_report
 
 __all__ = ["READINGS", "add_render_report_arguments", "main_render_report", "run_render_comparison"]
 
-READINGS = (
-    MSWeight.paper("eq17"),
-    MSWeight.paper("eq16"),
-    MSWeight.previous("eq17"),
-    MSWeight.previous("eq16"),
-    MSWeight.both_legs("eq17"),
-    MSWeight.both_legs("eq16"),
-    MSWeight.corrected("eq17"),
-    MSWeight.corrected("eq16"),
-    MSWeight.diffusive("eq17"),
-    MSWeight.diffusive("eq16"),
-    MSWeight.split("eq17"),
-    MSWeight.split("eq16"),
-    MSWeight.collimated("eq17"),
-    MSWeight.collimated("eq16"),
-    MSWeight.ordinates("eq17"),
-    MSWeight.ordinates("eq16"),
-    dataclasses.replace(MSWeight.collimated(), angular="poisson"),
-    dataclasses.replace(MSWeight.collimated(), angular="tw"),
-    dataclasses.replace(MSWeight.collimated(), first_flight=False),
-    dataclasses.replace(MSWeight.collimated(), closure="p1"),
-)
-"""Algorithm 2 as printed, the previous default, the similarity transport on both legs, the corrected
-reading, the diffusive reading, the split reading, the collimated reading and the ordinates default
-(docs/renderer.md), each with eq. 17's and eq. 16's source; then the collimated reading with the forward
-part turned as after the light leg's Poisson number of HG events, with ``P_MS`` for that turn, without
-the exact first flight, and with the diffuse field's P1 radiance instead of the HG lobe."""
+READINGS = (MSWeight.paper(), MSWeight.both_legs(), MSWeight.corrected(), MSWeight.ordinates())
+"""Algorithm 2 as printed, the similarity transport on both legs (the camera leg's events counted twice
+near a small light), the corrected reading (the camera leg exact, no diffuse light: too dark in dense
+media) and the default, each with its own source (docs/renderer.md; the retired readings' numbers are
+there)."""
 
 
 def add_render_report_arguments(parser: argparse.ArgumentParser) -> None:

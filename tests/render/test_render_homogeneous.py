@@ -16,11 +16,9 @@ leg scored with the full ``g`` instead of ``g'`` (+2.1 %, +3.9 %), the beam's lo
 +20.0 %) or toward the light (+48.6 %, +39.7 %), the diffuse field x1.15 (+22.6 %, +22.4 %), the
 camera leg without the delta's share (+23.9 %, +19.2 %), the diffuse source from the unscattered light
 only (-24.9 %, -46.6 %), the camera's direction reversed (tau 5: -24.4 %), the rest scattered with the
-medium's g (-43.3 %, -57.2 %). The collimated reading with the Poisson turn of the forward part (+40.4 %,
-+40.3 %) is checked to fall outside.
+medium's g (-43.3 %, -57.2 %). The corrected reading (no diffuse light: -35.0 %, -50.4 %, +- 0.5 %) is
+checked to fall outside.
 """
-
-import dataclasses
 
 import pytest
 
@@ -60,7 +58,7 @@ def test_default_is_at_its_measured_model_error(name, references):
 
 
 @pytest.mark.parametrize("name", list(CUBES))
-def test_poisson_turn_of_the_forward_part_falls_outside_the_window(name, references):
+def test_the_corrected_reading_falls_outside_the_window(name, references):
     model_error, spread = MODEL_ERROR[name]
-    bias, err = _bias(name, dataclasses.replace(MSWeight.collimated(), angular="poisson"), references[name])
+    bias, err = _bias(name, MSWeight.corrected(), references[name])
     assert abs(bias - model_error) > 4 * spread, f"{name}: bias {bias:+.3f} +- {err:.3f}"

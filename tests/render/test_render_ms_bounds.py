@@ -25,9 +25,8 @@ field x1.15 (dense +15.8 %), the beam's emission lobe at 0.75 g (dense +11.5 %) 
 light only (-14.8 %), the camera's direction reversed (thin -25.5 %, dense +10.0 %), the rest
 scattered with the medium's g instead of g' (thin -19.6 %, dense -30.4 %). The camera leg scored with
 the full g instead of g' (dense -6.3 %) is inside; test_render_homogeneous.py and
-test_render_ordinates.py catch it. The readings that the tests must reject fall far outside (thin:
-previous -62 %, printed +249 %, both legs +46 %; dense: previous -92 %, printed -96 %, both legs
--43 %, corrected -33 %, diffusive with eq. 17 -27 %).
+test_render_ordinates.py catch it. The kept readings that the tests must reject fall far outside (thin:
+printed +249 %, both legs +46 %; dense: printed -96 %, both legs -43 %, corrected -33 %).
 """
 
 import numpy as np
@@ -48,9 +47,8 @@ def _dense() -> RenderScene:
 
 SPP = 32
 CASES = {  # scene, volpath spp per batch, batches, MODEL_ERROR, SPREAD, readings to reject
-    "thin": (thin_box, 4096, 16, -0.056, 0.028, ("previous", "paper", "both_legs")),
-    "dense": (_dense, 1024, 16, -0.007, 0.017,
-              ("previous", "paper", "both_legs", "corrected", "diffusive eq17")),
+    "thin": (thin_box, 4096, 16, -0.056, 0.028, ("paper", "both_legs")),
+    "dense": (_dense, 1024, 16, -0.007, 0.017, ("paper", "both_legs", "corrected")),
 }  # fmt: skip
 
 

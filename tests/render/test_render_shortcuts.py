@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import mspsf  # noqa: F401
-from mspsf.render.renderer import MSWeight, Renderer, RenderSettings, higher_order_share
+from mspsf.render.renderer import MSWeight, Renderer, RenderSettings
 from mspsf.render.scene import Camera, Occluder, PointLight, RenderScene
 from mspsf.render.scenes import build_scene
 from mspsf.render.shortcuts import measure_shortcuts
@@ -48,7 +48,7 @@ def test_event_bound_covers_shadowed_voxels():
 
 def test_denser_room_keeps_multiple_scattering():
     r = Renderer(build_scene("room", 16, 16), SETTINGS)
-    assert higher_order_share(r.max_events(0)) > 0.1
+    assert r.higher_order_bound(0) > 0.1
     assert r.render().info["multiple_skipped"] == []
 
 
@@ -63,13 +63,6 @@ def test_light_aimed_away_is_skipped_without_changing_the_image():
     every = Renderer(scene, dataclasses.replace(SETTINGS, light_skip=False)).render()
     assert skipped.info["skipped_lights"] == [1] and every.info["skipped_lights"] == []
     np.testing.assert_allclose(skipped.total, every.total, rtol=1e-6, atol=0)
-
-
-def test_higher_order_share_limits():
-    assert higher_order_share(0.0) == 0.0
-    assert higher_order_share(1e-3) == pytest.approx(1e-3 - 5e-7 + 1e-9 / 6, rel=1e-9)
-    assert higher_order_share(1e-12) == pytest.approx(1e-12, rel=1e-9)
-    assert higher_order_share(50.0) == pytest.approx(1.0, abs=1e-12)
 
 
 def test_measure_shortcuts_rows():

@@ -13,7 +13,7 @@ from mspsf.render.scene import Camera, PointLight, RenderScene
 from mspsf.render.weights import MSWeight, corner_ell, scattered_share, transport_coefficient
 from mspsf.scene import DensityGrid, HenyeyGreenstein, Medium
 
-PREVIOUS = MSWeight.previous()
+PAPER = MSWeight.paper()
 
 
 def _scene(scattering: float, density: DensityGrid | None = None) -> RenderScene:
@@ -27,16 +27,6 @@ def _scene(scattering: float, density: DensityGrid | None = None) -> RenderScene
 def _render(scattering: float, weight: MSWeight, density=None) -> tuple[np.ndarray, np.ndarray]:
     r = Renderer(_scene(scattering, density), RenderSettings(resolution=16, spp=2, ms_weight=weight))
     return r.single(0)[0], r.multiple(0)
-
-
-def test_higher_order_share_is_one_minus_the_poisson_zero():
-    r = Renderer(_scene(0.01), RenderSettings(resolution=8, spp=1))
-    m = r.k.m
-    ell = np.array([1e-6, 1e-3, 0.049, 0.051, 0.5, 3.0, 40.0])
-    got = np.asarray(r._higher_orders(m.Float(ell)), dtype=np.float64)
-    # P(N >= 1) for N ~ Poisson(ell) further events, in float64 with expm1
-    want = -np.expm1(-ell)
-    np.testing.assert_allclose(got, want, rtol=2e-4)
 
 
 def test_scattered_share_is_the_first_event_integral():
@@ -65,31 +55,23 @@ def test_corner_ell_adds_one_event():
     np.testing.assert_allclose(x / -np.expm1(-x), 1.0 + ell / -np.expm1(-ell), rtol=1e-9)
 
 
-@pytest.mark.parametrize("weight", [dataclasses.replace(PREVIOUS, curvature=False), MSWeight()])
+@pytest.mark.parametrize("weight", [MSWeight.corrected(), MSWeight()])
 def test_excluding_single_scattering_makes_thin_media_second_order(weight):
     """Multiple over single scattering falls with the optical depth (about linearly) when single
-    scattering is excluded (previous reading without curvature, and the corrected default); it stays
-    near 1 when it is not: line 13 then repeats single scattering."""
+    scattering is excluded (the similarity readings: the corrected one and the default); it stays near 1
+    when it is not: line 13 as printed (without the curvature term) repeats single scattering."""
+    kept = dataclasses.replace(PAPER, curvature=False)
     ratios = {}
-    for w in (weight, dataclasses.replace(PREVIOUS, curvature=False, exclude_single=False)):
+    for w in (weight, kept):
         r = [np.sum(ms) / np.sum(ss) for ss, ms in (_render(b, w) for b in (2e-3, 2e-4))]
         ratios[w] = r[0] / r[1]
-    kept = dataclasses.replace(PREVIOUS, curvature=False, exclude_single=False)
     assert 6.0 < ratios[weight] < 14.0  # depth down 10x: the second-order share down ~10x
     assert 0.7 < ratios[kept] < 1.4
 
 
-def test_previous_weight_is_negligible_in_thin_media():
-    ss, ms = _render(2e-4, PREVIOUS)  # optical depth 0.02 across the box
-    assert np.sum(ms) < 1e-3 * np.sum(ss)
-
-
-@pytest.mark.parametrize(
-    "change", [{"curvature": False}, {"camera_leg": "absorption"}, {"exclude_single": False}]
-)
-def test_dropping_a_factor_only_brightens(change):
-    base = _render(0.02, PREVIOUS)[1]
-    brighter = _render(0.02, dataclasses.replace(PREVIOUS, **change))[1]
+def test_dropping_the_curvature_term_only_brightens():
+    base = _render(0.02, PAPER)[1]
+    brighter = _render(0.02, dataclasses.replace(PAPER, curvature=False))[1]
     assert np.all(brighter >= base * (1 - 1e-5))
     assert brighter.sum() > 1.01 * base.sum()
 
@@ -103,18 +85,10 @@ def test_camera_leg_events_only_brighten():
     assert both.sum() > 1.05 * base.sum()
 
 
-@pytest.mark.parametrize("camera_leg", ["extinction", "absorption"])
-def test_light_leg_twice_only_darkens(camera_leg):
-    base = _render(0.02, dataclasses.replace(PREVIOUS, camera_leg=camera_leg))[1]
-    darker = _render(0.02, dataclasses.replace(PREVIOUS, light_leg=True, camera_leg=camera_leg))[1]
-    assert np.all(darker <= base * (1 + 1e-5))
-    assert darker.sum() < 0.99 * base.sum()
-
-
 def test_sources_agree_in_homogeneous_media_only():
     """Eq. 16 (blur b L) and eq. 17 (blur L, b at the sample) are the same in a homogeneous medium;
     with density only in half the box, eq. 17 also blurs the light of the empty half into the medium."""
-    for maker in (MSWeight.corrected, MSWeight.previous):
+    for maker in (MSWeight.corrected, MSWeight.paper):
         eq16, eq17 = (_render(0.02, maker(source))[1] for source in ("eq16", "eq17"))
         np.testing.assert_allclose(eq16, eq17, rtol=1e-4, atol=1e-6 * eq17.max())
     half = np.zeros((8, 8, 8))
@@ -124,38 +98,30 @@ def test_sources_agree_in_homogeneous_media_only():
 
 
 def test_named_readings_and_labels():
+    assert MSWeight.READINGS == ("paper", "both_legs", "corrected", "ordinates")
     assert MSWeight() == MSWeight.ordinates()
-    assert MSWeight.collimated() == MSWeight(first_flight=True, solver="diffusion")
-    assert MSWeight.split() == MSWeight(angular="poisson", solver="diffusion")
-    diffusive = MSWeight.diffusive()
-    old = {"source": "eq16", "blur_path": "whole", "first_split": False, "closure": "p1",
-           "angular": "poisson", "solver": "diffusion"}  # fmt: skip
-    assert diffusive == dataclasses.replace(MSWeight(), **old)
-    assert MSWeight.corrected() == dataclasses.replace(diffusive, diffuse=False, solver="ordinates")
-    paper = MSWeight(
-        "extinction", "eq17", "extinction", True, False, "tw", True, False, False, "whole", False, "p1", False
+    assert MSWeight.corrected() == MSWeight(
+        source="eq16", angular="poisson", diffuse=False, blur_path="whole"
     )
-    assert MSWeight.paper() == paper
+    assert MSWeight.both_legs() == dataclasses.replace(
+        MSWeight.corrected(), camera_leg="transport", corner=False, angular="tw"
+    )
+    assert MSWeight.paper() == MSWeight("extinction", "eq17", "extinction", True, False, "tw", False, "whole")
     assert MSWeight.paper().label == "paper, eq17"
-    assert MSWeight.previous("eq16").label == "previous, eq16"
+    assert MSWeight.both_legs("eq17").label == "both_legs, eq17"
     assert MSWeight().label == "ordinates, eq17"
-    assert MSWeight.collimated().label == "collimated, eq17"
-    assert MSWeight.split().label == "split, eq17"
-    assert MSWeight.diffusive().label == "diffusive, eq16"
     assert MSWeight.corrected("eq17").label == "corrected, eq17"
     assert MSWeight().light_volumes == ("scattered",)
+    assert MSWeight.corrected().light_volumes == ("scattered",)
     assert MSWeight.both_legs().light_volumes == ("scattered", "unscattered")
-    assert PREVIOUS.light_volumes == ("unscattered",)
-    assert dataclasses.replace(MSWeight.collimated(), angular="tw").label == "collimated, eq17, angular tw"
-    assert MSWeight(solver="diffusion").label == "split, eq17, angular collimated"
+    assert PAPER.light_volumes == ("unscattered",)
+    assert dataclasses.replace(PAPER, curvature=False).label == "paper, eq17, curvature False"
 
 
-def test_forward_fraction_is_the_split_of_the_solver():
-    """The forward part keeps ``g`` of each event with the diffusion solver (its diffuse source is
-    isotropic) and ``g^2`` with the ordinates solver (the delta-Eddington split), also without a diffuse
-    field (the transport approximation's ``g``)."""
+def test_forward_fraction_is_the_split_of_the_reading():
+    """The forward part keeps ``g^2`` of each event with the diffuse light (the delta-Eddington split)
+    and ``g`` without it (the transport approximation)."""
     assert MSWeight().forward_fraction(0.8) == pytest.approx(0.64)
-    assert MSWeight.collimated().forward_fraction(0.8) == pytest.approx(0.8)
     assert MSWeight.corrected().forward_fraction(0.8) == pytest.approx(0.8)
 
 
@@ -163,19 +129,11 @@ def test_forward_fraction_is_the_split_of_the_solver():
     "kwargs, name",
     [({"camera_leg": "none"}, "camera_leg"), ({"camera_leg": "absorption"}, "camera_leg"),
      ({"source": "eq15"}, "source"), ({"transport": "diffusion"}, "transport"),
-     ({"angular": "exact"}, "angular"), ({"light_leg": True}, "light_leg"),
-     ({"camera_leg": "transport"}, "diffuse"), ({"transport": "extinction"}, "diffuse"),
-     ({"blur_path": "camera"}, "blur_path"), ({"closure": "p3"}, "closure"),
-     ({"diffuse": False}, "first_split"),
-     ({"diffuse": False, "first_split": False, "first_flight": True}, "first_flight"),
-     ({"diffuse": False, "first_split": False, "first_flight": False}, "closure"),
-     ({"camera_leg": "transport", "diffuse": False, "first_split": False, "first_flight": False},
-      "blur_path"),
-     ({"angular": "collimated", "corner": False}, "corner"),
-     ({"angular": "collimated", "first_split": False}, "first_split"),
-     ({"solver": "monte_carlo"}, "solver"), ({"first_flight": True}, "first_flight"),
-     ({"angular": "poisson"}, "angular 'poisson'"), ({"closure": "p1"}, "closure 'p1'"),
-     ({"solver": "diffusion", "angular": "collimated", "first_split": False}, "first_split")],
+     ({"angular": "exact"}, "angular"), ({"camera_leg": "transport"}, "diffuse"),
+     ({"transport": "extinction"}, "diffuse"), ({"angular": "poisson"}, "angular 'poisson'"),
+     ({"blur_path": "camera"}, "blur_path"),
+     ({"camera_leg": "transport", "diffuse": False, "angular": "tw"}, "blur_path"),
+     ({"angular": "collimated", "corner": False}, "corner"), ({"diffuse": False}, "angular 'collimated'")],
 )  # fmt: skip
 def test_bad_weight_is_refused(kwargs, name):
     with pytest.raises(ValueError, match=name):
@@ -194,8 +152,8 @@ def test_bad_directions_are_refused(value):
 
 
 def test_an_ordinates_solve_too_large_is_refused():
-    """voxels x directions above MAX_VALUES (2^25) is refused for the ordinates solver, counted on the
-    diffusion grid's real dims: a 128 x 128 x 64 grid with 64 directions is 2^26; 128 x 64 x 64 fits."""
+    """voxels x directions above MAX_VALUES (2^25) is refused for the diffuse light, counted on the
+    diffuse grid's real dims: a 128 x 128 x 64 grid with 64 directions is 2^26; 128 x 64 x 64 fits."""
     medium = Medium(0.001, 0.01, HenyeyGreenstein(0.8))
     cam = Camera((50, -200, 50), (50, 50, 50), fov=40.0, width=4, height=4)
     light = (PointLight((50, 50, 80), 1.0),)
@@ -205,5 +163,5 @@ def test_an_ordinates_solve_too_large_is_refused():
     Renderer(RenderScene(medium, (0, 0, 0), (100, 50, 50), lights=light, camera=cam), settings)
     Renderer(
         RenderScene(medium, (0, 0, 0), (100, 100, 50), lights=light, camera=cam),
-        dataclasses.replace(settings, ms_weight=MSWeight.collimated()),
-    )  # the diffusion solver holds no radiance per direction
+        dataclasses.replace(settings, ms_weight=MSWeight.corrected()),
+    )  # without the diffuse light there is no radiance per direction

@@ -34,7 +34,20 @@ import numpy as np
 
 from mspsf.backend import require_backend
 from mspsf.mc.run_args import RunArguments, TruncationWarning, check_int
-from mspsf.mc.tallies import FACES, RADIAL_TALLIES, ResolvedGrid
+from mspsf.mc.tallies import (
+    ACC_ABSORBED,
+    ACC_DONE,
+    ACC_EVENTS,
+    ACC_FACE,
+    ACC_GAINED,
+    ACC_KILLED,
+    ACC_SIZE,
+    ACC_TRUNC_N,
+    ACC_TRUNC_W,
+    FACES,
+    RADIAL_TALLIES,
+    ResolvedGrid,
+)
 from mspsf.scene import HenyeyGreenstein, Isotropic, Tank
 
 __all__ = ["DEFAULT_BATCH", "MAX_BATCH", "run_custom"]
@@ -51,17 +64,6 @@ FIXED = float(2**32)
 VIEW_FIXED = float(2**28)
 """Fixed-point scale of the side view (its contributions carry a phase-function factor up to ~15/sr
 for g = 0.9, so fewer fractional bits leave more headroom)."""
-
-# Slots of the per-batch accumulator (UInt64).
-ACC_EVENTS = 0
-ACC_FACE = 1  # 1..6: weight escaped through FACES[i - 1]
-ACC_KILLED = 7  # weight removed by roulette
-ACC_GAINED = 8  # weight added to roulette survivors
-ACC_ABSORBED = 9
-ACC_TRUNC_N = 10
-ACC_TRUNC_W = 11
-ACC_DONE = 12  # photons finished (sanity check)
-ACC_SIZE = 16
 
 
 @dataclass(frozen=True)

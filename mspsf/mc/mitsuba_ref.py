@@ -62,7 +62,20 @@ from typing import Any
 import numpy as np
 
 from mspsf.mc.run_args import RunArguments, TruncationWarning
-from mspsf.mc.tallies import FACES, RADIAL_TALLIES, ResolvedGrid
+from mspsf.mc.tallies import (
+    ACC_ABSORBED,
+    ACC_DONE,
+    ACC_EVENTS,
+    ACC_FACE,
+    ACC_GAINED,
+    ACC_KILLED,
+    ACC_SIZE,
+    ACC_TRUNC_N,
+    ACC_TRUNC_W,
+    FACES,
+    RADIAL_TALLIES,
+    ResolvedGrid,
+)
 from mspsf.scene import HenyeyGreenstein, Isotropic, Tank
 
 __all__ = [
@@ -518,19 +531,17 @@ class _LightTracer:
         w_np = np.where(entered.numpy(), w.numpy().astype(np.float64), w0_np)
         end_np = end.numpy()
         n_np = n.numpy().astype(np.int64)
-        from mspsf.mc import engine as e
-
         # The same accumulator layout as the custom engine, so TankResult.from_sums reads both.
-        acc = np.zeros(e.ACC_SIZE)
-        acc[e.ACC_EVENTS] = n_np.sum()
+        acc = np.zeros(ACC_SIZE)
+        acc[ACC_EVENTS] = n_np.sum()
         for i in range(len(FACES)):
-            acc[e.ACC_FACE + i] = w_np[end_np == i].sum()
-        acc[e.ACC_KILLED] = w_np[end_np == _END_KILLED].sum()
-        acc[e.ACC_GAINED] = gained.numpy().astype(np.float64).sum()
-        acc[e.ACC_ABSORBED] = absorbed.numpy().astype(np.float64).sum()
-        acc[e.ACC_TRUNC_N] = np.count_nonzero(end_np == _END_TRUNCATED)
-        acc[e.ACC_TRUNC_W] = w_np[end_np == _END_TRUNCATED].sum()
-        acc[e.ACC_DONE] = count
+            acc[ACC_FACE + i] = w_np[end_np == i].sum()
+        acc[ACC_KILLED] = w_np[end_np == _END_KILLED].sum()
+        acc[ACC_GAINED] = gained.numpy().astype(np.float64).sum()
+        acc[ACC_ABSORBED] = absorbed.numpy().astype(np.float64).sum()
+        acc[ACC_TRUNC_N] = np.count_nonzero(end_np == _END_TRUNCATED)
+        acc[ACC_TRUNC_W] = w_np[end_np == _END_TRUNCATED].sum()
+        acc[ACC_DONE] = count
         out = {"acc": acc}
         for key, value in targets.items():
             out[key] = value.numpy().astype(np.float64) / (VIEW_FIXED if key == "side_view" else FIXED)

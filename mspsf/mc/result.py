@@ -13,7 +13,18 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from mspsf.mc.tallies import FACES, ResolvedGrid, TallyGrid
+from mspsf.mc.tallies import (
+    ACC_ABSORBED,
+    ACC_EVENTS,
+    ACC_FACE,
+    ACC_GAINED,
+    ACC_KILLED,
+    ACC_TRUNC_N,
+    ACC_TRUNC_W,
+    FACES,
+    ResolvedGrid,
+    TallyGrid,
+)
 from mspsf.scene import Beam, DensityGrid, Medium, Tank
 from mspsf.version import code_version
 
@@ -258,8 +269,6 @@ class TankResult:
         c_major: float,
     ) -> TankResult:
         """Normalise the engine's raw per-run sums (float64) into a result."""
-        from mspsf.mc import engine as e
-
         grid: ResolvedGrid = config.grid
         n = float(photons)
         acc = sums["acc"]
@@ -288,9 +297,9 @@ class TankResult:
                 n * grid.view_dx * grid.view_dz
             )
         if "escape" in config.tallies:
-            arrays["escaped"] = acc[e.ACC_FACE : e.ACC_FACE + len(FACES)] / n
-            arrays["absorbed"] = acc[e.ACC_ABSORBED] / n
-            arrays["roulette_balance"] = (acc[e.ACC_KILLED] - acc[e.ACC_GAINED]) / n
+            arrays["escaped"] = acc[ACC_FACE : ACC_FACE + len(FACES)] / n
+            arrays["absorbed"] = acc[ACC_ABSORBED] / n
+            arrays["roulette_balance"] = (acc[ACC_KILLED] - acc[ACC_GAINED]) / n
         return cls(
             tank=tank,
             photons=photons,
@@ -300,9 +309,9 @@ class TankResult:
             tallies=frozenset(config.tallies),
             grid=grid,
             seconds=seconds,
-            events=int(acc[e.ACC_EVENTS]),
-            truncated_photons=int(acc[e.ACC_TRUNC_N]),
-            truncated_weight=float(acc[e.ACC_TRUNC_W] / n),
+            events=int(acc[ACC_EVENTS]),
+            truncated_photons=int(acc[ACC_TRUNC_N]),
+            truncated_weight=float(acc[ACC_TRUNC_W] / n),
             arrays=arrays,
             max_events=config.max_events,
             roulette=config.roulette,

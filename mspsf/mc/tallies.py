@@ -27,6 +27,18 @@ __all__ = [
     "parse_tallies",
 ]
 
+# Slots of the per-batch accumulator (UInt64): written by the engines, read by mspsf.mc.result.
+ACC_EVENTS = 0
+ACC_FACE = 1  # 1..6: weight escaped through FACES[i - 1]
+ACC_KILLED = 7  # weight removed by roulette
+ACC_GAINED = 8  # weight added to roulette survivors
+ACC_ABSORBED = 9
+ACC_TRUNC_N = 10
+ACC_TRUNC_W = 11
+ACC_DONE = 12  # photons finished (sanity check)
+ACC_SIZE = 16
+
+
 TALLY_NAMES = ("slice", "fluence", "axis", "escape", "side_view", "radial", "radial_track_length")
 """Every tally :func:`mspsf.mc.simulate` can compute; each is computed only when requested."""
 

@@ -120,8 +120,6 @@ def _fit_rows(b: float, measured: dict[str, va.Estimate], sensitivity: list[dict
 def _attenuation_rows(
     config: Any, main: xr.Dataset, measured: dict[str, va.Estimate], b: float
 ) -> list[dict]:
-    from mspsf.runs.validation import attenuation_range  # that module imports this one
-
     claim, claimed = "c_eff / c about 0.45 (densest medium)", PAPER_CLAIMS["c_eff_over_c"]
     where = {"b [1/mm]": b}
     rows = [
@@ -131,7 +129,7 @@ def _attenuation_rows(
             "axial energy density, unweighted log-linear fit over 3 to 23 mean free paths (default)",
             measured[va.quantity_name("c_eff_over_c", b=b)],
             **where,
-            **_range_columns(attenuation_range(config, b)),
+            **_range_columns(va.scene_fit_range(config.absorption + b, config.length)),
         )
     ]
     first = float(main["x"].values[0])

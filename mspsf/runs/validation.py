@@ -243,7 +243,7 @@ def measure_main(config: ValidationConfig, b: float, main: xr.Dataset) -> MainMe
         for name, estimate in fits[variable].quantities().items():
             measured[name.replace("[", f"_{variable}[", 1)] = estimate
     attenuation = va.attenuation_from_dataset(
-        main, fit_range=attenuation_range(config, b), weighted=False, **opts
+        main, fit_range=va.scene_fit_range(config.absorption + b, config.length), weighted=False, **opts
     )
     measured.update(attenuation.quantities())
     core = va.widths_from_dataset(
@@ -328,20 +328,6 @@ def analyse(
     agreement.append(volpath_row)
     analysis = xr.merge([analysis, curves, views], combine_attrs="override")
     return analysis, measured, tables, agreement
-
-
-def attenuation_range(config: ValidationConfig, b: float) -> tuple[float, float]:
-    """The c_eff fit range in mm: from 3 to 23 mean free paths (1/c), ending 10 mm before the exit.
-
-    It starts where the uncollided beam has fallen to e^-3 of the launched power and spans 20 mean
-    free paths (two to three decades of the axial energy density). The range is fixed by the scene,
-    not by the data, and the log-linear fit is unweighted (every distance counts the same): the local
-    decay rate drifts along the axis, so a fit weighted by the statistical errors is decided by the
-    few most precise bins near the entry and moved c_eff/c by 0.06 between independent runs, while
-    the unweighted fit agreed to 0.002.
-    """
-    c = config.absorption + b
-    return 3.0 / c, min(23.0 / c, config.length - 10.0)
 
 
 def _sensitivity_row(setting: str, value: str, b: float, fit: Any) -> dict:

@@ -17,7 +17,6 @@ from typing import Any
 from mspsf import model
 from mspsf import validate as va
 from mspsf.model.diffusion import diffusion_fwhm, transport_depth
-from mspsf.runs.validation import attenuation_range
 from mspsf.validate.small_angle import saa_table_for_dataset
 
 __all__ = ["theory_section"]
@@ -34,7 +33,7 @@ def theory_section(config: Any, runs: dict, measured: dict[str, va.Estimate]) ->
     for b in config.scatterings:
         ds = runs[("main", b, config.max_angle)]
         medium = config.medium(b)
-        fit_range = attenuation_range(config, b)
+        fit_range = va.scene_fit_range(config.absorption + b, config.length)
         mc = va.widths_from_dataset(
             ds, distances, variable="fluence_scattered", statistics=("fwhm",), n_resamples=config.n_resamples
         )

@@ -7,6 +7,7 @@ perturbations of :mod:`mspsf.runs.perturbations`. Both read the outcome from the
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import io
 import json
@@ -14,8 +15,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from mspsf.cli import build_parser
-from mspsf.runs.validate_job import TOLERANCE_SECTION, main_validate
+from mspsf.runs.validate_job import TOLERANCE_SECTION, add_validate_arguments, main_validate
 from mspsf.validate import FAILING
 
 __all__ = ["failing_entries", "run_job"]
@@ -27,7 +27,9 @@ def run_job(
     """Run ``mspsf validate -q OPTIONS`` with reports in ``folder/reports`` (the store is whatever the
     options say), inside ``context`` if given, its printed table dropped; its summary, with
     ``exit_status`` added."""
-    args = build_parser().parse_args(["validate", "-q", "--reports", str(folder / "reports"), *options])
+    parser = argparse.ArgumentParser(prog="mspsf validate")
+    add_validate_arguments(parser)
+    args = parser.parse_args(["-q", "--reports", str(folder / "reports"), *options])
     with context or contextlib.nullcontext(), contextlib.redirect_stdout(io.StringIO()):
         status = main_validate(args)  # its table goes nowhere; its failures still reach stderr
     newest = max((folder / "reports").glob("*/summary.json"), key=lambda p: p.stat().st_mtime)

@@ -25,7 +25,7 @@ Bad data (an empty profile, too few points, a distance outside the tally) gives 
 never an exception; programmer errors (wrong shapes or dims) raise ValueError naming the parameter.
 """
 
-from mspsf.validate.attenuation import AttenuationFit, attenuation_range, fit_attenuation
+from mspsf.validate.attenuation import AttenuationFit, attenuation_range, fit_attenuation, scene_fit_range
 from mspsf.validate.batched import (
     WIDTH_STATISTICS,
     attenuation_from_batches,
@@ -106,6 +106,7 @@ __all__ = [
     "profiles_from_dataset",
     "quantity_name",
     "rms_width",
+    "scene_fit_range",
     "shift_factor_from_dataset",
     "shift_factor_from_profiles",
     "standard_error",

@@ -33,7 +33,14 @@ from mspsf.validate.fit_common import (
 )
 from mspsf.validate.quantities import C_EFF, C_EFF_RATIO, quantity_name
 
-__all__ = ["DEFAULT_DECADES", "DEFAULT_START_MFP", "AttenuationFit", "attenuation_range", "fit_attenuation"]
+__all__ = [
+    "DEFAULT_DECADES",
+    "DEFAULT_START_MFP",
+    "AttenuationFit",
+    "attenuation_range",
+    "fit_attenuation",
+    "scene_fit_range",
+]
 
 DEFAULT_START_MFP = 3.0
 """Default start of the attenuation fit range, in mean free paths (1/c)."""
@@ -100,6 +107,20 @@ class AttenuationFit:
         ratio = self.ratio_interval if batched else self.ratio
         labels = {"b": self.scattering} if math.isfinite(self.scattering) else {"c": self.extinction}
         return {quantity_name(C_EFF, **labels): c_eff, quantity_name(C_EFF_RATIO, **labels): ratio}
+
+
+def scene_fit_range(extinction: float, length: float) -> tuple[float, float]:
+    """The c_eff fit range of a tank, in mm, for extinction c = a + b (1/mm) and the tank's length
+    (mm): from 3 to 23 mean free paths (1/c), ending 10 mm before the exit.
+
+    It starts where the uncollided beam has fallen to e^-3 of the launched power and spans 20 mean
+    free paths (two to three decades of the axial energy density). The range is fixed by the scene,
+    not by the data, and the log-linear fit is unweighted (every distance counts the same): the local
+    decay rate drifts along the axis, so a fit weighted by the statistical errors is decided by the
+    few most precise bins near the entry and moved c_eff/c by 0.06 between independent runs, while
+    the unweighted fit agreed to 0.002.
+    """
+    return 3.0 / extinction, min(23.0 / extinction, length - 10.0)
 
 
 def attenuation_range(

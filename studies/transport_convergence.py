@@ -5,8 +5,9 @@
 For each medium of :mod:`transport_media` the widths (smooth-core FWHM, rms radius, r50, r90) of the
 scattered fluence and of the filtered event density at 30-180 mm are computed with the default
 :class:`~mspsf.model.transport.TransportDiscretisation` and with each of its orders doubled alone
-(polar nodes, azimuthal modes, frequencies per decade), and with all doubled; the table prints the
-largest relative change of each statistic over the distances, and the solve times. Lengths in mm.
+(polar nodes, azimuthal modes, frequencies per decade, x nodes per bin; ``--orders``), and with all
+doubled; the table prints the largest relative change of each statistic over the distances, and the
+solve times. Lengths in mm.
 """
 
 from __future__ import annotations
@@ -49,13 +50,23 @@ def main() -> int:
     parser.add_argument("--modes", type=int, default=TransportDiscretisation().modes)
     parser.add_argument("--k-per-decade", type=int, default=TransportDiscretisation().k_per_decade)
     parser.add_argument("--all", action="store_true", help="also double every order at once")
+    parser.add_argument(
+        "--orders", nargs="+", choices=("nodes", "modes", "k", "x"), default=["nodes", "modes", "k", "x"]
+    )
     args = parser.parse_args()
     base = TransportDiscretisation(nodes=args.nodes, modes=args.modes, k_per_decade=args.k_per_decade)
     variants = {
         "nodes x2": dataclasses.replace(base, nodes=2 * base.nodes),
         "modes x2": dataclasses.replace(base, modes=2 * base.modes),
-        "k x2": dataclasses.replace(base, k_per_decade=2 * base.k_per_decade, psi_points=2 * base.psi_points),
+        "k x2": dataclasses.replace(
+            base,
+            k_per_decade=2 * base.k_per_decade,
+            k_per_decade_high=2 * base.k_per_decade_high,
+            psi_points=2 * base.psi_points,
+        ),
+        "x x2": dataclasses.replace(base, x_nodes=2 * base.x_nodes),
     }
+    variants = {label: disc for label, disc in variants.items() if label.split()[0] in args.orders}
     if args.all:
         variants["all x2"] = base.refined()
     print(f"base: {base}")

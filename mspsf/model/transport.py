@@ -49,7 +49,6 @@ __all__ = [
     "transport_transform",
 ]
 
-_X_NODES, _X_WEIGHTS = np.polynomial.legendre.leggauss(4)
 _K_NODES, _K_WEIGHTS = np.polynomial.legendre.leggauss(16)
 
 
@@ -65,7 +64,16 @@ class TransportDiscretisation:
         Highest azimuthal cosine mode (default 24: at b = 0.2 /mm, g = 0.9, x = 30 mm the scattered
         fluence of the first annulus is 22 % too high with 8 modes, 2 % with 16, 0.2 % with 24).
     k_per_decade : int
-        Lateral frequencies per decade between ``k_min`` and ``k_max`` (default 8), plus k = 0.
+        Lateral frequencies per decade between ``k_min`` and ``k_split`` times the extinction c
+        (default 8), plus k = 0.
+    k_per_decade_high : int
+        Frequencies per decade from ``k_split * c`` to ``k_max`` (default 4), where every mode is
+        solved and F(k) is smooth in ln k (at b = 0.2 /mm, g = 0.9 the widths moved by at most 0.004 %
+        against 8 per decade there, which cost 1.4x more).
+    k_split : float
+        Where the frequencies thin out, in units of the extinction (default 5).
+    x_nodes : int
+        Gauss-Legendre nodes in each x bin for its mean (default 2).
     k_min, k_max : float
         Range of the lateral frequencies (1/mm; defaults 1e-4 and 20).
     psi_points : int
@@ -77,18 +85,28 @@ class TransportDiscretisation:
     nodes: int = 4
     modes: int = 24
     k_per_decade: int = 8
+    k_per_decade_high: int = 4
+    k_split: float = 5.0
+    x_nodes: int = 2
     k_min: float = 1e-4
     k_max: float = 20.0
     psi_points: int = 720
     adaptive_modes: bool = True
 
     def __post_init__(self) -> None:
-        for name, low, high in (("nodes", 1, 64), ("modes", 0, 128), ("k_per_decade", 2, 200)):
+        for name, low, high in (
+            ("nodes", 1, 64),
+            ("modes", 0, 128),
+            ("k_per_decade", 2, 200),
+            ("k_per_decade_high", 1, 200),
+            ("x_nodes", 1, 16),
+        ):
             value = getattr(self, name)
             if not (isinstance(value, int) and low <= value <= high):
                 raise ValueError(f"{name} = {value!r} is not valid; valid range: integers {low} to {high}")
         check_positive("k_min", self.k_min, "1/mm")
         check_positive("k_max", self.k_max, "1/mm")
+        check_positive("k_split", self.k_split, "")
         if not self.k_max > self.k_min:
             raise ValueError(f"k_max = {self.k_max!r} 1/mm is not above k_min = {self.k_min!r} 1/mm")
 
@@ -99,6 +117,8 @@ class TransportDiscretisation:
             nodes=self.nodes * factor,
             modes=self.modes * factor,
             k_per_decade=self.k_per_decade * factor,
+            k_per_decade_high=self.k_per_decade_high * factor,
+            x_nodes=self.x_nodes * factor,
             psi_points=self.psi_points * factor,
         )
 
@@ -116,23 +136,35 @@ class TransportDiscretisation:
         wanted = np.ceil(4.0 + 8.0 * np.log2(1.0 + k / extinction))
         return np.minimum(self.modes, wanted).astype(np.int64)
 
-    @cached_property
-    def frequencies(self) -> NDArray[np.float64]:
-        """The lateral frequencies solved (1/mm): 0, then log-spaced from k_min to k_max."""
-        decades = math.log10(self.k_max / self.k_min)
-        count = max(2, math.ceil(decades * self.k_per_decade) + 1)
-        return np.concatenate([[0.0], np.geomspace(self.k_min, self.k_max, count)])
+    def frequencies(self, extinction: float) -> NDArray[np.float64]:
+        """The lateral frequencies solved (1/mm) in a medium of extinction c (1/mm): 0, then log-spaced
+        from k_min, ``k_per_decade`` up to ``k_split * c`` and ``k_per_decade_high`` beyond."""
+        split = min(max(self.k_split * extinction, self.k_min), self.k_max)
+        low = np.geomspace(
+            self.k_min, split, max(2, math.ceil(math.log10(split / self.k_min) * self.k_per_decade) + 1)
+        )
+        high = np.geomspace(
+            split, self.k_max, max(2, math.ceil(math.log10(self.k_max / split) * self.k_per_decade_high) + 1)
+        )
+        return np.unique(np.concatenate([[0.0], low, high]))
+
+
+_WIDEST_PANEL = math.radians(15.0)
+"""Widest polar panel (rad). With edges growing by 1.5 up to pi/2 (panels of 16.9 and 25.3 degrees,
+4 nodes each) the widths at b = 0.2 /mm, g = 0.9 moved by up to 0.53 % when the nodes were doubled,
+all of it from those two panels (8 nodes on them alone: 0.05 %); capped at 15 degrees: 0.06 %."""
 
 
 def polar_panels(max_angle: float | None) -> tuple[float, ...]:
     """Polar panel edges (rad) of the forward hemisphere: 0, the cone (default 5 degrees), two more of
-    its width, then widths growing by 1.5 up to pi/2 (0, 5, 10, 15, 22.5, 33.8, 50.6, 75.9, 90 deg)."""
+    its width, then widths growing by 1.5 but at most 15 degrees up to pi/2 (0, 5, 10, 15, 22.5, 33.75,
+    48.75, 63.75, 78.75, 90 deg)."""
     first = math.radians(5.0) if max_angle is None else max_angle
     if not 0.0 < first <= math.pi / 2:
         raise ValueError(f"max_angle = {max_angle!r} rad is not valid; valid range: 0 < max_angle <= pi/2")
     edges = [0.0, first, 2.0 * first, 3.0 * first]
     while edges[-1] < math.pi / 2:
-        edges.append(1.5 * edges[-1])
+        edges.append(min(1.5 * edges[-1], edges[-1] + max(_WIDEST_PANEL, first)))
     edges = [e for e in edges if e < math.pi / 2 - 0.5 * first] + [math.pi / 2]
     return tuple(edges)
 
@@ -151,10 +183,11 @@ def _azimuthal_coupling(modes: int) -> NDArray[np.float64]:
     return k
 
 
-def _bin_nodes(x_edges: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """4-point Gauss nodes in every x bin and the weights of the bin mean, shapes (nx, 4)."""
+def _bin_nodes(x_edges: NDArray[np.float64], nodes: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Gauss nodes in every x bin and the weights of the bin mean, shapes (nx, nodes)."""
+    t, w = np.polynomial.legendre.leggauss(nodes)
     lo, hi = x_edges[:-1, None], x_edges[1:, None]
-    return lo + (_X_NODES + 1.0) * (hi - lo) / 2.0, np.broadcast_to(_X_WEIGHTS / 2.0, (lo.size, 4))
+    return lo + (t + 1.0) * (hi - lo) / 2.0, np.broadcast_to(w / 2.0, (lo.size, nodes))
 
 
 @dataclass(frozen=True)
@@ -358,7 +391,7 @@ def transport_transform(
         raise ValueError(f"x = {x!r} is not valid; expected a 1-D array of depths in [0, {slab.length}] mm")
     if orders not in ("all", "first", "multiple"):
         raise ValueError(f"orders = {orders!r} is not valid; valid: 'all', 'first', 'multiple'")
-    k = discretisation.frequencies
+    k = discretisation.frequencies(slab.medium.extinction)
     if orders == "first":
         return (k, *_solve_first_order(slab, k, xx))
     f_all, c_all = _solve_all_orders(slab, k, xx)
@@ -499,16 +532,18 @@ def transport_tallies(
     if r_e[0] != 0.0:
         raise ValueError(f"r_edges[0] = {r_e[0]!r}; the annuli must start on the axis (r_edges[0] = 0)")
     x_e = _check_edges("x_edges", x_edges, 0.0, slab.length)
-    xg, wg = _bin_nodes(x_e)
+    xg, wg = _bin_nodes(x_e, discretisation.x_nodes)
     k, fluence_k, cone_k = transport_transform(
         slab.medium, slab.length, xg.ravel(), max_angle, discretisation, orders="multiple"
     )
     b, c = slab.medium.scattering, slab.medium.extinction
     multiple = annulus_means(k, np.concatenate([fluence_k, b * cone_k], axis=1), r_e)
     nx = x_e.size - 1
-    mean = (multiple.reshape(r_e.size - 1, 2, nx, 4) * wg[None, None]).sum(axis=-1)
+    mean = (multiple.reshape(r_e.size - 1, 2, nx, discretisation.x_nodes) * wg[None, None]).sum(axis=-1)
     single_f, single_s = single_scattered_bins(slab.medium, slab.length, r_e, x_e, max_angle)
-    uncollided = (np.exp(-c * xg) * wg).sum(axis=1) / (math.pi * r_e[1] ** 2)
+    lo, hi = x_e[:-1], x_e[1:]
+    mean_beam = np.exp(-c * lo) * -np.expm1(-c * (hi - lo)) / (c * (hi - lo)) if c > 0 else np.ones(nx)
+    uncollided = mean_beam / (math.pi * r_e[1] ** 2)
     fluence = np.zeros((2, r_e.size - 1, nx))
     events = np.zeros_like(fluence)
     fluence[0, 0] = uncollided

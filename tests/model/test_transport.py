@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from mspsf.model import transport_angles
+from mspsf.model import transport, transport_angles
 from mspsf.model.transport import (
     TransportDiscretisation,
     slab_balance,
@@ -231,15 +231,17 @@ def base_widths() -> np.ndarray:
     return _widths(CONVERGENCE_BASE)
 
 
-@pytest.mark.parametrize("order", ["nodes", "modes", "k_per_decade"])
-def test_widths_converge_when_an_order_is_doubled(order: str, base_widths: np.ndarray) -> None:
-    """Doubling polar nodes, azimuthal modes or frequencies per decade moves no width by 0.1 %.
+@pytest.mark.parametrize(
+    "orders", [("nodes",), ("modes",), ("k_per_decade", "k_per_decade_high"), ("x_nodes",)]
+)
+def test_widths_converge_when_an_order_is_doubled(orders: tuple[str, ...], base_widths: np.ndarray) -> None:
+    """Doubling polar nodes, azimuthal modes, frequencies per decade or x nodes moves no width by 0.1 %.
 
     Medium b = 0.05 /mm, g = 0.5 (transport depth 4.5 at 180 mm), coarse base (3 nodes per panel, 8
     modes, 8 frequencies per decade). Measured largest changes: nodes 0.003 %, modes 0.014 %,
     frequencies 0.022 % (6 per decade from 1e-3 /mm: 0.13 %, which fails).
     """
-    doubled = _widths(replace(CONVERGENCE_BASE, **{order: 2 * getattr(CONVERGENCE_BASE, order)}))
+    doubled = _widths(replace(CONVERGENCE_BASE, **{o: 2 * getattr(CONVERGENCE_BASE, o) for o in orders}))
     assert np.max(np.abs(doubled / base_widths - 1.0)) < 1e-3
 
 
@@ -247,3 +249,35 @@ def test_widths_move_when_the_modes_are_halved(base_widths: np.ndarray) -> None:
     """The same comparison fails for a coarser grid: 4 modes move a width by 0.14 %."""
     halved = _widths(replace(CONVERGENCE_BASE, modes=4))
     assert np.max(np.abs(halved / base_widths - 1.0)) > 1e-3
+
+
+def _forward_widths(disc: TransportDiscretisation) -> np.ndarray:
+    """rms radius, r50 and r90 (mm) of both tallies at 60, 120, 180 mm, b = 0.2 /mm, g = 0.9."""
+    r_edges = np.arange(0.0, 501.0)
+    x_edges = np.array([58.0, 62.0, 118.0, 122.0, 178.0, 182.0])
+    t = transport_tallies(Medium(0.0003, 0.2, HenyeyGreenstein(0.9)), 184.0, r_edges, x_edges, CONE, disc)
+    stats = ("rms_radius", "r50", "r90")
+    return np.array(
+        [
+            RADIAL_STATISTICS[s](r_edges, tally[1, :, column]).value
+            for tally in (t.radial_fluence, t.radial_slice)
+            for column in (0, 2, 4)
+            for s in stats
+        ]
+    )
+
+
+@pytest.mark.parametrize("capped", [True, False])
+def test_polar_nodes_converge_at_g_0_9_with_panels_of_at_most_15_degrees(capped: bool, monkeypatch) -> None:
+    """Doubling the polar nodes (4 -> 8 per panel, 8 modes) at b = 0.2 /mm, g = 0.9 moves no width by 0.1 %
+    with panels capped at 15 degrees, and by more without the cap (panels of 16.9 and 25.3 degrees).
+
+    Measured largest changes: capped 0.059 % (events r50 at 120 mm); uncapped 0.53 % (the same width;
+    the default's 0.53 % before the cap, docs/transport.md). From 3 nodes even the capped panels move
+    a width by 0.33 %.
+    """
+    if not capped:
+        monkeypatch.setattr(transport, "_WIDEST_PANEL", math.pi)
+    base = TransportDiscretisation(nodes=4, modes=8)
+    change = np.max(np.abs(_forward_widths(replace(base, nodes=8)) / _forward_widths(base) - 1.0))
+    assert (change < 1e-3) == capped, change

@@ -44,7 +44,7 @@ from render_bias_seeds import CASES
 import mspsf.render.renderer as renderer_module
 from mspsf.render.compare import image_metrics
 from mspsf.render.mitsuba_ref import _mi, mitsuba_scene_dict, multiple_reference
-from mspsf.render.ordinates import Sweeps, delta_eddington, directions, solve_ordinates
+from mspsf.render.ordinates import Sweeps, directions, solve_ordinates, split_phase
 from mspsf.render.renderer import RenderSettings, render
 from mspsf.render.scene import DirectionalLight, RenderScene
 from mspsf.scene import HenyeyGreenstein, Medium
@@ -59,7 +59,7 @@ def _split_share(
     ``multiple`` (HG's, the reference's sum)."""
     mi = _mi()
     med = scene.medium
-    f, g_rest = delta_eddington(med.phase.mean_cosine)
+    f, g_rest = split_phase(med.phase.mean_cosine)
     rest = HenyeyGreenstein(g_rest)
     split = dataclasses.replace(scene, medium=Medium(med.absorption, med.scattering * (1.0 - f), rest))
     once = dataclasses.replace(scene, medium=Medium(med.absorption + med.scattering * f,
@@ -82,7 +82,7 @@ def _forward_correction(scene: RenderScene, multiple: float) -> float | None:
     """What the renderer's HG at the forward part's event adds to the split phase's multiple scattering,
     over ``multiple``: its forward term (the default without the diffuse field's march) times ``1 - 1 /
     ratio`` per pixel (:func:`_last_event_ratio`); None unless the scene's one light is directional."""
-    f, g_rest = delta_eddington(scene.medium.phase.mean_cosine)
+    f, g_rest = split_phase(scene.medium.phase.mean_cosine)
     ratio = _last_event_ratio(scene, f, g_rest)
     if ratio is None:
         return None

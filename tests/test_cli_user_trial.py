@@ -159,8 +159,8 @@ def test_render_beyond_the_limit_starts_with_yes_and_a_small_one_without_a_word(
     with pytest.raises(Started):
         main(["render", "cloud", "--width", "8192", "--yes"])
     assert "estimate: about" in capsys.readouterr().err
-    with pytest.raises(Started):
-        main(["render", "cloud", "--width", "64"])
+    with pytest.raises(Started):  # the cloud's diffuse solve alone is 9 s: a small render of the room
+        main(["render", "room", "--width", "64"])
     assert capsys.readouterr().err == ""
 
 

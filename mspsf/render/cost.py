@@ -26,8 +26,10 @@ SECONDS_PER_GRID_VOXEL = 1.0e-6
 """Building the scene's density grid, s per voxel (18 s more at 256^3 than at 64^3)."""
 SECONDS_PER_LIGHT_VOXEL = 2.0e-7
 """Algorithm 1's light volume, s per voxel (3.2 s at 256^3)."""
-DIFFUSE_SOLVE_S = 3.0
-"""The diffuse field's discrete-ordinates solve on its 32^3 grid at 64 directions, s (2.5 s)."""
+DIFFUSE_SOLVE_S = {"room": 2.5, "haze": 1.5, "spot": 4.0, "cloud": 9.0, "plume": 1.0, "enclosure": 3.0}
+"""The diffuse light's discrete-ordinates solve on its 32^3 grid at the default 128 directions and split
+order, per scene, s (measured with the machine loaded: 2.1, 1.3, 3.6, 8.7, 0.85, 2.4 s; at 64
+directions and order 2 the largest was 2.5 s); unknown scenes take the largest."""
 SECONDS_PER_SAMPLE = 5.0e-6
 """A camera sample through single and multiple scattering, s (4.9-5.2 us, cloud at 2048^2 x 4 and x 16)."""
 SECONDS_PER_PIXEL = 2.0e-6
@@ -55,7 +57,7 @@ def render_estimate(
         STARTUP_S
         + SECONDS_PER_GRID_VOXEL * grid_voxels
         + SECONDS_PER_LIGHT_VOXEL * light_voxels
-        + (DIFFUSE_SOLVE_S if multiple else 0.0)
+        + (DIFFUSE_SOLVE_S.get(scene, max(DIFFUSE_SOLVE_S.values())) if multiple else 0.0)
         + SECONDS_PER_SAMPLE * samples
         + SECONDS_PER_PIXEL * pixels
     )

@@ -44,8 +44,19 @@ import numpy as np
 from mspsf.scene import HenyeyGreenstein, check_positive
 
 __all__ = [
-    "MAX_GENERATIONS", "MAX_VALUES", "TOLERANCE", "OrdinatesField", "Sweeps", "camera_radiance",
-    "delta_eddington", "directions", "phase_matrix", "solve_ordinates",
+    "MAX_GENERATIONS",
+    "MAX_ORDER",
+    "MAX_VALUES",
+    "REST_MAX",
+    "TOLERANCE",
+    "OrdinatesField",
+    "Sweeps",
+    "camera_radiance",
+    "directions",
+    "phase_matrix",
+    "solve_ordinates",
+    "split_order",
+    "split_phase",
 ]  # fmt: skip
 
 TOLERANCE = 1e-3
@@ -58,9 +69,35 @@ MAX_VALUES = 2**25
 many float64 values (2^25: 64^3 voxels and 128 directions, some 3 GB)."""
 
 
-def delta_eddington(g: float) -> tuple[float, float]:
-    """``(f, g')``: the delta's share ``g^2`` and the mean cosine ``g / (1 + g)`` of what is left."""
-    return g * g, g / (1.0 + g)
+REST_MAX = {64: 0.70, 128: 0.76}
+"""The largest mean cosine of the split's rest that :func:`split_order` allows (dimensionless), by the
+number of directions (the entry at or below it; fewer than 64 take 64's), read off the measured orders
+(docs/renderer.md). At 128 directions (16x16) the cubes' biases fall with the order down to a rest of
+0.76 (g 0.8: +7.9 % at order 2, +0.1 % at 8; g 0.85: +7.4 % at 2, +1.2 % at 6 (rest 0.76), -1.8 % at 8)
+and the thin box's point light is within 1.4 % of volpath from order 4 up. At 64 directions the rest
+must be broader: the cloud (g 0.85, 64x64) is +0.8 % at order 2, -1.1 % at 4 (rest 0.69), -5.1 % at 6
+(-1.9 % at 128 directions), the thin box +2.8 % at 4 (rest 0.71) and +7.2 % at 6."""
+MAX_ORDER = 8
+"""The highest order :func:`split_order` chooses (``f = g^8``: 2 % at g = 0.6, 17 % at g = 0.8)."""
+
+
+def split_phase(g: float, order: int = 2) -> tuple[float, float]:
+    """``(f, g')``: the delta's share ``f = g^order`` and the mean cosine ``(g - f) / (1 - f)`` of the HG
+    rest (the sum keeps the mean cosine ``g``); order 2 is delta-Eddington (``g' = g / (1 + g)``)."""
+    if int(order) != order or order < 2:
+        raise ValueError(f"split order = {order!r}; valid: an integer >= 2")
+    f = g**order
+    return f, (g - f) / (1.0 - f) if f < 1.0 else 0.0
+
+
+def split_order(g: float, directions: int = 128) -> int:
+    """The highest order from 2 to :data:`MAX_ORDER` whose rest's mean cosine is at most
+    :data:`REST_MAX` for ``directions`` (order 2's, ``g / (1 + g)``, is at most 0.5): the less of the HG
+    lobe the delta takes, the smaller the split's own error (its multiple scattering in a cube of optical
+    depth 2.25, g 0.8, by volpath: +10.7 % at order 2, +1.0 % at 6: studies/render_truncation.py), as
+    long as the directions carry what is left."""
+    cap = REST_MAX[max([n for n in REST_MAX if n <= directions], default=min(REST_MAX))]
+    return max(m for m in range(2, MAX_ORDER + 1) if split_phase(g, m)[1] <= cap)
 
 
 def directions(n: int) -> np.ndarray:

@@ -32,7 +32,7 @@ import numpy as np
 
 from mspsf.render.kernels import GridSpec, Kernels
 from mspsf.render.marching import MarchSteps, march_field, march_multiple, march_single
-from mspsf.render.ordinates import MAX_VALUES, camera_radiance, delta_eddington, solve_ordinates
+from mspsf.render.ordinates import MAX_VALUES, camera_radiance, solve_ordinates, split_order, split_phase
 from mspsf.render.pyramid import LightPyramid, build_pyramid
 from mspsf.render.scene import RenderScene, light_directions
 from mspsf.render.tables import ModelTables, model_tables
@@ -60,6 +60,9 @@ class RenderSettings:
     diffuse_resolution: voxels along the box's longest side of the grid the diffuse light is solved on
         (:mod:`mspsf.render.ordinates`; only for readings with ``diffuse``), at most ``resolution``.
     directions: discrete ordinates of the diffuse light (>= 8; only for readings with ``diffuse``).
+    split_order: the split's order, ``f = g^order`` of every event kept in the forward part (>= 2; 2 is
+        delta-Eddington; only for readings with ``diffuse``); None: chosen from the medium's ``g`` and
+        ``directions`` (:func:`mspsf.render.ordinates.split_order`, reported in ``info["split_order"]``).
     ms_skip: skip a light's multiple scattering when the reading's share of higher orders at the
         largest number of events a path from that light can collect is below this (0: never skip;
         only for readings that exclude single scattering, which makes the term that small in thin media).
@@ -78,7 +81,8 @@ class RenderSettings:
     light_skip: bool = True
     ms_skip: float = 0.01
     diffuse_resolution: int = 32
-    directions: int = 64
+    directions: int = 128
+    split_order: int | None = None
     backend: str | None = None
 
     def __post_init__(self) -> None:
@@ -91,6 +95,11 @@ class RenderSettings:
         for name, lo, hi in ranges:
             if hi is not None and getattr(self, name) > hi:
                 raise ValueError(f"{name} = {getattr(self, name)!r}; valid: an integer from {lo} to {hi}")
+        if self.split_order is not None and (
+            isinstance(self.split_order, bool) or not isinstance(self.split_order, (int, np.integer))
+            or not 2 <= self.split_order <= 64
+        ):  # fmt: skip
+            raise ValueError(f"split_order = {self.split_order!r}; valid: None or an integer from 2 to 64")
         if self.step is not None:
             check_positive("step", self.step, "mm")
         if self.max_step is not None:
@@ -172,6 +181,8 @@ class Renderer:
         self.step = self.settings.step or 0.5 * min(cell, self.grid.h)
         self.max_step = self.settings.max_step or 0.25 * scene.diagonal
         t = time.perf_counter()
+        g = scene.medium.phase.mean_cosine
+        self.split_order = self.settings.split_order or split_order(g, self.settings.directions)
         self.tables: ModelTables = model_tables(
             scene.medium, self.settings.ms_weight.corner, self.settings.ms_weight.angular
         )
@@ -200,7 +211,7 @@ class Renderer:
         cols = self.k.columns(light, self.grid)
         unshadowed = cols["irradiance"].astype(np.float64) * cols["visibility"]
         volumes = {"unscattered": unshadowed * np.exp(-self.k.c_ext * cols["column"])}
-        kept = weight.forward_fraction(med.phase.mean_cosine)
+        kept = weight.forward_fraction(med.phase.mean_cosine, self.split_order)
         share = scattered_share(cols["column"], med.absorption, med.scattering, kept)
         volumes["scattered"] = (kept if weight.diffuse else 1.0) * unshadowed * share
         width = self.max_width()
@@ -234,7 +245,7 @@ class Renderer:
     ) -> np.ndarray:  # fmt: skip
         """The discrete-ordinates solve of :meth:`_diffuse`."""
         med = self.scene.medium
-        f, g_rest = delta_eddington(med.phase.mean_cosine)
+        f, g_rest = split_phase(med.phase.mean_cosine, self.split_order)
         reduced_unit = transport_coefficient(med.absorption, med.scattering, f)  # a + b (1 - f)
         scattering = med.scattering * (1.0 - f) * rho
         source = scattering * unshadowed * np.exp(-reduced_unit * column)
@@ -363,6 +374,7 @@ class Renderer:
             "voxel_mm": self.grid.h,
             "skipped_lights": skipped,
             "multiple_skipped": ms_skipped,
+            "split_order": self.split_order if self.settings.ms_weight.diffuse else None,
         }
         return RenderResult(emission, single, multi, timings, info)
 

@@ -157,11 +157,12 @@ class MSWeight:
         rest of the scattered light solved by discrete ordinates (:mod:`mspsf.render.ordinates`)."""
         return cls(source=source)
 
-    def forward_fraction(self, g: float) -> float:
+    def forward_fraction(self, g: float, order: int = 2) -> float:
         """``f``, the share of every later scattering event that stays in the forward part (which then
-        decays with ``a + b (1 - f)``): ``g^2`` for the delta-Eddington split of the diffuse readings, else
-        ``g`` (the transport approximation); with ``diffuse`` the first event is split so too."""
-        return g * g if self.diffuse else g
+        decays with ``a + b (1 - f)``): ``g^order`` for the split of the diffuse readings (order 2:
+        delta-Eddington), else ``g`` (the transport approximation); with ``diffuse`` the first event is
+        split so too."""
+        return g**order if self.diffuse else g
 
     @property
     def light_volumes(self) -> tuple[str, ...]:

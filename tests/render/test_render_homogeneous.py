@@ -2,22 +2,23 @@
 
 :func:`mspsf.render.scenes.homogeneous_cube` at 16x16 pixels (optical depth 2.25 with HG g = 0.8, and 5
 with g = 0.85; albedo 0.99, lit by a sun at 107 degrees from the camera direction), renderer on 32^3
-light and diffusion grids at 32 spp, against :func:`mspsf.render.mitsuba_ref.multiple_reference`
-(volpath 16 x 2048 spp, same-seed difference). The mean relative bias's expected value is the model's
-error, ``MODEL_ERROR``, measured on 10 seed sets nobody chose (reference and renderer seeds drawn at
-random by studies/render_bias_seeds.py, the seeds in test_render_ms_bounds.py): +8.8 % (spread 0.64 %,
-range +7.9 to +9.7 %) and +7.9 % (spread 0.59 %, range +7.2 to +8.8 %); on the reference of seed 3 the
-renderer's own spread over 6 seeds is 0.36 % and 0.41 %, the reference's stated error 0.5 %. The test:
+light and diffuse grids at 32 spp, against :func:`mspsf.render.mitsuba_ref.multiple_reference`
+(volpath 16 x 2048 spp, same-seed difference), the renderer's default directions (128) and split
+order (8 for g 0.8, 6 for g 0.85). The mean relative bias's expected value is the model's error,
+``MODEL_ERROR``, measured on 10 seed sets nobody chose (reference and renderer seeds drawn at random by
+studies/render_bias_seeds.py, the seeds in test_render_ms_bounds.py): +0.6 % (spread 0.61 %, range
+-0.4 to +1.3 %) and +1.5 % (spread 0.55 %, range +0.9 to +2.4 %); the references' stated error 0.5 %.
+(Before issue 24's split order, delta-Eddington at 64 directions: +8.8 % and +7.9 %.) The test:
 ``|bias - MODEL_ERROR| <= 4 SPREAD`` (3 spreads widened for the spread's uncertainty from 10 sets; the
-largest of the 10 deviations is 1.5 spreads), in either direction, so that a change that moves the bias
-by 2.6 % (tau 2.25) or 2.4 % (tau 5) fails. This file's seeds give +8.3 % and +7.6 % (+- 0.5 %).
-Mutations of the code caught here (each applied in a throwaway run; the biases they gave): the camera
-leg scored with the full ``g`` instead of ``g'`` (+2.1 %, +3.9 %), the beam's lobe at 0.75 g (+21.4 %,
-+20.0 %) or toward the light (+48.6 %, +39.7 %), the diffuse field x1.15 (+22.6 %, +22.4 %), the
-camera leg without the delta's share (+23.9 %, +19.2 %), the diffuse source from the unscattered light
-only (-24.9 %, -46.6 %), the camera's direction reversed (tau 5: -24.4 %), the rest scattered with the
-medium's g (-43.3 %, -57.2 %). The corrected reading (no diffuse light: -35.0 %, -50.4 %, +- 0.5 %) is
-checked to fall outside.
+largest of the 10 deviations is 1.6 spreads), in either direction, so that a change that moves the bias
+by 2.4 % (tau 2.25) or 2.2 % (tau 5) fails. This file's seeds give +0.1 % and +1.2 % (+- 0.5 %).
+Mutations of the code caught here (each applied in a throwaway run by patching one function; the biases
+they gave): the camera leg scored with the full ``g`` instead of ``g'`` (-4.6 %, -4.5 %), the beam's
+lobe at 0.75 g (+35.5 %, +29.4 %) or toward the light (+38.6 %, +14.1 %), the diffuse light x1.15
+(+14.7 %, +15.9 %), the camera leg without the delta's share (+5.1 %, +9.5 %), the camera's direction
+reversed (+33.6 %, -12.9 %), the rest scattered with the medium's g (-14.5 %, -37.5 %), the split's
+order forced to 2, delta-Eddington (+7.9 %, +7.4 %). The corrected reading (no diffuse light: -35.0 %,
+-50.4 %, +- 0.5 %) is checked to fall outside.
 """
 
 import pytest
@@ -30,7 +31,7 @@ from mspsf.render.scenes import homogeneous_cube
 from mspsf.render.weights import MSWeight
 
 CUBES = {"tau 2.25": (2.25, 0.8), "tau 5": (5.0, 0.85)}
-MODEL_ERROR = {"tau 2.25": (0.088, 0.0064), "tau 5": (0.079, 0.0059)}
+MODEL_ERROR = {"tau 2.25": (0.0058, 0.0061), "tau 5": (0.0151, 0.0055)}
 """Per cube: the measured mean bias and its spread over 10 seed sets (see the module docstring)."""
 SPP = 32
 

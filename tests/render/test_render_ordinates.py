@@ -26,13 +26,16 @@ from numpy.polynomial import legendre
 
 import mspsf.render.renderer as renderer_module
 from mspsf.render.ordinates import (
+    MAX_ORDER,
+    REST_MAX,
     OrdinatesField,
     Sweeps,
     camera_radiance,
-    delta_eddington,
     directions,
     phase_matrix,
     solve_ordinates,
+    split_order,
+    split_phase,
 )  # fmt: skip
 from mspsf.render.renderer import Renderer, RenderSettings
 from mspsf.render.scenes import homogeneous_cube
@@ -171,15 +174,19 @@ def test_camera_radiance_of_an_hg_lobe_multiplies_the_moments(f):
     np.testing.assert_allclose(got, exact, rtol=0.07 if f else 0.02)
 
 
+@pytest.mark.parametrize("order", [2, 8])
 @pytest.mark.parametrize("axis", [(0.0, 1.0, 0.0), (1.0, 1.0, 0.0)])
-def test_the_renderer_scores_the_camera_leg_with_the_split_phase(axis, monkeypatch):
+def test_the_renderer_scores_the_camera_leg_with_the_split_phase(axis, order, monkeypatch):
     """The renderer's camera leg, closed form: with the solve replaced by a known field (an HG lobe of mean
     cosine ``g1 = 0.5`` about ``axis`` at every voxel), the field :class:`Renderer` marches is the lobe
-    scattered toward the camera by the delta-Eddington split of the medium's ``g = 0.8``: ``f = g^2``,
-    ``g' = g / (1 + g)`` (Joseph et al. 1976), ``f HG_{g1}(mu) + (1 - f) sum_l (2 l + 1) (g1 g')^l P_l(mu)
-    / (4 pi)``, ``mu`` the cosine between ``axis`` and the voxel's direction to the camera (-1 to -0.5
-    here, where the delta's interpolation is smooth). Measured within 1.6 % at 96 directions; bound 3 %.
-    Scored with the full ``g`` instead of ``g'`` it is 17-23 % off, without the delta's share 48-58 %."""
+    scattered toward the camera by the split of the medium's ``g = 0.8``: ``f = g^m``,
+    ``g' = (g - f) / (1 - f)`` (order ``m = 2``, delta-Eddington: Joseph et al. 1976, and the order the
+    renderer chooses for g 0.8 at 128 directions, 8),
+    ``f HG_{g1}(mu) + (1 - f) sum_l (2 l + 1) (g1 g')^l P_l(mu) / (4 pi)``, ``mu`` the cosine between
+    ``axis`` and the voxel's direction to the camera (-1 to -0.5 here, where the delta's interpolation is
+    smooth). Measured within 1.6 % (order 2) and 1.3 % (order 8) at 96
+    directions; bound 3 %. Scored with the full ``g`` instead of ``g'`` it is 17-23 % off (order 2),
+    without the delta's share 48-58 %."""
     g, g1, n = 0.8, 0.5, 96
     axis = np.array(axis) / np.linalg.norm(axis)
 
@@ -190,20 +197,44 @@ def test_the_renderer_scores_the_camera_leg_with_the_split_phase(axis, monkeypat
 
     monkeypatch.setattr(renderer_module, "solve_ordinates", known_field)
     scene = homogeneous_cube(2.25, g, 4)
-    renderer = Renderer(scene, RenderSettings(resolution=8, diffuse_resolution=8, directions=n))
+    settings = RenderSettings(resolution=8, diffuse_resolution=8, directions=n, split_order=order)
+    renderer = Renderer(scene, settings)
+    assert renderer.split_order == order
     got = renderer._diffuse(scene.lights[0])
     toward = np.asarray(scene.camera.origin)[:, None, None, None] - renderer.diffuse_grid.centres()
     mu = np.einsum("c,c...->...", axis, toward / np.linalg.norm(toward, axis=0))
-    f, g_rest = g * g, g / (1 + g)
+    f = g**renderer.split_order
+    g_rest = (g - f) / (1 - f)
     series = legendre.legval(mu, [(2 * k + 1) * (g1 * g_rest) ** k / (4 * np.pi) for k in range(60)])
     np.testing.assert_allclose(got, f * _hg(g1, mu) + (1 - f) * series, rtol=0.03)
 
 
-def test_delta_eddington_split_keeps_the_mean_cosine():
+def test_the_split_keeps_the_mean_cosine():
     for g in (0.0, 0.5, 0.85):
-        f, rest = delta_eddington(g)
+        f, rest = split_phase(g)
         assert f + (1 - f) * rest == pytest.approx(g)
-        assert f == pytest.approx(g * g)
+        assert f == pytest.approx(g * g) and rest == pytest.approx(g / (1 + g))  # delta-Eddington
+        for order in (3, 6, 8):
+            f, rest = split_phase(g, order)
+            assert f == pytest.approx(g**order) and f + (1 - f) * rest == pytest.approx(g)
+    with pytest.raises(ValueError, match="split order"):
+        split_phase(0.8, 1)
+
+
+@pytest.mark.parametrize(
+    "g, n, order",
+    [(0.0, 128, 8), (0.6, 128, 8), (0.7, 128, 8), (0.8, 128, 8), (0.85, 128, 6), (0.9, 128, 5),
+     (0.99, 128, 4), (0.8, 256, 8), (0.8, 64, 4), (0.85, 100, 4), (0.9, 64, 3), (0.9, 16, 3)],
+)  # fmt: skip
+def test_the_split_order_is_the_highest_whose_rest_the_directions_carry(g, n, order):
+    """The chosen order's rest has a mean cosine at most REST_MAX of the directions (128 and more: 0.76,
+    fewer: 0.70) and the next order's (below MAX_ORDER) more (order 2's rest, ``g / (1 + g)``, is never
+    above 0.5)."""
+    cap = REST_MAX[128] if n >= 128 else REST_MAX[64]
+    assert split_order(g, n) == order
+    assert split_phase(g, order)[1] <= cap
+    if order < MAX_ORDER:
+        assert split_phase(g, order + 1)[1] > cap
 
 
 def test_bad_input_is_refused():

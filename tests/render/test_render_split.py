@@ -21,15 +21,19 @@ def _scene() -> RenderScene:
                        lights=(PointLight((50, 50, 80), 1.0),), camera=cam)  # fmt: skip
 
 
-def test_ordinates_forward_part_and_source_follow_the_delta_eddington_split(monkeypatch):
+@pytest.mark.parametrize("order", [2, None])
+def test_ordinates_forward_part_and_source_follow_the_split(order, monkeypatch):
     """With the diffuse light (the default) the forward part is the delta's,
-    ``E V (e^{-c* col} - e^{-c col})`` with ``c* = a + b (1 - g^2)``, and the ordinates get the source
-    ``b (1 - g^2) rho E V e^{-c* col}``, the lobe ``g / (1 + g)`` about the light's direction of travel
-    and the extinction ``c* rho``."""
-    r = Renderer(_scene(), RenderSettings(resolution=8, spp=1, diffuse_resolution=8))
+    ``E V (e^{-c* col} - e^{-c col})`` with ``c* = a + b (1 - f)``, ``f = g^m``, and the ordinates get the
+    source ``b (1 - f) rho E V e^{-c* col}``, the lobe ``(g - f) / (1 - f)`` about the light's direction
+    of travel and the extinction ``c* rho``: at order 2 (delta-Eddington) and at the order the renderer
+    chooses for g 0.8 at the default 128 directions (8)."""
+    r = Renderer(_scene(), RenderSettings(resolution=8, spp=1, diffuse_resolution=8, split_order=order))
+    assert r.split_order == (order or 8)
+    f = G**r.split_order
     data = r.prepare_light(0)
     cols = r.k.columns(r.scene.lights[0], r.grid)
-    reduced = A + B * (1 - G * G)
+    reduced = A + B * (1 - f)
     lit = cols["irradiance"] * cols["visibility"]
     forward = lit * (np.exp(-reduced * cols["column"]) - np.exp(-(A + B) * cols["column"]))
     np.testing.assert_allclose(data.scattered_volume, forward, rtol=1e-5, atol=1e-7 * forward.max())
@@ -45,10 +49,10 @@ def test_ordinates_forward_part_and_source_follow_the_delta_eddington_split(monk
     cols = r.k.columns(r.scene.lights[0], r.diffuse_grid)
     rho = cols["density"]
     beam = cols["irradiance"] * cols["visibility"] * np.exp(-reduced * cols["column"])
-    np.testing.assert_allclose(captured["q"], B * (1 - G * G) * rho * beam, rtol=1e-6)
-    np.testing.assert_allclose(captured["scattering"], B * (1 - G * G) * rho, rtol=1e-6)
+    np.testing.assert_allclose(captured["q"], B * (1 - f) * rho * beam, rtol=1e-6)
+    np.testing.assert_allclose(captured["scattering"], B * (1 - f) * rho, rtol=1e-6)
     np.testing.assert_allclose(captured["extinction"], reduced * rho, rtol=1e-6)
-    assert captured["g"] == pytest.approx(G / (1 + G)) and captured["n"] == 64
+    assert captured["g"] == pytest.approx((G - f) / (1 - f)) and captured["n"] == 128
     away = r.diffuse_grid.centres() - np.reshape(r.scene.lights[0].position, (3, 1, 1, 1))
     np.testing.assert_allclose(captured["dirs"], away / np.linalg.norm(away, axis=0), rtol=1e-9)
 

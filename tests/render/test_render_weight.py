@@ -119,9 +119,10 @@ def test_named_readings_and_labels():
 
 
 def test_forward_fraction_is_the_split_of_the_reading():
-    """The forward part keeps ``g^2`` of each event with the diffuse light (the delta-Eddington split)
-    and ``g`` without it (the transport approximation)."""
+    """The forward part keeps ``g^order`` of each event with the diffuse light (order 2: the
+    delta-Eddington split) and ``g`` without it (the transport approximation)."""
     assert MSWeight().forward_fraction(0.8) == pytest.approx(0.64)
+    assert MSWeight().forward_fraction(0.8, 6) == pytest.approx(0.8**6)
     assert MSWeight.corrected().forward_fraction(0.8) == pytest.approx(0.8)
 
 
@@ -145,6 +146,12 @@ def test_bad_settings_weight_is_refused():
         RenderSettings(ms_weight="paper")  # type: ignore[arg-type]
 
 
+@pytest.mark.parametrize("value", [1, 65, 4.0, True])
+def test_bad_split_order_is_refused(value):
+    with pytest.raises(ValueError, match="split_order"):
+        RenderSettings(split_order=value)
+
+
 @pytest.mark.parametrize("value", [4, 2000, 64.5])
 def test_bad_directions_are_refused(value):
     with pytest.raises(ValueError, match="directions"):
@@ -157,7 +164,7 @@ def test_an_ordinates_solve_too_large_is_refused():
     medium = Medium(0.001, 0.01, HenyeyGreenstein(0.8))
     cam = Camera((50, -200, 50), (50, 50, 50), fov=40.0, width=4, height=4)
     light = (PointLight((50, 50, 80), 1.0),)
-    settings = RenderSettings(resolution=128, diffuse_resolution=128)
+    settings = RenderSettings(resolution=128, diffuse_resolution=128, directions=64)
     with pytest.raises(ValueError, match="voxels x directions"):
         Renderer(RenderScene(medium, (0, 0, 0), (100, 100, 50), lights=light, camera=cam), settings)
     Renderer(RenderScene(medium, (0, 0, 0), (100, 50, 50), lights=light, camera=cam), settings)

@@ -1,20 +1,21 @@
-"""The diffuse light by discrete ordinates after a delta-Eddington split of the phase function (numpy).
+"""The diffuse light by discrete ordinates after a split of the phase function (numpy).
 
-The HG phase function is split as ``p_g = f delta + (1 - f) HG_{g'}`` with ``f = g^2`` and
-``g' = g / (1 + g)`` (the delta-Eddington split: the sum keeps the mean cosine ``g``; Joseph, Wiscombe
-and Weinman, J. Atmos. Sci. 33 (1976) 2452). Light scattered into the delta goes on as if unscattered,
-so the *reduced beam* ``R = E V e^{-c* col}`` with ``c* = a + b (1 - f)`` (per unit density) holds the
-unscattered light ``U`` and the forward part ``F = R - U``, which the renderer carries along the light's
-direction (:mod:`mspsf.render.weights`, ``diffuse``). What is left, the diffuse radiance
-``L(x, w)``, solves
+The HG phase function is split as ``p_g = f delta + (1 - f) HG_{g'}`` with ``f = g^m`` and
+``g' = (g - f) / (1 - f)`` (the sum keeps the mean cosine ``g``; order ``m = 2`` is the delta-Eddington
+split, ``g' = g / (1 + g)``: Joseph, Wiscombe and Weinman, J. Atmos. Sci. 33 (1976) 2452; the renderer
+takes the highest order whose rest its directions carry, :func:`split_order`). Light scattered into
+the delta goes on as if unscattered, so the *reduced beam* ``R = E V e^{-c* col}`` with
+``c* = a + b (1 - f)`` (per unit density) holds the unscattered light ``U`` and the forward part
+``F = R - U``, which the renderer carries along the light's direction (:mod:`mspsf.render.weights`,
+``diffuse``). What is left, the diffuse radiance ``L(x, w)``, solves
 
     w . grad L = -c* L + b (1 - f) int HG_{g'}(w . w') L(w') dw' + b (1 - f) HG_{g'}(w . w_L) R
 
 (``w_L`` the light's direction of travel at ``x``) with no light coming in from outside the grid or out
-of occluders. Its phase function is broad (``g'`` = 0.44 for ``g`` = 0.8), so a few dozen directions
-carry it. With ``f = g`` and ``g' = 0`` this is the split of the retired diffusion solver
-(docs/renderer.md), whose isotropic source put the once-scattered light in every direction at once;
-here it leaves the beam as the HG lobe it is.
+of occluders. Its phase function is broader than HG's (``g'`` = 0.44 for ``g`` = 0.8 at order 2, 0.76
+at order 8), so a hundred-odd directions carry it. With ``f = g`` and ``g' = 0`` this is the split of
+the retired diffusion solver (docs/renderer.md), whose isotropic source put the once-scattered light in
+every direction at once; here it leaves the beam as the HG lobe it is.
 
 Discretisation: ``n`` directions on a Fibonacci sphere with equal weights ``4 pi / n``
 (:func:`directions`); per direction a semi-Lagrangian upwind sweep on the voxel centres, plane by plane

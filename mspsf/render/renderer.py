@@ -10,10 +10,11 @@ the medium path length to the light ``s2`` (mm), and the attenuated light volume
 ``S_max`` twice the box diagonal and ``ell_max = C_sca max(rho) S_max``) are built for what the reading
 needs: ``U`` (eq. 17's source) or ``b U`` (eq. 16's), and for the similarity
 transport also the scattered light ``D = E V b T(column)`` or ``b D``
-(:func:`mspsf.render.weights.scattered_share`; for the readings with ``diffuse`` the delta-Eddington
-forward part ``E V (e^{-(a + b (1 - g^2)) col} - e^{-c col})``), and for those readings (the default) the
-radiance toward the camera of the rest of the scattered light on its own grid (``diffuse_resolution``;
-:mod:`mspsf.render.ordinates`), whose in-scattering is added to the multiple-scattering image.
+(:func:`mspsf.render.weights.scattered_share`; for the readings with ``diffuse`` the split's forward
+part ``E V (e^{-(a + b (1 - f)) col} - e^{-c col})``, ``f = g^m``), and for those readings (the
+default) the radiance toward the camera of the rest of the scattered light on its own grid
+(``diffuse_resolution``; :mod:`mspsf.render.ordinates`), whose in-scattering is added to the
+multiple-scattering image.
 
 The marching kernels are in :mod:`mspsf.render.marching`, the readings of the weight in
 :mod:`mspsf.render.weights`. ``emission`` is the reference sphere of a point light with
@@ -229,7 +230,7 @@ class Renderer:
     def _diffuse(self, light: Any) -> np.ndarray:
         """The diffuse light of ``light`` on :attr:`diffuse_grid` (voxel centres inside occluders hold
         none): the radiance toward the camera per unit scattering coefficient
-        (:mod:`mspsf.render.ordinates`) of the delta-Eddington split's diffuse light, whose source is
+        (:mod:`mspsf.render.ordinates`) of the split's diffuse light, whose source is
         ``b (1 - f) R`` with the reduced beam ``R = E V e^{-(a + b (1 - f)) col}``."""
         grid = self.diffuse_grid
         self.k.r_min = 0.5 * grid.h

@@ -44,12 +44,13 @@ events ``1 + ell / (1 - e^-ell)`` instead of ``ell / (1 - e^-ell)``: :func:`corn
 ``angular``: the direction distribution of the light arriving at ``x_i`` (before the event there):
 ``"tw"`` Tessendorf-Wasson's ``P_MS`` (the paper's), ``"poisson"`` the direction after a Poisson number
 of HG events (:func:`mspsf.render.tables.poisson_phase`), ``"collimated"`` the light's own direction,
-turned only by the event at ``x_i`` (``HG(theta)``): the forward part of the delta-Eddington split keeps
-the light's direction. Only with ``diffuse`` and ``corner``.
+turned only by the event at ``x_i`` (``HG(theta)``): the forward part of the split keeps the light's
+direction. Only with ``diffuse`` and ``corner``.
 
-``diffuse``: the delta-Eddington split, ``f = g^2`` of every event (the first included) stays in the
-forward part, which then decays with ``a + b (1 - f)`` (:meth:`MSWeight.forward_fraction`), and the
-rest, which leaves the beam along ``HG_{g / (1 + g)}``, solved by discrete ordinates
+``diffuse``: the split of the phase function, ``f = g^m`` of every event (the first included) stays in
+the forward part, which then decays with ``a + b (1 - f)`` (:meth:`MSWeight.forward_fraction`; ``m = 2``
+is delta-Eddington, the renderer's order comes from the medium), and the rest, which leaves the beam
+along ``HG_{(g - f) / (1 - f)}``, solved by discrete ordinates
 (:mod:`mspsf.render.ordinates`) and added at the camera. Only with the similarity transport, the exact
 camera leg and ``angular "collimated"``.
 
@@ -152,8 +153,8 @@ class MSWeight:
 
     @classmethod
     def ordinates(cls, source: str = "eq17") -> MSWeight:
-        """The default: the corrected reading's camera leg, the delta-Eddington split of every event (the
-        forward part takes the share ``g^2``, collimated, blurred and turned over the light leg) and the
+        """The default: the corrected reading's camera leg, the split of every event (the forward part
+        takes the share ``g^m``, collimated, blurred and turned over the light leg) and the
         rest of the scattered light solved by discrete ordinates (:mod:`mspsf.render.ordinates`)."""
         return cls(source=source)
 

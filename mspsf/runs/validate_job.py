@@ -43,7 +43,7 @@ from mspsf.runs.validation import (
 )
 from mspsf.runs.validation_theories import theory_section
 from mspsf.store import Store, content_key
-from mspsf.validate.regression import calibrate
+from mspsf.validate.regression import calibration_failures
 from mspsf.validate.tolerances import predicted_unresolved
 from mspsf.version import code_version
 
@@ -120,10 +120,9 @@ def config_from_args(args: argparse.Namespace) -> ValidationConfig:
 
 
 CALIBRATION_RUNS = 20
-"""Independent quick-default runs ``--update-reference`` measures to decide the informational entries:
-an entry the check fails in one of them is informational. With K runs an entry that fails a run with
-probability p stays checked with probability (1 - p)^K, so it adds at most 1 / (e (K + 1)), 1.8 %
-for K = 20, to the false-alarm rate."""
+"""Independent quick-default runs ``--update-reference`` measures: entries they do not resolve (or whose
+errors they show to understate the scatter) are informational with the reason; a run that fails the new
+file's check is a false alarm, counted and printed, never silenced (the target: at most 2 of 20)."""
 CALIBRATION_SEED = 2000
 """The first calibration run's seed (main runs only; the job's own runs use seed to seed + 5)."""
 TOLERANCE_SECTION = "The regression check: this run against the reference run"
@@ -170,18 +169,41 @@ def reference_tolerances(
 ) -> dict[str, va.Tolerance]:
     """Reference entries with this run's values and standard errors; informational (with the reason)
     where the reference has no value, where the quick default (or this run's photon count, if smaller)
-    is predicted not to resolve them, or where the calibration runs show it cannot be trusted to
-    (:func:`mspsf.validate.tolerances.tolerances_from_measured`), and where a calibration run fails
-    the check (:func:`mspsf.validate.regression.calibrate`)."""
+    is predicted not to resolve them (checked from the photon count that does), or where the
+    calibration runs show it cannot be trusted to
+    (:func:`mspsf.validate.tolerances.tolerances_from_measured`). A calibration run that fails the
+    check silences nothing: it counts as a false alarm."""
     source = va.Source(run_id, config.photons, dt.date.today().isoformat(), code_version())
-    entries = va.tolerances_from_measured(
+    return va.tolerances_from_measured(
         measured,
         source=source,
         dof=config.batches - 1,
         check_photons=_check_photons(config),
         calibration=calibration,
     )
-    return calibrate(entries, calibration, run_dof=config.batches - 1, photons=_check_photons(config))
+
+
+def false_alarm_lines(
+    references: dict[str, va.Tolerance], calibration: list[dict[str, va.Estimate]], config: ValidationConfig
+) -> list[str]:
+    """The new reference file's false alarms on its calibration runs: a count, then one line per run
+    with a failure (:func:`mspsf.validate.regression.calibration_failures`), then the entries whose runs
+    scatter beyond their errors or sit off the reference (:func:`mspsf.validate.calibration_warnings`)."""
+    if not calibration:
+        return []
+    failures = calibration_failures(
+        references, calibration, run_dof=config.batches - 1, photons=_check_photons(config)
+    )
+    lines = [
+        f"false alarms of the new reference file: {sum(bool(f) for f in failures)} of {len(failures)} "
+        f"calibration runs at {_check_photons(config):.2g} photons fail the check"
+    ]
+    for seed, failed in zip(range(CALIBRATION_SEED, CALIBRATION_SEED + len(failures)), failures, strict=True):
+        if failed:
+            lines.append(f"  seed {seed}: {', '.join(failed)}")
+    measured = {name: va.Estimate(tol.reference, stderr=tol.stderr) for name, tol in references.items()}
+    warnings = va.calibration_warnings(measured, calibration, dof=config.batches - 1)
+    return lines + [f"calibration warning: {line}" for line in warnings]
 
 
 def _disagreement(row: dict[str, Any]) -> str:
@@ -507,7 +529,12 @@ def main_validate(args: argparse.Namespace) -> int:
         calibration = calibration_runs(config, args.calibration_runs, store, args.backend, progress)
         references = reference_tolerances(measured, config, run_id, calibration)
         va.write_tolerances(target, references)
-        note = f"Reference values written to {target} from this run."
+        note = "\n".join(
+            [
+                f"Reference values written to {target} from this run.",
+                *false_alarm_lines(references, calibration, config),
+            ]
+        )
     elif args.no_check:
         references = {}
         note = "Not checked against reference values (--no-check)."

@@ -61,6 +61,7 @@ from mspsf.validate.shift_factor import ShiftFactorFit, fit_shift_factor, fwhm_m
 from mspsf.validate.tolerances import (
     Source,
     Tolerance,
+    calibration_warnings,
     load_tolerances,
     tolerances_from_measured,
     write_tolerances,
@@ -86,6 +87,7 @@ __all__ = [
     "bootstrap",
     "bootstrap_replicates",
     "bootstrap_vector",
+    "calibration_warnings",
     "check",
     "collect_quantities",
     "cross_section",

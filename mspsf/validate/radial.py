@@ -60,7 +60,9 @@ INNER_FRACTION = 0.5
 PEAK_CHANGE = 0.01
 """Relative peak change of the conditioning check (1 %)."""
 _NODES, _NODE_WEIGHTS = np.polynomial.legendre.leggauss(4)
-_MAX_WINDOW_ITERATIONS = 8
+_MAX_WINDOW_ITERATIONS = 50
+_WINDOW_TOLERANCE = 1e-5
+"""The window's ends have settled when neither moves by more than this fraction of its outer radius."""
 
 Statistic = Callable[[NDArray[np.float64], NDArray[np.float64]], Estimate]
 
@@ -215,28 +217,41 @@ def _core_nll(
     design: NDArray[np.float64],
     weights: NDArray[np.float64],
     counts: NDArray[np.float64],
+    share: NDArray[np.float64],
 ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
-    """Poisson (quasi-)likelihood of bin powers ``counts`` under the bin-integrated model.
+    """Poisson (quasi-)likelihood of bin powers ``counts`` under the bin-integrated model, each bin's
+    term weighted by the ``share`` of it inside the fit window.
 
     ``design`` (bins, nodes, params) holds ``u^j`` at quadrature nodes, ``weights`` (bins, nodes) the
     quadrature weights in u; the model power of bin k is ``sum_q weights_kq exp(design_kq . theta)``.
     """
-    terms = weights * np.exp(np.clip(design @ theta, -700.0, 700.0))
-    mu = terms.sum(axis=1)
-    d_mu = np.einsum("kq,kqj->kj", terms, design)
-    ratio = counts / mu
-    value = float(np.sum(mu - counts * np.log(mu)))
-    gradient = (1.0 - ratio) @ d_mu
-    hessian = np.einsum("k,kq,kqi,kqj->ij", 1.0 - ratio, terms, design, design) + np.einsum(
-        "k,ki,kj->ij", ratio / mu, d_mu, d_mu
-    )
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        terms = weights * np.exp(np.clip(design @ theta, -700.0, 700.0))
+        mu = terms.sum(axis=1)
+        d_mu = np.einsum("kq,kqj->kj", terms, design)
+        ratio = counts / mu
+        value = float(np.sum(share * (mu - counts * np.log(mu))))
+        gradient = (share * (1.0 - ratio)) @ d_mu
+        hessian = np.einsum("k,kq,kqi,kqj->ij", share * (1.0 - ratio), terms, design, design) + np.einsum(
+            "k,ki,kj->ij", share * ratio / mu, d_mu, d_mu
+        )
+    if not (math.isfinite(value) and np.all(np.isfinite(gradient)) and np.all(np.isfinite(hessian))):
+        # a trial step into a model that vanishes (or explodes) on some bin: rejected by its value
+        return math.inf, np.zeros_like(theta), np.eye(theta.size)
     return value, gradient, hessian
 
 
 def _fit_core_window(
-    edges: NDArray[np.float64], rho: NDArray[np.float64], bins: NDArray[np.intp], degree: int
+    edges: NDArray[np.float64],
+    rho: NDArray[np.float64],
+    share: NDArray[np.float64],
+    degree: int,
+    start: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64] | str:
-    """Coefficients (of ``u / u_scale``, ``u_scale`` = outer edge^2) of log model; or why it failed."""
+    """Coefficients of the log model (in u = r^2, mm^-2j) over the bins with a positive ``share`` in
+    the window, started from ``start`` (same units) when given; or why it failed."""
+    bins = np.flatnonzero(share > 0)
+    share = share[bins]
     u_scale = edges[bins[-1] + 1] ** 2
     u_lo, u_hi = edges[bins] ** 2 / u_scale, edges[bins + 1] ** 2 / u_scale
     width = u_hi - u_lo
@@ -246,31 +261,46 @@ def _fit_core_window(
     counts = rho[bins] * width
     if np.any(counts < 0):
         return f"{int((counts < 0).sum())} bins of the fit window hold a negative density"
-    total = counts.sum()
+    total = float(np.sum(share * counts))
     if not total > 0:
         return "no positive power in the fit window"
     counts = counts / total
     positive = counts > 0
     if positive.sum() < degree + 2:
         return f"fewer than {degree + 2} bins with positive density in the fit window"
-    mid = 0.5 * (u_lo + u_hi)
-    start = np.polynomial.polynomial.polyfit(
-        mid[positive], np.log(counts[positive] / width[positive]), degree, w=np.sqrt(counts[positive])
-    )
+    scale = u_scale ** np.arange(degree + 1)
+    if start is None:
+        mid = 0.5 * (u_lo + u_hi)
+        theta0 = np.polynomial.polynomial.polyfit(
+            mid[positive],
+            np.log(counts[positive] / width[positive]),
+            degree,
+            w=np.sqrt(share[positive] * counts[positive]),
+        )
+    else:
+        theta0 = start * scale
+        theta0[0] = start[0] - math.log(total)
     result = optimize.minimize(
-        lambda t: _core_nll(t, design, weights, counts)[:2],
-        start,
+        lambda t: _core_nll(t, design, weights, counts, share)[:2],
+        theta0,
         jac=True,
-        hess=lambda t: _core_nll(t, design, weights, counts)[2],
+        hess=lambda t: _core_nll(t, design, weights, counts, share)[2],
         method="trust-exact",
         options={"gtol": 1e-9},
     )
     # trust-exact stops with "bad approximation" once rounding limits the step: converged all the same.
     if not (np.all(np.isfinite(result.x)) and (result.success or np.abs(result.jac).max() < 1e-7)):
         return f"core fit did not converge ({result.message})"
-    theta = result.x / u_scale ** np.arange(degree + 1)
+    theta = result.x / scale
     theta[0] += math.log(total)
     return theta
+
+
+def _window_share(edges: NDArray[np.float64], r_min: float, r_max: float) -> NDArray[np.float64]:
+    """The share (0-1, in u = r^2) of each bin inside the window ``r_min <= r <= r_max`` (mm)."""
+    u_lo, u_hi = edges[:-1] ** 2, edges[1:] ** 2
+    inside = np.minimum(u_hi, r_max**2) - np.maximum(u_lo, r_min**2)
+    return np.clip(inside / (u_hi - u_lo), 0.0, 1.0)
 
 
 def _half_radius(coefficients: Sequence[float], level: float) -> float:
@@ -286,36 +316,62 @@ def _half_radius(coefficients: Sequence[float], level: float) -> float:
     return math.sqrt(u)
 
 
-def _fit_core_from(
-    edges: NDArray[np.float64], rho: NDArray[np.float64], first: int, floor: float, degree: int
+def _falls_below(
+    centres: NDArray[np.float64], smooth: NDArray[np.float64], inner: float, level: float
+) -> float:
+    """The first radius beyond ``inner`` (mm) where the smoothed profile, linear between the bins'
+    centres, falls below ``level``; the last centre if it never does."""
+    below = np.flatnonzero((smooth < level) & (centres > inner))
+    if below.size == 0:
+        return float(centres[-1])
+    j = int(below[0])
+    if j == 0 or centres[j - 1] <= inner:
+        return float(max(inner, centres[j - 1] if j else inner))
+    step = (smooth[j - 1] - level) / (smooth[j - 1] - smooth[j])
+    return float(centres[j - 1] + step * (centres[j] - centres[j - 1]))
+
+
+def _fit_core(
+    edges: NDArray[np.float64], rho: NDArray[np.float64], r_min: float | None, floor: float, degree: int
 ) -> SmoothCoreFit:
-    """The core fit over bins ``first ..`` out to the ``floor`` radius (see :func:`fit_smooth_core`)."""
-    centres = 0.5 * (edges[:-1] + edges[1:])
+    """The core fit of :func:`fit_smooth_core`: the window's ends refitted until they stop moving."""
+    inner = edges[1] if r_min is None else r_min
+    first = _first_bin(edges, inner)
+    centres = 0.5 * (edges[first:-1] + edges[first + 1 :])
     padded = np.concatenate([[rho[first]], rho[first:], [rho[-1]]])
     smooth = 0.25 * padded[:-2] + 0.5 * padded[1:-1] + 0.25 * padded[2:]
-    below = np.flatnonzero(smooth < floor * smooth.max())
-    last = first + (int(below[0]) - 1 if below.size else smooth.size - 1)
+    outer = _falls_below(centres, smooth, inner, floor * smooth.max())
     need = degree + 3
+    theta = None
     for _ in range(_MAX_WINDOW_ITERATIONS):
-        if last - first + 1 < need:
+        share = _window_share(edges, inner, outer)
+        if np.count_nonzero(share) < need:
             return SmoothCoreFit(
                 math.nan,
                 math.nan,
-                reason=f"core window holds {max(last - first + 1, 0)} bins from r = {edges[first]:g} mm; "
+                reason=f"core window r = {inner:g}-{outer:g} mm touches {np.count_nonzero(share)} bins; "
                 f"a degree-{degree} fit needs at least {need}",
             )
-        theta = _fit_core_window(edges, rho, np.arange(first, last + 1), degree)
-        if isinstance(theta, str):
-            return SmoothCoreFit(math.nan, math.nan, reason=theta)
-        r_floor = _half_radius(theta[1:], floor)
-        if math.isfinite(r_floor):
-            new_last = min(int(np.searchsorted(centres, r_floor, side="right")) - 1, rho.size - 1)
-        else:
-            new_last = last
-        if new_last == last:
+        fitted = _fit_core_window(edges, rho, share, degree, theta)
+        if isinstance(fitted, str):
+            return SmoothCoreFit(math.nan, math.nan, reason=fitted)
+        theta = fitted
+        r_half = _half_radius(theta[1:], 0.5)
+        new_outer = _falls_below(centres, smooth, inner, floor * math.exp(theta[0]))
+        new_inner = (
+            inner
+            if r_min is not None or not math.isfinite(r_half)
+            else max(edges[1], INNER_FRACTION * r_half)
+        )
+        moved = max(abs(new_outer - outer), abs(new_inner - inner))
+        inner, outer = new_inner, new_outer
+        if moved <= _WINDOW_TOLERANCE * outer:
             break
-        last = new_last
-    window = (float(edges[first]), float(edges[last + 1]))
+    else:
+        return SmoothCoreFit(
+            math.nan, math.nan, reason=f"core window did not settle in {_MAX_WINDOW_ITERATIONS} refits"
+        )
+    window = (float(inner), float(outer))
     coefficients = tuple(float(c) for c in theta[1:])
     peak = float(math.exp(theta[0]))
     r_half = _half_radius(coefficients, 0.5)
@@ -325,9 +381,8 @@ def _fit_core_from(
         reason = f"fitted half maximum ({r_half:g} mm) lies beyond the fit window ({window[1]:g} mm)"
     else:
         reason = ""
-    return SmoothCoreFit(
-        peak, r_half if not reason else math.nan, coefficients, window, int(last - first + 1), reason
-    )
+    n_bins = int(np.count_nonzero(_window_share(edges, inner, outer)))
+    return SmoothCoreFit(peak, r_half if not reason else math.nan, coefficients, window, n_bins, reason)
 
 
 def _first_bin(edges: NDArray[np.float64], r_min: float) -> int:
@@ -346,15 +401,20 @@ def fit_smooth_core(
     """Fit ``log density = ln(peak) + c1 r^2 + ... + c_degree r^(2 degree)`` over the core of a profile.
 
     The model is smooth and even in ``z`` on the axis, so it bridges the singular parts there (every
-    first collision in the first bin; a ~1/r cusp of once-scattered light around the axis): the bins
-    with ``r_lo < r_min`` are left out and the peak is the model's value at r = 0. By default
-    ``r_min = max(second edge, INNER_FRACTION r_half)``, found by refitting from the second edge on
-    until the left-out bins stop changing: in u = r^2 the window then spans ``[0.25, 2.7] u_half``
-    (floor 0.15), so the extrapolation to the axis is short, and a cusp confined to r < r_half / 2
-    does not enter. The window runs out to the bins whose centre lies inside the radius where the
-    fitted core falls to ``floor`` of its peak, also refitted until it stops changing (start: where
-    the [1, 2, 1]-smoothed density first falls below ``floor`` of its maximum). The fit maximises the
-    Poisson likelihood of the bin powers (density x annulus area) under the model *integrated over
+    first collision in the first bin; a ~1/r cusp of once-scattered light around the axis): the part of
+    the profile inside ``r_min`` is left out and the peak is the model's value at r = 0. By default
+    ``r_min = max(second edge, INNER_FRACTION r_half)``, so in u = r^2 the window spans about
+    ``[0.25, 2.7] u_half`` (floor 0.15): the extrapolation to the axis is short, and a cusp confined to
+    r < r_half / 2 does not enter. The window runs out to where the profile ([1, 2, 1]-smoothed, linear
+    between bin centres) first falls below ``floor`` of the fitted peak. Both ends are refitted until
+    they move by less than 1e-5 of the outer radius, each fit started from the last.
+
+    The window's ends are continuous radii, not whole bins: a bin the window cuts counts with the share
+    of it inside (in u) in the likelihood, so the estimate moves continuously with the data. (A window
+    of whole bins jumped when a bin entered or left it, and between self-consistent windows: on the
+    scattered fluence near the entry its jackknife replicates chose different windows, which made its
+    standard error, and its value between seeds, jump; see ``docs/validation.md``.) The fit maximises
+    the Poisson likelihood of the bin powers (density x annulus area) under the model *integrated over
     each annulus* (4-point Gauss-Legendre in u), so bin size does not bias it and the noisier inner
     bins (small areas) get their proper low weight; only its score equations matter, so the density's
     unit does not (quasi-Poisson).
@@ -364,7 +424,8 @@ def fit_smooth_core(
     r_edges, density
         One radial profile (see the module docstring).
     r_min : float, optional
-        Inner radius of the fit window, mm (bins with ``r_lo >= r_min`` are fitted); default as above.
+        Inner radius of the fit window, mm (a bin it cuts counts with its share outside); default as
+        above.
         ``r_min = r_edges[1]`` keeps more bins (about 2.5x less noise, see ``docs/radial_widths.md``)
         when the singular parts are known to be absent.
     floor : float
@@ -382,19 +443,7 @@ def fit_smooth_core(
     problem = _signal_problem(rho)
     if problem:
         return SmoothCoreFit(math.nan, math.nan, reason=problem)
-    if r_min is not None:
-        return _fit_core_from(edges, rho, _first_bin(edges, r_min), floor, degree)
-    first = 1
-    for _ in range(_MAX_WINDOW_ITERATIONS):
-        fit = _fit_core_from(edges, rho, first, floor, degree)
-        if not fit.ok:
-            return fit
-        last = first + fit.n_bins - 1
-        new_first = max(1, min(_first_bin(edges, INNER_FRACTION * fit.r_half), last - degree - 2))
-        if new_first == first:
-            break
-        first = new_first
-    return fit
+    return _fit_core(edges, rho, r_min, floor, degree)
 
 
 def fwhm_smooth(

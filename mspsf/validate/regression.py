@@ -25,7 +25,6 @@ gives is measured in ``docs/validation.md``.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -40,7 +39,7 @@ __all__ = [
     "FAMILY_WISE_ALPHA",
     "CheckResult",
     "all_passed",
-    "calibrate",
+    "calibration_failures",
     "check",
     "critical_value",
     "summarize",
@@ -149,13 +148,22 @@ def _outcome(
 
 
 def _one(
-    name: str, tol: Tolerance, est: Estimate, *, n_entries: int, run_dof: float, alpha: float, photons: str
+    name: str,
+    tol: Tolerance,
+    est: Estimate,
+    *,
+    n_entries: int,
+    run_dof: float,
+    alpha: float,
+    photons: str,
+    checked: bool,
 ) -> CheckResult:
-    """Check one measured quantity against its reference entry; an informational one never fails."""
+    """Check one measured quantity against its reference entry; one not ``checked`` (informational at
+    this photon count) never fails."""
     status, message, numbers = _outcome(
         name, tol, est, n_entries=n_entries, run_dof=run_dof, alpha=alpha, photons=photons
     )
-    if tol.informational:
+    if not checked:
         detail = message.split(": ", 1)[1]
         message = f"informational {name} ({status}): {detail} (informational: {tol.informational})"
         status = "informational"
@@ -212,7 +220,7 @@ def check(
     if not run_dof > 0:
         raise ValueError(f"run_dof = {run_dof!r} is not valid; expected > 0 (seed batches - 1)")
     shown_photons = "this photon count" if photons is None else f"{photons:.3g} photons"
-    n_entries = max(1, sum(not tol.informational for tol in tolerances.values()))
+    n_entries = max(1, sum(tol.checked_at(photons) for tol in tolerances.values()))
     results: list[CheckResult] = []
     nan = math.nan
     for name, tol in tolerances.items():
@@ -242,6 +250,7 @@ def check(
                 run_dof=run_dof,
                 alpha=alpha,
                 photons=shown_photons,
+                checked=tol.checked_at(photons),
             )
         )
     for name, value in measured.items():
@@ -291,37 +300,31 @@ def summarize(results: list[CheckResult]) -> str:
     return "\n".join([head, *(r.message for r in results if not r.passed)])
 
 
-def calibrate(
+def calibration_failures(
     tolerances: Mapping[str, Tolerance],
     calibration: list[Mapping[str, Estimate]],
     *,
     run_dof: float,
     photons: int,
     alpha: float = FAMILY_WISE_ALPHA,
-) -> dict[str, Tolerance]:
-    """The reference entries with every entry that fails :func:`check` in any calibration run (an
-    independent run at the photon count the file will check) marked informational, with the count.
-
-    The file is then known to pass its calibration runs; its false-alarm rate is measured on other
-    seeds (``docs/validation.md``).
+) -> list[list[str]]:
+    """What fails :func:`check` in each calibration run (an independent run at the photon count the
+    file will check), one list of ``"name (+5.1 sigma)"`` per run. Nothing is silenced by it: the runs
+    measure the new file's false-alarm rate (runs with a failure / runs), which
+    ``--update-reference`` prints.
 
     >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
     >>> tol = {"k[b=1]": Tolerance("k[b=1]", 0.5, 0.001, 7, source=src)}
     >>> runs = [{"k[b=1]": Estimate(v, v - 0.01, v + 0.01, stderr=0.004)} for v in (0.5, 0.7)]
-    >>> calibrate(tol, runs, run_dof=7, photons=10**7)["k[b=1]"].informational.split(":")[0]
-    'failed the check in 1 of 2 calibration runs at 1e+07 photons'
+    >>> calibration_failures(tol, runs, run_dof=7, photons=10**7)
+    [[], ['k[b=1] (+48.5 sigma)']]
     """
-    failures: dict[str, list[str]] = {}
+    out = []
     for run in calibration:
+        failed = []
         for result in check(run, tolerances, run_dof=run_dof, photons=photons, alpha=alpha):
             if result.name in tolerances and not result.passed:
                 shown = f"{result.score:+.1f} sigma" if math.isfinite(result.score) else result.status
-                failures.setdefault(result.name, []).append(shown)
-    out = dict(tolerances)
-    for name, outcomes in failures.items():
-        reason = (
-            f"failed the check in {len(outcomes)} of {len(calibration)} calibration runs at {photons:.2g} "
-            f"photons: {', '.join(outcomes)}"
-        )
-        out[name] = dataclasses.replace(tolerances[name], informational=reason)
+                failed.append(f"{result.name} ({shown})")
+        out.append(failed)
     return out

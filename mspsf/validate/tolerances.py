@@ -69,6 +69,7 @@ __all__ = [
     "Source",
     "Tolerance",
     "base_name",
+    "calibration_warnings",
     "load_tolerances",
     "predicted_half_width",
     "predicted_unresolved",
@@ -87,8 +88,9 @@ CALIBRATION_MARGIN = 1.2
 """An entry is informational when the widest half-width of its calibration runs exceeds
 ``resolution_limit / CALIBRATION_MARGIN`` (the widest of 20 runs is already the upper tail)."""
 MAX_SCATTER_RATIO = 2.0
-"""An entry is informational when its calibration runs scatter by more than this many times their
-standard errors (for honest errors the ratio over 20 runs lies within 0.6-1.4 in 98 % of cases)."""
+""":func:`calibration_warnings` names an entry whose calibration runs scatter by more than this many
+times their standard errors (for honest errors the ratio over 20 runs lies within 0.6-1.4 in 98 % of
+cases)."""
 RESOLUTION_MARGIN = 1.7
 """``tolerances_from_measured`` marks an entry informational when its predicted half-width at the
 check's photon count exceeds ``resolution_limit / RESOLUTION_MARGIN``: a jackknife standard error over
@@ -108,7 +110,7 @@ DEFAULT_UNITS = {
 }
 """Units by the first word of a quantity's base name (``"fwhm_core_radial_slice"`` -> ``"fwhm"``)."""
 
-_KEYS = {"reference", "stderr", "dof", "unit", "description", "informational", "source"}
+_KEYS = {"reference", "stderr", "dof", "unit", "description", "informational", "resolves_at", "source"}
 
 
 def base_name(name: str) -> str:
@@ -215,6 +217,9 @@ class Tolerance:
     source: Source | None = None
     description: str = ""
     informational: str = ""
+    resolves_at: int = 0
+    """Photons per b from which an entry informational only because it is unresolved at fewer is
+    checked (0: never)."""
 
     def __post_init__(self) -> None:
         for key in ("reference", "stderr", "dof"):
@@ -238,6 +243,11 @@ class Tolerance:
         if not self.unit:
             key = _family_key(self.name, DEFAULT_UNITS)
             object.__setattr__(self, "unit", DEFAULT_UNITS[key] if key else "")
+        if not (isinstance(self.resolves_at, int) and self.resolves_at >= 0):
+            raise ValueError(
+                f"quantity {self.name!r}: resolves_at = {self.resolves_at!r} is not valid; "
+                "expected an integer >= 0"
+            )
         if self.source is None:
             raise ValueError(f"quantity {self.name!r}: no source (run_id, photons, date, code_version) given")
 
@@ -246,9 +256,14 @@ class Tolerance:
         """False for an informational entry (reported; compared only when both runs resolve it)."""
         return not self.informational
 
+    def checked_at(self, photons: float | None) -> bool:
+        """Whether a run of ``photons`` per b is checked against this entry: a checked entry always, an
+        informational one from its ``resolves_at`` photons on."""
+        return self.checked or bool(self.resolves_at and photons is not None and photons >= self.resolves_at)
+
     def to_dict(self, with_source: bool = True) -> dict[str, Any]:
         data: dict[str, Any] = {"reference": self.reference, "stderr": self.stderr, "dof": self.dof}
-        for key in ("unit", "description", "informational"):
+        for key in ("unit", "description", "informational", "resolves_at"):
             if getattr(self, key):
                 data[key] = getattr(self, key)
         if with_source and self.source is not None:
@@ -320,6 +335,7 @@ def load_tolerances(path: str | Path) -> dict[str, Tolerance]:
             source=_source_from(entry.get("source"), default, f"{path}: quantity {name!r} source"),
             description=str(entry.get("description", "")),
             informational=str(entry.get("informational", "")),
+            resolves_at=int(entry.get("resolves_at", 0)),
         )
     return out
 
@@ -359,45 +375,81 @@ def stderr_of(estimate: Estimate, dof: float) -> float:
 
 
 def _calibration_reason(
-    name: str,
-    reference: Estimate,
-    stderr: float,
-    dof: float,
-    runs: list[Estimate],
-    photons: int,
-    n_entries: int,
-) -> str:
+    name: str, reference: Estimate, runs: list[Estimate], photons: int
+) -> tuple[str, int]:
     """Why the calibration runs (independent runs at the check's photon count) make an entry
-    informational, or "" (the rules: see :func:`tolerances_from_measured`)."""
+    informational, or "" (the rules: see :func:`tolerances_from_measured`), and the photons from
+    which it is checked (0: never)."""
     k = len(runs)
     bad = sum(not (e.ok and e.has_interval) for e in runs)
     if bad:
-        return f"NaN or no interval in {bad} of {k} calibration runs at {photons:.2g} photons"
+        return f"NaN or no interval in {bad} of {k} calibration runs at {photons:.2g} photons", 0
     widest = max(e.half_width for e in runs)
     limit = resolution_limit(name, reference.value)
     if widest > limit / CALIBRATION_MARGIN:
+        resolves_at = resolving_photons(photons, widest * CALIBRATION_MARGIN, limit)
         return (
             f"(nearly) unresolved at {photons:.2g} photons: the widest 95 % half-width of {k} calibration "
-            f"runs is {widest:.3g}, the limit {limit:.3g}"
-        )
-    values = np.array([e.value for e in runs])
-    spread = float(values.std(ddof=1))
-    typical = float(np.sqrt(np.mean([stderr_of(e, dof) ** 2 for e in runs])))
-    if spread > MAX_SCATTER_RATIO * typical:
-        return (
-            f"its standard errors understate the scatter between runs: {k} calibration runs at "
-            f"{photons:.2g} photons scatter by {spread:.3g}, their standard errors are {typical:.3g}"
-        )
-    offset = float(values.mean()) - reference.value
-    se = math.hypot(spread / math.sqrt(k), stderr)
-    crit = critical_value(n_entries, welch_dof(spread / math.sqrt(k), k - 1, stderr, dof))
-    if abs(offset) > crit * se:
-        return (
-            f"its value depends on the photon count: the mean of {k} calibration runs at {photons:.2g} "
-            f"photons is {values.mean():.4g}, the reference {reference.value:.4g} "
-            f"({offset / se:+.1f} standard errors)"
-        )
-    return ""
+            f"runs is {widest:.3g}, the limit {limit:.3g} / {CALIBRATION_MARGIN:g}; checked from "
+            f"{resolves_at:.2g} photons"
+        ), resolves_at
+    return "", 0
+
+
+def calibration_warnings(
+    reference: Mapping[str, Estimate],
+    calibration: Sequence[Mapping[str, Estimate]],
+    *,
+    dof: float,
+) -> list[str]:
+    """Entries whose calibration runs show a problem the check will meet, one line each: runs that
+    scatter by more than :data:`MAX_SCATTER_RATIO` times their rms standard error (the interval
+    undercovers), or whose mean differs from the reference beyond the Bonferroni critical value of the
+    combined error (the value depends on the photon count). They stay checked: such an entry is a
+    cause to find, not one to silence.
+
+    >>> runs = [{"k[b=1]": Estimate(v, v - 0.2, v + 0.2, stderr=0.08)} for v in (10.0, 10.1, 12.0, 9.9)]
+    >>> calibration_warnings({"k[b=1]": Estimate(10.0, 9.8, 10.2, stderr=0.08)}, runs, dof=7)[0][:40]
+    'k[b=1]: its standard errors understate t'
+    """
+    lines = []
+    k = len(calibration)
+    for name, value in reference.items():
+        est = as_estimate(value)
+        runs = [as_estimate(run.get(name, Estimate.failed("not measured"))) for run in calibration]
+        if k < 2 or not est.ok or not all(e.ok and e.has_interval for e in runs):
+            continue
+        stderr = stderr_of(est, dof)
+        values = np.array([e.value for e in runs])
+        spread = float(values.std(ddof=1))
+        typical = float(np.sqrt(np.mean([stderr_of(e, dof) ** 2 for e in runs])))
+        if spread > MAX_SCATTER_RATIO * typical:
+            lines.append(
+                f"{name}: its standard errors understate the scatter between runs: {k} calibration runs "
+                f"scatter by {spread:.3g}, their standard errors are {typical:.3g}"
+            )
+            continue
+        offset = float(values.mean()) - est.value
+        se = math.hypot(spread / math.sqrt(k), stderr)
+        crit = critical_value(len(reference), welch_dof(spread / math.sqrt(k), k - 1, stderr, dof))
+        if abs(offset) > crit * se:
+            lines.append(
+                f"{name}: its value depends on the photon count: the mean of {k} calibration runs is "
+                f"{values.mean():.4g}, the reference {est.value:.4g} ({offset / se:+.1f} standard errors)"
+            )
+    return lines
+
+
+def resolving_photons(photons: int, half_width: float, limit: float) -> int:
+    """Photons per b at which a half-width of ``half_width`` at ``photons`` shrinks to ``limit``
+    (half-widths fall as 1 / sqrt(photons)), rounded up to two significant digits.
+
+    >>> resolving_photons(10**7, 2.0, 1.0)
+    40000000
+    """
+    needed = photons * (half_width / limit) ** 2
+    scale = 10 ** max(0, math.floor(math.log10(needed)) - 1)
+    return int(math.ceil(needed / scale) * scale)
 
 
 def predicted_half_width(
@@ -458,11 +510,12 @@ def tolerances_from_measured(
     * its predicted ``level`` half-width at ``check_photons``, ``t stderr sqrt(photons /
       check_photons)``, exceeds ``resolution_limit / RESOLUTION_MARGIN``;
     * with calibration runs: one of them has it NaN or without an interval; or their widest half-width
-      exceeds ``resolution_limit / CALIBRATION_MARGIN``; or their values scatter by more than
-      ``MAX_SCATTER_RATIO`` times their rms standard error (the interval is not honest there); or their
-      mean differs from the reference by more than the Bonferroni critical value of the combined
-      error (the estimator's value depends on the photon count, so a run at ``check_photons`` would
-      be judged against a value it cannot reach).
+      exceeds ``resolution_limit / CALIBRATION_MARGIN`` (checked from the photons that shrink it
+      below the limit).
+
+    Nothing else makes an entry informational: what else the calibration runs show
+    (:func:`calibration_warnings`) or fail (:func:`mspsf.validate.regression.calibration_failures`)
+    is reported, never silenced.
 
     >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
     >>> t = tolerances_from_measured({"s0[b=0.2]": Estimate(7.1, 7.0, 7.2, stderr=0.04),
@@ -480,7 +533,7 @@ def tolerances_from_measured(
     for name, value in measured.items():
         est = as_estimate(value)
         stderr = stderr_of(est, dof)
-        reason = ""
+        reason, resolves_at = "", 0
         if not est.ok:
             reason = f"NaN in the reference run: {est.reason or 'no reason given'}"
         elif not math.isfinite(stderr):
@@ -489,12 +542,16 @@ def tolerances_from_measured(
             name, est.value
         ) / RESOLUTION_MARGIN:
             limit = resolution_limit(name, est.value)
+            resolves_at = resolving_photons(check, half * RESOLUTION_MARGIN, limit)
             reason = (
                 f"may be unresolved at {check:.2g} photons: predicted {level:.0%} half-width "
-                f"{half:.3g}, above the limit {limit:.3g} / {RESOLUTION_MARGIN:g}"
+                f"{half:.3g}, above the limit {limit:.3g} / {RESOLUTION_MARGIN:g}; checked from "
+                f"{resolves_at:.2g} photons"
             )
         elif calibration:
             runs = [as_estimate(run.get(name, Estimate.failed("not measured"))) for run in calibration]
-            reason = _calibration_reason(name, est, stderr, dof, runs, check, len(measured))
-        out[name] = Tolerance(name, est.value, stderr, dof, source=source, informational=reason)
+            reason, resolves_at = _calibration_reason(name, est, runs, check)
+        out[name] = Tolerance(
+            name, est.value, stderr, dof, source=source, informational=reason, resolves_at=resolves_at
+        )
     return out

@@ -14,6 +14,7 @@ from mspsf.validate import (
     Source,
     Tolerance,
     all_passed,
+    calibration_warnings,
     check,
     load_tolerances,
     quantity_name,
@@ -22,7 +23,7 @@ from mspsf.validate import (
     write_tolerances,
 )
 from mspsf.validate.estimate import t_quantile
-from mspsf.validate.regression import critical_value
+from mspsf.validate.regression import calibration_failures, critical_value
 
 SRC = Source("20261215-ref", 30_000_000, "2026-12-15", "0.1.0+gabc123def456")
 T7 = t_quantile(0.95, 7)
@@ -238,10 +239,11 @@ def test_quantity_names() -> None:
         quantity_name("s0[b]")
 
 
-def test_calibration_runs_mark_what_the_check_could_not_trust() -> None:
-    """Ten calibration runs at the check's photon count: an entry whose runs scatter beyond their
-    errors, one whose runs sit off the reference, and one with an unresolved run are informational,
-    each with its reason; an honest entry stays checked."""
+def test_calibration_runs_mark_only_what_they_do_not_resolve() -> None:
+    """Ten calibration runs at the check's photon count: an entry with an unresolved run is
+    informational with the photons that resolve it; one whose runs scatter beyond their errors and one
+    whose runs sit off the reference stay checked, and :func:`calibration_warnings` names each with its
+    cause; an honest entry is neither."""
     rng = np.random.default_rng(5)
     names = ["honest[b=1]", "overdispersed[b=1]", "offset[b=1]", "wide[b=1]"]
     reference = {n: est(10.0, 0.05) for n in names}
@@ -253,9 +255,51 @@ def test_calibration_runs_mark_what_the_check_could_not_trust() -> None:
         runs.append(run)
     runs[3]["wide[b=1]"] = est(10.0, 0.5)  # half-width 1.2 > 10 % of 10 / 1.2
     tol = tolerances_from_measured(reference, source=SRC, dof=7, check_photons=10**7, calibration=runs)
-    assert tol["honest[b=1]"].checked
-    assert "understate the scatter" in tol["overdispersed[b=1]"].informational
-    assert "depends on the photon count" in tol["offset[b=1]"].informational
-    assert "unresolved" in tol["wide[b=1]"].informational
+    assert [n for n in names if tol[n].checked] == names[:3]
+    assert "unresolved" in tol["wide[b=1]"].informational and tol["wide[b=1]"].resolves_at > 10**7
+    warnings = calibration_warnings(reference, runs, dof=7)
+    assert len(warnings) == 2
+    assert warnings[0].startswith("overdispersed[b=1]: its standard errors understate the scatter")
+    assert warnings[1].startswith("offset[b=1]: its value depends on the photon count")
     with pytest.raises(ValueError, match="calibration has 1 run"):
         tolerances_from_measured(reference, source=SRC, dof=7, calibration=runs[:1])
+
+
+def test_an_unresolved_entry_is_checked_from_the_photons_that_resolve_it(tmp_path: Path) -> None:
+    """The predicted half-width of ``k[b=0.1]`` at 1e7 photons is 0.041 against 0.0235 (10 % / 1.7):
+    informational there, with the count that resolves it, t se sqrt(3e7 / N) = 0.0235 at N = 3.1e7
+    (predicted 0.0408 x 1.7 / 0.04 squared times 1e7, rounded up). A run at that count is checked: a
+    value 20 standard errors off fails it; at 1e7 photons the same value is informational. The count
+    survives the file's round trip, and the Bonferroni critical value counts the entry only where it is
+    checked."""
+    measured = {"s0[b=0.4611]": est(6.2, 0.03), "k[b=0.1]": est(0.4, 0.01)}
+    tol = tolerances_from_measured(measured, source=SRC, dof=7, check_photons=10**7)
+    entry = tol["k[b=0.1]"]
+    predicted = T7 * 0.01 * math.sqrt(3)
+    expected = 10**7 * (predicted * 1.7 / 0.04) ** 2
+    assert expected <= entry.resolves_at < expected * 1.1  # rounded up to two digits
+    assert f"checked from {entry.resolves_at:.2g} photons" in entry.informational
+    path = tmp_path / "ref.toml"
+    write_tolerances(path, tol)
+    assert load_tolerances(path)["k[b=0.1]"].resolves_at == entry.resolves_at
+    off = {"s0[b=0.4611]": est(6.2, 0.03), "k[b=0.1]": est(0.4 + 20 * 0.01, 0.01)}
+    low, high = (
+        {r.name: r for r in check(off, tol, run_dof=7, photons=photons)}
+        for photons in (10**7, entry.resolves_at)
+    )
+    assert low["k[b=0.1]"].status == "informational" and high["k[b=0.1]"].status == "fail"
+    assert high["s0[b=0.4611]"].critical == pytest.approx(critical_value(2, 14.0), rel=0.05)
+    assert low["s0[b=0.4611]"].critical < high["s0[b=0.4611]"].critical
+
+
+def test_a_failed_calibration_run_silences_nothing() -> None:
+    """One of ten calibration runs 50 standard errors off: the entry stays checked, and
+    :func:`calibration_failures` lists that run (the file's false alarm)."""
+    reference = {"k[b=1]": est(10.0, 0.05)}
+    runs = [{"k[b=1]": est(10.0, 0.1)} for _ in range(10)]
+    runs[4] = {"k[b=1]": est(15.0, 0.1)}
+    tol = tolerances_from_measured(reference, source=SRC, dof=7, check_photons=10**7, calibration=runs)
+    assert tol["k[b=1]"].checked
+    failures = calibration_failures(tol, runs, run_dof=7, photons=10**7)
+    assert [bool(f) for f in failures] == [i == 4 for i in range(10)]
+    assert failures[4][0].startswith("k[b=1] (+")

@@ -23,10 +23,12 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from mspsf import __version__
 from mspsf.mc.mitsuba_fig1 import FIG1_B
 from mspsf.runs.mc_batches import RunSpec
 from mspsf.runs.references import totals_agreement_row
 from mspsf.scene import Beam, HenyeyGreenstein, Medium, Tank
+from mspsf.store import Store, content_key
 
 SIDE_VIEW_SIZE = 200.0  # mm, width and height of the Fig. 1 tank (the images stay small)
 BEAM_RADIUS = 1.0  # mm, the Fig. 1 beam
@@ -90,27 +92,67 @@ def spot_check_crop(config: Any) -> tuple[int, int, int, int]:
     return (0, iz0, CROP_COLUMNS, CROP_ROWS)
 
 
-def volpath_spot_renders(
-    config: Any, backend: str | None, on_render: Callable[[], Any] | None = None
-) -> np.ndarray:
-    """:data:`VOLPATH_RENDERS` independent volpath renders of the spot-check window, ``config.volpath_spp``
-    spp each (renders, strip_z, strip_x), 1/(mm^2 sr) per unit power. Render i has the seed
-    ``VOLPATH_RENDERS * config.seed + i`` (modulo 2^32, Mitsuba's seed range), so runs with different
-    seeds use different renders."""
+def _volpath_render(config: Any, seed: int, backend: str | None) -> np.ndarray:
     from mspsf.mc.mitsuba_volpath import volpath_side_view
 
+    return volpath_side_view(
+        side_view_tank(config, VOLPATH_B, VOLPATH_BEAM_RADIUS),
+        config.volpath_spp,
+        seed,
+        grid=_grid(VOLPATH_PIXEL),
+        crop=spot_check_crop(config),
+        backend=backend or "llvm",
+    )
+
+
+def _volpath_key(config: Any, seed: int) -> str:
+    """Content key of one spot-check render: tank, spp, seed, grid, crop, Mitsuba and mspsf versions."""
+    import mitsuba
+
+    return content_key(
+        {
+            "tank": side_view_tank(config, VOLPATH_B, VOLPATH_BEAM_RADIUS).to_dict(),
+            "spp": config.volpath_spp,
+            "seed": seed,
+            "pixel": VOLPATH_PIXEL,
+            "crop": spot_check_crop(config),
+            "renderer": ["volpath", mitsuba.__version__, __version__],
+        }
+    )
+
+
+def _volpath_seeds(config: Any) -> list[int]:
+    return [(VOLPATH_RENDERS * config.seed + i) % 2**32 for i in range(VOLPATH_RENDERS)]
+
+
+def uncached_volpath_renders(config: Any, store: Store) -> int:
+    """How many of the spot check's renders ``store`` does not hold yet."""
+    return sum(
+        not store.path("volpath", _volpath_key(config, seed)).exists() for seed in _volpath_seeds(config)
+    )
+
+
+def volpath_spot_renders(
+    config: Any,
+    backend: str | None,
+    on_render: Callable[[], Any] | None = None,
+    store: Store | None = None,
+) -> np.ndarray:
+    """:data:`VOLPATH_RENDERS` independent volpath renders of the spot-check window, ``config.volpath_spp``
+    spp each (renders, strip_z, strip_x), 1/(mm^2 sr) per unit power, cached in ``store`` (kind
+    ``volpath``) when given. Render i has the seed ``VOLPATH_RENDERS * config.seed + i`` (modulo 2^32,
+    Mitsuba's seed range), so runs with different seeds use different renders."""
     images = []
-    for i in range(VOLPATH_RENDERS):
-        images.append(
-            volpath_side_view(
-                side_view_tank(config, VOLPATH_B, VOLPATH_BEAM_RADIUS),
-                config.volpath_spp,
-                (VOLPATH_RENDERS * config.seed + i) % 2**32,
-                grid=_grid(VOLPATH_PIXEL),
-                crop=spot_check_crop(config),
-                backend=backend or "llvm",
+    for seed in _volpath_seeds(config):
+        if store is None:
+            images.append(_volpath_render(config, seed, backend))
+        else:
+            stored, _ = store.obtain(
+                "volpath",
+                _volpath_key(config, seed),
+                lambda seed=seed: xr.Dataset({"image": (("z", "x"), _volpath_render(config, seed, backend))}),
             )
-        )
+            images.append(stored["image"].values)
         if on_render is not None:
             on_render()
     return np.array(images)
@@ -134,18 +176,22 @@ def spot_check_row(config: Any, renders: np.ndarray, tracer_strip: np.ndarray) -
 
 
 def side_view_analysis(
-    config: Any, runs: dict, backend: str | None, on_render: Callable[[], Any] | None = None
+    config: Any,
+    runs: dict,
+    backend: str | None,
+    on_render: Callable[[], Any] | None = None,
+    store: Store | None = None,
 ) -> tuple[xr.Dataset, dict[str, Any]]:
     """The side views (fig1_b, view_z, view_x) and every batch of them (float32, for their errors), the
     volpath strip beside the tracer's (means, and every render / batch for their errors), the ratio of
     the strips' totals with its 95 % interval, and the agreement row; ``on_render`` is called after
-    each volpath render (progress)."""
+    each volpath render (progress); the renders are cached in ``store`` when given."""
     batches = xr.concat([runs[("side_view", b, BEAM_RADIUS)]["side_view"] for b in FIG1_B], dim="fig1_b")
     batches = batches.assign_coords(fig1_b=list(FIG1_B))
     views = batches.mean("batch", keep_attrs=True)
     tracer = runs[("side_view", VOLPATH_B, VOLPATH_BEAM_RADIUS)]["side_view"].values
     strip_tracer = tracer_spot_strip(config, tracer)
-    renders = volpath_spot_renders(config, backend, on_render)
+    renders = volpath_spot_renders(config, backend, on_render, store)
     row = spot_check_row(config, renders, strip_tracer)
     strip = ("strip_z", "strip_x")
     data = xr.Dataset(

@@ -524,7 +524,9 @@ def main_validate(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     progress = not args.quiet
     runs = simulate_all(config, store, args.backend, progress=progress)
-    analysis, measured, tables, agreement = analyse(config, runs, args.backend, progress=progress)
+    analysis, measured, tables, agreement = analyse(
+        config, runs, args.backend, progress=progress, store=store
+    )
     if args.update_reference:
         calibration = calibration_runs(config, args.calibration_runs, store, args.backend, progress)
         references = reference_tolerances(measured, config, run_id, calibration)

@@ -28,7 +28,12 @@ from mspsf.runs.mc_batches import RunSpec, run_batches
 from mspsf.runs.progress_messages import messages_above_bars
 from mspsf.runs.radial_validation import radial_convergence, radial_results
 from mspsf.runs.references import compare_references, reference_specs
-from mspsf.runs.side_views import VOLPATH_RENDERS, side_view_analysis, side_view_specs
+from mspsf.runs.side_views import (
+    VOLPATH_RENDERS,
+    side_view_analysis,
+    side_view_specs,
+    uncached_volpath_renders,
+)
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
 from mspsf.store import Store
 
@@ -154,9 +159,14 @@ VOLPATH_SECONDS_PER_SPP = 2.0e-3
 
 def job_estimate(config: ValidationConfig, store: Store, calibration_runs: int = 0) -> job_budget.JobEstimate:
     """The validation's estimated wall time: the Monte Carlo batches not yet in ``store``
-    (:func:`mspsf.job_budget.mc_seconds`), the volpath renders, the analysis of every b, and
+    (:func:`mspsf.job_budget.mc_seconds`), the volpath renders not yet in it, the analysis of every b, and
     ``calibration_runs`` main runs of every b with their analysis (``--update-reference``)."""
-    seconds = VOLPATH_SECONDS_PER_SPP * config.volpath_spp
+    seconds = (
+        VOLPATH_SECONDS_PER_SPP
+        * config.volpath_spp
+        * uncached_volpath_renders(config, store)
+        / VOLPATH_RENDERS
+    )
     seconds += ANALYSIS_SECONDS_PER_B * len(config.scatterings) * (1 + calibration_runs)
     missing = 0
     for spec in _specs(config).values():
@@ -262,7 +272,11 @@ def measure_main(config: ValidationConfig, b: float, main: xr.Dataset) -> MainMe
 
 
 def analyse(
-    config: ValidationConfig, runs: dict, backend: str | None = None, progress: bool = False
+    config: ValidationConfig,
+    runs: dict,
+    backend: str | None = None,
+    progress: bool = False,
+    store: Store | None = None,
 ) -> tuple[xr.Dataset, dict[str, va.Estimate], dict[str, list[dict]], list[dict]]:
     """The analysis dataset (for the figures), the checked quantities, the report's tables
     (``"claims"``, ``"sensitivity"``, ``"radial_widths"``, ``"first_order"``) and the agreement rows
@@ -324,7 +338,7 @@ def analyse(
     with _stage("reference permutation tests per b", len(config.scatterings), progress) as bar:
         agreement, curves = compare_references(config, runs, analysis["x"].values, on_b=bar.update)
     with _stage("volpath spot-check renders", VOLPATH_RENDERS, progress) as bar:
-        views, volpath_row = side_view_analysis(config, runs, backend, on_render=bar.update)
+        views, volpath_row = side_view_analysis(config, runs, backend, on_render=bar.update, store=store)
     agreement.append(volpath_row)
     analysis = xr.merge([analysis, curves, views], combine_attrs="override")
     return analysis, measured, tables, agreement

@@ -37,6 +37,7 @@ False
 
 from __future__ import annotations
 
+import functools
 import itertools
 from typing import Any
 
@@ -101,22 +102,60 @@ def _relabellings(n: int, ka: int) -> np.ndarray:
     return np.array(rows)
 
 
-def _permutation_chi2(pooled: np.ndarray, ka: int, threshold: float, block: int = 1 << 21) -> np.ndarray:
-    """The chi-square ``sum z^2`` of every relabelling of the ``pooled`` (n, bins) batches into ``ka``
-    and ``n - ka`` (:func:`_relabellings`), in array operations over blocks of ``block`` elements.
+_TABLE_Q = np.linspace(0.0, 0.9, 2049)
+"""Nodes of ``q = t^2 / (nu + t^2)`` of the score table (q <= 0.9: |t| <= 3 sqrt(nu))."""
+_TABLE_NU = 64
+"""Nodes of Welch's degrees of freedom of the score table, over their possible range."""
+
+
+@functools.lru_cache(maxsize=8)
+def _score_table(ka: int, kb: int) -> tuple[np.ndarray, float, float]:
+    """``z^2`` (:func:`_normal_scores`) on a grid of q (:data:`_TABLE_Q`) x nu over Welch's range
+    ``[min(ka, kb) - 1, ka + kb - 2]`` for groups of ``ka`` and ``kb``, and the nu grid's ends."""
+    nu_lo, nu_hi = min(ka, kb) - 1.0, ka + kb - 2.0
+    nu = np.linspace(nu_lo, nu_hi, _TABLE_NU)
+    t = np.sqrt(nu[None, :] * _TABLE_Q[:, None] / (1.0 - _TABLE_Q[:, None]))
+    return special.ndtri(special.stdtr(nu[None, :], -t)) ** 2, nu_lo, nu_hi
+
+
+def _chi2_bounds(t2: np.ndarray, nu: np.ndarray, ka: int, kb: int) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds of each row's ``sum z^2`` from the score table, NaN for a row with a bin
+    off the table. ``z^2`` grows with q and with nu, so the table's values at a cell's low and high
+    corners bound it in the cell; a relative 1e-9 is added either way for rounding."""
+    table, nu_lo, nu_hi = _score_table(ka, kb)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = t2 / (nu + t2)
+        fq = q * ((_TABLE_Q.size - 1) / _TABLE_Q[-1])
+        fn = (nu - nu_lo) * ((_TABLE_NU - 1) / (nu_hi - nu_lo))
+    off = ~((fq >= 0) & (fq < _TABLE_Q.size - 1) & (fn >= -1e-9) & (fn <= _TABLE_NU - 1 + 1e-9))
+    iq = np.where(off, 0, fq).astype(np.intp)
+    jn = np.clip(np.where(off, 0, fn), 0, _TABLE_NU - 1).astype(np.intp)
+    low = table[iq, jn]
+    high = table[iq + 1, np.minimum(jn + 1, _TABLE_NU - 1)]
+    lower = np.sum(low, axis=1) * (1 - 1e-9)
+    upper = np.sum(high, axis=1) * (1 + 1e-9)
+    rows_off = off.any(axis=1)
+    return np.where(rows_off, np.nan, lower), np.where(rows_off, np.nan, upper)
+
+
+def _permutation_exceedances(pooled: np.ndarray, ka: int, threshold: float, block: int = 1 << 21) -> int:
+    """How many relabellings of the ``pooled`` (n, bins) batches into ``ka`` and ``n - ka``
+    (:func:`_relabellings`) have a chi-square ``sum z^2`` of at least ``threshold``, in array
+    operations over blocks of ``block`` elements.
 
     Group means and variances come from matrix products of the relabellings with the batches centred
     on the pooled mean (a shift changes neither the difference of means nor the variances, and keeps
-    the sums of squares free of cancellation). Since a Student t's tails are heavier than the normal's,
-    ``|z| <= |t|``: a relabelling with ``sum t^2`` below ``threshold`` is returned as that sum (it cannot
-    reach the threshold) without the costlier normal scores."""
+    the sums of squares free of cancellation). Each relabelling is first placed between bounds from a
+    table of the scores (:func:`_chi2_bounds`); only those whose bounds straddle the threshold, or that
+    leave the table, get their exact normal scores (:func:`_normal_scores`), so the count is the exact
+    statistic's."""
     n, bins = pooled.shape
     kb = n - ka
     centred = pooled - pooled.mean(axis=0)
     squares = centred**2
     total, total_sq = centred.sum(axis=0), squares.sum(axis=0)
     masks = _relabellings(n, ka)
-    chi2 = np.empty(len(masks))
+    count = 0
     step = max(1, block // max(bins, 1))
     for start in range(0, len(masks), step):
         rows = masks[start : start + step]
@@ -125,12 +164,17 @@ def _permutation_chi2(pooled: np.ndarray, ka: int, threshold: float, block: int 
         va = np.maximum(sq_a - ka * mean_a**2, 0.0) / ((ka - 1) * ka)
         vb = np.maximum(total_sq - sq_a - kb * mean_b**2, 0.0) / ((kb - 1) * kb)
         difference = mean_a - mean_b
-        t_chi2 = np.sum(difference**2 / (va + vb), axis=1)
-        near = t_chi2 >= threshold
-        z = _normal_scores(difference[near], va[near], vb[near], ka, kb)
-        chi2[start : start + step] = t_chi2
-        chi2[start : start + step][near] = np.sum(z**2, axis=1)
-    return chi2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            se2 = va + vb
+            t2 = difference**2 / se2
+            nu = se2**2 / (va**2 / (ka - 1) + vb**2 / (kb - 1))
+        lower, upper = _chi2_bounds(t2, nu, ka, kb)
+        count += int(np.sum(lower >= threshold))
+        exact = ~(lower >= threshold) & ~(upper < threshold)
+        if np.any(exact):
+            z = _normal_scores(difference[exact], va[exact], vb[exact], ka, kb)
+            count += int(np.sum(np.sum(z**2, axis=1) >= threshold))
+    return count
 
 
 def _check_batches(a: Any, b: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -164,7 +208,7 @@ def compare_batches(
     a, b, pooled = a[:, keep], b[:, keep], pooled[:, keep]
     z, chi2 = _scores(a, b)
     threshold = chi2 * (1 - 1e-9)
-    p_perm = float(np.mean(_permutation_chi2(pooled, len(a), threshold) >= threshold))
+    p_perm = _permutation_exceedances(pooled, len(a), threshold) / len(_relabellings(len(pooled), len(a)))
     bound = float(stats.norm.isf(alpha / (2 * z.size)))
     max_z = float(np.abs(z).max())
     return {

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from mspsf.mc.mitsuba_compare import compare_batches
+from mspsf.mc.mitsuba_compare import _score_table, compare_batches
 
 
 def _chi2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -30,13 +30,17 @@ def _scipy_p(a: np.ndarray, b: np.ndarray) -> float:
     return float(result.pvalue)
 
 
-@pytest.mark.parametrize(("ka", "kb", "shift"), [(6, 6, 0.0), (5, 7, 0.0), (6, 6, 0.8), (7, 4, 0.5)])
-def test_permutation_p_equals_scipys_exact_permutation_test(ka, kb, shift):
-    """Equal and unequal groups, with and without a real difference: the same p-value (to rounding:
-    scipy counts a relabelling as reaching the observed value within a relative 1e-14, ours 1e-9)."""
+@pytest.mark.parametrize(
+    ("ka", "kb", "shift", "bins"),
+    [(6, 6, 0.0, 25), (5, 7, 0.0, 25), (6, 6, 0.8, 25), (7, 4, 0.5, 25), (8, 8, 0.05, 300)],
+)
+def test_permutation_p_equals_scipys_exact_permutation_test(ka, kb, shift, bins):
+    """Equal and unequal groups, with and without a real difference, and 300 bins, where nearly every
+    relabelling is decided by the score table's bounds: the same p-value (to rounding: scipy counts a
+    relabelling as reaching the observed value within a relative 1e-14, ours 1e-9)."""
     rng = np.random.default_rng(ka * 100 + kb + int(10 * shift))
-    a = rng.gamma(4.0, 1.0, (ka, 25)) + shift
-    b = rng.gamma(4.0, 1.0, (kb, 25))
+    a = rng.gamma(4.0, 1.0, (ka, bins)) + shift
+    b = rng.gamma(4.0, 1.0, (kb, bins))
     ours = compare_batches(a, b, max_cv=None)["p_perm"]
     assert ours == pytest.approx(_scipy_p(a, b), rel=1e-12, abs=1e-12)
 
@@ -48,3 +52,10 @@ def test_permutation_p_tells_a_shift_from_noise():
     a, b = rng.normal(10.0, 1.0, (8, 40)), rng.normal(10.0, 1.0, (8, 40))
     assert compare_batches(a, b)["p_perm"] > 0.01
     assert compare_batches(a * 1.1, b)["p_perm"] == pytest.approx(1 / 6435)
+
+
+@pytest.mark.parametrize(("ka", "kb"), [(8, 8), (5, 7)])
+def test_score_table_grows_with_q_and_nu(ka, kb):
+    """The bounds' premise: z^2 grows with q = t^2 / (nu + t^2) and with Welch's nu on the table."""
+    table, _, _ = _score_table(ka, kb)
+    assert np.all(np.diff(table, axis=0) > 0) and np.all(np.diff(table[1:], axis=1) > 0)

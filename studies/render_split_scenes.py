@@ -8,7 +8,8 @@ Per scene: :func:`mspsf.render.mitsuba_ref.multiple_reference` (volpath full min
 same seeds; cached as .npz under ``--cache``), the report's settings (density grid 32, light grid 64^3,
 diffuse grid 32^3, 4 spp, ``ms_skip = 0``), the multiple scattering's mean relative bias with the
 reference's standard error, and the seconds of the render. Variants: ``auto`` (the default),
-``orderN`` (``split_order = N``), ``gridN`` (diffuse grid N^3), ``dirsN`` (N directions), joined with
+``orderN`` (``split_order = N``), ``gridN`` (diffuse grid N^3), ``dirsN`` (N directions), ``resN``
+(light grid N^3), joined with
 ``+`` (e.g. ``auto+grid64``). Lengths in mm.
 """
 
@@ -34,14 +35,19 @@ def variant(text: str) -> RenderSettings:
     """The settings a variant's text names (see the module docstring)."""
     settings = BASE
     for part in text.split("+"):
-        names = (("order", "split_order"), ("grid", "diffuse_resolution"), ("dirs", "directions"))
+        names = (
+            ("order", "split_order"),
+            ("grid", "diffuse_resolution"),
+            ("dirs", "directions"),
+            ("res", "resolution"),
+        )
         for prefix, name in names:
             if part.startswith(prefix):
                 settings = dataclasses.replace(settings, **{name: int(part[len(prefix) :])})
                 break
         else:
             if part != "auto":
-                raise SystemExit(f"variant part {part!r}; valid: auto, orderN, gridN, dirsN")
+                raise SystemExit(f"variant part {part!r}; valid: auto, orderN, gridN, dirsN, resN")
     return settings
 
 

@@ -321,13 +321,16 @@ def jackknife(
     statistic: Callable[[NDArray[np.float64]], Any],
     *,
     level: float = 0.95,
+    what: str = "jackknife replicates",
 ) -> Estimate:
     """Statistic of the batch mean with a delete-one jackknife interval over the batches.
 
     ``theta_i`` is the statistic of the mean of all batches but i; ``stderr = sqrt((n - 1) / n
     sum_i (theta_i - mean theta)^2)`` and the interval is ``value +- t * stderr`` with Student t at
     ``n - 1`` degrees of freedom. Every replicate is computed on a profile almost as clean as the
-    combined one, so a nonlinear statistic's bias on one noisy batch does not enter its error.
+    combined one, so a nonlinear statistic's bias on one noisy batch does not enter its error. A
+    statistic that returns an :class:`Estimate` keeps its note; ``what`` names the replicates in the
+    reason of a NaN one.
 
     >>> e = jackknife([1.0, 2.0, 3.0, 4.0], lambda m: float(m))
     >>> e.value, round(e.stderr, 4)  # the mean's jackknife error is its plain standard error
@@ -337,11 +340,13 @@ def jackknife(
     n = array.shape[0]
     if n < 3:
         raise ValueError(f"batches has {n} batches; the jackknife needs >= 3")
-    value, reason = _scalar(statistic(array.mean(axis=0)))
+    centre = statistic(array.mean(axis=0))
+    value, reason = _scalar(centre)
     if not math.isfinite(value):
         return Estimate.failed(reason or "statistic is NaN on the combined estimate")
     replicates = np.array([_scalar(statistic(mean))[0] for mean in replicate_means(array)])
-    return jackknife_interval(value, replicates, level=level)
+    note = centre.note if isinstance(centre, Estimate) else ""
+    return jackknife_interval(value, replicates, level=level, what=what, note=note)
 
 
 def jackknife_interval(

@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import optimize
 
-from mspsf.validate.bootstrap import jackknife_interval
+from mspsf.validate.bootstrap import jackknife
 from mspsf.validate.estimate import Estimate
 
 __all__ = [
@@ -637,23 +637,6 @@ RADIAL_STATISTICS: dict[str, Statistic] = {
 """The statistics of :func:`radial_width_table` by name, each ``f(r_edges, density) -> Estimate`` (mm)."""
 
 
-def _jackknife(
-    edges: NDArray[np.float64], batches: NDArray[np.float64], statistic: Statistic, level: float
-) -> Estimate:
-    b = batches.shape[0]
-    total = batches.sum(axis=0)
-    centre = statistic(edges, total / b)
-    if not centre.ok:
-        return centre
-    if b < 2:
-        return Estimate(centre.value, reason="one batch: no interval", note=centre.note)
-    leave_one_out = (total[None, :] - batches) / (b - 1)
-    replicates = np.array([statistic(edges, m).value for m in leave_one_out])
-    return jackknife_interval(
-        centre.value, replicates, level=level, what="leave-one-out replicates", note=centre.note
-    )
-
-
 def radial_width_table(
     r_edges: ArrayLike,
     density_batches: ArrayLike,
@@ -695,4 +678,16 @@ def radial_width_table(
         if unknown:
             raise ValueError(f"statistics {unknown!r} are unknown; valid: {sorted(RADIAL_STATISTICS)}")
         chosen = {name: RADIAL_STATISTICS[name] for name in statistics}
-    return {name: _jackknife(edges, batches, stat, level) for name, stat in chosen.items()}
+    n = batches.shape[0]
+    if n < 3:
+        mean = batches.mean(axis=0)
+        reason = f"{n} batch{'es' if n > 1 else ''}: no interval (the jackknife needs >= 3)"
+        return {name: _without_interval(stat(edges, mean), reason) for name, stat in chosen.items()}
+    return {
+        name: jackknife(batches, functools.partial(stat, edges), level=level, what="leave-one-out replicates")
+        for name, stat in chosen.items()
+    }
+
+
+def _without_interval(estimate: Estimate, reason: str) -> Estimate:
+    return estimate if not estimate.ok else Estimate(estimate.value, reason=reason, note=estimate.note)

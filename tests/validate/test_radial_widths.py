@@ -235,7 +235,7 @@ def test_width_table_values_and_failures():
         assert estimate.method == "jackknife-t"
         assert estimate.low < estimate.value < estimate.high
     single = radial.radial_width_table(EDGES, runs[:1], statistics=["r50"])["r50"]
-    assert single.ok and not single.has_interval and "one batch" in single.reason
+    assert single.ok and not single.has_interval and single.reason.startswith("1 batch: no interval")
     empty = radial.radial_width_table(EDGES, np.zeros((4, 60)))["fwhm_smooth"]
     assert not empty.ok and "no signal" in empty.reason
 

@@ -1,0 +1,99 @@
+"""The width model (mspsf.model.width_model) against the transport solution it represents.
+
+References: the transport solver (:mod:`mspsf.model.transport`, checked in test_transport.py and against
+the Monte Carlo in docs/transport.md), run here with its default discretisation (the fit used 3 polar
+nodes per panel) at two held-out media of the fit study (drawn at random, not in the fit grid), the
+widths computed as the Monte Carlo's are (:func:`mspsf.validate.radial_profiles.radial_profiles`,
+:func:`mspsf.validate.radial.second_moment_radius`); and an analytic surface that the fit must
+reproduce exactly. A coefficient changed on purpose must fail the 5 % check.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mspsf.model import width_model as wm
+from mspsf.model.transport import transport_tallies
+from mspsf.scene import HenyeyGreenstein, Medium
+from mspsf.validate.radial import RADIAL_STATISTICS
+from mspsf.validate.radial_profiles import radial_profiles
+
+DISTANCES = np.array([30.0, 60.0, 90.0, 120.0, 150.0, 180.0])
+R_EDGES = np.arange(0.0, 501.0)
+HELD_OUT = ((0.1644, 0.8628), (0.4744, 0.5868))
+"""Two media of the held-out draw of studies/width_model_grid.py (b in 1/mm, g; its 3rd and 4th, to 4
+digits), not in the fit grid."""
+
+
+def _transport_rms(b: float, g: float) -> dict[str, np.ndarray]:
+    """rms radii (mm) at DISTANCES of the 12 mm window-averaged transport profiles, per quantity."""
+    edges = np.arange(0.0, 185.0, 4.0)  # the Monte Carlo's x bins; those within 8 mm of a distance
+    x_edges = edges[np.any(np.abs(edges[:, None] - DISTANCES[None, :]) <= 8.0, axis=1)]
+    t = transport_tallies(Medium(0.0003, b, HenyeyGreenstein(g)), 184.0, R_EDGES, x_edges, math.radians(5.0))
+    centres = 0.5 * (x_edges[1:] + x_edges[:-1])
+    out = {}
+    for quantity, tally in (("fluence_rms", t.radial_fluence), ("events_rms", t.radial_slice)):
+        profiles = radial_profiles(tally, centres, DISTANCES, window=12.0)
+        out[quantity] = np.array([RADIAL_STATISTICS["rms_radius"](R_EDGES, p).value for p in profiles])
+    return out
+
+
+@pytest.fixture(scope="module")
+def transport_rms() -> list[dict[str, np.ndarray]]:
+    return [_transport_rms(b, g) for b, g in HELD_OUT]
+
+
+def _errors(widths: list[dict[str, np.ndarray]]) -> dict[str, float]:
+    """Largest relative model error per quantity over the held-out media and distances."""
+    return {
+        q: max(
+            float(np.max(np.abs(wm.width_model(q, b, g, DISTANCES) / w[q] - 1.0)))
+            for (b, g), w in zip(HELD_OUT, widths, strict=True)
+        )
+        for q in wm.QUANTITIES
+    }
+
+
+def test_model_within_5_percent_of_transport_at_held_out_media(transport_rms) -> None:
+    """Measured largest errors: fluence 1.6 %, events 2.8 % (both at the first medium, 30 mm); over the
+    110 held-out media of the fit study 2.3 % and 3.95 % (docs/transport.md)."""
+    errors = _errors(transport_rms)
+    assert all(e <= 0.05 for e in errors.values()), errors
+
+
+def test_a_wrong_coefficient_fails(transport_rms, monkeypatch) -> None:
+    """The fluence's constant term raised by ln 1.06 and the events' table 6 % too high are caught
+    (largest errors then 7.7 % and 9.0 %)."""
+    wrong = list(wm.FLUENCE_COEFFICIENTS)
+    wrong[0] += math.log(1.06)
+    monkeypatch.setattr(wm, "FLUENCE_COEFFICIENTS", tuple(wrong))
+    monkeypatch.setattr(wm, "EVENTS_TABLE", tuple(1.06 * v for v in wm.EVENTS_TABLE))
+    errors = _errors(transport_rms)
+    assert errors["fluence_rms"] > 0.05 and errors["events_rms"] > 0.05, errors
+
+
+def test_fit_reproduces_an_analytic_surface() -> None:
+    """ln W = ln(0.1 x sqrt(b x (1 - g))) is linear in the normalised variables: the fit is exact."""
+    rng = np.random.default_rng(3)
+    b = np.exp(rng.uniform(math.log(0.01), 0.0, 200))
+    g = rng.uniform(0.5, 0.95, 200)
+    x = rng.uniform(30.0, 180.0, 200)
+    truth = np.log(0.1 * x * np.sqrt(b * x * (1.0 - g)))
+    coefficients = wm.fit_coefficients(b, g, x, truth)
+    assert np.max(np.abs(wm.design_matrix(b, g, x) @ coefficients - truth)) < 1e-10
+
+
+@pytest.mark.parametrize("args", [(0.005, 0.9, 60.0), (0.2, 0.97, 60.0), (0.2, 0.9, 200.0)])
+def test_outside_the_domain_raises(args) -> None:
+    with pytest.raises(ValueError, match="outside the width model's domain"):
+        wm.width_model("fluence_rms", *args)
+    with pytest.raises(ValueError, match="outside the width model's domain"):
+        wm.width_model("events_rms", *args)
+
+
+def test_unknown_quantity_raises() -> None:
+    with pytest.raises(ValueError, match="quantity"):
+        wm.width_model("fluence_fwhm", 0.2, 0.9, 60.0)

@@ -316,19 +316,22 @@ def _half_radius(coefficients: Sequence[float], level: float) -> float:
     return math.sqrt(u)
 
 
-def _falls_below(
-    centres: NDArray[np.float64], smooth: NDArray[np.float64], inner: float, level: float
-) -> float:
-    """The first radius beyond ``inner`` (mm) where the smoothed profile, linear between the bins'
-    centres, falls below ``level``; the last centre if it never does."""
-    below = np.flatnonzero((smooth < level) & (centres > inner))
-    if below.size == 0:
-        return float(centres[-1])
-    j = int(below[0])
-    if j == 0 or centres[j - 1] <= inner:
-        return float(max(inner, centres[j - 1] if j else inner))
-    step = (smooth[j - 1] - level) / (smooth[j - 1] - smooth[j])
-    return float(centres[j - 1] + step * (centres[j] - centres[j - 1]))
+def _blocks(centres: NDArray[np.float64], monotone: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+    """A non-increasing step profile as a strictly decreasing curve: each run of equal values (a block
+    of the isotonic fit) becomes one point at its bins' mean radius (mm)."""
+    starts = np.flatnonzero(np.r_[True, np.diff(monotone) != 0])
+    ends = np.r_[starts[1:], monotone.size]
+    radii = np.array([centres[a:b].mean() for a, b in zip(starts, ends, strict=True)])
+    return radii, monotone[starts]
+
+
+def _falls_below(curve: tuple[NDArray, NDArray], inner: float, level: float) -> float:
+    """The radius (mm, at least ``inner``) where the decreasing ``curve`` (:func:`_blocks`), linear
+    between its points, falls to ``level``; its last point if it never does."""
+    radii, values = curve
+    if level <= values[-1]:
+        return float(radii[-1])
+    return max(inner, float(np.interp(-level, -values, radii)))
 
 
 def _fit_core(
@@ -338,11 +341,14 @@ def _fit_core(
     inner = edges[1] if r_min is None else r_min
     first = _first_bin(edges, inner)
     centres = 0.5 * (edges[first:-1] + edges[first + 1 :])
-    padded = np.concatenate([[rho[first]], rho[first:], [rho[-1]]])
-    smooth = 0.25 * padded[:-2] + 0.5 * padded[1:-1] + 0.25 * padded[2:]
-    outer = _falls_below(centres, smooth, inner, floor * smooth.max())
+    monotone = optimize.isotonic_regression(
+        rho[first:], weights=np.diff(edges[first:] ** 2), increasing=False
+    ).x
+    curve = _blocks(centres, monotone)
+    outer = _falls_below(curve, inner, floor * monotone.max())
     need = degree + 3
     theta = None
+    last_step = None
     for _ in range(_MAX_WINDOW_ITERATIONS):
         share = _window_share(edges, inner, outer)
         if np.count_nonzero(share) < need:
@@ -357,16 +363,21 @@ def _fit_core(
             return SmoothCoreFit(math.nan, math.nan, reason=fitted)
         theta = fitted
         r_half = _half_radius(theta[1:], 0.5)
-        new_outer = _falls_below(centres, smooth, inner, floor * math.exp(theta[0]))
+        new_outer = _falls_below(curve, inner, floor * math.exp(theta[0]))
         new_inner = (
             inner
             if r_min is not None or not math.isfinite(r_half)
             else max(edges[1], INNER_FRACTION * r_half)
         )
-        moved = max(abs(new_outer - outer), abs(new_inner - inner))
-        inner, outer = new_inner, new_outer
+        step = (new_inner - inner, new_outer - outer)
+        moved = max(abs(step[0]), abs(step[1]))
         if moved <= _WINDOW_TOLERANCE * outer:
+            inner, outer = new_inner, new_outer
             break
+        if last_step is not None and step[1] * last_step[1] < 0:
+            step = (0.5 * step[0], 0.5 * step[1])  # the ends overshoot: damp them
+        inner, outer = inner + step[0], outer + step[1]
+        last_step = step
     else:
         return SmoothCoreFit(
             math.nan, math.nan, reason=f"core window did not settle in {_MAX_WINDOW_ITERATIONS} refits"
@@ -405,9 +416,15 @@ def fit_smooth_core(
     the profile inside ``r_min`` is left out and the peak is the model's value at r = 0. By default
     ``r_min = max(second edge, INNER_FRACTION r_half)``, so in u = r^2 the window spans about
     ``[0.25, 2.7] u_half`` (floor 0.15): the extrapolation to the axis is short, and a cusp confined to
-    r < r_half / 2 does not enter. The window runs out to where the profile ([1, 2, 1]-smoothed, linear
-    between bin centres) first falls below ``floor`` of the fitted peak. Both ends are refitted until
-    they move by less than 1e-5 of the outer radius, each fit started from the last.
+    r < r_half / 2 does not enter. The window runs out to where the profile's best non-increasing fit
+    (``scipy.optimize.isotonic_regression``, weights = annulus areas; each of its flat blocks one
+    point at the block's mean radius, linear between them) falls to ``floor`` of the fitted peak: a
+    noisy tail crosses that level once and without a jump, so the end moves continuously with the
+    data and the refits settle (crossing the raw bins' steps made some refits cycle between two
+    windows). Both ends are refitted until
+    they move by less than 1e-5 of the outer radius, each fit started from the last; a step of the
+    outer end that reverses the last one is halved (where the window's feedback overshoots, the
+    undamped ends cycled between two windows).
 
     The window's ends are continuous radii, not whole bins: a bin the window cuts counts with the share
     of it inside (in u) in the likelihood, so the estimate moves continuously with the data. (A window

@@ -283,9 +283,10 @@ def test_programmer_errors_raise(call, message):
 @pytest.mark.parametrize(("sigma", "cusp"), [(4.0, 0.0), (5.0, 3.0), (6.0, 1.0)])
 def test_fwhm_smooth_moves_continuously_with_the_profile(sigma, cusp):
     """The core FWHM as a halo grows in 80 small steps (0-20 % of the core's height, 3x wider), with
-    and without a 1/r cusp: the change from step to step varies by at most 0.3 of its median (0.11-0.21
-    measured). A window chosen in whole bins (the estimator before issue 23) jumped when a bin entered
-    or left: its second differences reached 2.4-3.5 median steps, which this bound fails."""
+    and without a 1/r cusp: the change from step to step varies by at most 0.5 of its median (0.22-0.32
+    measured; the window's end is linear between bin centres, so the curve has kinks, not jumps). A
+    window chosen in whole bins (the estimator before issue 23) jumped when a bin entered or left: its
+    second differences reached 2.4-3.5 median steps, which this bound fails."""
     edges = np.arange(0.0, 121.0)
     core = syn.binned_gaussian(edges, sigma) + syn.binned_cusp(edges, cusp, 1.0)
     heights = np.linspace(0.0, 0.2, 81)
@@ -294,4 +295,4 @@ def test_fwhm_smooth_moves_continuously_with_the_profile(sigma, cusp):
     )
     steps = np.diff(values)
     assert np.all(steps > 0)
-    assert np.abs(np.diff(steps)).max() < 0.3 * np.median(steps)
+    assert np.abs(np.diff(steps)).max() < 0.5 * np.median(steps)

@@ -62,7 +62,8 @@ def main() -> None:
         if v.size < 3:
             print(f"fwhm_core_{variable}[b={b:g},x={x:g}] | {v.size} | unresolved")
             continue
-        z = [(v[i] - np.delete(v, i).mean()) / np.hypot(se[i], np.median(se) / np.sqrt(v.size - 1)) for i in range(v.size)]
+        others_se = np.median(se) / np.sqrt(v.size - 1)
+        z = [(v[i] - np.delete(v, i).mean()) / np.hypot(se[i], others_se) for i in range(v.size)]
         print(
             f"fwhm_core_{variable}[b={b:g},x={x:g}] | {v.size} | {v.mean():.4g} | {v.std(ddof=1):.3g} | "
             f"{np.median(se):.3g} | {v.std(ddof=1) / np.median(se):.2f} | {np.max(np.abs(z)):.2f}"

@@ -49,9 +49,8 @@ def main() -> None:
         ok = np.isfinite(v) & np.isfinite(se)
         if ok.sum() >= 3:
             ratio = v[ok].std(ddof=1) / np.median(se[ok])
-            print(
-                f"{x:g} | {v[ok].mean():.4g} | {v[ok].std(ddof=1):.3g} | {np.median(se[ok]):.3g} | {ratio:.2f}"
-            )
+            spread, typical = v[ok].std(ddof=1), np.median(se[ok])
+            print(f"{x:g} | {v[ok].mean():.4g} | {spread:.3g} | {typical:.3g} | {ratio:.2f}")
     s0, s0_se, k, k_se = np.array(fits).T
     print(f"s0 mfp: mean {s0.mean():.4g}, sd {s0.std(ddof=1):.3g}, median se {np.median(s0_se):.3g}")
     print(f"k: mean {k.mean():.4g}, sd {k.std(ddof=1):.3g}, median se {np.median(k_se):.3g}")

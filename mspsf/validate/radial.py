@@ -269,31 +269,43 @@ def _fit_core_window(
     if positive.sum() < degree + 2:
         return f"fewer than {degree + 2} bins with positive density in the fit window"
     scale = u_scale ** np.arange(degree + 1)
-    if start is None:
-        mid = 0.5 * (u_lo + u_hi)
-        theta0 = np.polynomial.polynomial.polyfit(
+    mid = 0.5 * (u_lo + u_hi)
+    starts = [
+        np.polynomial.polynomial.polyfit(
             mid[positive],
             np.log(counts[positive] / width[positive]),
             degree,
             w=np.sqrt(share[positive] * counts[positive]),
         )
-    else:
-        theta0 = start * scale
-        theta0[0] = start[0] - math.log(total)
-    result = optimize.minimize(
-        lambda t: _core_nll(t, design, weights, counts, share)[:2],
-        theta0,
-        jac=True,
-        hess=lambda t: _core_nll(t, design, weights, counts, share)[2],
-        method="trust-exact",
-        options={"gtol": 1e-9},
-    )
-    # trust-exact stops with "bad approximation" once rounding limits the step: converged all the same.
-    if not (np.all(np.isfinite(result.x)) and (result.success or np.abs(result.jac).max() < 1e-7)):
-        return f"core fit did not converge ({result.message})"
-    theta = result.x / scale
-    theta[0] += math.log(total)
-    return theta
+    ]
+    if start is not None:  # the last window's fit first, then the log-polynomial fit if that fails
+        warm = start * scale
+        warm[0] = start[0] - math.log(total)
+        starts.insert(0, warm)
+    message = ""
+    for theta0 in starts:
+        # a trial step may overflow the model on some bin: rejected by its value, or (a start far from
+        # the data) ending the try, when the next start is taken
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):
+                result = optimize.minimize(
+                    lambda t: _core_nll(t, design, weights, counts, share)[:2],
+                    theta0,
+                    jac=True,
+                    hess=lambda t: _core_nll(t, design, weights, counts, share)[2],
+                    method="trust-exact",
+                    options={"gtol": 1e-9},
+                )
+        except (ValueError, np.linalg.LinAlgError) as error:
+            message = str(error)
+            continue
+        # trust-exact stops with "bad approximation" once rounding limits the step: converged all the same.
+        if np.all(np.isfinite(result.x)) and (result.success or np.abs(result.jac).max() < 1e-7):
+            theta = result.x / scale
+            theta[0] += math.log(total)
+            return theta
+        message = result.message
+    return f"core fit did not converge ({message})"
 
 
 def _window_share(edges: NDArray[np.float64], r_min: float, r_max: float) -> NDArray[np.float64]:
@@ -332,6 +344,19 @@ def _falls_below(curve: tuple[NDArray, NDArray], inner: float, level: float) -> 
     if level <= values[-1]:
         return float(radii[-1])
     return max(inner, float(np.interp(-level, -values, radii)))
+
+
+def _relaxed(step: float, last: float) -> float:
+    """A step of the window's fixed-point iteration, given the last raw one: halved when it reverses it
+    (an overshoot, which undamped cycles between two windows), extrapolated geometrically (Aitken, at
+    most 10x) when it shrinks by less than 10 % in the same direction (a contraction near 1, which
+    would take hundreds of refits), else as it is."""
+    if step * last < 0:
+        return 0.5 * step
+    ratio = step / last if last else 0.0
+    if 0.9 < ratio < 1.0:
+        return step / max(1.0 - ratio, 0.1)
+    return step
 
 
 def _fit_core(
@@ -374,10 +399,11 @@ def _fit_core(
         if moved <= _WINDOW_TOLERANCE * outer:
             inner, outer = new_inner, new_outer
             break
-        if last_step is not None and step[1] * last_step[1] < 0:
-            step = (0.5 * step[0], 0.5 * step[1])  # the ends overshoot: damp them
+        raw = step
+        if last_step is not None:
+            step = tuple(_relaxed(now, before) for now, before in zip(step, last_step, strict=True))
         inner, outer = inner + step[0], outer + step[1]
-        last_step = step
+        last_step = raw
     else:
         return SmoothCoreFit(
             math.nan, math.nan, reason=f"core window did not settle in {_MAX_WINDOW_ITERATIONS} refits"
@@ -422,9 +448,10 @@ def fit_smooth_core(
     noisy tail crosses that level once and without a jump, so the end moves continuously with the
     data and the refits settle (crossing the raw bins' steps made some refits cycle between two
     windows). Both ends are refitted until
-    they move by less than 1e-5 of the outer radius, each fit started from the last; a step of the
-    outer end that reverses the last one is halved (where the window's feedback overshoots, the
-    undamped ends cycled between two windows).
+    they move by less than 1e-5 of the outer radius, each fit started from the last; a step that
+    reverses the last one is halved and one that shrinks slowly is extrapolated (:func:`_relaxed`:
+    undamped, the ends cycled between two windows in some replicates, or crept for hundreds of
+    refits).
 
     The window's ends are continuous radii, not whole bins: a bin the window cuts counts with the share
     of it inside (in u) in the likelihood, so the estimate moves continuously with the data. (A window

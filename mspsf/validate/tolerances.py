@@ -279,6 +279,14 @@ def _source_from(data: Mapping[str, Any] | None, default: Source | None, where: 
     return Source.from_dict(data, where)
 
 
+def _photon_count(value: Any, where: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(
+            f"{where}: resolves_at = {value!r} is not valid; expected a photon count (an integer >= 0)"
+        )
+    return value
+
+
 def load_tolerances(path: str | Path) -> dict[str, Tolerance]:
     """Read a reference file; ValueError naming the quantity and key for any bad entry.
 
@@ -335,7 +343,7 @@ def load_tolerances(path: str | Path) -> dict[str, Tolerance]:
             source=_source_from(entry.get("source"), default, f"{path}: quantity {name!r} source"),
             description=str(entry.get("description", "")),
             informational=str(entry.get("informational", "")),
-            resolves_at=int(entry.get("resolves_at", 0)),
+            resolves_at=_photon_count(entry.get("resolves_at", 0), f"{path}: quantity {name!r}"),
         )
     return out
 

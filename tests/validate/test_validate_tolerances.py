@@ -187,6 +187,8 @@ HEADER = '[source]\nrun_id = "r"\nphotons = 1\ndate = "d"\ncode_version = "v"\n'
         ('[quantities."s0"]\nreference = 8.0\nstderr = 0.1\ndof = 0\n', "dof = 0.0"),
         ('[quantities."s0"]\nreference = nan\nstderr = 0.1\ndof = 7\n', "needs 'informational'"),
         ('[quantities."s0"]\nreference = 8.0\nstderr = 0.1\ndof = 7\ntol = 3\n', "unknown keys"),
+        ('[quantities."s0"]\nreference = 8.0\nstderr = 0.1\ndof = 7\nresolves_at = "many"\n', "photon count"),
+        ('[quantities."s0"]\nreference = 8.0\nstderr = 0.1\ndof = 7\nresolves_at = -5\n', "resolves_at = -5"),
         (
             '[source.extra]\nx = 1\n[quantities."s0"]\nreference = 8.0\nstderr = 0.1\ndof = 7\n',
             "unknown keys",

@@ -26,15 +26,22 @@ from mspsf.validate.radial_analysis import RadialOptions, radial_widths_from_dat
 VARIABLES = ("radial_fluence", "radial_slice")
 
 
-def _seeds(text: str) -> list[int]:
-    low, _, high = text.partition("-")
-    return list(range(int(low), int(high or low) + 1))
+def seeds_parser(description: str) -> argparse.ArgumentParser:
+    """The seed studies' common options: ``--store`` and ``--seeds`` (a range such as 2000-2019, the
+    calibration runs' seeds)."""
+
+    def seed_range(text: str) -> list[int]:
+        low, _, high = text.partition("-")
+        return list(range(int(low), int(high or low) + 1))
+
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--store", required=True)
+    parser.add_argument("--seeds", type=seed_range, default=seed_range("2000-2019"))
+    return parser
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--store", required=True)
-    parser.add_argument("--seeds", type=_seeds, default=_seeds("2000-2019"))
+    parser = seeds_parser(__doc__.splitlines()[0])
     parser.add_argument("--b", type=float, nargs="+", default=[0.05, 0.1, 0.2])
     args = parser.parse_args()
     store = Store(args.store)

@@ -7,10 +7,10 @@ slice at b = 0.4611 scattered 3.4-4.5 times their errors over the 20 calibration
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 
 import numpy as np
+from core_window_seeds import seeds_parser  # studies/ is on the path when run as a script
 
 from mspsf import validate as va
 from mspsf.runs.mc_batches import run_batches
@@ -19,15 +19,8 @@ from mspsf.store import Store
 from mspsf.validate.radial_analysis import RadialOptions, radial_fwhm_curve, radial_shift_factor
 
 
-def _seeds(text: str) -> list[int]:
-    low, _, high = text.partition("-")
-    return list(range(int(low), int(high or low) + 1))
-
-
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--store", required=True)
-    parser.add_argument("--seeds", type=_seeds, default=_seeds("2000-2019"))
+    parser = seeds_parser(__doc__.splitlines()[0])
     parser.add_argument("--b", type=float, default=0.4611)
     parser.add_argument("--variable", default="radial_slice")
     args = parser.parse_args()

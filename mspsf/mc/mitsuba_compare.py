@@ -138,10 +138,12 @@ def _chi2_bounds(t2: np.ndarray, nu: np.ndarray, ka: int, kb: int) -> tuple[np.n
     return np.where(rows_off, np.nan, lower), np.where(rows_off, np.nan, upper)
 
 
-def _permutation_exceedances(pooled: np.ndarray, ka: int, threshold: float, block: int = 1 << 21) -> int:
+def _permutation_exceedances(
+    pooled: np.ndarray, ka: int, threshold: float, block: int = 1 << 21
+) -> tuple[int, int]:
     """How many relabellings of the ``pooled`` (n, bins) batches into ``ka`` and ``n - ka``
-    (:func:`_relabellings`) have a chi-square ``sum z^2`` of at least ``threshold``, in array
-    operations over blocks of ``block`` elements.
+    (:func:`_relabellings`) have a chi-square ``sum z^2`` of at least ``threshold``, and how many there
+    are, in array operations over blocks of ``block`` elements.
 
     Group means and variances come from matrix products of the relabellings with the batches centred
     on the pooled mean (a shift changes neither the difference of means nor the variances, and keeps
@@ -174,7 +176,7 @@ def _permutation_exceedances(pooled: np.ndarray, ka: int, threshold: float, bloc
         if np.any(exact):
             z = _normal_scores(difference[exact], va[exact], vb[exact], ka, kb)
             count += int(np.sum(np.sum(z**2, axis=1) >= threshold))
-    return count
+    return count, len(masks)
 
 
 def _check_batches(a: Any, b: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -208,7 +210,8 @@ def compare_batches(
     a, b, pooled = a[:, keep], b[:, keep], pooled[:, keep]
     z, chi2 = _scores(a, b)
     threshold = chi2 * (1 - 1e-9)
-    p_perm = _permutation_exceedances(pooled, len(a), threshold) / len(_relabellings(len(pooled), len(a)))
+    exceeding, relabellings = _permutation_exceedances(pooled, len(a), threshold)
+    p_perm = exceeding / relabellings
     bound = float(stats.norm.isf(alpha / (2 * z.size)))
     max_z = float(np.abs(z).max())
     return {

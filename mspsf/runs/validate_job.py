@@ -201,8 +201,7 @@ def false_alarm_lines(
     for seed, failed in zip(range(CALIBRATION_SEED, CALIBRATION_SEED + len(failures)), failures, strict=True):
         if failed:
             lines.append(f"  seed {seed}: {', '.join(failed)}")
-    measured = {name: va.Estimate(tol.reference, stderr=tol.stderr) for name, tol in references.items()}
-    warnings = va.calibration_warnings(measured, calibration, dof=config.batches - 1)
+    warnings = va.calibration_warnings(references, calibration, dof=config.batches - 1)
     return lines + [f"calibration warning: {line}" for line in warnings]
 
 

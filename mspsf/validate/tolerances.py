@@ -243,10 +243,11 @@ class Tolerance:
         if not self.unit:
             key = _family_key(self.name, DEFAULT_UNITS)
             object.__setattr__(self, "unit", DEFAULT_UNITS[key] if key else "")
-        if not (isinstance(self.resolves_at, int) and self.resolves_at >= 0):
+        count = self.resolves_at
+        if isinstance(count, bool) or not (isinstance(count, int) and count >= 0):
             raise ValueError(
-                f"quantity {self.name!r}: resolves_at = {self.resolves_at!r} is not valid; "
-                "expected an integer >= 0"
+                f"quantity {self.name!r}: resolves_at = {count!r} is not valid; "
+                "expected a photon count (an integer >= 0)"
             )
         if self.source is None:
             raise ValueError(f"quantity {self.name!r}: no source (run_id, photons, date, code_version) given")
@@ -277,14 +278,6 @@ def _source_from(data: Mapping[str, Any] | None, default: Source | None, where: 
     if not isinstance(data, Mapping):
         raise ValueError(f"{where} is {data!r}; expected a table with run_id, photons, date, code_version")
     return Source.from_dict(data, where)
-
-
-def _photon_count(value: Any, where: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError(
-            f"{where}: resolves_at = {value!r} is not valid; expected a photon count (an integer >= 0)"
-        )
-    return value
 
 
 def load_tolerances(path: str | Path) -> dict[str, Tolerance]:
@@ -343,7 +336,7 @@ def load_tolerances(path: str | Path) -> dict[str, Tolerance]:
             source=_source_from(entry.get("source"), default, f"{path}: quantity {name!r} source"),
             description=str(entry.get("description", "")),
             informational=str(entry.get("informational", "")),
-            resolves_at=_photon_count(entry.get("resolves_at", 0), f"{path}: quantity {name!r}"),
+            resolves_at=entry.get("resolves_at", 0),
         )
     return out
 
@@ -405,29 +398,29 @@ def _calibration_reason(
 
 
 def calibration_warnings(
-    reference: Mapping[str, Estimate],
+    references: Mapping[str, Tolerance],
     calibration: Sequence[Mapping[str, Estimate]],
     *,
     dof: float,
 ) -> list[str]:
-    """Entries whose calibration runs show a problem the check will meet, one line each: runs that
-    scatter by more than :data:`MAX_SCATTER_RATIO` times their rms standard error (the interval
-    undercovers), or whose mean differs from the reference beyond the Bonferroni critical value of the
-    combined error (the value depends on the photon count). They stay checked: such an entry is a
-    cause to find, not one to silence.
+    """Reference entries whose calibration runs (standard errors at ``dof`` degrees of freedom) show
+    a problem the check will meet, one line each: runs that scatter by more than
+    :data:`MAX_SCATTER_RATIO` times their rms standard error (the interval undercovers), or whose mean
+    differs from the reference beyond the Bonferroni critical value of the combined error (the value
+    depends on the photon count). They stay checked: such an entry is a cause to find, not one to
+    silence.
 
+    >>> ref = {"k[b=1]": Tolerance("k[b=1]", 10.0, 0.08, 7, source=Source("r1", 10**7, "2026-12-21", "0"))}
     >>> runs = [{"k[b=1]": Estimate(v, v - 0.2, v + 0.2, stderr=0.08)} for v in (10.0, 10.1, 12.0, 9.9)]
-    >>> calibration_warnings({"k[b=1]": Estimate(10.0, 9.8, 10.2, stderr=0.08)}, runs, dof=7)[0][:40]
+    >>> calibration_warnings(ref, runs, dof=7)[0][:40]
     'k[b=1]: its standard errors understate t'
     """
     lines = []
     k = len(calibration)
-    for name, value in reference.items():
-        est = as_estimate(value)
+    for name, entry in references.items():
         runs = [as_estimate(run.get(name, Estimate.failed("not measured"))) for run in calibration]
-        if k < 2 or not est.ok or not all(e.ok and e.has_interval for e in runs):
+        if k < 2 or not math.isfinite(entry.reference) or not all(e.ok and e.has_interval for e in runs):
             continue
-        stderr = stderr_of(est, dof)
         values = np.array([e.value for e in runs])
         spread = float(values.std(ddof=1))
         typical = float(np.sqrt(np.mean([stderr_of(e, dof) ** 2 for e in runs])))
@@ -437,13 +430,16 @@ def calibration_warnings(
                 f"scatter by {spread:.3g}, their standard errors are {typical:.3g}"
             )
             continue
-        offset = float(values.mean()) - est.value
-        se = math.hypot(spread / math.sqrt(k), stderr)
-        crit = critical_value(len(reference), welch_dof(spread / math.sqrt(k), k - 1, stderr, dof))
+        offset = float(values.mean()) - entry.reference
+        se = math.hypot(spread / math.sqrt(k), entry.stderr)
+        crit = critical_value(
+            len(references), welch_dof(spread / math.sqrt(k), k - 1, entry.stderr, entry.dof)
+        )
         if abs(offset) > crit * se:
             lines.append(
                 f"{name}: its value depends on the photon count: the mean of {k} calibration runs is "
-                f"{values.mean():.4g}, the reference {est.value:.4g} ({offset / se:+.1f} standard errors)"
+                f"{values.mean():.4g}, the reference {entry.reference:.4g} "
+                f"({offset / se:+.1f} standard errors)"
             )
     return lines
 

@@ -259,7 +259,7 @@ def test_calibration_runs_mark_only_what_they_do_not_resolve() -> None:
     tol = tolerances_from_measured(reference, source=SRC, dof=7, check_photons=10**7, calibration=runs)
     assert [n for n in names if tol[n].checked] == names[:3]
     assert "unresolved" in tol["wide[b=1]"].informational and tol["wide[b=1]"].resolves_at > 10**7
-    warnings = calibration_warnings(reference, runs, dof=7)
+    warnings = calibration_warnings(tol, runs, dof=7)
     assert len(warnings) == 2
     assert warnings[0].startswith("overdispersed[b=1]: its standard errors understate the scatter")
     assert warnings[1].startswith("offset[b=1]: its value depends on the photon count")

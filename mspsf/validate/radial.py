@@ -328,6 +328,18 @@ def _half_radius(coefficients: Sequence[float], level: float) -> float:
     return math.sqrt(u)
 
 
+def _monotone_profile(
+    edges: NDArray[np.float64], rho: NDArray[np.float64], first: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The bins from ``first`` on: their centres (mm) and the profile's best non-increasing fit
+    (weighted least squares, ``scipy.optimize.isotonic_regression``, weights = annulus areas)."""
+    centres = 0.5 * (edges[first:-1] + edges[first + 1 :])
+    monotone = optimize.isotonic_regression(
+        rho[first:], weights=np.diff(edges[first:] ** 2), increasing=False
+    )
+    return centres, monotone.x
+
+
 def _blocks(centres: NDArray[np.float64], monotone: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
     """A non-increasing step profile as a strictly decreasing curve: each run of equal values (a block
     of the isotonic fit) becomes one point at its bins' mean radius (mm)."""
@@ -364,11 +376,7 @@ def _fit_core(
 ) -> SmoothCoreFit:
     """The core fit of :func:`fit_smooth_core`: the window's ends refitted until they stop moving."""
     inner = edges[1] if r_min is None else r_min
-    first = _first_bin(edges, inner)
-    centres = 0.5 * (edges[first:-1] + edges[first + 1 :])
-    monotone = optimize.isotonic_regression(
-        rho[first:], weights=np.diff(edges[first:] ** 2), increasing=False
-    ).x
+    centres, monotone = _monotone_profile(edges, rho, _first_bin(edges, inner))
     curve = _blocks(centres, monotone)
     outer = _falls_below(curve, inner, floor * monotone.max())
     need = degree + 3
@@ -616,11 +624,7 @@ def fwhm_conditioning(
     nan = math.nan
     if problem:
         return FwhmConditioning(nan, nan, nan, nan, False, f"conditioning not measured: {problem}")
-    first = _first_bin(edges, inner)
-    mids = 0.5 * (edges[first:-1] + edges[first + 1 :])
-    monotone = optimize.isotonic_regression(
-        rho[first:], weights=np.diff(edges[first:] ** 2), increasing=False
-    ).x
+    mids, monotone = _monotone_profile(edges, rho, _first_bin(edges, inner))
     if peak is None:
         core = fit_smooth_core(edges, rho)
         peak = core.peak if core.ok else float(monotone[0])

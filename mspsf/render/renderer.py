@@ -40,7 +40,9 @@ from mspsf.render.tables import ModelTables, model_tables
 from mspsf.render.weights import MSWeight, scattered_share, transport_coefficient
 from mspsf.scene import check_positive
 
-__all__ = ["LightData", "MSWeight", "RenderResult", "RenderSettings", "Renderer", "render"]
+__all__ = [
+    "LightData", "MSWeight", "RenderResult", "RenderSettings", "Renderer", "render", "voxel_mean_density",
+]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -151,6 +153,29 @@ class RenderResult:
         return self.emission + self.single + self.multiple
 
 
+def _overlaps(grid: GridSpec, axis: int, cells: int, lo: float, cell: float) -> np.ndarray:
+    """The share of each of ``grid``'s voxels along ``axis`` (rows) that lies in each of ``cells`` cells
+    of ``cell`` mm from ``lo`` (columns)."""
+    out = grid.origin[axis] + np.arange(grid.dims[axis] + 1) * grid.h
+    into = lo + np.arange(cells + 1) * cell
+    start = np.maximum(out[:-1, None], into[None, :-1])
+    return np.clip(np.minimum(out[1:, None], into[None, 1:]) - start, 0.0, None) / grid.h
+
+
+def voxel_mean_density(scene: RenderScene, grid: GridSpec) -> np.ndarray:
+    """The scene's density averaged over each voxel of ``grid`` (the nearest-voxel density box-filtered,
+    zero outside the box): a coarser grid holds the same mass in the same place. A sample at a voxel's
+    centre would not: where the density grid is finer along an axis, the coarse centres fall on its
+    cell boundaries, and one of every two or four cells stands for all (the plume's 16 x 16 x 32 diffuse
+    grid on its 32^3 density: MS bias -10.4 % against -1.9 % with the mean, 64x64; docs/renderer.md)."""
+    rho = scene.density_array()
+    for axis in range(3):
+        cell = scene.size[axis] / rho.shape[axis]
+        weights = _overlaps(grid, axis, rho.shape[axis], scene.box_min[axis], cell)
+        rho = np.moveaxis(np.tensordot(weights, rho, axes=(1, axis)), 0, axis)
+    return rho
+
+
 def light_grid(scene: RenderScene, resolution: int) -> GridSpec:
     """Cubic voxels, ``resolution`` along the longest side, from ``box_min`` (may overhang box_max)."""
     size = np.array(scene.size)
@@ -231,13 +256,14 @@ class Renderer:
         """The diffuse light of ``light`` on :attr:`diffuse_grid` (voxel centres inside occluders hold
         none): the radiance toward the camera per unit scattering coefficient
         (:mod:`mspsf.render.ordinates`) of the split's diffuse light, whose source is
-        ``b (1 - f) R`` with the reduced beam ``R = E V e^{-(a + b (1 - f)) col}``."""
+        ``b (1 - f) R`` with the reduced beam ``R = E V e^{-(a + b (1 - f)) col}``; the density is each
+        voxel's mean (:func:`voxel_mean_density`), the column the one to its centre."""
         grid = self.diffuse_grid
         self.k.r_min = 0.5 * grid.h
         cols = self.k.columns(light, grid)
         self.k.r_min = 0.5 * self.grid.h
-        rho = cols["density"].astype(np.float64)
         unshadowed = cols["irradiance"] * cols["visibility"]
+        rho = voxel_mean_density(self.scene, grid)
         return self._ordinates(light, grid, rho, unshadowed, cols["column"], self._free_voxels(grid))
 
     def _ordinates(
@@ -376,6 +402,7 @@ class Renderer:
             "skipped_lights": skipped,
             "multiple_skipped": ms_skipped,
             "split_order": self.split_order if self.settings.ms_weight.diffuse else None,
+            "diffuse_grid": list(self.diffuse_grid.dims) if self.settings.ms_weight.diffuse else None,
         }
         return RenderResult(emission, single, multi, timings, info)
 

@@ -1,6 +1,7 @@
 """The trade, measured: relative RMSE vs seconds for volpath at rising spp, the PSF renderer at several
 step scales, light-volume and diffusion-grid resolutions, and single scattering alone, against one
-high-spp volpath reference (cached; the same as `mspsf render-report`'s with the same arguments).
+high-spp volpath reference per scene (cached; the same as `mspsf render-report`'s with the same
+arguments; ``--ref-spp 512,spot:4096`` gives a scene its own spp per batch).
 The PSF setting reported is the one with the largest measured speed-up (below) among those whose
 error is resolved, timed again on its own with other seeds, so that the choice does not pick a lucky
 timing.
@@ -12,14 +13,17 @@ error is ``(A / err_psf)^2 / seconds_psf``; where the PSF error is outside the r
 measured errors (1 to 1024 spp, and on up to 16384 while volpath is still worse than the PSF) the
 speed-up extrapolates the fit and is flagged as such. Beside the fit, the speed-up where volpath's
 measured curve first reaches the PSF error (log-log interpolation between runs) is printed, and the
-measured lower bound: volpath's slowest run that is still worse than the PSF renderer, over the PSF's
-time. The reference's own noise (relative RMSE) is printed: errors
-well below it are not resolved. Times on this machine, one process; ratios are what matters.
+measured lower bound: volpath's slowest run whose error is resolved and above the PSF's, over the PSF's
+time. Where no PSF setting's error is resolved (it is below the reference noise), the setting with the
+largest such lower bound is reported, against the noise it is below, as a lower bound only: no crossing
+and no fit. The reference's own noise (relative RMSE) is printed: errors well below it are not resolved.
+Times on this machine, one process; ratios are what matters.
 
 Writes tradeoff.png and tradeoff.json into --out and, when ``mspsf render-report`` has written its
 report there, redraws that report with the figure.
 
-Usage: python benchmarks/render_tradeoff.py [--scenes spot,plume] [--width 64] [--out reports/render]
+Usage: python benchmarks/render_tradeoff.py [--scenes room,haze,spot,cloud,plume,enclosure] [--width 64]
+    [--ref-spp 512,spot:4096] [--out reports/render]
 """
 
 from __future__ import annotations
@@ -32,10 +36,10 @@ from pathlib import Path
 import numpy as np
 
 import mspsf  # noqa: F401
-from mspsf.render.compare import image_metrics
+from mspsf.render.compare import image_metrics, rmse_text
 from mspsf.render.mitsuba_ref import _mi, mitsuba_scene_dict, reference
 from mspsf.render.renderer import Renderer, RenderSettings
-from mspsf.render.scenes import build_scene
+from mspsf.render.scenes import SCENES, build_scene
 from mspsf.render.side_by_side import light_mask
 from mspsf.reports.render_report import write_render_report
 
@@ -81,17 +85,28 @@ def _first_crossing(vol: list[dict], error: float) -> float | None:
 
 
 def _measured_lower_bound(vol: list[dict], best: dict) -> float:
-    """Volpath's slowest run whose error is still above the PSF's, over the PSF's time: a measured lower
-    bound on the speed-up at equal error (0 when even volpath's fastest run is as good)."""
-    slower = [v["seconds"] for v in vol if v["rel_rmse"] > best["rel_rmse"]]
+    """Volpath's slowest run whose resolved error is still above the PSF's (for an unresolved PSF error,
+    above the reference noise it is below), over the PSF's time: a measured lower bound on the speed-up
+    at equal error (0 when even volpath's fastest run is as good)."""
+    slower = [v["seconds"] for v in vol if v["rel_rmse"] > _upper_error(best)]
     return max(slower, default=0.0) / best["seconds"]
 
 
 def _measured_speedup(vol: list[dict], point: dict) -> float:
-    """The measured speed-up of one PSF setting: at volpath's measured crossing of its error, else the
-    measured lower bound (:func:`_measured_lower_bound`)."""
-    crossing = _first_crossing(vol, point["rel_rmse"])
+    """The measured speed-up of one PSF setting: at volpath's measured crossing of its error, else (no
+    crossing, or the PSF's error unresolved) the measured lower bound (:func:`_measured_lower_bound`)."""
+    crossing = _first_crossing(vol, point["rel_rmse"]) if point["rel_rmse_resolved"] else None
     return crossing / point["seconds"] if crossing is not None else _measured_lower_bound(vol, point)
+
+
+def _reference_spp(text: str, name: str) -> int:
+    """The spp per batch of ``name``'s reference from ``--ref-spp`` ("512" or "512,spot:4096")."""
+    items = [item.split(":") for item in text.split(",") if item]
+    default = [int(item[0]) for item in items if len(item) == 1]
+    named = {item[0]: int(item[1]) for item in items if len(item) == 2}
+    if len(default) != 1 or len(items) != 1 + len(named):
+        raise SystemExit(f"--ref-spp {text!r}; valid: one spp, then scene:spp items (512,spot:4096)")
+    return named.get(name, default[0])
 
 
 def _psf_point(scene, ref, settings, mask, part="total"):
@@ -107,12 +122,42 @@ def _psf_point(scene, ref, settings, mask, part="total"):
     return {"seconds": seconds, **image_metrics(img, ref.mean, ref.stderr, mask)}
 
 
+def _summary_line(name: str, row: dict) -> str:
+    """One scene's result as a line of text."""
+    best, vol = row["best_psf"], row["volpath"]
+    t_equal, t_crossing = row["volpath_seconds_at_best_psf_error"], row["volpath_seconds_measured_crossing"]
+    head = (
+        f"{name}: best PSF setting (grids {best['resolution']} / {best['diffuse_resolution']}, "
+        f"step x{best['step_scale']}) rel RMSE {rmse_text(best)} in {best['seconds']:.2f} s; "
+    )
+    if not row["psf_error_resolved"]:
+        return head + (
+            f"no PSF setting's error is resolved against the reference ({row['reference_spp']} spp): a "
+            f"measured lower bound only, {row['speedup_measured_lower_bound']:.3g}x (volpath's slowest run "
+            f"above the noise), fit >= {row['speedup_at_equal_error']:.3g}x"
+        )
+    return (
+        head
+        + f"volpath reaches it in {t_equal:.3g} s (fit); speed-up {row['speedup_at_equal_error']:.3g}x"
+        + (" (extrapolated)" if row["extrapolated"] else "")
+        + (
+            f"; measured curve crosses it at {t_crossing:.3g} s: {row['speedup_measured_crossing']:.3g}x"
+            if t_crossing is not None
+            else "; the measured curve never reaches it: more than "
+            f"{row['speedup_measured_lower_bound']:.3g}x (volpath {vol[-1]['rel_rmse']:.3f} in "
+            f"{vol[-1]['seconds']:.3g} s at {vol[-1]['spp']} spp)"
+        )
+        + f"; single scattering alone {rmse_text(row['single_only'])} in "
+        f"{row['single_only']['seconds']:.2f} s; reference noise {best['ref_noise_rmse']:.3f}"
+    )
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--scenes", default="spot,plume")
+    p.add_argument("--scenes", default=",".join(SCENES))
     p.add_argument("--width", type=int, default=64)
     p.add_argument("--grid", type=int, default=32)
-    p.add_argument("--ref-spp", type=int, default=512)
+    p.add_argument("--ref-spp", default="512", help="spp per batch, then scene:spp items (512,spot:4096)")
     p.add_argument("--ref-batches", type=int, default=4)
     p.add_argument("--out", type=Path, default=Path("reports/render"))
     args = p.parse_args()
@@ -126,7 +171,8 @@ def main() -> None:
     summary = {}
     for ax, name in zip(axes[0], names, strict=True):
         scene = build_scene(name, args.width, args.width, args.grid)
-        ref = reference(scene, args.ref_spp, args.ref_batches, max_depth=-1, seed=1)
+        ref_spp = _reference_spp(args.ref_spp, name)
+        ref = reference(scene, ref_spp, args.ref_batches, max_depth=-1, seed=1)
         probe = Renderer(scene, RenderSettings(resolution=16, spp=4, multiple=False)).render()
         mask = light_mask(probe.emission)  # as in mspsf render-report: pixels seeing a light sphere out
         psf = []
@@ -139,26 +185,24 @@ def main() -> None:
                         {"resolution": res, "diffuse_resolution": diffuse, "step_scale": scale, **point}
                     )
         ss = _psf_point(scene, ref, RenderSettings(resolution=64, spp=4, multiple=False), mask, part="single")
-        smallest = min((q["rel_rmse"] for q in psf if q["rel_rmse_resolved"]), default=0.0)
+        smallest = min(_upper_error(q) for q in psf)
         vol = _volpath_curve(scene, ref, mask, smallest)
         t = np.array([v["seconds"] for v in vol])
         e = np.array([v["rel_rmse"] for v in vol])
         ok = e > 0
         amp = float(np.exp(np.mean(np.log(e[ok]) + 0.5 * np.log(t[ok]))))  # e = A / sqrt(t)
         resolved = [q for q in psf if q["rel_rmse_resolved"]]
-        if not resolved:
-            print(f"{name}: no PSF setting's error is resolved against the reference; skipped", flush=True)
-            continue
-        chosen = max(resolved, key=lambda q: _measured_speedup(vol, q))
+        chosen = max(resolved or psf, key=lambda q: _measured_speedup(vol, q))  # unresolved: a lower bound
         # timed again on its own: picking the fastest of 16 by the same timings would favour it
         retimed = RenderSettings(**{k: chosen[k] for k in ("resolution", "diffuse_resolution", "step_scale")},
                                  spp=4, seed=100)  # fmt: skip
         best = {**chosen, **_psf_point(scene, ref, retimed, mask)}
-        t_equal = (amp / max(best["rel_rmse"], 1e-12)) ** 2
-        t_crossing = _first_crossing(vol, best["rel_rmse"])
+        t_equal = (amp / max(_upper_error(best), 1e-12)) ** 2  # a lower bound where it is unresolved
+        t_crossing = _first_crossing(vol, best["rel_rmse"]) if best["rel_rmse_resolved"] else None
         summary[name] = {
             "pixels": [args.width, args.width],
-            "reference_spp": args.ref_spp * args.ref_batches,
+            "reference_spp": ref_spp * args.ref_batches,
+            "psf_error_resolved": bool(best["rel_rmse_resolved"]),
             "volpath": vol,
             "psf": psf,
             "single_only": ss,
@@ -169,7 +213,7 @@ def main() -> None:
             "volpath_seconds_measured_crossing": t_crossing,
             "speedup_measured_crossing": None if t_crossing is None else t_crossing / best["seconds"],
             "speedup_measured_lower_bound": _measured_lower_bound(vol, best),
-            "extrapolated": bool(not e[ok].min() <= best["rel_rmse"] <= e.max()),
+            "extrapolated": bool(not e[ok].min() <= _upper_error(best) <= e.max()),
         }
         ax.loglog(t, e, "o-", label=f"volpath (1..{vol[-1]['spp']} spp)")
         ax.loglog(t, amp / np.sqrt(t), ":", color="grey", label="A / sqrt(t)")
@@ -188,21 +232,21 @@ def main() -> None:
         ax.set_xlabel("seconds (this machine)")
         ax.set_ylabel("relative RMSE vs volpath reference")
         ax.legend(fontsize=7)
+        print(_summary_line(name, summary[name]), flush=True)
+    print(
+        "scene: best PSF setting, its error and seconds; speed-up at the measured crossing / measured lower "
+        "bound / fit"
+    )
+    for name, row in summary.items():
+        b = row["best_psf"]
+        crossing = row["speedup_measured_crossing"]
         print(
-            f"{name}: best PSF setting (grids {best['resolution']} / {best['diffuse_resolution']}, "
-            f"step x{best['step_scale']}) rel RMSE {best['rel_rmse']:.3f} in {best['seconds']:.2f} s; "
-            f"volpath reaches it in {t_equal:.3g} s (fit); speed-up {t_equal / best['seconds']:.3g}x"
-            + (" (extrapolated)" if summary[name]["extrapolated"] else "")
-            + (
-                f"; measured curve crosses it at {t_crossing:.3g} s: {t_crossing / best['seconds']:.3g}x"
-                if t_crossing is not None
-                else "; the measured curve never reaches it: more than "
-                f"{_measured_lower_bound(vol, best):.3g}x (volpath {vol[-1]['rel_rmse']:.3f} in "
-                f"{vol[-1]['seconds']:.3g} s at {vol[-1]['spp']} spp)"
-            )
-            + f"; single scattering alone {ss['rel_rmse']:.3f} in {ss['seconds']:.2f} s; reference noise "
-            f"{best['ref_noise_rmse']:.3f}",
-            flush=True,
+            f"{name}: grids {b['resolution']} / {b['diffuse_resolution']}, step x{b['step_scale']}; "
+            f"{rmse_text(b)} in {b['seconds']:.2f} s; "
+            + (f"{crossing:.3g}x" if crossing is not None else "no crossing")
+            + f" / >= {row['speedup_measured_lower_bound']:.3g}x / "
+            + ("fit " if row["psf_error_resolved"] else "fit >= ")
+            + f"{row['speedup_at_equal_error']:.3g}x"
         )
     fig.tight_layout()
     args.out.mkdir(parents=True, exist_ok=True)

@@ -40,10 +40,12 @@ BYTES_PER = {"light voxel": 80.0, "grid voxel": 12.0, "pixel": 76.0, "sample": 1
 """Peak memory per light-volume voxel (1.77 GB at 256^3), density voxel, pixel and camera sample (1.52
 GB at 2048^2 x 16, 1.73 GB at 4096^2 x 1, 0.77 GB at 2048^2 x 4), bytes."""
 VOLPATH_SECONDS_PER_SAMPLE = {
-    "room": 7e-6, "haze": 1e-6, "spot": 5e-6, "cloud": 15e-6, "plume": 4e-6, "enclosure": 5e-6,
+    "room": 2.1e-7, "haze": 2.3e-7, "spot": 7.1e-7, "cloud": 6.4e-6, "plume": 5.4e-7, "enclosure": 1.2e-6,
 }  # fmt: skip
-"""A volpath sample per pixel and pixel in each scene, s (32x32 x 64 spp x 2 batches, both references;
-cloud also at 64x64 x 256 x 2: 14 us)."""
+"""A volpath sample per pixel and pixel in each scene, s (``mspsf render-report --width 64 --ref-spp
+512``: both references, full and ``max_depth = 2``, 4 x 512 spp each at 64x64, load average 2.5-3.4:
+room 3.5 s, haze 3.9, spot 11.9, cloud 107, plume 9.0, enclosure 20.3; the earlier values, from
+32x32 x 64 spp x 2 batches, were 3-30x higher: fixed costs per render dominated them)."""
 
 
 def render_estimate(

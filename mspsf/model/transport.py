@@ -41,6 +41,7 @@ from mspsf.model.transport_single import single_scattered_bins
 from mspsf.scene import Medium, check_positive
 
 __all__ = [
+    "SOLVER_REVISION",
     "SlabBalance",
     "TransportDiscretisation",
     "TransportTallies",
@@ -49,6 +50,8 @@ __all__ = [
     "transport_transform",
 ]
 
+SOLVER_REVISION = 1
+"""Bump when the solver's results change for the same discretisation, so stored solutions are redone."""
 _K_NODES, _K_WEIGHTS = np.polynomial.legendre.leggauss(8)
 """Gauss-Legendre nodes per k panel of the Hankel sums (16 before: bins within 9e-6, 20 % slower)."""
 
@@ -301,7 +304,7 @@ def _solve_modes(
         product = minus @ plus
         lam2, v = np.linalg.eig(product)
         lam = np.sqrt(lam2.astype(complex))
-        u = (plus @ v) / lam[:, None, :]
+        u = (plus @ v.real + 1j * (plus @ v.imag)) / lam[:, None, :]  # two real products, not one complex
         gp_plus, gp_minus = (v + u) / 2.0, (v - u) / 2.0  # modes exp(-lam x)
         decay = np.exp(-lam * length)
         # Particular solution Z exp(-c x) of [[X - c, Y], [Y, X + c]] Z = [q+/mu, q-/mu] in the sum S and

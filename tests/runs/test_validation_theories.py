@@ -1,5 +1,8 @@
-"""The validation report's theory section (mspsf.runs.validation_theories) on a tiny Monte Carlo run:
-each column is the quantity it names, computed by the function that defines it."""
+"""The validation report's theory section (mspsf.runs.validation_theories) on a small Monte Carlo run:
+each column is the quantity it names, computed by the function that defines it, and the transport
+column agrees with the Monte Carlo where a perturbed medium does not."""
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -9,32 +12,90 @@ from mspsf import model
 from mspsf import validate as va
 from mspsf.mc import TallyGrid, simulate
 from mspsf.model.diffusion import diffusion_fwhm
+from mspsf.model.transport import TransportDiscretisation
+from mspsf.runs import transport_theory
+from mspsf.runs.transport_theory import plane_tallies_for_dataset, transport_fwhm_for_dataset
 from mspsf.runs.validation import ValidationConfig
 from mspsf.runs.validation_theories import theory_section
+from mspsf.store import Store
 from mspsf.validate.small_angle import saa_table_for_dataset
 
+DISTANCES = [60.0, 120.0]
+COARSE = TransportDiscretisation(nodes=2, modes=12, k_per_decade=4)
+"""A cheap solver: its FWHMs at b = 0.2 /mm, 60 and 120 mm, within 0.11 % and 0.20 % of the default's
+(38.913 / 146.377 against 38.955 / 146.666 mm)."""
 
-def test_theory_section_columns():
-    config = ValidationConfig(scatterings=(0.2,), photons=30_000, batches=3, check_distances=(60.0, 120.0))
-    tank = config.tank(0.2)
+
+@pytest.fixture(scope="module")
+def run():
+    """The validation's tank at b = 0.2 /mm, 4e6 photons in 4 batches (about 4 s), and its section."""
+    config = ValidationConfig(
+        scatterings=(0.2,), photons=4_000_000, batches=4, check_distances=tuple(DISTANCES)
+    )
     grid = TallyGrid(dx=config.dx, dz=config.dz, dy=config.dy)
     batches = [
-        simulate(tank, 10_000, seed=i, tallies=("fluence", "axis"), grid=grid, progress=False).to_dataset()
-        for i in range(3)
+        simulate(
+            config.tank(0.2), 1_000_000, seed=250 + i, tallies=("fluence", "axis"), grid=grid, progress=False
+        )
+        for i in range(4)
     ]
-    ds = xr.concat(batches, dim="batch", compat="override", combine_attrs="override", coords="minimal")
-    runs = {("main", 0.2, config.max_angle): ds}
+    ds = xr.concat(
+        [b.to_dataset() for b in batches],
+        dim="batch",
+        compat="override",
+        combine_attrs="override",
+        coords="minimal",
+    )
     measured = {va.quantity_name("c_eff_over_c", b=0.2): va.Estimate(0.33)}
-    section = theory_section(config, runs, measured)
+    section = theory_section(config, {("main", 0.2, config.max_angle): ds}, measured, discretisation=COARSE)
+    return config, ds, section
+
+
+def test_theory_section_columns(run):
+    config, ds, section = run
     rows = section["rows"]
-    assert [r["x [mm]"] for r in rows] == [60.0, 120.0]
+    assert [r["x [mm]"] for r in rows] == DISTANCES
     medium = config.medium(0.2)
-    np.testing.assert_allclose([r["paper model"] for r in rows], model.spread_fwhm([60.0, 120.0], medium))
+    np.testing.assert_allclose([r["paper model"] for r in rows], model.spread_fwhm(DISTANCES, medium))
     c = medium.extinction
-    saa = saa_table_for_dataset(ds, [60.0, 120.0], fit_range=(3 / c, 23 / c))
+    saa = saa_table_for_dataset(ds, DISTANCES, fit_range=(3 / c, 23 / c))
     np.testing.assert_allclose([r["SAA"] for r in rows], saa["fwhm"].values)
-    np.testing.assert_allclose([r["diffusion"] for r in rows], diffusion_fwhm(medium, [60.0, 120.0], 184.0))
+    np.testing.assert_allclose([r["diffusion"] for r in rows], diffusion_fwhm(medium, DISTANCES, 184.0))
+    transport = transport_fwhm_for_dataset(ds, DISTANCES, discretisation=COARSE)
+    np.testing.assert_allclose([r["transport"] for r in rows], transport)
     assert rows[0]["c_eff/c MC"] == 0.33 and rows[1]["c_eff/c MC"] is None
     assert rows[0]["c_eff/c SAA"] == pytest.approx(float(saa["c_eff_over_c"].item()))
     for r in rows:
         assert r["MC low"] <= r["MC FWHM [mm]"] <= r["MC high"]
+
+
+def test_transport_column_within_the_monte_carlo_interval_and_a_perturbed_medium_outside(run):
+    """At 60 mm (4e6 photons: the MC's 95 % interval about +-2.5 %) the transport FWHM lies within the
+    MC's interval and the solver given b 5 % high (+7.7 % on this FWHM) outside it. Over 5 seed sets
+    from os.urandom (studies/transport_theory_seeds.py) (transport - MC) / half-width was -0.50 to
+    +0.46 for the right b and +1.40 to +6.53 for b x 1.05. At 120 mm (+-4 %) the perturbation moves
+    the FWHM by 2 % only (+0.07 to +2.46) and the right b scored -0.23 to +1.54 (one of 5 outside):
+    not checked there."""
+    config, ds, section = run
+    first = section["rows"][0]
+    assert first["x [mm]"] == 60.0
+    assert first["MC low"] <= first["transport"] <= first["MC high"], first
+    medium = config.medium(0.2)
+    wrong = dataclasses.replace(medium, scattering=1.05 * medium.scattering)
+    perturbed = transport_fwhm_for_dataset(ds, DISTANCES[:1], medium=wrong, discretisation=COARSE)
+    assert not first["MC low"] <= perturbed[0] <= first["MC high"], perturbed
+
+
+def test_plane_tallies_are_solved_once_per_store(tmp_path, monkeypatch, run):
+    _, ds, _ = run
+    store = Store(tmp_path)
+    first = plane_tallies_for_dataset(ds, [120.0], discretisation=COARSE, store=store)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("solved again although stored")
+
+    monkeypatch.setattr(transport_theory, "transport_tallies", refuse)
+    again = plane_tallies_for_dataset(ds, [120.0], discretisation=COARSE, store=store)
+    xr.testing.assert_allclose(first, again)
+    with pytest.raises(AssertionError, match="solved again"):
+        plane_tallies_for_dataset(ds, [60.0], discretisation=COARSE, store=store)

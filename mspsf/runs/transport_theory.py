@@ -1,0 +1,175 @@
+"""The transport solution read like the Monte Carlo's laser-plane tallies, solved once per medium and cached.
+
+:func:`mspsf.model.transport.transport_tallies` gives the scattered fluence and the filtered event
+density of the tank's beam in a laterally infinite slab as annulus means. Here they are mapped onto a
+Monte Carlo dataset's laser-plane bins (``|y| < dy / 2``, its z bins, its x bins around the asked
+distances) with :func:`mspsf.validate.radial_profiles.slab_weights`, on annuli of 0.25 mm up to 4 mm
+and 1 mm beyond (the slab's first-collision line falls wholly in the z = 0 bin), and read with the
+Monte Carlo's own estimator (:func:`mspsf.validate.half_maximum.fwhm` of the same 3-bin window
+mean). The walls of the Monte Carlo's tank are not in the slab (docs/transport.md: 0.2-0.5 % on the
+fluence's rms radius in the 1000 mm tank). The plane tallies are stored (kind ``transport``) under
+the content key of the medium, slab, filter, bins, discretisation and
+:data:`~mspsf.model.transport.SOLVER_REVISION`. Lengths in mm, coefficients in 1/mm.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import math
+from typing import Any
+
+import numpy as np
+import xarray as xr
+from numpy.typing import ArrayLike, NDArray
+
+from mspsf.model.transport import SOLVER_REVISION, TransportDiscretisation, transport_tallies
+from mspsf.scene import Medium
+from mspsf.store import Store, content_key
+from mspsf.validate.dataset import profiles_from_dataset
+from mspsf.validate.half_maximum import fwhm
+from mspsf.validate.profiles import bin_edges, cross_section
+from mspsf.validate.radial_profiles import slab_weights
+
+__all__ = ["TRANSPORT_KIND", "plane_tallies", "plane_tallies_for_dataset", "transport_fwhm_for_dataset"]
+
+TRANSPORT_KIND = "transport"
+"""The store's kind of the transport solution's plane tallies."""
+_FINE_RADIUS, _FINE_STEP = 4.0, 0.25  # mm: annuli of 0.25 mm up to 4 mm, 1 mm beyond
+
+
+def _r_edges(z: NDArray[np.float64], dy: float) -> NDArray[np.float64]:
+    """Annulus edges (mm) covering every laser-plane bin of the z axis (rows of slab_weights sum to 1)."""
+    dz = float(np.median(np.diff(z)))
+    reach = math.ceil(math.hypot(float(np.abs(z).max()) + dz / 2.0, dy / 2.0)) + 1.0
+    return np.concatenate([np.arange(0.0, _FINE_RADIUS, _FINE_STEP), np.arange(_FINE_RADIUS, reach + 0.5)])
+
+
+@functools.lru_cache(maxsize=4)
+def _weights(r_edges: tuple[float, ...], z: tuple[float, ...], dy: float) -> NDArray[np.float64]:
+    """``slab_weights`` on the z axis (nz, nr), computed once per |z| when the axis is symmetric about 0."""
+    zz = np.asarray(z)
+    folded = np.unique(np.abs(zz))
+    dz = float(np.median(np.diff(zz)))
+    symmetric = np.allclose(np.diff(folded), dz) and (
+        np.isclose(folded[0], 0) or np.isclose(folded[0], dz / 2)
+    )
+    if not symmetric:
+        return slab_weights(np.asarray(r_edges), zz, dy)
+    half = slab_weights(np.asarray(r_edges), folded, dy)
+    return half[np.searchsorted(folded, np.abs(zz))]
+
+
+def _solved_bins(x: NDArray[np.float64], z: NDArray[np.float64], distances: NDArray[np.float64]) -> slice:
+    """The contiguous x bins (a slice of x) holding every bin that the profiles at ``distances`` average."""
+    dummy = np.zeros((z.size, x.size))
+    lows, highs = [], []
+    for d in distances:
+        p = cross_section(dummy, x, z, float(d))
+        if not p.ok:
+            raise ValueError(f"distance = {d!r} mm: {p.reason}")
+        lows.append(p.x_low)
+        highs.append(p.x_high)
+    return slice(int(np.searchsorted(x, min(lows))), int(np.searchsorted(x, max(highs))) + 1)
+
+
+def plane_tallies(
+    medium: Medium,
+    length: float,
+    max_angle: float | None,
+    *,
+    x: ArrayLike,
+    z: ArrayLike,
+    dy: float,
+    distances: ArrayLike,
+    discretisation: TransportDiscretisation | None = None,
+    store: Store | None = None,
+) -> xr.Dataset:
+    """The transport solution on laser-plane bins: ``fluence_scattered`` (1/mm^2) and ``slice`` (1/mm^3,
+    events at rate b of photons within ``max_angle`` rad of +x, first collisions included), dims (z, x).
+
+    ``x`` and ``z`` are the Monte Carlo tally's bin centres (mm), ``dy`` its slab thickness (mm); only
+    the x bins the profiles at ``distances`` (mm) average are solved (a contiguous run of them). Stored
+    in ``store`` (kind :data:`TRANSPORT_KIND`) when given, per launched photon like the Monte Carlo's;
+    ``discretisation`` defaults to the solver's.
+    """
+    xx, zz = np.asarray(x, dtype=np.float64), np.asarray(z, dtype=np.float64)
+    bins = _solved_bins(xx, zz, np.atleast_1d(np.asarray(distances, dtype=np.float64)))
+    x_edges = bin_edges(xx)[bins.start : bins.stop + 1]
+    r_edges = _r_edges(zz, dy)
+    disc = TransportDiscretisation() if discretisation is None else discretisation
+
+    def solve() -> xr.Dataset:
+        t = transport_tallies(medium, length, r_edges, x_edges, max_angle, disc)
+        w = _weights(tuple(r_edges), tuple(zz), float(dy))
+        dims = ("z", "x")
+        return xr.Dataset(
+            {
+                "fluence_scattered": (dims, w @ t.radial_fluence[1], {"units": "1/mm^2"}),
+                "slice": (dims, w @ t.radial_slice.sum(axis=0), {"units": "1/mm^3"}),
+            },
+            coords={"z": ("z", zz, {"units": "mm"}), "x": ("x", xx[bins], {"units": "mm"})},
+        )
+
+    if store is None:
+        return solve()
+    description = {
+        "medium": medium.to_dict(),
+        "length": length,
+        "max_angle": max_angle,
+        "x_edges": x_edges.tolist(),
+        "z": zz.tolist(),
+        "dy": dy,
+        "r_edges": r_edges.tolist(),
+        "discretisation": dataclasses.asdict(disc),
+        "solver_revision": SOLVER_REVISION,
+    }
+    return store.get_or_compute(TRANSPORT_KIND, content_key(description), solve)
+
+
+def _setting(ds: xr.Dataset) -> tuple[Medium, float, float | None]:
+    """Medium, tank length (mm) and filter half-angle (rad, None: no filter) of a Monte Carlo dataset."""
+    tank = json.loads(ds.attrs["tank"]) if isinstance(ds.attrs["tank"], str) else dict(ds.attrs["tank"])
+    angle = float(ds.attrs["max_angle_deg"])
+    return (
+        Medium.from_dict(tank["medium"]),
+        float(tank["length"]),
+        None if math.isnan(angle) else math.radians(angle),
+    )
+
+
+def plane_tallies_for_dataset(
+    ds: xr.Dataset,
+    distances: ArrayLike,
+    *,
+    medium: Medium | None = None,
+    discretisation: TransportDiscretisation | None = None,
+    store: Store | None = None,
+) -> xr.Dataset:
+    """:func:`plane_tallies` on a Monte Carlo dataset's bins, its tank's medium (or ``medium``)."""
+    own, length, max_angle = _setting(ds)
+    return plane_tallies(
+        own if medium is None else medium,
+        length,
+        max_angle,
+        x=ds["x"].values,
+        z=ds["z"].values,
+        dy=float(ds.attrs["dy_mm"]),
+        distances=distances,
+        discretisation=discretisation,
+        store=store,
+    )
+
+
+def transport_fwhm_for_dataset(
+    ds: xr.Dataset,
+    distances: ArrayLike,
+    variable: str = "fluence_scattered",
+    **options: Any,
+) -> NDArray[np.float64]:
+    """The transport solution's FWHM (mm) of ``variable`` (``"fluence_scattered"`` or ``"slice"``) at
+    ``distances``, read like the Monte Carlo's; ``options`` go to :func:`plane_tallies_for_dataset`."""
+    plane = plane_tallies_for_dataset(ds, distances, **options)
+    profiles = profiles_from_dataset(plane, distances, variable=variable)[0]
+    return np.array([fwhm(plane["z"].values, p).value for p in profiles.values])

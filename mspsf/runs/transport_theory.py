@@ -9,7 +9,8 @@ Monte Carlo's own estimator (:func:`mspsf.validate.half_maximum.fwhm` of the sam
 mean). The walls of the Monte Carlo's tank are not in the slab (docs/transport.md: 0.2-0.5 % on the
 fluence's rms radius in the 1000 mm tank). The plane tallies are stored (kind ``transport``) under
 the content key of the medium, slab, filter, bins, discretisation and
-:data:`~mspsf.model.transport.SOLVER_REVISION`. Lengths in mm, coefficients in 1/mm.
+:data:`~mspsf.model.transport.SOLVER_REVISION`, and so are the slab weights of a grid (4-8 s to
+compute). Lengths in mm, coefficients in 1/mm.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ def _r_edges(z: NDArray[np.float64], dy: float) -> NDArray[np.float64]:
 
 
 @functools.lru_cache(maxsize=4)
-def _weights(r_edges: tuple[float, ...], z: tuple[float, ...], dy: float) -> NDArray[np.float64]:
+def _folded_weights(r_edges: tuple[float, ...], z: tuple[float, ...], dy: float) -> NDArray[np.float64]:
     """``slab_weights`` on the z axis (nz, nr), computed once per |z| when the axis is symmetric about 0."""
     zz = np.asarray(z)
     folded = np.unique(np.abs(zz))
@@ -59,6 +60,21 @@ def _weights(r_edges: tuple[float, ...], z: tuple[float, ...], dy: float) -> NDA
         return slab_weights(np.asarray(r_edges), zz, dy)
     half = slab_weights(np.asarray(r_edges), folded, dy)
     return half[np.searchsorted(folded, np.abs(zz))]
+
+
+def _weights(
+    r_edges: NDArray[np.float64], z: NDArray[np.float64], dy: float, store: Store | None
+) -> NDArray[np.float64]:
+    """:func:`_folded_weights` (4-8 s for 999 z bins and 513 annuli on the shared cores), once per
+    process and, with a store, once per store."""
+
+    def compute() -> xr.Dataset:
+        return xr.Dataset({"weights": (("z", "r"), _folded_weights(tuple(r_edges), tuple(z), float(dy)))})
+
+    if store is None:
+        return compute()["weights"].values
+    key = content_key({"slab_weights": {"r_edges": r_edges.tolist(), "z": z.tolist(), "dy": dy}})
+    return store.get_or_compute(TRANSPORT_KIND, key, compute)["weights"].values
 
 
 def _solved_bins(x: NDArray[np.float64], z: NDArray[np.float64], distances: NDArray[np.float64]) -> slice:
@@ -102,7 +118,7 @@ def plane_tallies(
 
     def solve() -> xr.Dataset:
         t = transport_tallies(medium, length, r_edges, x_edges, max_angle, disc)
-        w = _weights(tuple(r_edges), tuple(zz), float(dy))
+        w = _weights(r_edges, zz, float(dy), store)
         dims = ("z", "x")
         return xr.Dataset(
             {

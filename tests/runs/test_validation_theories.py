@@ -18,6 +18,7 @@ from mspsf.runs.transport_theory import plane_tallies_for_dataset, transport_fwh
 from mspsf.runs.validation import ValidationConfig
 from mspsf.runs.validation_theories import theory_section
 from mspsf.store import Store
+from mspsf.validate.radial_profiles import slab_weights
 from mspsf.validate.small_angle import saa_table_for_dataset
 
 DISTANCES = [60.0, 120.0]
@@ -99,3 +100,16 @@ def test_plane_tallies_are_solved_once_per_store(tmp_path, monkeypatch, run):
     xr.testing.assert_allclose(first, again)
     with pytest.raises(AssertionError, match="solved again"):
         plane_tallies_for_dataset(ds, [60.0], discretisation=COARSE, store=store)
+
+
+@pytest.mark.parametrize("z", [np.arange(-6.0, 7.0), np.arange(-5.5, 6.0), np.arange(-3.0, 9.0)])
+def test_folded_slab_weights_equal_the_whole_axis(z):
+    """The weights computed once per |z| (odd and even symmetric axes) or, for an axis not symmetric
+    about 0, on the whole axis, equal slab_weights on the whole axis."""
+    r_edges = transport_theory._r_edges(z, 4.0)
+    np.testing.assert_allclose(
+        transport_theory._folded_weights(tuple(r_edges), tuple(z), 4.0),
+        slab_weights(r_edges, z, 4.0),
+        rtol=1e-12,
+        atol=1e-15,
+    )

@@ -5,6 +5,11 @@ A *run* is one tank simulated with ``photons`` photons in ``batches`` batches of
 under a key made of everything that determines it, so an interrupted run resumes where it stopped
 and a repeated configuration costs nothing. Runs that share a store at the same time (two ``mspsf
 validate``, a sweep's Dask workers) simulate each batch once between them: see :mod:`mspsf.store`.
+
+Once every batch of a run is there, the stacked run is stored too (kind ``mc_run``, keyed by its
+batches' keys), so a run read again is one file instead of one per batch: the quick default's 272
+batch files took 13 s to read and stack, its 34 run files take about 1 s. The batch files stay: a
+run with other batches (a resumed one, another process's) is still made of them.
 """
 
 from __future__ import annotations
@@ -51,6 +56,10 @@ class RunSpec:
 
     def batch_seed(self, index: int) -> int:
         return self.seed * SEED_STRIDE + index
+
+    def run_key(self) -> str:
+        """Content key of the whole run: the keys of its batches, in order."""
+        return content_key({"batches": [self.batch_key(i) for i in range(self.batches)]})
 
     def batch_key(self, index: int) -> str:
         """Content key of batch ``index``: scene, photons, seed, tallies, grid, engine revision."""
@@ -122,8 +131,16 @@ def run_batches(
 
     Batches that another process is simulating at the time (:meth:`Store.busy`) are left to the end,
     then waited for and loaded, so runs sharing a store divide the batches instead of repeating them.
-    ``on_batch(dataset, cached)`` is called after each batch, e.g. to advance a progress bar.
+    ``on_batch(dataset, cached)`` is called after each batch, e.g. to advance a progress bar. A run
+    stored whole (kind ``mc_run``) is read as one file, its batches reported as loaded; otherwise
+    the stacked run is stored whole once its batches are there.
     """
+    whole = store.load("mc_run", spec.run_key())
+    if whole is not None:
+        if on_batch is not None:
+            for index in range(spec.batches):
+                on_batch(whole.isel(batch=index), True)
+        return whole
     datasets: dict[int, xr.Dataset] = {}
     later = []
     for index in range(spec.batches):
@@ -133,7 +150,9 @@ def run_batches(
         datasets[index] = _one_batch(spec, index, store, backend, on_batch)
     for index in later:
         datasets[index] = _one_batch(spec, index, store, backend, on_batch)
-    return stack_batches(spec, [datasets[index] for index in range(spec.batches)])
+    stacked = stack_batches(spec, [datasets[index] for index in range(spec.batches)])
+    store.save("mc_run", spec.run_key(), stacked)
+    return stacked
 
 
 def _one_batch(

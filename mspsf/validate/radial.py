@@ -283,16 +283,19 @@ def _fit_core_window(
         warm[0] = start[0] - math.log(total)
         starts.insert(0, warm)
     message = ""
+    nll = functools.lru_cache(maxsize=1)(
+        lambda key: _core_nll(np.frombuffer(key), design, weights, counts, share)
+    )  # the value, gradient and Hessian of one point are asked for in two calls: computed once
     for theta0 in starts:
         # a trial step may overflow the model on some bin: rejected by its value, or (a start far from
         # the data) ending the try, when the next start is taken
         try:
             with np.errstate(over="ignore", invalid="ignore"):
                 result = optimize.minimize(
-                    lambda t: _core_nll(t, design, weights, counts, share)[:2],
+                    lambda t: nll(t.tobytes())[:2],
                     theta0,
                     jac=True,
-                    hess=lambda t: _core_nll(t, design, weights, counts, share)[2],
+                    hess=lambda t: nll(t.tobytes())[2],
                     method="trust-exact",
                     options={"gtol": 1e-9},
                 )

@@ -3,9 +3,12 @@
 Bin by bin (:func:`compare_batches`), used by the agreement tests of the custom engine and the Mitsuba
 light tracer (``tests/mc/test_mitsuba_agreement.py``) and the references' table of the validation
 report. Each engine contributes K independent seed batches of equal size; per bin, the difference of
-the batch means over its standard error from the batch-to-batch variances is Welch's t
-(Welch-Satterthwaite degrees of freedom), mapped to a standard normal score z with the same tail
-probability. Two tests, each at the confidence level ``1 - alpha``:
+the batch means over its standard error from the pooled batch-to-batch variance is Student's t at
+``Ka + Kb - 2`` degrees of freedom, mapped to a standard normal score z with the same tail
+probability. (Under the null hypothesis the batches are exchangeable, so both groups share one
+variance; for equal groups the pooled t *is* Welch's t, only its degrees of freedom differ. The
+pooled form makes each relabelling's t a function of its difference of means alone, see
+:func:`_permutation_exceedances`.) Two tests, each at the confidence level ``1 - alpha``:
 
 * max |z| below the Bonferroni bound ``norm.isf(alpha / (2 n_bins))`` (family-wise false-alarm
   probability <= alpha whatever the correlation between bins);
@@ -72,19 +75,32 @@ def batch_features(results: list[Any], tally: str) -> np.ndarray:
     return np.array(rows, dtype=np.float64)
 
 
-def _normal_scores(difference: np.ndarray, va: np.ndarray, vb: np.ndarray, ka: int, kb: int) -> np.ndarray:
-    """Welch's t of ``difference`` (a's mean minus b's) with squared standard errors ``va``, ``vb``,
-    mapped to the standard normal score with the same upper tail probability."""
-    se2 = va + vb
-    t = difference / np.sqrt(se2)
-    nu = se2**2 / (va**2 / (ka - 1) + vb**2 / (kb - 1))
-    return -special.ndtri(special.stdtr(nu, -t))
+def _between_share(difference: np.ndarray, total_ss: np.ndarray, ka: int, kb: int) -> np.ndarray:
+    """Per bin ``q = t^2 / (nu + t^2)`` of Student's t with the pooled variance, ``nu = ka + kb - 2``:
+    the share of the pooled sum of squares ``total_ss`` (about the pooled mean) that lies between the
+    groups, ``ka kb / (ka + kb) difference^2 / total_ss`` (``difference``: a's mean minus b's). The
+    pooled sum of squares is the same for every relabelling of the batches, so q needs no group
+    variances."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        share = ka * kb / (ka + kb) * difference**2 / total_ss
+    return np.clip(np.where(total_ss > 0, share, 1.0), 0.0, 1.0)
+
+
+def _z2(q: np.ndarray, nu: int) -> np.ndarray:
+    """The squared standard normal score with the same tail probability as Student's t at ``nu``
+    degrees of freedom, given ``q = t^2 / (nu + t^2)`` (infinite at q = 1)."""
+    with np.errstate(divide="ignore"):
+        t = np.sqrt(nu * q / (1.0 - q))
+    return special.ndtri(special.stdtr(nu, -t)) ** 2
 
 
 def _scores(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
+    """Per bin the signed normal score of a's mean minus b's, and the chi-square ``sum z^2``."""
     ka, kb = len(a), len(b)
-    va, vb = a.var(axis=0, ddof=1) / ka, b.var(axis=0, ddof=1) / kb
-    z = _normal_scores(a.mean(axis=0) - b.mean(axis=0), va, vb, ka, kb)
+    pooled = np.vstack([a, b])
+    difference = a.mean(axis=0) - b.mean(axis=0)
+    q = _between_share(difference, np.sum((pooled - pooled.mean(axis=0)) ** 2, axis=0), ka, kb)
+    z = np.sign(difference) * np.sqrt(_z2(q, ka + kb - 2))
     return z, float(np.sum(z**2))
 
 
@@ -102,38 +118,27 @@ def _relabellings(n: int, ka: int) -> np.ndarray:
     return np.array(rows)
 
 
-_TABLE_Q = np.linspace(0.0, 0.9, 2049)
-"""Nodes of ``q = t^2 / (nu + t^2)`` of the score table (q <= 0.9: |t| <= 3 sqrt(nu))."""
-_TABLE_NU = 64
-"""Nodes of Welch's degrees of freedom of the score table, over their possible range."""
+_TABLE_Q = np.linspace(0.0, 0.99, (1 << 18) + 1)
+"""Nodes of ``q = t^2 / (nu + t^2)`` of the score table (q <= 0.99: |t| <= sqrt(99 nu))."""
+_TABLE_STEP = _TABLE_Q[1]
 
 
 @functools.lru_cache(maxsize=8)
-def _score_table(ka: int, kb: int) -> tuple[np.ndarray, float, float]:
-    """``z^2`` (:func:`_normal_scores`) on a grid of q (:data:`_TABLE_Q`) x nu over Welch's range
-    ``[min(ka, kb) - 1, ka + kb - 2]`` for groups of ``ka`` and ``kb``, and the nu grid's ends."""
-    nu_lo, nu_hi = min(ka, kb) - 1.0, ka + kb - 2.0
-    nu = np.linspace(nu_lo, nu_hi, _TABLE_NU)
-    t = np.sqrt(nu[None, :] * _TABLE_Q[:, None] / (1.0 - _TABLE_Q[:, None]))
-    return special.ndtri(special.stdtr(nu[None, :], -t)) ** 2, nu_lo, nu_hi
+def _score_table(nu: int) -> np.ndarray:
+    """``z^2`` (:func:`_z2`) at the nodes :data:`_TABLE_Q` for ``nu`` degrees of freedom."""
+    return _z2(_TABLE_Q, nu)
 
 
-def _chi2_bounds(t2: np.ndarray, nu: np.ndarray, ka: int, kb: int) -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper bounds of each row's ``sum z^2`` from the score table, NaN for a row with a bin
-    off the table. ``z^2`` grows with q and with nu, so the table's values at a cell's low and high
-    corners bound it in the cell; a relative 1e-9 is added either way for rounding."""
-    table, nu_lo, nu_hi = _score_table(ka, kb)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        q = t2 / (nu + t2)
-        fq = q * ((_TABLE_Q.size - 1) / _TABLE_Q[-1])
-        fn = (nu - nu_lo) * ((_TABLE_NU - 1) / (nu_hi - nu_lo))
-    off = ~((fq >= 0) & (fq < _TABLE_Q.size - 1) & (fn >= -1e-9) & (fn <= _TABLE_NU - 1 + 1e-9))
-    iq = np.where(off, 0, fq).astype(np.intp)
-    jn = np.clip(np.where(off, 0, fn), 0, _TABLE_NU - 1).astype(np.intp)
-    low = table[iq, jn]
-    high = table[iq + 1, np.minimum(jn + 1, _TABLE_NU - 1)]
-    lower = np.sum(low, axis=1) * (1 - 1e-9)
-    upper = np.sum(high, axis=1) * (1 + 1e-9)
+def _chi2_bounds(cells: np.ndarray, nu: int) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds of each row's ``sum z^2``, given each bin's ``q`` in units of the score
+    table's step (``q / _TABLE_STEP``); NaN for a row with a bin off the table. ``z^2`` grows with q,
+    so the table's values at a cell's ends bound it in the cell; a relative 1e-9 is added either way
+    for rounding."""
+    table = _score_table(nu)
+    off = ~(cells < _TABLE_Q.size - 1)
+    index = np.where(off, 0, cells).astype(np.intp)
+    lower = np.sum(table[index], axis=1) * (1 - 1e-9)
+    upper = np.sum(table[index + 1], axis=1) * (1 + 1e-9)
     rows_off = off.any(axis=1)
     return np.where(rows_off, np.nan, lower), np.where(rows_off, np.nan, upper)
 
@@ -145,37 +150,31 @@ def _permutation_exceedances(
     (:func:`_relabellings`) have a chi-square ``sum z^2`` of at least ``threshold``, and how many there
     are, in array operations over blocks of ``block`` elements.
 
-    Group means and variances come from matrix products of the relabellings with the batches centred
-    on the pooled mean (a shift changes neither the difference of means nor the variances, and keeps
-    the sums of squares free of cancellation). Each relabelling is first placed between bounds from a
-    table of the scores (:func:`_chi2_bounds`); only those whose bounds straddle the threshold, or that
-    leave the table, get their exact normal scores (:func:`_normal_scores`), so the count is the exact
-    statistic's."""
+    Each relabelling's q (:func:`_between_share`) follows from its difference of means alone, one
+    matrix product of the relabellings with the batches centred on the pooled mean. Each relabelling
+    is first placed between bounds from a table of the scores (:func:`_chi2_bounds`); only those whose
+    bounds straddle the threshold, or that leave the table, get their exact normal scores
+    (:func:`_z2`), so the count is the exact statistic's."""
     n, bins = pooled.shape
-    kb = n - ka
+    kb, nu = n - ka, n - 2
     centred = pooled - pooled.mean(axis=0)
-    squares = centred**2
-    total, total_sq = centred.sum(axis=0), squares.sum(axis=0)
+    total, total_ss = centred.sum(axis=0), np.sum(centred**2, axis=0)
+    # q = ka kb / n d^2 / total_ss with d = (1/ka + 1/kb) sum_a - total / kb: in table steps, per bin
+    with np.errstate(divide="ignore"):
+        to_cells = np.where(total_ss > 0, ka * kb / n / total_ss / _TABLE_STEP, np.inf)
     masks = _relabellings(n, ka)
     count = 0
     step = max(1, block // max(bins, 1))
     for start in range(0, len(masks), step):
-        rows = masks[start : start + step]
-        sum_a, sq_a = rows @ centred, rows @ squares
-        mean_a, mean_b = sum_a / ka, (total - sum_a) / kb
-        va = np.maximum(sq_a - ka * mean_a**2, 0.0) / ((ka - 1) * ka)
-        vb = np.maximum(total_sq - sq_a - kb * mean_b**2, 0.0) / ((kb - 1) * kb)
-        difference = mean_a - mean_b
-        with np.errstate(divide="ignore", invalid="ignore"):
-            se2 = va + vb
-            t2 = difference**2 / se2
-            nu = se2**2 / (va**2 / (ka - 1) + vb**2 / (kb - 1))
-        lower, upper = _chi2_bounds(t2, nu, ka, kb)
+        difference = (masks[start : start + step] @ centred) * (1.0 / ka + 1.0 / kb) - total / kb
+        with np.errstate(invalid="ignore"):
+            cells = difference * difference * to_cells
+        lower, upper = _chi2_bounds(cells, nu)
         count += int(np.sum(lower >= threshold))
         exact = ~(lower >= threshold) & ~(upper < threshold)
         if np.any(exact):
-            z = _normal_scores(difference[exact], va[exact], vb[exact], ka, kb)
-            count += int(np.sum(np.sum(z**2, axis=1) >= threshold))
+            q = _between_share(difference[exact], total_ss, ka, kb)
+            count += int(np.sum(np.sum(_z2(q, nu), axis=1) >= threshold))
     return count, len(masks)
 
 

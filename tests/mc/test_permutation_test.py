@@ -1,6 +1,6 @@
 """The engine cross-check's permutation test (:func:`mspsf.mc.mitsuba_compare.compare_batches`) against
 an independent exact computation: scipy's ``permutation_test`` over every split of the pooled batches,
-with each bin's score from scipy's Welch test (``ttest_ind(equal_var=False)``)."""
+with each bin's score from scipy's two-sample t test with the pooled variance (``ttest_ind``)."""
 
 import numpy as np
 import pytest
@@ -10,9 +10,9 @@ from mspsf.mc.mitsuba_compare import _score_table, compare_batches
 
 
 def _chi2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """sum over bins (last axis) of z^2, z the normal score of Welch's one-sided p (batches on the
-    second last axis)."""
-    p = stats.ttest_ind(a, b, equal_var=False, alternative="greater", axis=-2).pvalue
+    """sum over bins (last axis) of z^2, z the normal score of the pooled t test's one-sided p (batches
+    on the second last axis)."""
+    p = stats.ttest_ind(a, b, alternative="greater", axis=-2).pvalue
     return np.sum(stats.norm.isf(p) ** 2, axis=-1)
 
 
@@ -54,8 +54,7 @@ def test_permutation_p_tells_a_shift_from_noise():
     assert compare_batches(a * 1.1, b)["p_perm"] == pytest.approx(1 / 6435)
 
 
-@pytest.mark.parametrize(("ka", "kb"), [(8, 8), (5, 7)])
-def test_score_table_grows_with_q_and_nu(ka, kb):
-    """The bounds' premise: z^2 grows with q = t^2 / (nu + t^2) and with Welch's nu on the table."""
-    table, _, _ = _score_table(ka, kb)
-    assert np.all(np.diff(table, axis=0) > 0) and np.all(np.diff(table[1:], axis=1) > 0)
+@pytest.mark.parametrize("nu", [14, 10])
+def test_score_table_grows_with_q(nu):
+    """The bounds' premise: z^2 grows with q = t^2 / (nu + t^2) on the table."""
+    assert np.all(np.diff(_score_table(nu)) > 0)

@@ -10,6 +10,9 @@ maps a fit whose 95 % interval is missing or wider than +-10 % of the paper's va
 is grey, labelled "unresolved" with its interval, and left out of the colour scale; a resolved fit shows
 its value and 95 % half-width.
 
+:func:`figure_transport_maps` draws the transport sweep (:mod:`mspsf.runs.transport_sweep`): each
+theory's error against the transport solution over a dense (b, g) grid, the 10 % contour drawn.
+
 A list sweep (``[[points]]``, dimension ``point``) has no grid: :func:`figure_point_results` shows it
 point by point instead (s0, k, c_eff / c with their 95 % intervals, and the model's FWHM error per
 distance), each point labelled by its swept parameters.
@@ -35,7 +38,7 @@ from mspsf.validate.width_regimes import resolved
 
 __all__ = [
     "GOOD_ERROR", "figure_fit_maps", "figure_fwhm_error_maps", "figure_point_results", "figure_theory_maps",
-    "fit_resolved", "map_dims", "write_sweep_figures",
+    "figure_transport_maps", "fit_resolved", "map_dims", "write_sweep_figures",
 ]  # fmt: skip
 
 GOOD_ERROR = 0.10
@@ -299,10 +302,48 @@ def figure_theory_maps(ds: xr.Dataset) -> Figure:
     return fig
 
 
+def figure_transport_maps(ds: xr.Dataset) -> Figure:
+    """Each theory's FWHM error against the transport solution, (transport - theory) / transport, over
+    (b, g): one row per theory (the variables with a ``theory`` attribute), one column per distance;
+    colour clipped at +-50 %, black contour at +-10 %; the blend's training media (not held out) are
+    hatched."""
+    names = [n for n in ds.data_vars if "theory" in ds[n].attrs]
+    distances = ds["distance"].values
+    fig, axes = plt.subplots(
+        len(names), len(distances), figsize=(4.0 * len(distances) + 1.0, 2.8 * len(names)),
+        layout="constrained", squeeze=False, sharex=True, sharey=True,
+    )  # fmt: skip
+    b, g = ds["b"].values, ds["g"].values
+    mesh = None
+    for row, name in zip(axes, names, strict=True):
+        for ax, distance in zip(row, distances, strict=True):
+            e = ds[name].sel(distance=distance).transpose("g", "b").values
+            mesh = ax.pcolormesh(b, g, 100 * e, cmap="RdBu", vmin=-50, vmax=50, shading="nearest")
+            finite = np.where(np.isfinite(e), np.abs(e), 10.0)
+            if np.any(finite < GOOD_ERROR) and np.any(finite >= GOOD_ERROR):
+                ax.contour(b, g, finite, levels=[GOOD_ERROR], colors="k", linewidths=1.2)
+            if ds[name].attrs.get("judged") == "held out":
+                for j in np.flatnonzero(~ds["held_out"].values):
+                    ax.axhspan(g[j] - 0.01, g[j] + 0.01, color="none", hatch="///", ec="0.4", lw=0)
+            ax.set_xscale("log")
+            ax.set_title(f"{ds[name].attrs['theory']}, S = {distance:g} mm", fontsize=9)
+            ax.set_xlabel("b [1/mm]")
+            ax.set_ylabel("g")
+    if mesh is not None:
+        fig.colorbar(mesh, ax=axes.ravel().tolist(), shrink=0.6, label="(transport - theory) / transport [%]")
+    fig.suptitle(
+        f"Where each theory holds against the transport solution (black: |error| = {100 * GOOD_ERROR:.0f} %; "
+        f"{ds.sizes['b'] * ds.sizes['g']} media)",
+        fontsize=11,
+    )
+    return fig
+
+
 ERROR_MAPS = {
     "fwhm_rel_error": ("slice FWHM", "Model"),
     "fwhm_scattered_rel_error": ("scattered-fluence FWHM", "Model"),
     "fwhm_saa_rel_error": ("scattered-fluence FWHM", "SAA"),
+    "fwhm_scattered_transport_rel_error": ("scattered-fluence FWHM", "Transport"),
 }
 """Error variables that figure_fwhm_error_maps draws: (what the MC measured, which theory)."""
 
@@ -357,7 +398,8 @@ def figure_point_results(ds: xr.Dataset) -> Figure:
 
 def write_sweep_figures(ds: xr.Dataset, folder: str | Path) -> list[Path]:
     """Write ``sweep_fits.png``, ``sweep_fwhm_error.png``, ``sweep_fwhm_scattered_error.png`` and,
-    with the SAA columns, ``sweep_fwhm_saa_error.png`` and ``sweep_theories.png`` (grid sweeps) or
+    with the SAA columns, ``sweep_fwhm_saa_error.png`` and ``sweep_theories.png``, with the transport
+    column (``analysis.transport``), ``sweep_fwhm_transport_error.png`` (grid sweeps) or
     ``sweep_points.png`` (list sweeps) into ``folder``; return their paths."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -374,6 +416,14 @@ def write_sweep_figures(ds: xr.Dataset, folder: str | Path) -> list[Path]:
                 ("sweep_fwhm_saa_error", lambda d: figure_fwhm_error_maps(d, "fwhm_saa_rel_error")),
                 ("sweep_theories", figure_theory_maps),
             ]
+        transport = ds.get("fwhm_scattered_transport_rel_error")
+        if transport is not None and bool(np.isfinite(transport).any()):
+            figures.append(
+                (
+                    "sweep_fwhm_transport_error",
+                    lambda d: figure_fwhm_error_maps(d, "fwhm_scattered_transport_rel_error"),
+                )
+            )
     out = []
     for name, draw in figures:
         fig = draw(ds)

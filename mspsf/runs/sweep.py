@@ -56,6 +56,7 @@ from mspsf import validate as va
 from mspsf.model.diffusion import diffusion_axis, diffusion_fwhm, transport_depth
 from mspsf.runs.mc_batches import ENGINE_REVISION, RunSpec, batch_dataset, stack_batches
 from mspsf.runs.sweep_spec import PARAMETERS, SweepPoint, SweepSpec, load_sweep
+from mspsf.runs.transport_theory import plane_fwhm, plane_tallies_for_dataset
 from mspsf.store import Store, content_key
 from mspsf.validate import small_angle as va_saa
 from mspsf.validate.radial_moments import radial_second_moment, second_moment_table
@@ -71,7 +72,7 @@ __all__ = [
     "sweep_key",
 ]
 
-ANALYSIS_REVISION = 4
+ANALYSIS_REVISION = 5
 """Bump when the per-point analysis changes, so stored point results are recomputed."""
 POINT_KIND = "sweep_point"
 SWEEP_KIND = "sweep"
@@ -145,6 +146,10 @@ VARIABLES: dict[str, tuple[bool, bool, str, str]] = {
     "fwhm_diffusion": (True, False, "mm", "FWHM of the slab diffusion fluence, mspsf.model.diffusion"),
     "c_eff_over_c_diffusion": (False, False, "1", "c_eff / c of diffusion's axis reading, MC's range"),
     "fwhm_diffusion_rel_error": (True, False, "1", "(scattered-fluence FWHM - diffusion FWHM) / that FWHM"),
+    "fwhm_transport": (True, False, "mm", "slice FWHM of the transport solution on the MC's bins (NaN: off)"),
+    "fwhm_transport_rel_error": (True, False, "1", "(slice FWHM - transport FWHM) / slice FWHM"),
+    "fwhm_scattered_transport": (True, False, "mm", "scattered-fluence FWHM of the transport solution"),
+    "fwhm_scattered_transport_rel_error": (True, False, "1", "(scattered-fluence FWHM - transport) / that"),
     "transport_depth": (True, False, "1", "(a + b (1 - g)) S, depth in transport mean free paths"),
     "before_onset": (True, False, "1", "1 where the distance is below the model's onset 8/b (model FWHM 0)"),
     "events_per_photon": (False, False, "1", "scattering events per launched photon"),
@@ -161,7 +166,8 @@ def _options(spec: SweepSpec) -> dict[str, Any]:
 def analyse_point(run: RunSpec, stacked: xr.Dataset, options: dict[str, Any]) -> xr.Dataset:
     """Fits and model errors of one point from its stacked batches (see the module docstring).
 
-    ``options``: ``distances`` (mm), ``n_resamples``, ``fwhm_error_floor``. Returns 0-d variables and
+    ``options``: ``distances`` (mm), ``n_resamples``, ``fwhm_error_floor``, ``transport`` (solve the
+    transport equation for the point, :func:`_transport_columns`). Returns 0-d variables and
     ``(distance,)`` variables named as in :data:`VARIABLES` (all but ``error``). A fit that cannot be
     made (e.g. the fit range from 10/b lies beyond the tank) is NaN with its reason.
     """
@@ -204,6 +210,9 @@ def analyse_point(run: RunSpec, stacked: xr.Dataset, options: dict[str, Any]) ->
         rel_scattered = (mc_scattered - model_fwhm) / mc_scattered
         fit_range = (low, high) if low < high else None
         theories = _second_theory(stacked, distances, mc_scattered, model_fwhm, fit_range, n)
+        theories.update(
+            _transport_columns(stacked, distances, mc, mc_scattered, bool(options.get("transport", False)))
+        )
     d = ("distance",)
     photons = run.photons_per_batch * run.batches
     return xr.Dataset(
@@ -284,6 +293,26 @@ def _second_theory(
         "c_eff_over_c_diffusion": _diffusion_ratio(stacked, medium, length, fit_range),
         "fwhm_diffusion_rel_error": (d, va_saa.relative_error(mc_fwhm, diffusion)),
         "transport_depth": (d, transport_depth(medium, distances)),
+    }
+
+
+def _transport_columns(
+    stacked: xr.Dataset, distances: np.ndarray, mc: np.ndarray, mc_scattered: np.ndarray, enabled: bool
+) -> dict[str, Any]:
+    """The transport solution's slice and scattered-fluence FWHMs on the point's bins and the MC's
+    errors against them (:mod:`mspsf.runs.transport_theory`, one solve, about 10-15 s); NaN unless
+    ``enabled`` (the sweep file's ``analysis.transport``)."""
+    d = ("distance",)
+    if enabled:
+        plane = plane_tallies_for_dataset(stacked, distances)
+        slice_fwhm, scattered = (plane_fwhm(plane, distances, v) for v in ("slice", "fluence_scattered"))
+    else:
+        slice_fwhm = scattered = np.full(distances.shape, math.nan)
+    return {
+        "fwhm_transport": (d, slice_fwhm),
+        "fwhm_transport_rel_error": (d, va_saa.relative_error(mc, slice_fwhm)),
+        "fwhm_scattered_transport": (d, scattered),
+        "fwhm_scattered_transport_rel_error": (d, va_saa.relative_error(mc_scattered, scattered)),
     }
 
 

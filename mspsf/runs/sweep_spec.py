@@ -33,6 +33,7 @@ dimension ``point``). Lengths in mm, coefficients in 1/mm, angles in degrees::
     [analysis]
     n_resamples = 50          # bootstrap resamples (unused by the default jackknife intervals)
     fwhm_error_floor = 0.03   # model error added to each FWHM's error in the s0/k fit
+    transport = false         # also solve the transport equation per point (about 10-15 s each)
 
 :func:`load_sweep` checks the file's structure and types (an unknown key, a value of the wrong type,
 a repeated axis value raise ``ValueError`` naming the key, its value and what is valid). Whether a
@@ -91,7 +92,7 @@ TOP_KEYS = (
     "analysis",
 )
 TALLY_KEYS = {"dx": 4.0, "dz": 1.0, "dy": 4.0, "axis_radius": 1.0}
-ANALYSIS_KEYS = {"n_resamples": 50, "fwhm_error_floor": 0.03}
+ANALYSIS_KEYS = {"n_resamples": 50, "fwhm_error_floor": 0.03, "transport": False}
 
 
 def _where(context: str, key: str) -> str:
@@ -308,6 +309,12 @@ def parse_sweep(text: str, name: str = "sweep") -> SweepSpec:
                 f"analysis.fwhm_error_floor = {floor!r} is not valid; valid range: 0 <= floor < 1"
             )
         analysis["fwhm_error_floor"] = floor
+    if "transport" in table:
+        if not isinstance(table["transport"], bool):
+            raise ValueError(
+                f"analysis.transport = {table['transport']!r} is not valid; expected true or false"
+            )
+        analysis["transport"] = table["transport"]
     return SweepSpec(
         name=label,
         seed=seed,

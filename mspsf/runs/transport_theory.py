@@ -33,7 +33,13 @@ from mspsf.validate.half_maximum import fwhm
 from mspsf.validate.profiles import bin_edges, cross_section
 from mspsf.validate.radial_profiles import slab_weights
 
-__all__ = ["TRANSPORT_KIND", "plane_tallies", "plane_tallies_for_dataset", "transport_fwhm_for_dataset"]
+__all__ = [
+    "TRANSPORT_KIND",
+    "plane_fwhm",
+    "plane_tallies",
+    "plane_tallies_for_dataset",
+    "transport_fwhm_for_dataset",
+]
 
 TRANSPORT_KIND = "transport"
 """The store's kind of the transport solution's plane tallies."""
@@ -178,6 +184,13 @@ def plane_tallies_for_dataset(
     )
 
 
+def plane_fwhm(plane: xr.Dataset, distances: ArrayLike, variable: str) -> NDArray[np.float64]:
+    """FWHM (mm) of a plane tally's ``variable`` at ``distances``, read like the Monte Carlo's (the
+    3-bin window mean, :func:`mspsf.validate.half_maximum.fwhm`); NaN where it has none."""
+    profiles = profiles_from_dataset(plane, distances, variable=variable)[0]
+    return np.array([fwhm(plane["z"].values, p).value for p in profiles.values])
+
+
 def transport_fwhm_for_dataset(
     ds: xr.Dataset,
     distances: ArrayLike,
@@ -186,6 +199,4 @@ def transport_fwhm_for_dataset(
 ) -> NDArray[np.float64]:
     """The transport solution's FWHM (mm) of ``variable`` (``"fluence_scattered"`` or ``"slice"``) at
     ``distances``, read like the Monte Carlo's; ``options`` go to :func:`plane_tallies_for_dataset`."""
-    plane = plane_tallies_for_dataset(ds, distances, **options)
-    profiles = profiles_from_dataset(plane, distances, variable=variable)[0]
-    return np.array([fwhm(plane["z"].values, p).value for p in profiles.values])
+    return plane_fwhm(plane_tallies_for_dataset(ds, distances, **options), distances, variable)

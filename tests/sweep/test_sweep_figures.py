@@ -65,8 +65,15 @@ def test_figures_draw_and_mark_the_good_cells(sweep, tmp_path):
         "sweep_fwhm_scattered_error.png",
         "sweep_fwhm_saa_error.png",
         "sweep_theories.png",
+        "sweep_fwhm_transport_error.png",
     ]
     assert all(p.stat().st_size > 1000 for p in paths)
+    without = sweep.assign(
+        fwhm_scattered_transport_rel_error=sweep["fwhm_scattered_transport_rel_error"] * np.nan
+    )
+    assert "sweep_fwhm_transport_error.png" not in [
+        p.name for p in write_sweep_figures(without, tmp_path / "no")
+    ]
 
 
 def test_a_list_sweep_is_drawn_point_by_point(tmp_path):

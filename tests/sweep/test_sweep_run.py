@@ -116,6 +116,40 @@ def test_point_batches_are_those_of_a_single_run_and_give_its_analysis(reference
     assert float(stacked.attrs["photons"]) == 3000
 
 
+def test_transport_column_is_the_solution_read_on_the_points_bins(reference, spec, monkeypatch):
+    """With ``analysis.transport`` the point gains the transport FWHMs (here with a cheap solver) and
+    the MC's errors against them; without it they are NaN (the reference sweep)."""
+    import functools
+
+    import mspsf.runs.sweep as sweep
+    from mspsf.model.transport import TransportDiscretisation
+    from mspsf.runs.transport_theory import plane_tallies_for_dataset, transport_fwhm_for_dataset
+
+    ds, store = reference
+    assert np.isnan(ds["fwhm_scattered_transport"].values).all()
+    coarse = TransportDiscretisation(nodes=2, modes=8, k_per_decade=4)
+    monkeypatch.setattr(
+        sweep,
+        "plane_tallies_for_dataset",
+        functools.partial(plane_tallies_for_dataset, discretisation=coarse),
+    )
+    point = next(p for p in spec.points() if p.params["b"] == 0.6 and p.params["g"] == 0.8)
+    run = spec.run_spec(point)
+    stacked = run_batches(run, store)
+    result = analyse_point(
+        run, stacked, {"distances": list(spec.distances), **spec.analysis, "transport": True}
+    )
+    for variable, name, mc in (
+        ("fluence_scattered", "fwhm_scattered_transport", "fwhm_scattered_mc"),
+        ("slice", "fwhm_transport", "fwhm_mc"),
+    ):
+        expected = transport_fwhm_for_dataset(stacked, spec.distances, variable, discretisation=coarse)
+        np.testing.assert_allclose(result[name].values, expected)
+        np.testing.assert_allclose(
+            result[f"{name}_rel_error"].values, (result[mc].values - expected) / result[mc].values
+        )
+
+
 def test_killed_sweep_resumes_without_recomputing_finished_tasks(reference, spec, tmp_path, monkeypatch):
     store = Store(tmp_path)
     with pytest.raises(KeyboardInterrupt):

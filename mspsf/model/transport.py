@@ -50,7 +50,7 @@ __all__ = [
     "transport_transform",
 ]
 
-SOLVER_REVISION = 1
+SOLVER_REVISION = 2
 """Bump when the solver's results change for the same discretisation, so stored solutions are redone."""
 _K_NODES, _K_WEIGHTS = np.polynomial.legendre.leggauss(8)
 """Gauss-Legendre nodes per k panel of the Hankel sums (16 before: bins within 9e-6, 20 % slower)."""
@@ -153,22 +153,29 @@ class TransportDiscretisation:
         return np.unique(np.concatenate([[0.0], low, high]))
 
 
-_WIDEST_PANEL = math.radians(15.0)
-"""Widest polar panel (rad). With edges growing by 1.5 up to pi/2 (panels of 16.9 and 25.3 degrees,
-4 nodes each) the widths at b = 0.2 /mm, g = 0.9 moved by up to 0.53 % when the nodes were doubled,
-all of it from those two panels (8 nodes on them alone: 0.05 %); capped at 15 degrees: 0.06 %."""
+_WIDEST_PANEL = math.radians(12.5)
+"""Widest polar panel beyond the first two (rad). History (b = 0.2 /mm, g = 0.9): panels growing by 1.5
+up to pi/2 (16.9 and 25.3 degrees wide) moved the widths by up to 0.53 % when the 4 nodes per panel
+were doubled, all of it from those two; capped at 15 degrees (9 panels, 36 nodes) 0.06 %. Now the
+cone's two 5-degree neighbours are one panel (5-15 degrees) and the rest six of 12.5 degrees (8 panels,
+32 nodes, (32/36)^3 = 0.70 of the eigenproblems' cost). Against the 15-degree panels with 8 nodes
+(studies/transport_panels.py, widths at 30-180 mm) every width moves by at most 0.037 % at b = 0.2
+and 0.4611 /mm, g = 0.9 and b = 0.05 /mm, g = 0.5 (the 15-degree panels with 4 nodes: 0.060 %), but
+the filtered events' core FWHM at b = 0.05, g = 0.5 (0.325 %, 0.300 % before: docs/transport.md)."""
 
 
 def polar_panels(max_angle: float | None) -> tuple[float, ...]:
-    """Polar panel edges (rad) of the forward hemisphere: 0, the cone (default 5 degrees), two more of
-    its width, then widths growing by 1.5 but at most 15 degrees up to pi/2 (0, 5, 10, 15, 22.5, 33.75,
-    48.75, 63.75, 78.75, 90 deg)."""
+    """Polar panel edges (rad) of the forward hemisphere: 0, the cone (default 5 degrees), one panel of
+    twice its width (at most 12.5 degrees or the cone's), then equal panels of at most 12.5 degrees (but
+    not narrower than the cone) up to pi/2 (0, 5, 15, 27.5, 40, 52.5, 65, 77.5, 90 deg)."""
     first = math.radians(5.0) if max_angle is None else max_angle
     if not 0.0 < first <= math.pi / 2:
         raise ValueError(f"max_angle = {max_angle!r} rad is not valid; valid range: 0 < max_angle <= pi/2")
-    edges = [0.0, first, 2.0 * first, 3.0 * first]
-    while edges[-1] < math.pi / 2:
-        edges.append(min(1.5 * edges[-1], edges[-1] + max(_WIDEST_PANEL, first)))
+    edges = [0.0, first, first + min(2.0 * first, max(_WIDEST_PANEL, first))]
+    rest = math.pi / 2 - edges[-1]
+    if rest > 0:
+        count = math.ceil(rest / max(_WIDEST_PANEL, first) - 1e-9)
+        edges += [edges[-1] + rest * (i + 1) / count for i in range(count)]
     edges = [e for e in edges if e < math.pi / 2 - 0.5 * first] + [math.pi / 2]
     return tuple(edges)
 

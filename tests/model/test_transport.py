@@ -268,13 +268,14 @@ def _forward_widths(disc: TransportDiscretisation) -> np.ndarray:
 
 
 @pytest.mark.parametrize("capped", [True, False])
-def test_polar_nodes_converge_at_g_0_9_with_panels_of_at_most_15_degrees(capped: bool, monkeypatch) -> None:
+def test_polar_nodes_converge_at_g_0_9_with_panels_of_at_most_12_5_degrees(capped: bool, monkeypatch) -> None:
     """Doubling the polar nodes (4 -> 8 per panel, 8 modes) at b = 0.2 /mm, g = 0.9 moves no width by 0.1 %
-    with panels capped at 15 degrees, and by more without the cap (panels of 16.9 and 25.3 degrees).
+    with the panels beyond 15 degrees capped at 12.5 degrees, and by more without the cap (one panel
+    from 15 to 90 degrees).
 
-    Measured largest changes: capped 0.059 % (events r50 at 120 mm); uncapped 0.53 % (the same width;
-    the default's 0.53 % before the cap, docs/transport.md). From 3 nodes even the capped panels move
-    a width by 0.33 %.
+    Measured largest changes: capped 0.033 % (events r50 at 120 mm; 0.059 % with the earlier 9
+    panels of at most 15 degrees); uncapped 31.8 %. (With panels growing by 1.5 to 90 degrees, the
+    first layout: 0.53 %, docs/transport.md.)
     """
     if not capped:
         monkeypatch.setattr(transport, "_WIDEST_PANEL", math.pi)

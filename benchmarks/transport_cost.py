@@ -37,9 +37,9 @@ VARIABLES = ("radial_fluence", "radial_slice")
 R_EDGES = np.arange(0.0, 501.0)
 X_EDGES = np.arange(0.0, LENGTH + DX / 2, DX)
 X = 0.5 * (X_EDGES[1:] + X_EDGES[:-1])
-PRECISION = 0.00064
+PRECISION = 0.00077
 """The solver's width precision at this medium: the largest change of an rms radius, r50 or r90 when an
-order is doubled (frequencies: slice r50 0.064 %; polar nodes 0.060 %; studies/transport_convergence.py,
+order is doubled (frequencies: slice r50 0.077 %; polar nodes 0.033 %; studies/transport_convergence.py,
 docs/transport.md)."""
 
 

@@ -2,8 +2,9 @@
 
 Runs the job (quick default unless options are given) on a store, under :mod:`cProfile`, and prints
 the cumulative seconds of its phases: the Monte Carlo batches (simulated or read from the store), the
-store reads alone, the slab and radial fits of every b, the engine cross-check (permutation tests),
-the volpath spot check, the figures and report, and the whole run; plus the load average, since other
+store reads alone, the analysis of every b (its fits and the engine cross-check, on ``--workers``
+processes: the wall time; with ``--workers 1`` also each part's), the theories table, the volpath spot
+check, the figures and report, and the whole run; plus the load average, since other
 processes on the same cores distort it. A warm store (every batch and render cached) measures the
 re-analysis; an empty one the whole job. No pass/fail.
 
@@ -24,8 +25,10 @@ from mspsf.runs.validate_job import add_validate_arguments, main_validate
 PHASES = {
     "Monte Carlo batches (simulated or loaded)": ("mspsf/runs/validation.py", "simulate_all"),
     "  of which store reads": ("mspsf/store.py", "_read"),
-    "fits of every b (slab and radial)": ("mspsf/runs/validation.py", "measure_main"),
-    "engine cross-check (permutation tests)": ("mspsf/runs/references.py", "compare_references"),
+    "fits and engine cross-check of every b (wall)": ("mspsf/runs/analysis_pool.py", "run_pieces"),
+    "  fits, in this process (--workers 1)": ("mspsf/runs/validation.py", "measure_main"),
+    "  engine cross-check, in this process (--workers 1)": ("mspsf/runs/references.py", "compare_references"),
+    "theories table (transport solves)": ("mspsf/runs/validation_theories.py", "theory_section"),
     "volpath spot check": ("mspsf/runs/side_views.py", "volpath_spot_renders"),
     "figures and report": ("mspsf/reports/html.py", "write_report"),
     "whole job": ("mspsf/runs/validate_job.py", "main_validate"),

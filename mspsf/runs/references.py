@@ -8,7 +8,6 @@ FWHM curves of the scattered fluence are put side by side.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -106,36 +105,27 @@ def _features(ds: xr.Dataset, tally: str) -> np.ndarray:
 
 
 def compare_references(
-    config: Any, runs: dict, distances: np.ndarray, on_b: Callable[[], Any] | None = None
+    config: Any, b: float, runs: dict, distances: np.ndarray
 ) -> tuple[list[dict], xr.Dataset]:
-    """Agreement rows for the report and the FWHM curves of both engines (dims engine, b, x);
-    ``on_b`` is called after each b (progress)."""
-    rows = []
+    """Agreement rows of one b for the report, and the FWHM curves of both engines (dims engine, b, x)."""
+    custom, mitsuba = (runs[("reference", b, engine)] for engine in ENGINES)
+    rows = [
+        agreement_row(b, tally, _features(custom, tally), _features(mitsuba, tally))
+        for tally in COMPARED_TALLIES
+    ]
     curves = []
-    for b in config.scatterings:
-        custom, mitsuba = (runs[("reference", b, engine)] for engine in ENGINES)
-        rows += [
-            agreement_row(b, tally, _features(custom, tally), _features(mitsuba, tally))
-            for tally in COMPARED_TALLIES
-        ]
-        for engine, ds in zip(ENGINES, (custom, mitsuba), strict=True):
-            table = va.widths_from_dataset(
-                ds,
-                distances,
-                variable="fluence_scattered",
-                statistics=("fwhm",),
-                n_resamples=config.n_resamples,
-            )
-            curves.append(
-                xr.Dataset(
-                    {
-                        "reference_fwhm": ("x", table["fwhm"].values),
-                        "reference_fwhm_low": ("x", table["fwhm_low"].values),
-                        "reference_fwhm_high": ("x", table["fwhm_high"].values),
-                    },
-                    coords={"x": distances},
-                ).expand_dims(engine=[engine], b=[b])
-            )
-        if on_b is not None:
-            on_b()
+    for engine, ds in zip(ENGINES, (custom, mitsuba), strict=True):
+        table = va.widths_from_dataset(
+            ds, distances, variable="fluence_scattered", statistics=("fwhm",), n_resamples=config.n_resamples
+        )
+        curves.append(
+            xr.Dataset(
+                {
+                    "reference_fwhm": ("x", table["fwhm"].values),
+                    "reference_fwhm_low": ("x", table["fwhm_low"].values),
+                    "reference_fwhm_high": ("x", table["fwhm_high"].values),
+                },
+                coords={"x": distances},
+            ).expand_dims(engine=[engine], b=[b])
+        )
     return rows, xr.combine_by_coords(curves)

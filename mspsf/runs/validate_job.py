@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from mspsf import cli_checks, job_budget
 from mspsf import validate as va
+from mspsf.runs.analysis_pool import default_workers
 from mspsf.runs.claims import compact_rows
 from mspsf.runs.interval_coverage import seed_measurements
 from mspsf.runs.run_folders import claim_run_folder
@@ -96,6 +97,13 @@ def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
         "scatter decides which entries are informational (0: none, else >= 2)",
     )
     parser.add_argument("--backend", choices=["llvm", "cuda"], default=None)
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help=f"processes for the analysis, one b each at a time (default: this machine's cores, "
+        f"{default_workers()}; 1: in this process)",
+    )
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     job_budget.add_yes_argument(parser)
 
@@ -508,6 +516,9 @@ def main_validate(args: argparse.Namespace) -> int:
         raise ValueError("--calibration-runs goes with --update-reference only")
     if args.calibration_runs == 1 or not 0 <= args.calibration_runs <= 100:
         raise ValueError(f"--calibration-runs = {args.calibration_runs} is not valid; valid: 0 or 2-100")
+    workers = (
+        default_workers() if args.workers is None else cli_checks.count(args.workers, "--workers", high=256)
+    )
     store = Store(cli_checks.store_folder(args.store))
     reports = cli_checks.writable_folder(args.reports, "--reports")
     if args.update_reference:
@@ -524,7 +535,7 @@ def main_validate(args: argparse.Namespace) -> int:
     progress = not args.quiet
     runs = simulate_all(config, store, args.backend, progress=progress)
     analysis, measured, tables, agreement = analyse(
-        config, runs, args.backend, progress=progress, store=store
+        config, runs, args.backend, progress=progress, store=store, workers=workers
     )
     if args.update_reference:
         calibration = calibration_runs(config, args.calibration_runs, store, args.backend, progress)

@@ -23,6 +23,7 @@ from tqdm import tqdm
 
 from mspsf import job_budget, model
 from mspsf import validate as va
+from mspsf.runs.analysis_pool import run_pieces
 from mspsf.runs.claims import claims_rows
 from mspsf.runs.mc_batches import RunSpec, run_batches
 from mspsf.runs.progress_messages import messages_above_bars
@@ -271,72 +272,98 @@ def measure_main(config: ValidationConfig, b: float, main: xr.Dataset) -> MainMe
     return MainMeasurement(measured, widths, fits, attenuation, radial)
 
 
+@dataclass(frozen=True)
+class AnalysisOfB:
+    """Everything the analysis draws from the runs of one b (:func:`analyse_b`)."""
+
+    measured: dict[str, va.Estimate]
+    sensitivity_rows: list[dict]
+    radial_width_rows: list[dict]
+    first_order_rows: list[dict]
+    figure_data: xr.Dataset
+    agreement: list[dict]
+    reference_curves: xr.Dataset
+
+
+def analyse_b(config: ValidationConfig, b: float, runs: dict) -> AnalysisOfB:
+    """The analysis of one b from its runs (``runs`` keyed as :func:`simulate_all`'s, this b's at
+    least): the checked quantities, the sensitivity fits, the radial tables, the figure data and the
+    two engines side by side (their permutation tests)."""
+    main = runs[("main", b, config.max_angle)]
+    distances = _fwhm_distances(main)
+    fit_opts = _fit_options(config)
+    main_b = measure_main(config, b, main)
+    fits, radial = main_b.fits, main_b.radial
+    rows = []
+    for angle in config.max_angle_sweep:
+        fit = va.shift_factor_from_dataset(runs[("max_angle", b, angle)], distances, **fit_opts)
+        rows.append(_sensitivity_row("max_angle [deg]", "none" if angle is None else f"{angle:g}", b, fit))
+    main_angle = "none" if config.max_angle is None else f"{config.max_angle:g}"
+    rows.append(_sensitivity_row("max_angle [deg]", main_angle, b, fits["slice"]))
+    wide = runs[("cross_section", b, config.cross_section_factor)]
+    for variable in WIDTH_TALLIES:
+        fit = va.shift_factor_from_dataset(wide, distances, variable=variable, **fit_opts)
+        rows.append(
+            _sensitivity_row(f"cross-section x{config.cross_section_factor:g} ({variable})", "", b, fit)
+        )
+    for variable, fit in radial.fits.items():
+        rows.append(_sensitivity_row(f"radial core FWHM ({variable})", "", b, fit))
+    figure_data = _per_b_dataset(
+        config, b, config.medium(b), main, main_b.widths, fits, main_b.attenuation, radial.curves
+    )
+    agreement, curves = compare_references(config, b, runs, figure_data["x"].values)
+    return AnalysisOfB(
+        main_b.measured, rows, radial.width_rows, radial.first_order_rows, figure_data, agreement, curves
+    )
+
+
 def analyse(
     config: ValidationConfig,
     runs: dict,
     backend: str | None = None,
     progress: bool = False,
     store: Store | None = None,
+    workers: int = 1,
 ) -> tuple[xr.Dataset, dict[str, va.Estimate], dict[str, list[dict]], list[dict]]:
     """The analysis dataset (for the figures), the checked quantities, the report's tables
     (``"claims"``, ``"sensitivity"``, ``"radial_widths"``, ``"first_order"``) and the agreement rows
-    of the two Monte Carlo references; ``progress`` shows a bar per stage on stderr (fits per b, the
-    references' permutation tests per b, the volpath renders)."""
-    measured: dict[str, va.Estimate] = {}
-    per_b: list[xr.Dataset] = []
-    sensitivity_rows: list[dict] = []
-    tables: dict[str, list[dict]] = {"sensitivity": sensitivity_rows, "radial_widths": [], "first_order": []}
-    fit_opts = _fit_options(config)
-    fits_bar = _stage("fits per b", len(config.scatterings), progress)
-    for b in config.scatterings:
-        main = runs[("main", b, config.max_angle)]
-        distances = _fwhm_distances(main)
-        medium = config.medium(b)
-        main_b = measure_main(config, b, main)
-        measured.update(main_b.measured)
-        fits, radial = main_b.fits, main_b.radial
-        for angle in config.max_angle_sweep:
-            fit = va.shift_factor_from_dataset(runs[("max_angle", b, angle)], distances, **fit_opts)
-            label = "none" if angle is None else f"{angle:g}"
-            sensitivity_rows.append(_sensitivity_row("max_angle [deg]", label, b, fit))
-        sensitivity_rows.append(
-            _sensitivity_row(
-                "max_angle [deg]",
-                "none" if config.max_angle is None else f"{config.max_angle:g}",
-                b,
-                fits["slice"],
-            )
+    of the two Monte Carlo references; each b is analysed by :func:`analyse_b`, on up to ``workers``
+    processes; ``progress`` shows a bar per stage on stderr (the b values, the volpath renders)."""
+    with _stage("fits and engine cross-check per b", len(config.scatterings), progress) as bar:
+        per_b = run_pieces(
+            analyse_b,
+            [(config, b, {key: run for key, run in runs.items() if key[1] == b}) for b in config.scatterings],
+            workers,
+            on_done=bar.update,
         )
-        wide = runs[("cross_section", b, config.cross_section_factor)]
-        for variable in WIDTH_TALLIES:
-            fit = va.shift_factor_from_dataset(wide, distances, variable=variable, **fit_opts)
-            sensitivity_rows.append(
-                _sensitivity_row(f"cross-section x{config.cross_section_factor:g} ({variable})", "", b, fit)
-            )
-        tables["radial_widths"].extend(radial.width_rows)
-        tables["first_order"].extend(radial.first_order_rows)
-        for variable, fit in radial.fits.items():
-            sensitivity_rows.append(_sensitivity_row(f"radial core FWHM ({variable})", "", b, fit))
-        per_b.append(
-            _per_b_dataset(config, b, medium, main, main_b.widths, fits, main_b.attenuation, radial.curves)
-        )
-        fits_bar.update()
-    fits_bar.close()
-    tables["claims"] = claims_rows(config, runs, measured, sensitivity_rows)
-    analysis = xr.concat(per_b, dim="b", combine_attrs="override", coords="minimal", compat="override")
+    measured = {name: e for piece in per_b for name, e in piece.measured.items()}
+    sensitivity_rows = [row for piece in per_b for row in piece.sensitivity_rows]
+    tables: dict[str, list[dict]] = {
+        "sensitivity": sensitivity_rows,
+        "radial_widths": [row for piece in per_b for row in piece.radial_width_rows],
+        "first_order": [row for piece in per_b for row in piece.first_order_rows],
+        "claims": claims_rows(config, runs, measured, sensitivity_rows),
+    }
+    analysis = xr.concat(
+        [piece.figure_data for piece in per_b],
+        dim="b",
+        combine_attrs="override",
+        coords="minimal",
+        compat="override",
+    )
     slices = [
         runs[("main", b, config.max_angle)]["slice"].sel(z=slice(-SLICE_IMAGE_HALF, SLICE_IMAGE_HALF))
         for b in config.scatterings
     ]
-    per_b = xr.DataArray(list(config.scatterings), dims="b")
-    image = xr.concat([s.mean("batch") for s in slices], dim=per_b)
-    error = xr.concat([s.std("batch", ddof=1) / np.sqrt(s.sizes["batch"]) for s in slices], dim=per_b)
+    b_axis = xr.DataArray(list(config.scatterings), dims="b")
+    image = xr.concat([s.mean("batch") for s in slices], dim=b_axis)
+    error = xr.concat([s.std("batch", ddof=1) / np.sqrt(s.sizes["batch"]) for s in slices], dim=b_axis)
     for name, values in (("slice_image", image), ("slice_image_stderr", error)):
         images = values.rename({"x": "x_image", "z": "z_image"})
         analysis[name] = images.assign_attrs(units="1/mm^3 per photon")
     analysis.attrs.update(max_angle_deg="none" if config.max_angle is None else config.max_angle)
-    with _stage("reference permutation tests per b", len(config.scatterings), progress) as bar:
-        agreement, curves = compare_references(config, runs, analysis["x"].values, on_b=bar.update)
+    agreement = [row for piece in per_b for row in piece.agreement]
+    curves = xr.combine_by_coords([piece.reference_curves for piece in per_b])
     with _stage("volpath spot-check renders", VOLPATH_RENDERS, progress) as bar:
         views, volpath_row = side_view_analysis(config, runs, backend, on_render=bar.update, store=store)
     agreement.append(volpath_row)

@@ -46,9 +46,9 @@ def _args(tmp_path, *extra, quiet=True):
 @pytest.fixture(scope="module")
 def reference_run(tmp_path_factory):
     """One tiny run that writes its own reference tolerances (b = 0.01: c_eff's fit range starts at
-    3 / c = 291 mm, beyond the 184 mm tank)."""
+    3 / c = 291 mm, beyond the 184 mm tank), its b values analysed on two worker processes."""
     tmp_path = tmp_path_factory.mktemp("validate")
-    status = main_validate(_args(tmp_path, "--update-reference", "--calibration-runs", "2"))
+    status = main_validate(_args(tmp_path, "--update-reference", "--calibration-runs", "2", "--workers", "2"))
     return tmp_path, status
 
 
@@ -99,16 +99,14 @@ def test_rerun_uses_the_store_and_passes_its_reference(reference_run, monkeypatc
         raise AssertionError("a cached batch was simulated again")
 
     monkeypatch.setattr(mspsf.mc, "simulate", fail)
-    assert main_validate(_args(tmp_path, quiet=False)) == 0
+    (first,) = (tmp_path / "reports").iterdir()
+    assert main_validate(_args(tmp_path, "--workers", "1", quiet=False)) == 0
     err = capsys.readouterr().err  # a bar per stage after the Monte Carlo (issue 14, item 6)
-    for stage in (
-        "Monte Carlo batches",
-        "fits per b",
-        "reference permutation tests",
-        "volpath",
-        "figures",
-    ):
+    for stage in ("Monte Carlo batches", "fits and engine cross-check per b", "volpath", "figures"):
         assert stage in err, err
+    (again,) = set((tmp_path / "reports").iterdir()) - {first}
+    quantities = [json.loads((run / "summary.json").read_text())["quantities"] for run in (first, again)]
+    assert json.dumps(quantities[0], sort_keys=True) == json.dumps(quantities[1], sort_keys=True)
 
 
 def test_perturbed_reference_fails_and_names_the_quantity(reference_run, capsys):

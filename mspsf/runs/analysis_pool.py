@@ -1,0 +1,53 @@
+"""The analysis of independent pieces (one b, one seed) on several processes.
+
+The Monte Carlo runs on every core by itself (Dr.Jit's threads); the analysis (fits, permutation
+tests) is single-threaded numpy/scipy, so its pieces run in worker processes, one per core by
+default. The workers are spawned, not forked (the parent holds Dr.Jit's threads), and import only
+the analysis (no Dr.Jit). Results come back in the order of the calls whatever order they finish in,
+so the numbers do not depend on the worker count.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any, TypeVar
+
+__all__ = ["default_workers", "run_pieces"]
+
+Result = TypeVar("Result")
+
+
+def default_workers() -> int:
+    """The cores this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def run_pieces(
+    function: Callable[..., Result],
+    calls: Sequence[tuple[Any, ...]],
+    workers: int,
+    on_done: Callable[[], Any] | None = None,
+) -> list[Result]:
+    """``[function(*args) for args in calls]``, on up to ``workers`` spawned processes (in this one for
+    ``workers <= 1`` or a single call); ``on_done`` is called as each finishes (progress). An exception
+    in a piece is raised here. ``function`` must be importable (a module-level function)."""
+    if workers < 1:
+        raise ValueError(f"workers = {workers!r} is not valid; expected >= 1")
+    if workers == 1 or len(calls) <= 1:
+        results = []
+        for args in calls:
+            results.append(function(*args))
+            if on_done is not None:
+                on_done()
+        return results
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(workers, len(calls)), mp_context=context) as pool:
+        futures = [pool.submit(function, *args) for args in calls]
+        for future in as_completed(futures):
+            future.result()
+            if on_done is not None:
+                on_done()
+        return [future.result() for future in futures]

@@ -1,0 +1,27 @@
+"""The analysis pool: pieces on spawned processes, results in the order of the calls."""
+
+import math
+import operator
+
+import pytest
+
+from mspsf.runs.analysis_pool import default_workers, run_pieces
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_results_come_in_the_order_of_the_calls(workers):
+    calls = [(2, 10), (3, 2), (5, 1), (7, 0)]
+    done = []
+    assert run_pieces(operator.pow, calls, workers, on_done=lambda: done.append(1)) == [1024, 9, 5, 1]
+    assert len(done) == len(calls)
+
+
+def test_an_error_in_a_worker_is_raised_here():
+    with pytest.raises(ValueError, match="math domain error"):
+        run_pieces(math.sqrt, [(4.0,), (-1.0,)], 2)
+
+
+def test_workers_must_be_positive():
+    with pytest.raises(ValueError, match="workers = 0"):
+        run_pieces(math.sqrt, [(4.0,)], 0)
+    assert default_workers() >= 1

@@ -37,12 +37,12 @@ from mspsf.runs.validation import (
     QUICK_PHOTONS,
     REFERENCE_PHOTONS,
     REFERENCE_TOLERANCES,
+    ValidationAnalysis,
     ValidationConfig,
     analyse,
     job_estimate,
     simulate_all,
 )
-from mspsf.runs.validation_theories import theory_section
 from mspsf.store import Store, content_key
 from mspsf.validate.regression import calibration_failures
 from mspsf.validate.tolerances import predicted_unresolved
@@ -272,15 +272,13 @@ def _verdict_counts(checks: list[va.CheckResult], failures: list[str]) -> str:
 def _summary(
     config: ValidationConfig,
     run_id: str,
-    runs: dict,
-    measured: dict[str, va.Estimate],
+    analysis: ValidationAnalysis,
     checks: list[va.CheckResult],
     references: dict[str, va.Tolerance],
-    tables: dict[str, list[dict]],
-    agreement: list[dict],
-    seconds: float,
     tolerance_note: str,
 ) -> dict[str, Any]:
+    """``summary.json``: the verdict, the quantities, and the report's sections in order."""
+    measured, tables, agreement = analysis.measured, analysis.tables, analysis.agreement
     rows = [
         {
             "quantity": result.name,
@@ -302,18 +300,6 @@ def _summary(
             {"quantity": name, "value": e.value, "low": e.low, "high": e.high, "paper": _paper_value(name)}
             for name, e in measured.items()
         ]
-    run_rows = [
-        {
-            "run": f"{purpose} b={b:g} setting={setting}",
-            "photons": int(ds.attrs["photons"]),
-            "batches": int(ds.attrs["batches"]),
-            "seed": int(ds.attrs["seed"]),
-            "seconds": float(ds.attrs["seconds"]),
-            "events": int(ds["events"].sum()),
-            "truncated photons": int(ds["truncated_photons"].sum()),
-        }
-        for (purpose, b, setting), ds in runs.items()
-    ]
     failures = [c.message for c in checks if not c.passed]
     failures += [_disagreement(row) for row in agreement if not row["agree"]]
     return {
@@ -325,7 +311,6 @@ def _summary(
         "verdict": _verdict_counts(checks, failures),
         "pass_meaning": PASS_MEANING,
         "failures": failures,
-        "seconds": seconds,
         "quantities": {name: estimate.to_dict() for name, estimate in measured.items()},
         "claims": tables["claims"],
         "sections": [
@@ -383,12 +368,12 @@ def _summary(
                 "columns": list(agreement[0]) if agreement else [],
                 "rows": agreement,
             },
-            theory_section(config, runs, measured),
+            analysis.theories,
             {
                 "title": "Scene, photons, seeds and times",
                 "text": json.dumps(config.to_dict()),
-                "columns": list(run_rows[0]) if run_rows else [],
-                "rows": run_rows,
+                "columns": list(tables["runs"][0]) if tables["runs"] else [],
+                "rows": tables["runs"],
             },
         ],
     }
@@ -534,9 +519,8 @@ def main_validate(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     progress = not args.quiet
     runs = simulate_all(config, store, args.backend, progress=progress)
-    analysis, measured, tables, agreement = analyse(
-        config, runs, args.backend, progress=progress, store=store, workers=workers
-    )
+    result = analyse(config, runs, args.backend, progress=progress, store=store, workers=workers)
+    measured = result.measured
     if args.update_reference:
         calibration = calibration_runs(config, args.calibration_runs, store, args.backend, progress)
         references = reference_tolerances(measured, config, run_id, calibration)
@@ -559,20 +543,10 @@ def main_validate(args: argparse.Namespace) -> int:
         if args.no_check
         else va.check(measured, references, run_dof=config.batches - 1, photons=config.photons)
     )
-    summary = _summary(
-        config,
-        run_id,
-        runs,
-        measured,
-        checks,
-        references,
-        tables,
-        agreement,
-        time.perf_counter() - start,
-        note,
-    )
-    analysis.to_netcdf(run_dir / "analysis.nc", engine="h5netcdf")
-    report = write_report(run_dir, summary, analysis, progress=progress)
+    summary = _summary(config, run_id, result, checks, references, note)
+    summary["seconds"] = time.perf_counter() - start
+    result.dataset.to_netcdf(run_dir / "analysis.nc", engine="h5netcdf")
+    report = write_report(run_dir, summary, result.dataset, progress=progress)
     _print_table(summary)
     for message in summary["failures"]:
         print(message, file=sys.stderr)

@@ -35,6 +35,7 @@ from mspsf.runs.side_views import (
     side_view_specs,
     uncached_volpath_renders,
 )
+from mspsf.runs.validation_theories import theory_section
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
 from mspsf.store import Store
 
@@ -317,6 +318,38 @@ def analyse_b(config: ValidationConfig, b: float, runs: dict) -> AnalysisOfB:
     )
 
 
+@dataclass(frozen=True)
+class ValidationAnalysis:
+    """What the report is written from (:func:`analyse`)."""
+
+    dataset: xr.Dataset
+    """Everything the figures are drawn from (``analysis.nc``)."""
+    measured: dict[str, va.Estimate]
+    """The checked quantities."""
+    tables: dict[str, list[dict]]
+    """The report's tables: ``"claims"``, ``"sensitivity"``, ``"radial_widths"``, ``"first_order"``,
+    ``"runs"`` (photons, seeds and times of every run)."""
+    agreement: list[dict]
+    """The rows of the two Monte Carlo engines side by side, and the volpath spot check's."""
+    theories: dict[str, Any]
+    """The theories' section (:func:`mspsf.runs.validation_theories.theory_section`)."""
+
+
+def _run_rows(runs: dict) -> list[dict]:
+    return [
+        {
+            "run": f"{purpose} b={b:g} setting={setting}",
+            "photons": int(ds.attrs["photons"]),
+            "batches": int(ds.attrs["batches"]),
+            "seed": int(ds.attrs["seed"]),
+            "seconds": float(ds.attrs["seconds"]),
+            "events": int(ds["events"].sum()),
+            "truncated photons": int(ds["truncated_photons"].sum()),
+        }
+        for (purpose, b, setting), ds in runs.items()
+    ]
+
+
 def analyse(
     config: ValidationConfig,
     runs: dict,
@@ -324,11 +357,11 @@ def analyse(
     progress: bool = False,
     store: Store | None = None,
     workers: int = 1,
-) -> tuple[xr.Dataset, dict[str, va.Estimate], dict[str, list[dict]], list[dict]]:
-    """The analysis dataset (for the figures), the checked quantities, the report's tables
-    (``"claims"``, ``"sensitivity"``, ``"radial_widths"``, ``"first_order"``) and the agreement rows
-    of the two Monte Carlo references; each b is analysed by :func:`analyse_b`, on up to ``workers``
-    processes; ``progress`` shows a bar per stage on stderr (the b values, the volpath renders)."""
+) -> ValidationAnalysis:
+    """The analysis of every run: each b by :func:`analyse_b`, on up to ``workers`` processes, then the
+    claims, the volpath spot check and the theories' section (its transport solutions cached in
+    ``store`` when given); ``progress`` shows a bar per stage on stderr (the b values, the volpath
+    renders)."""
     with _stage("fits and engine cross-check per b", len(config.scatterings), progress) as bar:
         per_b = run_pieces(
             analyse_b,
@@ -343,6 +376,7 @@ def analyse(
         "radial_widths": [row for piece in per_b for row in piece.radial_width_rows],
         "first_order": [row for piece in per_b for row in piece.first_order_rows],
         "claims": claims_rows(config, runs, measured, sensitivity_rows),
+        "runs": _run_rows(runs),
     }
     analysis = xr.concat(
         [piece.figure_data for piece in per_b],
@@ -368,7 +402,8 @@ def analyse(
         views, volpath_row = side_view_analysis(config, runs, backend, on_render=bar.update, store=store)
     agreement.append(volpath_row)
     analysis = xr.merge([analysis, curves, views], combine_attrs="override")
-    return analysis, measured, tables, agreement
+    theories = theory_section(config, runs, measured, store)
+    return ValidationAnalysis(analysis, measured, tables, agreement, theories)
 
 
 def _sensitivity_row(setting: str, value: str, b: float, fit: Any) -> dict:

@@ -23,7 +23,7 @@ from mspsf.runs.transport_theory import transport_fwhm_for_dataset
 from mspsf.runs.validation import ValidationConfig
 
 DISTANCES = [60.0, 120.0]
-COARSE = TransportDiscretisation(nodes=2, modes=12, k_per_decade=4)
+COARSE = TransportDiscretisation(nodes=3, modes=12, k_per_decade=4)
 
 
 def scores(seed: int) -> tuple[list[float], list[float]]:

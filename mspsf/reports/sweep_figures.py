@@ -323,8 +323,9 @@ def figure_transport_maps(ds: xr.Dataset) -> Figure:
             if np.any(finite < GOOD_ERROR) and np.any(finite >= GOOD_ERROR):
                 ax.contour(b, g, finite, levels=[GOOD_ERROR], colors="k", linewidths=1.2)
             if ds[name].attrs.get("judged") == "held out":
-                for j in np.flatnonzero(~ds["held_out"].values):
-                    ax.axhspan(g[j] - 0.01, g[j] + 0.01, color="none", hatch="///", ec="0.4", lw=0)
+                half = 0.5 * float(np.min(np.diff(g))) if g.size > 1 else 0.01
+                for j in np.flatnonzero(~ds["held_out"].values.astype(bool)):
+                    ax.axhspan(g[j] - half, g[j] + half, facecolor="none", edgecolor="0.3", hatch="///", lw=0)
             ax.set_xscale("log")
             ax.set_title(f"{ds[name].attrs['theory']}, S = {distance:g} mm", fontsize=9)
             ax.set_xlabel("b [1/mm]")

@@ -22,9 +22,9 @@ from mspsf.validate.radial_profiles import slab_weights
 from mspsf.validate.small_angle import saa_table_for_dataset
 
 DISTANCES = [60.0, 120.0]
-COARSE = TransportDiscretisation(nodes=2, modes=12, k_per_decade=4)
-"""A cheap solver: its FWHMs at b = 0.2 /mm, 60 and 120 mm, within 0.11 % and 0.20 % of the default's
-(38.913 / 146.377 against 38.955 / 146.666 mm)."""
+COARSE = TransportDiscretisation(nodes=3, modes=12, k_per_decade=4)
+"""A cheap solver: its FWHMs at b = 0.2 /mm, 60 and 120 mm, within 0.10 % and 0.18 % of the default's
+(38.916 / 146.945 against 38.955 / 146.675 mm; with 2 nodes per panel 38.362, -1.5 %)."""
 
 
 @pytest.fixture(scope="module")
@@ -73,10 +73,10 @@ def test_theory_section_columns(run):
 def test_transport_column_within_the_monte_carlo_interval_and_a_perturbed_medium_outside(run):
     """At 60 mm (4e6 photons: the MC's 95 % interval about +-2.5 %) the transport FWHM lies within the
     MC's interval and the solver given b 5 % high (+7.7 % on this FWHM) outside it. Over 5 seed sets
-    from os.urandom (studies/transport_theory_seeds.py) (transport - MC) / half-width was -0.50 to
-    +0.46 for the right b and +1.40 to +6.53 for b x 1.05. At 120 mm (+-4 %) the perturbation moves
-    the FWHM by 2 % only (+0.07 to +2.46) and the right b scored -0.23 to +1.54 (one of 5 outside):
-    not checked there."""
+    from os.urandom (studies/transport_theory_seeds.py) (transport - MC) / half-width was -0.92 to
+    +0.85 for the right b and +1.25 to +13.21 for b x 1.05. At 120 mm (+-4 %) the perturbation moves
+    the FWHM by 2 % only (+0.49 to +1.68; -0.02 to +0.58 for the right b; with the earlier panels and
+    2 nodes the right b once scored +1.54): not checked there."""
     config, ds, section = run
     first = section["rows"][0]
     assert first["x [mm]"] == 60.0

@@ -44,6 +44,10 @@ __all__ = [
 TRANSPORT_KIND = "transport"
 """The store's kind of the transport solution's plane tallies."""
 _FINE_RADIUS, _FINE_STEP = 4.0, 0.25  # mm: annuli of 0.25 mm up to 4 mm, 1 mm beyond
+_SOLVED: dict[str, xr.Dataset] = {}
+"""Plane tallies solved in this process without a store, by content key (the oldest dropped beyond
+_SOLVED_MAX): a second validation or sweep in one process (e.g. the test suite's) does not solve again."""
+_SOLVED_MAX = 16
 
 
 def _r_edges(z: NDArray[np.float64], dy: float) -> NDArray[np.float64]:
@@ -113,8 +117,8 @@ def plane_tallies(
 
     ``x`` and ``z`` are the Monte Carlo tally's bin centres (mm), ``dy`` its slab thickness (mm); only
     the x bins the profiles at ``distances`` (mm) average are solved (a contiguous run of them). Stored
-    in ``store`` (kind :data:`TRANSPORT_KIND`) when given, per launched photon like the Monte Carlo's;
-    ``discretisation`` defaults to the solver's.
+    in ``store`` (kind :data:`TRANSPORT_KIND`) when given, else kept in this process (the last 16);
+    per launched photon like the Monte Carlo's; ``discretisation`` defaults to the solver's.
     """
     xx, zz = np.asarray(x, dtype=np.float64), np.asarray(z, dtype=np.float64)
     bins = _solved_bins(xx, zz, np.atleast_1d(np.asarray(distances, dtype=np.float64)))
@@ -134,8 +138,6 @@ def plane_tallies(
             coords={"z": ("z", zz, {"units": "mm"}), "x": ("x", xx[bins], {"units": "mm"})},
         )
 
-    if store is None:
-        return solve()
     description = {
         "medium": medium.to_dict(),
         "length": length,
@@ -147,7 +149,14 @@ def plane_tallies(
         "discretisation": dataclasses.asdict(disc),
         "solver_revision": SOLVER_REVISION,
     }
-    return store.get_or_compute(TRANSPORT_KIND, content_key(description), solve)
+    key = content_key(description)
+    if store is not None:
+        return store.get_or_compute(TRANSPORT_KIND, key, solve)
+    if key not in _SOLVED:
+        _SOLVED[key] = solve()
+        while len(_SOLVED) > _SOLVED_MAX:
+            _SOLVED.pop(next(iter(_SOLVED)))
+    return _SOLVED[key]
 
 
 def _setting(ds: xr.Dataset) -> tuple[Medium, float, float | None]:

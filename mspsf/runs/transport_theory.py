@@ -45,8 +45,9 @@ TRANSPORT_KIND = "transport"
 """The store's kind of the transport solution's plane tallies."""
 _FINE_RADIUS, _FINE_STEP = 4.0, 0.25  # mm: annuli of 0.25 mm up to 4 mm, 1 mm beyond
 _SOLVED: dict[str, xr.Dataset] = {}
-"""Plane tallies solved in this process without a store, by content key (the oldest dropped beyond
-_SOLVED_MAX): a second validation or sweep in one process (e.g. the test suite's) does not solve again."""
+"""Plane tallies solved or loaded in this process, by content key (the oldest dropped beyond
+_SOLVED_MAX): a second validation in one process (e.g. the test suite's, each with its own store)
+does not solve again; a store given then gets the entry."""
 _SOLVED_MAX = 16
 
 
@@ -117,7 +118,7 @@ def plane_tallies(
 
     ``x`` and ``z`` are the Monte Carlo tally's bin centres (mm), ``dy`` its slab thickness (mm); only
     the x bins the profiles at ``distances`` (mm) average are solved (a contiguous run of them). Stored
-    in ``store`` (kind :data:`TRANSPORT_KIND`) when given, else kept in this process (the last 16);
+    in ``store`` (kind :data:`TRANSPORT_KIND`) when given and kept in this process (the last 16);
     per launched photon like the Monte Carlo's; ``discretisation`` defaults to the solver's.
     """
     xx, zz = np.asarray(x, dtype=np.float64), np.asarray(z, dtype=np.float64)
@@ -150,13 +151,15 @@ def plane_tallies(
         "solver_revision": SOLVER_REVISION,
     }
     key = content_key(description)
-    if store is not None:
-        return store.get_or_compute(TRANSPORT_KIND, key, solve)
-    if key not in _SOLVED:
-        _SOLVED[key] = solve()
-        while len(_SOLVED) > _SOLVED_MAX:
-            _SOLVED.pop(next(iter(_SOLVED)))
-    return _SOLVED[key]
+    if key in _SOLVED:
+        if store is not None and not store.has(TRANSPORT_KIND, key):
+            store.save(TRANSPORT_KIND, key, _SOLVED[key])
+        return _SOLVED[key]
+    plane = solve() if store is None else store.get_or_compute(TRANSPORT_KIND, key, solve)
+    _SOLVED[key] = plane
+    while len(_SOLVED) > _SOLVED_MAX:
+        _SOLVED.pop(next(iter(_SOLVED)))
+    return plane
 
 
 def _setting(ds: xr.Dataset) -> tuple[Medium, float, float | None]:

@@ -89,7 +89,8 @@ def test_transport_column_within_the_monte_carlo_interval_and_a_perturbed_medium
 
 def test_plane_tallies_are_solved_once_per_store_and_process(tmp_path, monkeypatch, run):
     """A stored solve is loaded, not redone; one solved without a store (in the fixture's theory
-    section at 60 and 120 mm) is kept in the process; another medium is solved."""
+    section at 60 and 120 mm) is kept in the process and saved into a store given later; another
+    medium is solved."""
     config, ds, _ = run
     store = Store(tmp_path)
     first = plane_tallies_for_dataset(ds, [120.0], discretisation=COARSE, store=store)
@@ -104,8 +105,11 @@ def test_plane_tallies_are_solved_once_per_store_and_process(tmp_path, monkeypat
         plane_tallies_for_dataset(ds, [60.0], discretisation=COARSE, store=store)
     kept = plane_tallies_for_dataset(ds, DISTANCES, discretisation=COARSE)  # the fixture's, no store
     xr.testing.assert_allclose(first.sel(x=118.0), kept.sel(x=118.0))
-    with pytest.raises(AssertionError, match="solved again"):  # kept in the process without a store too
+    with pytest.raises(AssertionError, match="solved again"):  # another medium is solved
         plane_tallies_for_dataset(ds, [120.0], medium=config.medium(0.3), discretisation=COARSE)
+    other = Store(tmp_path / "other")  # a solve kept in the process fills a new store without solving
+    plane_tallies_for_dataset(ds, DISTANCES, discretisation=COARSE, store=other)
+    assert len(list((tmp_path / "other" / transport_theory.TRANSPORT_KIND).rglob("*.nc"))) == 1
 
 
 @pytest.mark.parametrize("z", [np.arange(-6.0, 7.0), np.arange(-5.5, 6.0), np.arange(-3.0, 9.0)])

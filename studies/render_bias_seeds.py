@@ -3,9 +3,10 @@
     .venv/bin/python studies/render_bias_seeds.py [--sets 5 --spp 32 --seeds 1,2,3]
 
 What the windows of ``tests/render/test_render_ms_bounds.py`` and ``test_render_homogeneous.py`` are
-derived from: per scene (the thin box, the plume at 16x16, the cubes of optical depth 2.25 and 5) and per
-seed set (a volpath reference seed and a renderer seed, drawn at random unless ``--seeds`` names them),
-the mean relative bias of the multiple-scattering image against
+derived from: per scene (the thin box, the plume at 16x16 on its 16^3 and on its 32^3 density grid, the
+cubes of optical depth 2.25 and 5) and per seed set (a volpath reference seed and a renderer seed,
+drawn at random unless ``--seeds`` names them), the mean relative bias of the multiple-scattering image
+against
 :func:`mspsf.render.mitsuba_ref.multiple_reference` at the tests' sample counts, with the reference's
 stated standard error; then the mean over the sets (the scene's model error), their standard deviation
 (the spread, both Monte Carlos' noise) and range. ``--renderer-seeds`` instead renders one reference
@@ -30,6 +31,7 @@ from mspsf.render.scenes import build_scene, homogeneous_cube, thin_box
 CASES: dict[str, tuple[Callable[[], RenderScene], int, int]] = {
     "thin": (thin_box, 4096, 16),
     "dense": (lambda: build_scene("plume", 16, 16, 16), 1024, 16),
+    "plume 32": (lambda: build_scene("plume", 16, 16, 32), 1024, 16),
     "tau 2.25": (lambda: homogeneous_cube(2.25, 0.8, 16), 2048, 16),
     "tau 5": (lambda: homogeneous_cube(5.0, 0.85, 16), 2048, 16),
 }

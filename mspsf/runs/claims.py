@@ -134,9 +134,7 @@ def _attenuation_rows(
     ]
     first = float(main["x"].values[0])
     for decades in DECADES:
-        fit = va.attenuation_from_dataset(
-            main, start=first, decades=decades, weighted=False, n_resamples=config.n_resamples
-        )
+        fit = va.attenuation_from_dataset(main, start=first, decades=decades, weighted=False)
         estimate = fit.ratio_interval if fit.ratio_interval.has_interval else fit.ratio
         lo, hi = fit.fit_range
         definition = f"the same fit over the first {decades:g} decade(s) of the signal, {lo:.3g}-{hi:.3g} mm"

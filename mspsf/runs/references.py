@@ -115,9 +115,7 @@ def compare_references(
     ]
     curves = []
     for engine, ds in zip(ENGINES, (custom, mitsuba), strict=True):
-        table = va.widths_from_dataset(
-            ds, distances, variable="fluence_scattered", statistics=("fwhm",), n_resamples=config.n_resamples
-        )
+        table = va.widths_from_dataset(ds, distances, variable="fluence_scattered", statistics=("fwhm",))
         curves.append(
             xr.Dataset(
                 {

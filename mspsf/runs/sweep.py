@@ -166,14 +166,13 @@ def _options(spec: SweepSpec) -> dict[str, Any]:
 def analyse_point(run: RunSpec, stacked: xr.Dataset, options: dict[str, Any]) -> xr.Dataset:
     """Fits and model errors of one point from its stacked batches (see the module docstring).
 
-    ``options``: ``distances`` (mm), ``n_resamples``, ``fwhm_error_floor``, ``transport`` (solve the
+    ``options``: ``distances`` (mm), ``fwhm_error_floor``, ``transport`` (solve the
     transport equation for the point, :func:`_transport_columns`). Returns 0-d variables and
     ``(distance,)`` variables named as in :data:`VARIABLES` (all but ``error``). A fit that cannot be
     made (e.g. the fit range from 10/b lies beyond the tank) is NaN with its reason.
     """
     medium = run.tank.medium
     b, c = medium.scattering, medium.extinction
-    n = int(options["n_resamples"])
     distances = np.asarray(options["distances"], dtype=np.float64)
     with warnings.catch_warnings():  # NaN widths of empty profiles are reported via their reasons
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -182,14 +181,11 @@ def analyse_point(run: RunSpec, stacked: xr.Dataset, options: dict[str, Any]) ->
             va.default_distances(stacked["x"].values),
             variable="slice",
             relative_error_floor=float(options["fwhm_error_floor"]),
-            n_resamples=n,
         )
         s0, k = fit.quantities().values()
         low, high = 3.0 / c, min(23.0 / c, run.tank.length - 10.0)
         if low < high:
-            attenuation = va.attenuation_from_dataset(
-                stacked, fit_range=(low, high), weighted=False, n_resamples=n
-            )
+            attenuation = va.attenuation_from_dataset(stacked, fit_range=(low, high), weighted=False)
             ratio, attenuation_reason = list(attenuation.quantities().values())[1], attenuation.reason
         else:
             attenuation_reason = (
@@ -197,11 +193,9 @@ def analyse_point(run: RunSpec, stacked: xr.Dataset, options: dict[str, Any]) ->
                 f"{run.tank.length - 10.0:.4g} mm"
             )
             ratio = va.Estimate.failed(attenuation_reason)
-        widths = va.widths_from_dataset(
-            stacked, distances, variable="slice", statistics=("fwhm",), n_resamples=n
-        )
+        widths = va.widths_from_dataset(stacked, distances, variable="slice", statistics=("fwhm",))
         scattered = va.widths_from_dataset(
-            stacked, distances, variable="fluence_scattered", statistics=("fwhm",), n_resamples=n
+            stacked, distances, variable="fluence_scattered", statistics=("fwhm",)
         )
         model_fwhm = model.spread_fwhm(distances, medium)
         mc = widths["fwhm"].values
@@ -209,7 +203,7 @@ def analyse_point(run: RunSpec, stacked: xr.Dataset, options: dict[str, Any]) ->
         rel = (mc - model_fwhm) / mc
         rel_scattered = (mc_scattered - model_fwhm) / mc_scattered
         fit_range = (low, high) if low < high else None
-        theories = _second_theory(stacked, distances, mc_scattered, model_fwhm, fit_range, n)
+        theories = _second_theory(stacked, distances, mc_scattered, model_fwhm, fit_range)
         theories.update(
             _transport_columns(stacked, distances, mc, mc_scattered, bool(options.get("transport", False)))
         )
@@ -253,7 +247,6 @@ def _second_theory(
     mc_fwhm: np.ndarray,
     model_fwhm: np.ndarray,
     fit_range: tuple[float, float] | None,
-    n_resamples: int,
 ) -> dict[str, Any]:
     """The SAA and diffusion beside the paper's model: FWHM, second-moment radii, c_eff / c, errors.
 
@@ -265,8 +258,8 @@ def _second_theory(
     medium, length = va.medium_from_dataset(stacked), json.loads(stacked.attrs["tank"])["length"]
     diffusion = diffusion_fwhm(medium, distances, length)
     saa = va_saa.saa_table_for_dataset(stacked, distances, fit_range=fit_range)
-    cone = second_moment_table(stacked, distances, cone=True, n_resamples=n_resamples)
-    full = second_moment_table(stacked, distances, n_resamples=n_resamples)
+    cone = second_moment_table(stacked, distances, cone=True)
+    full = second_moment_table(stacked, distances)
     z = stacked["z"].values
     sigma = model_fwhm / va.GAUSSIAN_FWHM
     r2_model = np.array(
@@ -630,7 +623,6 @@ def assemble(
         "max_angle_deg": "none" if spec.max_angle is None else spec.max_angle,
         "tally_grid_mm": str(spec.tally),
         "dz_mm": float(spec.tally["dz"]),
-        "n_resamples": int(spec.analysis["n_resamples"]),
         "fwhm_error_floor": float(spec.analysis["fwhm_error_floor"]),
         "failed_points": failed,
         "model": "mspsf.model.spread_fwhm: FWHM = 2.35482 w(S - 8/b), w^2 = 2/3 eq. 1 with exact <theta^2>",

@@ -31,7 +31,6 @@ dimension ``point``). Lengths in mm, coefficients in 1/mm, angles in degrees::
     dy = 4.0
 
     [analysis]
-    n_resamples = 50          # bootstrap resamples (unused by the default jackknife intervals)
     fwhm_error_floor = 0.03   # model error added to each FWHM's error in the s0/k fit
     transport = false         # also solve the transport equation per point (about 10-15 s each)
 
@@ -92,7 +91,12 @@ TOP_KEYS = (
     "analysis",
 )
 TALLY_KEYS = {"dx": 4.0, "dz": 1.0, "dy": 4.0, "axis_radius": 1.0}
-ANALYSIS_KEYS = {"n_resamples": 50, "fwhm_error_floor": 0.03, "transport": False}
+ANALYSIS_KEYS = {"fwhm_error_floor": 0.03, "transport": False}
+RETIRED_KEYS = {
+    ("analysis", "n_resamples"): "the intervals are the delete-one jackknife over the seed batches, which "
+    "draws no resamples"
+}
+"""Keys earlier sweep files had, with why they went: such a file fails with this, not as a typo."""
 
 
 def _where(context: str, key: str) -> str:
@@ -128,6 +132,10 @@ def _check_keys(context: str, table: Any, valid: tuple[str, ...] | dict[str, Any
     if not isinstance(table, dict):
         raise ValueError(f"{context} = {table!r} is not valid; expected a table")
     unknown = sorted(set(table) - set(valid))
+    for key in unknown:
+        if (context, key) in RETIRED_KEYS:
+            why = RETIRED_KEYS[context, key]
+            raise ValueError(f"{context}.{key} is no longer an option: {why}; remove it")
     if unknown:
         where = f" of [{context}]" if context else ""
         raise ValueError(
@@ -300,8 +308,6 @@ def parse_sweep(text: str, name: str = "sweep") -> SweepSpec:
             raise ValueError(f"tally.{key} = {value!r} is not valid; expected > 0 mm")
     analysis = dict(ANALYSIS_KEYS)
     table = _check_keys("analysis", data.get("analysis", {}), ANALYSIS_KEYS)
-    if "n_resamples" in table:
-        analysis["n_resamples"] = _integer("analysis", "n_resamples", table["n_resamples"], 10)
     if "fwhm_error_floor" in table:
         floor = _number("analysis", "fwhm_error_floor", table["fwhm_error_floor"])
         if not 0 <= floor < 1:

@@ -70,7 +70,6 @@ class ValidationConfig:
     dx: float = 4.0
     dz: float = 1.0
     dy: float = 4.0
-    n_resamples: int = 100
     reference_photons: int = 400_000
     side_view_photons: int = 400_000
     volpath_spp: int = 16384
@@ -230,32 +229,29 @@ class MainMeasurement:
 
 def _fit_options(config: ValidationConfig) -> dict[str, Any]:
     """The options of every s0/k fit of the run (the main one and the sensitivity rows)."""
-    return {"n_resamples": config.n_resamples, "relative_error_floor": config.fwhm_error_floor}
+    return {"relative_error_floor": config.fwhm_error_floor}
 
 
 def measure_main(config: ValidationConfig, b: float, main: xr.Dataset) -> MainMeasurement:
     """The checked quantities of one b from its main run (slab and radial widths, s0/k, c_eff, the
     missed fraction), each with its jackknife interval over the seed batches."""
     distances = _fwhm_distances(main)
-    opts = {"n_resamples": config.n_resamples}
     fit_opts = _fit_options(config)
     measured: dict[str, va.Estimate] = {}
     fits = {}
     widths = {}
     for variable in WIDTH_TALLIES:
-        widths[variable] = va.widths_from_dataset(
-            main, distances, variable=variable, statistics=("fwhm",), **opts
-        )
+        widths[variable] = va.widths_from_dataset(main, distances, variable=variable, statistics=("fwhm",))
         fits[variable] = va.shift_factor_from_dataset(main, distances, variable=variable, **fit_opts)
         check = va.widths_from_dataset(
-            main, list(config.check_distances), variable=variable, statistics=("fwhm",), **opts
+            main, list(config.check_distances), variable=variable, statistics=("fwhm",)
         )
         for name, estimate in va.width_quantities(check, scattering=b).items():
             measured[name.replace("fwhm[", f"fwhm_{variable}[")] = estimate
         for name, estimate in fits[variable].quantities().items():
             measured[name.replace("[", f"_{variable}[", 1)] = estimate
     attenuation = va.attenuation_from_dataset(
-        main, fit_range=va.scene_fit_range(config.absorption + b, config.length), weighted=False, **opts
+        main, fit_range=va.scene_fit_range(config.absorption + b, config.length), weighted=False
     )
     measured.update(attenuation.quantities())
     core = va.widths_from_dataset(
@@ -263,7 +259,6 @@ def measure_main(config: ValidationConfig, b: float, main: xr.Dataset) -> MainMe
         list(config.check_distances),
         variable="fluence_scattered",
         statistics=("gaussian_sigma", "missed_fraction"),
-        n_resamples=min(50, config.n_resamples),
     )
     measured.update(
         va.width_quantities(core, scattering=b, statistic="missed_fraction", name="missed_fraction")

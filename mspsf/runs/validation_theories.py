@@ -47,9 +47,7 @@ def theory_section(
         ds = runs[("main", b, config.max_angle)]
         medium = config.medium(b)
         fit_range = va.scene_fit_range(config.absorption + b, config.length)
-        mc = va.widths_from_dataset(
-            ds, distances, variable="fluence_scattered", statistics=("fwhm",), n_resamples=config.n_resamples
-        )
+        mc = va.widths_from_dataset(ds, distances, variable="fluence_scattered", statistics=("fwhm",))
         saa = saa_table_for_dataset(ds, distances, fit_range=fit_range)
         paper = model.spread_fwhm(distances, medium)
         length = json.loads(ds.attrs["tank"])["length"]

@@ -8,13 +8,14 @@ the shift s0 in mean free paths (1/b). Modules, one job each:
 * :mod:`~mspsf.validate.half_maximum` - peak height and FWHM of one profile, the checks widths share;
 * :mod:`~mspsf.validate.gaussian_core` - the Gaussian core of one profile and the missed fraction;
 * :mod:`~mspsf.validate.rms` - the rms width of one profile;
-* :mod:`~mspsf.validate.bootstrap` - bootstrap over seed batches and the plain standard error;
+* :mod:`~mspsf.validate.jackknife` - the delete-one jackknife over seed batches (the analysis'
+  intervals) and the plain standard error; :mod:`~mspsf.validate.bootstrap` - the bootstrap, to compare;
 * :mod:`~mspsf.validate.shift_factor` - the shift/factor fit of FWHM(S);
 * :mod:`~mspsf.validate.attenuation` - the c_eff fit of the axial decay;
 * :mod:`~mspsf.validate.fit_common` - the input checks and covariance intervals both fits share;
 * :mod:`~mspsf.validate.radial_profiles`, :mod:`~mspsf.validate.radial`,
   :mod:`~mspsf.validate.radial_analysis` - the radial tallies' profiles, widths and fits;
-* :mod:`~mspsf.validate.batched` - the above over batched arrays, with bootstrap intervals;
+* :mod:`~mspsf.validate.batched` - the above over batched arrays, with jackknife intervals;
 * :mod:`~mspsf.validate.dataset` - thin wrappers taking a Monte Carlo run's xarray dataset;
 * :mod:`~mspsf.validate.quantities` - names of checked quantities (``"s0[b=0.4611]"``);
 * :mod:`~mspsf.validate.tolerances` - reference files (values with standard errors);
@@ -33,14 +34,7 @@ from mspsf.validate.batched import (
     width_quantities,
     width_table,
 )
-from mspsf.validate.bootstrap import (
-    bootstrap,
-    bootstrap_replicates,
-    bootstrap_vector,
-    estimate_from_replicates,
-    jackknife,
-    standard_error,
-)
+from mspsf.validate.bootstrap import bootstrap, bootstrap_replicates, estimate_from_replicates
 from mspsf.validate.dataset import (
     attenuation_from_dataset,
     default_distances,
@@ -53,6 +47,7 @@ from mspsf.validate.estimate import Estimate
 from mspsf.validate.examples import example_dataset
 from mspsf.validate.gaussian_core import GaussianFit, gaussian_fit, missed_fraction
 from mspsf.validate.half_maximum import GAUSSIAN_FWHM, fwhm, peak_height
+from mspsf.validate.jackknife import jackknife, jackknife_estimate, jackknife_interval, standard_error
 from mspsf.validate.profiles import Profile, bin_edges, cross_section, cross_sections, subtract_uncollided
 from mspsf.validate.quantities import collect_quantities, quantity_name
 from mspsf.validate.regression import FAILING, CheckResult, all_passed, check, summarize
@@ -86,7 +81,6 @@ __all__ = [
     "bin_edges",
     "bootstrap",
     "bootstrap_replicates",
-    "bootstrap_vector",
     "calibration_warnings",
     "check",
     "collect_quantities",
@@ -101,6 +95,8 @@ __all__ = [
     "fwhm_model",
     "gaussian_fit",
     "jackknife",
+    "jackknife_estimate",
+    "jackknife_interval",
     "load_tolerances",
     "medium_from_dataset",
     "missed_fraction",

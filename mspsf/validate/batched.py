@@ -1,11 +1,9 @@
 """Batched analysis: tallies with a leading seed-batch axis in, estimates with intervals out.
 
 The combined estimate of a tally is its mean over batches; every statistic (width, fitted parameter)
-is computed from that mean, and its interval from the same statistic of replicate means
-(:mod:`mspsf.validate.bootstrap`): by default the delete-one jackknife (the mean of all batches but
-one, Student t at ``n - 1`` degrees of freedom), or a bootstrap over batches (``method="percentile"``
-or ``"basic"``, resampled with ``numpy.random.default_rng(seed)``). One call uses one set of replicates,
-so the widths and the fits see the same ones.
+is computed from that mean, and its interval from the same statistic of the delete-one replicate
+means (:mod:`mspsf.validate.jackknife`: the mean of all batches but one, Student t at ``n - 1``
+degrees of freedom), so the widths and the fits see the same replicates.
 
 Fits inside the replicates keep the central fit's range and weights fixed (the range rule and the
 weights are not re-derived per replicate), which keeps replicates comparable and cheap.
@@ -23,17 +21,10 @@ import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
 from mspsf.validate.attenuation import DEFAULT_DECADES, AttenuationFit, fit_attenuation
-from mspsf.validate.bootstrap import (
-    DEFAULT_RESAMPLES,
-    DEFAULT_SEED,
-    IntervalMethod,
-    interval_from_replicates,
-    replicate_means,
-    replicate_stderr,
-)
 from mspsf.validate.estimate import Estimate
 from mspsf.validate.gaussian_core import DEFAULT_FLOOR, gaussian_fit
 from mspsf.validate.half_maximum import PeakMethod, fwhm
+from mspsf.validate.jackknife import jackknife_estimate, replicate_means, replicate_stderr
 from mspsf.validate.profiles import check_axis
 from mspsf.validate.quantities import FWHM, quantity_name
 from mspsf.validate.rms import rms_width
@@ -96,11 +87,6 @@ def fit_errors(
     return np.where(np.isfinite(stderr), floor * fwhm, np.nan)
 
 
-def _method_name(method: IntervalMethod) -> str:
-    """The ``Estimate.method`` of an interval made with ``method``."""
-    return "jackknife-t" if method == "jackknife" else f"bootstrap-{method}"
-
-
 def _width_values(
     z: NDArray[np.float64],
     profile: NDArray[np.float64],
@@ -136,10 +122,7 @@ def width_table(
     peak: PeakMethod = "quadratic",
     rms_window: float | None = None,
     center: float | None = None,
-    n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
-    method: IntervalMethod = "jackknife",
-    seed: int = DEFAULT_SEED,
 ) -> xr.Dataset:
     """Widths of cross-section profiles at several distances, with intervals over seed batches.
 
@@ -159,9 +142,6 @@ def width_table(
     floor, peak : see :func:`mspsf.validate.gaussian_core.gaussian_fit`.
     rms_window, center : see :func:`mspsf.validate.rms.rms_width` (``center`` also fixes the
         Gaussian centre when given).
-    method : {"jackknife", "percentile", "basic"}
-        The delete-one jackknife (default) or a bootstrap over batches.
-    n_resamples, seed : bootstrap replicates and their generator's seed (unused by the jackknife).
     level : float
         Probability content of the intervals (default 0.95).
 
@@ -169,16 +149,16 @@ def width_table(
     -------
     xarray.Dataset
         Dimension ``distance``. For each statistic ``s``: ``s`` (value of the batch mean), ``s_low``,
-        ``s_high``, ``s_stderr`` (standard error from the replicates) and ``s_reason`` (empty string when
-        fine); attributes give units, the confidence level, the method, the batch count and the
-        settings. With one batch the intervals are NaN and the reason says so.
+        ``s_high``, ``s_stderr`` (jackknife standard error) and ``s_reason`` (empty string when fine);
+        attributes give units, the confidence level, the method, the batch count and the settings.
+        With one batch the intervals are NaN and the reason says so.
 
     Examples
     --------
     >>> z = np.linspace(-10, 10, 81)
     >>> rng = np.random.default_rng(0)
     >>> batches = rng.normal(np.exp(-(z**2) / 8), 0.01, size=(20, 1, z.size))  # sigma = 2 mm
-    >>> t = width_table(z, batches, [30.0], statistics=["fwhm"], n_resamples=200)
+    >>> t = width_table(z, batches, [30.0], statistics=["fwhm"])
     >>> bool(abs(t.fwhm.item() - 2.35482 * 2) < 0.05), t.fwhm.attrs["units"]
     (True, 'mm')
     """
@@ -206,21 +186,14 @@ def width_table(
     nb = p.shape[0]
     reps = None
     if nb >= 2:
-        reps = np.array(
-            [
-                [[e.value for e in row] for row in stats_of(m)]
-                for m in replicate_means(p, method, n_resamples, seed)
-            ]
-        )
+        reps = np.array([[[e.value for e in row] for row in stats_of(m)] for m in replicate_means(p)])
     data: dict[str, tuple[str, np.ndarray, dict]] = {}
     for j, stat in enumerate(statistics):
         ests = []
         for i in range(d.size):
             est = central[i][j]
             if reps is not None:
-                est = interval_from_replicates(
-                    est.value, reps[:, i, j], n_batches=nb, level=level, method=method, reason=est.reason
-                )
+                est = jackknife_estimate(est.value, reps[:, i, j], level=level, reason=est.reason)
             elif est.ok:
                 est = Estimate(est.value, reason=ONE_BATCH)
             if reasons is not None and reasons[i]:
@@ -237,10 +210,8 @@ def width_table(
         coords={"distance": ("distance", d, {"units": "mm", "long_name": "distance from the entry face"})},
         attrs={
             "confidence_level": level,
-            "interval_method": _method_name(method) if nb >= 2 else "none",
+            "interval_method": "jackknife-t" if nb >= 2 else "none",
             "n_batches": nb,
-            "n_resamples": 0 if nb < 2 else nb if method == "jackknife" else n_resamples,
-            "seed": seed,
             "gaussian_floor": floor,
             "peak": peak,
             "rms_window_mm": "none" if rms_window is None else rms_window,
@@ -257,7 +228,7 @@ def width_quantities(
     >>> t = xr.Dataset({"fwhm": ("distance", [2.0]), "fwhm_low": ("distance", [1.9]),
     ...                 "fwhm_high": ("distance", [2.1]), "fwhm_stderr": ("distance", [0.05]),
     ...                 "fwhm_reason": ("distance", [""])}, coords={"distance": [50.0]},
-    ...                attrs={"confidence_level": 0.95, "interval_method": "bootstrap-percentile"})
+    ...                attrs={"confidence_level": 0.95, "interval_method": "jackknife-t"})
     >>> list(width_quantities(t, scattering=0.4611))
     ['fwhm[b=0.4611,x=50]']
     """
@@ -301,17 +272,13 @@ def shift_factor_from_profiles(
     weighted: bool = True,
     relative_error_floor: float = DEFAULT_ERROR_FLOOR,
     weights: FitWeights = "relative",
-    n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
-    method: IntervalMethod = "jackknife",
-    seed: int = DEFAULT_SEED,
 ) -> ShiftFactorFit:
     """FWHM of batched profiles at each distance, the s0/k fit, and its interval over batches.
 
     The FWHM at each distance is that of the batch-mean profile; with >= 2 batches its standard error
     from the replicates weights the fit (``weighted=True``), and the whole chain (mean profile ->
-    FWHM -> fit) is repeated for each replicate (delete-one jackknife by default, ``method`` as in
-    :func:`width_table`) to give ``s0_interval`` and ``k_interval``.
+    FWHM -> fit) is repeated for each delete-one replicate to give ``s0_interval`` and ``k_interval``.
     ``weights="relative"`` weights each FWHM by ``f FWHM`` alone (where its replicates are finite), so
     no weight is derived from the data's noise and the jackknife of the refits sees the whole
     estimator (the validation's choice: with statistical weights the s0 and k intervals covered 77 %
@@ -344,7 +311,7 @@ def shift_factor_from_profiles(
     >>> x, z = ds.x.values, ds.z.values
     >>> profiles, _ = cross_sections(ds.slice.values, x, z, x, window=0.0)
     >>> w1sq = lambda s: 0.4611 * 0.2433 * s**3 / (16 * (1 + s**2 * 0.0003 * 0.4611 * 0.2433 / 12))
-    >>> fit = shift_factor_from_profiles(x, z, profiles, scattering=0.4611, w1_squared=w1sq, n_resamples=50)
+    >>> fit = shift_factor_from_profiles(x, z, profiles, scattering=0.4611, w1_squared=w1sq)
     >>> round(fit.s0.value, 1), round(fit.k.value, 2), fit.n_points
     (8.0, 0.67, 38)
     """
@@ -378,8 +345,8 @@ def shift_factor_from_profiles(
             s0_interval=Estimate(fit.s0.value, reason=reason),
             k_interval=Estimate(fit.k.value, reason=reason),
         )
-    reps = np.array([widths(m) for m in replicate_means(p, method, n_resamples, seed)])
-    err = fit_errors(replicate_stderr(reps, method), central_fwhm, relative_error_floor, weights)
+    reps = np.array([widths(m) for m in replicate_means(p)])
+    err = fit_errors(replicate_stderr(reps), central_fwhm, relative_error_floor, weights)
     fit = fit_shift_factor(s, central_fwhm, err if weighted else None, fit_range=fit_range, **kwargs)
     if not fit.ok:
         return fit
@@ -392,11 +359,10 @@ def shift_factor_from_profiles(
             )
         ]
     )
-    common = {"n_batches": nb, "level": level, "method": method}
     return replace(
         fit,
-        s0_interval=interval_from_replicates(fit.s0.value, boot[:, 0], **common),
-        k_interval=interval_from_replicates(fit.k.value, boot[:, 1], **common),
+        s0_interval=jackknife_estimate(fit.s0.value, boot[:, 0], level=level),
+        k_interval=jackknife_estimate(fit.k.value, boot[:, 1], level=level),
     )
 
 
@@ -410,16 +376,12 @@ def attenuation_from_batches(
     decades: float = DEFAULT_DECADES,
     fit_range: tuple[float, float] | None = None,
     weighted: bool = True,
-    n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
-    method: IntervalMethod = "jackknife",
-    seed: int = DEFAULT_SEED,
 ) -> AttenuationFit:
     """The c_eff fit of the batch-mean axial energy density, with its interval over batches.
 
     With >= 2 batches the fit is weighted by the standard error of the mean at each distance
-    (``std / sqrt(n_batches)``) and each replicate (``method`` as in :func:`width_table`) is refitted
-    over the central fit's range.
+    (``std / sqrt(n_batches)``) and each delete-one replicate is refitted over the central fit's range.
     See :func:`mspsf.validate.attenuation.fit_attenuation` for the model, the parameters and the range rule.
 
     Parameters
@@ -438,7 +400,7 @@ def attenuation_from_batches(
     >>> x = np.arange(0.0, 60.0)
     >>> rng = np.random.default_rng(3)
     >>> e = np.exp(-0.2 * x) * rng.normal(1.0, 0.02, size=(16, x.size))
-    >>> fit = attenuation_from_batches(x, e, extinction=0.4614, n_resamples=200)
+    >>> fit = attenuation_from_batches(x, e, extinction=0.4614)
     >>> bool(fit.c_eff_interval.low < 0.2 < fit.c_eff_interval.high)
     True
     """
@@ -466,9 +428,9 @@ def attenuation_from_batches(
     c_eff = np.array(
         [
             fit_attenuation(x, m, err if weighted else None, fit_range=fit.fit_range, **kwargs).c_eff.value
-            for m in replicate_means(e, method, n_resamples, seed)
+            for m in replicate_means(e)
         ]
     )
-    boot = interval_from_replicates(fit.c_eff.value, c_eff, n_batches=nb, level=level, method=method)
+    boot = jackknife_estimate(fit.c_eff.value, c_eff, level=level)
     c = float(extinction)
     return replace(fit, c_eff_interval=boot, ratio_interval=boot.scaled(1.0 / c))

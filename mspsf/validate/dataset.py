@@ -34,7 +34,6 @@ from mspsf.validate.batched import (
     shift_factor_from_profiles,
     width_table,
 )
-from mspsf.validate.bootstrap import DEFAULT_RESAMPLES, DEFAULT_SEED, IntervalMethod
 from mspsf.validate.gaussian_core import DEFAULT_FLOOR
 from mspsf.validate.half_maximum import PeakMethod
 from mspsf.validate.profiles import DEFAULT_WINDOW_BINS, cross_sections
@@ -166,10 +165,7 @@ def widths_from_dataset(
     peak: PeakMethod = "quadratic",
     rms_window: float | None = None,
     center: float | None = None,
-    n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
-    method: IntervalMethod = "jackknife",
-    seed: int = DEFAULT_SEED,
 ) -> xr.Dataset:
     """:func:`mspsf.validate.batched.width_table` of a dataset's profiles at ``distances`` (mm).
 
@@ -177,7 +173,7 @@ def widths_from_dataset(
     ``window_mm`` and the ``tank`` JSON.
 
     >>> from mspsf.validate.examples import example_dataset
-    >>> t = widths_from_dataset(example_dataset(), [40.5], window=1.0, n_resamples=50)
+    >>> t = widths_from_dataset(example_dataset(), [40.5], window=1.0)
     >>> round(t.fwhm.item(), 1), round(t.gaussian_sigma.item(), 1)  # known sigma(40.5 mm) = 7.61 mm
     (17.9, 7.6)
     """
@@ -197,10 +193,7 @@ def widths_from_dataset(
         peak=peak,
         rms_window=rms_window,
         center=center,
-        n_resamples=n_resamples,
         level=level,
-        method=method,
-        seed=seed,
     )
     table.attrs.update(variable=variable, window_mm=prof.attrs["window_mm"])
     if "tank" in ds.attrs:
@@ -232,10 +225,7 @@ def shift_factor_from_dataset(
     weighted: bool = True,
     relative_error_floor: float = DEFAULT_ERROR_FLOOR,
     weights: FitWeights = "relative",
-    n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
-    method: IntervalMethod = "jackknife",
-    seed: int = DEFAULT_SEED,
 ) -> ShiftFactorFit:
     """The s0/k fit (:func:`mspsf.validate.batched.shift_factor_from_profiles`) of a dataset.
 
@@ -244,7 +234,7 @@ def shift_factor_from_dataset(
     function, the exact eq. 2 moment, 0.2433 for HG g = 0.9).
 
     >>> from mspsf.validate.examples import example_dataset
-    >>> fit = shift_factor_from_dataset(example_dataset(), window=1.0, n_resamples=50)
+    >>> fit = shift_factor_from_dataset(example_dataset(), window=1.0)
     >>> round(fit.s0.value, 1), round(fit.k.value, 2), fit.s0_interval.method
     (8.0, 0.67, 'jackknife-t')
     """
@@ -270,10 +260,7 @@ def shift_factor_from_dataset(
         weighted=weighted,
         relative_error_floor=relative_error_floor,
         weights=weights,
-        n_resamples=n_resamples,
         level=level,
-        method=method,
-        seed=seed,
     )
 
 
@@ -285,17 +272,14 @@ def attenuation_from_dataset(
     decades: float = DEFAULT_DECADES,
     fit_range: tuple[float, float] | None = None,
     weighted: bool = True,
-    n_resamples: int = DEFAULT_RESAMPLES,
     level: float = 0.95,
-    method: IntervalMethod = "jackknife",
-    seed: int = DEFAULT_SEED,
 ) -> AttenuationFit:
     """The c_eff fit (:func:`mspsf.validate.batched.attenuation_from_batches`) of a dataset's ``axis``.
 
     ``variable`` is a (batch?, x) variable; c = a + b comes from ``ds.attrs["tank"]``.
 
     >>> from mspsf.validate.examples import example_dataset
-    >>> fit = attenuation_from_dataset(example_dataset(c_eff=0.45 * 0.4614), n_resamples=50)
+    >>> fit = attenuation_from_dataset(example_dataset(c_eff=0.45 * 0.4614))
     >>> round(fit.ratio.value, 2), fit.fit_range
     (0.45, (7.5, 40.5))
     """
@@ -319,8 +303,5 @@ def attenuation_from_dataset(
         decades=decades,
         fit_range=fit_range,
         weighted=weighted,
-        n_resamples=n_resamples,
         level=level,
-        method=method,
-        seed=seed,
     )

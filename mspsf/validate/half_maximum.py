@@ -197,7 +197,7 @@ def fwhm(
     Returns
     -------
     Estimate
-        The FWHM in mm, without an interval (see :mod:`mspsf.validate.bootstrap` for one). NaN with a
+        The FWHM in mm, without an interval (see :mod:`mspsf.validate.jackknife` for one). NaN with a
         reason for a profile without signal or one that does not fall below half maximum within z.
 
     Examples

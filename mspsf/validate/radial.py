@@ -34,8 +34,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import optimize
 
-from mspsf.validate.bootstrap import jackknife
 from mspsf.validate.estimate import Estimate
+from mspsf.validate.jackknife import jackknife
 
 __all__ = [
     "RADIAL_STATISTICS",

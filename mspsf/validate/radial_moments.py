@@ -1,4 +1,4 @@
-"""The radial second-moment radius of a beam from its laser-plane profile, with bootstrap intervals.
+"""The radial second-moment radius of a beam from its laser-plane profile, with jackknife intervals.
 
 A laser-plane profile ``f(z)`` of a beam that is round about the axis samples its radial profile,
 ``f(z) = E(r = |z|)`` (for a plane of thickness dy, ``E`` averaged over ``|y| < dy/2``). The
@@ -9,8 +9,8 @@ power-weighted radial second moment ``<rho^2> = int r^2 E 2 pi r dr / int E 2 pi
 over the bins (the 2 pi and the two halves of the plane cancel), and the second-moment radius is
 its square root, in mm. It is twice the variance of the beam in one lateral coordinate. It weights
 the wings by ``|z|^3``, so a profile cut off by the tally's lateral range (or by a tank wall) gives a
-lower radius than the unbounded beam. Tallies with a leading batch axis get percentile bootstrap
-intervals over the batches (:mod:`mspsf.validate.bootstrap`).
+lower radius than the unbounded beam. Tallies with a leading batch axis get delete-one jackknife
+intervals over the batches (:mod:`mspsf.validate.jackknife`).
 """
 
 from __future__ import annotations
@@ -21,9 +21,9 @@ import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
-from mspsf.validate.bootstrap import DEFAULT_SEED, IntervalMethod, interval_from_replicates, replicate_means
 from mspsf.validate.dataset import profiles_from_dataset
 from mspsf.validate.estimate import Estimate
+from mspsf.validate.jackknife import jackknife_estimate, replicate_means
 from mspsf.validate.profiles import check_axis
 
 __all__ = ["CONE_FILL", "fills_cone", "radial_second_moment", "second_moment_table"]
@@ -93,13 +93,10 @@ def second_moment_table(
     variable: str = "fluence_scattered",
     window: float | None = None,
     cone: bool = False,
-    n_resamples: int = 200,
     level: float = 0.95,
-    method: IntervalMethod = "jackknife",
-    seed: int = DEFAULT_SEED,
 ) -> xr.Dataset:
-    """Second-moment radius (mm) of a dataset's profiles at ``distances`` (mm), interval over batches
-    (``method``, ``n_resamples`` and ``seed`` as in :func:`mspsf.validate.batched.width_table`).
+    """Second-moment radius (mm) of a dataset's profiles at ``distances`` (mm), with its delete-one
+    jackknife interval over batches.
 
     Profiles as in :func:`mspsf.validate.dataset.profiles_from_dataset` (default window 3 x bins).
     ``cone=True`` keeps only ``|z| <= distance`` (the 45 degree cone, see :func:`radial_second_moment`).
@@ -107,7 +104,7 @@ def second_moment_table(
     ``distance``.
 
     >>> from mspsf.validate.examples import example_dataset
-    >>> t = second_moment_table(example_dataset(), [30.5], variable="fluence_scattered", n_resamples=20)
+    >>> t = second_moment_table(example_dataset(), [30.5], variable="fluence_scattered")
     >>> t.r2.attrs["units"], bool(t.r2.item() > 0)
     ('mm', True)
     """
@@ -119,18 +116,14 @@ def second_moment_table(
     central = [radial_second_moment(z, p, window=c) for p, c in zip(batches.mean(axis=0), cones, strict=True)]
     reps = None
     if nb >= 2:
-        reps = np.array(
-            [_values(z, mean, cones) for mean in replicate_means(batches, method, n_resamples, seed)]
-        )
+        reps = np.array([_values(z, mean, cones) for mean in replicate_means(batches)])
     estimates = []
     for i, est in enumerate(central):
         reason = str(prof["reason"].values[i])
         if reason:
             est = Estimate.failed(reason)
         elif reps is not None:
-            est = interval_from_replicates(
-                est.value, reps[:, i], n_batches=nb, level=level, method=method, reason=est.reason
-            )
+            est = jackknife_estimate(est.value, reps[:, i], level=level, reason=est.reason)
         estimates.append(est)
     d = ("distance",)
     mm = {"units": "mm"}

@@ -23,7 +23,6 @@ width = 200.0
 height = 200.0
 photons = 8000
 [analysis]
-n_resamples = 20
 """
 # With an isotropic phase function g does not matter: those points share their tasks.
 GRID = SMALL + "[grid]\nb = [0.3, 0.6]\ng = [0.8, 0.9]\nphase = ['hg', 'isotropic']\n"

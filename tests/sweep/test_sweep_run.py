@@ -38,7 +38,6 @@ photons = 3000
 b = [0.3, 0.6]
 g = [0.8, 0.9, 1.0]
 [analysis]
-n_resamples = 20
 """
 TASKS = 2 * 2 * 2  # valid points (g = 1.0 is invalid) x batches
 REAL_SIMULATE = mspsf.mc.simulate

@@ -12,7 +12,6 @@ from mspsf.validate import (
     Estimate,
     bootstrap,
     bootstrap_replicates,
-    bootstrap_vector,
     estimate_from_replicates,
     fwhm,
     standard_error,
@@ -68,13 +67,6 @@ def test_fixed_seed_is_reproducible_and_seeds_differ() -> None:
     c = bootstrap_replicates(batches, lambda m: m, n_resamples=50, seed=12)
     np.testing.assert_array_equal(a, b)
     assert a.shape == (50, 4) and not np.array_equal(a, c)
-
-
-def test_bootstrap_vector() -> None:
-    data = np.random.default_rng(4).normal([0.0, 10.0], [1.0, 4.0], size=(400, 2))
-    lo, hi = bootstrap_vector(data, lambda m: m, n_resamples=500)
-    assert lo.stderr == pytest.approx(1.0 / 20, rel=0.2)
-    assert hi.stderr == pytest.approx(4.0 / 20, rel=0.2)
 
 
 def test_one_batch_gives_a_value_without_interval() -> None:

@@ -43,7 +43,7 @@ def test_medium_and_profiles(ds: xr.Dataset) -> None:
 
 def test_width_table(ds: xr.Dataset) -> None:
     distances = [30.5, 45.5, 99.0]
-    table = widths_from_dataset(ds, distances, window=1.0, n_resamples=60)
+    table = widths_from_dataset(ds, distances, window=1.0)
     assert table.sizes["distance"] == 3 and table.attrs["n_batches"] == 8
     assert table.attrs["variable"] == "slice" and "tank" in table.attrs
     for i, x in enumerate(distances[:2]):
@@ -77,7 +77,7 @@ def test_scattered_only_fluence_avoids_the_jump_of_the_total() -> None:
     unc = np.zeros_like(ds["fluence_uncollided"].values)
     unc[:, z_mid, :] = scale * np.exp(-c * x)
     ds["fluence_uncollided"] = (("batch", "z", "x"), unc)
-    kw = {"statistics": ("fwhm",), "window": 1.0, "n_resamples": 20}
+    kw = {"statistics": ("fwhm",), "window": 1.0}
     total = widths_from_dataset(ds, [24.5, 38.5], variable="fluence_total", **kw).fwhm.values
     scat = widths_from_dataset(ds, [24.5, 38.5], variable="fluence_scattered", **kw).fwhm.values
     expected = GAUSS_FWHM * np.array([expected_sigma(24.5), expected_sigma(38.5)])
@@ -87,9 +87,7 @@ def test_scattered_only_fluence_avoids_the_jump_of_the_total() -> None:
 
 
 def test_shift_factor_from_dataset(ds: xr.Dataset) -> None:
-    fit = shift_factor_from_dataset(
-        ds, window=1.0, w1_squared=lambda s: w1_squared_raw(s, A, B, THETA2), n_resamples=60
-    )
+    fit = shift_factor_from_dataset(ds, window=1.0, w1_squared=lambda s: w1_squared_raw(s, A, B, THETA2))
     assert fit.ok, fit.reason
     assert fit.scattering == B
     assert fit.s0.value == pytest.approx(8.0, abs=0.05) and fit.k.value == pytest.approx(2 / 3, rel=0.015)
@@ -97,7 +95,7 @@ def test_shift_factor_from_dataset(ds: xr.Dataset) -> None:
 
 
 def test_attenuation_from_dataset(ds: xr.Dataset) -> None:
-    fit = attenuation_from_dataset(ds, n_resamples=100)
+    fit = attenuation_from_dataset(ds)
     assert fit.ok and fit.extinction == pytest.approx(A + B)
     assert fit.c_eff_interval.low < 0.2 < fit.c_eff_interval.high
     measured = collect_quantities(fit)
@@ -138,14 +136,14 @@ def test_shift_factor_with_the_model_package(ds: xr.Dataset) -> None:
     model = pytest.importorskip("mspsf.model")
     if not hasattr(model, "spread_variance_coefficients"):
         pytest.skip("mspsf.model is not written yet")
-    fit = shift_factor_from_dataset(ds, window=1.0, n_resamples=20)
+    fit = shift_factor_from_dataset(ds, window=1.0)
     assert fit.s0.value == pytest.approx(8.0, abs=0.05) and fit.k.value == pytest.approx(2 / 3, rel=0.015)
 
 
 def test_derived_axis_scattered() -> None:
     ds = beam_dataset(n_batches=4, x_max=40.0)
     ds["axis_uncollided"] = ds["axis"] * 0.5
-    fit = attenuation_from_dataset(ds, variable="axis_scattered", n_resamples=20)
+    fit = attenuation_from_dataset(ds, variable="axis_scattered")
     assert fit.c_eff.value == pytest.approx(0.2, rel=0.05)
     with pytest.raises(ValueError, match="axis_uncollided"):
         attenuation_from_dataset(beam_dataset(n_batches=2, x_max=20.0), variable="axis_scattered")
@@ -153,7 +151,7 @@ def test_derived_axis_scattered() -> None:
 
 def test_width_table_survives_netcdf(tmp_path) -> None:
     pytest.importorskip("h5netcdf")
-    table = widths_from_dataset(beam_dataset(n_batches=2, x_max=40.0), [30.5, 99.0], n_resamples=10)
+    table = widths_from_dataset(beam_dataset(n_batches=2, x_max=40.0), [30.5, 99.0])
     path = tmp_path / "widths.nc"
     table.to_netcdf(path, engine="h5netcdf")
     with xr.open_dataset(path, engine="h5netcdf") as back:
@@ -168,11 +166,11 @@ def test_model_error_floor_keeps_recovery_and_widens_intervals():
     from mspsf.validate.examples import example_dataset
 
     ds = example_dataset()
-    plain = shift_factor_from_dataset(ds, window=1.0, n_resamples=50)
-    floored = shift_factor_from_dataset(ds, window=1.0, n_resamples=50, relative_error_floor=0.05)
+    plain = shift_factor_from_dataset(ds, window=1.0)
+    floored = shift_factor_from_dataset(ds, window=1.0, relative_error_floor=0.05)
     for fit in (plain, floored):
         assert fit.s0.value == pytest.approx(8.0, rel=0.01)
         assert fit.k.value == pytest.approx(2 / 3, rel=0.01)
     assert floored.k.half_width >= plain.k.half_width
     with pytest.raises(ValueError, match="relative_error_floor"):
-        shift_factor_from_dataset(ds, window=1.0, n_resamples=5, relative_error_floor=-0.1)
+        shift_factor_from_dataset(ds, window=1.0, relative_error_floor=-0.1)

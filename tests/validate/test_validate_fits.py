@@ -248,7 +248,7 @@ def test_attenuation_from_batches() -> None:
     c, c_eff = 0.4614, 0.2
     x = np.arange(0.5, 60.0, 1.0)
     e = np.exp(-c_eff * x) * np.random.default_rng(5).normal(1.0, 0.03, size=(20, x.size))
-    fit = attenuation_from_batches(x, e, extinction=c, scattering=0.4611, n_resamples=300)
+    fit = attenuation_from_batches(x, e, extinction=c, scattering=0.4611)
     assert fit.c_eff_interval.low < c_eff < fit.c_eff_interval.high
     assert fit.ratio_interval.value == pytest.approx(fit.c_eff.value / c)
     # the known standard error of c_eff: 3 % / sqrt(20) per point, over the fitted points
@@ -263,14 +263,12 @@ def test_batched_pipelines_on_empty_tallies_give_nan_and_reasons() -> None:
     z = centres(10.0, 0.5)
     d = np.array([25.0, 30.0, 35.0, 40.0])
     empty = np.zeros((4, d.size, z.size))
-    fit = shift_factor_from_profiles(
-        d, z, empty, scattering=0.4611, w1_squared=w1_for(0.4611), n_resamples=10
-    )
+    fit = shift_factor_from_profiles(d, z, empty, scattering=0.4611, w1_squared=w1_for(0.4611))
     assert not fit.ok and "too few points" in fit.reason and not fit.s0_interval.ok
-    table = width_table(z, empty, d, n_resamples=10)
+    table = width_table(z, empty, d)
     assert np.all(np.isnan(table.fwhm.values)) and all("no signal" in r for r in table.fwhm_reason.values)
     assert all("no signal" in r for r in table.missed_fraction_reason.values)
-    att = attenuation_from_batches(d, np.zeros((4, d.size)), extinction=0.4614, n_resamples=10)
+    att = attenuation_from_batches(d, np.zeros((4, d.size)), extinction=0.4614)
     assert not att.ok and "too few points" in att.reason
     with pytest.raises(ValueError, match="profiles"):
         width_table(z, np.zeros((4, 3, z.size)), d)

@@ -44,7 +44,7 @@ def test_second_moment_table_bootstraps_batches():
     ds = xr.Dataset(
         {"fluence_scattered": (("batch", "z", "x"), batches)}, coords={"z": Z, "x": X}, attrs={"tank": "{}"}
     )
-    t = second_moment_table(ds, [60.0, 120.0], n_resamples=100)
+    t = second_moment_table(ds, [60.0, 120.0])
     assert np.all(t.r2_low.values < math.sqrt(2) * sigma) and np.all(math.sqrt(2) * sigma < t.r2_high.values)
     assert np.all(t.r2_high.values - t.r2_low.values < 0.1 * sigma)
 
@@ -92,12 +92,10 @@ def test_saa_matches_monte_carlo_in_a_thin_forward_medium():
     ]
     ds = xr.concat(runs, dim="batch", compat="override", combine_attrs="override", coords="minimal")
     distances = [60.0, 90.0, 120.0]
-    mc = widths_from_dataset(
-        ds, distances, variable="fluence_scattered", statistics=("fwhm",), n_resamples=100
-    )
+    mc = widths_from_dataset(ds, distances, variable="fluence_scattered", statistics=("fwhm",))
     c = medium.extinction
     fit_range = (3.0 / c, min(23.0 / c, 174.0))
-    mc_ratio = attenuation_from_dataset(ds, fit_range=fit_range, weighted=False, n_resamples=100).ratio.value
+    mc_ratio = attenuation_from_dataset(ds, fit_range=fit_range, weighted=False).ratio.value
 
     def within(saa):
         fwhm_ok = np.all(np.abs(relative_error(mc.fwhm.values, saa.fwhm.values)) <= 0.10)

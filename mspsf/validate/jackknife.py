@@ -1,0 +1,204 @@
+"""Uncertainties from independent seed batches: the delete-one jackknife (the analysis' intervals).
+
+A Monte Carlo run is split into ``n`` batches with independent seeds and equal photon counts; the
+combined estimate of any tally is the mean over batches, and a derived statistic (a FWHM, a fitted
+shift) is computed from that mean. The jackknife leaves out one batch at a time
+(:func:`replicate_means`), recomputes the statistic on each mean of the other ``n - 1``, and gives a
+Student-t interval at ``n - 1`` degrees of freedom (:func:`jackknife_interval`). Every replicate is
+computed on a profile almost as clean as the combined one, so a nonlinear statistic's bias on one
+noisy batch does not enter its error. With 8 batches a percentile bootstrap over batches
+(:mod:`mspsf.validate.bootstrap`, kept for that comparison) covered the truth in only 86-90 % of
+cases where the jackknife covered 95 % (``docs/validation.md``).
+
+:func:`standard_error` is the plain alternative: the statistic is computed per batch and its spread
+divided by ``sqrt(n)``, with a Student-t interval around the statistic of the mean (a fair
+approximation when the statistic is close to linear over the batch-to-batch scatter).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from mspsf.validate.estimate import Estimate, t_quantile
+
+__all__ = [
+    "as_batches",
+    "as_scalar",
+    "jackknife",
+    "jackknife_estimate",
+    "jackknife_interval",
+    "replicate_means",
+    "replicate_stderr",
+    "standard_error",
+]
+
+
+def as_batches(batches: ArrayLike) -> NDArray[np.float64]:
+    """``batches`` as a float array with a leading batch axis of length >= 1."""
+    array = np.asarray(batches, dtype=np.float64)
+    if array.ndim < 1 or array.shape[0] < 1:
+        raise ValueError(f"batches has shape {array.shape}; expected a leading batch axis of length >= 1")
+    return array
+
+
+def as_scalar(value: Any) -> tuple[float, str]:
+    """A statistic's value and reason: an :class:`Estimate`'s, or a scalar's with no reason."""
+    if isinstance(value, Estimate):
+        return value.value, value.reason
+    array = np.asarray(value, dtype=np.float64)
+    if array.ndim != 0:
+        raise ValueError(f"statistic returns shape {array.shape}; expected a scalar")
+    return float(array), ""
+
+
+def standard_error(
+    batches: ArrayLike,
+    statistic: Callable[[NDArray[np.float64]], Any] | None = None,
+    *,
+    level: float = 0.95,
+) -> Estimate:
+    """Statistic of the batch mean with the plain standard error across batches.
+
+    ``stderr = std(statistic(batch_i), ddof=1) / sqrt(n)`` over the batches whose statistic is finite;
+    the interval is ``value +- t * stderr`` with Student t at ``n - 1`` degrees of freedom. Without a
+    statistic the batches must be scalars and the statistic is the identity (the mean).
+
+    Examples
+    --------
+    >>> e = standard_error([1.0, 2.0, 3.0, 4.0])
+    >>> e.value, round(e.stderr, 4)
+    (2.5, 0.6455)
+    """
+    array = as_batches(batches)
+    if statistic is None:
+        if array.ndim != 1:
+            raise ValueError(f"batches has shape {array.shape}; without a statistic expected 1-D scalars")
+
+        def statistic(m: NDArray[np.float64]) -> float:
+            return float(m)
+
+    value, reason = as_scalar(statistic(array.mean(axis=0)))
+    if not math.isfinite(value):
+        return Estimate.failed(reason or "statistic is NaN on the combined estimate")
+    per_batch = np.array([as_scalar(statistic(b))[0] for b in array])
+    finite = per_batch[np.isfinite(per_batch)]
+    dropped = per_batch.size - finite.size
+    note = f"{dropped} of {per_batch.size} batches gave NaN and were dropped" if dropped else ""
+    if finite.size < 2:
+        return Estimate(
+            value, reason=f"{finite.size} batch(es) with a finite statistic; need >= 2", note=note
+        )
+    se = float(np.std(finite, ddof=1) / math.sqrt(finite.size))
+    t = t_quantile(level, finite.size - 1)
+    return Estimate(
+        value, value - t * se, value + t * se, stderr=se, level=level, method="standard-error", note=note
+    )
+
+
+def jackknife(
+    batches: ArrayLike,
+    statistic: Callable[[NDArray[np.float64]], Any],
+    *,
+    level: float = 0.95,
+    what: str = "jackknife replicates",
+) -> Estimate:
+    """Statistic of the batch mean with a delete-one jackknife interval over the batches.
+
+    ``theta_i`` is the statistic of the mean of all batches but i; ``stderr = sqrt((n - 1) / n
+    sum_i (theta_i - mean theta)^2)`` and the interval is ``value +- t * stderr`` with Student t at
+    ``n - 1`` degrees of freedom. Every replicate is computed on a profile almost as clean as the
+    combined one, so a nonlinear statistic's bias on one noisy batch does not enter its error. A
+    statistic that returns an :class:`Estimate` keeps its note; ``what`` names the replicates in the
+    reason of a NaN one.
+
+    >>> e = jackknife([1.0, 2.0, 3.0, 4.0], lambda m: float(m))
+    >>> e.value, round(e.stderr, 4)  # the mean's jackknife error is its plain standard error
+    (2.5, 0.6455)
+    """
+    array = as_batches(batches)
+    n = array.shape[0]
+    if n < 3:
+        raise ValueError(f"batches has {n} batches; the jackknife needs >= 3")
+    centre = statistic(array.mean(axis=0))
+    value, reason = as_scalar(centre)
+    if not math.isfinite(value):
+        return Estimate.failed(reason or "statistic is NaN on the combined estimate")
+    replicates = np.array([as_scalar(statistic(mean))[0] for mean in replicate_means(array)])
+    note = centre.note if isinstance(centre, Estimate) else ""
+    return jackknife_interval(value, replicates, level=level, what=what, note=note)
+
+
+def jackknife_interval(
+    value: float,
+    replicates: ArrayLike,
+    *,
+    level: float = 0.95,
+    what: str = "jackknife replicates",
+    note: str = "",
+) -> Estimate:
+    """``value`` with the delete-one jackknife interval of its ``replicates`` (one per left-out batch).
+
+    ``stderr = sqrt((n - 1) / n sum_i (theta_i - mean theta)^2)``, interval ``value +- t * stderr`` with
+    Student t at ``n - 1`` degrees of freedom. A NaN replicate leaves the value without an interval,
+    with a reason that counts them (``what`` names the replicates in it).
+
+    >>> e = jackknife_interval(2.5, [2.0 + 2 / 3, 2.0 + 1 / 3, 3.0, 2.0])
+    >>> round(e.stderr, 4)
+    0.6455
+    """
+    reps = np.asarray(replicates, dtype=np.float64)
+    n = reps.size
+    bad = int((~np.isfinite(reps)).sum())
+    if bad:
+        return Estimate(value, reason=f"{bad} of {n} {what} are NaN: no interval", note=note)
+    se = float(replicate_stderr(reps))
+    t = t_quantile(level, n - 1)
+    return Estimate(
+        value, value - t * se, value + t * se, stderr=se, level=level, method="jackknife-t", note=note
+    )
+
+
+def jackknife_estimate(
+    value: float, replicates: ArrayLike, *, level: float = 0.95, reason: str = ""
+) -> Estimate:
+    """:func:`jackknife_interval` of a statistic whose value on the combined estimate is ``value``; NaN
+    with ``reason`` (or a generic one) when that value is NaN.
+
+    >>> e = jackknife_estimate(2.0, [2.5, 2.0, 1.5])
+    >>> e.method, round(e.stderr, 4)
+    ('jackknife-t', 0.5774)
+    """
+    if not math.isfinite(value):
+        return Estimate.failed(reason or "statistic is NaN on the combined estimate")
+    return jackknife_interval(value, replicates, level=level)
+
+
+def replicate_means(batches: NDArray[np.float64]) -> Iterator[NDArray[np.float64]]:
+    """Yield the mean of all batches (axis 0) but one, for each batch in turn.
+
+    >>> [float(m) for m in replicate_means(np.array([1.0, 2.0, 3.0]))]
+    [2.5, 2.0, 1.5]
+    """
+    n = batches.shape[0]
+    if n < 2:
+        raise ValueError(f"batches has {n} batch; the jackknife needs >= 2")
+    total = batches.sum(axis=0)
+    for batch in batches:
+        yield (total - batch) / (n - 1)
+
+
+def replicate_stderr(replicates: ArrayLike) -> NDArray[np.float64]:
+    """Jackknife standard error per component (axis 0 = the :func:`replicate_means` replicates):
+    ``sqrt((n - 1) / n sum (theta_i - mean)^2)``, NaN where a replicate is NaN.
+
+    >>> float(replicate_stderr(np.array([2.5, 2.0, 1.5])).round(4))
+    0.5774
+    """
+    reps = np.asarray(replicates, dtype=np.float64)
+    n = reps.shape[0]
+    return np.sqrt((n - 1) / n * np.sum((reps - reps.mean(axis=0)) ** 2, axis=0))

@@ -12,6 +12,7 @@ validate`` stays about regressions (:mod:`mspsf.validate.tolerances`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -134,7 +135,8 @@ def _attenuation_rows(
     ]
     first = float(main["x"].values[0])
     for decades in DECADES:
-        fit = va.attenuation_from_dataset(main, start=first, decades=decades, weighted=False)
+        options = dataclasses.replace(config.slab_options(), decades=decades)
+        fit = va.attenuation_from_dataset(main, start=first, options=options)
         estimate = fit.ratio_interval if fit.ratio_interval.has_interval else fit.ratio
         lo, hi = fit.fit_range
         definition = f"the same fit over the first {decades:g} decade(s) of the signal, {lo:.3g}-{hi:.3g} mm"

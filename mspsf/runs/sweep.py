@@ -174,18 +174,21 @@ def analyse_point(run: RunSpec, stacked: xr.Dataset, options: dict[str, Any]) ->
     medium = run.tank.medium
     b, c = medium.scattering, medium.extinction
     distances = np.asarray(options["distances"], dtype=np.float64)
+    slab_options = va.SlabOptions(
+        relative_error_floor=float(options["fwhm_error_floor"]), attenuation_weighted=False
+    )
     with warnings.catch_warnings():  # NaN widths of empty profiles are reported via their reasons
         warnings.simplefilter("ignore", RuntimeWarning)
         fit = va.shift_factor_from_dataset(
             stacked,
             va.default_distances(stacked["x"].values),
             variable="slice",
-            relative_error_floor=float(options["fwhm_error_floor"]),
+            options=slab_options,
         )
         s0, k = fit.quantities().values()
         low, high = 3.0 / c, min(23.0 / c, run.tank.length - 10.0)
         if low < high:
-            attenuation = va.attenuation_from_dataset(stacked, fit_range=(low, high), weighted=False)
+            attenuation = va.attenuation_from_dataset(stacked, fit_range=(low, high), options=slab_options)
             ratio, attenuation_reason = list(attenuation.quantities().values())[1], attenuation.reason
         else:
             attenuation_reason = (

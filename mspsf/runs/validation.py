@@ -104,6 +104,12 @@ class ValidationConfig:
             height=DEFAULT_TANK_HEIGHT * cross_section_factor,
         )
 
+    def slab_options(self) -> va.SlabOptions:
+        """The settings of every slab width and fit of the run: the s0/k fits' model error, and the
+        c_eff fit unweighted (the local decay rate drifts along the axis, and weights by the statistical
+        errors let the precise points near the entry decide it: docs/validation.md)."""
+        return va.SlabOptions(relative_error_floor=self.fwhm_error_floor, attenuation_weighted=False)
+
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
@@ -227,22 +233,17 @@ class MainMeasurement:
     radial: Any
 
 
-def _fit_options(config: ValidationConfig) -> dict[str, Any]:
-    """The options of every s0/k fit of the run (the main one and the sensitivity rows)."""
-    return {"relative_error_floor": config.fwhm_error_floor}
-
-
 def measure_main(config: ValidationConfig, b: float, main: xr.Dataset) -> MainMeasurement:
     """The checked quantities of one b from its main run (slab and radial widths, s0/k, c_eff, the
     missed fraction), each with its jackknife interval over the seed batches."""
     distances = _fwhm_distances(main)
-    fit_opts = _fit_options(config)
+    options = config.slab_options()
     measured: dict[str, va.Estimate] = {}
     fits = {}
     widths = {}
     for variable in WIDTH_TALLIES:
         widths[variable] = va.widths_from_dataset(main, distances, variable=variable, statistics=("fwhm",))
-        fits[variable] = va.shift_factor_from_dataset(main, distances, variable=variable, **fit_opts)
+        fits[variable] = va.shift_factor_from_dataset(main, distances, variable=variable, options=options)
         check = va.widths_from_dataset(
             main, list(config.check_distances), variable=variable, statistics=("fwhm",)
         )
@@ -251,7 +252,7 @@ def measure_main(config: ValidationConfig, b: float, main: xr.Dataset) -> MainMe
         for name, estimate in fits[variable].quantities().items():
             measured[name.replace("[", f"_{variable}[", 1)] = estimate
     attenuation = va.attenuation_from_dataset(
-        main, fit_range=va.scene_fit_range(config.absorption + b, config.length), weighted=False
+        main, fit_range=va.scene_fit_range(config.absorption + b, config.length), options=options
     )
     measured.update(attenuation.quantities())
     core = va.widths_from_dataset(
@@ -287,18 +288,18 @@ def analyse_b(config: ValidationConfig, b: float, runs: dict) -> AnalysisOfB:
     two engines side by side (their permutation tests)."""
     main = runs[("main", b, config.max_angle)]
     distances = _fwhm_distances(main)
-    fit_opts = _fit_options(config)
+    options = config.slab_options()
     main_b = measure_main(config, b, main)
     fits, radial = main_b.fits, main_b.radial
     rows = []
     for angle in config.max_angle_sweep:
-        fit = va.shift_factor_from_dataset(runs[("max_angle", b, angle)], distances, **fit_opts)
+        fit = va.shift_factor_from_dataset(runs[("max_angle", b, angle)], distances, options=options)
         rows.append(_sensitivity_row("max_angle [deg]", "none" if angle is None else f"{angle:g}", b, fit))
     main_angle = "none" if config.max_angle is None else f"{config.max_angle:g}"
     rows.append(_sensitivity_row("max_angle [deg]", main_angle, b, fits["slice"]))
     wide = runs[("cross_section", b, config.cross_section_factor)]
     for variable in WIDTH_TALLIES:
-        fit = va.shift_factor_from_dataset(wide, distances, variable=variable, **fit_opts)
+        fit = va.shift_factor_from_dataset(wide, distances, variable=variable, options=options)
         rows.append(
             _sensitivity_row(f"cross-section x{config.cross_section_factor:g} ({variable})", "", b, fit)
         )

@@ -17,6 +17,7 @@ the shift s0 in mean free paths (1/b). Modules, one job each:
   :mod:`~mspsf.validate.radial_analysis` - the radial tallies' profiles, widths and fits;
 * :mod:`~mspsf.validate.batched` - the above over batched arrays, with jackknife intervals;
 * :mod:`~mspsf.validate.dataset` - thin wrappers taking a Monte Carlo run's xarray dataset;
+* :mod:`~mspsf.validate.options` - :class:`SlabOptions`, every setting of the slab analysis in one object;
 * :mod:`~mspsf.validate.quantities` - names of checked quantities (``"s0[b=0.4611]"``);
 * :mod:`~mspsf.validate.tolerances` - reference files (values with standard errors);
 * :mod:`~mspsf.validate.regression` - the regression check against them;
@@ -48,6 +49,7 @@ from mspsf.validate.examples import example_dataset
 from mspsf.validate.gaussian_core import GaussianFit, gaussian_fit, missed_fraction
 from mspsf.validate.half_maximum import GAUSSIAN_FWHM, fwhm, peak_height
 from mspsf.validate.jackknife import jackknife, jackknife_estimate, jackknife_interval, standard_error
+from mspsf.validate.options import SlabOptions
 from mspsf.validate.profiles import Profile, bin_edges, cross_section, cross_sections, subtract_uncollided
 from mspsf.validate.quantities import collect_quantities, quantity_name
 from mspsf.validate.regression import FAILING, CheckResult, all_passed, check, summarize
@@ -72,6 +74,7 @@ __all__ = [
     "GaussianFit",
     "Profile",
     "ShiftFactorFit",
+    "SlabOptions",
     "Source",
     "Tolerance",
     "all_passed",

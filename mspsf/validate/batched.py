@@ -14,26 +14,24 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import replace
-from typing import Literal
 
 import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
-from mspsf.validate.attenuation import DEFAULT_DECADES, AttenuationFit, fit_attenuation
+from mspsf.validate.attenuation import AttenuationFit, fit_attenuation
 from mspsf.validate.estimate import Estimate
-from mspsf.validate.gaussian_core import DEFAULT_FLOOR, gaussian_fit
-from mspsf.validate.half_maximum import PeakMethod, fwhm
+from mspsf.validate.gaussian_core import gaussian_fit
+from mspsf.validate.half_maximum import fwhm
 from mspsf.validate.jackknife import jackknife_estimate, replicate_means, replicate_stderr
+from mspsf.validate.options import FitWeights, SlabOptions
 from mspsf.validate.profiles import check_axis
 from mspsf.validate.quantities import FWHM, quantity_name
 from mspsf.validate.rms import rms_width
-from mspsf.validate.shift_factor import DEFAULT_MIN_MFP, ShiftFactorFit, W1Squared, fit_shift_factor
+from mspsf.validate.shift_factor import ShiftFactorFit, W1Squared, fit_shift_factor
 
 __all__ = [
-    "DEFAULT_ERROR_FLOOR",
     "WIDTH_STATISTICS",
-    "FitWeights",
     "attenuation_from_batches",
     "fit_errors",
     "shift_factor_from_profiles",
@@ -58,14 +56,6 @@ def _with_batch_axis(array: ArrayLike, name: str, core_ndim: int) -> NDArray[np.
     )
 
 
-DEFAULT_ERROR_FLOOR = 0.03
-"""The model error of each FWHM in the s0/k fits, relative (the model's shape does not match the
-measured curve exactly: chi^2/dof up to 40 with statistical errors alone)."""
-FitWeights = Literal["statistical", "relative"]
-"""How the s0/k fits weight each FWHM: by its statistical error with the model floor in quadrature, or
-by the model floor alone (relative least squares)."""
-
-
 def fit_errors(
     stderr: NDArray[np.float64], fwhm: NDArray[np.float64], floor: float, weights: FitWeights
 ) -> NDArray[np.float64]:
@@ -88,25 +78,20 @@ def fit_errors(
 
 
 def _width_values(
-    z: NDArray[np.float64],
-    profile: NDArray[np.float64],
-    statistics: Sequence[str],
-    *,
-    floor: float,
-    peak: PeakMethod,
-    rms_window: float | None,
-    center: float | None,
+    z: NDArray[np.float64], profile: NDArray[np.float64], statistics: Sequence[str], options: SlabOptions
 ) -> list[Estimate]:
     out: list[Estimate] = []
     fit = None
     for stat in statistics:
         if stat == "fwhm":
-            out.append(fwhm(z, profile, peak=peak))
+            out.append(fwhm(z, profile, peak=options.peak))
         elif stat == "rms_width":
-            out.append(rms_width(z, profile, window=rms_window, center=center))
+            out.append(rms_width(z, profile, window=options.rms_window, center=options.center))
         else:
             if fit is None:
-                fit = gaussian_fit(z, profile, floor=floor, peak=peak, center=center)
+                fit = gaussian_fit(
+                    z, profile, floor=options.gaussian_floor, peak=options.peak, center=options.center
+                )
             out.append(fit.sigma if stat == "gaussian_sigma" else fit.missed_fraction)
     return out
 
@@ -118,11 +103,7 @@ def width_table(
     *,
     reasons: Sequence[str] | None = None,
     statistics: Sequence[str] = WIDTH_STATISTICS,
-    floor: float = DEFAULT_FLOOR,
-    peak: PeakMethod = "quadratic",
-    rms_window: float | None = None,
-    center: float | None = None,
-    level: float = 0.95,
+    options: SlabOptions = SlabOptions(),
 ) -> xr.Dataset:
     """Widths of cross-section profiles at several distances, with intervals over seed batches.
 
@@ -139,11 +120,11 @@ def width_table(
     statistics : sequence of str
         Any of ``"fwhm"``, ``"gaussian_sigma"``, ``"rms_width"``, ``"missed_fraction"`` (default all).
         The Gaussian fit is the slow one (about 1-2 ms per profile per replicate).
-    floor, peak : see :func:`mspsf.validate.gaussian_core.gaussian_fit`.
-    rms_window, center : see :func:`mspsf.validate.rms.rms_width` (``center`` also fixes the
-        Gaussian centre when given).
-    level : float
-        Probability content of the intervals (default 0.95).
+    options : SlabOptions
+        ``peak``, ``gaussian_floor``, ``rms_window``, ``center`` (see
+        :func:`mspsf.validate.gaussian_core.gaussian_fit` and :func:`mspsf.validate.rms.rms_width`;
+        ``center`` also fixes the Gaussian centre when given) and ``level``, the intervals'
+        probability content.
 
     Returns
     -------
@@ -177,10 +158,10 @@ def width_table(
         raise ValueError(f"statistics = {list(statistics)!r} is not valid; choose from {WIDTH_STATISTICS}")
     if reasons is not None and len(reasons) != d.size:
         raise ValueError(f"reasons has {len(reasons)} entries; expected one per distance ({d.size})")
-    settings = {"floor": floor, "peak": peak, "rms_window": rms_window, "center": center}
+    level = options.level
 
     def stats_of(mean: NDArray[np.float64]) -> list[list[Estimate]]:
-        return [_width_values(zz, mean[i], statistics, **settings) for i in range(d.size)]
+        return [_width_values(zz, mean[i], statistics, options) for i in range(d.size)]
 
     central = stats_of(p.mean(axis=0))
     nb = p.shape[0]
@@ -212,10 +193,10 @@ def width_table(
             "confidence_level": level,
             "interval_method": "jackknife-t" if nb >= 2 else "none",
             "n_batches": nb,
-            "gaussian_floor": floor,
-            "peak": peak,
-            "rms_window_mm": "none" if rms_window is None else rms_window,
-            "center_mm": "fitted" if center is None else center,
+            "gaussian_floor": options.gaussian_floor,
+            "peak": options.peak,
+            "rms_window_mm": "none" if options.rms_window is None else options.rms_window,
+            "center_mm": "fitted" if options.center is None else options.center,
         },
     )
 
@@ -263,27 +244,20 @@ def shift_factor_from_profiles(
     profiles: ArrayLike,
     *,
     scattering: float,
-    w1_squared: W1Squared | None = None,
-    absorption: float | None = None,
-    theta2: float | None = None,
+    w1_squared: W1Squared,
     fit_range: tuple[float, float] | None = None,
-    min_mfp: float = DEFAULT_MIN_MFP,
-    peak: PeakMethod = "quadratic",
-    weighted: bool = True,
-    relative_error_floor: float = DEFAULT_ERROR_FLOOR,
-    weights: FitWeights = "relative",
-    level: float = 0.95,
+    options: SlabOptions = SlabOptions(),
 ) -> ShiftFactorFit:
     """FWHM of batched profiles at each distance, the s0/k fit, and its interval over batches.
 
     The FWHM at each distance is that of the batch-mean profile; with >= 2 batches its standard error
-    from the replicates weights the fit (``weighted=True``), and the whole chain (mean profile ->
+    from the replicates weights the fit (``options.fit_weighted``), and the whole chain (mean profile ->
     FWHM -> fit) is repeated for each delete-one replicate to give ``s0_interval`` and ``k_interval``.
-    ``weights="relative"`` weights each FWHM by ``f FWHM`` alone (where its replicates are finite), so
+    ``options.weights="relative"`` weights each FWHM by ``f FWHM`` alone (where its replicates are finite), so
     no weight is derived from the data's noise and the jackknife of the refits sees the whole
     estimator (the validation's choice: with statistical weights the s0 and k intervals covered 77 %
     over independent seeds, with relative ones 90-92 %, ``docs/validation.md``).
-    ``relative_error_floor`` f adds a model error in quadrature, ``sqrt(err^2 + (f FWHM)^2)``: where
+    ``options.relative_error_floor`` f adds a model error in quadrature, ``sqrt(err^2 + (f FWHM)^2)``: where
     the model's shape does not fit the data exactly, it keeps the few most precise points (the
     narrow profiles near the entry) from deciding the fit alone.
     See :func:`mspsf.validate.shift_factor.fit_shift_factor` for the model, the parameters and the default
@@ -326,16 +300,14 @@ def shift_factor_from_profiles(
     nb = p.shape[0]
 
     def widths(mean: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.array([fwhm(zz, mean[i], peak=peak).value for i in range(s.size)])
+        return np.array([fwhm(zz, mean[i], peak=options.peak).value for i in range(s.size)])
 
     central_fwhm = widths(p.mean(axis=0))
     kwargs = {
         "scattering": scattering,
         "w1_squared": w1_squared,
-        "absorption": absorption,
-        "theta2": theta2,
-        "min_mfp": min_mfp,
-        "level": level,
+        "min_mfp": options.min_mfp,
+        "level": options.level,
     }
     if nb < 2:
         fit = fit_shift_factor(s, central_fwhm, None, fit_range=fit_range, **kwargs)
@@ -346,23 +318,22 @@ def shift_factor_from_profiles(
             k_interval=Estimate(fit.k.value, reason=reason),
         )
     reps = np.array([widths(m) for m in replicate_means(p)])
-    err = fit_errors(replicate_stderr(reps), central_fwhm, relative_error_floor, weights)
-    fit = fit_shift_factor(s, central_fwhm, err if weighted else None, fit_range=fit_range, **kwargs)
+    err = fit_errors(replicate_stderr(reps), central_fwhm, options.relative_error_floor, options.weights)
+    if not options.fit_weighted:
+        err = None
+    fit = fit_shift_factor(s, central_fwhm, err, fit_range=fit_range, **kwargs)
     if not fit.ok:
         return fit
     boot = np.array(
         [
             (f.s0.value, f.k.value)
-            for f in (
-                fit_shift_factor(s, row, err if weighted else None, fit_range=fit.fit_range, **kwargs)
-                for row in reps
-            )
+            for f in (fit_shift_factor(s, row, err, fit_range=fit.fit_range, **kwargs) for row in reps)
         ]
     )
     return replace(
         fit,
-        s0_interval=jackknife_estimate(fit.s0.value, boot[:, 0], level=level),
-        k_interval=jackknife_estimate(fit.k.value, boot[:, 1], level=level),
+        s0_interval=jackknife_estimate(fit.s0.value, boot[:, 0], level=options.level),
+        k_interval=jackknife_estimate(fit.k.value, boot[:, 1], level=options.level),
     )
 
 
@@ -373,15 +344,14 @@ def attenuation_from_batches(
     extinction: float,
     scattering: float | None = None,
     start: float | None = None,
-    decades: float = DEFAULT_DECADES,
     fit_range: tuple[float, float] | None = None,
-    weighted: bool = True,
-    level: float = 0.95,
+    options: SlabOptions = SlabOptions(),
 ) -> AttenuationFit:
     """The c_eff fit of the batch-mean axial energy density, with its interval over batches.
 
-    With >= 2 batches the fit is weighted by the standard error of the mean at each distance
-    (``std / sqrt(n_batches)``) and each delete-one replicate is refitted over the central fit's range.
+    With >= 2 batches the fit is weighted (``options.attenuation_weighted``) by the standard error of
+    the mean at each distance (``std / sqrt(n_batches)``) and each delete-one replicate is refitted over
+    the central fit's range (``options.decades``: the default range rule).
     See :func:`mspsf.validate.attenuation.fit_attenuation` for the model, the parameters and the range rule.
 
     Parameters
@@ -409,7 +379,8 @@ def attenuation_from_batches(
     if x.ndim != 1 or e.shape[1:] != x.shape:
         raise ValueError(f"energy has shape {e.shape}; expected (n_batches, {x.size}) matching distance")
     nb = e.shape[0]
-    kwargs = {"extinction": extinction, "scattering": scattering, "level": level}
+    kwargs = {"extinction": extinction, "scattering": scattering, "level": options.level}
+    decades = options.decades
     mean = e.mean(axis=0)
     if nb < 2:
         fit = fit_attenuation(x, mean, None, start=start, decades=decades, fit_range=fit_range, **kwargs)
@@ -419,18 +390,16 @@ def attenuation_from_batches(
             c_eff_interval=Estimate(fit.c_eff.value, reason=reason),
             ratio_interval=Estimate(fit.ratio.value, reason=reason),
         )
-    err = e.std(axis=0, ddof=1) / math.sqrt(nb)
-    fit = fit_attenuation(
-        x, mean, err if weighted else None, start=start, decades=decades, fit_range=fit_range, **kwargs
-    )
+    err = e.std(axis=0, ddof=1) / math.sqrt(nb) if options.attenuation_weighted else None
+    fit = fit_attenuation(x, mean, err, start=start, decades=decades, fit_range=fit_range, **kwargs)
     if not fit.ok:
         return fit
     c_eff = np.array(
         [
-            fit_attenuation(x, m, err if weighted else None, fit_range=fit.fit_range, **kwargs).c_eff.value
+            fit_attenuation(x, m, err, fit_range=fit.fit_range, **kwargs).c_eff.value
             for m in replicate_means(e)
         ]
     )
-    boot = jackknife_estimate(fit.c_eff.value, c_eff, level=level)
+    boot = jackknife_estimate(fit.c_eff.value, c_eff, level=options.level)
     c = float(extinction)
     return replace(fit, c_eff_interval=boot, ratio_interval=boot.scaled(1.0 / c))

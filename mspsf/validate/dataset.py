@@ -25,19 +25,16 @@ import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
 from mspsf.scene import Medium
-from mspsf.validate.attenuation import DEFAULT_DECADES, AttenuationFit
+from mspsf.validate.attenuation import AttenuationFit
 from mspsf.validate.batched import (
-    DEFAULT_ERROR_FLOOR,
     WIDTH_STATISTICS,
-    FitWeights,
     attenuation_from_batches,
     shift_factor_from_profiles,
     width_table,
 )
-from mspsf.validate.gaussian_core import DEFAULT_FLOOR
-from mspsf.validate.half_maximum import PeakMethod
+from mspsf.validate.options import SlabOptions
 from mspsf.validate.profiles import DEFAULT_WINDOW_BINS, cross_sections
-from mspsf.validate.shift_factor import DEFAULT_MIN_MFP, ShiftFactorFit, W1Squared
+from mspsf.validate.shift_factor import ShiftFactorFit, W1Squared
 
 __all__ = [
     "attenuation_from_dataset",
@@ -159,24 +156,20 @@ def widths_from_dataset(
     distances: ArrayLike | None = None,
     *,
     variable: str = "slice",
-    window: float | None = None,
     statistics: tuple[str, ...] = WIDTH_STATISTICS,
-    floor: float = DEFAULT_FLOOR,
-    peak: PeakMethod = "quadratic",
-    rms_window: float | None = None,
-    center: float | None = None,
-    level: float = 0.95,
+    options: SlabOptions = SlabOptions(),
 ) -> xr.Dataset:
     """:func:`mspsf.validate.batched.width_table` of a dataset's profiles at ``distances`` (mm).
 
-    ``distances`` defaults to :func:`default_distances`. The result's attributes add ``variable``,
-    ``window_mm`` and the ``tank`` JSON.
+    ``distances`` defaults to :func:`default_distances`; the profiles are averaged over
+    ``options.window``. The result's attributes add ``variable``, ``window_mm`` and the ``tank`` JSON.
 
     >>> from mspsf.validate.examples import example_dataset
-    >>> t = widths_from_dataset(example_dataset(), [40.5], window=1.0)
+    >>> t = widths_from_dataset(example_dataset(), [40.5], options=SlabOptions(window=1.0))
     >>> round(t.fwhm.item(), 1), round(t.gaussian_sigma.item(), 1)  # known sigma(40.5 mm) = 7.61 mm
     (17.9, 7.6)
     """
+    window = options.window
     prof = profiles_from_dataset(
         ds,
         default_distances(ds["x"].values, window) if distances is None else distances,
@@ -189,11 +182,7 @@ def widths_from_dataset(
         prof["distance"].values,
         reasons=[str(r) for r in prof["reason"].values],
         statistics=statistics,
-        floor=floor,
-        peak=peak,
-        rms_window=rms_window,
-        center=center,
-        level=level,
+        options=options,
     )
     table.attrs.update(variable=variable, window_mm=prof.attrs["window_mm"])
     if "tank" in ds.attrs:
@@ -216,16 +205,10 @@ def shift_factor_from_dataset(
     distances: ArrayLike | None = None,
     *,
     variable: str = "slice",
-    window: float | None = None,
     w1_squared: W1Squared | None = None,
     theta2: float | None = None,
     fit_range: tuple[float, float] | None = None,
-    min_mfp: float = DEFAULT_MIN_MFP,
-    peak: PeakMethod = "quadratic",
-    weighted: bool = True,
-    relative_error_floor: float = DEFAULT_ERROR_FLOOR,
-    weights: FitWeights = "relative",
-    level: float = 0.95,
+    options: SlabOptions = SlabOptions(),
 ) -> ShiftFactorFit:
     """The s0/k fit (:func:`mspsf.validate.batched.shift_factor_from_profiles`) of a dataset.
 
@@ -234,13 +217,14 @@ def shift_factor_from_dataset(
     function, the exact eq. 2 moment, 0.2433 for HG g = 0.9).
 
     >>> from mspsf.validate.examples import example_dataset
-    >>> fit = shift_factor_from_dataset(example_dataset(), window=1.0)
+    >>> fit = shift_factor_from_dataset(example_dataset(), options=SlabOptions(window=1.0))
     >>> round(fit.s0.value, 1), round(fit.k.value, 2), fit.s0_interval.method
     (8.0, 0.67, 'jackknife-t')
     """
     medium = medium_from_dataset(ds)
     if medium.scattering <= 0:
         raise ValueError("the dataset's medium has scattering = 0; the shift/factor fit needs b > 0")
+    window = options.window
     prof = profiles_from_dataset(
         ds,
         default_distances(ds["x"].values, window) if distances is None else distances,
@@ -255,12 +239,7 @@ def shift_factor_from_dataset(
         scattering=medium.scattering,
         w1_squared=w1,
         fit_range=fit_range,
-        min_mfp=min_mfp,
-        peak=peak,
-        weighted=weighted,
-        relative_error_floor=relative_error_floor,
-        weights=weights,
-        level=level,
+        options=options,
     )
 
 
@@ -269,10 +248,8 @@ def attenuation_from_dataset(
     *,
     variable: str = "axis",
     start: float | None = None,
-    decades: float = DEFAULT_DECADES,
     fit_range: tuple[float, float] | None = None,
-    weighted: bool = True,
-    level: float = 0.95,
+    options: SlabOptions = SlabOptions(),
 ) -> AttenuationFit:
     """The c_eff fit (:func:`mspsf.validate.batched.attenuation_from_batches`) of a dataset's ``axis``.
 
@@ -300,8 +277,6 @@ def attenuation_from_dataset(
         extinction=c,
         scattering=medium.scattering if medium.scattering > 0 else None,
         start=start,
-        decades=decades,
         fit_range=fit_range,
-        weighted=weighted,
-        level=level,
+        options=options,
     )

@@ -20,9 +20,10 @@ import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
 from mspsf.scene import Medium
-from mspsf.validate.batched import DEFAULT_ERROR_FLOOR, FitWeights, fit_errors
+from mspsf.validate.batched import fit_errors
 from mspsf.validate.estimate import Estimate
 from mspsf.validate.jackknife import jackknife_interval
+from mspsf.validate.options import DEFAULT_ERROR_FLOOR, FitWeights
 from mspsf.validate.radial import fwhm_conditioning, fwhm_smooth, radial_width_table
 from mspsf.validate.radial_profiles import ORDERS, radial_profiles
 from mspsf.validate.shift_factor import DEFAULT_MIN_MFP, ShiftFactorFit, fit_shift_factor, raw_spread_variance

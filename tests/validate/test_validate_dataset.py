@@ -10,6 +10,7 @@ import xarray as xr
 from validate_synthetic import GAUSS_FWHM, beam_dataset, w1_squared_raw
 
 from mspsf.validate import (
+    SlabOptions,
     attenuation_from_dataset,
     collect_quantities,
     default_distances,
@@ -43,7 +44,7 @@ def test_medium_and_profiles(ds: xr.Dataset) -> None:
 
 def test_width_table(ds: xr.Dataset) -> None:
     distances = [30.5, 45.5, 99.0]
-    table = widths_from_dataset(ds, distances, window=1.0)
+    table = widths_from_dataset(ds, distances, options=SlabOptions(window=1.0))
     assert table.sizes["distance"] == 3 and table.attrs["n_batches"] == 8
     assert table.attrs["variable"] == "slice" and "tank" in table.attrs
     for i, x in enumerate(distances[:2]):
@@ -77,7 +78,7 @@ def test_scattered_only_fluence_avoids_the_jump_of_the_total() -> None:
     unc = np.zeros_like(ds["fluence_uncollided"].values)
     unc[:, z_mid, :] = scale * np.exp(-c * x)
     ds["fluence_uncollided"] = (("batch", "z", "x"), unc)
-    kw = {"statistics": ("fwhm",), "window": 1.0}
+    kw = {"statistics": ("fwhm",), "options": SlabOptions(window=1.0)}
     total = widths_from_dataset(ds, [24.5, 38.5], variable="fluence_total", **kw).fwhm.values
     scat = widths_from_dataset(ds, [24.5, 38.5], variable="fluence_scattered", **kw).fwhm.values
     expected = GAUSS_FWHM * np.array([expected_sigma(24.5), expected_sigma(38.5)])
@@ -87,7 +88,9 @@ def test_scattered_only_fluence_avoids_the_jump_of_the_total() -> None:
 
 
 def test_shift_factor_from_dataset(ds: xr.Dataset) -> None:
-    fit = shift_factor_from_dataset(ds, window=1.0, w1_squared=lambda s: w1_squared_raw(s, A, B, THETA2))
+    fit = shift_factor_from_dataset(
+        ds, w1_squared=lambda s: w1_squared_raw(s, A, B, THETA2), options=SlabOptions(window=1.0)
+    )
     assert fit.ok, fit.reason
     assert fit.scattering == B
     assert fit.s0.value == pytest.approx(8.0, abs=0.05) and fit.k.value == pytest.approx(2 / 3, rel=0.015)
@@ -136,7 +139,7 @@ def test_shift_factor_with_the_model_package(ds: xr.Dataset) -> None:
     model = pytest.importorskip("mspsf.model")
     if not hasattr(model, "spread_variance_coefficients"):
         pytest.skip("mspsf.model is not written yet")
-    fit = shift_factor_from_dataset(ds, window=1.0)
+    fit = shift_factor_from_dataset(ds, options=SlabOptions(window=1.0))
     assert fit.s0.value == pytest.approx(8.0, abs=0.05) and fit.k.value == pytest.approx(2 / 3, rel=0.015)
 
 
@@ -166,11 +169,11 @@ def test_model_error_floor_keeps_recovery_and_widens_intervals():
     from mspsf.validate.examples import example_dataset
 
     ds = example_dataset()
-    plain = shift_factor_from_dataset(ds, window=1.0)
-    floored = shift_factor_from_dataset(ds, window=1.0, relative_error_floor=0.05)
+    plain = shift_factor_from_dataset(ds, options=SlabOptions(window=1.0))
+    floored = shift_factor_from_dataset(ds, options=SlabOptions(window=1.0, relative_error_floor=0.05))
     for fit in (plain, floored):
         assert fit.s0.value == pytest.approx(8.0, rel=0.01)
         assert fit.k.value == pytest.approx(2 / 3, rel=0.01)
     assert floored.k.half_width >= plain.k.half_width
     with pytest.raises(ValueError, match="relative_error_floor"):
-        shift_factor_from_dataset(ds, window=1.0, relative_error_floor=-0.1)
+        shift_factor_from_dataset(ds, options=SlabOptions(window=1.0, relative_error_floor=-0.1))

@@ -9,6 +9,7 @@ import pytest
 from validate_synthetic import beam_tally, centres, fwhm_curve, w1_squared_raw
 
 from mspsf.validate import (
+    SlabOptions,
     attenuation_from_batches,
     cross_sections,
     fit_attenuation,
@@ -206,8 +207,7 @@ def test_shift_factor_from_batched_profiles() -> None:
         profiles,
         scattering=b,
         w1_squared=w1_for(b),
-        weights="statistical",
-        relative_error_floor=0.0,
+        options=SlabOptions(weights="statistical", relative_error_floor=0.0),
     )
     assert fit.ok, fit.reason
     assert fit.s0.value == pytest.approx(s0, abs=0.05)

@@ -15,6 +15,7 @@ import pytest
 import xarray as xr
 
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
+from mspsf.validate import SlabOptions
 from mspsf.validate.radial_moments import radial_second_moment, second_moment_table
 from mspsf.validate.small_angle import relative_error, saa_attenuation, saa_table, saa_table_for_dataset
 
@@ -95,7 +96,9 @@ def test_saa_matches_monte_carlo_in_a_thin_forward_medium():
     mc = widths_from_dataset(ds, distances, variable="fluence_scattered", statistics=("fwhm",))
     c = medium.extinction
     fit_range = (3.0 / c, min(23.0 / c, 174.0))
-    mc_ratio = attenuation_from_dataset(ds, fit_range=fit_range, weighted=False).ratio.value
+    mc_ratio = attenuation_from_dataset(
+        ds, fit_range=fit_range, options=SlabOptions(attenuation_weighted=False)
+    ).ratio.value
 
     def within(saa):
         fwhm_ok = np.all(np.abs(relative_error(mc.fwhm.values, saa.fwhm.values)) <= 0.10)

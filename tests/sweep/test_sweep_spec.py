@@ -59,6 +59,7 @@ def test_example_sweep_loads_and_covers_the_issue_range():
         ("batches = [", "not valid TOML"),
         ("batches = 2\nengine = 'pbrt'\n[grid]\nb = [0.1]", "engine = 'pbrt' is not valid; valid: custom"),
         ("batches = 2\n[grid]\nb = [0.1]\n[analysis]\ntransport = 1", "analysis.transport = 1 is not valid"),
+        ("batches = 2\n[grid]\nb = [0.1]\n[analysis]\nn_resamples = 50", "no longer an option: the"),
     ],
 )
 def test_bad_files_raise_a_value_error_naming_the_key(text, match):

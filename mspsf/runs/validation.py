@@ -305,9 +305,7 @@ def analyse_b(config: ValidationConfig, b: float, runs: dict) -> AnalysisOfB:
         )
     for variable, fit in radial.fits.items():
         rows.append(_sensitivity_row(f"radial core FWHM ({variable})", "", b, fit))
-    figure_data = _per_b_dataset(
-        config, b, config.medium(b), main, main_b.widths, fits, main_b.attenuation, radial.curves
-    )
+    figure_data = _per_b_dataset(config, b, main, main_b)
     agreement, curves = compare_references(config, b, runs, figure_data["x"].values)
     return AnalysisOfB(
         main_b.measured, rows, radial.width_rows, radial.first_order_rows, figure_data, agreement, curves
@@ -431,8 +429,12 @@ def _fit_reason(fit: Any) -> str:
     return "; ".join(dict.fromkeys(r for r in reasons if r))
 
 
-def _per_b_dataset(config, b, medium, main, widths, fits, attenuation, radial_curves) -> xr.Dataset:
+def _per_b_dataset(
+    config: ValidationConfig, b: float, main: xr.Dataset, measurement: MainMeasurement
+) -> xr.Dataset:
     """The figure data of one b on the common ``x`` (FWHM distances) and ``z`` coordinates."""
+    medium = config.medium(b)
+    widths, fits, attenuation = measurement.widths, measurement.fits, measurement.attenuation
     x = widths["slice"]["distance"].values
     mean = main.mean("batch")
     profiles, _ = va.cross_sections(
@@ -463,5 +465,6 @@ def _per_b_dataset(config, b, medium, main, widths, fits, attenuation, radial_cu
     }
     ds = xr.Dataset(data, coords={"x": x, "axis_x": axis_x, "z": mean["z"].values})
     convergence = radial_convergence(main, list(config.check_distances))
-    ds = xr.merge([ds, radial_curves.assign_coords(x=x), convergence], combine_attrs="override")
+    curves = measurement.radial.curves.assign_coords(x=x)
+    ds = xr.merge([ds, curves, convergence], combine_attrs="override")
     return ds.expand_dims(b=[b])

@@ -109,11 +109,23 @@ def _shown(est: Estimate, unit: str) -> str:
     return f"{_fmt(est.value)}{unit} [{_fmt(est.low)}, {_fmt(est.high)}] ({est.level:.0%} {est.method})"
 
 
+@dataclass(frozen=True)
+class _Setting:
+    """What every entry of one check shares: the entries checked (Bonferroni), this run's degrees of
+    freedom, the family-wise false-alarm probability and this run's photons (as the messages say it)."""
+
+    n_entries: int
+    run_dof: float
+    alpha: float
+    photons: str
+
+
 def _outcome(
-    name: str, tol: Tolerance, est: Estimate, *, n_entries: int, run_dof: float, alpha: float, photons: str
+    name: str, tol: Tolerance, est: Estimate, setting: _Setting
 ) -> tuple[Status, str, tuple[float, ...]]:
     """The status, message and (deviation, allowed, score, critical) of one quantity, as if the entry
     were checked (an informational entry is turned into ``"informational"`` by the caller)."""
+    n_entries, run_dof, alpha, photons = setting.n_entries, setting.run_dof, setting.alpha, setting.photons
     if not est.ok:
         return "nan", f"FAILED {name}: measured NaN ({est.reason or 'no reason given'})", ()
     limit = resolution_limit(name, est.value)
@@ -147,22 +159,10 @@ def _outcome(
     )
 
 
-def _one(
-    name: str,
-    tol: Tolerance,
-    est: Estimate,
-    *,
-    n_entries: int,
-    run_dof: float,
-    alpha: float,
-    photons: str,
-    checked: bool,
-) -> CheckResult:
+def _one(name: str, tol: Tolerance, est: Estimate, setting: _Setting, checked: bool) -> CheckResult:
     """Check one measured quantity against its reference entry; one not ``checked`` (informational at
     this photon count) never fails."""
-    status, message, numbers = _outcome(
-        name, tol, est, n_entries=n_entries, run_dof=run_dof, alpha=alpha, photons=photons
-    )
+    status, message, numbers = _outcome(name, tol, est, setting)
     if not checked:
         detail = message.split(": ", 1)[1]
         message = f"informational {name} ({status}): {detail} (informational: {tol.informational})"
@@ -221,6 +221,7 @@ def check(
         raise ValueError(f"run_dof = {run_dof!r} is not valid; expected > 0 (seed batches - 1)")
     shown_photons = "this photon count" if photons is None else f"{photons:.3g} photons"
     n_entries = max(1, sum(tol.checked_at(photons) for tol in tolerances.values()))
+    setting = _Setting(n_entries, run_dof, alpha, shown_photons)
     results: list[CheckResult] = []
     nan = math.nan
     for name, tol in tolerances.items():
@@ -241,18 +242,7 @@ def check(
                 )
             )
             continue
-        results.append(
-            _one(
-                name,
-                tol,
-                as_estimate(measured[name]),
-                n_entries=n_entries,
-                run_dof=run_dof,
-                alpha=alpha,
-                photons=shown_photons,
-                checked=tol.checked_at(photons),
-            )
-        )
+        results.append(_one(name, tol, as_estimate(measured[name]), setting, checked=tol.checked_at(photons)))
     for name, value in measured.items():
         if name in tolerances:
             continue

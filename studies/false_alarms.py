@@ -17,6 +17,7 @@ import sys
 import time
 
 from mspsf import validate as va
+from mspsf.runs.analysis_pool import default_workers
 from mspsf.runs.interval_coverage import seed_measurements
 from mspsf.runs.validation import REFERENCE_TOLERANCES, ValidationConfig
 from mspsf.store import Store
@@ -42,7 +43,10 @@ def main() -> int:
         config,
         seeds,
         Store(args.store),
-        on_seed=lambda s: print(f"seed {s} done ({time.perf_counter() - start:.0f} s)", file=sys.stderr),
+        on_seed=lambda stage, s: print(
+            f"seed {s} {stage} ({time.perf_counter() - start:.0f} s)", file=sys.stderr
+        ),
+        workers=default_workers(),
     )
     alarms = 0
     print(f"{len(references)} entries; {config.photons:.0e} photons per b in {config.batches} batches")

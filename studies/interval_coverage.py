@@ -16,6 +16,7 @@ import json
 import sys
 import time
 
+from mspsf.runs.analysis_pool import default_workers
 from mspsf.runs.interval_coverage import coverage_rows, quantity_coverage, seed_measurements
 from mspsf.runs.validation import ValidationConfig
 from mspsf.store import Store
@@ -44,10 +45,12 @@ def main() -> int:
     config = dataclasses.replace(ValidationConfig(), photons=int(args.photons))
     start = time.perf_counter()
 
-    def progress(seed: int) -> None:
-        print(f"seed {seed} done ({time.perf_counter() - start:.0f} s)", file=sys.stderr)
+    def progress(stage: str, seed: int) -> None:
+        print(f"seed {seed} {stage} ({time.perf_counter() - start:.0f} s)", file=sys.stderr)
 
-    measurements = seed_measurements(config, seeds, Store(args.store), on_seed=progress)
+    measurements = seed_measurements(
+        config, seeds, Store(args.store), on_seed=progress, workers=default_workers()
+    )
     rows = coverage_rows(measurements)
     print(
         f"{config.photons:.2g} photons per b in {config.batches} batches, {len(seeds)} seeds, "

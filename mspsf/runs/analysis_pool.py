@@ -29,25 +29,27 @@ def run_pieces(
     function: Callable[..., Result],
     calls: Sequence[tuple[Any, ...]],
     workers: int,
-    on_done: Callable[[], Any] | None = None,
+    on_done: Callable[[int], Any] | None = None,
 ) -> list[Result]:
     """``[function(*args) for args in calls]``, on up to ``workers`` spawned processes (in this one for
-    ``workers <= 1`` or a single call); ``on_done`` is called as each finishes (progress). An exception
-    in a piece is raised here. ``function`` must be importable (a module-level function)."""
+    ``workers <= 1`` or a single call); ``on_done(i)`` is called as call ``i`` finishes (progress). An
+    exception in a piece is raised here. ``function`` must be importable (a module-level function), and
+    a script that calls this with ``workers > 1`` needs the ``if __name__ == "__main__":`` guard (the
+    workers import the main module)."""
     if workers < 1:
         raise ValueError(f"workers = {workers!r} is not valid; expected >= 1")
     if workers == 1 or len(calls) <= 1:
         results = []
-        for args in calls:
+        for index, args in enumerate(calls):
             results.append(function(*args))
             if on_done is not None:
-                on_done()
+                on_done(index)
         return results
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=min(workers, len(calls)), mp_context=context) as pool:
-        futures = [pool.submit(function, *args) for args in calls]
+        futures = {pool.submit(function, *args): index for index, args in enumerate(calls)}
         for future in as_completed(futures):
             future.result()
             if on_done is not None:
-                on_done()
+                on_done(futures[future])
         return [future.result() for future in futures]

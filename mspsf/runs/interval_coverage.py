@@ -22,6 +22,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from scipy import stats
 
+from mspsf.runs.analysis_pool import run_pieces
 from mspsf.runs.mc_batches import run_batches
 from mspsf.runs.validation import ValidationConfig, main_run_spec, measure_main
 from mspsf.store import Store
@@ -60,24 +61,44 @@ def family(name: str) -> str:
     raise ValueError(f"quantity {name!r} belongs to no family of {list(FAMILIES)}")
 
 
+def _measured_from_store(config: ValidationConfig, b: float, root: str) -> dict[str, Estimate]:
+    """The checked quantities of one stored main run (a worker's piece: it reads, never simulates)."""
+    return measure_main(config, b, run_batches(main_run_spec(config, b), Store(root))).measured
+
+
 def seed_measurements(
     config: ValidationConfig,
     seeds: Iterable[int],
     store: Store,
     backend: str | None = None,
-    on_seed: Callable[[int], Any] | None = None,
+    on_seed: Callable[[str, int], Any] | None = None,
+    workers: int = 1,
 ) -> dict[int, dict[str, Estimate]]:
-    """The checked quantities of the main runs of every b, for each seed (runs cached in ``store``)."""
-    out: dict[int, dict[str, Estimate]] = {}
-    for seed in seeds:
-        seeded = dataclasses.replace(config, seed=int(seed))
-        measured: dict[str, Estimate] = {}
-        for b in seeded.scatterings:
-            main = run_batches(main_run_spec(seeded, b), store, backend=backend)
-            measured.update(measure_main(seeded, b, main).measured)
-        out[int(seed)] = measured
+    """The checked quantities of the main runs of every b, for each seed (runs cached in ``store``).
+
+    The Monte Carlo runs first, here (it uses every core); then each run is measured on up to
+    ``workers`` processes (:func:`mspsf.runs.analysis_pool.run_pieces`), reading it from the store.
+    ``on_seed(stage, seed)`` is called once a seed's runs are all simulated (``"simulated"``), and once
+    they are all measured (``"measured"``)."""
+    seeded = [dataclasses.replace(config, seed=int(seed)) for seed in seeds]
+    for run in seeded:
+        for b in run.scatterings:
+            run_batches(main_run_spec(run, b), store, backend=backend)
         if on_seed is not None:
-            on_seed(int(seed))
+            on_seed("simulated", run.seed)
+    calls = [(run, b, str(store.root)) for run in seeded for b in run.scatterings]
+    left = {run.seed: len(run.scatterings) for run in seeded}
+
+    def done(index: int) -> None:
+        seed = calls[index][0].seed
+        left[seed] -= 1
+        if not left[seed] and on_seed is not None:
+            on_seed("measured", seed)
+
+    pieces = run_pieces(_measured_from_store, calls, workers, on_done=done)
+    out: dict[int, dict[str, Estimate]] = {run.seed: {} for run in seeded}
+    for (run, _, _), measured in zip(calls, pieces, strict=True):
+        out[run.seed].update(measured)
     return out
 
 

@@ -158,14 +158,24 @@ def _check_photons(config: ValidationConfig) -> int:
 
 
 def calibration_runs(
-    config: ValidationConfig, runs: int, store: Store, backend: str | None, progress: bool
+    config: ValidationConfig, runs: int, store: Store, backend: str | None, progress: bool, workers: int = 1
 ) -> list[dict[str, va.Estimate]]:
     """The checked quantities of ``runs`` independent main runs at the check's photon count (seeds
-    :data:`CALIBRATION_SEED` and up: no other run of the job uses them), cached in ``store``."""
+    :data:`CALIBRATION_SEED` and up: no other run of the job uses them), cached in ``store``, measured
+    on up to ``workers`` processes; a bar for the Monte Carlo and one for the analysis."""
     check = dataclasses.replace(config, photons=_check_photons(config))
     seeds = range(CALIBRATION_SEED, CALIBRATION_SEED + runs)
-    with tqdm(total=runs, desc="calibration runs", disable=not progress, file=sys.stderr) as bar:
-        measured = seed_measurements(check, seeds, store, backend, on_seed=lambda _: bar.update())
+    bars = {
+        stage: tqdm(total=runs, desc=f"calibration runs {stage}", disable=not progress, file=sys.stderr)
+        for stage in ("simulated", "measured")
+    }
+    try:
+        measured = seed_measurements(
+            check, seeds, store, backend, on_seed=lambda stage, _: bars[stage].update(), workers=workers
+        )
+    finally:
+        for bar in bars.values():
+            bar.close()
     return list(measured.values())
 
 
@@ -522,7 +532,7 @@ def main_validate(args: argparse.Namespace) -> int:
     result = analyse(config, runs, args.backend, progress=progress, store=store, workers=workers)
     measured = result.measured
     if args.update_reference:
-        calibration = calibration_runs(config, args.calibration_runs, store, args.backend, progress)
+        calibration = calibration_runs(config, args.calibration_runs, store, args.backend, progress, workers)
         references = reference_tolerances(measured, config, run_id, calibration)
         va.write_tolerances(target, references)
         note = "\n".join(

@@ -361,7 +361,7 @@ def analyse(
             analyse_b,
             [(config, b, {key: run for key, run in runs.items() if key[1] == b}) for b in config.scatterings],
             workers,
-            on_done=bar.update,
+            on_done=lambda _: bar.update(),
         )
     measured = {name: e for piece in per_b for name, e in piece.measured.items()}
     sensitivity_rows = [row for piece in per_b for row in piece.sensitivity_rows]

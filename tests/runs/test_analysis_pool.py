@@ -12,8 +12,8 @@ from mspsf.runs.analysis_pool import default_workers, run_pieces
 def test_results_come_in_the_order_of_the_calls(workers):
     calls = [(2, 10), (3, 2), (5, 1), (7, 0)]
     done = []
-    assert run_pieces(operator.pow, calls, workers, on_done=lambda: done.append(1)) == [1024, 9, 5, 1]
-    assert len(done) == len(calls)
+    assert run_pieces(operator.pow, calls, workers, on_done=done.append) == [1024, 9, 5, 1]
+    assert sorted(done) == [0, 1, 2, 3]
 
 
 def test_an_error_in_a_worker_is_raised_here():

@@ -35,6 +35,7 @@ from mspsf.runs.side_views import (
     side_view_specs,
     uncached_volpath_renders,
 )
+from mspsf.runs.transport_theory import transport_fwhm_for_dataset
 from mspsf.runs.validation_theories import theory_section
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
 from mspsf.store import Store
@@ -282,11 +283,15 @@ class AnalysisOfB:
     reference_curves: xr.Dataset
 
 
-def analyse_b(config: ValidationConfig, b: float, runs: dict) -> AnalysisOfB:
+def analyse_b(config: ValidationConfig, b: float, runs: dict, store_root: str | None = None) -> AnalysisOfB:
     """The analysis of one b from its runs (``runs`` keyed as :func:`simulate_all`'s, this b's at
     least): the checked quantities, the sensitivity fits, the radial tables, the figure data and the
-    two engines side by side (their permutation tests)."""
+    two engines side by side (their permutation tests). With a store, the transport solution of the
+    theories' section is solved here too and stored (so the b values solve it side by side, and the
+    section reads it back)."""
     main = runs[("main", b, config.max_angle)]
+    if store_root is not None:
+        transport_fwhm_for_dataset(main, list(config.check_distances), store=Store(store_root))
     distances = _fwhm_distances(main)
     options = config.slab_options()
     main_b = measure_main(config, b, main)
@@ -356,10 +361,14 @@ def analyse(
     claims, the volpath spot check and the theories' section (its transport solutions cached in
     ``store`` when given); ``progress`` shows a bar per stage on stderr (the b values, the volpath
     renders)."""
+    root = None if store is None else str(store.root)
     with _stage("fits and engine cross-check per b", len(config.scatterings), progress) as bar:
         per_b = run_pieces(
             analyse_b,
-            [(config, b, {key: run for key, run in runs.items() if key[1] == b}) for b in config.scatterings],
+            [
+                (config, b, {key: run for key, run in runs.items() if key[1] == b}, root)
+                for b in config.scatterings
+            ],
             workers,
             on_done=lambda _: bar.update(),
         )

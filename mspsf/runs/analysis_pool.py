@@ -3,21 +3,40 @@
 The Monte Carlo runs on every core by itself (Dr.Jit's threads); the analysis (fits, permutation
 tests) is single-threaded numpy/scipy, so its pieces run in worker processes, one per core by
 default. The workers are spawned, not forked (the parent holds Dr.Jit's threads), and import only
-the analysis (no Dr.Jit). Results come back in the order of the calls whatever order they finish in,
-so the numbers do not depend on the worker count.
+the analysis (no Dr.Jit); each runs its BLAS on one thread (with two threads per worker on this
+2-core machine the transport solves took 4-7x longer). Results come back in the order of the calls
+whatever order they finish in, so the numbers do not depend on the worker count.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from typing import Any, TypeVar
 
 __all__ = ["default_workers", "run_pieces"]
 
 Result = TypeVar("Result")
+ONE_THREAD = {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+"""What the workers' environment sets: one BLAS thread each (they are started with it)."""
+
+
+@contextmanager
+def _environment(settings: dict[str, str]) -> Iterator[None]:
+    """``os.environ`` updated with ``settings`` while the block runs (workers spawned in it inherit it)."""
+    saved = {name: os.environ.get(name) for name in settings}
+    os.environ.update(settings)
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
 
 def default_workers() -> int:
@@ -47,7 +66,8 @@ def run_pieces(
         return results
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=min(workers, len(calls)), mp_context=context) as pool:
-        futures = {pool.submit(function, *args): index for index, args in enumerate(calls)}
+        with _environment(ONE_THREAD):  # the workers start on the first submissions
+            futures = {pool.submit(function, *args): index for index, args in enumerate(calls)}
         for future in as_completed(futures):
             future.result()
             if on_done is not None:

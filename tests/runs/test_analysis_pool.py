@@ -2,6 +2,7 @@
 
 import math
 import operator
+import os
 
 import pytest
 
@@ -19,6 +20,14 @@ def test_results_come_in_the_order_of_the_calls(workers):
 def test_an_error_in_a_worker_is_raised_here():
     with pytest.raises(ValueError, match="math domain error"):
         run_pieces(math.sqrt, [(4.0,), (-1.0,)], 2)
+
+
+def test_workers_run_one_blas_thread_and_the_parent_is_left_as_it_was(monkeypatch):
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    seen = run_pieces(os.getenv, [("OPENBLAS_NUM_THREADS",), ("OMP_NUM_THREADS",)], 2)
+    assert seen == ["1", "1"]
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "2" and "OMP_NUM_THREADS" not in os.environ
 
 
 def test_workers_must_be_positive():

@@ -39,6 +39,7 @@ __all__ = [
     "plane_tallies",
     "plane_tallies_for_dataset",
     "transport_fwhm_for_dataset",
+    "unsolved_reason",
 ]
 
 TRANSPORT_KIND = "transport"
@@ -201,6 +202,23 @@ def plane_fwhm(plane: xr.Dataset, distances: ArrayLike, variable: str) -> NDArra
     3-bin window mean, :func:`mspsf.validate.half_maximum.fwhm`); NaN where it has none."""
     profiles = profiles_from_dataset(plane, distances, variable=variable)[0]
     return np.array([fwhm(plane["z"].values, p).value for p in profiles.values])
+
+
+def unsolved_reason(ds: xr.Dataset, distances: ArrayLike) -> str:
+    """Why the transport solution cannot be read on a dataset's bins at ``distances`` (mm): a profile
+    outside the tally, or x bins reaching beyond the tank (a wrong bin centre); empty when it can."""
+    x, z = ds["x"].values.astype(np.float64), ds["z"].values.astype(np.float64)
+    try:
+        bins = _solved_bins(x, z, np.atleast_1d(np.asarray(distances, dtype=np.float64)))
+    except ValueError as error:  # a profile the Monte Carlo cannot read either: its reason
+        return str(error)
+    edges = bin_edges(x)[bins.start : bins.stop + 1]
+    length = _setting(ds)[1]
+    if edges[0] < 0 or edges[-1] > length:
+        return (
+            f"the tally's x bins span {edges[0]:g} to {edges[-1]:g} mm, beyond the tank's 0 to {length:g} mm"
+        )
+    return ""
 
 
 def transport_fwhm_for_dataset(

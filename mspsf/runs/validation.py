@@ -35,7 +35,7 @@ from mspsf.runs.side_views import (
     side_view_specs,
     uncached_volpath_renders,
 )
-from mspsf.runs.transport_theory import transport_fwhm_for_dataset
+from mspsf.runs.transport_theory import transport_fwhm_for_dataset, unsolved_reason
 from mspsf.runs.validation_theories import theory_section
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
 from mspsf.store import Store
@@ -290,7 +290,7 @@ def analyse_b(config: ValidationConfig, b: float, runs: dict, store_root: str | 
     theories' section is solved here too and stored (so the b values solve it side by side, and the
     section reads it back)."""
     main = runs[("main", b, config.max_angle)]
-    if store_root is not None:
+    if store_root is not None and not unsolved_reason(main, config.check_distances):
         transport_fwhm_for_dataset(main, list(config.check_distances), store=Store(store_root))
     distances = _fwhm_distances(main)
     options = config.slab_options()

@@ -16,11 +16,13 @@ from __future__ import annotations
 import json
 from typing import Any
 
+import numpy as np
+
 from mspsf import model
 from mspsf import validate as va
 from mspsf.model.diffusion import diffusion_fwhm, transport_depth
 from mspsf.model.transport import TransportDiscretisation
-from mspsf.runs.transport_theory import transport_fwhm_for_dataset
+from mspsf.runs.transport_theory import transport_fwhm_for_dataset, unsolved_reason
 from mspsf.store import Store
 from mspsf.validate.small_angle import saa_table_for_dataset
 
@@ -42,6 +44,7 @@ def theory_section(
     with the solver's default orders unless ``discretisation`` is given.
     """
     rows = []
+    notes: list[str] = []
     distances = list(config.check_distances)
     for b in config.scatterings:
         ds = runs[("main", b, config.max_angle)]
@@ -52,7 +55,12 @@ def theory_section(
         paper = model.spread_fwhm(distances, medium)
         length = json.loads(ds.attrs["tank"])["length"]
         diffusion = diffusion_fwhm(medium, distances, length)
-        transport = transport_fwhm_for_dataset(ds, distances, discretisation=discretisation, store=store)
+        unsolved = unsolved_reason(ds, distances)
+        if unsolved:
+            transport = np.full(len(distances), np.nan)
+            notes.append(f"transport at b = {b:g} /mm not solved: {unsolved}")
+        else:
+            transport = transport_fwhm_for_dataset(ds, distances, discretisation=discretisation, store=store)
         ratio = measured.get(va.quantity_name("c_eff_over_c", b=b), va.Estimate.failed("not measured"))
         for i, x in enumerate(distances):
             rows.append(
@@ -81,6 +89,7 @@ def theory_section(
             "estimator (no noise; the tank's walls left out); T is the depth in transport mean free paths "
             "(the SAA holds for forward media up to T of about 2, diffusion beyond about 3.5). c_eff / c "
             "over the validation's range. See docs/small_angle.md and docs/transport.md."
+            + "".join(f" {note}." for note in notes)
         ),
         "columns": list(rows[0]) if rows else [],
         "rows": rows,

@@ -26,10 +26,13 @@ def run_job(
 ) -> dict[str, Any]:
     """Run ``mspsf validate -q OPTIONS`` with reports in ``folder/reports`` (the store is whatever the
     options say), inside ``context`` if given, its printed table dropped; its summary, with
-    ``exit_status`` added."""
+    ``exit_status`` added. Inside a context the analysis stays in this process (``--workers 1``
+    unless the options say otherwise): a change the context makes to the code here does not reach
+    spawned workers."""
     parser = argparse.ArgumentParser(prog="mspsf validate")
     add_validate_arguments(parser)
-    args = parser.parse_args(["-q", "--reports", str(folder / "reports"), *options])
+    in_process = ["--workers", "1"] if context is not None else []
+    args = parser.parse_args(["-q", "--reports", str(folder / "reports"), *in_process, *options])
     with context or contextlib.nullcontext(), contextlib.redirect_stdout(io.StringIO()):
         status = main_validate(args)  # its table goes nowhere; its failures still reach stderr
     newest = max((folder / "reports").glob("*/summary.json"), key=lambda p: p.stat().st_mtime)

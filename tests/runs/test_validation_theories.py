@@ -123,3 +123,19 @@ def test_folded_slab_weights_equal_the_whole_axis(z):
         rtol=1e-12,
         atol=1e-15,
     )
+
+
+def test_bins_beyond_the_tank_leave_the_transport_column_empty_with_the_reason(run):
+    """x bin centres a quarter bin off (the detection-power study's shared-code bug) put the last bin
+    edge beyond the tank (its last bin, read at 180 mm): the column is NaN and the section says why,
+    instead of the job crashing."""
+    config, ds, _ = run
+    config = dataclasses.replace(config, check_distances=(60.0, 180.0))
+    shifted = ds.assign_coords(x=ds["x"].values + 0.25 * config.dx)
+    measured = {va.quantity_name("c_eff_over_c", b=0.2): va.Estimate(0.33)}
+    section = theory_section(
+        config, {("main", 0.2, config.max_angle): shifted}, measured, discretisation=COARSE
+    )
+    assert all(np.isnan(row["transport"]) for row in section["rows"])
+    assert "transport at b = 0.2 /mm not solved: the tally's x bins span" in section["text"]
+    assert transport_theory.unsolved_reason(ds, config.check_distances) == ""

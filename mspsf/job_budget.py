@@ -35,20 +35,23 @@ __all__ = [
 TIME_LIMIT_S = 900.0
 """The longest estimated wall time, s, a job starts without ``--yes``: 15 min, so that with estimates good
 to a factor of 2-3 nothing longer than about 45 min starts unconfirmed (the main job is estimated at
-about 9 min on the 2-core machine under load, the example sweep at 6 min, a 8192^2 render at 25 min)."""
+about 2.5 min on the 2-core machine and takes 1.5 min unloaded)."""
 SILENT_BELOW_S = 10.0
 """A job estimated shorter than this, s, starts without a word."""
 MEMORY_FRACTION = 0.8
 """The largest estimated peak memory, as a fraction of physical memory, a job starts without ``--yes``."""
 
-MC_STARTUP_S = 2.0
-"""Seconds a Monte Carlo run costs before its first photon (compiling the kernel)."""
+MC_STARTUP_S = 0.5
+"""Seconds a Monte Carlo run costs beside its photons (the kernel compiled once per shape, the store
+writes): 17 s over the quick default's 34 runs measured."""
 SECONDS_PER_PHOTON = {"custom": 1.0e-7, "mitsuba": 2.0e-6}
 """Fixed cost per photon, s (launch, tallies of the uncollided light), per engine; measured with
 ``mspsf mc -n 4e6`` at b = 0.05 / 0.4611 / 2 /mm (custom) and ``-n 4e5`` at b = 0.2 (mitsuba)."""
-SECONDS_PER_EVENT = {"custom": 2.0e-8, "mitsuba": 3.0e-7}
-"""Cost per scattering event, s, per engine (custom: 40-72 M events/s measured, 50 M assumed;
-mitsuba 3.5 M events/s)."""
+SECONDS_PER_EVENT = {"custom": 5.0e-9, "mitsuba": 6.0e-8}
+"""Cost per scattering event, s, per engine: custom 200 M events/s (the quick default's main runs with
+every tally; its runs of the slice alone 350-420 M/s), mitsuba about 20 M/s; measured 2026-12-24 at
+load 1.5 on this 2-core machine (the earlier 50 M and 3.5 M/s were measured under load and made the
+quick default's estimate 9 min against 1.5 min)."""
 EVENTS_PER_OPTICAL_DEPTH = 2.5
 """Scattering events per photon per unit of the tank's optical depth b L: 1.8 at b L = 9, 2.3 at 37,
 2.45 at 85 and 2.5 at 368 measured (HG g = 0.9, the 1000 mm tank); photons wander laterally."""

@@ -113,7 +113,7 @@ def test_validate_beyond_the_time_limit_prints_its_estimate_and_stops(capsys):
 def test_the_quick_default_and_its_update_are_within_the_limit(tmp_path):
     """The README's main job must start without ``--yes``; the reference update's estimate names its
     calibration runs (the trial: about an hour with no word of time) and needs ``--yes``. (The estimate
-    is the cost model's, the same on every machine: about 9 min for the main job.)"""
+    is the cost model's, the same on every machine: about 2.5 min for the main job.)"""
     store = Store(tmp_path)
     quick = job_estimate(ValidationConfig(), store)
     update = job_estimate(ValidationConfig(photons=3 * 10**7), store, calibration_runs=20)

@@ -159,10 +159,11 @@ def _specs(config: ValidationConfig) -> dict[tuple[str, float, Any], RunSpec]:
     return specs
 
 
-ANALYSIS_SECONDS_PER_B = 30.0
-"""Analysis of one b (profiles, widths, fits, the engines' comparison), s, on this 2-core machine."""
-VOLPATH_SECONDS_PER_SPP = 2.0e-3
-"""The volpath spot check's renders, s per sample per pixel (16 renders of 16384 spp: about 32 s)."""
+ANALYSIS_SECONDS_PER_B = 10.0
+"""Analysis of one b (profiles, widths, fits, the engines' comparison, the transport solve), s, on this
+2-core machine with a worker per core (the quick default's 4 b: 28 s measured, transport solved)."""
+VOLPATH_SECONDS_PER_SPP = 7.0e-4
+"""The volpath spot check's renders, s per sample per pixel (16 renders of 16384 spp: 9.3 s measured)."""
 
 
 def job_estimate(config: ValidationConfig, store: Store, calibration_runs: int = 0) -> job_budget.JobEstimate:

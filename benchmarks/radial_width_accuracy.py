@@ -22,7 +22,8 @@ import numpy as np
 
 from mspsf.validate import radial
 from mspsf.validate import radial_synthetic as syn
-from mspsf.validate.bootstrap import bootstrap, standard_error
+from mspsf.validate.bootstrap import bootstrap
+from mspsf.validate.jackknife import standard_error
 
 SIGMA = 10.0
 GAUSS_FWHM = 2.0 * math.sqrt(2.0 * math.log(2.0))

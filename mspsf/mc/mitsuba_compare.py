@@ -80,10 +80,10 @@ def _between_share(difference: np.ndarray, total_ss: np.ndarray, ka: int, kb: in
     the share of the pooled sum of squares ``total_ss`` (about the pooled mean) that lies between the
     groups, ``ka kb / (ka + kb) difference^2 / total_ss`` (``difference``: a's mean minus b's). The
     pooled sum of squares is the same for every relabelling of the batches, so q needs no group
-    variances."""
+    variances. A bin without spread (``total_ss = 0``, so no difference either) has q = 0."""
     with np.errstate(divide="ignore", invalid="ignore"):
         share = ka * kb / (ka + kb) * difference**2 / total_ss
-    return np.clip(np.where(total_ss > 0, share, 1.0), 0.0, 1.0)
+    return np.clip(np.where(total_ss > 0, share, 0.0), 0.0, 1.0)
 
 
 def _z2(q: np.ndarray, nu: int) -> np.ndarray:
@@ -161,7 +161,7 @@ def _permutation_exceedances(
     total, total_ss = centred.sum(axis=0), np.sum(centred**2, axis=0)
     # q = ka kb / n d^2 / total_ss with d = (1/ka + 1/kb) sum_a - total / kb: in table steps, per bin
     with np.errstate(divide="ignore"):
-        to_cells = np.where(total_ss > 0, ka * kb / n / total_ss / _TABLE_STEP, np.inf)
+        to_cells = np.where(total_ss > 0, ka * kb / n / total_ss / _TABLE_STEP, 0.0)
     masks = _relabellings(n, ka)
     count = 0
     step = max(1, block // max(bins, 1))
@@ -198,12 +198,13 @@ def compare_batches(
     """
     a, b = _check_batches(a, b)
     pooled = np.vstack([a, b])
+    spread = pooled.std(axis=0, ddof=1) > 1e-12 * np.abs(pooled).max(axis=0)  # not one value throughout
     if max_cv is None:
-        keep = (a.var(axis=0, ddof=1) + b.var(axis=0, ddof=1)) > 0
+        keep = spread & ((a.var(axis=0, ddof=1) + b.var(axis=0, ddof=1)) > 0)
     else:
         with np.errstate(invalid="ignore", divide="ignore"):
             cv = pooled.std(axis=0, ddof=1) / pooled.mean(axis=0)
-        keep = np.all(pooled > 0, axis=0) & (cv < max_cv)
+        keep = np.all(pooled > 0, axis=0) & (cv < max_cv) & spread
     if not np.any(keep):
         raise ValueError("no bin has enough counts in every batch; use more photons or larger bins")
     a, b, pooled = a[:, keep], b[:, keep], pooled[:, keep]

@@ -241,7 +241,7 @@ def figure_profiles_and_fwhm(analysis: xr.Dataset) -> Figure:
     Uses ``profile`` (b, z) of the scattered fluence, ``profile_distance`` (b), ``profile_model_sigma``
     (b); the FWHM curves with their ``_low`` / ``_high`` bounds: ``fwhm_radial_slice`` and
     ``fwhm_radial_fluence`` (the radial estimators' core FWHM, jackknife bands), ``fwhm`` /
-    ``fwhm_scattered`` (the slab estimators, bootstrap bands); ``model_fwhm_shifted`` and
+    ``fwhm_scattered`` (the slab estimators, jackknife bands); ``model_fwhm_shifted`` and
     ``model_fwhm_unshifted`` (b, x).
     """
     fig = plt.figure(figsize=(17, 9.5), layout="constrained")
@@ -428,7 +428,7 @@ CAPTIONS = {
         "at S - 8/b). Right: FWHM against the distance from the entry point for each b, from four "
         "tallies: the radial slice and radial fluence (core FWHM of a smooth fit, jackknife intervals "
         "over the seed batches; the radial slice is the default estimator) and the laser-plane slab's "
-        "slice and scattered fluence (naive half maximum, bootstrap intervals), each beside the model "
+        "slice and scattered fluence (naive half maximum, jackknife intervals), each beside the model "
         "shifted by 8/b (the paper's) and unshifted.",
     ),
     "fig5_attenuation": (
@@ -450,7 +450,7 @@ CAPTIONS = {
     "references": (
         "The two Monte Carlo references side by side",
         "FWHM of the scattered fluence (fluence tally) against distance from the custom engine and the "
-        "Mitsuba 3 light tracer, each from its own seed batches (bands: 95 % bootstrap intervals, "
+        "Mitsuba 3 light tracer, each from its own seed batches (bands: 95 % jackknife intervals, "
         "clipped at 0 mm where an interval of a narrow width reaches below it).",
     ),
 }

@@ -68,8 +68,12 @@ def run_pieces(
     with ProcessPoolExecutor(max_workers=min(workers, len(calls)), mp_context=context) as pool:
         with _environment(ONE_THREAD):  # the workers start on the first submissions
             futures = {pool.submit(function, *args): index for index, args in enumerate(calls)}
-        for future in as_completed(futures):
-            future.result()
-            if on_done is not None:
-                on_done(futures[future])
+        try:
+            for future in as_completed(futures):
+                future.result()
+                if on_done is not None:
+                    on_done(futures[future])
+        except BaseException:  # an error or Ctrl-C: the queued pieces are dropped, not run
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
         return [future.result() for future in futures]

@@ -63,7 +63,12 @@ def family(name: str) -> str:
 
 def _measured_from_store(config: ValidationConfig, b: float, root: str) -> dict[str, Estimate]:
     """The checked quantities of one stored main run (a worker's piece: it reads, never simulates)."""
-    return measure_main(config, b, run_batches(main_run_spec(config, b), Store(root))).measured
+    main = Store(root).load("mc_run", main_run_spec(config, b).run_key())
+    if main is None:
+        raise RuntimeError(
+            f"the main run of b = {b:g} /mm, seed {config.seed}, is not in the store at {root}"
+        )
+    return measure_main(config, b, main).measured
 
 
 def seed_measurements(
@@ -80,10 +85,12 @@ def seed_measurements(
     ``workers`` processes (:func:`mspsf.runs.analysis_pool.run_pieces`), reading it from the store.
     ``on_seed(stage, seed)`` is called once a seed's runs are all simulated (``"simulated"``), and once
     they are all measured (``"measured"``)."""
-    seeded = [dataclasses.replace(config, seed=int(seed)) for seed in seeds]
+    seeded = [dataclasses.replace(config, seed=seed) for seed in dict.fromkeys(int(s) for s in seeds)]
     for run in seeded:
         for b in run.scatterings:
-            run_batches(main_run_spec(run, b), store, backend=backend)
+            spec = main_run_spec(run, b)
+            if not store.has("mc_run", spec.run_key()):
+                run_batches(spec, store, backend=backend)
         if on_seed is not None:
             on_seed("simulated", run.seed)
     calls = [(run, b, str(store.root)) for run in seeded for b in run.scatterings]

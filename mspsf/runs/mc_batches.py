@@ -8,8 +8,9 @@ validate``, a sweep's Dask workers) simulate each batch once between them: see :
 
 Once every batch of a run is there, the stacked run is stored too (kind ``mc_run``, keyed by its
 batches' keys), so a run read again is one file instead of one per batch: the quick default's 272
-batch files took 13 s to read and stack, its 34 run files take about 1 s. The batch files stay: a
-run with other batches (a resumed one, another process's) is still made of them.
+batch files took 13 s to read and stack, its 34 run files take about 1 s. The batch files stay (so
+every run is on disk twice, about 7 MB a run of the quick default): a run with other batches (a
+resumed one, another process's) is still made of them.
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ from mspsf.store import Store, content_key
 SEED_STRIDE = 1_000_003
 ENGINE_REVISION = 1
 """Bump when the engine's physics or tally definitions change, so stored batches are recomputed."""
+STACK_REVISION = 1
+"""Bump when :func:`stack_batches` changes what a stacked run holds, so stored runs are stacked again."""
 
 
 @dataclass(frozen=True)
@@ -59,7 +62,9 @@ class RunSpec:
 
     def run_key(self) -> str:
         """Content key of the whole run: the keys of its batches, in order."""
-        return content_key({"batches": [self.batch_key(i) for i in range(self.batches)]})
+        return content_key(
+            {"batches": [self.batch_key(i) for i in range(self.batches)], "stacking": STACK_REVISION}
+        )
 
     def batch_key(self, index: int) -> str:
         """Content key of batch ``index``: scene, photons, seed, tallies, grid, engine revision."""
@@ -151,7 +156,8 @@ def run_batches(
     for index in later:
         datasets[index] = _one_batch(spec, index, store, backend, on_batch)
     stacked = stack_batches(spec, [datasets[index] for index in range(spec.batches)])
-    store.save("mc_run", spec.run_key(), stacked)
+    if not store.has("mc_run", spec.run_key()):  # another process may have stored it meanwhile
+        store.save("mc_run", spec.run_key(), stacked)
     return stacked
 
 

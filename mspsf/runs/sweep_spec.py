@@ -6,7 +6,7 @@ dimension ``point``). Lengths in mm, coefficients in 1/mm, angles in degrees::
 
     name = "b_g"              # label of the output folder (default: the file name)
     seed = 1                  # base seed; batch i of every point uses seed * 1000003 + i
-    batches = 4               # seed batches per point (>= 2, for the bootstrap intervals); one task each
+    batches = 4               # seed batches per point (>= 2, for the jackknife intervals); one task each
     max_angle = 5.0           # slice direction filter in degrees; 0 for none
     engine = "custom"         # Monte Carlo engine: "custom" (Dr.Jit) or "mitsuba" (the light tracer)
     distances = [60.0, 120.0, 180.0]   # mm: where the model's FWHM error is reported

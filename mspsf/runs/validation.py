@@ -81,7 +81,7 @@ class ValidationConfig:
             raise ValueError(f"scatterings = {self.scatterings!r} is not valid; expected values > 0 1/mm")
         if self.batches < 3:
             raise ValueError(
-                f"batches = {self.batches!r} is not valid; expected >= 3 (bootstrap and the references' "
+                f"batches = {self.batches!r} is not valid; expected >= 3 (the jackknife and the references' "
                 "permutation test)"
             )
         if self.photons < self.batches:
@@ -426,8 +426,8 @@ def _sensitivity_row(setting: str, value: str, b: float, fit: Any) -> dict:
 
 
 def _fit_reason(fit: Any) -> str:
-    """Why a fit's numbers mean little: its own reason, else its bootstrap's, else a k interval (the
-    bootstrap's, else the covariance one) that reaches 0: the data do not fix the factor, and s0 runs
+    """Why a fit's numbers mean little: its own reason, else its jackknife's, else a k interval (the
+    jackknife's, else the covariance one) that reaches 0: the data do not fix the factor, and s0 runs
     off along their correlation."""
     reasons = [fit.reason, fit.s0_interval.reason, fit.k_interval.reason]
     k = fit.k_interval if fit.k_interval.has_interval else fit.k

@@ -2,7 +2,7 @@
 
 One function, :func:`theory_section`, turns the validation's main runs into a report section (the
 dict :func:`mspsf.reports.html.write_report` draws as a table): per b and check distance the Monte
-Carlo's scattered-fluence FWHM with its 95 % bootstrap interval, the paper's closed form
+Carlo's scattered-fluence FWHM with its 95 % jackknife interval, the paper's closed form
 (:func:`mspsf.model.spread_fwhm`), the small-angle approximation read on the same bins
 (:func:`mspsf.validate.small_angle.saa_table_for_dataset`), slab diffusion
 (:func:`mspsf.model.diffusion.diffusion_fwhm`) and the transport equation solved for the laterally
@@ -82,7 +82,7 @@ def theory_section(
     return {
         "title": "Four theories beside the Monte Carlo: the paper's model, the SAA, diffusion and transport",
         "text": (
-            "FWHM of the scattered fluence (mm; MC with its 95 % bootstrap interval), the paper's "
+            "FWHM of the scattered fluence (mm; MC with its 95 % jackknife interval), the paper's "
             "closed form (2/3 factor, 8/b shift), the small-angle approximation averaged over the same "
             "bins and read with the same FWHM estimator, slab diffusion, and the transport equation solved "
             "deterministically for the beam in a laterally infinite slab, on the same bins with the same "

@@ -8,7 +8,7 @@ changes slope from c towards c_eff and one exponential does not describe it), to
 E falls ``decades`` = 3 decades below E(start), or before the first non-positive or NaN value (no
 signal left). The paper reports Beer-Lambert-like decay "for several orders of magnitude" with
 
-Intervals from the covariance: :mod:`mspsf.validate.fit_common`; bootstrap intervals over seed
+Intervals from the covariance: :mod:`mspsf.validate.fit_common`; jackknife intervals over seed
 batches are added by :mod:`mspsf.validate.batched`.
 """
 

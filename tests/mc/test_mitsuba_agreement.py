@@ -1,9 +1,9 @@
 """Agreement of the two independent Monte Carlo references: the custom engine and the Mitsuba light tracer.
 
 Both engines run the same tank in K = 8 independent seed batches each; the statistic is
-:func:`mspsf.mc.mitsuba_compare.compare_batches` (per-bin Welch z-scores from the batch-to-batch
-variances over the bins with enough counts, max |z| against a Bonferroni bound, and a permutation
-chi-square), each of its two tests at the 99.9 % confidence level. The same statistic applied to a
+:func:`mspsf.mc.mitsuba_compare.compare_batches` (per-bin z-scores of Student's t with the pooled
+batch-to-batch variance over the bins with enough counts, max |z| against a Bonferroni bound, and a
+permutation chi-square), each of its two tests at the 99.9 % confidence level. The same statistic applied to a
 deliberately wrong medium (g changed by 0.05 in the Mitsuba run) must fail. Lengths in mm,
 coefficients in 1/mm.
 """

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from mspsf.mc import mitsuba_compare as mc
 from mspsf.mc.mitsuba_compare import _score_table, compare_batches
 
 
@@ -58,3 +59,32 @@ def test_permutation_p_tells_a_shift_from_noise():
 def test_score_table_grows_with_q(nu):
     """The bounds' premise: z^2 grows with q = t^2 / (nu + t^2) on the table."""
     assert np.all(np.diff(_score_table(nu)) > 0)
+
+
+def test_a_bin_with_the_same_value_in_every_batch_is_left_out():
+    """Both engines scoring exactly 0.1 in one bin agree there: the bin has no spread to test against
+    (it made the chi-square NaN and the permutation p 0, a disagreement)."""
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(10.0, 1.0, (8, 40)), rng.normal(10.0, 1.0, (8, 40))
+    a[:, 3] = b[:, 3] = 0.1
+    result = compare_batches(a, b)
+    assert result["bins"] == 39 and np.isfinite(result["chi2_dof"]) and result["agree"]
+    assert compare_batches(a * 1.1, b)["p_perm"] == pytest.approx(1 / 6435)
+
+
+def test_relabellings_off_the_score_table_are_counted_exactly():
+    """Within-group spreads 100x below the shift put many relabelling-bins beyond the score table
+    (q > 0.99): the count equals a brute-force count with the exact scores of every relabelling."""
+    rng = np.random.default_rng(11)
+    a, b = rng.normal(10.0, 0.01, (6, 25)), rng.normal(10.0, 0.01, (6, 25))
+    a[:, :5] += 1.0  # five bins far apart, the rest agreeing
+    pooled = np.vstack([a, b])
+    centred = pooled - pooled.mean(axis=0)
+    total_ss = np.sum(centred**2, axis=0)
+    masks = mc._relabellings(12, 6)
+    differences = (masks @ centred) / 6 - ((1 - masks) @ centred) / 6
+    q = mc._between_share(differences, total_ss, 6, 6)
+    assert np.count_nonzero(q > mc._TABLE_Q[-1]) >= 5  # the off-table path is exercised
+    chi2 = mc._scores(a, b)[1]
+    brute = int(np.sum(np.sum(mc._z2(q, 10), axis=1) >= chi2 * (1 - 1e-9)))
+    assert mc._permutation_exceedances(pooled, 6, chi2 * (1 - 1e-9)) == (brute, len(masks))

@@ -12,31 +12,16 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from contextlib import contextmanager
 from typing import Any, TypeVar
+from unittest import mock
 
 __all__ = ["default_workers", "run_pieces"]
 
 Result = TypeVar("Result")
 ONE_THREAD = {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
 """What the workers' environment sets: one BLAS thread each (they are started with it)."""
-
-
-@contextmanager
-def _environment(settings: dict[str, str]) -> Iterator[None]:
-    """``os.environ`` updated with ``settings`` while the block runs (workers spawned in it inherit it)."""
-    saved = {name: os.environ.get(name) for name in settings}
-    os.environ.update(settings)
-    try:
-        yield
-    finally:
-        for name, value in saved.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
 
 
 def default_workers() -> int:
@@ -66,7 +51,7 @@ def run_pieces(
         return results
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=min(workers, len(calls)), mp_context=context) as pool:
-        with _environment(ONE_THREAD):  # the workers start on the first submissions
+        with mock.patch.dict(os.environ, ONE_THREAD):  # the workers start on the first submissions
             futures = {pool.submit(function, *args): index for index, args in enumerate(calls)}
         try:
             for future in as_completed(futures):

@@ -35,8 +35,7 @@ from mspsf.runs.side_views import (
     side_view_specs,
     uncached_volpath_renders,
 )
-from mspsf.runs.transport_theory import transport_fwhm_for_dataset, unsolved_reason
-from mspsf.runs.validation_theories import theory_section
+from mspsf.runs.validation_theories import section, theory_rows
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
 from mspsf.store import Store
 
@@ -282,17 +281,16 @@ class AnalysisOfB:
     figure_data: xr.Dataset
     agreement: list[dict]
     reference_curves: xr.Dataset
+    theory_rows: list[dict]
+    theory_note: str
 
 
 def analyse_b(config: ValidationConfig, b: float, runs: dict, store_root: str | None = None) -> AnalysisOfB:
     """The analysis of one b from its runs (``runs`` keyed as :func:`simulate_all`'s, this b's at
     least): the checked quantities, the sensitivity fits, the radial tables, the figure data and the
-    two engines side by side (their permutation tests). With a store, the transport solution of the
-    theories' section is solved here too and stored (so the b values solve it side by side, and the
-    section reads it back)."""
+    two engines side by side (their permutation tests), and the theories' rows (their transport solve
+    stored in the store at ``store_root`` when given)."""
     main = runs[("main", b, config.max_angle)]
-    if store_root is not None and not unsolved_reason(main, config.check_distances):
-        transport_fwhm_for_dataset(main, list(config.check_distances), store=Store(store_root))
     distances = _fwhm_distances(main)
     options = config.slab_options()
     main_b = measure_main(config, b, main)
@@ -313,8 +311,19 @@ def analyse_b(config: ValidationConfig, b: float, runs: dict, store_root: str | 
         rows.append(_sensitivity_row(f"radial core FWHM ({variable})", "", b, fit))
     figure_data = _per_b_dataset(config, b, main, main_b)
     agreement, curves = compare_references(config, b, runs, figure_data["x"].values)
+    ratio = main_b.measured.get(va.quantity_name("c_eff_over_c", b=b), va.Estimate.failed("not measured"))
+    store = None if store_root is None else Store(store_root)
+    theory, note = theory_rows(config, b, main, ratio, store)
     return AnalysisOfB(
-        main_b.measured, rows, radial.width_rows, radial.first_order_rows, figure_data, agreement, curves
+        main_b.measured,
+        rows,
+        radial.width_rows,
+        radial.first_order_rows,
+        figure_data,
+        agreement,
+        curves,
+        theory,
+        note,
     )
 
 
@@ -406,7 +415,9 @@ def analyse(
         views, volpath_row = side_view_analysis(config, runs, backend, on_render=bar.update, store=store)
     agreement.append(volpath_row)
     analysis = xr.merge([analysis, curves, views], combine_attrs="override")
-    theories = theory_section(config, runs, measured, store)
+    theories = section(
+        [row for piece in per_b for row in piece.theory_rows], [piece.theory_note for piece in per_b]
+    )
     return ValidationAnalysis(analysis, measured, tables, agreement, theories)
 
 

@@ -1,7 +1,8 @@
 """The validation report's theory columns: the paper's model, the SAA, diffusion and transport beside the MC.
 
-One function, :func:`theory_section`, turns the validation's main runs into a report section (the
-dict :func:`mspsf.reports.html.write_report` draws as a table): per b and check distance the Monte
+:func:`theory_rows` measures one b (the validation makes it in that b's worker), :func:`section` turns
+the rows of every b into a report section (the dict :func:`mspsf.reports.html.write_report` draws as
+a table), and :func:`theory_section` does both for a run's datasets: per b and check distance the Monte
 Carlo's scattered-fluence FWHM with its 95 % jackknife interval, the paper's closed form
 (:func:`mspsf.model.spread_fwhm`), the small-angle approximation read on the same bins
 (:func:`mspsf.validate.small_angle.saa_table_for_dataset`), slab diffusion
@@ -17,6 +18,7 @@ import json
 from typing import Any
 
 import numpy as np
+import xarray as xr
 
 from mspsf import model
 from mspsf import validate as va
@@ -26,59 +28,60 @@ from mspsf.runs.transport_theory import transport_fwhm_for_dataset, unsolved_rea
 from mspsf.store import Store
 from mspsf.validate.small_angle import saa_table_for_dataset
 
-__all__ = ["theory_section"]
+__all__ = ["section", "theory_rows", "theory_section"]
 
 
-def theory_section(
+def theory_rows(
     config: Any,
-    runs: dict,
-    measured: dict[str, va.Estimate],
+    b: float,
+    main: xr.Dataset,
+    c_eff_over_c: va.Estimate,
     store: Store | None = None,
     discretisation: TransportDiscretisation | None = None,
-) -> dict[str, Any]:
-    """Report section: FWHM of the scattered fluence by the four theories against the Monte Carlo.
+) -> tuple[list[dict], str]:
+    """The section's rows of one b (one per check distance) from its main run ``main``, with the Monte
+    Carlo's ``c_eff_over_c``; and why the transport column is empty (a note), else ``""``.
 
-    ``config`` is the run's :class:`~mspsf.runs.validation.ValidationConfig`, ``runs`` its datasets
-    keyed ``("main", b, max_angle)``, ``measured`` its checked quantities (for the MC's c_eff / c);
-    the transport solutions are stored in ``store`` when given (one solve per b, about 10 s each),
-    with the solver's default orders unless ``discretisation`` is given.
-    """
-    rows = []
-    notes: list[str] = []
+    The transport solution is stored in ``store`` when given (about 10 s a solve), with the solver's
+    default orders unless ``discretisation`` is given."""
     distances = list(config.check_distances)
-    for b in config.scatterings:
-        ds = runs[("main", b, config.max_angle)]
-        medium = config.medium(b)
-        fit_range = va.scene_fit_range(config.absorption + b, config.length)
-        mc = va.widths_from_dataset(ds, distances, variable="fluence_scattered", statistics=("fwhm",))
-        saa = saa_table_for_dataset(ds, distances, fit_range=fit_range)
-        paper = model.spread_fwhm(distances, medium)
-        length = json.loads(ds.attrs["tank"])["length"]
-        diffusion = diffusion_fwhm(medium, distances, length)
-        unsolved = unsolved_reason(ds, distances)
-        if unsolved:
-            transport = np.full(len(distances), np.nan)
-            notes.append(f"transport at b = {b:g} /mm not solved: {unsolved}")
-        else:
-            transport = transport_fwhm_for_dataset(ds, distances, discretisation=discretisation, store=store)
-        ratio = measured.get(va.quantity_name("c_eff_over_c", b=b), va.Estimate.failed("not measured"))
-        for i, x in enumerate(distances):
-            rows.append(
-                {
-                    "b [1/mm]": b,
-                    "x [mm]": x,
-                    "T = mu_t' x": float(transport_depth(medium, x)),
-                    "MC FWHM [mm]": float(mc["fwhm"].values[i]),
-                    "MC low": float(mc["fwhm_low"].values[i]),
-                    "MC high": float(mc["fwhm_high"].values[i]),
-                    "paper model": float(paper[i]),
-                    "SAA": float(saa["fwhm"].values[i]),
-                    "diffusion": float(diffusion[i]),
-                    "transport": float(transport[i]),
-                    "c_eff/c MC": ratio.value if i == 0 else None,
-                    "c_eff/c SAA": float(saa["c_eff_over_c"].item()) if i == 0 else None,
-                }
-            )
+    medium = config.medium(b)
+    fit_range = va.scene_fit_range(config.absorption + b, config.length)
+    mc = va.widths_from_dataset(main, distances, variable="fluence_scattered", statistics=("fwhm",))
+    saa = saa_table_for_dataset(main, distances, fit_range=fit_range)
+    paper = model.spread_fwhm(distances, medium)
+    length = json.loads(main.attrs["tank"])["length"]
+    diffusion = diffusion_fwhm(medium, distances, length)
+    unsolved = unsolved_reason(main, distances)
+    if unsolved:
+        transport = np.full(len(distances), np.nan)
+        note = f"transport at b = {b:g} /mm not solved: {unsolved}"
+    else:
+        transport = transport_fwhm_for_dataset(main, distances, discretisation=discretisation, store=store)
+        note = ""
+    rows = [
+        {
+            "b [1/mm]": b,
+            "x [mm]": x,
+            "T = mu_t' x": float(transport_depth(medium, x)),
+            "MC FWHM [mm]": float(mc["fwhm"].values[i]),
+            "MC low": float(mc["fwhm_low"].values[i]),
+            "MC high": float(mc["fwhm_high"].values[i]),
+            "paper model": float(paper[i]),
+            "SAA": float(saa["fwhm"].values[i]),
+            "diffusion": float(diffusion[i]),
+            "transport": float(transport[i]),
+            "c_eff/c MC": c_eff_over_c.value if i == 0 else None,
+            "c_eff/c SAA": float(saa["c_eff_over_c"].item()) if i == 0 else None,
+        }
+        for i, x in enumerate(distances)
+    ]
+    return rows, note
+
+
+def section(rows: list[dict], notes: list[str]) -> dict[str, Any]:
+    """Report section: FWHM of the scattered fluence by the four theories against the Monte Carlo, from
+    the :func:`theory_rows` of every b and their notes."""
     return {
         "title": "Four theories beside the Monte Carlo: the paper's model, the SAA, diffusion and transport",
         "text": (
@@ -89,8 +92,31 @@ def theory_section(
             "estimator (no noise; the tank's walls left out); T is the depth in transport mean free paths "
             "(the SAA holds for forward media up to T of about 2, diffusion beyond about 3.5). c_eff / c "
             "over the validation's range. See docs/small_angle.md and docs/transport.md."
-            + "".join(f" {note}." for note in notes)
+            + "".join(f" {note}." for note in notes if note)
         ),
         "columns": list(rows[0]) if rows else [],
         "rows": rows,
     }
+
+
+def theory_section(
+    config: Any,
+    runs: dict,
+    measured: dict[str, va.Estimate],
+    store: Store | None = None,
+    discretisation: TransportDiscretisation | None = None,
+) -> dict[str, Any]:
+    """:func:`section` of :func:`theory_rows` for every b of ``config``: ``runs`` keyed
+    ``("main", b, max_angle)``, ``measured`` the checked quantities (for the MC's c_eff / c)."""
+    pieces = [
+        theory_rows(
+            config,
+            b,
+            runs[("main", b, config.max_angle)],
+            measured.get(va.quantity_name("c_eff_over_c", b=b), va.Estimate.failed("not measured")),
+            store,
+            discretisation,
+        )
+        for b in config.scatterings
+    ]
+    return section([row for rows, _ in pieces for row in rows], [note for _, note in pieces])

@@ -3,7 +3,8 @@
 The HG phase function is split as ``p_g = f delta + (1 - f) HG_{g'}`` with ``f = g^m`` and
 ``g' = (g - f) / (1 - f)`` (the sum keeps the mean cosine ``g``; order ``m = 2`` is the delta-Eddington
 split, ``g' = g / (1 + g)``: Joseph, Wiscombe and Weinman, J. Atmos. Sci. 33 (1976) 2452; the renderer
-takes the highest order whose rest its directions carry, :func:`split_order`). Light scattered into
+takes the highest order whose rest its directions carry, :func:`split_order`, except in a thin medium,
+where it takes delta-Eddington at fewer directions, :func:`ordinate_count`). Light scattered into
 the delta goes on as if unscattered, so the *reduced beam* ``R = E V e^{-c* col}`` with
 ``c* = a + b (1 - f)`` (per unit density) holds the unscattered light ``U`` and the forward part
 ``F = R - U``, which the renderer carries along the light's direction (:mod:`mspsf.render.weights`,
@@ -37,6 +38,7 @@ coefficients in 1/mm, radiance in the light's irradiance units per steradian.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -49,11 +51,13 @@ __all__ = [
     "MAX_ORDER",
     "MAX_VALUES",
     "REST_MAX",
+    "THIN_EVENTS",
     "TOLERANCE",
     "OrdinatesField",
     "Sweeps",
     "camera_radiance",
     "directions",
+    "ordinate_count",
     "phase_matrix",
     "solve_ordinates",
     "split_order",
@@ -91,12 +95,33 @@ def split_phase(g: float, order: int = 2) -> tuple[float, float]:
     return f, (g - f) / (1.0 - f) if f < 1.0 else 0.0
 
 
-def split_order(g: float, directions: int = 128) -> int:
-    """The highest order from 2 to :data:`MAX_ORDER` whose rest's mean cosine is at most
-    :data:`REST_MAX` for ``directions`` (order 2's, ``g / (1 + g)``, is at most 0.5): the less of the HG
-    lobe the delta takes, the smaller the split's own error (its multiple scattering in a cube of optical
-    depth 2.25, g 0.8, by volpath: +10.7 % at order 2, +1.0 % at 6: studies/render_truncation.py), as
-    long as the directions carry what is left."""
+THIN_EVENTS = 1.0
+"""The scattering optical depth across the box (its longest side at the peak density: the events a
+path crossing it expects) below which the medium is thin (dimensionless): there :func:`split_order`
+takes delta-Eddington and :func:`ordinate_count` 64 directions. Few events happen, so the split's own
+error, which the higher orders remove, has little to build on (it grows with the events: the cubes of
+optical depth 2.25 and 5, +8 % at order 2), while the narrow rest of a higher order, emitted around a
+compact source, brings back ray effects (the room at 256x256, optical depth 0.5 with a point light
+inside, g 0.9: MS bias -6.8 % and whole RMSE 0.071 at order 5 with 128 directions, -2.3 % and 0.052 at
+order 2 with 64; docs/renderer.md, "The thin rule"). The room and the thin box cross 0.5, the haze
+0.002; the spot, the enclosure and the cube of optical depth 2.25, the next thinnest, 2.0-2.2."""
+
+
+def ordinate_count(events: float) -> int:
+    """The directions the renderer solves the diffuse light with when none are set: 64 where the medium
+    is thin (``events``, the box's scattering optical depth, below :data:`THIN_EVENTS`), else 128."""
+    return 64 if events < THIN_EVENTS else 128
+
+
+def split_order(g: float, directions: int = 128, events: float = math.inf) -> int:
+    """The split's order: 2 (delta-Eddington) where the medium is thin (``events``, the box's scattering
+    optical depth, below :data:`THIN_EVENTS`); else the highest order from 2 to :data:`MAX_ORDER` whose
+    rest's mean cosine is at most :data:`REST_MAX` for ``directions`` (order 2's, ``g / (1 + g)``, is at
+    most 0.5): the less of the HG lobe the delta takes, the smaller the split's own error (its multiple
+    scattering in a cube of optical depth 2.25, g 0.8, by volpath: +10.7 % at order 2, +1.0 % at 6:
+    studies/render_truncation.py), as long as the directions carry what is left."""
+    if events < THIN_EVENTS:
+        return 2
     cap = REST_MAX[max([n for n in REST_MAX if n <= directions], default=min(REST_MAX))]
     return max(m for m in range(2, MAX_ORDER + 1) if split_phase(g, m)[1] <= cap)
 

@@ -33,7 +33,14 @@ import numpy as np
 
 from mspsf.render.kernels import GridSpec, Kernels
 from mspsf.render.marching import MarchSteps, march_field, march_multiple, march_single
-from mspsf.render.ordinates import MAX_VALUES, camera_radiance, solve_ordinates, split_order, split_phase
+from mspsf.render.ordinates import (
+    MAX_VALUES,
+    camera_radiance,
+    ordinate_count,
+    solve_ordinates,
+    split_order,
+    split_phase,
+)
 from mspsf.render.pyramid import LightPyramid, build_pyramid
 from mspsf.render.scene import RenderScene, light_directions
 from mspsf.render.tables import ModelTables, model_tables
@@ -62,10 +69,13 @@ class RenderSettings:
     light_skip: skip a light that reaches no medium (see :meth:`Renderer.render`).
     diffuse_resolution: voxels along the box's longest side of the grid the diffuse light is solved on
         (:mod:`mspsf.render.ordinates`; only for readings with ``diffuse``), at most ``resolution``.
-    directions: discrete ordinates of the diffuse light (>= 8; only for readings with ``diffuse``).
+    directions: discrete ordinates of the diffuse light (>= 8; only for readings with ``diffuse``); None:
+        chosen from the box's scattering optical depth (:func:`mspsf.render.ordinates.ordinate_count`: 64
+        in a thin medium, else 128; reported in ``info["directions"]``).
     split_order: the split's order, ``f = g^order`` of every event kept in the forward part (>= 2; 2 is
-        delta-Eddington; only for readings with ``diffuse``); None: chosen from the medium's ``g`` and
-        ``directions`` (:func:`mspsf.render.ordinates.split_order`, reported in ``info["split_order"]``).
+        delta-Eddington; only for readings with ``diffuse``); None: chosen from the medium's ``g``, the
+        directions and the box's scattering optical depth (:func:`mspsf.render.ordinates.split_order`,
+        reported in ``info["split_order"]``).
     ms_skip: skip a light's multiple scattering when the reading's share of higher orders at the
         largest number of events a path from that light can collect is below this (0: never skip;
         only for readings that exclude single scattering, which makes the term that small in thin media).
@@ -84,7 +94,7 @@ class RenderSettings:
     light_skip: bool = True
     ms_skip: float = 0.01
     diffuse_resolution: int = 32
-    directions: int = 128
+    directions: int | None = None
     split_order: int | None = None
     backend: str | None = None
 
@@ -93,10 +103,12 @@ class RenderSettings:
                   ("spp", 1, None), ("seed", 0, None))  # fmt: skip
         for name, lo, _ in ranges:
             value = getattr(self, name)
+            if name == "directions" and value is None:
+                continue
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
                 raise ValueError(f"{name} = {value!r}; valid: an integer >= {lo}")
         for name, lo, hi in ranges:
-            if hi is not None and getattr(self, name) > hi:
+            if hi is not None and getattr(self, name) is not None and getattr(self, name) > hi:
                 raise ValueError(f"{name} = {getattr(self, name)!r}; valid: an integer from {lo} to {hi}")
         if self.split_order is not None and (
             isinstance(self.split_order, bool) or not isinstance(self.split_order, (int, np.integer))
@@ -195,11 +207,13 @@ class Renderer:
         self.k = Kernels(scene, self.settings.backend)
         self.grid = light_grid(scene, self.settings.resolution)
         self.diffuse_grid = light_grid(scene, min(self.settings.diffuse_resolution, self.settings.resolution))
-        weight, values = self.settings.ms_weight, math.prod(self.diffuse_grid.dims) * self.settings.directions
+        events = scene.medium.scattering * scene.max_density * max(scene.size)  # across the box, at most
+        self.directions = self.settings.directions or ordinate_count(events)
+        weight, values = self.settings.ms_weight, math.prod(self.diffuse_grid.dims) * self.directions
         if weight.diffuse and values > MAX_VALUES:
             raise ValueError(
                 f"diffuse_resolution = {self.settings.diffuse_resolution}, directions = "
-                f"{self.settings.directions}: {values} radiance values on {self.diffuse_grid.dims} voxels; "
+                f"{self.directions}: {values} radiance values on {self.diffuse_grid.dims} voxels; "
                 f"valid for the diffuse light: voxels x directions <= {MAX_VALUES} (e.g. 64^3 with 128 "
                 "directions)"
             )
@@ -208,7 +222,7 @@ class Renderer:
         self.max_step = self.settings.max_step or 0.25 * scene.diagonal
         t = time.perf_counter()
         g = scene.medium.phase.mean_cosine
-        self.split_order = self.settings.split_order or split_order(g, self.settings.directions)
+        self.split_order = self.settings.split_order or split_order(g, self.directions, events)
         self.tables: ModelTables = model_tables(
             scene.medium, self.settings.ms_weight.corner, self.settings.ms_weight.angular
         )
@@ -279,7 +293,7 @@ class Renderer:
         centres = grid.centres()
         field = solve_ordinates(
             source, light_directions(light, centres), scattering, reduced_unit * rho, g_rest, grid.h,
-            self.settings.directions, free,
+            self.directions, free,
         )  # fmt: skip
         toward = np.asarray(self.scene.camera.origin, np.float64)[:, None, None, None] - centres
         toward /= np.maximum(np.linalg.norm(toward, axis=0), 1e-12)  # the camera at a voxel centre: any
@@ -402,6 +416,7 @@ class Renderer:
             "skipped_lights": skipped,
             "multiple_skipped": ms_skipped,
             "split_order": self.split_order if self.settings.ms_weight.diffuse else None,
+            "directions": self.directions if self.settings.ms_weight.diffuse else None,
             "diffuse_grid": list(self.diffuse_grid.dims) if self.settings.ms_weight.diffuse else None,
         }
         return RenderResult(emission, single, multi, timings, info)

@@ -31,7 +31,8 @@ def test_render_writes_exr_png_and_timings(tmp_path, scene, capsys):
         assert (tmp_path / f"{name}.png").exists()
     info = json.loads((tmp_path / "render.json").read_text())
     assert info["scene"] == scene and info["timings_s"]["precompute"] >= 0
-    assert info["split_order"] == {"room": 5, "cloud": 6}[scene]  # chosen from g 0.9 and 0.85, reported
+    # chosen from the box's scattering optical depth (the room's 0.5 is thin) and g (the cloud's 0.85)
+    assert (info["directions"], info["split_order"]) == {"room": (64, 2), "cloud": (128, 6)}[scene]
     assert info["diffuse_grid"] == [16, 16, 16]  # the diffuse grid solved on, reported
     assert "wrote" in capsys.readouterr().out
 

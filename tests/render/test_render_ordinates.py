@@ -28,17 +28,19 @@ import mspsf.render.renderer as renderer_module
 from mspsf.render.ordinates import (
     MAX_ORDER,
     REST_MAX,
+    THIN_EVENTS,
     OrdinatesField,
     Sweeps,
     camera_radiance,
     directions,
+    ordinate_count,
     phase_matrix,
     solve_ordinates,
     split_order,
     split_phase,
 )  # fmt: skip
 from mspsf.render.renderer import Renderer, RenderSettings
-from mspsf.render.scenes import homogeneous_cube
+from mspsf.render.scenes import build_scene, homogeneous_cube, thin_box
 
 
 def _hg(g, mu):
@@ -235,6 +237,30 @@ def test_the_split_order_is_the_highest_whose_rest_the_directions_carry(g, n, or
     assert split_phase(g, order)[1] <= cap
     if order < MAX_ORDER:
         assert split_phase(g, order + 1)[1] > cap
+
+
+@pytest.mark.parametrize("g", [0.6, 0.8, 0.9])
+def test_a_thin_medium_takes_delta_eddington_at_64_directions(g):
+    """Below THIN_EVENTS (a scattering optical depth of 1 across the box) the split is delta-Eddington and
+    the directions 64, whatever ``g`` and the directions set; at and above it the cap's order and 128."""
+    assert ordinate_count(0.5) == 64 and ordinate_count(THIN_EVENTS) == ordinate_count(20.0) == 128
+    for n in (64, 128, 256):
+        assert split_order(g, n, events=0.999 * THIN_EVENTS) == 2
+        assert split_order(g, n, events=THIN_EVENTS) == split_order(g, n) > 2
+
+
+@pytest.mark.parametrize(
+    "scene, dirs, order",
+    [(build_scene("room", 4, 4, 8), 64, 2), (thin_box(4), 64, 2), (build_scene("spot", 4, 4, 8), 128, 8),
+     (homogeneous_cube(2.25, 0.8, 4), 128, 8), (homogeneous_cube(5.0, 0.85, 4), 128, 6)],
+)  # fmt: skip
+def test_the_renderer_chooses_directions_and_order_from_the_box_and_reports_them(scene, dirs, order):
+    """The room and the thin box (scattering optical depth 0.5 across the box) are thin; the spot (2.0)
+    and the cubes (2.2, 5.0) are not. The choice is reported in the render's info."""
+    renderer = Renderer(scene, RenderSettings(resolution=8, diffuse_resolution=4, spp=1, ms_skip=0.0))
+    assert (renderer.directions, renderer.split_order) == (dirs, order)
+    info = renderer.render().info
+    assert (info["directions"], info["split_order"]) == (dirs, order)
 
 
 def test_bad_input_is_refused():

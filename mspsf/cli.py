@@ -136,6 +136,7 @@ def _command_mc(args: argparse.Namespace) -> int:
     photons = cli_checks.count(args.photons, "--photons")
     seed = cli_checks.seed(args.seed)
     max_angle = cli_checks.max_angle(args.max_angle)
+    filter_angles = tuple(cli_checks.max_angle(angle, "--filter-angles") for angle in args.filter_angles)
     out = cli_checks.writable_file(args.out or _default_mc_name(args), "--out")
     tank = _tank(args)
     TallyGrid().resolve(tank)
@@ -156,6 +157,7 @@ def _command_mc(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         engine=args.engine,
         max_events=args.max_events,
+        filter_angles=filter_angles,
     )
     result.to_dataset().to_netcdf(out, engine="h5netcdf")
     print(
@@ -247,6 +249,13 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"any of: {' '.join(TALLY_NAMES)} (radial ones: homogeneous tank, custom engine)",
     )
     mc.add_argument("--max-angle", type=float, default=5.0, help="slice direction filter, degrees (0: none)")
+    mc.add_argument(
+        "--filter-angles",
+        type=float,
+        nargs="+",
+        default=[],
+        help="the slice_filters tally's direction filters, degrees (0: none), from the same photons",
+    )
     mc.add_argument(
         "--backend", choices=["llvm", "cuda"], default=None, help="default: $MSPSF_BACKEND or llvm"
     )

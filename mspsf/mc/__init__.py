@@ -13,10 +13,17 @@ does, after :mod:`mspsf` has pointed Dr.Jit at a usable libLLVM.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable
 
 from mspsf.mc.result import Fluence, TallyNotComputed, TankResult
-from mspsf.mc.run_args import DEFAULT_MAX_EVENTS, DEFAULT_ROULETTE, TruncationWarning, check_run_arguments
+from mspsf.mc.run_args import (
+    DEFAULT_MAX_EVENTS,
+    DEFAULT_ROULETTE,
+    TruncationWarning,
+    check_filter_angles,
+    check_run_arguments,
+)
 from mspsf.mc.tallies import DEFAULT_TALLIES, FACES, TALLY_NAMES, TallyGrid
 from mspsf.scene import Tank
 
@@ -54,6 +61,7 @@ def simulate(
     batch_size: int | None = None,
     lanes: int | None = None,
     engine: str = "custom",
+    filter_angles: Iterable[float | None] = (),
 ) -> TankResult:
     """Shine ``photons`` photons into ``tank`` and return the requested tallies as a TankResult.
 
@@ -74,6 +82,9 @@ def simulate(
     max_angle : float or None
         The ``slice`` and radial event tallies keep a scattering event only when the photon arrived
         with a direction within this angle (degrees, 0 < max_angle <= 180) of +x; None keeps every event.
+    filter_angles : collection of float or None
+        The ``slice_filters`` tally's half-angles (degrees, as ``max_angle``): the ``slice`` tally
+        once per angle, from the same photons (custom engine only). Given exactly when that tally is.
     backend : {"llvm", "cuda"} or None
         Dr.Jit backend; None: ``$MSPSF_BACKEND``, else ``"llvm"``.
     progress : bool
@@ -119,6 +130,7 @@ def simulate(
         default_batch if batch_size is None else batch_size,
         max_batch=MAX_BATCH,
     )
+    args = dataclasses.replace(args, filter_angles=check_filter_angles(args.tallies, filter_angles))
     if engine == "custom":
         from mspsf.mc.engine import run_custom
 

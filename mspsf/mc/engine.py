@@ -78,6 +78,8 @@ class RunConfig:
     batch_size: int
     lanes: int
     backend: str
+    filter_angles: tuple[float | None, ...] = ()
+    filter_cosines: tuple[float | None, ...] = ()
 
 
 def _default_lanes(backend: str) -> int:
@@ -110,6 +112,8 @@ def run_custom(args: RunArguments, backend: str | None, progress: bool, lanes: i
         batch_size=args.batch_size,
         lanes=lanes if lanes is not None else _default_lanes(name),
         backend=name,
+        filter_angles=args.filter_angles,
+        filter_cosines=args.filter_cosines,
     )
     return _run(args.tank, args.photons, args.seed, args.max_angle, config, progress)
 
@@ -156,6 +160,17 @@ def _run(tank: Tank, photons: int, seed: int, max_angle: float | None, config: R
             stacklevel=3,
         )
     return result
+
+
+def _filter_images(classes: np.ndarray, cosines: tuple[float | None, ...]) -> np.ndarray:
+    """The ``slice_filters`` sums of each filter, in the order of ``cosines``, from the kernel's sums by
+    class (class j: events whose narrowest passed filter is the j-th narrowest). Each filter's sum is
+    the integer sum of its classes and the narrower ones, so it equals a run with that filter alone."""
+    narrowest_first = sorted(range(len(cosines)), key=lambda k: 2.0 if cosines[k] is None else -cosines[k])
+    cumulative = np.cumsum(classes.reshape(len(cosines), -1), axis=0, dtype=np.uint64)
+    images = np.empty_like(cumulative)
+    images[narrowest_first] = cumulative
+    return images.ravel()
 
 
 class _Kernel:
@@ -306,6 +321,8 @@ class _Kernel:
         nplane = grid.nz * grid.nx
         if "slice" in names:
             targets["slice"] = dr.zeros(UInt64, nplane)
+        if "slice_filters" in names:
+            targets["slice_filters"] = dr.zeros(UInt64, len(cfg.filter_cosines) * nplane)
         if "fluence" in names:
             targets["fluence"] = dr.zeros(UInt64, 2 * nplane)
         if "axis" in names:
@@ -398,7 +415,7 @@ class _Kernel:
                 real = collide
 
             # Laser-plane and axis tallies at every (tentative) collision: weight / c_major.
-            if "fluence" in names or "slice" in names:
+            if names & {"fluence", "slice", "slice_filters"}:
                 bx = UInt32(px * (1.0 / grid.dx))
                 bzf = dr.floor((pz - grid.z0) * (1.0 / grid.dz))
                 in_plane = (
@@ -426,6 +443,23 @@ class _Kernel:
                     if cfg.cos_max is not None:
                         keep &= dx >= cfg.cos_max
                     dr.scatter_add(targets["slice"], fixed(w_scattered), cell, keep, mode=modes["slice"])
+                if "slice_filters" in names:
+                    # One score per event, in the class of the narrowest filter it passes; the host's
+                    # cumulative sum over the classes makes each filter's image (_filter_images).
+                    narrowest_first = sorted(c for c in cfg.filter_cosines if c is not None)[::-1]
+                    fails = dr.zeros(UInt32, lanes)
+                    for cos_k in narrowest_first:
+                        fails += dr.select(dx >= cos_k, UInt32(0), UInt32(1))
+                    keep_any = in_plane & real
+                    if None not in cfg.filter_cosines:
+                        keep_any &= fails < len(narrowest_first)
+                    dr.scatter_add(
+                        targets["slice_filters"],
+                        fixed(w_scattered),
+                        cell + fails * nplane,
+                        keep_any,
+                        mode=modes["slice_filters"],
+                    )
                 if "radial" in names:
                     keep_radial = in_radial & real
                     if cfg.cos_max is not None:
@@ -535,7 +569,10 @@ class _Kernel:
         dr.eval(*out_vars)
         out = {"acc": acc.numpy().astype(np.float64)}
         for key_, value in targets.items():
-            out[key_] = value.numpy().astype(np.float64) / (VIEW_FIXED if key_ == "side_view" else FIXED)
+            sums = value.numpy()
+            if key_ == "slice_filters":
+                sums = _filter_images(sums, cfg.filter_cosines)
+            out[key_] = sums.astype(np.float64) / (VIEW_FIXED if key_ == "side_view" else FIXED)
         # Counts are plain integers; weights are fixed point.
         weights = [ACC_FACE + i for i in range(len(FACES))] + [
             ACC_KILLED,

@@ -256,10 +256,11 @@ def run_mitsuba(args: RunArguments, backend: str | None, progress: bool):
     """
     from mspsf.backend import require_backend
 
-    if args.tallies & set(RADIAL_TALLIES):
+    custom_only = args.tallies & {*RADIAL_TALLIES, "slice_filters"}
+    if custom_only:
         raise ValueError(
-            f"tallies = {sorted(args.tallies & set(RADIAL_TALLIES))!r} are not implemented by the Mitsuba "
-            "engine; it records the slab tallies 'slice' and 'fluence' (engine='custom' has the radial ones)"
+            f"tallies = {sorted(custom_only)!r} are not implemented by the Mitsuba "
+            "engine; it records the slab tallies 'slice' and 'fluence' (engine='custom' has the others)"
         )
     tank = args.tank
     name = require_backend(backend)

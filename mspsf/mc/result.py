@@ -22,6 +22,7 @@ from mspsf.mc.tallies import (
     ACC_TRUNC_N,
     ACC_TRUNC_W,
     FACES,
+    NO_FILTER,
     ResolvedGrid,
     TallyGrid,
 )
@@ -70,6 +71,12 @@ _VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
         "1/mm^3",
         "weight stored at scattering events whose arrival direction is within max_angle of +x, "
         "laser plane |y| < dy/2, per launched photon per voxel volume",
+    ),
+    "slice_filters": (
+        ("filter", "z", "x"),
+        "1/mm^3",
+        "as slice, once per direction filter of the filter coordinate (half-angle in degrees; 180 keeps "
+        "every event), from the same photons",
     ),
     "fluence_uncollided": (
         ("z", "x"),
@@ -139,6 +146,8 @@ class TankResult:
         The paper's estimator: weight stored at every scattering event (the weight after the
         event's absorption, i.e. the scattered weight) whose photon arrived with a direction within
         ``max_angle`` of +x, in the laser plane ``|y| < dy/2``, per voxel volume (1/mm^3).
+    slice_filters : ndarray (filter, z, x)
+        ``slice`` once per half-angle of ``filter_angles`` (None: every event), from the same photons.
     fluence : Fluence
         Collision-estimator fluence (weight / c_major per voxel volume, at every tentative
         collision) in the laser plane, split into ``uncollided`` (before the first scattering) and
@@ -179,6 +188,7 @@ class TankResult:
     roulette: float | None = None
     batch_size: int | None = None
     code_version: str = field(default_factory=code_version)
+    filter_angles: tuple[float | None, ...] = ()
 
     # ------------------------------------------------------------------ access
     def _get(self, tally: str, key: str) -> Any:
@@ -193,6 +203,10 @@ class TankResult:
     @property
     def slice(self) -> np.ndarray:
         return self._get("slice", "slice")
+
+    @property
+    def slice_filters(self) -> np.ndarray:
+        return self._get("slice_filters", "slice_filters")
 
     @property
     def fluence(self) -> Fluence:
@@ -277,6 +291,10 @@ class TankResult:
         plane = grid.nz * grid.nx
         if "slice" in config.tallies:
             arrays["slice"] = sums["slice"].reshape(grid.nz, grid.nx) / (n * grid.voxel_volume)
+        filter_angles = tuple(config.filter_angles) if "slice_filters" in config.tallies else ()
+        if filter_angles:
+            shape_filters = (len(filter_angles), grid.nz, grid.nx)
+            arrays["slice_filters"] = sums["slice_filters"].reshape(shape_filters) / (n * grid.voxel_volume)
         if "fluence" in config.tallies:
             f = sums["fluence"] * inv_c / (n * grid.voxel_volume)
             arrays["fluence_uncollided"] = f[:plane].reshape(grid.nz, grid.nx)
@@ -316,6 +334,7 @@ class TankResult:
             max_events=config.max_events,
             roulette=config.roulette,
             batch_size=config.batch_size,
+            filter_angles=filter_angles,
         )
 
     # ------------------------------------------------------------------ xarray
@@ -347,6 +366,12 @@ class TankResult:
                 "order",
                 [0, 1],
                 {"long_name": "0: photon not yet scattered (its events are first collisions); 1: scattered"},
+            )
+        if self.filter_angles:
+            coords["filter"] = (
+                "filter",
+                [NO_FILTER if angle is None else float(angle) for angle in self.filter_angles],
+                {"units": "degree", "long_name": "direction filter's half-angle about +x (180: no filter)"},
             )
         if "side_view" in self.tallies:
             coords["view_x"] = ("view_x", g.view_x, {"units": "mm", "long_name": "side-view pixel centre, x"})
@@ -425,6 +450,7 @@ class TankResult:
             if name in ds and name not in ("events", "truncated_photons", "truncated_weight")
         }
         max_angle = float(attrs["max_angle_deg"])
+        filters = ds["filter"].values if "filter" in ds.coords else ()
         roulette = float(attrs.get("roulette", float("nan")))
         max_events = int(attrs.get("max_events", -1))
         batch_size = int(attrs.get("batch_size", -1))
@@ -445,4 +471,5 @@ class TankResult:
             roulette=None if math.isnan(roulette) else roulette,
             batch_size=None if batch_size < 0 else batch_size,
             code_version=str(attrs["code_version"]),
+            filter_angles=tuple(None if angle == NO_FILTER else float(angle) for angle in filters),
         )

@@ -21,6 +21,7 @@ __all__ = [
     "DEFAULT_ROULETTE",
     "RunArguments",
     "TruncationWarning",
+    "check_filter_angles",
     "check_int",
     "check_run_arguments",
 ]
@@ -51,11 +52,21 @@ class RunArguments:
     max_events: int
     roulette: float
     batch_size: int
+    filter_angles: tuple[float | None, ...] = ()
 
     @property
     def cos_max(self) -> float | None:
         """Cosine of the direction filter's half-angle (None: no filter)."""
-        return None if self.max_angle is None else math.cos(math.radians(self.max_angle))
+        return _cosine(self.max_angle)
+
+    @property
+    def filter_cosines(self) -> tuple[float | None, ...]:
+        """Cosines of the ``slice_filters`` tally's half-angles (None: no filter)."""
+        return tuple(_cosine(angle) for angle in self.filter_angles)
+
+
+def _cosine(angle: float | None) -> float | None:
+    return None if angle is None else math.cos(math.radians(angle))
 
 
 def check_int(name: str, value: Any, low: int, high: int) -> int:
@@ -86,17 +97,34 @@ def _check_seed(seed: Any) -> int:
     return int(seed)
 
 
-def _check_max_angle(max_angle: Any) -> float | None:
+def _check_max_angle(max_angle: Any, name: str = "max_angle") -> float | None:
     if max_angle is None:
         return None
-    valid = "0 < max_angle <= 180 degrees, or None for no direction filter"
+    valid = f"0 < {name} <= 180 degrees, or None for no direction filter"
     try:
         value = float(max_angle)
     except (TypeError, ValueError):
-        raise ValueError(f"max_angle = {max_angle!r} is not a number; valid: {valid}") from None
+        raise ValueError(f"{name} = {max_angle!r} is not a number; valid: {valid}") from None
     if not (math.isfinite(value) and 0 < value <= 180):
-        raise ValueError(f"max_angle = {max_angle!r} degrees is out of range; valid: {valid}")
+        raise ValueError(f"{name} = {max_angle!r} degrees is out of range; valid: {valid}")
     return value
+
+
+def check_filter_angles(tallies: frozenset[str], filter_angles: Any) -> tuple[float | None, ...]:
+    """The ``slice_filters`` tally's half-angles (degrees; None: no filter), each checked as
+    ``max_angle``; ValueError unless they are given exactly when that tally is requested."""
+    if isinstance(filter_angles, (str, bytes)) or not isinstance(filter_angles, Iterable):
+        raise ValueError(f"filter_angles = {filter_angles!r} is not a collection of angles (degrees)")
+    checked = (_check_max_angle(angle, "filter_angles entry") for angle in filter_angles)
+    angles = tuple(None if angle == 180 else angle for angle in checked)  # 180 degrees keeps every event
+    if ("slice_filters" in tallies) != bool(angles):
+        raise ValueError(
+            f"filter_angles = {filter_angles!r} with tallies {sorted(tallies)}: the 'slice_filters' tally "
+            "needs at least one filter angle, and filter angles need that tally"
+        )
+    if len(set(angles)) != len(angles):
+        raise ValueError(f"filter_angles = {filter_angles!r} repeats an angle")
+    return angles
 
 
 def check_run_arguments(

@@ -20,6 +20,7 @@ from mspsf.scene import Tank, check_positive
 __all__ = [
     "DEFAULT_TALLIES",
     "FACES",
+    "NO_FILTER",
     "RADIAL_TALLIES",
     "TALLY_NAMES",
     "ResolvedGrid",
@@ -39,8 +40,19 @@ ACC_DONE = 12  # photons finished (sanity check)
 ACC_SIZE = 16
 
 
-TALLY_NAMES = ("slice", "fluence", "axis", "escape", "side_view", "radial", "radial_track_length")
-"""Every tally :func:`mspsf.mc.simulate` can compute; each is computed only when requested."""
+TALLY_NAMES = (
+    "slice",
+    "fluence",
+    "axis",
+    "escape",
+    "side_view",
+    "radial",
+    "radial_track_length",
+    "slice_filters",
+)
+"""Every tally :func:`mspsf.mc.simulate` can compute; each is computed only when requested.
+``slice_filters`` is the ``slice`` tally repeated for each of the run's ``filter_angles``, from the
+same photons."""
 
 DEFAULT_TALLIES = ("slice", "fluence", "axis", "escape")
 """What :func:`mspsf.mc.simulate` records when ``tallies`` is not given: slab, axis and escape tallies."""
@@ -49,6 +61,10 @@ RADIAL_TALLIES = ("radial", "radial_track_length")
 """The (order, r, x) tallies around the beam axis: ``radial`` (filtered event density and fluence,
 collision score) and ``radial_track_length`` (the event density with a track-length score). They need
 a homogeneous tank (the beam is always on the tank's axis)."""
+
+NO_FILTER = 180.0
+"""The ``filter`` coordinate's label for no direction filter (degrees: a half-angle of 180 keeps every
+direction)."""
 
 FACES = ("x-", "x+", "y-", "y+", "z-", "z+")
 """The faces of the tank, in the order of the ``face`` coordinate: x- is the entry face x = 0."""

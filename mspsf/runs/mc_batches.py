@@ -36,7 +36,7 @@ STACK_REVISION = 1
 @dataclass(frozen=True)
 class RunSpec:
     """One Monte Carlo run: tank, photons in total (split into ``batches``), seed, tallies, filter,
-    tally grid and engine (``"custom"`` or ``"mitsuba"``)."""
+    tally grid, engine (``"custom"`` or ``"mitsuba"``) and the extra filters of ``slice_filters``."""
 
     tank: Tank
     photons: int
@@ -46,6 +46,8 @@ class RunSpec:
     max_angle: float | None
     grid: object  # mspsf.mc.TallyGrid; typed loosely so this module does not import the engine
     engine: str = "custom"
+    filter_angles: tuple[float | None, ...] = ()
+    """The ``slice_filters`` tally's half-angles (degrees; None: no filter), when it is requested."""
 
     def __post_init__(self) -> None:
         if self.batches < 1:
@@ -67,18 +69,20 @@ class RunSpec:
         )
 
     def batch_key(self, index: int) -> str:
-        """Content key of batch ``index``: scene, photons, seed, tallies, grid, engine revision."""
-        return content_key(
-            {
-                "tank": self.tank.to_dict(),
-                "photons": self.photons_per_batch,
-                "seed": self.batch_seed(index),
-                "tallies": sorted(self.tallies),
-                "max_angle": self.max_angle,
-                "grid": dataclasses.asdict(self.grid),  # type: ignore[call-overload]
-                "engine": [self.engine, __version__, ENGINE_REVISION],
-            }
-        )
+        """Content key of batch ``index``: scene, photons, seed, tallies, filters, grid, engine revision
+        (the extra filters only when there are some, so the keys of runs without them stay as they were)."""
+        described = {
+            "tank": self.tank.to_dict(),
+            "photons": self.photons_per_batch,
+            "seed": self.batch_seed(index),
+            "tallies": sorted(self.tallies),
+            "max_angle": self.max_angle,
+            "grid": dataclasses.asdict(self.grid),  # type: ignore[call-overload]
+            "engine": [self.engine, __version__, ENGINE_REVISION],
+        }
+        if self.filter_angles:
+            described["filter_angles"] = list(self.filter_angles)
+        return content_key(described)
 
 
 def simulate_batch(spec: RunSpec, index: int, backend: str | None = None) -> xr.Dataset:
@@ -95,6 +99,7 @@ def simulate_batch(spec: RunSpec, index: int, backend: str | None = None) -> xr.
         progress=False,
         grid=spec.grid,
         engine=spec.engine,
+        filter_angles=spec.filter_angles,
     )
     return result.to_dataset()
 

@@ -360,7 +360,11 @@ def _summary(
             },
             {
                 "title": "Sensitivity of s0 and k to the estimator, the filter and the cross-section",
-                "text": "Fits of the slab slice FWHM (unless stated), other max_angle filters, a wider tank",
+                "text": (
+                    "Fits of the slab slice FWHM (unless stated): other max_angle filters (scored from the "
+                    "main run's photons, so their differences from the main filter are paired), a wider tank "
+                    f"({config.sensitivity_fraction:g} of the photons, its own seed)"
+                ),
                 "columns": list(tables["sensitivity"][0]) if tables["sensitivity"] else [],
                 "rows": tables["sensitivity"],
             },

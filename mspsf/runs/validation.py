@@ -3,7 +3,8 @@
 This module alone calls the engine and the analysis together. For each b it runs the tank in seed
 batches (cached in the store), measures the FWHM of the ``slice`` tally (the paper's estimator) and of
 the scattered fluence, fits the shift s0 and factor k of the model and the effective attenuation,
-repeats the fit for other direction filters and a doubled cross-section, and writes
+repeats the fit for other direction filters (recorded from the main run's photons) and a doubled
+cross-section, and writes
 ``reports/<run-id>/`` with ``index.html``, ``summary.json``, the figures and ``analysis.nc``
 (everything the figures are drawn from).
 """
@@ -23,6 +24,7 @@ from tqdm import tqdm
 
 from mspsf import job_budget, model
 from mspsf import validate as va
+from mspsf.mc.tallies import NO_FILTER
 from mspsf.runs.analysis_pool import run_pieces
 from mspsf.runs.claims import claims_rows
 from mspsf.runs.mc_batches import RunSpec, run_batches
@@ -64,6 +66,7 @@ class ValidationConfig:
     max_angle: float | None = 5.0
     max_angle_sweep: tuple[float | None, ...] = (2.0, 10.0, None)
     sensitivity_fraction: float = 0.5
+    """The wider tank's photons, a fraction of ``photons`` (the other filters come from the main run)."""
     cross_section_factor: float = 2.0
     check_distances: tuple[float, ...] = (60.0, 120.0, 180.0)
     profile_distance: float = 120.0
@@ -121,16 +124,26 @@ def _grid(config: ValidationConfig) -> Any:
 
 
 def main_run_spec(config: ValidationConfig, b: float) -> RunSpec:
-    """The main run of one b: every tally the checked quantities come from, seed ``config.seed``."""
+    """The main run of one b: every tally the checked quantities come from, and the slice of each
+    filter of ``config.max_angle_sweep`` from the same photons; seed ``config.seed``."""
+    filters = ("slice_filters",) if config.max_angle_sweep else ()
     return RunSpec(
         config.tank(b),
         config.photons,
         config.batches,
         config.seed,
-        ("slice", "fluence", "axis", "escape", "radial"),
+        ("slice", "fluence", "axis", "escape", "radial", *filters),
         config.max_angle,
         _grid(config),
+        filter_angles=config.max_angle_sweep,
     )
+
+
+def with_filter(main: xr.Dataset, angle: float | None) -> xr.Dataset:
+    """The main run with its ``slice`` tally replaced by the one of direction filter ``angle`` (degrees;
+    None: no filter), which the run recorded from the same photons (its ``slice_filters`` tally)."""
+    label = NO_FILTER if angle is None else angle
+    return main.assign(slice=main["slice_filters"].sel(filter=label, drop=True))
 
 
 def _specs(config: ValidationConfig) -> dict[tuple[str, float, Any], RunSpec]:
@@ -140,10 +153,6 @@ def _specs(config: ValidationConfig) -> dict[tuple[str, float, Any], RunSpec]:
     specs: dict[tuple[str, float, Any], RunSpec] = {}
     for b in config.scatterings:
         specs[("main", b, config.max_angle)] = main_run_spec(config, b)
-        for angle in config.max_angle_sweep:
-            specs[("max_angle", b, angle)] = RunSpec(
-                config.tank(b), sensitivity, config.batches, config.seed + 1, ("slice",), angle, grid
-            )
         specs[("cross_section", b, config.cross_section_factor)] = RunSpec(
             config.tank(b, config.cross_section_factor),
             sensitivity,
@@ -297,7 +306,7 @@ def analyse_b(config: ValidationConfig, b: float, runs: dict, store_root: str | 
     fits, radial = main_b.fits, main_b.radial
     rows = []
     for angle in config.max_angle_sweep:
-        fit = va.shift_factor_from_dataset(runs[("max_angle", b, angle)], distances, options=options)
+        fit = va.shift_factor_from_dataset(with_filter(main, angle), distances, options=options)
         rows.append(_sensitivity_row("max_angle [deg]", "none" if angle is None else f"{angle:g}", b, fit))
     main_angle = "none" if config.max_angle is None else f"{config.max_angle:g}"
     rows.append(_sensitivity_row("max_angle [deg]", main_angle, b, fits["slice"]))

@@ -25,7 +25,7 @@ from mspsf.runs.validate_job import add_validate_arguments, main_validate
 PHASES = {
     "Monte Carlo batches (simulated or loaded)": ("mspsf/runs/validation.py", "simulate_all"),
     "  of which store reads": ("mspsf/store.py", "_read"),
-    "fits and engine cross-check of every b (wall)": ("mspsf/runs/analysis_pool.py", "run_pieces"),
+    "fits and engine cross-check of every b (wall)": ("mspsf/runs/validation.py", "analyse_every_b"),
     "  fits, in this process (--workers 1)": ("mspsf/runs/validation.py", "measure_main"),
     "  engine cross-check, in this process (--workers 1)": ("mspsf/runs/references.py", "compare_references"),
     "theories table (transport solves)": ("mspsf/runs/validation_theories.py", "theory_section"),

@@ -43,7 +43,7 @@ MEMORY_FRACTION = 0.8
 
 MC_STARTUP_S = 0.5
 """Seconds a Monte Carlo run costs beside its photons (the kernel compiled once per shape, the store
-writes): 17 s over the quick default's 34 runs measured."""
+writes): 17 s over the quick default's 34 runs measured (it has 22 since the filters share the main run)."""
 SECONDS_PER_PHOTON = {"custom": 1.0e-7, "mitsuba": 2.0e-6}
 """Fixed cost per photon, s (launch, tallies of the uncollided light), per engine; measured with
 ``mspsf mc -n 4e6`` at b = 0.05 / 0.4611 / 2 /mm (custom) and ``-n 4e5`` at b = 0.2 (mitsuba)."""

@@ -107,7 +107,8 @@ def test_sweep_beyond_the_time_limit_prints_its_estimate_and_stops(capsys, tmp_p
 
 
 def test_validate_beyond_the_time_limit_prints_its_estimate_and_stops(capsys):
-    _refused(capsys, ["validate", "-q", "-n", "1e12"], "estimate: about", "272 Monte Carlo batches")
+    # 22 runs of 8 batches: per b the main run (every filter), the wider tank and the two engines; side views
+    _refused(capsys, ["validate", "-q", "-n", "1e12"], "estimate: about", "176 Monte Carlo batches")
 
 
 def test_the_quick_default_and_its_update_are_within_the_limit(tmp_path):

@@ -12,6 +12,7 @@ import io
 import json
 import math
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -68,6 +69,11 @@ def html_table(rows: list[dict[str, Any]], columns: list[str], table_id: str = "
     return f"<table{attribute}><tr>{head}</tr>{body}</table>"
 
 
+MapPieces = Callable[[Callable[..., Any], Sequence[tuple[Any, ...]], Callable[[int], Any]], list]
+"""``map_pieces(function, calls, on_done)``: ``[function(*args) for args in calls]``, calling
+``on_done(i)`` as call ``i`` finishes."""
+
+
 def _figure_png(figure: plt.Figure) -> bytes:
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=110)
@@ -75,10 +81,15 @@ def _figure_png(figure: plt.Figure) -> bytes:
     return buffer.getvalue()
 
 
-def _figure(run_dir: Path, name: str, draw: Any, analysis: xr.Dataset) -> str:
-    """Draw one figure, save its PNG beside the report and return its embedded HTML: its title, the
-    image and its caption (:data:`mspsf.reports.figures.CAPTIONS`), naming the PNG file."""
-    png = _figure_png(draw(analysis))
+def figure_png(name: str, data: Any) -> bytes:
+    """The PNG of figure ``name`` (a key of :data:`mspsf.reports.figures.ALL_FIGURES`, or ``"claims"``
+    drawn from the claims rows) drawn from ``data``; module-level, so a worker process can draw it."""
+    return _figure_png(figure_claims(data) if name == "claims" else ALL_FIGURES[name](data))
+
+
+def _figure(run_dir: Path, name: str, png: bytes) -> str:
+    """Save one figure's PNG beside the report and return its embedded HTML: its title, the image and
+    its caption (:data:`mspsf.reports.figures.CAPTIONS`), naming the PNG file."""
     (run_dir / f"{name}.png").write_bytes(png)
     encoded = base64.b64encode(png).decode()
     title, caption = CAPTIONS[name]
@@ -99,9 +110,8 @@ def _section(section: dict[str, Any], folded: bool, table_id: str = "") -> str:
     return f"<h2>{title}</h2>{body}"
 
 
-def _claims_figure(run_dir: Path, claims: list[dict[str, Any]]) -> str:
+def _claims_figure(run_dir: Path, png: bytes) -> str:
     """The claims figure (:mod:`mspsf.reports.claims_figure`) saved as ``claims.png`` and embedded."""
-    png = _figure_png(figure_claims(claims))
     (run_dir / "claims.png").write_bytes(png)
     encoded = base64.b64encode(png).decode()
     return (
@@ -122,7 +132,11 @@ def _verdict(summary: dict[str, Any]) -> str:
 
 
 def write_report(
-    run_dir: Path, summary: dict[str, Any], analysis: xr.Dataset, progress: bool = False
+    run_dir: Path,
+    summary: dict[str, Any],
+    analysis: xr.Dataset,
+    progress: bool = False,
+    map_pieces: MapPieces | None = None,
 ) -> Path:
     """Write ``index.html``, ``summary.json`` and the figures' PNGs into ``run_dir``; return the HTML path.
 
@@ -133,7 +147,9 @@ def write_report(
     to ``summary.json`` as ``fit_quality``), the second section (every claim row) folded, the run's
     provenance and what a pass means, the paper's figures (names starting ``fig``, in the paper's order
     1, 3, 4, 5, each with its title and caption), then every other section and figure folded in
-    ``<details>``. ``progress`` shows a bar over the figures on stderr.
+    ``<details>``. ``progress`` shows a bar over the figures on stderr. The figures are drawn by
+    ``map_pieces(function, calls, on_done)`` (e.g. :meth:`mspsf.runs.analysis_pool.AnalysisPool.map`,
+    one figure per worker), else here one after the other.
     """
     run_dir.mkdir(parents=True, exist_ok=True)
     fit_quality = fit_quality_section(analysis, summary["config"])
@@ -141,17 +157,27 @@ def write_report(
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=True, default=str))
     parts = [f"<h1>mspsf validation report <code>{html.escape(summary['run_id'])}</code></h1>"]
     parts.append(_verdict(summary))
+    bar = tqdm(total=len(ALL_FIGURES) + 1, desc="figures", disable=not progress, file=sys.stderr)
+    calls = [("claims", summary["claims"]), *((name, analysis) for name in ALL_FIGURES)]
+    with bar:
+        if map_pieces is not None:
+            pngs = map_pieces(figure_png, calls, lambda _: bar.update())
+        else:
+            pngs = []
+            for call in calls:
+                pngs.append(figure_png(*call))
+                bar.update()
+    claims_png, *figure_pngs = pngs
     first, every, *rest = summary["sections"]
     parts.append(_section(first, folded=False, table_id="claims"))
-    parts.append(_claims_figure(run_dir, summary["claims"]))
+    parts.append(_claims_figure(run_dir, claims_png))
     parts.append(_section(fit_quality, folded=False))
     parts.append(_section(every, folded=True))
     parts.append(
         f"<p class='about'>code version <code>{html.escape(summary['code_version'])}</code>, created "
         f"{html.escape(summary['created'])}. {html.escape(summary.get('pass_meaning', ''))}</p>"
     )
-    figures = tqdm(ALL_FIGURES.items(), desc="figures", disable=not progress, file=sys.stderr)
-    drawn = {name: _figure(run_dir, name, draw, analysis) for name, draw in figures}
+    drawn = {name: _figure(run_dir, name, png) for name, png in zip(ALL_FIGURES, figure_pngs, strict=True)}
     parts.append("<h2>The paper's figures</h2>")
     parts.extend(html_figure for name, html_figure in drawn.items() if name.startswith("fig"))
     parts.append("<h2>Details</h2>")

@@ -10,6 +10,7 @@ whatever order they finish in, so the numbers do not depend on the worker count.
 
 from __future__ import annotations
 
+import importlib
 import multiprocessing
 import os
 from collections.abc import Callable, Sequence
@@ -17,16 +18,84 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, TypeVar
 from unittest import mock
 
-__all__ = ["default_workers", "run_pieces"]
+__all__ = ["AnalysisPool", "default_workers", "run_pieces"]
 
 Result = TypeVar("Result")
 ONE_THREAD = {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
 """What the workers' environment sets: one BLAS thread each (they are started with it)."""
+WARM_IMPORTS = ("mspsf.runs.validation", "mspsf.reports.figures")
+"""What each worker imports as it starts (the analysis and the figures: about 1.5 s of start-up)."""
 
 
 def default_workers() -> int:
     """The cores this process may run on."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def _warm_up() -> None:
+    for name in WARM_IMPORTS:
+        importlib.import_module(name)
+
+
+class AnalysisPool:
+    """Worker processes for independent pieces, started when the pool is entered and reused by every
+    stage of a job (the analysis of each b, the figures), so they start while the parent reads or
+    simulates the Monte Carlo. ``workers <= 1`` runs every piece in this process.
+
+    >>> with AnalysisPool(1) as pool:
+    ...     pool.map(pow, [(2, 10), (3, 2)])
+    [1024, 9]
+    """
+
+    def __init__(self, workers: int) -> None:
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise ValueError(f"workers = {workers!r} is not valid; expected an integer >= 1")
+        self.workers = workers
+        self._pool: ProcessPoolExecutor | None = None
+
+    def __enter__(self) -> AnalysisPool:
+        if self.workers > 1:
+            context = multiprocessing.get_context("spawn")
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=context, initializer=_warm_up)
+            with mock.patch.dict(os.environ, ONE_THREAD):  # a worker starts with a submission
+                for _ in range(self.workers):
+                    self._pool.submit(int)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=exc[0] is None, cancel_futures=True)
+            self._pool = None
+
+    def map(
+        self,
+        function: Callable[..., Result],
+        calls: Sequence[tuple[Any, ...]],
+        on_done: Callable[[int], Any] | None = None,
+    ) -> list[Result]:
+        """``[function(*args) for args in calls]`` on the workers (here for one call or no workers);
+        ``on_done(i)`` is called as call ``i`` finishes (progress). An exception in a piece is raised
+        here and the queued pieces are dropped. ``function`` must be importable (a module-level
+        function), and a script that enters a pool of ``workers > 1`` needs the ``if __name__ ==
+        "__main__":`` guard (the workers import the main module)."""
+        if self._pool is None or len(calls) <= 1:
+            results = []
+            for index, args in enumerate(calls):
+                results.append(function(*args))
+                if on_done is not None:
+                    on_done(index)
+            return results
+        futures = {self._pool.submit(function, *args): index for index, args in enumerate(calls)}
+        try:
+            for future in as_completed(futures):
+                future.result()
+                if on_done is not None:
+                    on_done(futures[future])
+        except BaseException:  # an error or Ctrl-C: the queued pieces are dropped, not run
+            for future in futures:
+                future.cancel()
+            raise
+        return [future.result() for future in futures]
 
 
 def run_pieces(
@@ -35,30 +104,6 @@ def run_pieces(
     workers: int,
     on_done: Callable[[int], Any] | None = None,
 ) -> list[Result]:
-    """``[function(*args) for args in calls]``, on up to ``workers`` spawned processes (in this one for
-    ``workers <= 1`` or a single call); ``on_done(i)`` is called as call ``i`` finishes (progress). An
-    exception in a piece is raised here. ``function`` must be importable (a module-level function), and
-    a script that calls this with ``workers > 1`` needs the ``if __name__ == "__main__":`` guard (the
-    workers import the main module)."""
-    if workers < 1:
-        raise ValueError(f"workers = {workers!r} is not valid; expected >= 1")
-    if workers == 1 or len(calls) <= 1:
-        results = []
-        for index, args in enumerate(calls):
-            results.append(function(*args))
-            if on_done is not None:
-                on_done(index)
-        return results
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(workers, len(calls)), mp_context=context) as pool:
-        with mock.patch.dict(os.environ, ONE_THREAD):  # the workers start on the first submissions
-            futures = {pool.submit(function, *args): index for index, args in enumerate(calls)}
-        try:
-            for future in as_completed(futures):
-                future.result()
-                if on_done is not None:
-                    on_done(futures[future])
-        except BaseException:  # an error or Ctrl-C: the queued pieces are dropped, not run
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        return [future.result() for future in futures]
+    """:meth:`AnalysisPool.map` on a pool of up to ``workers`` processes made for these calls alone."""
+    with AnalysisPool(max(1, min(workers, len(calls))) if workers >= 1 else workers) as pool:
+        return pool.map(function, calls, on_done)

@@ -8,9 +8,9 @@ validate``, a sweep's Dask workers) simulate each batch once between them: see :
 
 Once every batch of a run is there, the stacked run is stored too (kind ``mc_run``, keyed by its
 batches' keys), so a run read again is one file instead of one per batch: the quick default's 272
-batch files took 13 s to read and stack, its 34 run files take about 1 s. The batch files stay (so
-every run is on disk twice, about 7 MB a run of the quick default): a run with other batches (a
-resumed one, another process's) is still made of them.
+batch files (it had 34 runs then) took 13 s to read and stack, its run files about 1 s. The batch
+files stay (so every run is on disk twice, about 7 MB a run of the quick default): a run with other
+batches (a resumed one, another process's) is still made of them.
 """
 
 from __future__ import annotations

@@ -28,7 +28,7 @@ from tqdm import tqdm
 
 from mspsf import cli_checks, job_budget
 from mspsf import validate as va
-from mspsf.runs.analysis_pool import default_workers
+from mspsf.runs.analysis_pool import AnalysisPool, default_workers
 from mspsf.runs.claims import compact_rows
 from mspsf.runs.interval_coverage import seed_measurements
 from mspsf.runs.run_folders import claim_run_folder
@@ -532,35 +532,39 @@ def main_validate(args: argparse.Namespace) -> int:
     job_budget.announce(job_estimate(config, store, calibration_count), go_on=args.yes)
     start = time.perf_counter()
     progress = not args.quiet
-    runs = simulate_all(config, store, args.backend, progress=progress)
-    result = analyse(config, runs, args.backend, progress=progress, store=store, workers=workers)
-    measured = result.measured
-    if args.update_reference:
-        calibration = calibration_runs(config, args.calibration_runs, store, args.backend, progress, workers)
-        references = reference_tolerances(measured, config, run_id, calibration)
-        va.write_tolerances(target, references)
-        note = "\n".join(
-            [
-                f"Reference values written to {target} from this run.",
-                *false_alarm_lines(references, calibration, config),
-            ]
+    with AnalysisPool(workers) as pool:  # its workers start while the Monte Carlo runs or is read
+        runs = simulate_all(config, store, args.backend, progress=progress)
+        result = analyse(config, runs, args.backend, progress=progress, store=store, pool=pool)
+        measured = result.measured
+        if args.update_reference:
+            calibration = calibration_runs(
+                config, args.calibration_runs, store, args.backend, progress, workers
+            )
+            references = reference_tolerances(measured, config, run_id, calibration)
+            va.write_tolerances(target, references)
+            note = "\n".join(
+                [
+                    f"Reference values written to {target} from this run.",
+                    *false_alarm_lines(references, calibration, config),
+                ]
+            )
+        elif args.no_check:
+            references = {}
+            note = "Not checked against reference values (--no-check)."
+        else:
+            note = (
+                f"References from {tolerance_name} ({len(references)} quantities for the b values of this "
+                "run)."
+            )
+        checks = (
+            []
+            if args.no_check
+            else va.check(measured, references, run_dof=config.batches - 1, photons=config.photons)
         )
-    elif args.no_check:
-        references = {}
-        note = "Not checked against reference values (--no-check)."
-    else:
-        note = (
-            f"References from {tolerance_name} ({len(references)} quantities for the b values of this run)."
-        )
-    checks = (
-        []
-        if args.no_check
-        else va.check(measured, references, run_dof=config.batches - 1, photons=config.photons)
-    )
-    summary = _summary(config, run_id, result, checks, references, note)
-    summary["seconds"] = time.perf_counter() - start
-    result.dataset.to_netcdf(run_dir / "analysis.nc", engine="h5netcdf")
-    report = write_report(run_dir, summary, result.dataset, progress=progress)
+        summary = _summary(config, run_id, result, checks, references, note)
+        summary["seconds"] = time.perf_counter() - start
+        result.dataset.to_netcdf(run_dir / "analysis.nc", engine="h5netcdf")
+        report = write_report(run_dir, summary, result.dataset, progress=progress, map_pieces=pool.map)
     _print_table(summary)
     for message in summary["failures"]:
         print(message, file=sys.stderr)

@@ -15,6 +15,7 @@ import dataclasses
 import importlib.resources
 import math
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,7 +26,7 @@ from tqdm import tqdm
 from mspsf import job_budget, model
 from mspsf import validate as va
 from mspsf.mc.tallies import NO_FILTER
-from mspsf.runs.analysis_pool import run_pieces
+from mspsf.runs.analysis_pool import AnalysisPool
 from mspsf.runs.claims import claims_rows
 from mspsf.runs.mc_batches import RunSpec, run_batches
 from mspsf.runs.progress_messages import messages_above_bars
@@ -368,29 +369,36 @@ def _run_rows(runs: dict) -> list[dict]:
     ]
 
 
+def analyse_every_b(
+    config: ValidationConfig,
+    runs: dict,
+    store_root: str | None,
+    pool: AnalysisPool,
+    on_done: Callable[[int], Any] | None = None,
+) -> list[AnalysisOfB]:
+    """:func:`analyse_b` of every b of ``config``, on ``pool``'s workers, in the order of the b values."""
+    calls = [
+        (config, b, {key: run for key, run in runs.items() if key[1] == b}, store_root)
+        for b in config.scatterings
+    ]
+    return pool.map(analyse_b, calls, on_done)
+
+
 def analyse(
     config: ValidationConfig,
     runs: dict,
     backend: str | None = None,
     progress: bool = False,
     store: Store | None = None,
-    workers: int = 1,
+    pool: AnalysisPool | None = None,
 ) -> ValidationAnalysis:
-    """The analysis of every run: each b by :func:`analyse_b`, on up to ``workers`` processes, then the
-    claims, the volpath spot check and the theories' section (its transport solutions cached in
-    ``store`` when given); ``progress`` shows a bar per stage on stderr (the b values, the volpath
-    renders)."""
+    """The analysis of every run: each b by :func:`analyse_b`, on ``pool``'s workers (default: in this
+    process), then the claims, the volpath spot check and the theories' section (its transport
+    solutions cached in ``store`` when given); ``progress`` shows a bar per stage on stderr (the b
+    values, the volpath renders)."""
     root = None if store is None else str(store.root)
     with _stage("fits and engine cross-check per b", len(config.scatterings), progress) as bar:
-        per_b = run_pieces(
-            analyse_b,
-            [
-                (config, b, {key: run for key, run in runs.items() if key[1] == b}, root)
-                for b in config.scatterings
-            ],
-            workers,
-            on_done=lambda _: bar.update(),
-        )
+        per_b = analyse_every_b(config, runs, root, pool or AnalysisPool(1), on_done=lambda _: bar.update())
     measured = {name: e for piece in per_b for name, e in piece.measured.items()}
     sensitivity_rows = [row for piece in per_b for row in piece.sensitivity_rows]
     tables: dict[str, list[dict]] = {

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import mspsf  # noqa: F401
+import mspsf
 from mspsf.mc import TankResult, simulate
 from mspsf.mc.tallies import NO_FILTER
 from mspsf.runs.mc_batches import RunSpec
@@ -22,9 +22,7 @@ ANGLES = (2.0, 10.0, None)
 
 @pytest.fixture(scope="module")
 def filtered() -> TankResult:
-    return simulate(
-        TANK, 20_000, 7, tallies=["slice", "slice_filters"], filter_angles=ANGLES, progress=False
-    )
+    return simulate(TANK, 20_000, 7, tallies=["slice", "slice_filters"], filter_angles=ANGLES, progress=False)
 
 
 @pytest.mark.parametrize("angles", [ANGLES, (10.0, 2.0), (None, 5.0), (30.0,)])

@@ -51,3 +51,17 @@ def test_the_page_opens_with_the_verdict_the_compact_table_and_the_claims_figure
     assert (tmp_path / "claims.png").stat().st_size > 1000
     stored = json.loads((tmp_path / "summary.json").read_text())
     assert [row["b [1/mm]"] for row in stored["fit_quality"]] == [0.05, 0.1, 0.2, 0.4611]
+
+
+def test_figures_drawn_on_worker_processes_are_the_same_files(analysis, report_summary, tmp_path):
+    """The validation draws the figures on its analysis pool's workers: the same PNG bytes and page."""
+    from mspsf.runs.analysis_pool import AnalysisPool
+
+    here = write_report(tmp_path / "here", report_summary, analysis).read_text()
+    with AnalysisPool(2) as pool:
+        there = write_report(tmp_path / "workers", report_summary, analysis, map_pieces=pool.map).read_text()
+    assert here == there
+    for name in ["claims", *ALL_FIGURES]:
+        assert (tmp_path / "here" / f"{name}.png").read_bytes() == (
+            tmp_path / "workers" / f"{name}.png"
+        ).read_bytes()

@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from mspsf.runs.analysis_pool import default_workers, run_pieces
+from mspsf.runs.analysis_pool import AnalysisPool, default_workers, run_pieces
 
 
 @pytest.mark.parametrize("workers", [1, 2])
@@ -34,3 +34,15 @@ def test_workers_must_be_positive():
     with pytest.raises(ValueError, match="workers = 0"):
         run_pieces(math.sqrt, [(4.0,)], 0)
     assert default_workers() >= 1
+
+
+def test_one_pool_serves_several_stages_with_the_same_workers():
+    """The validation enters one pool and maps the b values, then the figures, on it: the second map
+    finds the workers the first started (they are not spawned again)."""
+    with AnalysisPool(2) as pool:
+        first = pool.map(os.getpid, [()] * 6)
+        second = pool.map(os.getpid, [()] * 6)
+        assert pool.map(operator.pow, [(2, 3), (3, 3)]) == [8, 27]
+    assert len(set(first) | set(second)) <= 2 and os.getpid() not in set(first) | set(second)
+    with AnalysisPool(1) as here:
+        assert here.map(os.getpid, [(), ()]) == [os.getpid()] * 2

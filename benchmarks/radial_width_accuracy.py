@@ -19,10 +19,10 @@ import argparse
 import math
 
 import numpy as np
+from scipy import stats
 
 from mspsf.validate import radial
 from mspsf.validate import radial_synthetic as syn
-from mspsf.validate.bootstrap import bootstrap
 from mspsf.validate.jackknife import standard_error
 
 SIGMA = 10.0
@@ -111,6 +111,20 @@ def coverage_table(runs: int, events: float, seed: int) -> None:
             print(f"| {name} | {batches} | " + " | ".join(cells) + " |")
 
 
+def _percentile_bootstrap(sample: np.ndarray, stat, rng: np.random.Generator) -> tuple[float, float]:
+    """The 95 % percentile bootstrap over the batches (rows of ``sample``): each replicate is the statistic
+    of the mean of a resample of the batches (``scipy.stats.bootstrap`` on the batch indices)."""
+    result = stats.bootstrap(
+        (np.arange(len(sample)),),
+        lambda rows: stat(EDGES, sample[rows].mean(axis=0)).value,
+        vectorized=False,
+        n_resamples=500,
+        method="percentile",
+        rng=rng,
+    )
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
 def interval_methods_table(runs: int, events: float, batches: int, seed: int) -> None:
     """Coverage of the jackknife-t interval beside the percentile bootstrap and the per-batch s.e."""
     rng = np.random.default_rng(seed)
@@ -132,15 +146,11 @@ def interval_methods_table(runs: int, events: float, batches: int, seed: int) ->
                         sample, lambda m, stat=stat: stat(EDGES, m)
                     ),
                 }
+                intervals = {method: (est.low, est.high) for method, est in estimates.items()}
                 if n != "fwhm_smooth":  # 500 core fits per run: too slow here
-                    estimates["percentile bootstrap (500)"] = bootstrap(
-                        sample,
-                        lambda m, stat=stat: stat(EDGES, m),
-                        n_resamples=500,
-                        seed=int(rng.integers(1 << 30)),
-                    )
-                for method, est in estimates.items():
-                    covered[method, n] = covered.get((method, n), 0) + bool(est.low <= truth[n] <= est.high)
+                    intervals["percentile bootstrap (500)"] = _percentile_bootstrap(sample, stat, rng)
+                for method, (low, high) in intervals.items():
+                    covered[method, n] = covered.get((method, n), 0) + bool(low <= truth[n] <= high)
         for method in ("jackknife-t", "percentile bootstrap (500)", "standard error of per-batch values"):
             cells = [f"{covered[method, n] / runs:.3f}" if (method, n) in covered else "-" for n in names]
             print(f"| {name} | {method} | " + " | ".join(cells) + " |")

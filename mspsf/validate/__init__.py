@@ -9,7 +9,7 @@ the shift s0 in mean free paths (1/b). Modules, one job each:
 * :mod:`~mspsf.validate.gaussian_core` - the Gaussian core of one profile and the missed fraction;
 * :mod:`~mspsf.validate.rms` - the rms width of one profile;
 * :mod:`~mspsf.validate.jackknife` - the delete-one jackknife over seed batches (the analysis'
-  intervals) and the plain standard error; :mod:`~mspsf.validate.bootstrap` - the bootstrap, to compare;
+  intervals) and the plain standard error;
 * :mod:`~mspsf.validate.shift_factor` - the shift/factor fit of FWHM(S);
 * :mod:`~mspsf.validate.attenuation` - the c_eff fit of the axial decay;
 * :mod:`~mspsf.validate.fit_common` - the input checks and covariance intervals both fits share;
@@ -35,7 +35,6 @@ from mspsf.validate.batched import (
     width_quantities,
     width_table,
 )
-from mspsf.validate.bootstrap import bootstrap, bootstrap_replicates, estimate_from_replicates
 from mspsf.validate.dataset import (
     attenuation_from_dataset,
     default_distances,
@@ -82,15 +81,12 @@ __all__ = [
     "attenuation_from_dataset",
     "attenuation_range",
     "bin_edges",
-    "bootstrap",
-    "bootstrap_replicates",
     "calibration_warnings",
     "check",
     "collect_quantities",
     "cross_section",
     "cross_sections",
     "default_distances",
-    "estimate_from_replicates",
     "example_dataset",
     "fit_attenuation",
     "fit_shift_factor",

@@ -7,8 +7,8 @@ shift) is computed from that mean. The jackknife leaves out one batch at a time
 Student-t interval at ``n - 1`` degrees of freedom (:func:`jackknife_interval`). Every replicate is
 computed on a profile almost as clean as the combined one, so a nonlinear statistic's bias on one
 noisy batch does not enter its error. With 8 batches a percentile bootstrap over batches
-(:mod:`mspsf.validate.bootstrap`, kept for that comparison) covered the truth in only 86-90 % of
-cases where the jackknife covered 95 % (``docs/validation.md``).
+(``scipy.stats.bootstrap``, ``benchmarks/radial_width_accuracy.py``) covered the truth in only 86-90 %
+of cases where the jackknife covered 95 % (``docs/validation.md``).
 
 :func:`standard_error` is the plain alternative: the statistic is computed per batch and its spread
 divided by ``sqrt(n)``, with a Student-t interval around the statistic of the mean (a fair

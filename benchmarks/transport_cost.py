@@ -10,13 +10,15 @@ the filtered event density at 30-180 mm) when an order of the discretisation is 
 by ``studies/transport_convergence.py`` (too slow to repeat here). The Monte Carlo runs ``--photons``
 in 8 seed batches (timed, fresh seeds, a temporary store); the photons it would need for a 95 %
 jackknife half-width equal to that precision on the worst of the same widths follow from the
-1/sqrt(N) law, and its time from the measured seconds. Seconds on this machine.
+1/sqrt(N) law, and its time from the measured seconds. Seconds on this machine; the last line sums it
+up with the load averages (1, 5, 15 min) before and after and whether the issue's 10 s is met.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import tempfile
 import time
@@ -37,6 +39,8 @@ VARIABLES = ("radial_fluence", "radial_slice")
 R_EDGES = np.arange(0.0, 501.0)
 X_EDGES = np.arange(0.0, LENGTH + DX / 2, DX)
 X = 0.5 * (X_EDGES[1:] + X_EDGES[:-1])
+TARGET = 10.0
+"""The issue's cost bound for one medium, all distances (s)."""
 PRECISION = 0.00077
 """The solver's width precision at this medium: the largest change of an rms radius, r50 or r90 when an
 order is doubled (frequencies: slice r50 0.077 %; polar nodes 0.033 %; studies/transport_convergence.py,
@@ -87,6 +91,7 @@ def main() -> int:
         "--precision", type=float, default=PRECISION, help="the solver's relative width precision"
     )
     args = parser.parse_args()
+    load_before = os.getloadavg()
     base = TransportDiscretisation()
     times = []
     for _ in range(args.repeats):
@@ -104,10 +109,17 @@ def main() -> int:
         f"Monte Carlo {args.photons:.3g} photons: {mc_seconds:.1f} s, worst relative 95 % half-width "
         f"{100 * worst:.3f} % (median {100 * float(np.nanmedian(half)):.3f} %)"
     )
+    mc_needed = mc_seconds * needed / args.photons
     print(
-        f"  for a half-width of {100 * precision:.3f} %: {needed:.3g} photons, about "
-        f"{mc_seconds * needed / args.photons:.3g} s; "
-        f"ratio to the solver {mc_seconds * needed / args.photons / min(times):.3g}"
+        f"  for a half-width of {100 * precision:.3f} %: {needed:.3g} photons, about {mc_needed:.3g} s; "
+        f"ratio to the solver {mc_needed / min(times):.3g}"
+    )
+    loads = "/".join(f"{v:.1f}" for v in (*load_before, *os.getloadavg()))
+    verdict = "met" if min(times) <= TARGET else "NOT met"
+    print(
+        f"RESULT transport solve (one medium, all distances) best of {args.repeats} {min(times):.2f} s, "
+        f"target {TARGET:.0f} s {verdict}; Monte Carlo for the same {100 * precision:.3f} % precision "
+        f"about {mc_needed:.3g} s ({mc_needed / min(times):.3g}x); load before/after (1/5/15 min) {loads}"
     )
     return 0
 

@@ -2,8 +2,9 @@
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python studies/transport_convergence.py --only b0.2_g0.9
 
-For each medium of :mod:`transport_media` the widths (smooth-core FWHM, rms radius, r50, r90) of the
-scattered fluence and of the filtered event density at 30-180 mm are computed with the default
+For each medium of :mod:`transport_media` and the width model's corners (:data:`CORNERS`) the widths
+(smooth-core FWHM, rms radius, r50, r90) of the scattered fluence and of the filtered event density at
+30-180 mm are computed with the default
 :class:`~mspsf.model.transport.TransportDiscretisation` and with each of its orders doubled alone
 (polar nodes, azimuthal modes, frequencies per decade, x nodes per bin; ``--orders``), and with all
 doubled; the table prints the largest relative change of each statistic over the distances, and the
@@ -18,13 +19,19 @@ import math
 import time
 
 import numpy as np
-from transport_media import DX, LENGTH, MAX_ANGLE, MEDIA
+from transport_media import ABSORPTION, DX, LENGTH, MAX_ANGLE, MEDIA
 
 from mspsf.model.transport import TransportDiscretisation, transport_tallies
+from mspsf.scene import HenyeyGreenstein, Medium
 from mspsf.validate.radial import RADIAL_STATISTICS
 
 DISTANCES = (30.0, 60.0, 90.0, 120.0, 150.0, 180.0)
 STATISTICS = ("fwhm_smooth", "rms_radius", "r50", "r90")
+CORNERS = {
+    f"b{b:g}_g{g:g}": Medium(ABSORPTION, b, HenyeyGreenstein(g)) for b in (0.01, 1.0) for g in (0.5, 0.95)
+}
+"""The corners of the width model's grid (b 0.01-1 /mm, g 0.5-0.95)."""
+ALL_MEDIA = MEDIA | CORNERS
 
 
 def widths(medium, disc: TransportDiscretisation, r_max: float = 500.0) -> tuple[np.ndarray, float]:
@@ -45,7 +52,7 @@ def widths(medium, disc: TransportDiscretisation, r_max: float = 500.0) -> tuple
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--only", nargs="+", choices=list(MEDIA), default=list(MEDIA))
+    parser.add_argument("--only", nargs="+", choices=list(ALL_MEDIA), default=list(MEDIA))
     parser.add_argument("--nodes", type=int, default=TransportDiscretisation().nodes)
     parser.add_argument("--modes", type=int, default=TransportDiscretisation().modes)
     parser.add_argument("--k-per-decade", type=int, default=TransportDiscretisation().k_per_decade)
@@ -71,10 +78,10 @@ def main() -> int:
         variants["all x2"] = base.refined()
     print(f"base: {base}")
     for name in args.only:
-        ref, seconds = widths(MEDIA[name], base)
+        ref, seconds = widths(ALL_MEDIA[name], base)
         print(f"\n{name}: base {seconds:.1f} s")
         for label, disc in variants.items():
-            other, sec = widths(MEDIA[name], disc)
+            other, sec = widths(ALL_MEDIA[name], disc)
             change = np.abs(other / ref - 1.0)
             cells = []
             for v, variable in enumerate(("fluence", "slice")):

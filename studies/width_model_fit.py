@@ -9,8 +9,8 @@
    relative error and how many widths lie within 5 %, per quantity; and the same for the core FWHMs
    with response surfaces of degree 4 and 5 and with the table (all fail).
 3. ``--mc``: against the Monte Carlo's resolved widths of the cross-check media
-   (``studies/transport_media.py``, 1e8 photons from the store): each width within its 95 % jackknife
-   interval widened by 5 % (``[0.95 low, 1.05 high]``).
+   (``studies/transport_media.py``, ``--photons``, default 1e8, from the store): each width within its
+   95 % jackknife interval widened by 5 % (``[0.95 low, 1.05 high]``).
 4. ``--paper``: the paper's form ``FWHM = 2.35482 sqrt(k w1^2(S - s0/b))`` (eq. 1, raw) fitted to the
    transport solution's core FWHM of the filtered events at every 4 mm bin from 10/b to 174 mm
    (:func:`mspsf.validate.shift_factor.fit_shift_factor`, 3 % relative weights as in the validation)
@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
 
 import numpy as np
 from scipy.interpolate import RegularGridInterpolator
@@ -92,8 +93,12 @@ def fit_all() -> None:
     print("EVENTS_TABLE = (" + ", ".join(f"{v:.6g}" for v in wm.EVENTS_TABLE) + ")")
 
 
-def against_mc() -> None:
-    """The model against the Monte Carlo's widths of the cross-check media (95 % jackknife intervals)."""
+def against_mc(
+    models: dict[str, tuple[str, str, Callable[[float, float, float], float]]], photons: int
+) -> None:
+    """Model widths against the Monte Carlo's of the cross-check media (95 % jackknife intervals):
+    ``models`` maps a name to (tally, statistic, model(b, g, x) in mm); each resolved width counts as
+    inside when the model lies in ``[0.95 low, 1.05 high]``."""
     from transport_crosscheck import window_columns
     from transport_media import MEDIA, mc_dataset
 
@@ -102,29 +107,31 @@ def against_mc() -> None:
 
     total = inside = 0
     for name, medium in MEDIA.items():
-        ds = mc_dataset(medium, int(1e8))
+        ds = mc_dataset(medium, photons)
         x = ds["x"].values
         sub = window_columns(x, DISTANCES)
         nr = round(500.0 / float(ds.attrs["dr_mm"]))
         r_edges = np.arange(nr + 1) * float(ds.attrs["dr_mm"])
         g = medium.phase.g
-        for quantity, tally in WHAT.items():
-            variable, statistic = ("radial_fluence", "radial_slice")[tally], "rms_radius"
+        for quantity, (variable, statistic, model_of) in models.items():
             mc = ds[variable].transpose("batch", "order", "r", "x").values[:, :, :nr, sub]
             profiles = radial_profiles(mc, x[sub], DISTANCES, orders="scattered")
             cells = []
             for i, d in enumerate(DISTANCES):
                 est = radial_width_table(r_edges, profiles[:, i], statistics=(statistic,))[statistic]
+                model = model_of(medium.scattering, g, d)
                 if not np.isfinite(est.value):
-                    cells.append(f"{d:.0f}: unresolved")
+                    cells.append(f"{d:.0f}: unresolved (model {model:.2f})")
                     continue
-                model = float(width_model(quantity, medium.scattering, g, d))  # 0.5 s each
                 ok = (1 - TOLERANCE) * est.low <= model <= (1 + TOLERANCE) * est.high
                 total += 1
                 inside += ok
-                cells.append(f"{d:.0f}: {model / est.value - 1:+.1%} ({'ok' if ok else 'OUT'})")
+                cells.append(
+                    f"{d:.0f}: {model:.2f} vs {est.value:.2f} [{est.low:.2f}, {est.high:.2f}] "
+                    f"({model / est.value - 1:+.1%}, {'ok' if ok else 'OUT'})"
+                )
             print(f"{name:<13} {quantity:<13} " + "; ".join(cells))
-    print(f"Monte Carlo widths with the model inside [0.95 low, 1.05 high]: {inside}/{total}")
+    print(f"{photons:.3g} photons: widths with the model inside [0.95 low, 1.05 high]: {inside}/{total}")
 
 
 def paper_form(bs=(0.1, 0.2, 0.4611)) -> None:
@@ -182,11 +189,19 @@ def fit_curve(fit, distance: np.ndarray, b: float, theta2: float) -> np.ndarray:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mc", action="store_true", help="also against the cross-check's Monte Carlo")
+    parser.add_argument("--photons", type=float, default=1e8, help="the Monte Carlo's photons (--mc)")
     parser.add_argument("--paper", action="store_true", help="also refit the paper's s0 and k")
     args = parser.parse_args()
     fit_all()
     if args.mc:
-        against_mc()
+        variables = ("radial_fluence", "radial_slice")
+        against_mc(
+            {
+                q: (variables[t], "rms_radius", lambda b, g, x, q=q: float(width_model(q, b, g, x)))
+                for q, t in WHAT.items()
+            },
+            int(args.photons),
+        )
     if args.paper:
         paper_form()
     return 0

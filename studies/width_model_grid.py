@@ -2,14 +2,16 @@
 
     OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python studies/width_model_grid.py
 
-Media: HG g and scattering b (1/mm) at the tank's absorption (0.0003 /mm) and length (184 mm), in two
-sets: ``fit`` (a regular grid, log-spaced b 0.01-1 /mm times g 0.5-0.95) and ``held_out``
-(``HELD_OUT`` media drawn uniformly in log b and in g with the seed ``HELD_OUT_SEED``, itself drawn at
-random). For each medium the solver (``GRID_DISCRETISATION``) gives the scattered fluence and the
+Media: HG g and scattering b (1/mm) at the tank's absorption (0.0003 /mm) and length (184 mm), in three
+sets: ``fit`` (a regular grid, log-spaced b 0.01-1 /mm times g 0.5-0.95), ``dense`` (a finer one for
+the core-FWHM model: 13 b times 10 g log-spaced in 1 - g) and ``held_out`` (``HELD_OUT`` media drawn
+uniformly in log b and in g with the seed ``HELD_OUT_SEED``, itself drawn at random). For each medium
+the solver (``GRID_DISCRETISATION``) gives the scattered fluence and the
 filtered event density on the Monte Carlo's 1 mm annuli to 500 mm and its 4 mm x bins around 30, 60,
 ..., 180 mm; the widths (smooth-core FWHM, rms radius, r50, r90) of the 12 mm window-averaged profiles
 are stored in ``studies/store/width_model/`` (gitignored), one ``.npz`` per medium, and skipped when
-present. Lengths in mm.
+present, beside the profiles themselves (``profiles``: scattered, ``single``: its exact once-scattered
+part; (variable, distance, annulus), for the core-FWHM model). Lengths in mm.
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ VARIABLES = ("radial_fluence", "radial_slice")
 R_EDGES = np.arange(0.0, 501.0)
 FIT_B = tuple(float(b) for b in np.geomspace(0.01, 1.0, 7))
 FIT_G = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
+DENSE_B = tuple(float(b) for b in np.geomspace(0.01, 1.0, 13))
+DENSE_G = tuple(float(1.0 - v) for v in np.geomspace(0.5, 0.05, 10))
 HELD_OUT = 110
 HELD_OUT_SEED = 79284636
 """Drawn once from os.urandom (not chosen)."""
@@ -43,15 +47,17 @@ docs/transport.md (``--nodes 4`` recomputes a set with the default)."""
 
 
 def media(which: str) -> list[tuple[float, float]]:
-    """(b in 1/mm, g) of the ``fit`` grid or of the ``held_out`` draw."""
+    """(b in 1/mm, g) of the ``fit`` or ``dense`` grid or of the ``held_out`` draw."""
     if which == "fit":
         return [(b, g) for b in FIT_B for g in FIT_G]
+    if which == "dense":
+        return [(b, g) for b in DENSE_B for g in DENSE_G]
     if which == "held_out":
         rng = np.random.default_rng(HELD_OUT_SEED)
         b = np.exp(rng.uniform(math.log(0.01), math.log(1.0), HELD_OUT))
         g = rng.uniform(0.5, 0.95, HELD_OUT)
         return [(float(bb), float(gg)) for bb, gg in zip(b, g, strict=True)]
-    raise ValueError(f"which = {which!r} is not valid; valid: 'fit', 'held_out'")
+    raise ValueError(f"which = {which!r} is not valid; valid: 'fit', 'dense', 'held_out'")
 
 
 def x_edges() -> np.ndarray:
@@ -65,8 +71,9 @@ def x_edges() -> np.ndarray:
 
 def widths(
     b: float, g: float, disc: TransportDiscretisation = GRID_DISCRETISATION
-) -> tuple[np.ndarray, float]:
-    """Widths (variable, statistic, distance) in mm of one medium, and the solve's seconds."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Widths (variable, statistic, distance) in mm of one medium, its scattered profiles and their
+    once-scattered parts (variable, distance, annulus), and the solve's seconds."""
     start = time.perf_counter()
     edges = x_edges()
     medium = Medium(ABSORPTION, b, HenyeyGreenstein(g))
@@ -74,33 +81,42 @@ def widths(
     seconds = time.perf_counter() - start
     centres = 0.5 * (edges[1:] + edges[:-1])
     out = np.empty((len(VARIABLES), len(STATISTICS), len(DISTANCES)))
+    profiles = np.empty((len(VARIABLES), len(DISTANCES), R_EDGES.size - 1))
+    single = np.empty_like(profiles)
     for v, variable in enumerate(VARIABLES):
-        profiles = radial_profiles(getattr(tallies, variable), centres, DISTANCES, window=3 * DX)
+        profiles[v] = radial_profiles(getattr(tallies, variable), centres, DISTANCES, window=3 * DX)
+        once = getattr(tallies, variable.replace("radial", "single"))
+        single[v] = radial_profiles(np.stack([np.zeros_like(once), once]), centres, DISTANCES, window=3 * DX)
         for s, stat in enumerate(STATISTICS):
-            out[v, s] = [RADIAL_STATISTICS[stat](R_EDGES, p).value for p in profiles]
-    return out, seconds
+            out[v, s] = [RADIAL_STATISTICS[stat](R_EDGES, p).value for p in profiles[v]]
+    return out, profiles, single, seconds
 
 
 def cache_path(b: float, g: float, nodes: int) -> Path:
     return CACHE / f"b{b:.6f}_g{g:.6f}_n{nodes}.npz"
 
 
-def load(which: str, nodes: int = GRID_DISCRETISATION.nodes) -> tuple[np.ndarray, np.ndarray]:
-    """``(media (n, 2): b, g; widths (n, variable, statistic, distance))`` of the cached media of a set
-    (those not computed yet left out)."""
+def load(
+    which: str, nodes: int = GRID_DISCRETISATION.nodes, field: str = "widths"
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(media (n, 2): b, g; values (n, ...))`` of the cached media of a set (those not computed yet
+    left out): ``field`` ``widths`` (variable, statistic, distance), ``profiles`` or ``single``
+    (variable, distance, annulus)."""
     rows, values = [], []
     for b, g in media(which):
         path = cache_path(b, g, nodes)
         if path.exists():
             rows.append((b, g))
             with np.load(path) as data:
-                values.append(data["widths"])
+                values.append(data[field])
     return np.asarray(rows), np.asarray(values)
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sets", nargs="+", choices=("fit", "held_out"), default=["fit", "held_out"])
+    parser.add_argument(
+        "--sets", nargs="+", choices=("fit", "dense", "held_out"), default=["fit", "held_out"]
+    )
     parser.add_argument("--nodes", type=int, default=GRID_DISCRETISATION.nodes, help="polar nodes per panel")
     parser.add_argument("--limit", type=int, default=None, help="at most this many media per set")
     args = parser.parse_args()
@@ -111,8 +127,8 @@ def main() -> int:
             path = cache_path(b, g, args.nodes)
             if path.exists():
                 continue
-            values, seconds = widths(b, g, disc)
-            np.savez(path, widths=values, seconds=seconds)
+            values, profiles, single, seconds = widths(b, g, disc)
+            np.savez(path, widths=values, profiles=profiles, single=single, seconds=seconds)
             print(f"{which} b {b:.4f} g {g:.3f}: {seconds:.1f} s", flush=True)
     return 0
 

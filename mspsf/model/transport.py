@@ -75,7 +75,12 @@ class TransportDiscretisation:
         solved and F(k) is smooth in ln k (at b = 0.2 /mm, g = 0.9 the widths moved by at most 0.004 %
         against 8 per decade there, which cost 1.4x more).
     k_split : float
-        Where the frequencies thin out, in units of the extinction (default 5).
+        Where the frequencies thin out, in units of the extinction (default 5) ...
+    k_split_min : float
+        ... but not below this frequency (1/mm; default 2): a once-scattered spike of the filtered
+        events a few mm wide (b = 0.05 /mm, g = 0.5, x = 120 mm: core FWHM 9.6 mm) needs
+        ``k_per_decade`` up to about 2 /mm (with the split at 5c = 0.25 /mm its FWHM moved by 0.69 %
+        when the frequencies were doubled).
     x_nodes : int
         Gauss-Legendre nodes in each x bin for its mean (default 2).
     k_min, k_max : float
@@ -91,6 +96,7 @@ class TransportDiscretisation:
     k_per_decade: int = 8
     k_per_decade_high: int = 4
     k_split: float = 5.0
+    k_split_min: float = 2.0
     x_nodes: int = 2
     k_min: float = 1e-4
     k_max: float = 20.0
@@ -111,6 +117,7 @@ class TransportDiscretisation:
         check_positive("k_min", self.k_min, "1/mm")
         check_positive("k_max", self.k_max, "1/mm")
         check_positive("k_split", self.k_split, "")
+        check_positive("k_split_min", self.k_split_min, "1/mm")
         if not self.k_max > self.k_min:
             raise ValueError(f"k_max = {self.k_max!r} 1/mm is not above k_min = {self.k_min!r} 1/mm")
 
@@ -142,8 +149,9 @@ class TransportDiscretisation:
 
     def frequencies(self, extinction: float) -> NDArray[np.float64]:
         """The lateral frequencies solved (1/mm) in a medium of extinction c (1/mm): 0, then log-spaced
-        from k_min, ``k_per_decade`` up to ``k_split * c`` and ``k_per_decade_high`` beyond."""
-        split = min(max(self.k_split * extinction, self.k_min), self.k_max)
+        from k_min, ``k_per_decade`` up to ``max(k_split * c, k_split_min)`` and ``k_per_decade_high``
+        beyond."""
+        split = min(max(self.k_split * extinction, self.k_split_min, self.k_min), self.k_max)
         low = np.geomspace(
             self.k_min, split, max(2, math.ceil(math.log10(split / self.k_min) * self.k_per_decade) + 1)
         )

@@ -22,14 +22,25 @@ Times on this machine, one process; ratios are what matters.
 Writes tradeoff.png and tradeoff.json into --out and, when ``mspsf render-report`` has written its
 report there, redraws that report with the figure.
 
+``--bound FACTOR`` measures a lower bound instead of the curve, for images where volpath's curve costs
+too much (256x256): the PSF renderer's default settings only (light grid 64^3, diffuse grid 32, step x1,
+``--spp``), then volpath at the spp that a 64 spp timing says takes FACTOR times the PSF's seconds (run
+again at the rate that run measured while it took less and its error is above the PSF's). If the last
+run's error is still above the PSF's, the speed-up is more than its seconds over the PSF's (measured);
+if not, volpath is run again at half the spp until its error is above the PSF's, and the speed-up is
+where the measured runs cross. Writes tradeoff_bound_WIDTH.json.
+
 Usage: python benchmarks/render_tradeoff.py [--scenes room,haze,spot,cloud,plume,enclosure] [--width 64]
     [--ref-spp 512,spot:4096] [--out reports/render]
+    python benchmarks/render_tradeoff.py --width 256 --grid 64 --spp 8 --bound 60
+    [--ref-spp 512,spot:4096,cloud:128]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 from pathlib import Path
 
@@ -122,6 +133,59 @@ def _psf_point(scene, ref, settings, mask, part="total"):
     return {"seconds": seconds, **image_metrics(img, ref.mean, ref.stderr, mask)}
 
 
+def _volpath_run(mi, mscene, spp: int, seed: int, ref, mask) -> dict:
+    """One volpath render at ``spp``: its seconds and its error against ``ref``."""
+    t = time.perf_counter()
+    img = np.asarray(mi.render(mscene, spp=spp, seed=seed), dtype=np.float64)[..., 0]
+    seconds = time.perf_counter() - t
+    return {"spp": spp, "seconds": seconds, **image_metrics(img, ref.mean, ref.stderr, mask)}
+
+
+def _bound_scene(scene, ref, mask, settings: RenderSettings, factor: float, seed: int = 1000) -> dict:
+    """The PSF renderer at ``settings`` against volpath at the spp a 64 spp timing says takes ``factor``
+    times as long (and at half the spp, again and again, while volpath's error is not above the PSF's):
+    the measured lower bound, or the measured crossing (see the module docstring)."""
+    psf = _psf_point(scene, ref, settings, mask)
+    mi = _mi()
+    mscene = mi.load_dict(mitsuba_scene_dict(scene, -1))
+    mi.render(mscene, spp=1, seed=seed - 1)  # compile once outside the timings
+    target = factor * psf["seconds"]
+    probe = _volpath_run(mi, mscene, 64, seed - 2, ref, mask)
+    spp = 16 * max(1, math.ceil(4 * target / probe["seconds"]))  # 64 spp took the probe's time
+    vol = [_volpath_run(mi, mscene, spp, seed + spp, ref, mask)]
+    while vol[-1]["seconds"] < target and _upper_error(vol[-1]) > _upper_error(psf):
+        spp = 16 * math.ceil(1.1 * spp * target / vol[-1]["seconds"] / 16)  # at the rate it measured
+        vol.append(_volpath_run(mi, mscene, spp, seed + spp, ref, mask))
+    while _upper_error(vol[-1]) <= _upper_error(psf) and spp > 16:
+        spp //= 2
+        vol.append(_volpath_run(mi, mscene, spp, seed + spp, ref, mask))
+    vol.sort(key=lambda v: v["spp"])
+    crossing = _first_crossing(vol, psf["rel_rmse"]) if psf["rel_rmse_resolved"] else None
+    return {
+        "pixels": [scene.camera.width, scene.camera.height],
+        "reference_spp": ref.spp * ref.batches,
+        "psf": {**psf, "settings": {k: v for k, v in settings.__dict__.items() if k != "ms_weight"}},
+        "volpath_probe_64spp": probe,
+        "volpath": vol,
+        "speedup_measured_lower_bound": _measured_lower_bound(vol, psf),
+        "speedup_measured_crossing": None if crossing is None else crossing / psf["seconds"],
+    }
+
+
+def _bound_line(name: str, row: dict) -> str:
+    """One scene's measured bound as a line of text."""
+    psf, last = row["psf"], row["volpath"][-1]
+    crossing = row["speedup_measured_crossing"]
+    runs = ", ".join(f"{rmse_text(v)} in {v['seconds']:.3g} s at {v['spp']} spp" for v in row["volpath"])
+    return (
+        f"{name}: PSF default {rmse_text(psf)} in {psf['seconds']:.2f} s (reference noise "
+        f"{psf['ref_noise_rmse']:.3f}, {row['reference_spp']} spp); volpath {runs}; speed-up "
+        + (f"{crossing:.3g}x where the runs cross" if crossing is not None else "no crossing")
+        + f", measured lower bound {row['speedup_measured_lower_bound']:.3g}x"
+        + (f" (volpath {last['seconds']:.3g} s)" if crossing is None else "")
+    )
+
+
 def _summary_line(name: str, row: dict) -> str:
     """One scene's result as a line of text."""
     best, vol = row["best_psf"], row["volpath"]
@@ -160,7 +224,11 @@ def main() -> None:
     p.add_argument("--ref-spp", default="512", help="spp per batch, then scene:spp items (512,spot:4096)")
     p.add_argument("--ref-batches", type=int, default=4)
     p.add_argument("--out", type=Path, default=Path("reports/render"))
+    p.add_argument("--spp", type=int, default=4, help="the PSF renderer's samples per pixel")
+    p.add_argument("--bound", type=float, default=0.0, help="measure a lower bound: volpath FACTOR x the PSF")
     args = p.parse_args()
+    if args.bound > 0:
+        return _bound_main(args)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -179,12 +247,16 @@ def main() -> None:
         for res in (32, 64):
             for diffuse in (16, 32):
                 for scale in (0.5, 1.0, 2.0, 4.0):
-                    s = RenderSettings(resolution=res, spp=4, step_scale=scale, diffuse_resolution=diffuse)
+                    s = RenderSettings(
+                        resolution=res, spp=args.spp, step_scale=scale, diffuse_resolution=diffuse
+                    )
                     point = _psf_point(scene, ref, s, mask)
                     psf.append(
                         {"resolution": res, "diffuse_resolution": diffuse, "step_scale": scale, **point}
                     )
-        ss = _psf_point(scene, ref, RenderSettings(resolution=64, spp=4, multiple=False), mask, part="single")
+        ss = _psf_point(
+            scene, ref, RenderSettings(resolution=64, spp=args.spp, multiple=False), mask, "single"
+        )
         smallest = min(_upper_error(q) for q in psf)
         vol = _volpath_curve(scene, ref, mask, smallest)
         t = np.array([v["seconds"] for v in vol])
@@ -195,7 +267,7 @@ def main() -> None:
         chosen = max(resolved or psf, key=lambda q: _measured_speedup(vol, q))  # unresolved: a lower bound
         # timed again on its own: picking the fastest of 16 by the same timings would favour it
         retimed = RenderSettings(**{k: chosen[k] for k in ("resolution", "diffuse_resolution", "step_scale")},
-                                 spp=4, seed=100)  # fmt: skip
+                                 spp=args.spp, seed=100)  # fmt: skip
         best = {**chosen, **_psf_point(scene, ref, retimed, mask)}
         t_equal = (amp / max(_upper_error(best), 1e-12)) ** 2  # a lower bound where it is unresolved
         t_crossing = _first_crossing(vol, best["rel_rmse"]) if best["rel_rmse_resolved"] else None
@@ -254,6 +326,22 @@ def main() -> None:
     (args.out / "tradeoff.json").write_text(json.dumps(summary, indent=2, default=float))
     if list(args.out.glob("*/metrics.json")):  # a report from `mspsf render-report` is there: redraw it
         print(f"report: {write_render_report(args.out)}")
+
+
+def _bound_main(args: argparse.Namespace) -> None:
+    """``--bound``: every scene's measured lower bound (or crossing) at the PSF renderer's default."""
+    summary = {}
+    for name in args.scenes.split(","):
+        scene = build_scene(name, args.width, args.width, args.grid)
+        ref = reference(scene, _reference_spp(args.ref_spp, name), args.ref_batches, max_depth=-1, seed=1)
+        probe = Renderer(scene, RenderSettings(resolution=16, spp=4, multiple=False)).render()
+        settings = RenderSettings(resolution=64, spp=args.spp)
+        summary[name] = _bound_scene(scene, ref, light_mask(probe.emission), settings, args.bound)
+        print(_bound_line(name, summary[name]), flush=True)
+    args.out.mkdir(parents=True, exist_ok=True)
+    path = args.out / f"tradeoff_bound_{args.width}.json"
+    path.write_text(json.dumps(summary, indent=2, default=float))
+    print(f"wrote {path}")
 
 
 if __name__ == "__main__":

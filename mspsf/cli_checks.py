@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import math
 import os
+import socket
 import tempfile
+import urllib.parse
 from pathlib import Path
 
 import numpy as np
@@ -125,3 +127,18 @@ def max_angle(value: float, option: str = "--max-angle") -> float | None:
             f"{option} = {value!r} degrees is not valid; valid: 0 (no filter) or 0 < angle <= 180"
         )
     return value
+
+
+def scheduler(address: str, timeout: float = 5.0) -> None:
+    """ValueError naming ``--scheduler`` when nothing listens at a ``tcp://HOST:PORT`` address."""
+    parsed = urllib.parse.urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        host, port = parsed.hostname, parsed.port
+    except ValueError:
+        host = port = None
+    if parsed.scheme != "tcp" or not host or port is None:
+        raise ValueError(f"--scheduler = {address!r} is not valid; valid: tcp://HOST:PORT")
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as error:
+        raise ValueError(f"--scheduler {address}: no Dask scheduler reachable ({error})") from None

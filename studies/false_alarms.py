@@ -17,7 +17,7 @@ import sys
 import time
 
 from mspsf import validate as va
-from mspsf.runs.analysis_pool import default_workers
+from mspsf.runs.analysis_pool import AnalysisPool, default_workers
 from mspsf.runs.interval_coverage import seed_measurements
 from mspsf.runs.validation import REFERENCE_TOLERANCES, ValidationConfig
 from mspsf.store import Store
@@ -39,15 +39,16 @@ def main() -> int:
         )
     seeds = range(args.first_seed, args.first_seed + 10 * args.runs, 10)
     start = time.perf_counter()
-    measurements = seed_measurements(
-        config,
-        seeds,
-        Store(args.store),
-        on_seed=lambda stage, s: print(
-            f"seed {s} {stage} ({time.perf_counter() - start:.0f} s)", file=sys.stderr
-        ),
-        workers=default_workers(),
-    )
+    with AnalysisPool(default_workers()) as pool:
+        measurements = seed_measurements(
+            config,
+            seeds,
+            Store(args.store),
+            on_seed=lambda stage, s: print(
+                f"seed {s} {stage} ({time.perf_counter() - start:.0f} s)", file=sys.stderr
+            ),
+            pool=pool,
+        )
     alarms = 0
     print(f"{len(references)} entries; {config.photons:.0e} photons per b in {config.batches} batches")
     print(f"{'seed':>5}{'max |score|':>13}{'t* (min)':>10}  failures")

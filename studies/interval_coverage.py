@@ -16,7 +16,7 @@ import json
 import sys
 import time
 
-from mspsf.runs.analysis_pool import default_workers
+from mspsf.runs.analysis_pool import AnalysisPool, default_workers
 from mspsf.runs.interval_coverage import coverage_rows, quantity_coverage, seed_measurements
 from mspsf.runs.validation import ValidationConfig
 from mspsf.store import Store
@@ -48,9 +48,8 @@ def main() -> int:
     def progress(stage: str, seed: int) -> None:
         print(f"seed {seed} {stage} ({time.perf_counter() - start:.0f} s)", file=sys.stderr)
 
-    measurements = seed_measurements(
-        config, seeds, Store(args.store), on_seed=progress, workers=default_workers()
-    )
+    with AnalysisPool(default_workers()) as pool:
+        measurements = seed_measurements(config, seeds, Store(args.store), on_seed=progress, pool=pool)
     rows = coverage_rows(measurements)
     print(
         f"{config.photons:.2g} photons per b in {config.batches} batches, {len(seeds)} seeds, "

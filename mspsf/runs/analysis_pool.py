@@ -40,21 +40,31 @@ def _warm_up() -> None:
 class AnalysisPool:
     """Worker processes for independent pieces, started when the pool is entered and reused by every
     stage of a job (the analysis of each b, the figures), so they start while the parent reads or
-    simulates the Monte Carlo. ``workers <= 1`` runs every piece in this process.
+    simulates the Monte Carlo. ``workers <= 1`` runs every piece in this process. With ``scheduler``
+    (``tcp://HOST:PORT``) the pieces run on that Dask cluster's workers instead (``workers`` is then
+    not used), and :attr:`client` lets the job send its Monte Carlo batches there too
+    (:func:`mspsf.runs.mc_batches.simulate_on_cluster`), the task path of the sweep.
 
     >>> with AnalysisPool(1) as pool:
     ...     pool.map(pow, [(2, 10), (3, 2)])
     [1024, 9]
     """
 
-    def __init__(self, workers: int) -> None:
+    def __init__(self, workers: int, scheduler: str | None = None) -> None:
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise ValueError(f"workers = {workers!r} is not valid; expected an integer >= 1")
         self.workers = workers
+        self.scheduler = scheduler
         self._pool: ProcessPoolExecutor | None = None
+        self.client: Any = None
+        """The Dask client when the pool runs on a cluster, else None."""
 
     def __enter__(self) -> AnalysisPool:
-        if self.workers > 1:
+        if self.scheduler is not None:
+            from distributed import Client
+
+            self.client = Client(self.scheduler)
+        elif self.workers > 1:
             context = multiprocessing.get_context("spawn")
             self._pool = ProcessPoolExecutor(self.workers, mp_context=context, initializer=_warm_up)
             with mock.patch.dict(os.environ, ONE_THREAD):  # a worker starts with a submission
@@ -66,6 +76,9 @@ class AnalysisPool:
         if self._pool is not None:
             self._pool.shutdown(wait=exc[0] is None, cancel_futures=True)
             self._pool = None
+        if self.client is not None:
+            self.client.close()
+            self.client = None
 
     def map(
         self,
@@ -78,6 +91,8 @@ class AnalysisPool:
         here and the queued pieces are dropped. ``function`` must be importable (a module-level
         function), and a script that enters a pool of ``workers > 1`` needs the ``if __name__ ==
         "__main__":`` guard (the workers import the main module)."""
+        if self.client is not None:
+            return self._map_on_cluster(function, calls, on_done)
         if self._pool is None or len(calls) <= 1:
             results = []
             for index, args in enumerate(calls):
@@ -94,6 +109,28 @@ class AnalysisPool:
         except BaseException:  # an error or Ctrl-C: the queued pieces are dropped, not run
             for future in futures:
                 future.cancel()
+            raise
+        return [future.result() for future in futures]
+
+    def _map_on_cluster(
+        self,
+        function: Callable[..., Result],
+        calls: Sequence[tuple[Any, ...]],
+        on_done: Callable[[int], Any] | None,
+    ) -> list[Result]:
+        from distributed import as_completed
+
+        # the arguments (a b's Monte Carlo runs: megabytes) go to the cluster as data, not in the graph
+        scattered = [self.client.scatter(list(args)) for args in calls]
+        futures = [self.client.submit(function, *args, pure=False) for args in scattered]
+        index = {future.key: i for i, future in enumerate(futures)}
+        try:
+            for future in as_completed(futures):
+                future.result()
+                if on_done is not None:
+                    on_done(index[future.key])
+        except BaseException:
+            self.client.cancel(futures)
             raise
         return [future.result() for future in futures]
 

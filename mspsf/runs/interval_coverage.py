@@ -22,8 +22,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from scipy import stats
 
-from mspsf.runs.analysis_pool import run_pieces
-from mspsf.runs.mc_batches import run_batches
+from mspsf.runs.analysis_pool import AnalysisPool
+from mspsf.runs.mc_batches import run_batches, simulate_on_cluster
 from mspsf.runs.validation import ValidationConfig, main_run_spec, measure_main
 from mspsf.store import Store
 from mspsf.validate import Estimate
@@ -77,18 +77,21 @@ def seed_measurements(
     store: Store,
     backend: str | None = None,
     on_seed: Callable[[str, int], Any] | None = None,
-    workers: int = 1,
+    pool: AnalysisPool | None = None,
 ) -> dict[int, dict[str, Estimate]]:
     """The checked quantities of the main runs of every b, for each seed (runs cached in ``store``).
 
-    The Monte Carlo runs first, here (it uses every core); then each run is measured on up to
-    ``workers`` processes (:func:`mspsf.runs.analysis_pool.run_pieces`), reading it from the store.
-    ``on_seed(stage, seed)`` is called once a seed's runs are all simulated (``"simulated"``), and once
-    they are all measured (``"measured"``)."""
+    The Monte Carlo runs first, here (it uses every core) or on the cluster of ``pool`` (a Dask
+    scheduler's); then each run is measured on ``pool``'s workers (default: in this process), reading it
+    from the store. ``on_seed(stage, seed)`` is called once a seed's runs are all simulated
+    (``"simulated"``), and once they are all measured (``"measured"``)."""
+    pool = pool or AnalysisPool(1)
     seeded = [dataclasses.replace(config, seed=seed) for seed in dict.fromkeys(int(s) for s in seeds)]
     for run in seeded:
-        for b in run.scatterings:
-            spec = main_run_spec(run, b)
+        specs = [main_run_spec(run, b) for b in run.scatterings]
+        if pool.client is not None:
+            simulate_on_cluster(pool.client, specs, store, backend)
+        for spec in specs:
             if not store.has("mc_run", spec.run_key()):
                 run_batches(spec, store, backend=backend)
         if on_seed is not None:
@@ -102,7 +105,7 @@ def seed_measurements(
         if not left[seed] and on_seed is not None:
             on_seed("measured", seed)
 
-    pieces = run_pieces(_measured_from_store, calls, workers, on_done=done)
+    pieces = pool.map(_measured_from_store, calls, on_done=done)
     out: dict[int, dict[str, Estimate]] = {run.seed: {} for run in seeded}
     for (run, _, _), measured in zip(calls, pieces, strict=True):
         out[run.seed].update(measured)

@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import xarray as xr
 
@@ -177,3 +178,42 @@ def _one_batch(
     if on_batch is not None:
         on_batch(dataset, cached)
     return dataset
+
+
+def store_batch(root: str, spec: RunSpec, index: int, backend: str | None = None) -> bool:
+    """Task: batch ``index`` of ``spec`` saved in the store at ``root`` (simulated unless it is there);
+    whether it was there already. Returns no data, so a cluster's worker keeps the batch to itself."""
+    return batch_dataset(spec, index, Store(root), backend)[1]
+
+
+def simulate_on_cluster(
+    client: Any,
+    specs: Iterable[RunSpec],
+    store: Store,
+    backend: str | None = None,
+    on_batch: Callable[[bool], None] | None = None,
+) -> None:
+    """Every batch of ``specs`` that ``store`` lacks, simulated as tasks (:func:`store_batch`) on the
+    Dask cluster of ``client`` and saved by its workers, which must reach the store at the same path
+    (as a sweep's workers do). ``on_batch(cached)`` is called as each finishes; a task's error is raised
+    here and the others are cancelled. Read the runs afterwards with :func:`run_batches`."""
+    from distributed import as_completed
+
+    futures = {}
+    for spec in specs:
+        if store.has("mc_run", spec.run_key()):
+            continue
+        for index in range(spec.batches):
+            key = spec.batch_key(index)
+            if key not in futures and not store.has("mc", key):
+                futures[key] = client.submit(
+                    store_batch, str(store.root), spec, index, backend, key=f"mspsf-mc-{key}"
+                )
+    try:
+        for future in as_completed(list(futures.values())):
+            cached = future.result()
+            if on_batch is not None:
+                on_batch(cached)
+    except BaseException:
+        client.cancel(list(futures.values()))
+        raise

@@ -38,10 +38,8 @@ import json
 import logging
 import math
 import os
-import socket
 import sys
 import time
-import urllib.parse
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -669,21 +667,6 @@ def sweep_estimate(spec: SweepSpec) -> job_budget.JobEstimate:
     return job_budget.JobEstimate(f"sweep: {len(runs)} points, {photons:.3g} photons in all", seconds)
 
 
-def _check_scheduler(address: str, timeout: float = 5.0) -> None:
-    """ValueError naming ``--scheduler`` when nothing listens at a ``tcp://HOST:PORT`` address."""
-    parsed = urllib.parse.urlsplit(address if "://" in address else f"tcp://{address}")
-    try:
-        host, port = parsed.hostname, parsed.port
-    except ValueError:
-        host = port = None
-    if parsed.scheme != "tcp" or not host or port is None:
-        raise ValueError(f"--scheduler = {address!r} is not valid; valid: tcp://HOST:PORT")
-    try:
-        socket.create_connection((host, port), timeout=timeout).close()
-    except OSError as error:
-        raise ValueError(f"--scheduler {address}: no Dask scheduler reachable ({error})") from None
-
-
 def main_sweep(args: argparse.Namespace) -> int:
     """Run ``mspsf sweep``: write ``sweep.nc`` and the map figures; 0 when every point ran, else 1."""
     from mspsf.reports.sweep_figures import write_sweep_figures
@@ -704,7 +687,7 @@ def main_sweep(args: argparse.Namespace) -> int:
     store = Store(cli_checks.store_folder(args.store))
     out = cli_checks.writable_folder(Path(args.reports) / f"sweep-{spec.name}", "--reports")
     if args.scheduler is not None:
-        _check_scheduler(args.scheduler)
+        cli_checks.scheduler(args.scheduler)
     job_budget.announce(sweep_estimate(spec), go_on=args.yes)
     start = time.perf_counter()
     dataset = run_sweep(

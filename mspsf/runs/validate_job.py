@@ -104,6 +104,12 @@ def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"processes for the analysis, one b each at a time (default: this machine's cores, "
         f"{default_workers()}; 1: in this process)",
     )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        help="run the Monte Carlo batches and the analysis on an existing Dask scheduler (tcp://HOST:PORT; "
+        "its workers must reach --store at the same path), as mspsf sweep does",
+    )
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     job_budget.add_yes_argument(parser)
 
@@ -158,11 +164,16 @@ def _check_photons(config: ValidationConfig) -> int:
 
 
 def calibration_runs(
-    config: ValidationConfig, runs: int, store: Store, backend: str | None, progress: bool, workers: int = 1
+    config: ValidationConfig,
+    runs: int,
+    store: Store,
+    backend: str | None,
+    progress: bool,
+    pool: AnalysisPool | None = None,
 ) -> list[dict[str, va.Estimate]]:
     """The checked quantities of ``runs`` independent main runs at the check's photon count (seeds
     :data:`CALIBRATION_SEED` and up: no other run of the job uses them), cached in ``store``, measured
-    on up to ``workers`` processes; a bar for the Monte Carlo and one for the analysis."""
+    on ``pool``'s workers (default: here); a bar for the Monte Carlo and one for the analysis."""
     check = dataclasses.replace(config, photons=_check_photons(config))
     seeds = range(CALIBRATION_SEED, CALIBRATION_SEED + runs)
     bars = {
@@ -171,7 +182,7 @@ def calibration_runs(
     }
     try:
         measured = seed_measurements(
-            check, seeds, store, backend, on_seed=lambda stage, _: bars[stage].update(), workers=workers
+            check, seeds, store, backend, on_seed=lambda stage, _: bars[stage].update(), pool=pool
         )
     finally:
         for bar in bars.values():
@@ -518,6 +529,10 @@ def main_validate(args: argparse.Namespace) -> int:
     workers = (
         default_workers() if args.workers is None else cli_checks.count(args.workers, "--workers", high=256)
     )
+    if args.scheduler is not None:
+        if args.workers is not None:
+            raise ValueError("give --workers (processes here) or --scheduler (a Dask cluster), not both")
+        cli_checks.scheduler(args.scheduler)
     store = Store(cli_checks.store_folder(args.store))
     reports = cli_checks.writable_folder(args.reports, "--reports")
     if args.update_reference:
@@ -532,14 +547,12 @@ def main_validate(args: argparse.Namespace) -> int:
     job_budget.announce(job_estimate(config, store, calibration_count), go_on=args.yes)
     start = time.perf_counter()
     progress = not args.quiet
-    with AnalysisPool(workers) as pool:  # its workers start while the Monte Carlo runs or is read
-        runs = simulate_all(config, store, args.backend, progress=progress)
+    with AnalysisPool(workers, args.scheduler) as pool:  # workers start while the Monte Carlo runs
+        runs = simulate_all(config, store, args.backend, progress=progress, client=pool.client)
         result = analyse(config, runs, args.backend, progress=progress, store=store, pool=pool)
         measured = result.measured
         if args.update_reference:
-            calibration = calibration_runs(
-                config, args.calibration_runs, store, args.backend, progress, workers
-            )
+            calibration = calibration_runs(config, args.calibration_runs, store, args.backend, progress, pool)
             references = reference_tolerances(measured, config, run_id, calibration)
             va.write_tolerances(target, references)
             note = "\n".join(

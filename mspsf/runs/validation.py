@@ -28,7 +28,7 @@ from mspsf import validate as va
 from mspsf.mc.tallies import NO_FILTER
 from mspsf.runs.analysis_pool import AnalysisPool
 from mspsf.runs.claims import claims_rows
-from mspsf.runs.mc_batches import RunSpec, run_batches
+from mspsf.runs.mc_batches import RunSpec, run_batches, simulate_on_cluster
 from mspsf.runs.progress_messages import messages_above_bars
 from mspsf.runs.radial_validation import radial_convergence, radial_results
 from mspsf.runs.references import compare_references, reference_specs
@@ -200,11 +200,17 @@ def job_estimate(config: ValidationConfig, store: Store, calibration_runs: int =
     return job_budget.JobEstimate(what, seconds)
 
 
-def simulate_all(config: ValidationConfig, store: Store, backend: str | None, progress: bool) -> dict:
+def simulate_all(
+    config: ValidationConfig, store: Store, backend: str | None, progress: bool, client: Any = None
+) -> dict:
     """Run (or load) every batch of every run, with one progress bar over all batches that counts the
     batches simulated here and those loaded from the store (saved earlier or meanwhile by another run).
-    Log messages (e.g. a corrupted store entry) print on their own line above the bar."""
+    With a Dask ``client`` the batches the store lacks are simulated on its cluster first
+    (:func:`mspsf.runs.mc_batches.simulate_on_cluster`), then read. Log messages (e.g. a corrupted
+    store entry) print on their own line above the bar."""
     specs = _specs(config)
+    if client is not None:
+        simulate_specs_on_cluster(client, list(specs.values()), store, backend, progress)
     total = sum(spec.batches for spec in specs.values())
     bar = tqdm(total=total, desc="Monte Carlo batches", unit="batch", disable=not progress, file=sys.stderr)
     counts = {"simulated": 0, "loaded": 0}
@@ -222,6 +228,15 @@ def simulate_all(config: ValidationConfig, store: Store, backend: str | None, pr
             }
     finally:
         bar.close()
+
+
+def simulate_specs_on_cluster(
+    client: Any, specs: list[RunSpec], store: Store, backend: str | None, progress: bool
+) -> None:
+    """:func:`mspsf.runs.mc_batches.simulate_on_cluster` with a progress bar over the batches sent."""
+    description = "Monte Carlo batches on the cluster"
+    with tqdm(desc=description, unit="batch", disable=not progress, file=sys.stderr) as bar:
+        simulate_on_cluster(client, specs, store, backend, on_batch=lambda _: bar.update())
 
 
 def _fwhm_distances(ds: xr.Dataset) -> np.ndarray:

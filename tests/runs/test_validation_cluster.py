@@ -1,0 +1,60 @@
+"""``mspsf validate --scheduler``: the Monte Carlo batches and the analysis on a Dask cluster's workers,
+the task path of the sweep, give the numbers of a run in this process."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import mspsf.runs.mc_batches
+from mspsf.cli import build_parser
+from mspsf.runs.validate_job import main_validate
+
+distributed = pytest.importorskip("distributed")
+
+
+def _args(root, *extra):
+    return build_parser().parse_args(
+        [
+            "validate",
+            "-q",
+            "--no-check",
+            *("-n", "20000", "--batches", "3", "--reference-photons", "9000"),
+            *("--side-view-photons", "20000", "--volpath-spp", "64", "-b", "0.2"),
+            *("--store", str(root / "store"), "--reports", str(root / "reports")),
+            *extra,
+        ]
+    )
+
+
+def _quantities(root) -> dict:
+    (summary,) = (root / "reports").glob("*/summary.json")
+    return {name: entry["value"] for name, entry in json.loads(summary.read_text())["quantities"].items()}
+
+
+@pytest.mark.slow  # a local Dask cluster of two workers and two tiny validations: 1.5-5 min here
+def test_the_cluster_runs_the_batches_and_the_numbers_are_those_of_a_run_here(tmp_path, monkeypatch):
+    assert main_validate(_args(tmp_path / "here", "--workers", "1")) == 0
+
+    def not_here(*args, **kwargs):
+        raise AssertionError("a Monte Carlo batch was simulated in the parent, not on the cluster")
+
+    monkeypatch.setattr(mspsf.runs.mc_batches, "simulate_batch", not_here)  # the workers keep theirs
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=50
+    ) as cluster:
+        assert main_validate(_args(tmp_path / "there", "--scheduler", cluster.scheduler_address)) == 0
+    here, there = _quantities(tmp_path / "here"), _quantities(tmp_path / "there")
+    assert len(here) > 20 and here == there
+
+
+def test_workers_and_a_scheduler_are_not_given_together(tmp_path):
+    with pytest.raises(ValueError, match="not both"):
+        main_validate(_args(tmp_path, "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"))
+
+
+def test_an_unreachable_scheduler_is_named_before_any_work(tmp_path):
+    with pytest.raises(ValueError, match="no Dask scheduler reachable"):
+        main_validate(_args(tmp_path, "--scheduler", "tcp://127.0.0.1:1"))
+    assert not (tmp_path / "store").exists() or not any((tmp_path / "store").rglob("*.nc"))

@@ -19,7 +19,7 @@ import time
 from mspsf import validate as va
 from mspsf.runs.analysis_pool import AnalysisPool, default_workers
 from mspsf.runs.interval_coverage import seed_measurements
-from mspsf.runs.validation import REFERENCE_TOLERANCES, ValidationConfig
+from mspsf.runs.validation import REFERENCE_FILE, ValidationConfig
 from mspsf.store import Store
 
 
@@ -32,7 +32,7 @@ def main() -> int:
     if args.runs < 1:
         parser.error(f"--runs {args.runs}: need >= 1")
     config = ValidationConfig()
-    references = va.load_tolerances(REFERENCE_TOLERANCES)
+    references = va.load_reference_file(REFERENCE_FILE)
     if args.first_seed < 20 or args.first_seed % 10:
         parser.error(
             f"--first-seed {args.first_seed}: need a multiple of 10, >= 20 (below are the job's own)"

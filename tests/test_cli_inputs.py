@@ -21,7 +21,7 @@ import mspsf.runs.render_comparison
 import mspsf.runs.sweep
 import mspsf.runs.validate_job
 from mspsf.cli import main
-from mspsf.validate import Estimate, Source, Tolerance, check, write_tolerances
+from mspsf.validate import Estimate, ReferenceEntry, Source, check, write_reference_file
 
 UNWRITABLE = "/etc/passwd/x"
 MISSING = "/nonexistent/input"
@@ -123,7 +123,7 @@ def test_unwritable_store_from_the_environment_is_refused(capsys, tmp_path, monk
     [
         ([*MC, "--density", MISSING], "--density"),
         ([*EXPORT, "--density", MISSING], "--density"),
-        ([*VALIDATE, "--tolerances", MISSING], "--tolerances"),
+        ([*VALIDATE, "--reference", MISSING], "--reference"),
         (["sweep", MISSING], "sweep file"),
     ],
 )
@@ -136,14 +136,16 @@ def test_model_has_no_files_and_refuses_bad_values(capsys):
     _refused(capsys, ["model", "-b", "0.2", "-S", "-5"], "S = -5.0")
 
 
-# -- item 2: a typo in --tolerances, a malformed file ------------------------------------------------
-def test_malformed_tolerance_file_is_named(capsys, tmp_path):
+# -- item 2: a typo in --reference, a malformed file ------------------------------------------------
+def test_malformed_reference_file_is_named(capsys, tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[quantities\n")
-    _refused(capsys, [*VALIDATE, "--tolerances", str(bad)], "--tolerances", str(bad), "Expected")
+    _refused(capsys, [*VALIDATE, "--reference", str(bad)], "--reference", str(bad), "Expected")
+    # the option's old name still reads the file
+    _refused(capsys, [*VALIDATE, "--tolerances", str(bad)], "--reference", str(bad), "Expected")
     folder = tmp_path / "folder.toml"
     folder.mkdir()
-    _refused(capsys, [*VALIDATE, "--tolerances", str(folder)], "is not a file")
+    _refused(capsys, [*VALIDATE, "--reference", str(folder)], "is not a file")
 
 
 # -- item 4: density files, sizes, the scheduler --------------------------------------------------------
@@ -195,17 +197,15 @@ def test_update_reference_from_few_photons_warns_before_work(capsys, tmp_path, m
 
     monkeypatch.setattr(mspsf.runs.validate_job, "simulate_all", started)
     with pytest.raises(Started):
-        main([*VALIDATE, "-n", "1e5", "--update-reference", "--tolerances", str(tmp_path / "t.toml")])
+        main([*VALIDATE, "-n", "1e5", "--update-reference", "--reference", str(tmp_path / "t.toml")])
     err = capsys.readouterr().err
     assert "warning: --update-reference from 1.0e+05 photons per b, fewer than the reference's 3e+07" in err
 
 
 def test_update_reference_needs_a_path_where_the_package_is_not_writable(capsys, monkeypatch):
-    monkeypatch.setattr(mspsf.runs.validate_job, "REFERENCE_TOLERANCES", Path("/proc/x/tolerances.toml"))
-    _refused(capsys, [*VALIDATE, "--update-reference"], "is not writable", "give --tolerances PATH")
-    _refused(
-        capsys, [*VALIDATE, "--update-reference", "--tolerances", f"{UNWRITABLE}/t.toml"], "--tolerances"
-    )
+    monkeypatch.setattr(mspsf.runs.validate_job, "REFERENCE_FILE", Path("/proc/x/reference.toml"))
+    _refused(capsys, [*VALIDATE, "--update-reference"], "is not writable", "give --reference PATH")
+    _refused(capsys, [*VALIDATE, "--update-reference", "--reference", f"{UNWRITABLE}/t.toml"], "--reference")
 
 
 # -- item 8: errors that name the parameter ------------------------------------------------------------
@@ -237,7 +237,7 @@ def test_b_without_any_reference_is_refused_before_work(capsys):
         "no reference values for b = 0.3",
         "--no-check",
     )
-    _refused(capsys, ["validate", "--no-check", "--tolerances", "x.toml"], "--no-check")
+    _refused(capsys, ["validate", "--no-check", "--reference", "x.toml"], "--no-check")
 
 
 def test_a_b_without_references_among_others_is_refused_before_work(tmp_path, capsys):
@@ -246,14 +246,15 @@ def test_a_b_without_references_among_others_is_refused_before_work(tmp_path, ca
     entries (the b = 0.3 ones are not MISSING)."""
     source = Source("r", 10**7, "2026-01-01", "0")
     tolerances = {
-        name: Tolerance(name, 1.0, 0.01, 7, source=source) for name in ("k_slice[b=0.2]", "k_slice[b=0.3]")
+        name: ReferenceEntry(name, 1.0, 0.01, 7, source=source)
+        for name in ("k_slice[b=0.2]", "k_slice[b=0.3]")
     }
     path = tmp_path / "t.toml"
-    write_tolerances(path, tolerances)
+    write_reference_file(path, tolerances)
     _refused(
-        capsys, ["validate", "-b", "0.2", "0.5", "--tolerances", str(path)], "no reference values for b = 0.5"
+        capsys, ["validate", "-b", "0.2", "0.5", "--reference", str(path)], "no reference values for b = 0.5"
     )
-    args = mspsf.cli.build_parser().parse_args(["validate", "-b", "0.2", "--tolerances", str(path)])
+    args = mspsf.cli.build_parser().parse_args(["validate", "-b", "0.2", "--reference", str(path)])
     config = mspsf.runs.validate_job.config_from_args(args)
     name, chosen = mspsf.runs.validate_job._load_references(args, config)
     assert name == str(path) and list(chosen) == ["k_slice[b=0.2]"]
@@ -300,7 +301,7 @@ def test_missed_fraction_names_its_interval():
     (estimate,) = width_quantities(
         table, scattering=0.2, statistic="missed_fraction", name="missed_fraction"
     ).values()
-    tolerance = Tolerance("missed_fraction[b=0.2,x=60]", 0.9, 0.01, 7, source=Source("r", 1, "d", "v"))
+    tolerance = ReferenceEntry("missed_fraction[b=0.2,x=60]", 0.9, 0.01, 7, source=Source("r", 1, "d", "v"))
     (result,) = check({"missed_fraction[b=0.2,x=60]": estimate}, {tolerance.name: tolerance}, run_dof=7)
     assert "(95% jackknife-t)" in result.message and "nan%" not in result.message
 

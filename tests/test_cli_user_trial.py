@@ -24,11 +24,11 @@ import mspsf.runs.validate_job
 import mspsf.runs.validation
 from mspsf import job_budget
 from mspsf.cli import build_parser, main
-from mspsf.runs.validation import QUICK_PHOTONS, REFERENCE_TOLERANCES, ValidationConfig, job_estimate
+from mspsf.runs.validation import QUICK_PHOTONS, REFERENCE_FILE, ValidationConfig, job_estimate
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
 from mspsf.store import Store
-from mspsf.validate import CheckResult, Estimate, load_tolerances
-from mspsf.validate.tolerances import predicted_unresolved
+from mspsf.validate import CheckResult, Estimate, load_reference_file
+from mspsf.validate.reference_file import predicted_unresolved
 
 
 class Started(Exception):
@@ -268,7 +268,7 @@ def test_the_verdict_is_one_line_with_counts_and_the_report():
 
 def test_fewer_photons_say_which_entries_will_not_resolve(capsys):
     """The trial: ``-n 2e6`` failed after 126 s with 5 unresolved entries the reference file predicts."""
-    references = load_tolerances(REFERENCE_TOLERANCES)
+    references = load_reference_file(REFERENCE_FILE)
     assert predicted_unresolved(references, QUICK_PHOTONS) == {}
     unresolved = predicted_unresolved(references, 2e6)
     assert unresolved and all(QUICK_PHOTONS / 4 < n < 2 * QUICK_PHOTONS for n in unresolved.values())

@@ -2,7 +2,7 @@
 
 Slow: builds the package from a copy of the tracked files and installs it with its dependencies (from
 pip's cache or index) into a new virtual environment, then runs the command from a folder outside the
-repository, where no `tolerances.toml` lies around.
+repository, where no `reference.toml` lies around.
 """
 
 from __future__ import annotations
@@ -43,16 +43,16 @@ def test_regular_install_checks_the_shipped_tolerances(tmp_path):
         [
             str(bin_dir / "python"),
             "-c",
-            "from mspsf.runs.validation import REFERENCE_TOLERANCES as t; from mspsf.validate import "
-            "load_tolerances; print(t); print(len(load_tolerances(t)))",
+            "from mspsf.runs.validation import REFERENCE_FILE as t; from mspsf.validate import "
+            "load_reference_file; print(t); print(len(load_reference_file(t)))",
         ],
         outside,
     )
     path, count = shipped.stdout.split()
-    assert "site-packages" in path and path.endswith("mspsf/data/tolerances.toml"), path
+    assert "site-packages" in path and path.endswith("mspsf/data/reference.toml"), path
     assert int(count) >= 50
     assert _run([mspsf, "--version"], outside).stdout.startswith("mspsf 0.1.0")
-    assert "--tolerances" in _run([mspsf, "validate", "--help"], outside).stdout
+    assert "--reference" in _run([mspsf, "validate", "--help"], outside).stdout
 
     # a tiny run against the shipped references: checked, and too small to resolve them, so it fails
     # naming the quantities it cannot resolve at 2e4 photons
@@ -60,7 +60,7 @@ def test_regular_install_checks_the_shipped_tolerances(tmp_path):
     tiny += ["20000", "--volpath-spp", "64", "-b", "0.2", "--store", "store", "--reports", "reports"]
     run = _run([mspsf, "validate", *tiny], outside)
     assert run.returncode == 1, run.stderr[-2000:]
-    assert "site-packages" in run.stdout and "tolerances.toml" in run.stdout
+    assert "site-packages" in run.stdout and "reference.toml" in run.stdout
     assert "UNRESOLVED" in run.stderr and "[b=0.2" in run.stderr and "at 2e+04 photons" in run.stderr
     assert "Traceback" not in run.stderr
     assert "nothing checked" not in run.stdout

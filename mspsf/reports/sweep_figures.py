@@ -33,7 +33,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from mspsf.validate.radial_moments import fills_cone
-from mspsf.validate.tolerances import RESOLUTION
+from mspsf.validate.reference_file import RESOLUTION
 from mspsf.validate.width_regimes import resolved
 
 __all__ = [

@@ -7,7 +7,7 @@ definition used, and a verdict: ``consistent`` when the claimed value lies insid
 interval, or one too wide to tell the claimed value from one 10 % away (:func:`verdict`). Rows
 with other choices a reader could make (estimator, direction filter, fit range) follow the default
 row of the same claim, so the report shows how the verdict moves. The exit code of ``mspsf
-validate`` stays about regressions (:mod:`mspsf.validate.tolerances`).
+validate`` stays about regressions (:mod:`mspsf.validate.reference_file`).
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ eq. 1's variance (section 3.2), the effective attenuation of the densest medium 
 CLAIM_RESOLUTION = 0.10
 """The largest interval half-width, as a share of the paper's value, at which a claim is judged: the
 interval then tells the paper's value from one 10 % away (the same share as the regression check's
-resolution limit, :data:`mspsf.validate.tolerances.RESOLUTION`)."""
+resolution limit, :data:`mspsf.validate.reference_file.RESOLUTION`)."""
 DEFAULT_MARK = "(default)"
 """How a row's definition ends when it uses the default estimator (the row the compact table shows)."""
 DECADES = (1.0, 2.0, 3.0)

@@ -27,7 +27,7 @@ from mspsf.runs.mc_batches import run_batches, simulate_on_cluster
 from mspsf.runs.validation import ValidationConfig, main_run_spec, measure_main
 from mspsf.store import Store
 from mspsf.validate import Estimate
-from mspsf.validate.tolerances import base_name
+from mspsf.validate.reference_file import base_name
 
 __all__ = [
     "FAMILIES",

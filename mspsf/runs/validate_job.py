@@ -1,6 +1,6 @@
 """`mspsf validate`: run the validation, check it against the reference run, write the report.
 
-The reference file (``mspsf/data/tolerances.toml``) holds every checked quantity of a high-photon
+The reference file (``mspsf/data/reference.toml``) holds every checked quantity of a high-photon
 reference run with its standard error. A run passes when it is the same as the reference run within
 both runs' statistics (:mod:`mspsf.validate.regression`: a Student-t test per quantity, Bonferroni
 over the entries, 5 % family-wise), when every entry is resolved or informational, and when the two
@@ -35,8 +35,8 @@ from mspsf.runs.run_folders import claim_run_folder
 from mspsf.runs.validation import (
     PAPER,
     QUICK_PHOTONS,
+    REFERENCE_FILE,
     REFERENCE_PHOTONS,
-    REFERENCE_TOLERANCES,
     ValidationAnalysis,
     ValidationConfig,
     analyse,
@@ -44,8 +44,8 @@ from mspsf.runs.validation import (
     simulate_all,
 )
 from mspsf.store import Store, content_key
+from mspsf.validate.reference_file import predicted_unresolved
 from mspsf.validate.regression import calibration_failures
-from mspsf.validate.tolerances import predicted_unresolved
 from mspsf.version import code_version
 
 
@@ -76,10 +76,12 @@ def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--store", default=None, help="result cache folder (default $MSPSF_STORE or ./store)")
     parser.add_argument("--reports", default="reports", help="folder for reports/<run-id>/")
     parser.add_argument(
-        "--tolerances",
+        "--reference",
+        "--tolerances",  # its name until 2026-12: old commands still work
+        dest="reference",
         default=None,
         help="reference file (TOML: values with standard errors); default: the one shipped with the package "
-        "(mspsf/data/tolerances.toml)",
+        "(mspsf/data/reference.toml)",
     )
     parser.add_argument(
         "--no-check", action="store_true", help="run and report without the regression check (no reference)"
@@ -87,7 +89,7 @@ def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--update-reference",
         action="store_true",
-        help="rewrite the reference file (--tolerances, else the package's) from this run's values",
+        help="rewrite the reference file (--reference, else the package's) from this run's values",
     )
     parser.add_argument(
         "--calibration-runs",
@@ -190,20 +192,20 @@ def calibration_runs(
     return list(measured.values())
 
 
-def reference_tolerances(
+def reference_entries(
     measured: dict[str, va.Estimate],
     config: ValidationConfig,
     run_id: str,
     calibration: list[dict[str, va.Estimate]] = (),
-) -> dict[str, va.Tolerance]:
+) -> dict[str, va.ReferenceEntry]:
     """Reference entries with this run's values and standard errors; informational (with the reason)
     where the reference has no value, where the quick default (or this run's photon count, if smaller)
     is predicted not to resolve them (checked from the photon count that does), or where the
     calibration runs show it cannot be trusted to
-    (:func:`mspsf.validate.tolerances.tolerances_from_measured`). A calibration run that fails the
+    (:func:`mspsf.validate.reference_file.reference_entries_from_measured`). A calibration run that fails the
     check silences nothing: it counts as a false alarm."""
     source = va.Source(run_id, config.photons, dt.date.today().isoformat(), code_version())
-    return va.tolerances_from_measured(
+    return va.reference_entries_from_measured(
         measured,
         source=source,
         dof=config.batches - 1,
@@ -213,7 +215,9 @@ def reference_tolerances(
 
 
 def false_alarm_lines(
-    references: dict[str, va.Tolerance], calibration: list[dict[str, va.Estimate]], config: ValidationConfig
+    references: dict[str, va.ReferenceEntry],
+    calibration: list[dict[str, va.Estimate]],
+    config: ValidationConfig,
 ) -> list[str]:
     """The new reference file's false alarms on its calibration runs: a count, then one line per run
     with a failure (:func:`mspsf.validate.regression.calibration_failures`), then the entries whose runs
@@ -295,7 +299,7 @@ def _summary(
     run_id: str,
     analysis: ValidationAnalysis,
     checks: list[va.CheckResult],
-    references: dict[str, va.Tolerance],
+    references: dict[str, va.ReferenceEntry],
     tolerance_note: str,
 ) -> dict[str, Any]:
     """``summary.json``: the verdict, the quantities, and the report's sections in order."""
@@ -437,7 +441,7 @@ def verdict_line(summary: dict[str, Any], checks: list[va.CheckResult], report: 
     return f"{verdict}: {counts}; report: {report} ({summary['seconds']:.0f} s)"
 
 
-def _say_unresolved(references: dict[str, va.Tolerance], photons: int) -> None:
+def _say_unresolved(references: dict[str, va.ReferenceEntry], photons: int) -> None:
     """Before any work: the checked entries the reference file predicts unresolved at ``photons`` per b
     (each fails the check), and the photons per b that would resolve them all."""
     unresolved = predicted_unresolved(references, photons)
@@ -459,18 +463,18 @@ def _b_label(name: str) -> str | None:
     return next((label[2:] for label in labels if label.startswith("b=")), None)
 
 
-def _tolerance_target(args: argparse.Namespace, config: ValidationConfig) -> Path:
-    """Where ``--update-reference`` writes: ``--tolerances``, else the package's file if it is writable."""
-    if args.tolerances is not None:
-        target = Path(args.tolerances)
-    elif isinstance(REFERENCE_TOLERANCES, Path) and os.access(REFERENCE_TOLERANCES, os.W_OK):
-        target = REFERENCE_TOLERANCES
+def _reference_target(args: argparse.Namespace, config: ValidationConfig) -> Path:
+    """Where ``--update-reference`` writes: ``--reference``, else the package's file if it is writable."""
+    if args.reference is not None:
+        target = Path(args.reference)
+    elif isinstance(REFERENCE_FILE, Path) and os.access(REFERENCE_FILE, os.W_OK):
+        target = REFERENCE_FILE
     else:
         raise ValueError(
-            f"--update-reference: the package's reference file {REFERENCE_TOLERANCES} is not writable; "
-            "give --tolerances PATH to write the new references to"
+            f"--update-reference: the package's reference file {REFERENCE_FILE} is not writable; "
+            "give --reference PATH to write the new references to"
         )
-    target = cli_checks.writable_file(target, "--tolerances")
+    target = cli_checks.writable_file(target, "--reference")
     print(f"mspsf: --update-reference rewrites {target} when the run ends", file=sys.stderr)
     if config.photons < REFERENCE_PHOTONS:
         print(
@@ -483,32 +487,30 @@ def _tolerance_target(args: argparse.Namespace, config: ValidationConfig) -> Pat
 
 def _load_references(
     args: argparse.Namespace, config: ValidationConfig
-) -> tuple[str, dict[str, va.Tolerance]]:
+) -> tuple[str, dict[str, va.ReferenceEntry]]:
     """The reference file's name and its entries for the b values of this run, checked before any work.
 
     A missing or malformed file is a ValueError naming it, and so is a run with a b value the file has
     no references for (its quantities could not be checked; ``--no-check`` runs unchecked).
     """
-    with importlib.resources.as_file(REFERENCE_TOLERANCES) as default:
-        path = (
-            default if args.tolerances is None else cli_checks.readable_file(args.tolerances, "--tolerances")
-        )
+    with importlib.resources.as_file(REFERENCE_FILE) as default:
+        path = default if args.reference is None else cli_checks.readable_file(args.reference, "--reference")
         try:
-            tolerances = va.load_tolerances(path)
+            entries = va.load_reference_file(path)
         except ValueError as error:  # tomllib's syntax errors name no file
             message = str(error)
-            raise ValueError(message if str(path) in message else f"--tolerances {path}: {message}") from None
+            raise ValueError(message if str(path) in message else f"--reference {path}: {message}") from None
     run_b = {f"{b:g}" for b in config.scatterings}
-    referenced = {_b_label(name) for name in tolerances}
+    referenced = {_b_label(name) for name in entries}
     unreferenced = sorted(run_b - referenced, key=float)
     if unreferenced:
         known = ", ".join(sorted((b for b in referenced if b is not None), key=float)) or "none"
         message = f"{path} has no reference values for b = {', '.join(unreferenced)} (it has b = {known})"
         raise ValueError(
             f"--scatterings {' '.join(unreferenced)}: {message}; their quantities could not be checked: give "
-            "--no-check to run unchecked, or --update-reference --tolerances NEW.toml to make references"
+            "--no-check to run unchecked, or --update-reference --reference NEW.toml to make references"
         )
-    chosen = {name: t for name, t in tolerances.items() if _b_label(name) in run_b | {None}}
+    chosen = {name: t for name, t in entries.items() if _b_label(name) in run_b | {None}}
     return str(path), chosen
 
 
@@ -519,8 +521,8 @@ def main_validate(args: argparse.Namespace) -> int:
     """
     from mspsf.reports.html import write_report
 
-    if args.no_check and (args.update_reference or args.tolerances is not None):
-        raise ValueError("--no-check does not go with --tolerances or --update-reference; give one of them")
+    if args.no_check and (args.update_reference or args.reference is not None):
+        raise ValueError("--no-check does not go with --reference or --update-reference; give one of them")
     config = config_from_args(args)
     if args.calibration_runs != CALIBRATION_RUNS and not args.update_reference:
         raise ValueError("--calibration-runs goes with --update-reference only")
@@ -536,9 +538,9 @@ def main_validate(args: argparse.Namespace) -> int:
     store = Store(cli_checks.store_folder(args.store))
     reports = cli_checks.writable_folder(args.reports, "--reports")
     if args.update_reference:
-        target = _tolerance_target(args, config)
+        target = _reference_target(args, config)
     elif not args.no_check:
-        tolerance_name, references = _load_references(args, config)
+        reference_name, references = _load_references(args, config)
     run_dir = claim_run_folder(reports, content_key(config.to_dict())[:8])
     run_id = run_dir.name
     if not (args.no_check or args.update_reference):
@@ -553,8 +555,8 @@ def main_validate(args: argparse.Namespace) -> int:
         measured = result.measured
         if args.update_reference:
             calibration = calibration_runs(config, args.calibration_runs, store, args.backend, progress, pool)
-            references = reference_tolerances(measured, config, run_id, calibration)
-            va.write_tolerances(target, references)
+            references = reference_entries(measured, config, run_id, calibration)
+            va.write_reference_file(target, references)
             note = "\n".join(
                 [
                     f"Reference values written to {target} from this run.",
@@ -566,7 +568,7 @@ def main_validate(args: argparse.Namespace) -> int:
             note = "Not checked against reference values (--no-check)."
         else:
             note = (
-                f"References from {tolerance_name} ({len(references)} quantities for the b values of this "
+                f"References from {reference_name} ({len(references)} quantities for the b values of this "
                 "run)."
             )
         checks = (

@@ -1,4 +1,4 @@
-"""The validation run: Monte Carlo per scattering coefficient -> widths and fits -> report and tolerances.
+"""The validation run: Monte Carlo per b -> widths and fits -> report and the reference check.
 
 This module alone calls the engine and the analysis together. For each b it runs the tank in seed
 batches (cached in the store), measures the FWHM of the ``slice`` tally (the paper's estimator) and of
@@ -46,8 +46,8 @@ PAPER = {"s0": 8.0, "k": 2.0 / 3.0, "c_eff_over_c": 0.45}
 """The paper's values: shift 8 mean free paths, factor 2/3, c_eff / c about 0.45 (densest medium)."""
 QUICK_PHOTONS = 10_000_000
 REFERENCE_PHOTONS = 30_000_000
-REFERENCE_TOLERANCES = importlib.resources.files("mspsf") / "data" / "tolerances.toml"
-"""The reference tolerances shipped with the package (package data, ``mspsf/data/tolerances.toml``)."""
+REFERENCE_FILE = importlib.resources.files("mspsf") / "data" / "reference.toml"
+"""The reference file shipped with the package (package data, ``mspsf/data/reference.toml``)."""
 SLICE_IMAGE_HALF = 100.0
 """Half the lateral range of the stored laser-plane images (mm): where the beam is."""
 WIDTH_TALLIES = {"slice": "slice (paper's estimator)", "fluence_scattered": "scattered fluence"}

@@ -1,4 +1,4 @@
-"""Analysis of Monte Carlo tallies: profiles -> widths -> fits -> tolerances (arrays in, numbers out).
+"""Analysis of Monte Carlo tallies: profiles -> widths -> fits -> reference check (arrays in, numbers out).
 
 Pure numpy/scipy/xarray; never imports Dr.Jit or Mitsuba. Lengths are in mm, coefficients in 1/mm,
 the shift s0 in mean free paths (1/b). Modules, one job each:
@@ -19,7 +19,7 @@ the shift s0 in mean free paths (1/b). Modules, one job each:
 * :mod:`~mspsf.validate.dataset` - thin wrappers taking a Monte Carlo run's xarray dataset;
 * :mod:`~mspsf.validate.options` - :class:`SlabOptions`, every setting of the slab analysis in one object;
 * :mod:`~mspsf.validate.quantities` - names of checked quantities (``"s0[b=0.4611]"``);
-* :mod:`~mspsf.validate.tolerances` - reference files (values with standard errors);
+* :mod:`~mspsf.validate.reference_file` - reference files (values with standard errors);
 * :mod:`~mspsf.validate.regression` - the regression check against them;
 * :mod:`~mspsf.validate.examples` - a small synthetic dataset with known answers, for examples.
 
@@ -51,17 +51,17 @@ from mspsf.validate.jackknife import jackknife, jackknife_estimate, jackknife_in
 from mspsf.validate.options import SlabOptions
 from mspsf.validate.profiles import Profile, bin_edges, cross_section, cross_sections, subtract_uncollided
 from mspsf.validate.quantities import collect_quantities, quantity_name
+from mspsf.validate.reference_file import (
+    ReferenceEntry,
+    Source,
+    calibration_warnings,
+    load_reference_file,
+    reference_entries_from_measured,
+    write_reference_file,
+)
 from mspsf.validate.regression import FAILING, CheckResult, all_passed, check, summarize
 from mspsf.validate.rms import rms_width
 from mspsf.validate.shift_factor import ShiftFactorFit, fit_shift_factor, fwhm_model
-from mspsf.validate.tolerances import (
-    Source,
-    Tolerance,
-    calibration_warnings,
-    load_tolerances,
-    tolerances_from_measured,
-    write_tolerances,
-)
 
 __all__ = [
     "FAILING",
@@ -72,10 +72,10 @@ __all__ = [
     "Estimate",
     "GaussianFit",
     "Profile",
+    "ReferenceEntry",
     "ShiftFactorFit",
     "SlabOptions",
     "Source",
-    "Tolerance",
     "all_passed",
     "attenuation_from_batches",
     "attenuation_from_dataset",
@@ -96,12 +96,13 @@ __all__ = [
     "jackknife",
     "jackknife_estimate",
     "jackknife_interval",
-    "load_tolerances",
+    "load_reference_file",
     "medium_from_dataset",
     "missed_fraction",
     "peak_height",
     "profiles_from_dataset",
     "quantity_name",
+    "reference_entries_from_measured",
     "rms_width",
     "scene_fit_range",
     "shift_factor_from_dataset",
@@ -109,9 +110,8 @@ __all__ = [
     "standard_error",
     "subtract_uncollided",
     "summarize",
-    "tolerances_from_measured",
     "width_quantities",
     "width_table",
     "widths_from_dataset",
-    "write_tolerances",
+    "write_reference_file",
 ]

@@ -14,11 +14,11 @@ gives is measured in ``docs/validation.md``.
 * a quantity in the file but not measured is ``"missing"``; one measured but not in the file is
   ``"unreferenced"``; a measured NaN is ``"nan"``. All three fail and name the quantity.
 * a measured value whose interval half-width exceeds
-  :func:`~mspsf.validate.tolerances.resolution_limit` (10 % of the value, or the family's floor), or
+  :func:`~mspsf.validate.reference_file.resolution_limit` (10 % of the value, or the family's floor), or
   which has no interval, is ``"unresolved"`` at the run's photon count, and fails.
 * an informational entry (the file gives the reason: NaN in the reference, or a value or an interval
   the quick default cannot be trusted to resolve, see
-  :func:`~mspsf.validate.tolerances.tolerances_from_measured`) is ``"informational"`` whatever its
+  :func:`~mspsf.validate.reference_file.reference_entries_from_measured`) is ``"informational"`` whatever its
   outcome: reported with the outcome it would have had, never a
   failure.
 """
@@ -32,7 +32,13 @@ from pathlib import Path
 from typing import Literal
 
 from mspsf.validate.estimate import Estimate, as_estimate, critical_value, welch_dof
-from mspsf.validate.tolerances import Source, Tolerance, load_tolerances, resolution_limit, stderr_of
+from mspsf.validate.reference_file import (
+    ReferenceEntry,
+    Source,
+    load_reference_file,
+    resolution_limit,
+    stderr_of,
+)
 
 __all__ = [
     "FAILING",
@@ -121,7 +127,7 @@ class _Setting:
 
 
 def _outcome(
-    name: str, tol: Tolerance, est: Estimate, setting: _Setting
+    name: str, tol: ReferenceEntry, est: Estimate, setting: _Setting
 ) -> tuple[Status, str, tuple[float, ...]]:
     """The status, message and (deviation, allowed, score, critical) of one quantity, as if the entry
     were checked (an informational entry is turned into ``"informational"`` by the caller)."""
@@ -159,7 +165,7 @@ def _outcome(
     )
 
 
-def _one(name: str, tol: Tolerance, est: Estimate, setting: _Setting, checked: bool) -> CheckResult:
+def _one(name: str, tol: ReferenceEntry, est: Estimate, setting: _Setting, checked: bool) -> CheckResult:
     """Check one measured quantity against its reference entry; one not ``checked`` (informational at
     this photon count) never fails."""
     status, message, numbers = _outcome(name, tol, est, setting)
@@ -175,7 +181,7 @@ def _one(name: str, tol: Tolerance, est: Estimate, setting: _Setting, checked: b
 
 def check(
     measured: Mapping[str, Estimate | float],
-    tolerances: Mapping[str, Tolerance] | str | Path,
+    references: Mapping[str, ReferenceEntry] | str | Path,
     *,
     run_dof: float,
     photons: int | None = None,
@@ -187,8 +193,8 @@ def check(
     ----------
     measured : mapping
         Quantity name -> :class:`Estimate` of this run.
-    tolerances : mapping or path
-        From :func:`mspsf.validate.tolerances.load_tolerances` (or the file's path).
+    references : mapping or path
+        From :func:`mspsf.validate.reference_file.load_reference_file` (or the file's path).
     run_dof : float
         Degrees of freedom of this run's standard errors (seed batches - 1).
     photons : int, optional
@@ -204,7 +210,7 @@ def check(
     Examples
     --------
     >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
-    >>> tol = {"s0[b=0.4611]": Tolerance("s0[b=0.4611]", 6.2, 0.03, 7, source=src)}
+    >>> tol = {"s0[b=0.4611]": ReferenceEntry("s0[b=0.4611]", 6.2, 0.03, 7, source=src)}
     >>> [r.status for r in check({"s0[b=0.4611]": Estimate(6.25, 6.1, 6.4, stderr=0.06)}, tol, run_dof=7)]
     ['pass']
     >>> r = check({"s0[b=0.4611]": Estimate(6.8, 6.65, 6.95, stderr=0.06)}, tol, run_dof=7)[0]
@@ -215,16 +221,16 @@ def check(
     >>> [r.status for r in check({"k[b=0.2]": 0.7}, tol, run_dof=7)]
     ['missing', 'unreferenced']
     """
-    if isinstance(tolerances, (str, Path)):
-        tolerances = load_tolerances(tolerances)
+    if isinstance(references, (str, Path)):
+        references = load_reference_file(references)
     if not run_dof > 0:
         raise ValueError(f"run_dof = {run_dof!r} is not valid; expected > 0 (seed batches - 1)")
     shown_photons = "this photon count" if photons is None else f"{photons:.3g} photons"
-    n_entries = max(1, sum(tol.checked_at(photons) for tol in tolerances.values()))
+    n_entries = max(1, sum(tol.checked_at(photons) for tol in references.values()))
     setting = _Setting(n_entries, run_dof, alpha, shown_photons)
     results: list[CheckResult] = []
     nan = math.nan
-    for name, tol in tolerances.items():
+    for name, tol in references.items():
         if name not in measured:
             results.append(
                 CheckResult(
@@ -244,7 +250,7 @@ def check(
             continue
         results.append(_one(name, tol, as_estimate(measured[name]), setting, checked=tol.checked_at(photons)))
     for name, value in measured.items():
-        if name in tolerances:
+        if name in references:
             continue
         est = as_estimate(value)
         results.append(
@@ -268,7 +274,7 @@ def all_passed(results: list[CheckResult]) -> bool:
     """True when no result has a failing status.
 
     >>> src = Source("r1", 10**6, "2025-01-07", "0.1.0")
-    >>> tol = {"k[b=0.1]": Tolerance("k[b=0.1]", 0.667, 0.01, 7, source=src)}
+    >>> tol = {"k[b=0.1]": ReferenceEntry("k[b=0.1]", 0.667, 0.01, 7, source=src)}
     >>> all_passed(check({"k[b=0.1]": Estimate(0.66, 0.64, 0.68, stderr=0.01)}, tol, run_dof=7))
     True
     """
@@ -279,7 +285,7 @@ def summarize(results: list[CheckResult]) -> str:
     """A count per status, then the message of every result that failed.
 
     >>> src = Source("r1", 10**6, "2025-01-07", "0.1.0")
-    >>> tol = {"k[b=0.1]": Tolerance("k[b=0.1]", 0.667, 0.01, 7, source=src)}
+    >>> tol = {"k[b=0.1]": ReferenceEntry("k[b=0.1]", 0.667, 0.01, 7, source=src)}
     >>> print(summarize(check({"k[b=0.1]": Estimate(0.66, 0.64, 0.68, stderr=0.01)}, tol, run_dof=7)))
     1 checked: 1 pass
     """
@@ -291,7 +297,7 @@ def summarize(results: list[CheckResult]) -> str:
 
 
 def calibration_failures(
-    tolerances: Mapping[str, Tolerance],
+    references: Mapping[str, ReferenceEntry],
     calibration: list[Mapping[str, Estimate]],
     *,
     run_dof: float,
@@ -304,7 +310,7 @@ def calibration_failures(
     ``--update-reference`` prints.
 
     >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
-    >>> tol = {"k[b=1]": Tolerance("k[b=1]", 0.5, 0.001, 7, source=src)}
+    >>> tol = {"k[b=1]": ReferenceEntry("k[b=1]", 0.5, 0.001, 7, source=src)}
     >>> runs = [{"k[b=1]": Estimate(v, v - 0.01, v + 0.01, stderr=0.004)} for v in (0.5, 0.7)]
     >>> calibration_failures(tol, runs, run_dof=7, photons=10**7)
     [[], ['k[b=1] (+48.5 sigma)']]
@@ -312,8 +318,8 @@ def calibration_failures(
     out = []
     for run in calibration:
         failed = []
-        for result in check(run, tolerances, run_dof=run_dof, photons=photons, alpha=alpha):
-            if result.name in tolerances and not result.passed:
+        for result in check(run, references, run_dof=run_dof, photons=photons, alpha=alpha):
+            if result.name in references and not result.passed:
                 shown = f"{result.score:+.1f} sigma" if math.isfinite(result.score) else result.status
                 failed.append(f"{result.name} ({shown})")
         out.append(failed)

@@ -202,7 +202,7 @@ class ShiftFactorFit:
         )
 
     def quantities(self, interval: str = "batches") -> dict[str, Estimate]:
-        """``{"s0[b=...]": ..., "k[b=...]": ...}`` for :func:`mspsf.validate.tolerances.check`.
+        """``{"s0[b=...]": ..., "k[b=...]": ...}`` for :func:`mspsf.validate.reference_file.check`.
 
         ``interval="batches"`` gives the intervals over seed batches where they were computed (a
         value without one, with its reason, where they failed: the covariance interval would claim a

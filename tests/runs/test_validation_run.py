@@ -11,7 +11,7 @@ from mspsf.cli import build_parser
 from mspsf.reports.figures import ALL_FIGURES
 from mspsf.runs.validate_job import main_validate
 from mspsf.runs.validation import ValidationConfig
-from mspsf.validate import load_tolerances, write_tolerances
+from mspsf.validate import load_reference_file, write_reference_file
 
 
 def _args(tmp_path, *extra, quiet=True):
@@ -36,8 +36,8 @@ def _args(tmp_path, *extra, quiet=True):
             str(tmp_path / "store"),
             "--reports",
             str(tmp_path / "reports"),
-            "--tolerances",
-            str(tmp_path / "tolerances.toml"),
+            "--reference",
+            str(tmp_path / "reference.toml"),
             *extra,
         ]
     )
@@ -111,16 +111,16 @@ def test_rerun_uses_the_store_and_passes_its_reference(reference_run, monkeypatc
 
 def test_perturbed_reference_fails_and_names_the_quantity(reference_run, capsys):
     tmp_path, _ = reference_run
-    path = tmp_path / "tolerances.toml"
-    tolerances = load_tolerances(path)
+    path = tmp_path / "reference.toml"
+    tolerances = load_reference_file(path)
     name = next(n for n, t in tolerances.items() if t.checked and "b=0.2" in n)  # resolved: compared
     t = tolerances[name]
     moved = t.reference + 30 * math.hypot(t.stderr, t.stderr)  # beyond any t* of a 3-batch run
     tolerances[name] = type(t)(name, moved, t.stderr, t.dof, source=t.source)
     perturbed = tmp_path / "perturbed.toml"
-    write_tolerances(perturbed, tolerances)
+    write_reference_file(perturbed, tolerances)
     args = _args(tmp_path)
-    args.tolerances = str(perturbed)
+    args.reference = str(perturbed)
     assert main_validate(args) == 1
     assert name in capsys.readouterr().err
 

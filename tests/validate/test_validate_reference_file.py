@@ -11,16 +11,16 @@ import pytest
 
 from mspsf.validate import (
     Estimate,
+    ReferenceEntry,
     Source,
-    Tolerance,
     all_passed,
     calibration_warnings,
     check,
-    load_tolerances,
+    load_reference_file,
     quantity_name,
+    reference_entries_from_measured,
     summarize,
-    tolerances_from_measured,
-    write_tolerances,
+    write_reference_file,
 )
 from mspsf.validate.estimate import t_quantile
 from mspsf.validate.regression import calibration_failures, critical_value
@@ -36,14 +36,14 @@ def est(value: float, stderr: float) -> Estimate:
     )
 
 
-def reference() -> dict[str, Tolerance]:
+def reference() -> dict[str, ReferenceEntry]:
     names = {
         quantity_name("s0", b=0.4611): (6.2, 0.03),
         quantity_name("k", b=0.4611): (0.445, 0.0025),
         quantity_name("c_eff_over_c", b=0.4611): (0.30, 0.0005),
         quantity_name("fwhm", b=0.4611, x=60): (12.3, 0.05),
     }
-    return {name: Tolerance(name, ref, se, 7, source=SRC) for name, (ref, se) in names.items()}
+    return {name: ReferenceEntry(name, ref, se, 7, source=SRC) for name, (ref, se) in names.items()}
 
 
 def test_equal_to_the_reference_passes() -> None:
@@ -104,12 +104,14 @@ def test_false_alarm_rate_of_the_rule_is_at_most_alpha() -> None:
         }
         se_ref = ref.std(axis=1, ddof=1) / math.sqrt(batches)
         tol = {
-            n: Tolerance(n, 100 + r.mean(), se, 7, source=SRC)
+            n: ReferenceEntry(n, 100 + r.mean(), se, 7, source=SRC)
             for n, r, se in zip(names, ref, se_ref, strict=True)
         }
         alarms += not all_passed(check(measured, tol, run_dof=7))
         if run_index < 50:
-            moved = {n: Tolerance(n, t.reference + shift, t.stderr, 7, source=SRC) for n, t in tol.items()}
+            moved = {
+                n: ReferenceEntry(n, t.reference + shift, t.stderr, 7, source=SRC) for n, t in tol.items()
+            }
             caught += not all_passed(check(measured, moved, run_dof=7))
     rate = alarms / runs
     assert rate <= 0.05 + 3 * math.sqrt(0.05 * 0.95 / runs), rate
@@ -122,7 +124,9 @@ def test_unresolved_fails_and_informational_never_does() -> None:
     r = check({name: wide}, reference(), run_dof=7, photons=10**6)
     assert r[0].status == "unresolved" and "UNRESOLVED s0[b=0.4611] at 1e+06 photons" in r[0].message
     assert check({name: Estimate(6.2)}, reference(), run_dof=7)[0].status == "unresolved"  # no interval
-    info = {name: Tolerance(name, 6.2, 0.03, 7, source=SRC, informational="slab estimator, noisy at 1e7")}
+    info = {
+        name: ReferenceEntry(name, 6.2, 0.03, 7, source=SRC, informational="slab estimator, noisy at 1e7")
+    }
     r = check({name: wide}, info, run_dof=7)[0]
     assert r.status == "informational" and r.passed and "slab estimator" in r.message
     moved = check({name: est(9.0, 0.03)}, info, run_dof=7)[0]  # resolved and far off: still only reported
@@ -145,10 +149,14 @@ def test_nan_missing_and_unreferenced_fail_naming_the_quantity() -> None:
 
 def test_informational_nan_reference_round_trips_and_never_fails(tmp_path: Path) -> None:
     name = "s0_slice[b=0.05]"
-    tol = {name: Tolerance(name, math.nan, math.nan, 7, source=SRC, informational="NaN in the reference run")}
+    tol = {
+        name: ReferenceEntry(
+            name, math.nan, math.nan, 7, source=SRC, informational="NaN in the reference run"
+        )
+    }
     path = tmp_path / "t.toml"
-    write_tolerances(path, tol)
-    loaded = load_tolerances(path)[name]
+    write_reference_file(path, tol)
+    loaded = load_reference_file(path)[name]
     assert math.isnan(loaded.reference) and loaded.informational == "NaN in the reference run"
     for value in (Estimate.failed("empty"), est(6.0, 0.1)):
         assert check({name: value}, tol, run_dof=7)[0].status == "informational"
@@ -156,11 +164,11 @@ def test_informational_nan_reference_round_trips_and_never_fails(tmp_path: Path)
 
 def test_write_load_round_trip(tmp_path: Path) -> None:
     tol = reference()
-    path = tmp_path / "tolerances.toml"
-    write_tolerances(path, tol)
+    path = tmp_path / "reference.toml"
+    write_reference_file(path, tol)
     text = path.read_text()
     assert "[source]" in text and 'run_id = "20261215-ref"' in text and "format = 2" in text
-    assert load_tolerances(path) == tol
+    assert load_reference_file(path) == tol
     measured = {n: est(t.reference, t.stderr) for n, t in tol.items()}
     assert [r.status for r in check(measured, path, run_dof=7)] == ["pass"] * 4
 
@@ -168,10 +176,10 @@ def test_write_load_round_trip(tmp_path: Path) -> None:
 def test_per_quantity_sources_round_trip(tmp_path: Path) -> None:
     other = Source("2025-02-01-thin", 10**8, "2025-02-01", "0.1.0+g000000000000", note="cuda backend")
     tol = reference()
-    tol["s0[b=0.4611]"] = Tolerance("s0[b=0.4611]", 6.2, 0.02, 15, source=other)
+    tol["s0[b=0.4611]"] = ReferenceEntry("s0[b=0.4611]", 6.2, 0.02, 15, source=other)
     path = tmp_path / "t.toml"
-    write_tolerances(path, tol)
-    loaded = load_tolerances(path)
+    write_reference_file(path, tol)
+    loaded = load_reference_file(path)
     assert loaded == tol and loaded["s0[b=0.4611]"].source.note == "cuda backend"
 
 
@@ -199,21 +207,21 @@ def test_bad_files_raise_naming_the_problem(tmp_path: Path, body: str, needle: s
     path = tmp_path / "bad.toml"
     path.write_text("format = 2\n" + HEADER + body)
     with pytest.raises(ValueError, match=needle):
-        load_tolerances(path)
+        load_reference_file(path)
 
 
 def test_old_format_is_refused_with_the_way_out(tmp_path: Path) -> None:
     path = tmp_path / "old.toml"
     path.write_text("format = 1\n" + HEADER + '[quantities."s0"]\nreference = 8.0\nabs_tol = 0.5\n')
     with pytest.raises(ValueError, match=r"format = 1 is not supported.*--update-reference"):
-        load_tolerances(path)
+        load_reference_file(path)
 
 
 def test_missing_source_raises(tmp_path: Path) -> None:
     path = tmp_path / "nosource.toml"
     path.write_text('format = 2\n[quantities."s0"]\nreference = 8.0\nstderr = 0.5\ndof = 7\n')
     with pytest.raises(ValueError, match="no source"):
-        load_tolerances(path)
+        load_reference_file(path)
 
 
 def test_tolerances_from_measured_marks_what_the_quick_run_cannot_resolve() -> None:
@@ -225,7 +233,7 @@ def test_tolerances_from_measured_marks_what_the_quick_run_cannot_resolve() -> N
         "k[b=0.05]": Estimate.failed("fit range is empty"),
         "fwhm[b=0.05,x=60]": Estimate(3.0, reason="3 of 8 jackknife replicates are NaN: no interval"),
     }
-    tol = tolerances_from_measured(measured, source=SRC, dof=7, check_photons=10**7)
+    tol = reference_entries_from_measured(measured, source=SRC, dof=7, check_photons=10**7)
     assert list(tol) == list(measured)
     assert tol["s0[b=0.4611]"].checked and tol["s0[b=0.4611]"].stderr == 0.03
     assert "may be unresolved at 1e+07 photons" in tol["k[b=0.1]"].informational
@@ -256,7 +264,7 @@ def test_calibration_runs_mark_only_what_they_do_not_resolve() -> None:
         run["offset[b=1]"] = est(11.0 + rng.normal(0, 0.1), 0.1)
         runs.append(run)
     runs[3]["wide[b=1]"] = est(10.0, 0.5)  # half-width 1.2 > 10 % of 10 / 1.2
-    tol = tolerances_from_measured(reference, source=SRC, dof=7, check_photons=10**7, calibration=runs)
+    tol = reference_entries_from_measured(reference, source=SRC, dof=7, check_photons=10**7, calibration=runs)
     assert [n for n in names if tol[n].checked] == names[:3]
     assert "unresolved" in tol["wide[b=1]"].informational and tol["wide[b=1]"].resolves_at > 10**7
     warnings = calibration_warnings(tol, runs, dof=7)
@@ -264,7 +272,7 @@ def test_calibration_runs_mark_only_what_they_do_not_resolve() -> None:
     assert warnings[0].startswith("overdispersed[b=1]: its standard errors understate the scatter")
     assert warnings[1].startswith("offset[b=1]: its value depends on the photon count")
     with pytest.raises(ValueError, match="calibration has 1 run"):
-        tolerances_from_measured(reference, source=SRC, dof=7, calibration=runs[:1])
+        reference_entries_from_measured(reference, source=SRC, dof=7, calibration=runs[:1])
 
 
 def test_an_unresolved_entry_is_checked_from_the_photons_that_resolve_it(tmp_path: Path) -> None:
@@ -275,15 +283,15 @@ def test_an_unresolved_entry_is_checked_from_the_photons_that_resolve_it(tmp_pat
     survives the file's round trip, and the Bonferroni critical value counts the entry only where it is
     checked."""
     measured = {"s0[b=0.4611]": est(6.2, 0.03), "k[b=0.1]": est(0.4, 0.01)}
-    tol = tolerances_from_measured(measured, source=SRC, dof=7, check_photons=10**7)
+    tol = reference_entries_from_measured(measured, source=SRC, dof=7, check_photons=10**7)
     entry = tol["k[b=0.1]"]
     predicted = T7 * 0.01 * math.sqrt(3)
     expected = 10**7 * (predicted * 1.7 / 0.04) ** 2
     assert expected <= entry.resolves_at < expected * 1.1  # rounded up to two digits
     assert f"checked from {entry.resolves_at:.2g} photons" in entry.informational
     path = tmp_path / "ref.toml"
-    write_tolerances(path, tol)
-    assert load_tolerances(path)["k[b=0.1]"].resolves_at == entry.resolves_at
+    write_reference_file(path, tol)
+    assert load_reference_file(path)["k[b=0.1]"].resolves_at == entry.resolves_at
     off = {"s0[b=0.4611]": est(6.2, 0.03), "k[b=0.1]": est(0.4 + 20 * 0.01, 0.01)}
     low, high = (
         {r.name: r for r in check(off, tol, run_dof=7, photons=photons)}
@@ -300,7 +308,7 @@ def test_a_failed_calibration_run_silences_nothing() -> None:
     reference = {"k[b=1]": est(10.0, 0.05)}
     runs = [{"k[b=1]": est(10.0, 0.1)} for _ in range(10)]
     runs[4] = {"k[b=1]": est(15.0, 0.1)}
-    tol = tolerances_from_measured(reference, source=SRC, dof=7, check_photons=10**7, calibration=runs)
+    tol = reference_entries_from_measured(reference, source=SRC, dof=7, check_photons=10**7, calibration=runs)
     assert tol["k[b=1]"].checked
     failures = calibration_failures(tol, runs, run_dof=7, photons=10**7)
     assert [bool(f) for f in failures] == [i == 4 for i in range(10)]

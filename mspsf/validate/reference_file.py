@@ -66,17 +66,17 @@ __all__ = [
     "RESOLUTION",
     "RESOLUTION_FLOORS",
     "RESOLUTION_MARGIN",
+    "ReferenceEntry",
     "Source",
-    "Tolerance",
     "base_name",
     "calibration_warnings",
-    "load_tolerances",
+    "load_reference_file",
     "predicted_half_width",
     "predicted_unresolved",
+    "reference_entries_from_measured",
     "resolution_limit",
     "stderr_of",
-    "tolerances_from_measured",
-    "write_tolerances",
+    "write_reference_file",
 ]
 
 FORMAT_VERSION = 2
@@ -92,7 +92,7 @@ MAX_SCATTER_RATIO = 2.0
 times their standard errors (for honest errors the ratio over 20 runs lies within 0.6-1.4 in 98 % of
 cases)."""
 RESOLUTION_MARGIN = 1.7
-"""``tolerances_from_measured`` marks an entry informational when its predicted half-width at the
+"""``reference_entries_from_measured`` marks an entry informational when its predicted half-width at the
 check's photon count exceeds ``resolution_limit / RESOLUTION_MARGIN``: a jackknife standard error over
 8 batches scatters like ``sqrt(chi2_7 / 7)``, which exceeds 1.7 in 0.5 % of runs, so an entry predicted
 resolved is seldom found unresolved by chance."""
@@ -197,14 +197,14 @@ class Source:
 
 
 @dataclass(frozen=True)
-class Tolerance:
+class ReferenceEntry:
     """The reference of one quantity: value, standard error, degrees of freedom, provenance.
 
     ``reference`` and ``stderr`` must be finite (``stderr >= 0``) unless ``informational`` gives the
     reason they are not.
 
     >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
-    >>> t = Tolerance("k_radial_slice[b=0.4611]", 0.445, stderr=0.0025, dof=7, source=src)
+    >>> t = ReferenceEntry("k_radial_slice[b=0.4611]", 0.445, stderr=0.0025, dof=7, source=src)
     >>> t.checked, t.unit
     (True, '1')
     """
@@ -280,7 +280,7 @@ def _source_from(data: Mapping[str, Any] | None, default: Source | None, where: 
     return Source.from_dict(data, where)
 
 
-def load_tolerances(path: str | Path) -> dict[str, Tolerance]:
+def load_reference_file(path: str | Path) -> dict[str, ReferenceEntry]:
     """Read a reference file; ValueError naming the quantity and key for any bad entry.
 
     Examples
@@ -299,9 +299,9 @@ def load_tolerances(path: str | Path) -> dict[str, Tolerance]:
     ... dof = 7
     ... '''
     >>> with tempfile.TemporaryDirectory() as d:
-    ...     p = os.path.join(d, "tolerances.toml")
+    ...     p = os.path.join(d, "reference.toml")
     ...     _ = open(p, "w").write(text)
-    ...     tol = load_tolerances(p)
+    ...     tol = load_reference_file(p)
     >>> tol["s0_radial_slice[b=0.4611]"].stderr, tol["s0_radial_slice[b=0.4611]"].source.date
     (0.028, '2026-12-15')
     """
@@ -317,7 +317,7 @@ def load_tolerances(path: str | Path) -> dict[str, Tolerance]:
     quantities = data.get("quantities", {})
     if not isinstance(quantities, Mapping):
         raise ValueError(f"{path}: 'quantities' is not a table")
-    out: dict[str, Tolerance] = {}
+    out: dict[str, ReferenceEntry] = {}
     for name, entry in quantities.items():
         if not isinstance(entry, Mapping):
             raise ValueError(f"{path}: quantity {name!r} is not a table")
@@ -327,7 +327,7 @@ def load_tolerances(path: str | Path) -> dict[str, Tolerance]:
         unknown = set(entry) - _KEYS
         if unknown:
             raise ValueError(f"{path}: quantity {name!r} has unknown keys {sorted(unknown)}")
-        out[name] = Tolerance(
+        out[name] = ReferenceEntry(
             name,
             entry["reference"],
             entry["stderr"],
@@ -341,22 +341,24 @@ def load_tolerances(path: str | Path) -> dict[str, Tolerance]:
     return out
 
 
-def write_tolerances(path: str | Path, tolerances: Mapping[str, Tolerance] | list[Tolerance]) -> None:
+def write_reference_file(
+    path: str | Path, entries: Mapping[str, ReferenceEntry] | list[ReferenceEntry]
+) -> None:
     """Write a reference file (``tomli-w``). A source shared by all quantities goes to ``[source]``.
 
     Examples
     --------
     >>> import tempfile, os
     >>> src = Source("r1", 10**6, "2025-01-07", "0.1.0")
-    >>> tol = {"k[b=0.4611]": Tolerance("k[b=0.4611]", 0.667, 0.01, 7, source=src)}
+    >>> tol = {"k[b=0.4611]": ReferenceEntry("k[b=0.4611]", 0.667, 0.01, 7, source=src)}
     >>> with tempfile.TemporaryDirectory() as d:
-    ...     write_tolerances(os.path.join(d, "t.toml"), tol)
-    ...     load_tolerances(os.path.join(d, "t.toml")) == tol
+    ...     write_reference_file(os.path.join(d, "t.toml"), tol)
+    ...     load_reference_file(os.path.join(d, "t.toml")) == tol
     True
     """
     import tomli_w
 
-    items = list(tolerances.values()) if isinstance(tolerances, Mapping) else list(tolerances)
+    items = list(entries.values()) if isinstance(entries, Mapping) else list(entries)
     sources = {t.source for t in items}
     shared = sources.pop() if len(sources) == 1 else None
     data: dict[str, Any] = {"format": FORMAT_VERSION}
@@ -379,7 +381,7 @@ def _calibration_reason(
     name: str, reference: Estimate, runs: list[Estimate], photons: int
 ) -> tuple[str, int]:
     """Why the calibration runs (independent runs at the check's photon count) make an entry
-    informational, or "" (the rules: see :func:`tolerances_from_measured`), and the photons from
+    informational, or "" (the rules: see :func:`reference_entries_from_measured`), and the photons from
     which it is checked (0: never)."""
     k = len(runs)
     bad = sum(not (e.ok and e.has_interval) for e in runs)
@@ -398,7 +400,7 @@ def _calibration_reason(
 
 
 def calibration_warnings(
-    references: Mapping[str, Tolerance],
+    references: Mapping[str, ReferenceEntry],
     calibration: Sequence[Mapping[str, Estimate]],
     *,
     dof: float,
@@ -410,7 +412,8 @@ def calibration_warnings(
     depends on the photon count). They stay checked: such an entry is a cause to find, not one to
     silence.
 
-    >>> ref = {"k[b=1]": Tolerance("k[b=1]", 10.0, 0.08, 7, source=Source("r1", 10**7, "2026-12-21", "0"))}
+    >>> source = Source("r1", 10**7, "2026-12-21", "0")
+    >>> ref = {"k[b=1]": ReferenceEntry("k[b=1]", 10.0, 0.08, 7, source=source)}
     >>> runs = [{"k[b=1]": Estimate(v, v - 0.2, v + 0.2, stderr=0.08)} for v in (10.0, 10.1, 12.0, 9.9)]
     >>> calibration_warnings(ref, runs, dof=7)[0][:40]
     'k[b=1]: its standard errors understate t'
@@ -465,12 +468,12 @@ def predicted_half_width(
     return t_quantile(level, dof) * stderr * math.sqrt(photons / at_photons)
 
 
-def predicted_unresolved(tolerances: Mapping[str, Tolerance], photons: float) -> dict[str, float]:
+def predicted_unresolved(references: Mapping[str, ReferenceEntry], photons: float) -> dict[str, float]:
     """The checked entries predicted unresolved at ``photons`` per b (their predicted 95 % half-width
     above :func:`resolution_limit`), each with the photons per b that would resolve it with
     :data:`RESOLUTION_MARGIN` to spare."""
     out = {}
-    for name, tol in tolerances.items():
+    for name, tol in references.items():
         if not tol.checked or tol.source is None:
             continue
         limit = resolution_limit(name, tol.reference)
@@ -482,7 +485,7 @@ def predicted_unresolved(tolerances: Mapping[str, Tolerance], photons: float) ->
     return out
 
 
-def tolerances_from_measured(
+def reference_entries_from_measured(
     measured: Mapping[str, Estimate | float],
     *,
     source: Source,
@@ -490,7 +493,7 @@ def tolerances_from_measured(
     check_photons: int | None = None,
     calibration: Sequence[Mapping[str, Estimate]] = (),
     level: float = 0.95,
-) -> dict[str, Tolerance]:
+) -> dict[str, ReferenceEntry]:
     """Reference entries from a reference run's measurements, one per quantity, none dropped.
 
     Parameters
@@ -522,7 +525,7 @@ def tolerances_from_measured(
     is reported, never silenced.
 
     >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
-    >>> t = tolerances_from_measured({"s0[b=0.2]": Estimate(7.1, 7.0, 7.2, stderr=0.04),
+    >>> t = reference_entries_from_measured({"s0[b=0.2]": Estimate(7.1, 7.0, 7.2, stderr=0.04),
     ...     "k[b=0.2]": Estimate(0.7, 0.5, 0.9, stderr=0.08), "k[b=0.05]": Estimate.failed("empty")},
     ...     source=src, dof=7, check_photons=10**7)
     >>> [bool(e.informational) for e in t.values()], t["k[b=0.05]"].informational
@@ -533,7 +536,7 @@ def tolerances_from_measured(
         raise ValueError(f"check_photons = {check_photons!r} is not valid; expected > 0")
     if len(calibration) == 1:
         raise ValueError("calibration has 1 run; give none or at least 2 (their scatter is compared)")
-    out: dict[str, Tolerance] = {}
+    out: dict[str, ReferenceEntry] = {}
     for name, value in measured.items():
         est = as_estimate(value)
         stderr = stderr_of(est, dof)
@@ -555,7 +558,7 @@ def tolerances_from_measured(
         elif calibration:
             runs = [as_estimate(run.get(name, Estimate.failed("not measured"))) for run in calibration]
             reason, resolves_at = _calibration_reason(name, est, runs, check)
-        out[name] = Tolerance(
+        out[name] = ReferenceEntry(
             name, est.value, stderr, dof, source=source, informational=reason, resolves_at=resolves_at
         )
     return out

@@ -21,7 +21,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import NullLocator
 
-from mspsf.runs.claims import PAPER_CLAIMS, is_default
+from mspsf.model.paper_values import PAPER_VALUES
+from mspsf.runs.claims import is_default
 
 VERDICT_COLOURS = {"consistent": "tab:green", "inconsistent": "tab:red", "unresolved": "0.5"}
 """Marker colour of each verdict (its word before the colon)."""
@@ -51,7 +52,7 @@ def _against_b(ax: plt.Axes, rows: list[dict], name: str, label: str) -> None:
     shown = [row for row in rows if math.isfinite(row["measured"])]
     for row in shown:
         _errorbar(ax, row["b [1/mm]"], row)
-    ax.axhline(PAPER_CLAIMS[name], color="k", ls="--", lw=1)
+    ax.axhline(PAPER_VALUES[name], color="k", ls="--", lw=1)
     ax.set_xscale("log")
     ax.xaxis.set_minor_locator(NullLocator())
     ax.set_xticks([row["b [1/mm]"] for row in shown], [f"{row['b [1/mm]']:g}" for row in shown])
@@ -69,7 +70,7 @@ def _attenuation_panel(ax: plt.Axes, rows: list[dict]) -> None:
         width = 4 if is_default(row) else 1.5
         ax.hlines(row["measured"], start, end, color=_colour(row), lw=width, gid="fit range")
         _errorbar(ax, (start + end) / 2, row, marker="s" if is_default(row) else "o")
-    ax.axhline(PAPER_CLAIMS["c_eff_over_c"], color="k", ls="--", lw=1)
+    ax.axhline(PAPER_VALUES["c_eff_over_c"], color="k", ls="--", lw=1)
     b = f"b = {rows[0]['b [1/mm]']:g} /mm" if rows else "no row"
     ax.set_title(f"c_eff / c, {b}")
     ax.set_xlabel("fit range [mm] (thick: the default)")

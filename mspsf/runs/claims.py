@@ -20,11 +20,11 @@ import xarray as xr
 
 from mspsf import model
 from mspsf import validate as va
+from mspsf.model.paper_values import PAPER_VALUES
 
 __all__ = [
     "CLAIM_RESOLUTION",
     "DEFAULT_MARK",
-    "PAPER_CLAIMS",
     "claims_rows",
     "compact_rows",
     "interval_text",
@@ -32,9 +32,6 @@ __all__ = [
     "verdict",
 ]
 
-PAPER_CLAIMS = {"s0": 8.0, "k": 2.0 / 3.0, "c_eff_over_c": 0.45}
-"""The paper's values: the onset shift in mean free paths (section 3.3), the correction factor on
-eq. 1's variance (section 3.2), the effective attenuation of the densest medium (Fig. 5)."""
 CLAIM_RESOLUTION = 0.10
 """The largest interval half-width, as a share of the paper's value, at which a claim is judged: the
 interval then tells the paper's value from one 10 % away (the same share as the regression check's
@@ -99,7 +96,7 @@ def _sensitivity_estimate(row: dict, name: str) -> va.Estimate:
 def _fit_rows(b: float, measured: dict[str, va.Estimate], sensitivity: list[dict]) -> list[dict]:
     rows = []
     for name, claim in (("s0", "s0 = 8 mean free paths"), ("k", "k = 2/3")):
-        claimed = PAPER_CLAIMS[name]
+        claimed = PAPER_VALUES[name]
         variants = [
             (f"{name}_radial_slice", "radial estimator, first collisions out, core FWHM, 5 deg (default)"),
             (f"{name}_slice", "slab |y| < 2 mm, every order, naive FWHM, 5 deg (the paper's literal one)"),
@@ -121,7 +118,7 @@ def _fit_rows(b: float, measured: dict[str, va.Estimate], sensitivity: list[dict
 def _attenuation_rows(
     config: Any, main: xr.Dataset, measured: dict[str, va.Estimate], b: float
 ) -> list[dict]:
-    claim, claimed = "c_eff / c about 0.45 (densest medium)", PAPER_CLAIMS["c_eff_over_c"]
+    claim, claimed = "c_eff / c about 0.45 (densest medium)", PAPER_VALUES["c_eff_over_c"]
     where = {"b [1/mm]": b}
     rows = [
         _row(

@@ -28,12 +28,12 @@ from tqdm import tqdm
 
 from mspsf import cli_checks, job_budget
 from mspsf import validate as va
+from mspsf.model.paper_values import PAPER_VALUES
 from mspsf.runs.analysis_pool import AnalysisPool, default_workers
 from mspsf.runs.claims import compact_rows
 from mspsf.runs.interval_coverage import seed_measurements
 from mspsf.runs.run_folders import claim_run_folder
 from mspsf.runs.validation import (
-    PAPER,
     QUICK_PHOTONS,
     REFERENCE_FILE,
     REFERENCE_PHOTONS,
@@ -154,7 +154,7 @@ PASS_MEANING = (
 
 def _paper_value(name: str) -> float | None:
     base = name.split("[", 1)[0]
-    for key, value in PAPER.items():
+    for key, value in PAPER_VALUES.items():
         if base == key or base.startswith(f"{key}_"):
             return value
     return None

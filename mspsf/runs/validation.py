@@ -42,8 +42,6 @@ from mspsf.runs.validation_theories import section, theory_rows
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
 from mspsf.store import Store
 
-PAPER = {"s0": 8.0, "k": 2.0 / 3.0, "c_eff_over_c": 0.45}
-"""The paper's values: shift 8 mean free paths, factor 2/3, c_eff / c about 0.45 (densest medium)."""
 QUICK_PHOTONS = 10_000_000
 REFERENCE_PHOTONS = 30_000_000
 REFERENCE_FILE = importlib.resources.files("mspsf") / "data" / "reference.toml"

@@ -10,7 +10,8 @@ import math
 
 import pytest
 
-from mspsf.runs.claims import CLAIM_RESOLUTION, PAPER_CLAIMS, verdict
+from mspsf.model.paper_values import PAPER_VALUES
+from mspsf.runs.claims import CLAIM_RESOLUTION, verdict
 from mspsf.validate import Estimate
 
 PAPER_S0 = 8.0
@@ -19,9 +20,9 @@ PAPER_C_EFF_OVER_C = 0.45
 
 
 def test_the_code_holds_the_papers_values():
-    assert PAPER_CLAIMS["s0"] == PAPER_S0
-    assert PAPER_CLAIMS["k"] == pytest.approx(PAPER_K, rel=1e-12)
-    assert PAPER_CLAIMS["c_eff_over_c"] == PAPER_C_EFF_OVER_C
+    assert PAPER_VALUES["s0"] == PAPER_S0
+    assert PAPER_VALUES["k"] == pytest.approx(PAPER_K, rel=1e-12)
+    assert PAPER_VALUES["c_eff_over_c"] == PAPER_C_EFF_OVER_C
 
 
 def test_a_claim_inside_the_interval_is_consistent_and_just_outside_is_not():

@@ -20,7 +20,7 @@ import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
 from mspsf.validate.attenuation import AttenuationFit, fit_attenuation
-from mspsf.validate.estimate import Estimate
+from mspsf.validate.estimate import Estimate, estimate_columns
 from mspsf.validate.gaussian_core import gaussian_fit
 from mspsf.validate.half_maximum import fwhm
 from mspsf.validate.jackknife import jackknife_estimate, replicate_means, replicate_stderr
@@ -180,12 +180,7 @@ def width_table(
             if reasons is not None and reasons[i]:
                 est = Estimate.failed(reasons[i])
             ests.append(est)
-        unit = _UNITS[stat]
-        data[stat] = ("distance", np.array([e.value for e in ests]), {"units": unit})
-        data[f"{stat}_low"] = ("distance", np.array([e.low for e in ests]), {"units": unit})
-        data[f"{stat}_high"] = ("distance", np.array([e.high for e in ests]), {"units": unit})
-        data[f"{stat}_stderr"] = ("distance", np.array([e.stderr for e in ests]), {"units": unit})
-        data[f"{stat}_reason"] = ("distance", np.array([e.reason for e in ests], dtype=object), {})
+        data.update(estimate_columns(stat, ests, {"units": _UNITS[stat]}))
     return xr.Dataset(
         {name: xr.Variable(*spec) for name, spec in data.items()},
         coords={"distance": ("distance", d, {"units": "mm", "long_name": "distance from the entry face"})},

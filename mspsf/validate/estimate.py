@@ -9,13 +9,14 @@ still raise :class:`ValueError` naming the parameter.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 from scipy import stats
 
-__all__ = ["Estimate", "critical_value", "t_quantile", "welch_dof"]
+__all__ = ["Estimate", "critical_value", "estimate_columns", "t_quantile", "welch_dof"]
 
 NAN = float("nan")
 
@@ -174,3 +175,19 @@ def as_estimate(value: Any) -> Estimate:
         return value
     number = float(np.asarray(value, dtype=np.float64))
     return Estimate(number) if math.isfinite(number) else Estimate.failed("value is NaN")
+
+
+def estimate_columns(
+    name: str, estimates: Sequence[Estimate], attrs: dict[str, Any] | None = None, dim: str = "distance"
+) -> dict[str, tuple[str, np.ndarray, dict[str, Any]]]:
+    """A table's columns for ``estimates`` along ``dim``, as xarray variable tuples: ``name``,
+    ``name_low``, ``name_high`` and ``name_stderr`` (each with ``attrs``, e.g. the unit) and
+    ``name_reason`` (the strings, empty where the value is fine), which
+    :func:`mspsf.validate.width_quantities` reads back."""
+    attrs = attrs or {}
+    columns = {
+        f"{name}{suffix}": (dim, np.array([getattr(e, field) for e in estimates], dtype=float), attrs)
+        for suffix, field in (("", "value"), ("_low", "low"), ("_high", "high"), ("_stderr", "stderr"))
+    }
+    columns[f"{name}_reason"] = (dim, np.array([e.reason for e in estimates], dtype=object), {})
+    return columns

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from mspsf.scene import Medium
 from mspsf.validate.batched import fit_errors
-from mspsf.validate.estimate import Estimate
+from mspsf.validate.estimate import Estimate, estimate_columns
 from mspsf.validate.jackknife import jackknife_interval
 from mspsf.validate.options import DEFAULT_ERROR_FLOOR, FitWeights
 from mspsf.validate.radial import fwhm_conditioning, fwhm_smooth, radial_width_table
@@ -129,20 +129,20 @@ def radial_widths_from_dataset(
     """
     edges = radial_edges(ds)
     profiles = radial_profiles_from_dataset(ds, distances, options)
-    columns: dict[str, list] = {}
+    estimates: dict[str, list] = {}
+    conditions: dict[str, list] = {}
     for j in range(len(distances)):
         table = radial_width_table(edges, profiles[:, j], statistics=tuple(statistics), level=options.level)
         for stat, estimate in table.items():
-            columns.setdefault(stat, []).append(estimate.value)
-            columns.setdefault(f"{stat}_low", []).append(estimate.low)
-            columns.setdefault(f"{stat}_high", []).append(estimate.high)
-            columns.setdefault(f"{stat}_stderr", []).append(estimate.stderr)
-            columns.setdefault(f"{stat}_reason", []).append(estimate.reason)
+            estimates.setdefault(stat, []).append(estimate)
         conditioning = fwhm_conditioning(edges, profiles[:, j].mean(axis=0))
-        columns.setdefault("fwhm_shift_bins", []).append(conditioning.shift_bins)
-        columns.setdefault("fwhm_ill_conditioned", []).append(conditioning.ill_conditioned)
-        columns.setdefault("fwhm_conditioning", []).append(conditioning.reason)
-    data = {name: ("distance", np.asarray(values)) for name, values in columns.items()}
+        conditions.setdefault("fwhm_shift_bins", []).append(conditioning.shift_bins)
+        conditions.setdefault("fwhm_ill_conditioned", []).append(conditioning.ill_conditioned)
+        conditions.setdefault("fwhm_conditioning", []).append(conditioning.reason)
+    data: dict[str, tuple] = {}
+    for stat, values in estimates.items():
+        data.update(estimate_columns(stat, values))
+    data.update({name: ("distance", np.asarray(values)) for name, values in conditions.items()})
     return xr.Dataset(
         data,
         coords={"distance": ("distance", np.asarray(distances, dtype=float), {"units": "mm"})},

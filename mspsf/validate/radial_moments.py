@@ -22,7 +22,7 @@ import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
 from mspsf.validate.dataset import profiles_from_dataset
-from mspsf.validate.estimate import Estimate
+from mspsf.validate.estimate import Estimate, estimate_columns
 from mspsf.validate.jackknife import jackknife_estimate, replicate_means
 from mspsf.validate.profiles import check_axis
 
@@ -125,16 +125,9 @@ def second_moment_table(
         elif reps is not None:
             est = jackknife_estimate(est.value, reps[:, i], level=level, reason=est.reason)
         estimates.append(est)
-    d = ("distance",)
     mm = {"units": "mm"}
     return xr.Dataset(
-        {
-            "r2": (d, np.array([e.value for e in estimates]), mm),
-            "r2_low": (d, np.array([e.low for e in estimates]), mm),
-            "r2_high": (d, np.array([e.high for e in estimates]), mm),
-            "r2_stderr": (d, np.array([e.stderr for e in estimates]), mm),
-            "r2_reason": (d, np.array([e.reason for e in estimates], dtype=object)),
-        },
+        estimate_columns("r2", estimates, mm),
         coords={"distance": ("distance", prof["distance"].values, mm)},
         attrs={"variable": variable, "confidence_level": level, "n_batches": nb, "cone": int(cone)},
     )

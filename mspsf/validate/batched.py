@@ -28,7 +28,7 @@ from mspsf.validate.options import FitWeights, SlabOptions
 from mspsf.validate.profiles import check_axis
 from mspsf.validate.quantities import FWHM, quantity_name
 from mspsf.validate.rms import rms_width
-from mspsf.validate.shift_factor import ShiftFactorFit, W1Squared, fit_shift_factor
+from mspsf.validate.shift_factor import ShiftFactorFit, W1Squared, fit_shift_factor, with_refit_intervals
 
 __all__ = [
     "WIDTH_STATISTICS",
@@ -317,19 +317,7 @@ def shift_factor_from_profiles(
     if not options.fit_weighted:
         err = None
     fit = fit_shift_factor(s, central_fwhm, err, fit_range=fit_range, **kwargs)
-    if not fit.ok:
-        return fit
-    boot = np.array(
-        [
-            (f.s0.value, f.k.value)
-            for f in (fit_shift_factor(s, row, err, fit_range=fit.fit_range, **kwargs) for row in reps)
-        ]
-    )
-    return replace(
-        fit,
-        s0_interval=jackknife_estimate(fit.s0.value, boot[:, 0], level=options.level),
-        k_interval=jackknife_estimate(fit.k.value, boot[:, 1], level=options.level),
-    )
+    return with_refit_intervals(fit, s, reps, err, **kwargs) if fit.ok else fit
 
 
 def attenuation_from_batches(

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
@@ -26,7 +26,13 @@ from mspsf.validate.jackknife import jackknife_interval
 from mspsf.validate.options import DEFAULT_ERROR_FLOOR, FitWeights
 from mspsf.validate.radial import fwhm_conditioning, fwhm_smooth, radial_width_table
 from mspsf.validate.radial_profiles import ORDERS, radial_profiles
-from mspsf.validate.shift_factor import DEFAULT_MIN_MFP, ShiftFactorFit, fit_shift_factor, raw_spread_variance
+from mspsf.validate.shift_factor import (
+    DEFAULT_MIN_MFP,
+    ShiftFactorFit,
+    fit_shift_factor,
+    raw_spread_variance,
+    with_refit_intervals,
+)
 
 __all__ = [
     "RADIAL_WIDTH_STATISTICS",
@@ -237,21 +243,7 @@ def radial_shift_factor(
     fit = fit_shift_factor(curve.distance, curve.value, err, **kwargs)
     if not fit.ok or curve.replicates.shape[0] == 0:
         return fit
-    refits = [
-        fit_shift_factor(curve.distance, row, err, fit_range=fit.fit_range, **kwargs)
-        for row in curve.replicates
-    ]
-    what = f"fit of the smooth-core FWHM of {options.label}"
-    return replace(
-        fit,
-        s0_interval=jackknife_interval(
-            fit.s0.value,
-            [f.s0.value for f in refits],
-            level=options.level,
-            what="jackknife refits",
-            note=what,
-        ),
-        k_interval=jackknife_interval(
-            fit.k.value, [f.k.value for f in refits], level=options.level, what="jackknife refits", note=what
-        ),
+    note = f"fit of the smooth-core FWHM of {options.label}"
+    return with_refit_intervals(
+        fit, curve.distance, curve.replicates, err, what="jackknife refits", note=note, **kwargs
     )

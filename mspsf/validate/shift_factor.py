@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,6 +43,7 @@ from mspsf.validate.fit_common import (
     uses_batch_intervals,
 )
 from mspsf.validate.half_maximum import GAUSSIAN_FWHM
+from mspsf.validate.jackknife import jackknife_interval
 from mspsf.validate.quantities import S0, K, quantity_name
 
 __all__ = [
@@ -51,6 +53,7 @@ __all__ = [
     "fit_shift_factor",
     "fwhm_model",
     "raw_spread_variance",
+    "with_refit_intervals",
 ]
 
 W1Squared = Callable[[NDArray[np.float64]], NDArray[np.float64]]
@@ -389,4 +392,33 @@ def fit_shift_factor(
         reason=cov_reason,
         note=note,
         w1_squared=w1,
+    )
+
+
+def with_refit_intervals(
+    fit: ShiftFactorFit,
+    distance: ArrayLike,
+    replicates: ArrayLike,
+    fwhm_err: ArrayLike | None,
+    *,
+    what: str = "jackknife replicates",
+    note: str = "",
+    **settings: Any,
+) -> ShiftFactorFit:
+    """``fit`` (the s0/k fit of the combined batches' widths) with the delete-one jackknife intervals
+    of its refits: :func:`fit_shift_factor` repeated on each row of ``replicates`` (the widths of one
+    delete-one replicate at ``distance``, mm) with the same errors, fit range and ``settings``;
+    ``what`` and ``note`` go to :func:`mspsf.validate.jackknife.jackknife_interval`."""
+    refits = [
+        fit_shift_factor(distance, row, fwhm_err, fit_range=fit.fit_range, **settings) for row in replicates
+    ]
+    level = settings.get("level", 0.95)
+    return replace(
+        fit,
+        s0_interval=jackknife_interval(
+            fit.s0.value, [f.s0.value for f in refits], level=level, what=what, note=note
+        ),
+        k_interval=jackknife_interval(
+            fit.k.value, [f.k.value for f in refits], level=level, what=what, note=note
+        ),
     )

@@ -1,11 +1,13 @@
-"""The width model (mspsf.model.width_model) against the transport solution it represents.
+"""The width models (rms radii: mspsf.model.width_model; core FWHMs: mspsf.validate.core_width) against
+the transport solution they represent.
 
 References: the transport solver (:mod:`mspsf.model.transport`, checked in test_transport.py and against
 the Monte Carlo in docs/transport.md), run here with its default discretisation (the fit used 3 polar
 nodes per panel) at two held-out media of the fit study (drawn at random, not in the fit grid), the
 widths computed as the Monte Carlo's are (:func:`mspsf.validate.radial_profiles.radial_profiles`,
 :func:`mspsf.validate.radial.second_moment_radius`); and an analytic surface that the fit must
-reproduce exactly. A coefficient changed on purpose must fail the 5 % check.
+reproduce exactly. A coefficient changed on purpose, or the core model's halo 6 % wider, must fail the
+5 % check.
 """
 
 from __future__ import annotations
@@ -15,9 +17,12 @@ import math
 import numpy as np
 import pytest
 
+from mspsf.model import core_profile
 from mspsf.model import width_model as wm
 from mspsf.model.transport import transport_tallies
 from mspsf.scene import HenyeyGreenstein, Medium
+from mspsf.validate.core_width import QUANTITIES as CORE_QUANTITIES
+from mspsf.validate.core_width import core_fwhm
 from mspsf.validate.radial import RADIAL_STATISTICS
 from mspsf.validate.radial_profiles import radial_profiles
 
@@ -28,22 +33,40 @@ HELD_OUT = ((0.1644, 0.8628), (0.4744, 0.5868))
 digits), not in the fit grid."""
 
 
-def _transport_rms(b: float, g: float) -> dict[str, np.ndarray]:
-    """rms radii (mm) at DISTANCES of the 12 mm window-averaged transport profiles, per quantity."""
+def _transport_widths(b: float, g: float) -> dict[str, np.ndarray]:
+    """rms radii and smooth-core FWHMs (mm) at DISTANCES of the 12 mm window-averaged transport
+    profiles, per quantity of both models."""
     edges = np.arange(0.0, 185.0, 4.0)  # the Monte Carlo's x bins; those within 8 mm of a distance
     x_edges = edges[np.any(np.abs(edges[:, None] - DISTANCES[None, :]) <= 8.0, axis=1)]
     t = transport_tallies(Medium(0.0003, b, HenyeyGreenstein(g)), 184.0, R_EDGES, x_edges, math.radians(5.0))
     centres = 0.5 * (x_edges[1:] + x_edges[:-1])
     out = {}
-    for quantity, tally in (("fluence_rms", t.radial_fluence), ("events_rms", t.radial_slice)):
+    for name, tally in (("fluence", t.radial_fluence), ("events", t.radial_slice)):
         profiles = radial_profiles(tally, centres, DISTANCES, window=12.0)
-        out[quantity] = np.array([RADIAL_STATISTICS["rms_radius"](R_EDGES, p).value for p in profiles])
+        for stat, statistic in (("rms", "rms_radius"), ("fwhm", "fwhm_smooth")):
+            out[f"{name}_{stat}"] = np.array(
+                [RADIAL_STATISTICS[statistic](R_EDGES, p).value for p in profiles]
+            )
     return out
 
 
 @pytest.fixture(scope="module")
-def transport_rms() -> list[dict[str, np.ndarray]]:
-    return [_transport_rms(b, g) for b, g in HELD_OUT]
+def transport_widths() -> list[dict[str, np.ndarray]]:
+    return [_transport_widths(b, g) for b, g in HELD_OUT]
+
+
+def _core_errors(widths: list[dict[str, np.ndarray]]) -> dict[str, float]:
+    """Largest relative error of the core-FWHM model per quantity where the solver resolves a core;
+    inf where the model finds none there."""
+    out = {}
+    for quantity in CORE_QUANTITIES:
+        errors = []
+        for (b, g), w in zip(HELD_OUT, widths, strict=True):
+            model = np.array([core_fwhm(quantity, b, g, x) for x in DISTANCES])
+            resolved = np.isfinite(w[quantity])
+            errors.append(np.nan_to_num(np.abs(model[resolved] / w[quantity][resolved] - 1.0), nan=np.inf))
+        out[quantity] = float(np.max(np.concatenate(errors)))
+    return out
 
 
 def _errors(widths: list[dict[str, np.ndarray]]) -> dict[str, float]:
@@ -57,22 +80,38 @@ def _errors(widths: list[dict[str, np.ndarray]]) -> dict[str, float]:
     }
 
 
-def test_model_within_5_percent_of_transport_at_held_out_media(transport_rms) -> None:
+def test_model_within_5_percent_of_transport_at_held_out_media(transport_widths) -> None:
     """Measured largest errors: fluence 1.6 %, events 2.8 % (both at the first medium, 30 mm); over the
     110 held-out media of the fit study 2.3 % and 3.95 % (docs/transport.md)."""
-    errors = _errors(transport_rms)
+    errors = _errors(transport_widths)
     assert all(e <= 0.05 for e in errors.values()), errors
 
 
-def test_a_wrong_coefficient_fails(transport_rms, monkeypatch) -> None:
+def test_a_wrong_coefficient_fails(transport_widths, monkeypatch) -> None:
     """The fluence's constant term raised by ln 1.06 and the events' table 6 % too high are caught
     (largest errors then 7.7 % and 9.0 %)."""
     wrong = list(wm.FLUENCE_COEFFICIENTS)
     wrong[0] += math.log(1.06)
     monkeypatch.setattr(wm, "FLUENCE_COEFFICIENTS", tuple(wrong))
     monkeypatch.setattr(wm, "EVENTS_TABLE", tuple(1.06 * v for v in wm.EVENTS_TABLE))
-    errors = _errors(transport_rms)
+    errors = _errors(transport_widths)
     assert errors["fluence_rms"] > 0.05 and errors["events_rms"] > 0.05, errors
+
+
+def test_core_fwhm_model_within_5_percent_of_transport_at_held_out_media(transport_widths) -> None:
+    """Measured against the grid's solutions of these media (3 polar nodes per panel): largest errors
+    1.5 % (fluence, 30 mm) and 1.0 % (events); over the 110 held-out media 639/639 and 488/493 resolved
+    FWHMs within 5 % (docs/transport.md)."""
+    errors = _core_errors(transport_widths)
+    assert all(e <= 0.05 for e in errors.values()), errors
+
+
+def test_a_wider_halo_fails_the_core_fwhm_model(transport_widths, monkeypatch) -> None:
+    """The tabulated halo stretched by 6 % in r is caught (largest errors then 6.6 % and 11.0 % against
+    the grid's solutions)."""
+    monkeypatch.setattr(core_profile, "R_TABLE", 1.06 * core_profile.R_TABLE)
+    errors = _core_errors(transport_widths)
+    assert all(e > 0.05 for e in errors.values()), errors
 
 
 def test_fit_reproduces_an_analytic_surface() -> None:

@@ -99,16 +99,14 @@ def test_a_wrong_coefficient_fails(transport_widths, monkeypatch) -> None:
 
 
 def test_core_fwhm_model_within_5_percent_of_transport_at_held_out_media(transport_widths) -> None:
-    """Measured against the grid's solutions of these media (3 polar nodes per panel): largest errors
-    1.5 % (fluence, 30 mm) and 1.0 % (events); over the 110 held-out media 639/639 and 488/493 resolved
-    FWHMs within 5 % (docs/transport.md)."""
+    """Measured largest errors: fluence 1.6 % (first medium, 30 mm), events 1.3 % (first medium, 60 mm);
+    over the 110 held-out media 639/639 and 488/493 resolved FWHMs within 5 % (docs/transport.md)."""
     errors = _core_errors(transport_widths)
     assert all(e <= 0.05 for e in errors.values()), errors
 
 
 def test_a_wider_halo_fails_the_core_fwhm_model(transport_widths, monkeypatch) -> None:
-    """The tabulated halo stretched by 6 % in r is caught (largest errors then 6.6 % and 11.0 % against
-    the grid's solutions)."""
+    """The tabulated halo stretched by 6 % in r is caught (largest errors then 6.5 % and 11.5 %)."""
     monkeypatch.setattr(core_profile, "R_TABLE", 1.06 * core_profile.R_TABLE)
     errors = _core_errors(transport_widths)
     assert all(e > 0.05 for e in errors.values()), errors

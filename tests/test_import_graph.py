@@ -95,3 +95,19 @@ def test_the_import_graph_has_no_circle():
 def test_the_circle_finder(graph, circle):
     """The finder itself: a three-module circle is found, a tree is not, nor a package's own names."""
     assert _circle(graph) == circle
+
+
+LOWER_LAYERS = ("mspsf.scene", "mspsf.model", "mspsf.mc", "mspsf.validate", "mspsf.reports", "mspsf.store")
+"""Packages below ``mspsf.runs`` (the orchestration): none imports it."""
+
+
+def test_nothing_below_the_orchestration_imports_it():
+    graph = _graph()
+    upward = sorted(
+        f"{name} -> {target}"
+        for name, targets in graph.items()
+        if name.startswith(LOWER_LAYERS)
+        for target in targets
+        if target.startswith("mspsf.runs")
+    )
+    assert upward == [], f"imports up to mspsf.runs: {upward}"

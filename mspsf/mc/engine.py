@@ -45,6 +45,7 @@ from mspsf.mc.tallies import (
     ACC_TRUNC_N,
     ACC_TRUNC_W,
     FACES,
+    MAX_BINS,
     RADIAL_TALLIES,
     ResolvedGrid,
 )
@@ -99,6 +100,12 @@ def run_custom(args: RunArguments, backend: str | None, progress: bool, lanes: i
         raise ValueError(
             f"tallies = {sorted(args.tallies & set(RADIAL_TALLIES))!r} need a homogeneous tank (they use the "
             "beam's symmetry about its axis); use the slab tallies 'slice' and 'fluence' with a density grid"
+        )
+    filter_bins = len(args.filter_angles) * args.grid.nz * args.grid.nx
+    if filter_bins > MAX_BINS:
+        raise ValueError(
+            f"filter_angles = {args.filter_angles!r} give {filter_bins:.3g} slice_filters bins; valid: at "
+            f"most {MAX_BINS:.3g} (fewer filters or larger dx, dz)"
         )
     if lanes is not None:
         lanes = check_int("lanes", lanes, 1, 1 << 24)

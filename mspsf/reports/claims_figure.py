@@ -22,7 +22,7 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import NullLocator
 
 from mspsf.model.paper_values import PAPER_VALUES
-from mspsf.runs.claims import is_default
+from mspsf.validate.quantities import is_default
 
 VERDICT_COLOURS = {"consistent": "tab:green", "inconsistent": "tab:red", "unresolved": "0.5"}
 """Marker colour of each verdict (its word before the colon)."""

@@ -5,7 +5,9 @@ tests) is single-threaded numpy/scipy, so its pieces run in worker processes, on
 default. The workers are spawned, not forked (the parent holds Dr.Jit's threads), and import only
 the analysis (no Dr.Jit); each runs its BLAS on one thread (with two threads per worker on this
 2-core machine the transport solves took 4-7x longer). Results come back in the order of the calls
-whatever order they finish in, so the numbers do not depend on the worker count.
+whatever order they finish in, so the numbers do not depend on the worker count. On an error in a
+piece, or Ctrl-C, the workers are stopped at once (what they were running is lost, which is only
+analysis: the Monte Carlo is in the store); they ignore Ctrl-C themselves, so it is said once.
 """
 
 from __future__ import annotations
@@ -13,12 +15,13 @@ from __future__ import annotations
 import importlib
 import multiprocessing
 import os
+import signal
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, TypeVar
 from unittest import mock
 
-__all__ = ["AnalysisPool", "default_workers", "run_pieces"]
+__all__ = ["AnalysisPool", "default_workers"]
 
 Result = TypeVar("Result")
 ONE_THREAD = {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
@@ -33,6 +36,7 @@ def default_workers() -> int:
 
 
 def _warm_up() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the workers on Ctrl-C
     for name in WARM_IMPORTS:
         importlib.import_module(name)
 
@@ -74,6 +78,9 @@ class AnalysisPool:
 
     def __exit__(self, *exc: object) -> None:
         if self._pool is not None:
+            if exc[0] is not None:  # queued pieces would still run: stop the workers
+                for process in list(self._pool._processes.values()):  # no public way before 3.14
+                    process.terminate()
             self._pool.shutdown(wait=exc[0] is None, cancel_futures=True)
             self._pool = None
         if self.client is not None:
@@ -88,7 +95,7 @@ class AnalysisPool:
     ) -> list[Result]:
         """``[function(*args) for args in calls]`` on the workers (here for one call or no workers);
         ``on_done(i)`` is called as call ``i`` finishes (progress). An exception in a piece is raised
-        here and the queued pieces are dropped. ``function`` must be importable (a module-level
+        here (leaving the pool then stops the workers). ``function`` must be importable (a module-level
         function), and a script that enters a pool of ``workers > 1`` needs the ``if __name__ ==
         "__main__":`` guard (the workers import the main module)."""
         if self.client is not None:
@@ -106,7 +113,7 @@ class AnalysisPool:
                 future.result()
                 if on_done is not None:
                     on_done(futures[future])
-        except BaseException:  # an error or Ctrl-C: the queued pieces are dropped, not run
+        except BaseException:  # an error or Ctrl-C: what is not started is dropped
             for future in futures:
                 future.cancel()
             raise
@@ -133,14 +140,3 @@ class AnalysisPool:
             self.client.cancel(futures)
             raise
         return [future.result() for future in futures]
-
-
-def run_pieces(
-    function: Callable[..., Result],
-    calls: Sequence[tuple[Any, ...]],
-    workers: int,
-    on_done: Callable[[int], Any] | None = None,
-) -> list[Result]:
-    """:meth:`AnalysisPool.map` on a pool of up to ``workers`` processes made for these calls alone."""
-    with AnalysisPool(max(1, min(workers, len(calls))) if workers >= 1 else workers) as pool:
-        return pool.map(function, calls, on_done)

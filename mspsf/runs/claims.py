@@ -21,14 +21,13 @@ import xarray as xr
 from mspsf import model
 from mspsf import validate as va
 from mspsf.model.paper_values import PAPER_VALUES
+from mspsf.validate.quantities import is_default
 
 __all__ = [
     "CLAIM_RESOLUTION",
-    "DEFAULT_MARK",
     "claims_rows",
     "compact_rows",
     "interval_text",
-    "is_default",
     "verdict",
 ]
 
@@ -36,8 +35,6 @@ CLAIM_RESOLUTION = 0.10
 """The largest interval half-width, as a share of the paper's value, at which a claim is judged: the
 interval then tells the paper's value from one 10 % away (the same share as the regression check's
 resolution limit, :data:`mspsf.validate.reference_file.RESOLUTION`)."""
-DEFAULT_MARK = "(default)"
-"""How a row's definition ends when it uses the default estimator (the row the compact table shows)."""
 DECADES = (1.0, 2.0, 3.0)
 """Ranges of the axial signal for c_eff, in decades below its first bin (the paper: Beer-Lambert
 fits 'for the first several orders of magnitude')."""
@@ -195,11 +192,6 @@ def interval_text(row: dict) -> str:
         return f"{value:.3g} (no interval)"
     d = _decimals((high - low) / 2)
     return f"{value:.{d}f} [{low:.{d}f}, {high:.{d}f}]"
-
-
-def is_default(row: dict) -> bool:
-    """Whether a claim row uses the default estimator (its definition ends with :data:`DEFAULT_MARK`)."""
-    return row["definition"].endswith(DEFAULT_MARK)
 
 
 def _no_value_line(row: dict) -> str:

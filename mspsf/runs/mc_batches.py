@@ -195,8 +195,9 @@ def simulate_on_cluster(
 ) -> None:
     """Every batch of ``specs`` that ``store`` lacks, simulated as tasks (:func:`store_batch`) on the
     Dask cluster of ``client`` and saved by its workers, which must reach the store at the same path
-    (as a sweep's workers do). ``on_batch(cached)`` is called as each finishes; a task's error is raised
-    here and the others are cancelled. Read the runs afterwards with :func:`run_batches`."""
+    (as a sweep's workers do; ValueError if this process then does not see them). ``on_batch(cached)``
+    is called as each finishes; a task's error is raised here and the others are cancelled. Read the
+    runs afterwards with :func:`run_batches`."""
     from distributed import as_completed
 
     futures = {}
@@ -206,8 +207,8 @@ def simulate_on_cluster(
         for index in range(spec.batches):
             key = spec.batch_key(index)
             if key not in futures and not store.has("mc", key):
-                futures[key] = client.submit(
-                    store_batch, str(store.root), spec, index, backend, key=f"mspsf-mc-{key}"
+                futures[key] = client.submit(  # not the sweep's task key: that task returns the data
+                    store_batch, str(store.root), spec, index, backend, key=f"mspsf-store-{key}"
                 )
     try:
         for future in as_completed(list(futures.values())):
@@ -217,3 +218,10 @@ def simulate_on_cluster(
     except BaseException:
         client.cancel(list(futures.values()))
         raise
+    unseen = [key for key in futures if not store.has("mc", key)]
+    if unseen:
+        raise ValueError(
+            f"--scheduler: the cluster's workers saved {len(unseen)} Monte Carlo batches that this process "
+            f"does not find in the store {store.root}; the store must be one folder that the workers and "
+            "this process see at the same path"
+        )

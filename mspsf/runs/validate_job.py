@@ -110,7 +110,8 @@ def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
         "--scheduler",
         default=None,
         help="run the Monte Carlo batches and the analysis on an existing Dask scheduler (tcp://HOST:PORT; "
-        "its workers must reach --store at the same path), as mspsf sweep does",
+        "its workers, started with one thread each (dask worker --nthreads 1), must reach --store at the "
+        "same path), as mspsf sweep does",
     )
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     job_budget.add_yes_argument(parser)

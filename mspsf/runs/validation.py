@@ -25,6 +25,7 @@ from tqdm import tqdm
 
 from mspsf import job_budget, model
 from mspsf import validate as va
+from mspsf.mc.run_args import check_filter_angles
 from mspsf.mc.tallies import NO_FILTER
 from mspsf.runs.analysis_pool import AnalysisPool
 from mspsf.runs.claims import claims_rows
@@ -87,6 +88,8 @@ class ValidationConfig:
             )
         if self.photons < self.batches:
             raise ValueError(f"photons = {self.photons!r} is not valid; expected >= batches")
+        if self.max_angle_sweep:
+            check_filter_angles(frozenset({"slice_filters"}), self.max_angle_sweep)
         if not 0 < self.sensitivity_fraction <= 1:
             raise ValueError(f"sensitivity_fraction = {self.sensitivity_fraction!r}; valid range (0, 1]")
         for d in (*self.check_distances, self.profile_distance):
@@ -142,7 +145,9 @@ def with_filter(main: xr.Dataset, angle: float | None) -> xr.Dataset:
     """The main run with its ``slice`` tally replaced by the one of direction filter ``angle`` (degrees;
     None: no filter), which the run recorded from the same photons (its ``slice_filters`` tally)."""
     label = NO_FILTER if angle is None else angle
-    return main.assign(slice=main["slice_filters"].sel(filter=label, drop=True))
+    filtered = main.assign(slice=main["slice_filters"].sel(filter=label, drop=True))
+    filtered.attrs["max_angle_deg"] = math.nan if angle is None else float(angle)
+    return filtered
 
 
 def _specs(config: ValidationConfig) -> dict[tuple[str, float, Any], RunSpec]:

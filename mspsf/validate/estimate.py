@@ -75,16 +75,16 @@ class Estimate:
     low, high : float
         Interval bounds (NaN when there is no interval, e.g. a single batch).
     stderr : float
-        Standard error (covariance, bootstrap standard deviation, or standard error across batches).
+        Standard error (covariance, jackknife, or standard error across batches).
     level : float
         Probability content of ``[low, high]`` (NaN when there is no interval).
     method : str
-        How the interval was made: ``"covariance"``, ``"bootstrap-percentile"``,
-        ``"bootstrap-basic"``, ``"standard-error"`` or ``""`` (no interval).
+        How the interval was made: ``"covariance"``, ``"jackknife-t"``, ``"standard-error"`` or ``""``
+        (no interval).
     reason : str
         Why ``value`` (or the interval) is NaN; empty when everything could be computed.
     note : str
-        A non-fatal remark (e.g. bootstrap replicates that failed and were dropped).
+        A non-fatal remark (e.g. which fit a jackknife interval comes from).
 
     Examples
     --------
@@ -132,7 +132,7 @@ class Estimate:
     def with_interval(
         self, low: float, high: float, *, stderr: float, level: float, method: str, note: str = ""
     ) -> Estimate:
-        """A copy with another interval (e.g. a bootstrap interval on a fitted value)."""
+        """A copy with another interval (e.g. a jackknife interval on a fitted value)."""
         return Estimate(
             self.value, low, high, stderr=stderr, level=level, method=method, reason=self.reason, note=note
         )

@@ -1,4 +1,5 @@
-"""Names of the checked quantities, shared by the fits, the width tables and the tolerance files.
+"""Names of the checked quantities (shared by the fits, the width tables and the reference file) and of
+the claims' default rows.
 
 A quantity is named ``"<name>[<label>=<value>,...]"``, e.g. ``"s0[b=0.4611]"`` (fitted shift for
 scattering coefficient b = 0.4611 /mm) or ``"fwhm[b=0.4611,x=50]"`` (FWHM at x = 50 mm). Numbers are
@@ -9,7 +10,17 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["C_EFF", "C_EFF_RATIO", "FWHM", "S0", "K", "collect_quantities", "quantity_name"]
+__all__ = [
+    "C_EFF",
+    "C_EFF_RATIO",
+    "DEFAULT_MARK",
+    "FWHM",
+    "S0",
+    "K",
+    "collect_quantities",
+    "is_default",
+    "quantity_name",
+]
 
 S0 = "s0"
 """Fitted shift of the model curve, mean free paths (the paper: 8)."""
@@ -21,6 +32,14 @@ C_EFF_RATIO = "c_eff_over_c"
 """c_eff / c (the paper: about 0.45 for c = 0.4614 /mm)."""
 FWHM = "fwhm"
 """FWHM of the cross-section at a distance x (mm), in mm."""
+DEFAULT_MARK = "(default)"
+"""How a claim row's definition ends when it uses the default estimator (the row the compact table
+and the claims figure show)."""
+
+
+def is_default(row: dict) -> bool:
+    """Whether a claim row uses the default estimator (its definition ends with :data:`DEFAULT_MARK`)."""
+    return row["definition"].endswith(DEFAULT_MARK)
 
 
 def quantity_name(name: str, **labels: float | str) -> str:
@@ -45,7 +64,7 @@ def quantity_name(name: str, **labels: float | str) -> str:
 
 
 def collect_quantities(*parts: Any, interval: str = "batches") -> dict[str, Any]:
-    """Merge measured quantities into one ``{name: Estimate}`` dict for the tolerance check.
+    """Merge measured quantities into one ``{name: Estimate}`` dict for the regression check.
 
     Each part is a mapping of names to estimates (e.g. from
     :func:`mspsf.validate.batched.width_quantities`) or a fit result with a ``quantities(interval)``

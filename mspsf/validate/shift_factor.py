@@ -17,8 +17,9 @@ FWHM is a finite, binning-limited width of the first-scatter core: such points s
 drag s0. Starting a little past the expected shift keeps only points where the model is non-zero and
 still constrains s0 through the steep ``(S - s0/b)^1.5`` onset. Points with a NaN FWHM (profile not
 
-Intervals from the covariance: :mod:`mspsf.validate.fit_common`. Bootstrap or jackknife intervals
-over seed batches are added by :mod:`mspsf.validate.batched` and :mod:`mspsf.validate.radial_analysis`.
+Intervals from the covariance: :mod:`mspsf.validate.fit_common`. The jackknife intervals over seed
+batches: :func:`with_refit_intervals` (called by :mod:`mspsf.validate.batched` and
+:mod:`mspsf.validate.radial_analysis`).
 """
 
 from __future__ import annotations
@@ -403,16 +404,17 @@ def with_refit_intervals(
     *,
     what: str = "jackknife replicates",
     note: str = "",
+    level: float = 0.95,
     **settings: Any,
 ) -> ShiftFactorFit:
     """``fit`` (the s0/k fit of the combined batches' widths) with the delete-one jackknife intervals
     of its refits: :func:`fit_shift_factor` repeated on each row of ``replicates`` (the widths of one
-    delete-one replicate at ``distance``, mm) with the same errors, fit range and ``settings``;
-    ``what`` and ``note`` go to :func:`mspsf.validate.jackknife.jackknife_interval`."""
+    delete-one replicate at ``distance``, mm) with the same errors, fit range, ``level`` and
+    ``settings``; ``what`` and ``note`` go to :func:`mspsf.validate.jackknife.jackknife_interval`."""
     refits = [
-        fit_shift_factor(distance, row, fwhm_err, fit_range=fit.fit_range, **settings) for row in replicates
+        fit_shift_factor(distance, row, fwhm_err, fit_range=fit.fit_range, level=level, **settings)
+        for row in replicates
     ]
-    level = settings.get("level", 0.95)
     return replace(
         fit,
         s0_interval=jackknife_interval(

@@ -10,10 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import mspsf
 from mspsf.mc import TankResult, simulate
 from mspsf.mc.tallies import NO_FILTER
-from mspsf.runs.mc_batches import RunSpec
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
 
 TANK = Tank(Medium(0.0003, 0.2, HenyeyGreenstein(0.9)), length=60.0, width=40.0, height=40.0)
@@ -67,12 +65,3 @@ def test_dataset_labels_the_filters_and_reads_back(filtered):
 def test_bad_filter_arguments_are_refused(kwargs, match):
     with pytest.raises(ValueError, match=match):
         simulate(TANK, 100, 1, progress=False, **kwargs)
-
-
-def test_run_keys_tell_the_filters_apart():
-    def spec(angles):
-        tallies = ("slice", "slice_filters") if angles else ("slice",)
-        return RunSpec(TANK, 100, 2, 1, tallies, 5.0, mspsf.mc.TallyGrid(), filter_angles=angles)
-
-    keys = {spec(angles).batch_key(0) for angles in [(), (2.0,), (10.0,), (2.0, None)]}
-    assert len(keys) == 4

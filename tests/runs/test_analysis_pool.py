@@ -3,36 +3,46 @@
 import math
 import operator
 import os
+import time
 
 import pytest
 
-from mspsf.runs.analysis_pool import AnalysisPool, default_workers, run_pieces
+from mspsf.runs.analysis_pool import AnalysisPool, default_workers
 
 
 @pytest.mark.parametrize("workers", [1, 2])
 def test_results_come_in_the_order_of_the_calls(workers):
     calls = [(2, 10), (3, 2), (5, 1), (7, 0)]
     done = []
-    assert run_pieces(operator.pow, calls, workers, on_done=done.append) == [1024, 9, 5, 1]
+    with AnalysisPool(workers) as pool:
+        assert pool.map(operator.pow, calls, on_done=done.append) == [1024, 9, 5, 1]
     assert sorted(done) == [0, 1, 2, 3]
 
 
-def test_an_error_in_a_worker_is_raised_here():
+def test_an_error_in_a_worker_is_raised_here_and_the_rest_is_not_waited_for():
+    """Leaving the pool on an error stops the workers: a piece still running (15 s) is not waited for."""
+    calls = [(time.sleep, 15), (math.sqrt, -1.0), (time.sleep, 15), (time.sleep, 15)]
     with pytest.raises(ValueError, match="math domain error"):
-        run_pieces(math.sqrt, [(4.0,), (-1.0,)], 2)
+        with AnalysisPool(2) as pool:
+            workers = list(pool._pool._processes.values())
+            pool.map(operator.call, calls)
+    for process in workers:  # without the stop they would sleep on, and Python's exit would wait
+        process.join(timeout=5)
+        assert not process.is_alive()
 
 
 def test_workers_run_one_blas_thread_and_the_parent_is_left_as_it_was(monkeypatch):
     monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
     monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
-    seen = run_pieces(os.getenv, [("OPENBLAS_NUM_THREADS",), ("OMP_NUM_THREADS",)], 2)
+    with AnalysisPool(2) as pool:
+        seen = pool.map(os.getenv, [("OPENBLAS_NUM_THREADS",), ("OMP_NUM_THREADS",)])
     assert seen == ["1", "1"]
     assert os.environ["OPENBLAS_NUM_THREADS"] == "2" and "OMP_NUM_THREADS" not in os.environ
 
 
 def test_workers_must_be_positive():
     with pytest.raises(ValueError, match="workers = 0"):
-        run_pieces(math.sqrt, [(4.0,)], 0)
+        AnalysisPool(0)
     assert default_workers() >= 1
 
 

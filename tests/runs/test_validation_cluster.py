@@ -58,3 +58,19 @@ def test_an_unreachable_scheduler_is_named_before_any_work(tmp_path):
     with pytest.raises(ValueError, match="no Dask scheduler reachable"):
         main_validate(_args(tmp_path, "--scheduler", "tcp://127.0.0.1:1"))
     assert not (tmp_path / "store").exists() or not any((tmp_path / "store").rglob("*.nc"))
+
+
+def test_batches_the_workers_saved_where_this_process_cannot_see_them_are_named(tmp_path, monkeypatch):
+    """A worker with its own disk at the store's path: the parent would simulate every batch again."""
+    from mspsf.mc import TallyGrid
+    from mspsf.runs.mc_batches import RunSpec, simulate_on_cluster
+    from mspsf.scene import HenyeyGreenstein, Medium, Tank
+    from mspsf.store import Store
+
+    monkeypatch.setattr(mspsf.runs.mc_batches, "store_batch", lambda *args: False)  # saved elsewhere
+    tank = Tank(Medium(0.0003, 0.2, HenyeyGreenstein(0.9)), length=20.0, width=10.0, height=10.0)
+    spec = RunSpec(tank, 300, 3, 1, ("slice",), 5.0, TallyGrid())
+    with distributed.LocalCluster(n_workers=1, processes=False, dashboard_address=":0") as cluster:
+        with distributed.Client(cluster) as client:
+            with pytest.raises(ValueError, match="3 Monte Carlo batches that this process does not find"):
+                simulate_on_cluster(client, [spec], Store(tmp_path / "store"))

@@ -41,10 +41,10 @@ X_EDGES = np.arange(0.0, LENGTH + DX / 2, DX)
 X = 0.5 * (X_EDGES[1:] + X_EDGES[:-1])
 TARGET = 10.0
 """The issue's cost bound for one medium, all distances (s)."""
-PRECISION = 0.00077
+PRECISION = 0.00133
 """The solver's width precision at this medium: the largest change of an rms radius, r50 or r90 when an
-order is doubled (frequencies: slice r50 0.077 %; polar nodes 0.033 %; studies/transport_convergence.py,
-docs/transport.md)."""
+order is doubled (issue 25's fourth pass, frequencies: slice r50 at 30 mm 0.133 %; polar nodes 0.039 %;
+studies/transport_convergence.py, docs/transport.md)."""
 
 
 def solver_widths(disc: TransportDiscretisation) -> tuple[np.ndarray, float]:

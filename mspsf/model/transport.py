@@ -63,7 +63,9 @@ class TransportDiscretisation:
     Attributes
     ----------
     nodes : int
-        Gauss-Legendre nodes per polar panel and hemisphere (default 4).
+        Gauss-Legendre nodes per polar panel and hemisphere (default 4: widths within about 0.1 % of
+        8 nodes up to g = 0.9, but the narrow cores at b <= 0.1 /mm, g = 0.9 (0.13-1.5 %); at g = 0.95
+        widths move by up to 5.5 % and about 8 nodes are needed: docs/transport.md).
     modes : int
         Highest azimuthal cosine mode (default 24: at b = 0.2 /mm, g = 0.9, x = 30 mm the scattered
         fluence of the first annulus is 22 % too high with 8 modes, 2 % with 16, 0.2 % with 24).

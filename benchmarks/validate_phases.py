@@ -2,9 +2,10 @@
 
 Runs the job (quick default unless options are given) on a store, under :mod:`cProfile`, and prints
 the cumulative seconds of its phases: the Monte Carlo batches (simulated or read from the store), the
-store reads alone, the analysis of every b (its fits and the engine cross-check, on ``--workers``
-processes: the wall time; with ``--workers 1`` also each part's), the theories table, the volpath spot
-check, the figures and report, and the whole run; plus the load average, since other
+store reads alone, the analysis of every b (its fits, the engine cross-check and the theories' rows
+with their transport solves, on ``--workers`` processes: the wall time; with ``--workers 1`` also each
+part's), the volpath spot check, the figures and report (drawn on the workers), and the whole run;
+plus the load average, since other
 processes on the same cores distort it. A warm store (every batch and render cached) measures the
 re-analysis; an empty one the whole job. No pass/fail.
 
@@ -28,7 +29,10 @@ PHASES = {
     "fits and engine cross-check of every b (wall)": ("mspsf/runs/validation.py", "analyse_every_b"),
     "  fits, in this process (--workers 1)": ("mspsf/runs/validation.py", "measure_main"),
     "  engine cross-check, in this process (--workers 1)": ("mspsf/runs/references.py", "compare_references"),
-    "theories table (transport solves)": ("mspsf/runs/validation_theories.py", "theory_section"),
+    "  of which the theories' rows (transport solves), --workers 1": (
+        "mspsf/runs/validation_theories.py",
+        "theory_rows",
+    ),
     "volpath spot check": ("mspsf/runs/side_views.py", "volpath_spot_renders"),
     "figures and report": ("mspsf/reports/html.py", "write_report"),
     "whole job": ("mspsf/runs/validate_job.py", "main_validate"),

@@ -32,6 +32,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
+from mspsf.model.paper_values import PAPER_VALUES
 from mspsf.validate.radial_moments import fills_cone
 from mspsf.validate.reference_file import RESOLUTION
 from mspsf.validate.width_regimes import resolved
@@ -43,22 +44,20 @@ __all__ = [
 
 GOOD_ERROR = 0.10
 """|relative FWHM error| under which a cell is marked as 'model holds'."""
-PAPER = {"s0": 8.0, "k": 2.0 / 3.0, "c_eff_over_c": 0.45}
-"""The paper's values (s0 in mean free paths): the scale a fit's interval is judged resolved against."""
 
 
 def fit_resolved(ds: xr.Dataset, name: str) -> xr.DataArray:
     """Where the fitted ``name`` (``s0``, ``k`` or ``c_eff_over_c``) is resolved: finite with a finite
     95 % interval (``name_low``, ``name_high``) whose half-width is at most :data:`RESOLUTION` (10 %)
-    of the paper's value (:data:`PAPER`), the rule by which the validation report judges a claim
-    (:func:`mspsf.runs.claims.verdict`): a wider interval cannot tell the paper's value from one 10 %
-    away.
+    of the paper's value (:data:`mspsf.model.paper_values.PAPER_VALUES`), the rule by which the
+    validation report judges a claim (:func:`mspsf.runs.claims.verdict`): a wider interval cannot tell
+    the paper's value from one 10 % away.
 
     For k and c_eff / c, which are positive by construction, an interval reaching 0 is unresolved too
     (the data do not fix the factor, and s0 runs off along its correlation with k).
     """
     value, low, high = (ds[v].astype(np.float64) for v in (name, f"{name}_low", f"{name}_high"))
-    limit = RESOLUTION * PAPER[name]
+    limit = RESOLUTION * PAPER_VALUES[name]
     ok = np.isfinite(value) & np.isfinite(low) & np.isfinite(high) & ((high - low) / 2 <= limit)
     if name != "s0":
         ok &= low > 0
@@ -191,7 +190,7 @@ def figure_fit_maps(ds: xr.Dataset) -> Figure:
             unresolved=~resolved,
         )  # fmt: skip
         fig.colorbar(mesh, ax=ax, shrink=0.9, label=f"{title} [{unit}]")
-        ax.set_title(f"{title} (paper {PAPER[name]:.3g})", fontsize=10)
+        ax.set_title(f"{title} (paper {PAPER_VALUES[name]:.3g})", fontsize=10)
     fig.suptitle(
         f"Fits of the slice FWHM and the axial attenuation{_fixed_note(ds, rest)}: value ± 95 % half-width\n"
         "grey 'unresolved': interval missing, wider than ±10 % of the paper's or reaching 0 (k, c_eff / c)",
@@ -379,7 +378,7 @@ def figure_point_results(ds: xr.Dataset) -> Figure:
         ax.plot(x, value, "o", color="C0")
         ax.vlines(x, np.where(resolved, low, np.nan), np.where(resolved, high, np.nan), color="C0",
                   label="95 % interval")  # fmt: skip
-        ax.axhline(PAPER[name], color="grey", ls="--", lw=1, label=f"paper {PAPER[name]:.3g}")
+        ax.axhline(PAPER_VALUES[name], color="grey", ls="--", lw=1, label=f"paper {PAPER_VALUES[name]:.3g}")
         ax.set_xticks(x, [
             label if resolved[i] or not np.isfinite(ds[name].values[i])
             else f"{label}\nunresolved\n[{low[i]:.3g}, {high[i]:.3g}]" for i, label in enumerate(labels)

@@ -28,7 +28,10 @@ PHASES = {
     "  of which store reads": ("mspsf/store.py", "_read"),
     "fits and engine cross-check of every b (wall)": ("mspsf/runs/validation.py", "analyse_every_b"),
     "  fits, in this process (--workers 1)": ("mspsf/runs/validation.py", "measure_main"),
-    "  engine cross-check, in this process (--workers 1)": ("mspsf/runs/references.py", "compare_references"),
+    "  engine cross-check, in this process (--workers 1)": (
+        "mspsf/runs/engine_crosscheck.py",
+        "compare_engines",
+    ),
     "  of which the theories' rows (transport solves), --workers 1": (
         "mspsf/runs/validation_theories.py",
         "theory_rows",

@@ -11,7 +11,7 @@ to its direction carry up to ~2400x the weight of a 90-degree connection). Per p
 is then far from normal, and any cut on the data's own spread drops exactly the pixels that caught
 such a path (a coefficient-of-variation cut made volpath look ~10 % low). So the renders are compared
 on the strip's total (every pixel, none selected) with Welch's test from :data:`VOLPATH_RENDERS`
-independent renders against the tracer's batches (:func:`mspsf.runs.references.totals_agreement_row`);
+independent renders against the tracer's batches (:func:`mspsf.runs.engine_crosscheck.totals_agreement_row`);
 ``docs/validation.md`` gives its measured false-alarm rate and power.
 """
 
@@ -25,8 +25,8 @@ import xarray as xr
 
 from mspsf import __version__
 from mspsf.mc.mitsuba_fig1 import FIG1_B
+from mspsf.runs.engine_crosscheck import totals_agreement_row
 from mspsf.runs.mc_batches import RunSpec
-from mspsf.runs.references import totals_agreement_row
 from mspsf.scene import Beam, HenyeyGreenstein, Medium, Tank
 from mspsf.store import Store, content_key
 

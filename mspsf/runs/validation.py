@@ -29,10 +29,10 @@ from mspsf.mc.run_args import check_filter_angles
 from mspsf.mc.tallies import NO_FILTER
 from mspsf.runs.analysis_pool import AnalysisPool
 from mspsf.runs.claims import claims_rows
+from mspsf.runs.engine_crosscheck import compare_engines, crosscheck_specs
 from mspsf.runs.mc_batches import RunSpec, run_batches, simulate_on_cluster
 from mspsf.runs.progress_messages import messages_above_bars
 from mspsf.runs.radial_validation import radial_convergence, radial_results
-from mspsf.runs.references import compare_references, reference_specs
 from mspsf.runs.side_views import (
     VOLPATH_RENDERS,
     side_view_analysis,
@@ -166,7 +166,7 @@ def _specs(config: ValidationConfig) -> dict[tuple[str, float, Any], RunSpec]:
             config.max_angle,
             grid,
         )
-    specs.update(reference_specs(config, grid))
+    specs.update(crosscheck_specs(config, grid))
     specs.update(side_view_specs(config))
     return specs
 
@@ -308,7 +308,7 @@ class AnalysisOfB:
     first_order_rows: list[dict]
     figure_data: xr.Dataset
     agreement: list[dict]
-    reference_curves: xr.Dataset
+    engine_curves: xr.Dataset
     theory_rows: list[dict]
     theory_note: str
 
@@ -338,7 +338,7 @@ def analyse_b(config: ValidationConfig, b: float, runs: dict, store_root: str | 
     for variable, fit in radial.fits.items():
         rows.append(_sensitivity_row(f"radial core FWHM ({variable})", "", b, fit))
     figure_data = _per_b_dataset(config, b, main, main_b)
-    agreement, curves = compare_references(config, b, runs, figure_data["x"].values)
+    agreement, curves = compare_engines(config, b, runs, figure_data["x"].values)
     ratio = main_b.measured.get(va.quantity_name("c_eff_over_c", b=b), va.Estimate.failed("not measured"))
     store = None if store_root is None else Store(store_root)
     theory, note = theory_rows(config, b, main, ratio, store)
@@ -445,7 +445,7 @@ def analyse(
         analysis[name] = images.assign_attrs(units="1/mm^3 per photon")
     analysis.attrs.update(max_angle_deg="none" if config.max_angle is None else config.max_angle)
     agreement = [row for piece in per_b for row in piece.agreement]
-    curves = xr.combine_by_coords([piece.reference_curves for piece in per_b])
+    curves = xr.combine_by_coords([piece.engine_curves for piece in per_b])
     with _stage("volpath spot-check renders", VOLPATH_RENDERS, progress) as bar:
         views, volpath_row = side_view_analysis(config, runs, backend, on_render=bar.update, store=store)
     agreement.append(volpath_row)

@@ -1,4 +1,4 @@
-"""The report row of the volpath spot check (:func:`mspsf.runs.references.totals_agreement_row`) on
+"""The report row of the volpath spot check (:func:`mspsf.runs.engine_crosscheck.totals_agreement_row`) on
 synthetic batches: the columns of the engines' rows, the verdict of Welch's test on the totals at
 99.9 %, and a comparison that cannot be made reported as a row that does not agree."""
 
@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from mspsf.runs.references import agreement_row, totals_agreement_row
+from mspsf.runs.engine_crosscheck import agreement_row, totals_agreement_row
 
 
 def test_totals_row_has_the_engine_rows_columns_and_its_verdict():

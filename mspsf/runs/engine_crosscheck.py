@@ -1,4 +1,5 @@
-"""The two Monte Carlo references side by side: the custom engine and the Mitsuba 3 light tracer.
+"""The engine cross-check: the two Monte Carlo references side by side, the custom engine and the
+Mitsuba 3 light tracer.
 
 For each b both engines simulate the same tank with the same photons in 8 independent seed batches
 each. Per tally the batches are compared bin by bin (:func:`mspsf.mc.mitsuba_compare.compare_batches`:
@@ -22,7 +23,7 @@ ENGINES = ("custom", "mitsuba")
 COMPARED_TALLIES = ("fluence_scattered", "slice", "escape")
 
 
-def reference_specs(config: Any, grid: Any) -> dict[tuple[str, float, str], RunSpec]:
+def crosscheck_specs(config: Any, grid: Any) -> dict[tuple[str, float, str], RunSpec]:
     """One run per (b, engine) with ``config.reference_photons`` photons, seeds independent of the others."""
     return {
         ("reference", b, engine): RunSpec(
@@ -104,7 +105,7 @@ def _features(ds: xr.Dataset, tally: str) -> np.ndarray:
     return ds[tally].values.reshape(ds.sizes["batch"], -1)
 
 
-def compare_references(
+def compare_engines(
     config: Any, b: float, runs: dict, distances: np.ndarray
 ) -> tuple[list[dict], xr.Dataset]:
     """Agreement rows of one b for the report, and the FWHM curves of both engines (dims engine, b, x)."""

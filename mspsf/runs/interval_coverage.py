@@ -87,11 +87,12 @@ def seed_measurements(
     (``"simulated"``), and once they are all measured (``"measured"``)."""
     pool = pool or AnalysisPool(1)
     seeded = [dataclasses.replace(config, seed=seed) for seed in dict.fromkeys(int(s) for s in seeds)]
+    if pool.client is not None:  # every seed's batches at once: the cluster's workers share them out
+        simulate_on_cluster(
+            pool.client, [main_run_spec(run, b) for run in seeded for b in run.scatterings], store, backend
+        )
     for run in seeded:
-        specs = [main_run_spec(run, b) for b in run.scatterings]
-        if pool.client is not None:
-            simulate_on_cluster(pool.client, specs, store, backend)
-        for spec in specs:
+        for spec in (main_run_spec(run, b) for b in run.scatterings):
             if not store.has("mc_run", spec.run_key()):
                 run_batches(spec, store, backend=backend)
         if on_seed is not None:

@@ -49,6 +49,23 @@ def test_the_cluster_runs_the_batches_and_the_numbers_are_those_of_a_run_here(tm
     assert len(here) > 20 and here == there
 
 
+@pytest.mark.slow  # a local Dask cluster and a tiny reference update with two calibration runs: 1-3 min here
+def test_the_reference_update_and_its_calibration_runs_go_to_the_cluster(tmp_path, monkeypatch):
+    def not_here(*args, **kwargs):
+        raise AssertionError("a Monte Carlo batch was simulated in the parent, not on the cluster")
+
+    monkeypatch.setattr(mspsf.runs.mc_batches, "simulate_batch", not_here)
+    reference = tmp_path / "reference.toml"
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=50
+    ) as cluster:
+        options = ["--update-reference", "--calibration-runs", "2", "--reference", str(reference)]
+        args = _args(tmp_path, "--scheduler", cluster.scheduler_address, *options)
+        args.no_check = False
+        assert main_validate(args) == 0
+    assert reference.stat().st_size > 1000
+
+
 def test_workers_and_a_scheduler_are_not_given_together(tmp_path):
     with pytest.raises(ValueError, match="not both"):
         main_validate(_args(tmp_path, "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"))

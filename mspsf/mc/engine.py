@@ -169,14 +169,20 @@ def _run(tank: Tank, photons: int, seed: int, max_angle: float | None, config: R
     return result
 
 
+def _narrowest_first(cosines: tuple[float | None, ...]) -> list[int]:
+    """The indices of the ``slice_filters`` filters from the narrowest (largest cosine) to the widest,
+    the unfiltered one (None) last: the order of the kernel's classes."""
+    return sorted(range(len(cosines)), key=lambda k: 2.0 if cosines[k] is None else -cosines[k])
+
+
 def _filter_images(classes: np.ndarray, cosines: tuple[float | None, ...]) -> np.ndarray:
     """The ``slice_filters`` sums of each filter, in the order of ``cosines``, from the kernel's sums by
-    class (class j: events whose narrowest passed filter is the j-th narrowest). Each filter's sum is
-    the integer sum of its classes and the narrower ones, so it equals a run with that filter alone."""
-    narrowest_first = sorted(range(len(cosines)), key=lambda k: 2.0 if cosines[k] is None else -cosines[k])
+    class (class j: events whose narrowest passed filter is the j-th of :func:`_narrowest_first`). Each
+    filter's sum is the integer sum of its classes and the narrower ones, so it equals a run with that
+    filter alone."""
     cumulative = np.cumsum(classes.reshape(len(cosines), -1), axis=0, dtype=np.uint64)
     images = np.empty_like(cumulative)
-    images[narrowest_first] = cumulative
+    images[_narrowest_first(cosines)] = cumulative
     return images.ravel()
 
 
@@ -453,13 +459,14 @@ class _Kernel:
                 if "slice_filters" in names:
                     # One score per event, in the class of the narrowest filter it passes; the host's
                     # cumulative sum over the classes makes each filter's image (_filter_images).
-                    narrowest_first = sorted(c for c in cfg.filter_cosines if c is not None)[::-1]
+                    ordered = [cfg.filter_cosines[k] for k in _narrowest_first(cfg.filter_cosines)]
+                    finite = [cos_k for cos_k in ordered if cos_k is not None]
                     fails = dr.zeros(UInt32, lanes)
-                    for cos_k in narrowest_first:
+                    for cos_k in finite:
                         fails += dr.select(dx >= cos_k, UInt32(0), UInt32(1))
                     keep_any = in_plane & real
-                    if None not in cfg.filter_cosines:
-                        keep_any &= fails < len(narrowest_first)
+                    if len(finite) == len(ordered):  # no unfiltered filter: an event failing all is dropped
+                        keep_any &= fails < len(finite)
                     dr.scatter_add(
                         targets["slice_filters"],
                         fixed(w_scattered),

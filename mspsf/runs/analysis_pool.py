@@ -16,7 +16,7 @@ import importlib
 import multiprocessing
 import os
 import signal
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, TypeVar
 from unittest import mock
@@ -107,17 +107,8 @@ class AnalysisPool:
                 if on_done is not None:
                     on_done(index)
             return results
-        futures = {self._pool.submit(function, *args): index for index, args in enumerate(calls)}
-        try:
-            for future in as_completed(futures):
-                future.result()
-                if on_done is not None:
-                    on_done(futures[future])
-        except BaseException:  # an error or Ctrl-C: what is not started is dropped
-            for future in futures:
-                future.cancel()
-            raise
-        return [future.result() for future in futures]
+        futures = [self._pool.submit(function, *args) for args in calls]
+        return _results(futures, as_completed, lambda pending: [f.cancel() for f in pending], on_done)
 
     def _map_on_cluster(
         self,
@@ -125,18 +116,30 @@ class AnalysisPool:
         calls: Sequence[tuple[Any, ...]],
         on_done: Callable[[int], Any] | None,
     ) -> list[Result]:
-        from distributed import as_completed
+        from distributed import as_completed as completed_on_cluster
 
         # the arguments (a b's Monte Carlo runs: megabytes) go to the cluster as data, not in the graph
         scattered = [self.client.scatter(list(args)) for args in calls]
         futures = [self.client.submit(function, *args, pure=False) for args in scattered]
-        index = {future.key: i for i, future in enumerate(futures)}
-        try:
-            for future in as_completed(futures):
-                future.result()
-                if on_done is not None:
-                    on_done(index[future.key])
-        except BaseException:
-            self.client.cancel(futures)
-            raise
-        return [future.result() for future in futures]
+        return _results(futures, completed_on_cluster, self.client.cancel, on_done)
+
+
+def _results(
+    futures: list[Any],
+    completed: Callable[[list[Any]], Iterable[Any]],
+    cancel: Callable[[list[Any]], Any],
+    on_done: Callable[[int], Any] | None,
+) -> list[Any]:
+    """The results of ``futures`` in their order, waited for in the order ``completed`` yields them
+    (``concurrent.futures.as_completed`` or Dask's), calling ``on_done(i)`` as future ``i`` finishes; an
+    error in one (or Ctrl-C) cancels what has not started and is raised here."""
+    position = {id(future): index for index, future in enumerate(futures)}
+    try:
+        for future in completed(futures):
+            future.result()
+            if on_done is not None:
+                on_done(position[id(future)])
+    except BaseException:
+        cancel(futures)
+        raise
+    return [future.result() for future in futures]

@@ -87,12 +87,11 @@ def seed_measurements(
     (``"simulated"``), and once they are all measured (``"measured"``)."""
     pool = pool or AnalysisPool(1)
     seeded = [dataclasses.replace(config, seed=seed) for seed in dict.fromkeys(int(s) for s in seeds)]
+    specs = {run.seed: [main_run_spec(run, b) for b in run.scatterings] for run in seeded}
     if pool.client is not None:  # every seed's batches at once: the cluster's workers share them out
-        simulate_on_cluster(
-            pool.client, [main_run_spec(run, b) for run in seeded for b in run.scatterings], store, backend
-        )
+        simulate_on_cluster(pool.client, [spec for run in specs.values() for spec in run], store, backend)
     for run in seeded:
-        for spec in (main_run_spec(run, b) for b in run.scatterings):
+        for spec in specs[run.seed]:
             if not store.has("mc_run", spec.run_key()):
                 run_batches(spec, store, backend=backend)
         if on_seed is not None:

@@ -4,9 +4,8 @@ This module alone calls the engine and the analysis together. For each b it runs
 batches (cached in the store), measures the FWHM of the ``slice`` tally (the paper's estimator) and of
 the scattered fluence, fits the shift s0 and factor k of the model and the effective attenuation,
 repeats the fit for other direction filters (recorded from the main run's photons) and a doubled
-cross-section, and writes
-``reports/<run-id>/`` with ``index.html``, ``summary.json``, the figures and ``analysis.nc``
-(everything the figures are drawn from).
+cross-section, and writes ``reports/<run-id>/`` with ``index.html``, ``summary.json``, the figures and
+``analysis.nc`` (everything the figures are drawn from).
 """
 
 from __future__ import annotations

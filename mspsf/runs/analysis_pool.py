@@ -6,8 +6,10 @@ default. The workers are spawned, not forked (the parent holds Dr.Jit's threads)
 the analysis (no Dr.Jit); each runs its BLAS on one thread (with two threads per worker on this
 2-core machine the transport solves took 4-7x longer). Results come back in the order of the calls
 whatever order they finish in, so the numbers do not depend on the worker count. On an error in a
-piece, or Ctrl-C, the workers are stopped at once (what they were running is lost, which is only
-analysis: the Monte Carlo is in the store); they ignore Ctrl-C themselves, so it is said once.
+piece, or Ctrl-C, the workers are killed at once (SIGKILL: a worker inherits the signals its
+parent ignores, so a job started with SIGTERM ignored would keep them running; what they were running
+is lost, which is only analysis: the Monte Carlo is in the store); they ignore Ctrl-C themselves, so
+it is said once.
 """
 
 from __future__ import annotations
@@ -80,7 +82,7 @@ class AnalysisPool:
         if self._pool is not None:
             if exc[0] is not None:  # queued pieces would still run: stop the workers
                 for process in list(self._pool._processes.values()):  # no public way before 3.14
-                    process.terminate()
+                    process.kill()  # SIGKILL: a SIGTERM ignored where the job started is ignored here
             self._pool.shutdown(wait=exc[0] is None, cancel_futures=True)
             self._pool = None
         if self.client is not None:

@@ -3,6 +3,7 @@
 import math
 import operator
 import os
+import signal
 import time
 
 import pytest
@@ -20,15 +21,30 @@ def test_results_come_in_the_order_of_the_calls(workers):
 
 
 def test_an_error_in_a_worker_is_raised_here_and_the_rest_is_not_waited_for():
-    """Leaving the pool on an error stops the workers: a piece still running (15 s) is not waited for."""
+    """Leaving the pool on an error stops the workers: a piece still running (15 s) is not waited for.
+    The workers are started with SIGTERM ignored, as a job may be started (a worker inherits it): a
+    stop by SIGTERM fails this test, SIGKILL does not."""
     calls = [(time.sleep, 15), (math.sqrt, -1.0), (time.sleep, 15), (time.sleep, 15)]
-    with pytest.raises(ValueError, match="math domain error"):
-        with AnalysisPool(2) as pool:
-            workers = list(pool._pool._processes.values())
-            pool.map(operator.call, calls)
+    previous = signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    try:
+        with pytest.raises(ValueError, match="math domain error"):
+            with AnalysisPool(2) as pool:
+                workers = list(pool._pool._processes.values())
+                pool.map(operator.call, calls)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     for process in workers:  # without the stop they would sleep on, and Python's exit would wait
-        process.join(timeout=5)
-        assert not process.is_alive()
+        assert _exit_code_within(process, seconds=5) == -signal.SIGKILL
+
+
+def _exit_code_within(process, seconds: float) -> int | None:
+    """The process's exit code once it has ended, or None if it runs on ``seconds`` later. Polled:
+    ``is_alive()`` once said True of a killed worker here (2 in 12 runs), because the executor's own
+    thread was reaping it at that moment (the child was gone, its exit code not yet recorded)."""
+    deadline = time.monotonic() + seconds
+    while process.exitcode is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return process.exitcode
 
 
 def test_workers_run_one_blas_thread_and_the_parent_is_left_as_it_was(monkeypatch):

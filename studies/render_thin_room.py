@@ -2,16 +2,19 @@
 
     .venv/bin/python studies/render_thin_room.py variants [--width 256 --grid 64 --spp 8 --ref-spp 512]
         [--variants auto,order5+dirs128,order2+dirs32]
-    .venv/bin/python studies/render_thin_room.py noise [--seeds 8]
+    .venv/bin/python studies/render_thin_room.py noise [--seeds 8 --spp-list 4,16]
     .venv/bin/python studies/render_thin_room.py spheres [--radii 15,5,2]
 
 ``variants``: the room's whole-image relative RMSE (reference noise subtracted) and multiple-scattering
 bias (volpath full minus ``max_depth = 2``, independent seeds, errors in quadrature) against the cached
 references of ``$MSPSF_STORE`` (those of ``mspsf render room --compare``), per variant of the settings
 (``auto`` the default; ``orderN``, ``dirsN``, ``gridN`` joined with ``+``). ``noise``: at 64x64 and the
-trade-off's fast setting (light grid 32^3, diffuse grid 16, step x2, 4 spp) the renderer's own noise
-(``--seeds`` renders against one at 256 spp, relative to the reference's norm; single and multiple
-scattering apart) and its systematic error against the 4 x 4096 spp reference. ``spheres``: the
+trade-off's fast setting (light grid 32^3, diffuse grid 16, step x2) the renderer's own noise at each
+``--spp-list`` spp with random and with stratified pixel samples side by side (``--seeds`` renders
+against one at 1024 spp, relative to the reference's norm; single and multiple scattering apart), the
+RMSE against the 4 x 4096 spp reference and the seconds, then the fixed-step march's own part of the
+single scattering's error (the same rays at the default step and at 0.25 mm: what equiangular or any
+other sampling along the rays could remove). ``spheres``: the
 renderer's single scattering (256 spp) at 64x64 against volpath ``max_depth = 2`` (4 x 512 spp, cached)
 with the reference's sphere light of the room's point light at each radius (mm), the same pixels masked.
 """
@@ -20,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import time
 
 import numpy as np
 
@@ -60,22 +64,55 @@ def variants(a: argparse.Namespace) -> None:
               f"+- {m['rel_bias_err']:.3f} (volpath 4 x {a.ref_spp} spp)", flush=True)  # fmt: skip
 
 
+def _own_noise(scene, settings: RenderSettings, big, ref, mask, seeds: int) -> dict[str, list[float]]:
+    """Per seed: the render's own noise against ``big`` (total, single, multiple; relative to the
+    reference's norm), its RMSE against ``ref`` and its seconds."""
+    norm = float(np.sqrt(np.sum(ref.mean[mask] ** 2)))
+    Renderer(scene, settings).render()  # compiles the kernels outside the timings
+    rows: dict[str, list[float]] = {k: [] for k in ("total", "single", "multiple", "rmse", "seconds")}
+    for seed in range(seeds):
+        t = time.perf_counter()
+        out = Renderer(scene, dataclasses.replace(settings, seed=seed)).render()
+        rows["seconds"].append(time.perf_counter() - t)
+        for k in ("total", "single", "multiple"):
+            rows[k].append(float(np.sqrt(np.sum((getattr(out, k) - getattr(big, k))[mask] ** 2)) / norm))
+        rows["rmse"].append(image_metrics(out.total, ref.mean, ref.stderr, mask)["rel_rmse"])
+    return rows
+
+
+def _spread(values: list[float]) -> str:
+    v = np.asarray(values)
+    return f"{v.mean():.4f} +- {v.std(ddof=1) / np.sqrt(v.size):.4f} ({v.min():.4f}-{v.max():.4f})"
+
+
 def noise(a: argparse.Namespace) -> None:
     scene = build_scene("room", 64, 64, 32)
     ref = reference(scene, 4096, 4, max_depth=-1, seed=1)
     fast = RenderSettings(resolution=32, diffuse_resolution=16, spp=4, step_scale=2.0)
-    big = Renderer(scene, dataclasses.replace(fast, spp=256, seed=99)).render()
+    big = Renderer(scene, dataclasses.replace(fast, spp=1024, seed=99)).render()
     mask = light_mask(big.emission)
-    norm = float(np.sqrt(np.sum(ref.mean[mask] ** 2)))
     m = image_metrics(big.total, ref.mean, ref.stderr, mask)
-    print(f"256 spp: whole RMSE {m['rel_rmse']:.4f}, bias {m['rel_bias']:+.4f} (volpath 4 x 4096 spp)")
-    for seed in range(a.seeds):
-        out = Renderer(scene, dataclasses.replace(fast, seed=seed)).render()
-        parts = {k: np.sqrt(np.sum((getattr(out, k) - getattr(big, k))[mask] ** 2)) / norm
-                 for k in ("total", "single", "multiple")}  # fmt: skip
-        m = image_metrics(out.total, ref.mean, ref.stderr, mask)
-        print(f"seed {seed}, 4 spp: RMSE {m['rel_rmse']:.4f}; own noise {parts['total']:.4f} (single "
-              f"{parts['single']:.4f}, multiple {parts['multiple']:.4f})", flush=True)  # fmt: skip
+    print(f"1024 spp: whole RMSE {m['rel_rmse']:.4f}, bias {m['rel_bias']:+.4f} +- {m['rel_bias_err']:.4f} "
+          f"(volpath 4 x 4096 spp, noise {m['ref_noise_rmse']:.4f})")  # fmt: skip
+    for spp in (int(v) for v in a.spp_list.split(",")):
+        for stratified in (False, True):
+            settings = dataclasses.replace(fast, spp=spp, stratified=stratified)
+            rows = _own_noise(scene, settings, big, ref, mask, a.seeds)
+            print(f"{spp} spp, {'stratified' if stratified else 'random'} ({a.seeds} seeds: mean +- its "
+                  f"error (range)): own noise {_spread(rows['total'])}, single {_spread(rows['single'])}, "
+                  f"multiple {_spread(rows['multiple'])}; RMSE {_spread(rows['rmse'])}; seconds "
+                  f"{min(rows['seconds']):.3f} (fastest; {min(rows['seconds']) / spp * 1e3:.1f} ms per spp)",
+                  flush=True)  # fmt: skip
+    single = dataclasses.replace(fast, multiple=False)
+    norm, step = float(np.sqrt(np.sum(ref.mean[mask] ** 2))), Renderer(scene, single).step
+    for seed in range(a.seeds):  # the same camera rays (seed), the step as above and 0.25 mm
+        coarse = Renderer(scene, dataclasses.replace(single, seed=seed)).render().single
+        fine = Renderer(scene, dataclasses.replace(single, seed=seed, step=0.25)).render().single
+        print(
+            f"seed {seed}, 4 spp: the march's own error (step {step:.3g} mm against "
+            f"0.25 mm, the same rays) {np.sqrt(np.sum((coarse - fine)[mask] ** 2)) / norm:.4f}",
+            flush=True,
+        )
 
 
 def spheres(a: argparse.Namespace) -> None:
@@ -102,6 +139,7 @@ def main() -> None:
     p.add_argument("--ref-spp", type=int, default=512)
     p.add_argument("--variants", default="auto,order5+dirs128,order2+dirs32,order2+dirs48,order3+dirs64")
     p.add_argument("--seeds", type=int, default=8)
+    p.add_argument("--spp-list", default="4,16", help="noise: the spp to measure at")
     p.add_argument("--radii", default="15,5,2")
     a = p.parse_args()
     {"variants": variants, "noise": noise, "spheres": spheres}[a.what](a)

@@ -20,7 +20,7 @@ import numpy as np
 from mspsf.backend import require_backend
 from mspsf.render.scene import DirectionalLight, PointLight, RenderScene, SpotLight
 
-__all__ = ["Kernels"]
+__all__ = ["Kernels", "pixel_strata"]
 
 _TINY_DIR = 1e-9  # direction components below this are replaced (slab tests divide by them)
 
@@ -32,6 +32,13 @@ def _module(backend: str | None) -> Any:
     else:
         import drjit.llvm as m
     return m
+
+
+def pixel_strata(spp: int) -> tuple[int, int]:
+    """The ``nx`` x ``ny`` = ``spp`` strata of a pixel: ``nx`` the largest divisor of ``spp`` up to its
+    square root (4: 2 x 2, 8: 2 x 4, a prime: 1 x spp, stratified in y only)."""
+    nx = max(d for d in range(1, math.isqrt(spp) + 1) if spp % d == 0)
+    return nx, spp // nx
 
 
 @dataclass
@@ -225,19 +232,34 @@ class Kernels:
         return {k: np.asarray(v, dtype=np.float32).reshape(grid.dims) for k, v in out.items()}
 
     # ---------------------------------------------------------------- camera rays
-    def camera_rays(self, spp: int, seed: int) -> tuple[Any, Any, Any]:
-        """Origins, unit directions and a per-lane RNG for ``spp`` jittered rays per pixel."""
+    def pixel_samples(self, spp: int, seed: int, stratified: bool = True) -> tuple[Any, Any, Any]:
+        """Image-plane positions (pixels; x right, y down) of ``spp`` samples per pixel and a per-lane RNG.
+
+        Stratified (the default): sample ``s`` of a pixel lies uniformly in cell ``(s % nx, s // nx)`` of
+        the pixel's ``nx`` x ``ny`` strata (:func:`pixel_strata`), so that each pixel's mean is an unbiased
+        estimate of its area's mean with one sample per stratum; otherwise uniformly in the whole pixel.
+        """
         dr, m = self.dr, self.m
-        cam = self.scene.camera
-        w, h = cam.width, cam.height
+        w, h = self.scene.camera.width, self.scene.camera.height
         n = w * h * spp
         lane = dr.arange(m.UInt32, n)
         pixel = lane // spp
         # the seed is opaque (a kernel input, not a literal): a new seed reuses the compiled kernels
         key = dr.opaque(m.UInt64, (int(seed) * 0x9E3779B97F4A7C15) % 2**64)
         rng = m.PCG32(n, key + m.UInt64(lane))
-        px = m.Float(pixel % w) + rng.next_float32()
-        py = m.Float(pixel // w) + rng.next_float32()
+        nx, ny = pixel_strata(spp) if stratified else (1, 1)
+        s = lane % (nx * ny)  # the sample's stratum (0 when unstratified)
+        px = m.Float(pixel % w) + (m.Float(s % nx) + rng.next_float32()) / nx
+        py = m.Float(pixel // w) + (m.Float(s // nx) + rng.next_float32()) / ny
+        return px, py, rng
+
+    def camera_rays(self, spp: int, seed: int, stratified: bool = True) -> tuple[Any, Any, Any]:
+        """Origins, unit directions and a per-lane RNG for ``spp`` rays per pixel through
+        :meth:`pixel_samples`."""
+        dr, m = self.dr, self.m
+        cam = self.scene.camera
+        w, h = cam.width, cam.height
+        px, py, rng = self.pixel_samples(spp, seed, stratified)
         right, up, forward = cam.frame()
         tx = math.tan(math.radians(cam.fov) / 2)
         ty = tx * h / w

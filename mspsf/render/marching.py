@@ -45,13 +45,15 @@ __all__ = ["MarchSteps", "march_field", "march_multiple", "march_single", "share
 
 @dataclass(frozen=True)
 class MarchSteps:
-    """Step lengths (mm) and the camera sampling of one pass."""
+    """Step lengths (mm) and the camera sampling of one pass (``stratified``: the samples of a pixel on
+    its strata, :meth:`~mspsf.render.kernels.Kernels.pixel_samples`)."""
 
     step: float
     max_step: float
     step_scale: float
     spp: int
     seed: int
+    stratified: bool = True
 
 
 def _flat(k: Kernels, array: np.ndarray) -> Any:
@@ -89,8 +91,8 @@ class _CameraRays:
 
 
 def _camera_rays(k: Kernels, steps: MarchSteps) -> _CameraRays:
-    """``steps.spp`` jittered camera rays per pixel, their span in the box and one jitter per ray."""
-    o, d, rng = k.camera_rays(steps.spp, steps.seed)
+    """``steps.spp`` camera rays per pixel, their span in the box and one jitter per ray."""
+    o, d, rng = k.camera_rays(steps.spp, steps.seed, steps.stratified)
     t0, t1, t_opaque = k.ray_span(o, d)
     return _CameraRays(o, d, t0, t1, t_opaque, rng.next_float32())
 

@@ -23,6 +23,7 @@ The marching kernels are in :mod:`mspsf.render.marching`, the readings of the we
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -58,6 +59,9 @@ class RenderSettings:
 
     resolution: light-volume voxels along the box's longest side (>= 2).
     spp: camera samples per pixel (>= 1). seed: integer seed of the jitter.
+    stratified: each pixel's samples one per stratum of an ``nx`` x ``ny`` = ``spp`` grid
+        (:func:`mspsf.render.kernels.pixel_strata`); False: uniformly random in the pixel (for measuring
+        what stratification saves: the room's own noise at 4 spp halves, docs/renderer.md).
     step: single-scattering step and the smallest multiple-scattering step; None: half the smaller
         of the density voxel and the light voxel.
     step_scale: factor on the multiple-scattering step (the projected blur width), > 0.
@@ -85,6 +89,7 @@ class RenderSettings:
     resolution: int = 64
     spp: int = 4
     seed: int = 0
+    stratified: bool = True
     step: float | None = None
     step_scale: float = 1.0
     max_step: float | None = None
@@ -311,7 +316,9 @@ class Renderer:
     # ------------------------------------------------------------------ the passes
     def _steps(self, seed: int) -> MarchSteps:
         s = self.settings
-        return MarchSteps(float(self.step), float(self.max_step), float(s.step_scale), s.spp, seed)
+        return MarchSteps(
+            float(self.step), float(self.max_step), float(s.step_scale), s.spp, seed, s.stratified
+        )
 
     def single(self, index: int) -> tuple[np.ndarray, np.ndarray]:
         """(single-scattering image, emission image) for light ``index``."""
@@ -335,7 +342,7 @@ class Renderer:
             return image
         if data.diffuse is None:  # solved at first use: not for lights whose multiple scattering is skipped
             data.diffuse = self._diffuse(self.scene.lights[index])
-        fixed = MarchSteps(float(self.step), float(self.step), 1.0, steps.spp, steps.seed + 1)
+        fixed = dataclasses.replace(steps, max_step=float(self.step), step_scale=1.0, seed=steps.seed + 1)
         return image + march_field(self.k, self.diffuse_grid, data.diffuse, fixed)
 
     def max_events(self, index: int) -> float:

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from transport_media import ABSORPTION, DX, LENGTH, MAX_ANGLE
 
-from mspsf.model.transport import TransportDiscretisation, transport_tallies
+from mspsf.model.transport import SOLVER_REVISION, TransportDiscretisation, transport_tallies
 from mspsf.scene import HenyeyGreenstein, Medium
 from mspsf.validate.radial import RADIAL_STATISTICS
 from mspsf.validate.radial_profiles import radial_profiles
@@ -93,7 +93,8 @@ def widths(
 
 
 def cache_path(b: float, g: float, nodes: int) -> Path:
-    return CACHE / f"b{b:.6f}_g{g:.6f}_n{nodes}.npz"
+    """The cached solution of one medium, for this :data:`SOLVER_REVISION` (older ones are not read)."""
+    return CACHE / f"b{b:.6f}_g{g:.6f}_n{nodes}_r{SOLVER_REVISION}.npz"
 
 
 def load(

@@ -50,7 +50,7 @@ __all__ = [
     "transport_transform",
 ]
 
-SOLVER_REVISION = 2
+SOLVER_REVISION = 3
 """Bump when the solver's results change for the same discretisation, so stored solutions are redone."""
 _K_NODES, _K_WEIGHTS = np.polynomial.legendre.leggauss(8)
 """Gauss-Legendre nodes per k panel of the Hankel sums (16 before: bins within 9e-6, 20 % slower)."""
@@ -485,8 +485,13 @@ def annulus_means(k: NDArray[np.float64], transform: NDArray[np.float64], r_edge
     """Mean over each annulus of the inverse Hankel transform of ``transform`` (nk, ...) on ``k`` (1/mm).
 
     ``P(R) = R int F(k) J1(k R) dk`` (the power within R) from a cubic spline of F in ln k (F constant
-    below the first nonzero k, zero above the last), by 8-point Gauss-Legendre panels of at most a
-    quarter period of J1 at the largest radius; the annulus mean is ``dP / (pi d(R^2))``.
+    below the first nonzero k), by 8-point Gauss-Legendre panels of at most a quarter period of J1 at
+    the largest radius; the annulus mean is ``dP / (pi d(R^2))``. Above the last k, F is held at its
+    last value ``F_K``, whose part ``R int_K^inf F_K J1(k R) dk = F_K J0(K R)`` is added exactly: a
+    point of power F_K on the axis, in the first annulus. (Cut to zero there instead, the transform's
+    edge rang out to every radius as ``F_K J0(K R)``: at b = 0.01 /mm, g = 0.95 the filtered events'
+    rms radius at 30 mm moved by 25 % when K went from 20 to 40 /mm; with the point 0.001 % at
+    b = 0.05 /mm, g = 0.9, against 2.2 % before: docs/transport.md.)
     """
     positive = k > 0
     lk = np.log(k[positive])
@@ -504,6 +509,7 @@ def annulus_means(k: NDArray[np.float64], transform: NDArray[np.float64], r_edge
         values = spline(np.log(np.maximum(nodes[part], first)))
         bessel = r_edges[None, :] * special.j1(nodes[part, None] * r_edges[None, :])  # (nodes, edges)
         power += np.tensordot(bessel * weights[part, None], values, axes=(0, 0))  # (edges, ...)
+    power += np.multiply.outer(np.where(r_edges > 0, special.j0(k[-1] * r_edges), 0.0), transform[-1])
     return np.diff(power, axis=0) / (math.pi * np.diff(r_edges**2))[:, None]
 
 

@@ -184,6 +184,32 @@ def test_plane_integrated_fluence_is_k_zero() -> None:
     assert float(power[:60].sum()) < 0.99 * fluence[0, 0]  # within 300 mm: visibly short
 
 
+@pytest.mark.parametrize("point_on_axis", [True, False])
+def test_annulus_means_of_a_slowly_decaying_transform(point_on_axis: bool) -> None:
+    """A transform cut at the solver's k_max = 20 /mm still gives the annulus means and the rms radius.
+
+    Exact pair: ``F(k) = 1 / sqrt(1 + (k a)^2)`` is the Hankel transform of
+    ``exp(-r / a) / (2 pi a r)``, whose power within R is ``1 - exp(-R / a)``; here a = 0.5 mm, so
+    F(20 /mm) = 0.1 and most power is in the first 1 mm annulus (like the filtered events near the
+    entry at small b). Measured: annuli's power within 4.0e-4 of the exact, rms radius over 500 mm
+    -0.45 % (this F still falls as 1/k beyond K, which the point on the axis does not follow). With the
+    transform's last value set to zero (so the tail ``F_K J0(K R)`` is not added, as before issue 25's
+    fifth pass) 1.5e-3 and -2.1 %, and the check fails.
+    """
+    a = 0.5
+    k = TransportDiscretisation().frequencies(0.05)
+    transform = 1.0 / np.sqrt(1.0 + (k * a) ** 2)
+    if not point_on_axis:
+        transform[-1] = 0.0
+    r_edges = np.arange(0.0, 501.0)
+    means = transport.annulus_means(k, transform[:, None], r_edges)[:, 0]
+    exact = -np.diff(np.exp(-r_edges / a)) / (math.pi * np.diff(r_edges**2))
+    rms = RADIAL_STATISTICS["rms_radius"](r_edges, means).value
+    rms_exact = RADIAL_STATISTICS["rms_radius"](r_edges, exact).value
+    power_error = float(np.max(np.abs(means - exact) * math.pi * np.diff(r_edges**2)))
+    assert (power_error < 1e-3 and abs(rms / rms_exact - 1.0) < 1e-2) == point_on_axis, (power_error, rms)
+
+
 def test_adaptive_modes_match_all_modes() -> None:
     """Fewer modes at low k (``modes_at``) change no bin above 1e-4 of its column's peak by 1e-4.
 

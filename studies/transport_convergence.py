@@ -4,11 +4,11 @@
 
 For each medium of :mod:`transport_media` and the width model's corners (:data:`CORNERS`) the widths
 (smooth-core FWHM, rms radius, r50, r90) of the scattered fluence and of the filtered event density at
-30-180 mm are computed with the default
-:class:`~mspsf.model.transport.TransportDiscretisation` and with each of its orders doubled alone
-(polar nodes, azimuthal modes, frequencies per decade, x nodes per bin; ``--orders``), and with all
-doubled; the table prints the largest relative change of each statistic over the distances, and the
-solve times. Lengths in mm.
+30-180 mm are computed with a base :class:`~mspsf.model.transport.TransportDiscretisation` (the
+default, or with ``--chosen`` the one chosen from the medium, ``TransportDiscretisation.for_medium``)
+and with each of its orders doubled alone (polar nodes, azimuthal modes, frequencies per decade, the
+highest frequency k_max, x nodes per bin; ``--orders``), and with all doubled; the table prints the
+largest relative change of each statistic over the distances, and the solve times. Lengths in mm.
 """
 
 from __future__ import annotations
@@ -50,18 +50,8 @@ def widths(medium, disc: TransportDiscretisation, r_max: float = 500.0) -> tuple
     return out, seconds
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--only", nargs="+", choices=list(ALL_MEDIA), default=list(MEDIA))
-    parser.add_argument("--nodes", type=int, default=TransportDiscretisation().nodes)
-    parser.add_argument("--modes", type=int, default=TransportDiscretisation().modes)
-    parser.add_argument("--k-per-decade", type=int, default=TransportDiscretisation().k_per_decade)
-    parser.add_argument("--all", action="store_true", help="also double every order at once")
-    parser.add_argument(
-        "--orders", nargs="+", choices=("nodes", "modes", "k", "x"), default=["nodes", "modes", "k", "x"]
-    )
-    args = parser.parse_args()
-    base = TransportDiscretisation(nodes=args.nodes, modes=args.modes, k_per_decade=args.k_per_decade)
+def doubled(base: TransportDiscretisation, orders: list[str], every: bool) -> dict[str, TransportDiscretisation]:
+    """``base`` with each of ``orders`` doubled alone (and with all of them, if ``every``), by label."""
     variants = {
         "nodes x2": dataclasses.replace(base, nodes=2 * base.nodes),
         "modes x2": dataclasses.replace(base, modes=2 * base.modes),
@@ -71,16 +61,36 @@ def main() -> int:
             k_per_decade_high=2 * base.k_per_decade_high,
             psi_points=2 * base.psi_points,
         ),
+        "kmax x2": dataclasses.replace(base, k_max=2 * base.k_max),
         "x x2": dataclasses.replace(base, x_nodes=2 * base.x_nodes),
     }
-    variants = {label: disc for label, disc in variants.items() if label.split()[0] in args.orders}
-    if args.all:
+    variants = {label: disc for label, disc in variants.items() if label.split()[0] in orders}
+    if every:
         variants["all x2"] = base.refined()
-    print(f"base: {base}")
+    return variants
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", nargs="+", choices=list(ALL_MEDIA), default=list(MEDIA))
+    parser.add_argument("--nodes", type=int, default=TransportDiscretisation().nodes)
+    parser.add_argument("--modes", type=int, default=TransportDiscretisation().modes)
+    parser.add_argument("--k-per-decade", type=int, default=TransportDiscretisation().k_per_decade)
+    parser.add_argument("--chosen", action="store_true", help="base: the discretisation chosen per medium")
+    parser.add_argument("--all", action="store_true", help="also double every order at once")
+    parser.add_argument(
+        "--orders",
+        nargs="+",
+        choices=("nodes", "modes", "k", "kmax", "x"),
+        default=["nodes", "modes", "k", "kmax", "x"],
+    )
+    args = parser.parse_args()
+    fixed = TransportDiscretisation(nodes=args.nodes, modes=args.modes, k_per_decade=args.k_per_decade)
     for name in args.only:
+        base = TransportDiscretisation.for_medium(ALL_MEDIA[name]) if args.chosen else fixed
         ref, seconds = widths(ALL_MEDIA[name], base)
-        print(f"\n{name}: base {seconds:.1f} s")
-        for label, disc in variants.items():
+        print(f"\n{name}: base {base}, {seconds:.1f} s")
+        for label, disc in doubled(base, args.orders, args.all).items():
             other, sec = widths(ALL_MEDIA[name], disc)
             change = np.abs(other / ref - 1.0)
             cells = []

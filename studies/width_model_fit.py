@@ -142,7 +142,7 @@ def paper_form(bs=(0.1, 0.2, 0.4611)) -> None:
     from mspsf.model.transport import transport_tallies
     from mspsf.scene import HenyeyGreenstein, Medium
     from mspsf.validate.radial import RADIAL_STATISTICS
-    from mspsf.validate.shift_factor import fit_shift_factor
+    from mspsf.validate.shift_factor import fit_shift_factor, raw_spread_variance
 
     phase = HenyeyGreenstein(0.9)
     theta2 = mean_square_angle(phase)
@@ -159,7 +159,8 @@ def paper_form(bs=(0.1, 0.2, 0.4611)) -> None:
         )
         keep = (centres <= 174.0) & np.isfinite(fwhm)
         dist, curve = centres[keep], fwhm[keep]
-        fit = fit_shift_factor(dist, curve, 0.03 * curve, scattering=b, absorption=ABSORPTION, theta2=theta2)
+        w1 = raw_spread_variance(ABSORPTION, b, theta2)
+        fit = fit_shift_factor(dist, curve, 0.03 * curve, scattering=b, w1_squared=w1)
         residual = 100 * np.sqrt(np.nanmean((fit_curve(fit, dist, b, theta2) / curve - 1) ** 2))
         print(
             f"b {b}: s0 {fit.s0.value:.2f} [{fit.s0.low:.2f}, {fit.s0.high:.2f}] mfp, "

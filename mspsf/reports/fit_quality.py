@@ -15,6 +15,7 @@ neighbouring distances share photons, so the statistical chi^2/dof reads as a sc
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -87,7 +88,12 @@ def fit_quality_rows(analysis: xr.Dataset, config: dict) -> list[dict]:
         w1 = raw_spread_variance(config["absorption"], float(b), theta2)
         fits = {
             start: fit_shift_factor(
-                x, fwhm, errors, scattering=float(b), w1_squared=w1, min_mfp=start, level=options.level
+                x,
+                fwhm,
+                errors,
+                scattering=float(b),
+                w1_squared=w1,
+                options=dataclasses.replace(options, min_mfp=start),
             )
             for start in FIT_STARTS
         }

@@ -130,7 +130,7 @@ def _attenuation_rows(
     first = float(main["x"].values[0])
     for decades in DECADES:
         options = dataclasses.replace(config.slab_options(), decades=decades)
-        fit = va.attenuation_from_dataset(main, start=first, options=options)
+        fit = va.attenuation_from_dataset(main, fit_range=(first, None), options=options)
         estimate = fit.ratio_interval if fit.ratio_interval.has_interval else fit.ratio
         lo, hi = fit.fit_range
         definition = f"the same fit over the first {decades:g} decade(s) of the signal, {lo:.3g}-{hi:.3g} mm"

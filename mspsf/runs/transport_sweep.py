@@ -30,6 +30,7 @@ from mspsf.model.transport import TransportDiscretisation
 from mspsf.runs.sweep_spec import SweepPoint, SweepSpec, load_sweep
 from mspsf.runs.transport_theory import plane_fwhm, plane_tallies
 from mspsf.store import Store
+from mspsf.validate.profiles import PlaneBins
 from mspsf.validate.small_angle import relative_error, saa_table
 from mspsf.validate.width_regimes import GOOD_ERROR, fit_switch_depth, regime_fwhm, resolved
 
@@ -60,27 +61,10 @@ def transport_point(
     medium = tank.medium
     distances = np.asarray(spec.distances, dtype=np.float64)
     max_angle = None if spec.max_angle is None else np.radians(spec.max_angle)
-    plane = plane_tallies(
-        medium,
-        tank.length,
-        max_angle,
-        x=grid.x,
-        z=grid.z,
-        dy=grid.dy,
-        distances=distances,
-        discretisation=discretisation,
-        store=store,
-    )
+    bins = PlaneBins(grid.x, grid.z, grid.dy, grid.axis_radius)
+    plane = plane_tallies(tank, max_angle, bins, distances, discretisation=discretisation, store=store)
     widths = {name: plane_fwhm(plane, distances, name) for name in ("slice", "fluence_scattered")}
-    saa = saa_table(
-        medium,
-        x=grid.x,
-        z=grid.z,
-        dy=grid.dy,
-        axis_radius=grid.axis_radius,
-        distances=distances,
-        fit_range=None,
-    )
+    saa = saa_table(medium, bins, distances, fit_range=None)
     d = ("distance",)
     return xr.Dataset(
         {

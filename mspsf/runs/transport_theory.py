@@ -25,12 +25,13 @@ import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
+from mspsf.mc.result import tank_from_dict
 from mspsf.model.transport import SOLVER_REVISION, TransportDiscretisation, transport_tallies
-from mspsf.scene import Medium
+from mspsf.scene import Medium, Tank
 from mspsf.store import Store, content_key
 from mspsf.validate.dataset import profiles_from_dataset
 from mspsf.validate.half_maximum import fwhm
-from mspsf.validate.profiles import bin_edges, cross_section
+from mspsf.validate.profiles import PlaneBins, bin_edges, cross_section
 from mspsf.validate.radial_profiles import slab_weights
 
 __all__ = [
@@ -103,41 +104,41 @@ def _solved_bins(x: NDArray[np.float64], z: NDArray[np.float64], distances: NDAr
 
 
 def plane_tallies(
-    medium: Medium,
-    length: float,
+    tank: Tank,
     max_angle: float | None,
-    *,
-    x: ArrayLike,
-    z: ArrayLike,
-    dy: float,
+    bins: PlaneBins,
     distances: ArrayLike,
+    *,
     discretisation: TransportDiscretisation | None = None,
     store: Store | None = None,
 ) -> xr.Dataset:
     """The transport solution on laser-plane bins: ``fluence_scattered`` (1/mm^2) and ``slice`` (1/mm^3,
     events at rate b of photons within ``max_angle`` rad of +x, first collisions included), dims (z, x).
 
-    ``x`` and ``z`` are the Monte Carlo tally's bin centres (mm), ``dy`` its slab thickness (mm); only
-    the x bins the profiles at ``distances`` (mm) average are solved (a contiguous run of them). Stored
+    The slab is the tank's medium over its length (its width and height are not used: the slab is
+    laterally infinite). ``bins`` are the Monte Carlo tally's (x and z centres, the plane's thickness
+    dy, mm); only the x bins the profiles at ``distances`` (mm) average are solved (a contiguous run
+    of them). Stored
     in ``store`` (kind :data:`TRANSPORT_KIND`) when given and kept in this process (the last 16);
     per launched photon like the Monte Carlo's; ``discretisation`` defaults to the solver's.
     """
-    xx, zz = np.asarray(x, dtype=np.float64), np.asarray(z, dtype=np.float64)
-    bins = _solved_bins(xx, zz, np.atleast_1d(np.asarray(distances, dtype=np.float64)))
-    x_edges = bin_edges(xx)[bins.start : bins.stop + 1]
+    medium, length, dy = tank.medium, float(tank.length), float(bins.dy)
+    xx, zz = np.asarray(bins.x, dtype=np.float64), np.asarray(bins.z, dtype=np.float64)
+    solved = _solved_bins(xx, zz, np.atleast_1d(np.asarray(distances, dtype=np.float64)))
+    x_edges = bin_edges(xx)[solved.start : solved.stop + 1]
     r_edges = _r_edges(zz, dy)
     disc = TransportDiscretisation() if discretisation is None else discretisation
 
     def solve() -> xr.Dataset:
         t = transport_tallies(medium, length, r_edges, x_edges, max_angle, disc)
-        w = _weights(r_edges, zz, float(dy), store)
+        w = _weights(r_edges, zz, dy, store)
         dims = ("z", "x")
         return xr.Dataset(
             {
                 "fluence_scattered": (dims, w @ t.radial_fluence[1], {"units": "1/mm^2"}),
                 "slice": (dims, w @ t.radial_slice.sum(axis=0), {"units": "1/mm^3"}),
             },
-            coords={"z": ("z", zz, {"units": "mm"}), "x": ("x", xx[bins], {"units": "mm"})},
+            coords={"z": ("z", zz, {"units": "mm"}), "x": ("x", xx[solved], {"units": "mm"})},
         )
 
     description = {
@@ -163,15 +164,11 @@ def plane_tallies(
     return plane
 
 
-def _setting(ds: xr.Dataset) -> tuple[Medium, float, float | None]:
-    """Medium, tank length (mm) and filter half-angle (rad, None: no filter) of a Monte Carlo dataset."""
+def _setting(ds: xr.Dataset) -> tuple[Tank, float | None]:
+    """The tank and the filter half-angle (rad, None: no filter) of a Monte Carlo dataset."""
     tank = json.loads(ds.attrs["tank"]) if isinstance(ds.attrs["tank"], str) else dict(ds.attrs["tank"])
     angle = float(ds.attrs["max_angle_deg"])
-    return (
-        Medium.from_dict(tank["medium"]),
-        float(tank["length"]),
-        None if math.isnan(angle) else math.radians(angle),
-    )
+    return tank_from_dict({**tank, "density": None}), None if math.isnan(angle) else math.radians(angle)
 
 
 def plane_tallies_for_dataset(
@@ -183,18 +180,11 @@ def plane_tallies_for_dataset(
     store: Store | None = None,
 ) -> xr.Dataset:
     """:func:`plane_tallies` on a Monte Carlo dataset's bins, its tank's medium (or ``medium``)."""
-    own, length, max_angle = _setting(ds)
-    return plane_tallies(
-        own if medium is None else medium,
-        length,
-        max_angle,
-        x=ds["x"].values,
-        z=ds["z"].values,
-        dy=float(ds.attrs["dy_mm"]),
-        distances=distances,
-        discretisation=discretisation,
-        store=store,
-    )
+    tank, max_angle = _setting(ds)
+    if medium is not None:
+        tank = dataclasses.replace(tank, medium=medium)
+    bins = PlaneBins.of_dataset(ds)
+    return plane_tallies(tank, max_angle, bins, distances, discretisation=discretisation, store=store)
 
 
 def plane_fwhm(plane: xr.Dataset, distances: ArrayLike, variable: str) -> NDArray[np.float64]:
@@ -213,7 +203,7 @@ def unsolved_reason(ds: xr.Dataset, distances: ArrayLike) -> str:
     except ValueError as error:  # a profile the Monte Carlo cannot read either: its reason
         return str(error)
     edges = bin_edges(x)[bins.start : bins.stop + 1]
-    length = _setting(ds)[1]
+    length = _setting(ds)[0].length
     if edges[0] < 0 or edges[-1] > length:
         return (
             f"the tally's x bins span {edges[0]:g} to {edges[-1]:g} mm, beyond the tank's 0 to {length:g} mm"

@@ -31,12 +31,13 @@ from mspsf.validate.fit_common import (
     not_computed,
     uses_batch_intervals,
 )
+from mspsf.validate.options import DEFAULT_DECADES, SlabOptions
 from mspsf.validate.quantities import C_EFF, C_EFF_RATIO, quantity_name
 
 __all__ = [
-    "DEFAULT_DECADES",
     "DEFAULT_START_MFP",
     "AttenuationFit",
+    "FitRange",
     "attenuation_range",
     "fit_attenuation",
     "scene_fit_range",
@@ -44,8 +45,8 @@ __all__ = [
 
 DEFAULT_START_MFP = 3.0
 """Default start of the attenuation fit range, in mean free paths (1/c)."""
-DEFAULT_DECADES = 3.0
-"""Default extent of the attenuation fit range, in decades of E below E(start)."""
+FitRange = tuple[float, float | None]
+"""An attenuation fit range in mm: (low, high), or (start, None) for the default rule from a given start."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,10 +174,8 @@ def fit_attenuation(
     *,
     extinction: float,
     scattering: float | None = None,
-    start: float | None = None,
-    decades: float = DEFAULT_DECADES,
-    fit_range: tuple[float, float] | None = None,
-    level: float = 0.95,
+    fit_range: FitRange | None = None,
+    options: SlabOptions = SlabOptions(),
 ) -> AttenuationFit:
     """Fit ``log E(x) = const - c_eff x`` to the axial energy density (or fluence) E.
 
@@ -192,14 +191,12 @@ def fit_attenuation(
         c = a + b in 1/mm (for the default range and the ratio c_eff / c).
     scattering : float, optional
         b in 1/mm, used only to name the quantities.
-    start : float, optional
-        Start of the default range in mm (default ``3 / c``).
-    decades : float
-        Extent of the default range in decades below E(start) (default 3).
-    fit_range : (float, float), optional
-        Explicit (low, high) in mm instead of the start/decades rule; non-positive E there is dropped.
-    level : float
-        Probability content of the intervals.
+    fit_range : (float, float) or (float, None), optional
+        Explicit (low, high) in mm instead of the default rule (non-positive E there is dropped), or
+        (start, None): the default rule from ``start`` mm instead of ``3 / c``.
+    options : SlabOptions
+        ``decades``: the default range's extent in decades below E(start) (default 3); ``level``: the
+        intervals' probability content.
 
     Returns
     -------
@@ -218,8 +215,10 @@ def fit_attenuation(
     x = check_series("distance", distance, None)
     e = check_series("energy", energy, x)
     err = None if energy_err is None else check_series("energy_err", energy_err, x)
-    if fit_range is None:
-        mask, range_reason = attenuation_range(x, e, extinction=c, start=start, decades=decades)
+    level = options.level
+    if fit_range is None or fit_range[1] is None:
+        start = None if fit_range is None else fit_range[0]
+        mask, range_reason = attenuation_range(x, e, extinction=c, start=start, decades=options.decades)
     elif empty_range(fit_range):  # e.g. a start of 3 / c beyond the end of the tank: NaN, not an error
         lo, hi = (float(v) for v in fit_range)
         range_reason = f"the fit range {lo:.4g} to {hi:.4g} mm is empty (it starts after it ends)"

@@ -19,7 +19,7 @@ import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
-from mspsf.validate.attenuation import AttenuationFit, fit_attenuation
+from mspsf.validate.attenuation import AttenuationFit, FitRange, fit_attenuation
 from mspsf.validate.estimate import Estimate, estimate_columns
 from mspsf.validate.gaussian_core import gaussian_fit
 from mspsf.validate.half_maximum import fwhm
@@ -89,9 +89,7 @@ def _width_values(
             out.append(rms_width(z, profile, window=options.rms_window, center=options.center))
         else:
             if fit is None:
-                fit = gaussian_fit(
-                    z, profile, floor=options.gaussian_floor, peak=options.peak, center=options.center
-                )
+                fit = gaussian_fit(z, profile, options=options)
             out.append(fit.sigma if stat == "gaussian_sigma" else fit.missed_fraction)
     return out
 
@@ -298,12 +296,7 @@ def shift_factor_from_profiles(
         return np.array([fwhm(zz, mean[i], peak=options.peak).value for i in range(s.size)])
 
     central_fwhm = widths(p.mean(axis=0))
-    kwargs = {
-        "scattering": scattering,
-        "w1_squared": w1_squared,
-        "min_mfp": options.min_mfp,
-        "level": options.level,
-    }
+    kwargs = {"scattering": scattering, "w1_squared": w1_squared, "options": options}
     if nb < 2:
         fit = fit_shift_factor(s, central_fwhm, None, fit_range=fit_range, **kwargs)
         reason = fit.reason or ONE_BATCH
@@ -317,7 +310,7 @@ def shift_factor_from_profiles(
     if not options.fit_weighted:
         err = None
     fit = fit_shift_factor(s, central_fwhm, err, fit_range=fit_range, **kwargs)
-    return with_refit_intervals(fit, s, reps, err, **kwargs) if fit.ok else fit
+    return with_refit_intervals(fit, s, reps, err, options=options) if fit.ok else fit
 
 
 def attenuation_from_batches(
@@ -326,8 +319,7 @@ def attenuation_from_batches(
     *,
     extinction: float,
     scattering: float | None = None,
-    start: float | None = None,
-    fit_range: tuple[float, float] | None = None,
+    fit_range: FitRange | None = None,
     options: SlabOptions = SlabOptions(),
 ) -> AttenuationFit:
     """The c_eff fit of the batch-mean axial energy density, with its interval over batches.
@@ -362,11 +354,10 @@ def attenuation_from_batches(
     if x.ndim != 1 or e.shape[1:] != x.shape:
         raise ValueError(f"energy has shape {e.shape}; expected (n_batches, {x.size}) matching distance")
     nb = e.shape[0]
-    kwargs = {"extinction": extinction, "scattering": scattering, "level": options.level}
-    decades = options.decades
+    kwargs = {"extinction": extinction, "scattering": scattering, "options": options}
     mean = e.mean(axis=0)
     if nb < 2:
-        fit = fit_attenuation(x, mean, None, start=start, decades=decades, fit_range=fit_range, **kwargs)
+        fit = fit_attenuation(x, mean, None, fit_range=fit_range, **kwargs)
         reason = fit.reason or ONE_BATCH
         return replace(
             fit,
@@ -374,7 +365,7 @@ def attenuation_from_batches(
             ratio_interval=Estimate(fit.ratio.value, reason=reason),
         )
     err = e.std(axis=0, ddof=1) / math.sqrt(nb) if options.attenuation_weighted else None
-    fit = fit_attenuation(x, mean, err, start=start, decades=decades, fit_range=fit_range, **kwargs)
+    fit = fit_attenuation(x, mean, err, fit_range=fit_range, **kwargs)
     if not fit.ok:
         return fit
     c_eff = np.array(

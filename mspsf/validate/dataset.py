@@ -25,7 +25,7 @@ import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
 from mspsf.scene import Medium
-from mspsf.validate.attenuation import AttenuationFit
+from mspsf.validate.attenuation import AttenuationFit, FitRange
 from mspsf.validate.batched import (
     WIDTH_STATISTICS,
     attenuation_from_batches,
@@ -247,8 +247,7 @@ def attenuation_from_dataset(
     ds: xr.Dataset,
     *,
     variable: str = "axis",
-    start: float | None = None,
-    fit_range: tuple[float, float] | None = None,
+    fit_range: FitRange | None = None,
     options: SlabOptions = SlabOptions(),
 ) -> AttenuationFit:
     """The c_eff fit (:func:`mspsf.validate.batched.attenuation_from_batches`) of a dataset's ``axis``.
@@ -276,7 +275,6 @@ def attenuation_from_dataset(
         da.values,
         extinction=c,
         scattering=medium.scattering if medium.scattering > 0 else None,
-        start=start,
         fit_range=fit_range,
         options=options,
     )

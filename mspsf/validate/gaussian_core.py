@@ -27,17 +27,14 @@ from scipy import optimize, special
 from mspsf.validate.estimate import Estimate, t_quantile
 from mspsf.validate.half_maximum import (
     GAUSSIAN_FWHM,
-    PeakMethod,
     check_profile,
     peak_estimate,
     signal_problem,
 )
+from mspsf.validate.options import DEFAULT_FLOOR, SlabOptions
 from mspsf.validate.profiles import bin_edges
 
-__all__ = ["DEFAULT_FLOOR", "GaussianFit", "gaussian_fit", "missed_fraction"]
-
-DEFAULT_FLOOR = 0.15
-"""Default lower end of the Gaussian-fit window, as a fraction of the peak height."""
+__all__ = ["GaussianFit", "gaussian_fit", "missed_fraction"]
 
 
 def _gauss_point(
@@ -131,14 +128,11 @@ class GaussianFit:
 def gaussian_fit(
     z: ArrayLike,
     profile: ArrayLike,
-    *,
-    floor: float = DEFAULT_FLOOR,
-    pedestal: bool = True,
-    center: float | None = None,
-    binned: bool = True,
     errors: ArrayLike | None = None,
-    peak: PeakMethod = "quadratic",
-    level: float = 0.95,
+    *,
+    pedestal: bool = True,
+    binned: bool = True,
+    options: SlabOptions = SlabOptions(),
 ) -> GaussianFit:
     """Fit a Gaussian to the core of a profile (the contiguous bins around the peak above ``floor``).
 
@@ -156,24 +150,20 @@ def gaussian_fit(
         Lateral bin centres, mm.
     profile : array_like, shape (nz,)
         The profile (bin averages).
-    floor : float
-        Lower end of the fit window as a fraction of the peak height, 0 <= floor < 1 (default 0.15:
-        the core, where the profile is mostly Gaussian). If fewer than ``n_params + 2`` bins pass,
-        the window is widened symmetrically around the peak to that many (coarse binning).
-    pedestal : bool
-        Fit a constant pedestal with the Gaussian (default True). It is not bounded: noise can make it
-        slightly negative, and the missed fraction then slightly negative too.
-    center : float, optional
-        Fix the centre (mm; e.g. 0, the beam axis) instead of fitting it.
-    binned : bool
-        Fit the bin-averaged Gaussian (default) rather than its values at bin centres.
     errors : array_like, optional
         Standard errors of the profile values; weights ``1 / errors^2`` and an absolute covariance.
         Without them the fit is unweighted and the covariance is scaled by the residual variance.
-    peak : {"quadratic", "smoothed", "max"}
-        Peak-height estimate used for the window.
-    level : float
-        Probability content of the interval on sigma.
+    pedestal : bool
+        Fit a constant pedestal with the Gaussian (default True). It is not bounded: noise can make it
+        slightly negative, and the missed fraction then slightly negative too.
+    binned : bool
+        Fit the bin-averaged Gaussian (default) rather than its values at bin centres.
+    options : SlabOptions
+        ``gaussian_floor``: the fit window's lower end as a fraction of the peak height,
+        0 <= floor < 1 (default 0.15: the core, where the profile is mostly Gaussian; if fewer than
+        ``n_params + 2`` bins pass, the window is widened symmetrically around the peak to that many,
+        for coarse binning); ``center``: a fixed centre (mm; e.g. 0, the beam axis) instead of a fitted
+        one; ``peak``: the peak-height estimate of the window; ``level``: the interval's probability.
 
     Returns
     -------
@@ -189,8 +179,9 @@ def gaussian_fit(
     (1.7, 3.0, 0.0)
     """
     zz, p = check_profile(z, profile)
+    floor, center, level = options.gaussian_floor, options.center, options.level
     if not 0.0 <= floor < 1.0:
-        raise ValueError(f"floor = {floor!r} is outside the valid range 0 <= floor < 1")
+        raise ValueError(f"gaussian_floor = {floor!r} is outside the valid range 0 <= floor < 1")
     err = None
     if errors is not None:
         err = np.asarray(errors, dtype=np.float64)
@@ -199,7 +190,7 @@ def gaussian_fit(
     problem = signal_problem(p)
     if problem:
         return GaussianFit._failed(problem, floor, binned)
-    height, i_peak = peak_estimate(zz, p, peak)
+    height, i_peak = peak_estimate(zz, p, options.peak)
     below = p < floor * height
     lo = i_peak
     while lo > 0 and not below[lo - 1]:

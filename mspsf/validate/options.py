@@ -10,14 +10,26 @@ the c_eff fit's weights (the validation fits the axial decay unweighted,
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, Protocol
 
-from mspsf.validate.attenuation import DEFAULT_DECADES
-from mspsf.validate.gaussian_core import DEFAULT_FLOOR
 from mspsf.validate.half_maximum import PeakMethod
-from mspsf.validate.shift_factor import DEFAULT_MIN_MFP
 
-__all__ = ["DEFAULT_ERROR_FLOOR", "FitWeights", "SlabOptions"]
+__all__ = [
+    "DEFAULT_DECADES",
+    "DEFAULT_ERROR_FLOOR",
+    "DEFAULT_FLOOR",
+    "DEFAULT_MIN_MFP",
+    "FitSettings",
+    "FitWeights",
+    "SlabOptions",
+]
+
+DEFAULT_FLOOR = 0.15
+"""Default lower end of the Gaussian-fit window, as a fraction of the peak height."""
+DEFAULT_DECADES = 3.0
+"""Default extent of the attenuation fit range, in decades of E below E(start)."""
+DEFAULT_MIN_MFP = 10.0
+"""Start of the default s0/k fit range, in mean free paths (1/b); see :mod:`mspsf.validate.shift_factor`."""
 
 DEFAULT_ERROR_FLOOR = 0.03
 """The model error of each FWHM in the s0/k fits, relative (the model's shape does not match the
@@ -25,6 +37,19 @@ measured curve exactly: chi^2/dof up to 40 with statistical errors alone)."""
 FitWeights = Literal["statistical", "relative"]
 """How the s0/k fits weight each FWHM: by its statistical error with the model floor in quadrature, or
 by the model floor alone (relative least squares)."""
+
+
+class FitSettings(Protocol):
+    """What the s0/k fit reads of an options object (:class:`SlabOptions` and the radial analysis's
+    ``RadialOptions`` both have it)."""
+
+    @property
+    def min_mfp(self) -> float:
+        """The default fit range's start, mean free paths."""
+
+    @property
+    def level(self) -> float:
+        """Probability content of every interval."""
 
 
 @dataclass(frozen=True)

@@ -10,11 +10,43 @@ window of 3 bins at distances of tens of bins is a sub-percent effect.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Profile", "bin_edges", "check_axis", "cross_section", "cross_sections", "subtract_uncollided"]
+__all__ = [
+    "PlaneBins",
+    "Profile",
+    "bin_edges",
+    "check_axis",
+    "cross_section",
+    "cross_sections",
+    "subtract_uncollided",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class PlaneBins:
+    """The bins of the Monte Carlo's laser-plane tally (mm): the centres along the beam (``x``) and
+    across it (``z``), the plane's thickness (the tally's ``|y| < dy / 2``) and the axis tally's radius.
+    A :class:`mspsf.mc.tallies.ResolvedGrid` has the same attributes."""
+
+    x: NDArray[np.float64]
+    z: NDArray[np.float64]
+    dy: float
+    axis_radius: float = 1.0
+
+    @classmethod
+    def of_dataset(cls, ds: Any) -> PlaneBins:
+        """The bins of a Monte Carlo dataset (an ``xarray.Dataset`` with x and z and their attributes)."""
+        return cls(
+            ds["x"].values,
+            ds["z"].values,
+            float(ds.attrs["dy_mm"]),
+            float(ds.attrs.get("axis_radius_mm", 1.0)),
+        )
+
 
 DEFAULT_WINDOW_BINS = 3
 """Default averaging window along x, in bins: the bin at the distance and one on each side."""

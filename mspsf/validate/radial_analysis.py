@@ -23,11 +23,10 @@ from mspsf.scene import Medium
 from mspsf.validate.batched import fit_errors
 from mspsf.validate.estimate import Estimate, estimate_columns
 from mspsf.validate.jackknife import jackknife_interval
-from mspsf.validate.options import DEFAULT_ERROR_FLOOR, FitWeights
+from mspsf.validate.options import DEFAULT_ERROR_FLOOR, DEFAULT_MIN_MFP, FitWeights
 from mspsf.validate.radial import fwhm_conditioning, fwhm_smooth, radial_width_table
 from mspsf.validate.radial_profiles import ORDERS, radial_profiles
 from mspsf.validate.shift_factor import (
-    DEFAULT_MIN_MFP,
     ShiftFactorFit,
     fit_shift_factor,
     raw_spread_variance,
@@ -234,16 +233,12 @@ def radial_shift_factor(
     err = fit_errors(se, curve.value, options.relative_error_floor, options.weights)
     th2 = mean_square_angle(medium.phase) if theta2 is None else theta2
     w1 = raw_spread_variance(medium.absorption, medium.scattering, th2)
-    kwargs = {
-        "scattering": medium.scattering,
-        "w1_squared": w1,
-        "level": options.level,
-        "min_mfp": options.min_mfp,
-    }
-    fit = fit_shift_factor(curve.distance, curve.value, err, **kwargs)
+    fit = fit_shift_factor(
+        curve.distance, curve.value, err, scattering=medium.scattering, w1_squared=w1, options=options
+    )
     if not fit.ok or curve.replicates.shape[0] == 0:
         return fit
     note = f"fit of the smooth-core FWHM of {options.label}"
     return with_refit_intervals(
-        fit, curve.distance, curve.replicates, err, what="jackknife refits", note=note, **kwargs
+        fit, curve.distance, curve.replicates, err, what="jackknife refits", note=note, options=options
     )

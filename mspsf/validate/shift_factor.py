@@ -27,7 +27,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -45,10 +44,10 @@ from mspsf.validate.fit_common import (
 )
 from mspsf.validate.half_maximum import GAUSSIAN_FWHM
 from mspsf.validate.jackknife import jackknife_interval
+from mspsf.validate.options import FitSettings, SlabOptions
 from mspsf.validate.quantities import S0, K, quantity_name
 
 __all__ = [
-    "DEFAULT_MIN_MFP",
     "ShiftFactorFit",
     "W1Squared",
     "fit_shift_factor",
@@ -60,8 +59,6 @@ __all__ = [
 W1Squared = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 """The raw eq. 1 variance as a function of path length: mm -> mm^2."""
 
-DEFAULT_MIN_MFP = 10.0
-"""Default start of the shift/factor fit range, in mean free paths (1/b)."""
 GRID_POINTS = 200
 """Points of the s0 grid (from -20 mfp to b * max(S)) that starts the shift/factor fit."""
 
@@ -85,19 +82,6 @@ def raw_spread_variance(absorption: float, scattering: float, theta2: float) -> 
         )
 
     return w1_squared
-
-
-def _resolve_w1(
-    w1_squared: W1Squared | None, absorption: float | None, scattering: float, theta2: float | None
-) -> W1Squared:
-    if w1_squared is not None:
-        return w1_squared
-    if absorption is None or theta2 is None:
-        raise ValueError(
-            "w1_squared is None and absorption/theta2 are not both given; pass w1_squared(S) (mm^2) "
-            "or absorption (1/mm) and theta2 (the mean square scattering angle)"
-        )
-    return raw_spread_variance(absorption, scattering, theta2)
 
 
 def fwhm_model(
@@ -225,12 +209,9 @@ def fit_shift_factor(
     fwhm_err: ArrayLike | None = None,
     *,
     scattering: float,
-    w1_squared: W1Squared | None = None,
-    absorption: float | None = None,
-    theta2: float | None = None,
+    w1_squared: W1Squared,
     fit_range: tuple[float, float] | None = None,
-    min_mfp: float = DEFAULT_MIN_MFP,
-    level: float = 0.95,
+    options: FitSettings = SlabOptions(),
 ) -> ShiftFactorFit:
     """Fit the shift s0 (mean free paths) and factor k of ``FWHM = 2.35482 sqrt(k w1^2(S - s0/b))``.
 
@@ -245,19 +226,14 @@ def fit_shift_factor(
         non-positive error are dropped.
     scattering : float
         b in 1/mm.
-    w1_squared : callable, optional
-        Raw eq. 1 variance ``w1^2(S)`` in mm^2 (S in mm). Default: from ``mspsf.model`` with
-        ``absorption`` and ``theta2``.
-    absorption : float, optional
-        a in 1/mm (only without ``w1_squared``).
-    theta2 : float, optional
-        Mean square scattering angle <theta^2> (only without ``w1_squared``).
+    w1_squared : callable
+        Raw eq. 1 variance ``w1^2(S)`` in mm^2 (S in mm), e.g. :func:`raw_spread_variance`.
     fit_range : (float, float), optional
-        Eligible distances in mm. Default: ``min_mfp / b`` to the largest distance (module docstring).
-    min_mfp : float
-        Start of the default range in mean free paths (default 10).
-    level : float
-        Probability content of the intervals (default 0.95).
+        Eligible distances in mm. Default: ``options.min_mfp / b`` to the largest distance (module
+        docstring).
+    options : SlabOptions or RadialOptions
+        ``min_mfp`` (the default range's start in mean free paths, default 10) and ``level`` (the
+        intervals' probability content, default 0.95).
 
     Returns
     -------
@@ -280,7 +256,7 @@ def fit_shift_factor(
     s = check_series("distance", distance, None)
     y = check_series("fwhm", fwhm, s)
     err = None if fwhm_err is None else check_series("fwhm_err", fwhm_err, s)
-    w1 = _resolve_w1(w1_squared, absorption, b, theta2)
+    w1, min_mfp, level = w1_squared, options.min_mfp, options.level
     if fit_range is None:
         finite_s = s[np.isfinite(s)]
         hi = float(finite_s.max()) if finite_s.size else math.nan
@@ -404,17 +380,15 @@ def with_refit_intervals(
     *,
     what: str = "jackknife replicates",
     note: str = "",
-    level: float = 0.95,
-    **settings: Any,
+    options: FitSettings = SlabOptions(),
 ) -> ShiftFactorFit:
     """``fit`` (the s0/k fit of the combined batches' widths) with the delete-one jackknife intervals
     of its refits: :func:`fit_shift_factor` repeated on each row of ``replicates`` (the widths of one
-    delete-one replicate at ``distance``, mm) with the same errors, fit range, ``level`` and
-    ``settings``; ``what`` and ``note`` go to :func:`mspsf.validate.jackknife.jackknife_interval`."""
-    refits = [
-        fit_shift_factor(distance, row, fwhm_err, fit_range=fit.fit_range, level=level, **settings)
-        for row in replicates
-    ]
+    delete-one replicate at ``distance``, mm) with the same errors, b, w1^2, fit range and ``options``;
+    ``what`` and ``note`` go to :func:`mspsf.validate.jackknife.jackknife_interval`."""
+    settings = {"scattering": fit.scattering, "w1_squared": fit.w1_squared, "fit_range": fit.fit_range}
+    refits = [fit_shift_factor(distance, row, fwhm_err, options=options, **settings) for row in replicates]
+    level = options.level
     return replace(
         fit,
         s0_interval=jackknife_interval(

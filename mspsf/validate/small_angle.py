@@ -28,7 +28,7 @@ from mspsf.scene import Medium
 from mspsf.validate.attenuation import AttenuationFit, fit_attenuation
 from mspsf.validate.estimate import Estimate
 from mspsf.validate.half_maximum import fwhm
-from mspsf.validate.profiles import cross_section
+from mspsf.validate.profiles import PlaneBins, cross_section
 from mspsf.validate.radial_moments import radial_second_moment
 
 __all__ = ["relative_error", "saa_attenuation", "saa_profiles", "saa_table", "saa_table_for_dataset"]
@@ -52,11 +52,9 @@ def _column_nodes(x: NDArray[np.float64], distance: float, window: float | None)
 
 def saa_profiles(
     medium: Medium,
-    x: ArrayLike,
-    z: ArrayLike,
+    bins: PlaneBins,
     distances: ArrayLike,
     *,
-    dy: float,
     window: float | None = None,
     angles: saa.Angles = "sphere",
 ) -> NDArray[np.float64]:
@@ -64,17 +62,16 @@ def saa_profiles(
 
     Parameters
     ----------
-    x, z : array_like
-        The tally's bin centres along the beam and across it, mm (1 mm steps in z, say).
+    bins : PlaneBins
+        The tally's bins (x and z centres, the plane's thickness dy), mm.
     distances : array_like
         Where the profiles are taken, mm (as in :func:`mspsf.validate.profiles.cross_sections`).
-    dy : float
-        Thickness of the laser plane, mm (the tally's ``|y| < dy / 2``).
     window : float, optional
         The averaging window along x, as in ``cross_section`` (default 3 bins).
     """
-    xx = np.asarray(x, dtype=np.float64)
-    zz = np.asarray(z, dtype=np.float64)
+    xx = np.asarray(bins.x, dtype=np.float64)
+    zz = np.asarray(bins.z, dtype=np.float64)
+    dy = float(bins.dy)
     dz = float(np.median(np.diff(zz)))
     out = []
     for distance in np.atleast_1d(np.asarray(distances, dtype=np.float64)):
@@ -113,17 +110,15 @@ def saa_attenuation(
 
 def saa_table(
     medium: Medium,
-    *,
-    x: ArrayLike,
-    z: ArrayLike,
-    dy: float,
-    axis_radius: float,
+    bins: PlaneBins,
     distances: ArrayLike,
+    *,
     fit_range: tuple[float, float] | None,
     window: float | None = None,
     angles: saa.Angles = "sphere",
 ) -> xr.Dataset:
-    """The SAA's widths and attenuation on the Monte Carlo's definitions (see the module docstring).
+    """The SAA's widths and attenuation on the Monte Carlo's definitions (see the module docstring),
+    on the tally's ``bins`` (mm; the axis reading within ``bins.axis_radius``) at ``distances`` (mm).
 
     Variables over ``distance`` (mm): ``fwhm`` and ``r2`` of the binned scattered profile, ``r2_cone``
     (the same within ``|z| <= distance``, the 45 degree cone),
@@ -132,13 +127,15 @@ def saa_table(
     ``fit_range``) with ``attenuation_reason``.
     """
     d = np.atleast_1d(np.asarray(distances, dtype=np.float64))
-    zz = np.asarray(z, dtype=np.float64)
-    profiles = saa_profiles(medium, x, zz, d, dy=dy, window=window, angles=angles)
+    zz = np.asarray(bins.z, dtype=np.float64)
+    profiles = saa_profiles(medium, bins, d, window=window, angles=angles)
     widths = [fwhm(zz, p) for p in profiles]
     moments = [radial_second_moment(zz, p) for p in profiles]
     cone = [radial_second_moment(zz, p, window=float(v)) for p, v in zip(profiles, d, strict=True)]
     if fit_range is not None and fit_range[0] < fit_range[1]:
-        att = saa_attenuation(medium, x, axis_radius=axis_radius, fit_range=fit_range, angles=angles)
+        att = saa_attenuation(
+            medium, bins.x, axis_radius=bins.axis_radius, fit_range=fit_range, angles=angles
+        )
         ratio, reason = att.ratio, att.reason
     else:
         ratio, reason = Estimate.failed("no attenuation fit range"), "no attenuation fit range"
@@ -177,16 +174,7 @@ def saa_table_for_dataset(
     if fit_range is None:
         c = medium.extinction
         fit_range = (3.0 / c, min(23.0 / c, float(tank["length"]) - 10.0)) if c > 0 else None
-    return saa_table(
-        medium,
-        x=ds["x"].values,
-        z=ds["z"].values,
-        dy=float(ds.attrs["dy_mm"]),
-        axis_radius=float(ds.attrs.get("axis_radius_mm", 1.0)),
-        distances=distances,
-        fit_range=fit_range,
-        angles=angles,
-    )
+    return saa_table(medium, PlaneBins.of_dataset(ds), distances, fit_range=fit_range, angles=angles)
 
 
 def relative_error(measured: ArrayLike, predicted: ArrayLike) -> NDArray[np.float64]:

@@ -14,6 +14,7 @@ from mspsf.reports.sweep_figures import figure_transport_maps
 from mspsf.runs.sweep_spec import load_sweep
 from mspsf.runs.transport_sweep import THEORIES, holding_table, transport_point, transport_sweep
 from mspsf.scene import HenyeyGreenstein, Medium
+from mspsf.validate.profiles import PlaneBins
 from mspsf.validate.small_angle import saa_table
 
 COARSE = TransportDiscretisation(nodes=2, modes=12, k_per_decade=4)
@@ -72,10 +73,8 @@ def test_sweep_columns_errors_blend_and_figure(spec):
     distances = [60.0, 120.0]
     np.testing.assert_allclose(point["fwhm_model"], model.spread_fwhm(distances, medium))
     np.testing.assert_allclose(point["fwhm_diffusion"], diffusion_fwhm(medium, distances, 184.0))
-    saa = saa_table(
-        medium, x=np.arange(2.0, 184.0, 4.0), z=np.arange(-149.0, 150.0), dy=4.0, axis_radius=1.0,
-        distances=distances, fit_range=None,
-    )  # fmt: skip
+    bins = PlaneBins(np.arange(2.0, 184.0, 4.0), np.arange(-149.0, 150.0), dy=4.0, axis_radius=1.0)
+    saa = saa_table(medium, bins, distances, fit_range=None)
     np.testing.assert_allclose(point["fwhm_saa"], saa["fwhm"].values)
     transport = point["fwhm_scattered_transport"].values
     np.testing.assert_allclose(point["saa_error"], (transport - saa["fwhm"].values) / transport)

@@ -17,6 +17,7 @@ from mspsf.validate import (
     fwhm_model,
     shift_factor_from_profiles,
 )
+from mspsf.validate.shift_factor import raw_spread_variance
 
 A, THETA2 = 0.0003, 0.2433  # 1/mm; HG g = 0.9
 CASES = [(0.4611, 8.0, 2.0 / 3.0), (0.2, 5.0, 0.8), (0.1, 8.0, 2.0 / 3.0)]  # (b /mm, s0 mfp, k)
@@ -98,8 +99,8 @@ def test_nan_widths_are_dropped_and_counted() -> None:
 
 
 def test_missing_model_inputs_raise() -> None:
-    with pytest.raises(ValueError, match="w1_squared"):
-        fit_shift_factor([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], scattering=0.4)
+    with pytest.raises(TypeError, match="w1_squared"):
+        fit_shift_factor([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], scattering=0.4)  # type: ignore[call-arg]
     with pytest.raises(ValueError, match="scattering"):
         fit_shift_factor([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], scattering=0.0, w1_squared=w1_for(0.4))
     with pytest.raises(ValueError, match="fwhm"):
@@ -117,7 +118,7 @@ def test_theta2_path_uses_the_model_package() -> None:
     b = 0.4611
     s = np.linspace(1.0, 184.0, 61)
     y = fwhm_curve(s, 8.0, 2 / 3, A, b, THETA2)
-    fit = fit_shift_factor(s, y, scattering=b, absorption=A, theta2=THETA2)
+    fit = fit_shift_factor(s, y, scattering=b, w1_squared=raw_spread_variance(A, b, THETA2))
     assert fit.s0.value == pytest.approx(8.0, abs=1e-3) and fit.k.value == pytest.approx(2 / 3, rel=1e-3)
 
 

@@ -16,6 +16,7 @@ import xarray as xr
 
 from mspsf.scene import HenyeyGreenstein, Medium, Tank
 from mspsf.validate import SlabOptions
+from mspsf.validate.profiles import PlaneBins
 from mspsf.validate.radial_moments import radial_second_moment, second_moment_table
 from mspsf.validate.small_angle import relative_error, saa_attenuation, saa_table, saa_table_for_dataset
 
@@ -58,9 +59,9 @@ def test_no_scattering_attenuates_at_c():
 
 def test_wider_phase_function_gives_wider_binned_profiles():
     """At 120 mm in b = 0.05 /mm the scattered core widens from g = 0.9 to 0.8 (a lower g spreads more)."""
-    kwargs = {"x": X, "z": Z, "dy": 4.0, "axis_radius": 1.0, "distances": [120.0], "fit_range": None}
-    narrow = saa_table(Medium(0.0003, 0.05, HenyeyGreenstein(0.9)), **kwargs)
-    wide = saa_table(Medium(0.0003, 0.05, HenyeyGreenstein(0.8)), **kwargs)
+    bins = PlaneBins(X, Z, dy=4.0, axis_radius=1.0)
+    narrow = saa_table(Medium(0.0003, 0.05, HenyeyGreenstein(0.9)), bins, [120.0], fit_range=None)
+    wide = saa_table(Medium(0.0003, 0.05, HenyeyGreenstein(0.8)), bins, [120.0], fit_range=None)
     assert wide.r2_cone.item() > narrow.r2_cone.item()
     assert wide.r90.item() > narrow.r90.item()
     assert math.isnan(narrow.c_eff_over_c.item())
@@ -106,7 +107,7 @@ def test_saa_matches_monte_carlo_in_a_thin_forward_medium():
 
     assert within(saa_table_for_dataset(ds, distances, fit_range=fit_range)) == (True, True)
     wrong_g = Medium(0.0003, 0.05, HenyeyGreenstein(0.8))
-    kwargs = {"x": ds.x.values, "z": ds.z.values, "dy": 4.0, "axis_radius": 1.0, "distances": distances}
-    assert within(saa_table(wrong_g, fit_range=fit_range, **kwargs)) == (False, False)
+    bins = PlaneBins(ds.x.values, ds.z.values, dy=4.0, axis_radius=1.0)
+    assert within(saa_table(wrong_g, bins, distances, fit_range=fit_range)) == (False, False)
     wrong_b = Medium(0.0003, 0.06, HenyeyGreenstein(0.9))
-    assert within(saa_table(wrong_b, fit_range=fit_range, **kwargs))[1] is False
+    assert within(saa_table(wrong_b, bins, distances, fit_range=fit_range))[1] is False

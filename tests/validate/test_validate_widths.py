@@ -12,6 +12,7 @@ from scipy.optimize import brentq
 from validate_synthetic import GAUSS_FWHM, binned_normal, centres, mixture, poisson_profile
 
 from mspsf.validate import fwhm, gaussian_fit, missed_fraction, peak_height, rms_width
+from mspsf.validate.options import SlabOptions
 
 
 def mixture_fwhm(sigma_core: float, sigma_wide: float, f: float) -> float:
@@ -199,7 +200,7 @@ def test_unresolved_profile_gives_a_reason() -> None:
     p = np.array([0.0, 0.1, 1.0, 0.1, 0.0])
     fit = gaussian_fit(z, p)
     assert not fit.ok and "need >= 6" in fit.reason and math.isnan(fit.missed_fraction.value)
-    simple = gaussian_fit(z, p, pedestal=False, center=0.0)
+    simple = gaussian_fit(z, p, pedestal=False, options=SlabOptions(center=0.0))
     assert simple.ok and 0 < simple.sigma.value < 1.0
 
 
@@ -218,7 +219,7 @@ def test_programmer_errors_raise_value_error_naming_the_parameter() -> None:
     with pytest.raises(ValueError, match="z"):
         fwhm(z[::-1], np.ones(11))
     with pytest.raises(ValueError, match="floor"):
-        gaussian_fit(z, np.ones(11), floor=1.5)
+        gaussian_fit(z, np.ones(11), options=SlabOptions(gaussian_floor=1.5))
     with pytest.raises(ValueError, match="peak"):
         fwhm(z, np.ones(11), peak="best")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="window"):

@@ -111,3 +111,46 @@ def test_nothing_below_the_orchestration_imports_it():
         if target.startswith("mspsf.runs")
     )
     assert upward == [], f"imports up to mspsf.runs: {upward}"
+
+
+VALIDATION_JOB = "mspsf.runs.validate_job"
+"""The command ``mspsf validate``: its imports within ``validate`` and ``runs`` are the path from
+stored batches to the verdict (issue 22)."""
+MAX_PARAMETERS = 6
+"""The most parameters a function on that path takes besides ``self``, ``cls`` and ``options`` (the
+frozen options object that carries every setting)."""
+
+
+def _closure(start: str, graph: dict[str, set[str]]) -> set[str]:
+    seen, todo = set(), [start]
+    while todo:
+        name = todo.pop()
+        if name not in seen:
+            seen.add(name)
+            todo.extend(graph[name])
+    return seen
+
+
+def _long_signatures(path: Path) -> list[str]:
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            args = node.args
+            names = [a.arg for a in [*args.posonlyargs, *args.args, *args.kwonlyargs]]
+            named = [n for n in names if n not in ("self", "cls", "options")]
+            if len(named) > MAX_PARAMETERS:
+                out.append(f"{path.relative_to(PACKAGE.parent)}:{node.lineno} {node.name} ({len(named)})")
+    return out
+
+
+def test_no_function_on_the_validation_path_takes_more_than_six_parameters():
+    """Settings travel in one options object, not in keyword chains. Before issue 22's fix this failed
+    on seven functions (fit_shift_factor 10, gaussian_fit 9, fit_attenuation 9, saa_table 9,
+    plane_tallies 9, saa_profiles 7, with_refit_intervals 7)."""
+    modules, graph = _modules(), _graph()
+    path = sorted(
+        m for m in _closure(VALIDATION_JOB, graph) if m.startswith(("mspsf.validate", "mspsf.runs"))
+    )
+    assert len(path) > 20 and "mspsf.validate.shift_factor" in path  # the closure is the real one
+    long = [line for name in path for line in _long_signatures(modules[name])]
+    assert long == [], f"functions with more than {MAX_PARAMETERS} parameters: {long}"

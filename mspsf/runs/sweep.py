@@ -184,7 +184,7 @@ def analyse_point(run: RunSpec, stacked: xr.Dataset, options: dict[str, Any]) ->
             options=slab_options,
         )
         s0, k = fit.quantities().values()
-        low, high = 3.0 / c, min(23.0 / c, run.tank.length - 10.0)
+        low, high = va.scene_fit_range(c, run.tank.length)
         if low < high:
             attenuation = va.attenuation_from_dataset(stacked, fit_range=(low, high), options=slab_options)
             ratio, attenuation_reason = list(attenuation.quantities().values())[1], attenuation.reason

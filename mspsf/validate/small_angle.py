@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from mspsf.model import small_angle as saa
 from mspsf.scene import Medium
-from mspsf.validate.attenuation import AttenuationFit, fit_attenuation
+from mspsf.validate.attenuation import AttenuationFit, fit_attenuation, scene_fit_range
 from mspsf.validate.estimate import Estimate
 from mspsf.validate.half_maximum import fwhm
 from mspsf.validate.profiles import PlaneBins, cross_section
@@ -167,13 +167,14 @@ def saa_table_for_dataset(
 ) -> xr.Dataset:
     """:func:`saa_table` for the medium, tally grid and bins of a Monte Carlo dataset.
 
-    ``fit_range`` defaults to the validation's c_eff range, ``3/c`` to ``min(23/c, length - 10)`` mm.
+    ``fit_range`` defaults to the validation's c_eff range
+    (:func:`mspsf.validate.attenuation.scene_fit_range`).
     """
     tank = json.loads(ds.attrs["tank"]) if isinstance(ds.attrs["tank"], str) else dict(ds.attrs["tank"])
     medium = Medium.from_dict(tank["medium"])
     if fit_range is None:
         c = medium.extinction
-        fit_range = (3.0 / c, min(23.0 / c, float(tank["length"]) - 10.0)) if c > 0 else None
+        fit_range = scene_fit_range(c, float(tank["length"])) if c > 0 else None
     return saa_table(medium, PlaneBins.of_dataset(ds), distances, fit_range=fit_range, angles=angles)
 
 

@@ -50,7 +50,9 @@ def widths(medium, disc: TransportDiscretisation, r_max: float = 500.0) -> tuple
     return out, seconds
 
 
-def doubled(base: TransportDiscretisation, orders: list[str], every: bool) -> dict[str, TransportDiscretisation]:
+def doubled(
+    base: TransportDiscretisation, orders: list[str], every: bool
+) -> dict[str, TransportDiscretisation]:
     """``base`` with each of ``orders`` doubled alone (and with all of them, if ``every``), by label."""
     variants = {
         "nodes x2": dataclasses.replace(base, nodes=2 * base.nodes),

@@ -27,6 +27,7 @@ Lengths in mm, coefficients in 1/mm, angles in rad.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, replace
 from functools import cached_property
@@ -54,6 +55,9 @@ SOLVER_REVISION = 3
 """Bump when the solver's results change for the same discretisation, so stored solutions are redone."""
 _K_NODES, _K_WEIGHTS = np.polynomial.legendre.leggauss(8)
 """Gauss-Legendre nodes per k panel of the Hankel sums (16 before: bins within 9e-6, 20 % slower)."""
+_CHUNK_BYTES = 2**28
+"""Bytes of one complex (frequencies, N, N) array of the eigen solves (256 MiB): chunks of 16-31
+frequencies on the default grid (N = 800), 1-2 with 16 polar nodes per panel (N = 3200)."""
 
 
 @dataclass(frozen=True)
@@ -91,6 +95,9 @@ class TransportDiscretisation:
         Trapezoid intervals of the azimuthal kernel integral (default 720).
     adaptive_modes : bool
         Solve frequency k with only ``modes_at(k, c)`` modes (default True; see :meth:`modes_at`).
+    axis_split : int
+        The cone and the polar panel after it each cut into this many equal panels (default 1; see
+        :func:`polar_panels` and :meth:`for_medium`).
     """
 
     nodes: int = 4
@@ -104,6 +111,7 @@ class TransportDiscretisation:
     k_max: float = 20.0
     psi_points: int = 720
     adaptive_modes: bool = True
+    axis_split: int = 1
 
     def __post_init__(self) -> None:
         for name, low, high in (
@@ -112,6 +120,7 @@ class TransportDiscretisation:
             ("k_per_decade", 2, 200),
             ("k_per_decade_high", 1, 200),
             ("x_nodes", 1, 16),
+            ("axis_split", 1, 16),
         ):
             value = getattr(self, name)
             if not (isinstance(value, int) and low <= value <= high):
@@ -123,8 +132,24 @@ class TransportDiscretisation:
         if not self.k_max > self.k_min:
             raise ValueError(f"k_max = {self.k_max!r} 1/mm is not above k_min = {self.k_min!r} 1/mm")
 
+    @classmethod
+    def for_medium(cls, medium: Medium) -> TransportDiscretisation:
+        """The discretisation whose widths move by under 0.1 % when any order is doubled (issue 25).
+
+        The default, with ``ceil(0.4 / (1 - |g|))`` polar nodes per panel above |g| = 0.9 (8 at
+        g = 0.95, where the phase function's peak, about (1 - g) rad wide, falls between the default's
+        4 nodes per 12.5-degree panel), and for b < 0.2 /mm, where the cores are a few mm wide, at
+        least 8 nodes on the cone and on the panel after it (``axis_split``) and 8 frequencies per
+        decade above the split (``k_per_decade_high``). Measured: docs/transport.md "Convergence".
+        """
+        g = abs(check_medium(medium).phase.mean_cosine)
+        nodes = 4 if g <= 0.9 else math.ceil(0.4 / (1.0 - g) - 1e-9)
+        if medium.scattering >= 0.2:
+            return cls(nodes=nodes)
+        return cls(nodes=nodes, axis_split=math.ceil(8 / nodes), k_per_decade_high=8)
+
     def refined(self, factor: int = 2) -> TransportDiscretisation:
-        """Every order multiplied by ``factor`` (the convergence study's doubling)."""
+        """Every order multiplied by ``factor`` (the convergence study's doubling), k_max included."""
         return replace(
             self,
             nodes=self.nodes * factor,
@@ -133,6 +158,7 @@ class TransportDiscretisation:
             k_per_decade_high=self.k_per_decade_high * factor,
             x_nodes=self.x_nodes * factor,
             psi_points=self.psi_points * factor,
+            k_max=self.k_max * factor,
         )
 
     def modes_at(self, k: NDArray[np.float64], extinction: float) -> NDArray[np.int64]:
@@ -174,10 +200,12 @@ and 0.4611 /mm, g = 0.9 and b = 0.05 /mm, g = 0.5 (the 15-degree panels with 4 n
 the filtered events' core FWHM at b = 0.05, g = 0.5 (0.325 %, 0.300 % before: docs/transport.md)."""
 
 
-def polar_panels(max_angle: float | None) -> tuple[float, ...]:
+def polar_panels(max_angle: float | None, axis_split: int = 1) -> tuple[float, ...]:
     """Polar panel edges (rad) of the forward hemisphere: 0, the cone (default 5 degrees), one panel of
     twice its width (at most 12.5 degrees or the cone's), then equal panels of at most 12.5 degrees (but
-    not narrower than the cone) up to pi/2 (0, 5, 15, 27.5, 40, 52.5, 65, 77.5, 90 deg)."""
+    not narrower than the cone) up to pi/2 (0, 5, 15, 27.5, 40, 52.5, 65, 77.5, 90 deg). With
+    ``axis_split`` > 1 the cone and the panel after it are each cut into that many equal panels
+    (2: 0, 2.5, 5, 10, 15, 27.5, ... deg)."""
     first = math.radians(5.0) if max_angle is None else max_angle
     if not 0.0 < first <= math.pi / 2:
         raise ValueError(f"max_angle = {max_angle!r} rad is not valid; valid range: 0 < max_angle <= pi/2")
@@ -187,7 +215,9 @@ def polar_panels(max_angle: float | None) -> tuple[float, ...]:
         count = math.ceil(rest / max(_WIDEST_PANEL, first) - 1e-9)
         edges += [edges[-1] + rest * (i + 1) / count for i in range(count)]
     edges = [e for e in edges if e < math.pi / 2 - 0.5 * first] + [math.pi / 2]
-    return tuple(edges)
+    pairs = itertools.pairwise(edges[:3])
+    near = [lo + (hi - lo) * i / axis_split for lo, hi in pairs for i in range(1, axis_split)]
+    return tuple(sorted(edges + near))
 
 
 def _azimuthal_coupling(modes: int) -> NDArray[np.float64]:
@@ -222,7 +252,7 @@ class _Slab:
 
     @cached_property
     def grid(self) -> AngularGrid:
-        return AngularGrid(polar_panels(self.max_angle), self.disc.nodes)
+        return AngularGrid(polar_panels(self.max_angle, self.disc.axis_split), self.disc.nodes)
 
     @cached_property
     def kernel(self) -> NDArray[np.float64]:
@@ -313,7 +343,8 @@ def _solve_modes(
     nn = inv_mu.size
     readouts = [slab.readouts(modes)[name] for name in names]
     eye = np.eye(nn)
-    for chunk in np.array_split(indices, max(1, indices.size // 16)):
+    per_chunk = max(1, min(16, _CHUNK_BYTES // (16 * nn * nn)))
+    for chunk in np.array_split(indices, max(1, indices.size // per_chunk)):
         kk = k[chunk][:, None, None]
         xmat = inv_mu[:, None] * (alpha0[None] + kk * coupling[None])
         ymat = np.broadcast_to(inv_mu[:, None] * beta, xmat.shape)
@@ -394,7 +425,7 @@ def transport_transform(
     length: float,
     x: ArrayLike,
     max_angle: float | None = math.radians(5.0),
-    discretisation: TransportDiscretisation = TransportDiscretisation(),
+    discretisation: TransportDiscretisation | None = None,
     *,
     orders: str = "multiple",
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -404,7 +435,7 @@ def transport_transform(
     dimensionless: its value at k = 0 is the fluence integrated over the plane, 1/mm^2 * mm^2) and the
     transformed radiance integrated over the cone, shapes (nk, nx). ``orders``: ``"all"`` (every
     scattered order of the discrete system), ``"first"`` (its once-scattered part) or ``"multiple"``
-    (the difference: twice and more).
+    (the difference: twice and more). ``discretisation`` None: :meth:`TransportDiscretisation.for_medium`.
     """
     slab = _slab(medium, length, max_angle, discretisation)
     xx = np.asarray(x, dtype=np.float64)
@@ -412,7 +443,7 @@ def transport_transform(
         raise ValueError(f"x = {x!r} is not valid; expected a 1-D array of depths in [0, {slab.length}] mm")
     if orders not in ("all", "first", "multiple"):
         raise ValueError(f"orders = {orders!r} is not valid; valid: 'all', 'first', 'multiple'")
-    k = discretisation.frequencies(slab.medium.extinction)
+    k = slab.disc.frequencies(slab.medium.extinction)
     if orders == "first":
         return (k, *_solve_first_order(slab, k, xx))
     f_all, c_all = _solve_all_orders(slab, k, xx)
@@ -439,7 +470,7 @@ def slab_balance(
     medium: Medium,
     length: float,
     max_angle: float | None = math.radians(5.0),
-    discretisation: TransportDiscretisation = TransportDiscretisation(),
+    discretisation: TransportDiscretisation | None = None,
     *,
     panels: int = 40,
 ) -> SlabBalance:
@@ -467,8 +498,13 @@ def slab_balance(
     )
 
 
-def _slab(medium: Medium, length: float, max_angle: float | None, disc: TransportDiscretisation) -> _Slab:
+def _slab(
+    medium: Medium, length: float, max_angle: float | None, disc: TransportDiscretisation | None
+) -> _Slab:
+    """The checked problem; ``disc`` None: :meth:`TransportDiscretisation.for_medium`."""
     medium = check_medium(medium)
+    if disc is None:
+        disc = TransportDiscretisation.for_medium(medium)
     length = check_positive("length", length, "mm")
     if max_angle is not None:
         max_angle = check_positive("max_angle", max_angle, "rad")
@@ -546,27 +582,28 @@ def transport_tallies(
     r_edges: ArrayLike,
     x_edges: ArrayLike,
     max_angle: float | None = math.radians(5.0),
-    discretisation: TransportDiscretisation = TransportDiscretisation(),
+    discretisation: TransportDiscretisation | None = None,
 ) -> TransportTallies:
     """Scattered fluence and filtered event density of the tank's beam on (annulus, x) bins.
 
     ``medium`` (1/mm), slab ``length`` (mm), ``r_edges`` (mm, from 0), ``x_edges`` (mm, within the slab),
-    ``max_angle`` (rad, the filter's cone half-angle, at most pi/2; None: no filter). Bin means per
-    launched photon: see :class:`TransportTallies`.
+    ``max_angle`` (rad, the filter's cone half-angle, at most pi/2; None: no filter), ``discretisation``
+    (None: :meth:`TransportDiscretisation.for_medium`). Bin means per launched photon: see
+    :class:`TransportTallies`.
     """
     slab = _slab(medium, length, max_angle, discretisation)
     r_e = _check_edges("r_edges", r_edges, 0.0, math.inf)
     if r_e[0] != 0.0:
         raise ValueError(f"r_edges[0] = {r_e[0]!r}; the annuli must start on the axis (r_edges[0] = 0)")
     x_e = _check_edges("x_edges", x_edges, 0.0, slab.length)
-    xg, wg = _bin_nodes(x_e, discretisation.x_nodes)
+    xg, wg = _bin_nodes(x_e, slab.disc.x_nodes)
     k, fluence_k, cone_k = transport_transform(
-        slab.medium, slab.length, xg.ravel(), max_angle, discretisation, orders="multiple"
+        slab.medium, slab.length, xg.ravel(), max_angle, slab.disc, orders="multiple"
     )
     b, c = slab.medium.scattering, slab.medium.extinction
     multiple = annulus_means(k, np.concatenate([fluence_k, b * cone_k], axis=1), r_e)
     nx = x_e.size - 1
-    mean = (multiple.reshape(r_e.size - 1, 2, nx, discretisation.x_nodes) * wg[None, None]).sum(axis=-1)
+    mean = (multiple.reshape(r_e.size - 1, 2, nx, slab.disc.x_nodes) * wg[None, None]).sum(axis=-1)
     single_f, single_s = single_scattered_bins(slab.medium, slab.length, r_e, x_e, max_angle)
     lo, hi = x_e[:-1], x_e[1:]
     mean_beam = np.exp(-c * lo) * -np.expm1(-c * (hi - lo)) / (c * (hi - lo)) if c > 0 else np.ones(nx)

@@ -308,3 +308,52 @@ def test_polar_nodes_converge_at_g_0_9_with_panels_of_at_most_12_5_degrees(cappe
     base = TransportDiscretisation(nodes=4, modes=8)
     change = np.max(np.abs(_forward_widths(replace(base, nodes=8)) / _forward_widths(base) - 1.0))
     assert (change < 1e-3) == capped, change
+
+
+# --- the discretisation chosen from the medium ----------------------------------------------------
+
+
+def test_for_medium_raises_the_orders_only_in_forward_and_thin_media() -> None:
+    """The default at g <= 0.9 and b >= 0.2 /mm (the cost benchmark's medium); 8 polar nodes per panel at
+    g = 0.95; the panels next to the axis halved and 8 frequencies per decade above the split at
+    b < 0.2 /mm, unless the nodes already put 8 on them."""
+    chosen = TransportDiscretisation.for_medium
+    assert chosen(Medium(0.0003, 0.2, HenyeyGreenstein(0.9))) == TransportDiscretisation()
+    assert chosen(Medium(0.0003, 1.0, HenyeyGreenstein(0.5))) == TransportDiscretisation()
+    assert chosen(Medium(0.0003, 1.0, HenyeyGreenstein(0.95))) == TransportDiscretisation(nodes=8)
+    thin = chosen(Medium(0.0003, 0.05, HenyeyGreenstein(0.9)))
+    assert (thin.nodes, thin.axis_split, thin.k_per_decade_high) == (4, 2, 8)
+    forward_thin = chosen(Medium(0.0003, 0.01, HenyeyGreenstein(0.95)))
+    assert (forward_thin.nodes, forward_thin.axis_split, forward_thin.k_per_decade_high) == (8, 1, 8)
+    degrees = np.degrees(transport.polar_panels(CONE, 2))
+    assert np.allclose(degrees[:6], [0.0, 2.5, 5.0, 10.0, 15.0, 27.5])
+
+
+def _g95_widths(disc: TransportDiscretisation) -> np.ndarray:
+    """rms radius, r50 and r90 (mm) of both tallies at 60, 120, 180 mm, b = 1 /mm, g = 0.95, 4 modes."""
+    r_edges = np.arange(0.0, 501.0)
+    x_edges = np.array([58.0, 62.0, 118.0, 122.0, 178.0, 182.0])
+    medium = Medium(0.0003, 1.0, HenyeyGreenstein(0.95))
+    t = transport_tallies(medium, 184.0, r_edges, x_edges, CONE, replace(disc, modes=4))
+    return np.array(
+        [
+            RADIAL_STATISTICS[s](r_edges, tally[1, :, column]).value
+            for tally in (t.radial_fluence, t.radial_slice)
+            for column in (0, 2, 4)
+            for s in ("rms_radius", "r50", "r90")
+        ]
+    )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("chosen", [True, False])
+def test_polar_nodes_converge_at_g_0_95_with_the_chosen_nodes(chosen: bool) -> None:
+    """At b = 1 /mm, g = 0.95 (4 modes, to be cheap) doubling the polar nodes of ``for_medium``'s
+    discretisation (8 -> 16 per panel) moves no width by 0.1 %; doubling the default's (4 -> 8) does.
+
+    Measured: 8 -> 16 0.006 %, 4 -> 8 0.33 % (events r50 at 60 mm); 4, 10 and 36 s under a load of 6.
+    """
+    medium = Medium(0.0003, 1.0, HenyeyGreenstein(0.95))
+    base = TransportDiscretisation.for_medium(medium) if chosen else TransportDiscretisation()
+    change = np.max(np.abs(_g95_widths(replace(base, nodes=2 * base.nodes)) / _g95_widths(base) - 1.0))
+    assert (change < 1e-3) == chosen, change

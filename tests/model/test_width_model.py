@@ -2,9 +2,10 @@
 the transport solution they represent.
 
 References: the transport solver (:mod:`mspsf.model.transport`, checked in test_transport.py and against
-the Monte Carlo in docs/transport.md), run here with its default discretisation (the fit used 3 polar
-nodes per panel) at two held-out media of the fit study (drawn at random, not in the fit grid), the
-widths computed as the Monte Carlo's are (:func:`mspsf.validate.radial_profiles.radial_profiles`,
+the Monte Carlo in docs/transport.md), run here with ``TransportDiscretisation()`` (4 polar nodes per
+panel, not the finer grid ``for_medium`` picks below b = 0.2 /mm, to keep the test cheap; the fit used
+3) at two held-out media of the fit study (drawn at random, not in the fit grid), the widths computed
+as the Monte Carlo's are (:func:`mspsf.validate.radial_profiles.radial_profiles`,
 :func:`mspsf.validate.radial.second_moment_radius`); and an analytic surface that the fit must
 reproduce exactly. A coefficient changed on purpose, or the core model's halo 6 % wider, must fail the
 5 % check.
@@ -19,7 +20,7 @@ import pytest
 
 from mspsf.model import core_profile
 from mspsf.model import width_model as wm
-from mspsf.model.transport import transport_tallies
+from mspsf.model.transport import TransportDiscretisation, transport_tallies
 from mspsf.scene import HenyeyGreenstein, Medium
 from mspsf.validate.core_width import QUANTITIES as CORE_QUANTITIES
 from mspsf.validate.core_width import core_fwhm
@@ -38,7 +39,8 @@ def _transport_widths(b: float, g: float) -> dict[str, np.ndarray]:
     profiles, per quantity of both models."""
     edges = np.arange(0.0, 185.0, 4.0)  # the Monte Carlo's x bins; those within 8 mm of a distance
     x_edges = edges[np.any(np.abs(edges[:, None] - DISTANCES[None, :]) <= 8.0, axis=1)]
-    t = transport_tallies(Medium(0.0003, b, HenyeyGreenstein(g)), 184.0, R_EDGES, x_edges, math.radians(5.0))
+    medium = Medium(0.0003, b, HenyeyGreenstein(g))
+    t = transport_tallies(medium, 184.0, R_EDGES, x_edges, math.radians(5.0), TransportDiscretisation())
     centres = 0.5 * (x_edges[1:] + x_edges[:-1])
     out = {}
     for name, tally in (("fluence", t.radial_fluence), ("events", t.radial_slice)):

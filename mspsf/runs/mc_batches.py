@@ -180,10 +180,31 @@ def _one_batch(
     return dataset
 
 
-def store_batch(root: str, spec: RunSpec, index: int, backend: str | None = None) -> bool:
-    """Task: batch ``index`` of ``spec`` saved in the store at ``root`` (simulated unless it is there);
-    whether it was there already. Returns no data, so a cluster's worker keeps the batch to itself."""
-    return batch_dataset(spec, index, Store(root), backend)[1]
+def set_threads(threads: int | None) -> None:
+    """Dr.Jit's thread count in this process set to ``threads`` (unchanged for None)."""
+    if threads is None:
+        return
+    import drjit as dr  # mspsf is imported (this module's package), so DRJIT_LIBLLVM_PATH is set
+
+    if dr.thread_count() != threads:
+        dr.set_thread_count(threads)
+
+
+def batch_task(
+    root: str, spec: RunSpec, index: int, backend: str | None = None, threads: int | None = None
+) -> xr.Dataset:
+    """Task, the validation's and the sweep's on a Dask cluster: batch ``index`` of ``spec`` from the
+    store at ``root`` as the worker sees it, or simulated there (on ``threads`` Dr.Jit threads when
+    given) and saved. The batch goes back to whoever asked, so workers that do not share the job's
+    store still serve it (their copies are then caches on their own disks)."""
+    set_threads(threads)
+    return batch_dataset(spec, index, Store(root), backend)[0]
+
+
+def batch_task_key(spec: RunSpec, index: int) -> str:
+    """The Dask key of :func:`batch_task` for batch ``index`` of ``spec``: one task per batch on a
+    cluster, whichever job (a validation, a sweep) asks for it."""
+    return f"mspsf-mc-{spec.batch_key(index)}"
 
 
 def simulate_on_cluster(
@@ -191,13 +212,12 @@ def simulate_on_cluster(
     specs: Iterable[RunSpec],
     store: Store,
     backend: str | None = None,
-    on_batch: Callable[[bool], None] | None = None,
+    on_batch: Callable[[], None] | None = None,
 ) -> None:
-    """Every batch of ``specs`` that ``store`` lacks, simulated as tasks (:func:`store_batch`) on the
-    Dask cluster of ``client`` and saved by its workers, which must reach the store at the same path
-    (as a sweep's workers do; ValueError if this process then does not see them). ``on_batch(cached)``
-    is called as each finishes; a task's error is raised here and the others are cancelled. Read the
-    runs afterwards with :func:`run_batches`."""
+    """Every batch of ``specs`` that ``store`` lacks, simulated as tasks (:func:`batch_task`) on the
+    Dask cluster of ``client`` and saved in ``store`` as each comes back (unless a worker that shares
+    the store saved it there already). ``on_batch()`` is called as each finishes; a task's error is
+    raised here and the others are cancelled. Read the runs afterwards with :func:`run_batches`."""
     from distributed import as_completed
 
     futures = {}
@@ -207,21 +227,20 @@ def simulate_on_cluster(
         for index in range(spec.batches):
             key = spec.batch_key(index)
             if key not in futures and not store.has("mc", key):
-                futures[key] = client.submit(  # not the sweep's task key: that task returns the data
-                    store_batch, str(store.root), spec, index, backend, key=f"mspsf-store-{key}"
+                task = client.submit(
+                    batch_task, str(store.root), spec, index, backend, key=batch_task_key(spec, index)
                 )
+                futures[key] = (task, spec.batch_seed(index))
+    tasks = {task: (key, seed) for key, (task, seed) in futures.items()}
     try:
-        for future in as_completed(list(futures.values())):
-            cached = future.result()
+        for task in as_completed(list(tasks)):
+            key, seed = tasks[task]
+            dataset = task.result()
+            task.release()
+            if not store.has("mc", key):
+                store.save("mc", key, dataset, meta={"seed": seed})
             if on_batch is not None:
-                on_batch(cached)
+                on_batch()
     except BaseException:
-        client.cancel(list(futures.values()))
+        client.cancel(list(tasks))
         raise
-    unseen = [key for key in futures if not store.has("mc", key)]
-    if unseen:
-        raise ValueError(
-            f"--scheduler: the cluster's workers saved {len(unseen)} Monte Carlo batches that this process "
-            f"does not find in the store {store.root}; the store must be one folder that the workers and "
-            "this process see at the same path"
-        )

@@ -52,7 +52,15 @@ from tqdm import tqdm
 from mspsf import __version__, cli_checks, job_budget, model
 from mspsf import validate as va
 from mspsf.model.diffusion import diffusion_axis, diffusion_fwhm, transport_depth
-from mspsf.runs.mc_batches import ENGINE_REVISION, RunSpec, batch_dataset, stack_batches
+from mspsf.runs.mc_batches import (
+    ENGINE_REVISION,
+    RunSpec,
+    batch_dataset,
+    batch_task,
+    batch_task_key,
+    set_threads,
+    stack_batches,
+)
 from mspsf.runs.sweep_spec import PARAMETERS, SweepPoint, SweepSpec, load_sweep
 from mspsf.runs.transport_theory import plane_fwhm, plane_tallies_for_dataset
 from mspsf.store import Store, content_key
@@ -337,26 +345,9 @@ def sweep_key(spec: SweepSpec) -> str:
 
 
 # ------------------------------------------------------------------------------------------- tasks
-def _set_threads(threads: int | None) -> None:
-    if threads is None:
-        return
-    import drjit as dr  # mspsf is imported (this module's package), so DRJIT_LIBLLVM_PATH is set
-
-    if dr.thread_count() != threads:
-        dr.set_thread_count(threads)
-
-
-def batch_task(
-    root: str, run: RunSpec, index: int, backend: str | None = None, threads: int | None = None
-) -> xr.Dataset:
-    """Task: batch ``index`` of ``run`` from the store at ``root``, or simulated and saved there."""
-    _set_threads(threads)
-    dataset, _ = batch_dataset(run, index, Store(root), backend)
-    return dataset
-
-
 def analysis_task(run: RunSpec, options: dict[str, Any], *batches: xr.Dataset) -> xr.Dataset:
-    """Task: :func:`analyse_point` of the stacked ``batches`` (in index order)."""
+    """Task: :func:`analyse_point` of the stacked ``batches`` (in index order, what the point's
+    :func:`~mspsf.runs.mc_batches.batch_task` tasks returned)."""
     return analyse_point(run, stack_batches(run, list(batches)), options)
 
 
@@ -474,7 +465,7 @@ def run_sweep(
 
     try:
         if pending and workers is None and scheduler is None:
-            _set_threads(threads)
+            set_threads(threads)
             _run_in_process(pending, options, store, backend, bar, finished)
         elif pending:
             if threads is None and workers is not None:
@@ -533,7 +524,7 @@ def _run_dask(pending, options, store, backend, threads, workers, scheduler, bar
                 bkey = run.batch_key(index)
                 if bkey not in batch_futures:
                     batch_futures[bkey] = client.submit(
-                        batch_task, root, run, index, backend, threads, key=f"mspsf-mc-{bkey}"
+                        batch_task, root, run, index, backend, threads, key=batch_task_key(run, index)
                     )
                 futures.append(batch_futures[bkey])
             future = client.submit(analysis_task, run, options, *futures, key=f"mspsf-point-{key}")

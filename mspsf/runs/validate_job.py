@@ -142,7 +142,7 @@ errors they show to understate the scatter) are informational with the reason; a
 file's check is a false alarm, counted and printed, never silenced (the target: at most 2 of 20)."""
 CALIBRATION_SEED = 2000
 """The first calibration run's seed (main runs only; the job's own runs use seed to seed + 5)."""
-TOLERANCE_SECTION = "The regression check: this run against the reference run"
+REGRESSION_SECTION = "The regression check: this run against the reference run"
 """Title of the report section with the regression check (printed to the terminal too)."""
 PASS_MEANING = (
     "A pass means this run is the same as the reference run within both runs' statistics: every "
@@ -301,7 +301,7 @@ def _summary(
     analysis: ValidationAnalysis,
     checks: list[va.CheckResult],
     references: dict[str, va.ReferenceEntry],
-    tolerance_note: str,
+    reference_note: str,
 ) -> dict[str, Any]:
     """``summary.json``: the verdict, the quantities, and the report's sections in order."""
     measured, tables, agreement = analysis.measured, analysis.tables, analysis.agreement
@@ -342,12 +342,12 @@ def _summary(
         "sections": [
             *claims_sections(tables["claims"]),
             {
-                "title": TOLERANCE_SECTION,
+                "title": REGRESSION_SECTION,
                 "text": (
                     f"{PASS_MEANING} s0 in mean free paths, k dimensionless, c_eff in 1/mm, widths in mm at "
                     "x mm; intervals are 95 % intervals over the seed batches (delete-one jackknife, Student "
                     "t); 'allowed' is the largest |value - reference| that passes, 'score' the deviation in "
-                    f"combined standard errors. {tolerance_note}"
+                    f"combined standard errors. {reference_note}"
                 ),
                 "columns": list(rows[0]) if rows else [],
                 "rows": rows,
@@ -411,7 +411,7 @@ def _summary(
 
 def _print_table(summary: dict[str, Any]) -> None:
     """The regression check's rows that fail the job (all rows in the report)."""
-    (section,) = [s for s in summary["sections"] if s["title"] == TOLERANCE_SECTION]
+    (section,) = [s for s in summary["sections"] if s["title"] == REGRESSION_SECTION]
     rows = [row for row in section["rows"] if row.get("status") in va.FAILING]
     if not rows:
         return
@@ -518,7 +518,7 @@ def _load_references(
 def main_validate(args: argparse.Namespace) -> int:
     """Run ``mspsf validate``; returns 0 when the run passes (:data:`PASS_MEANING`), else 1.
 
-    Every input (options, the store, the reports folder, the tolerance file) is checked before any work.
+    Every input (options, the store, the reports folder, the reference file) is checked before any work.
     """
     from mspsf.reports.html import write_report
 

@@ -15,7 +15,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from mspsf.runs.validate_job import TOLERANCE_SECTION, add_validate_arguments, main_validate
+from mspsf.runs.validate_job import REGRESSION_SECTION, add_validate_arguments, main_validate
 from mspsf.validate import FAILING
 
 __all__ = ["failing_entries", "run_job"]
@@ -43,7 +43,7 @@ def run_job(
 
 def failing_entries(summary: dict[str, Any]) -> list[dict[str, Any]]:
     """The rows of a summary's regression check that fail the job, largest |score| first."""
-    (section,) = [s for s in summary["sections"] if s["title"] == TOLERANCE_SECTION]
+    (section,) = [s for s in summary["sections"] if s["title"] == REGRESSION_SECTION]
     rows = [row for row in section["rows"] if row.get("status") in FAILING]
     return sorted(
         rows, key=lambda row: -abs(row["score"]) if math.isfinite(row["score"] or math.nan) else 0.0

@@ -197,7 +197,7 @@ def width_table(
 def width_quantities(
     table: xr.Dataset, *, scattering: float, statistic: str = "fwhm", name: str = FWHM
 ) -> dict[str, Estimate]:
-    """``{"fwhm[b=...,x=...]": Estimate}`` from a :func:`width_table`, for the tolerance check.
+    """``{"fwhm[b=...,x=...]": Estimate}`` from a :func:`width_table`, for the regression check.
 
     >>> t = xr.Dataset({"fwhm": ("distance", [2.0]), "fwhm_low": ("distance", [1.9]),
     ...                 "fwhm_high": ("distance", [2.1]), "fwhm_stderr": ("distance", [0.05]),

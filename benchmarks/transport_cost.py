@@ -2,9 +2,10 @@
 
     OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python benchmarks/transport_cost.py
 
-Both run side by side in one process on the tank of ``studies/transport_media.py`` (b = 0.2 /mm,
-g = 0.9, a = 0.0003 /mm, 184 mm, 1 mm annuli to 500 mm, 4 mm x bins over the whole slab, the 5 degree
-filter). The solver (default discretisation) is timed over ``--repeats`` calls. Its precision,
+Both run side by side in one process on the tank of ``studies/transport_media.py`` (``--medium``,
+default b = 0.2 /mm, g = 0.9; a = 0.0003 /mm, 184 mm, 1 mm annuli to 500 mm, 4 mm x bins over the whole
+slab, the 5 degree filter). The solver (the discretisation chosen for the medium,
+``TransportDiscretisation.for_medium``) is timed over ``--repeats`` calls. Its precision,
 ``--precision``, is the largest change of a width (rms radius, r50, r90 of the scattered fluence and of
 the filtered event density at 30-180 mm) when an order of the discretisation is doubled, as measured
 by ``studies/transport_convergence.py`` (too slow to repeat here). The Monte Carlo runs ``--photons``
@@ -27,9 +28,11 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "studies"))
-from transport_media import DX, LENGTH, MAX_ANGLE, MEDIA, run_spec
+from transport_convergence import ALL_MEDIA
+from transport_media import DX, LENGTH, MAX_ANGLE, run_spec
 
 from mspsf.model.transport import TransportDiscretisation, transport_tallies
+from mspsf.scene import Medium
 from mspsf.validate.radial import RADIAL_STATISTICS, radial_width_table
 from mspsf.validate.radial_profiles import radial_profiles
 
@@ -42,15 +45,16 @@ X = 0.5 * (X_EDGES[1:] + X_EDGES[:-1])
 TARGET = 10.0
 """The issue's cost bound for one medium, all distances (s)."""
 PRECISION = 0.00133
-"""The solver's width precision at this medium: the largest change of an rms radius, r50 or r90 when an
-order is doubled (issue 25's fourth pass, frequencies: slice r50 at 30 mm 0.133 %; polar nodes 0.039 %;
-studies/transport_convergence.py, docs/transport.md)."""
+"""The solver's width precision at b = 0.2 /mm, g = 0.9 (``--precision`` for another medium): the
+largest change of an rms radius, r50 or r90 when an order is doubled (issue 25's fourth pass,
+frequencies: slice r50 at 30 mm 0.133 %; polar nodes 0.039 %; studies/transport_convergence.py,
+docs/transport.md)."""
 
 
-def solver_widths(disc: TransportDiscretisation) -> tuple[np.ndarray, float]:
+def solver_widths(medium: Medium, disc: TransportDiscretisation) -> tuple[np.ndarray, float]:
     """Widths (variable, statistic, distance) of the solver's profiles (mm) and the solve's seconds."""
     start = time.perf_counter()
-    tallies = transport_tallies(MEDIA["b0.2_g0.9"], LENGTH, R_EDGES, X_EDGES, math.radians(MAX_ANGLE), disc)
+    tallies = transport_tallies(medium, LENGTH, R_EDGES, X_EDGES, math.radians(MAX_ANGLE), disc)
     seconds = time.perf_counter() - start
     out = np.empty((len(VARIABLES), len(STATISTICS), len(DISTANCES)))
     for v, variable in enumerate(VARIABLES):
@@ -60,16 +64,14 @@ def solver_widths(disc: TransportDiscretisation) -> tuple[np.ndarray, float]:
     return out, seconds
 
 
-def mc_half_widths(photons: int) -> tuple[np.ndarray, float]:
+def mc_half_widths(medium: Medium, photons: int) -> tuple[np.ndarray, float]:
     """Relative 95 % jackknife half-widths (variable, statistic, distance) of the Monte Carlo, seconds."""
     from mspsf.runs.mc_batches import run_batches
     from mspsf.store import Store
 
     with tempfile.TemporaryDirectory() as folder:
         start = time.perf_counter()
-        ds = run_batches(
-            run_spec(MEDIA["b0.2_g0.9"], photons, seed=int(time.time()) % 100_000), Store(folder)
-        )
+        ds = run_batches(run_spec(medium, photons, seed=int(time.time()) % 100_000), Store(folder))
         seconds = time.perf_counter() - start
     out = np.empty((len(VARIABLES), len(STATISTICS), len(DISTANCES)))
     for v, variable in enumerate(VARIABLES):
@@ -87,22 +89,24 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--photons", type=float, default=1e7, help="Monte Carlo photons (8 batches)")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--medium", choices=list(ALL_MEDIA), default="b0.2_g0.9")
     parser.add_argument(
         "--precision", type=float, default=PRECISION, help="the solver's relative width precision"
     )
     args = parser.parse_args()
     load_before = os.getloadavg()
-    base = TransportDiscretisation()
+    medium = ALL_MEDIA[args.medium]
+    base = TransportDiscretisation.for_medium(medium)
     times = []
     for _ in range(args.repeats):
-        _, seconds = solver_widths(base)
+        _, seconds = solver_widths(medium, base)
         times.append(seconds)
     precision = args.precision
     print(
         f"solver {base}: best of {args.repeats} {min(times):.2f} s "
         f"(all {', '.join(f'{t:.2f}' for t in times)})"
     )
-    half, mc_seconds = mc_half_widths(int(args.photons))
+    half, mc_seconds = mc_half_widths(medium, int(args.photons))
     worst = float(np.nanmax(half))
     needed = args.photons * (worst / precision) ** 2
     print(
@@ -117,7 +121,7 @@ def main() -> int:
     loads = "/".join(f"{v:.1f}" for v in (*load_before, *os.getloadavg()))
     verdict = "met" if min(times) <= TARGET else "NOT met"
     print(
-        f"RESULT transport solve (one medium, all distances) best of {args.repeats} {min(times):.2f} s, "
+        f"RESULT transport solve ({args.medium}, all distances) best of {args.repeats} {min(times):.2f} s, "
         f"target {TARGET:.0f} s {verdict}; Monte Carlo for the same {100 * precision:.3f} % precision "
         f"about {mc_needed:.3g} s ({mc_needed / min(times):.3g}x); load before/after (1/5/15 min) {loads}"
     )

@@ -72,11 +72,12 @@ def fit_all() -> None:
     b, g, x, w = flat(fit_media, fit_widths[:, 0, RMS])
     wm.FLUENCE_COEFFICIENTS = tuple(float(c) for c in fit_coefficients(b, g, x, np.log(w / x)))
     wm.EVENTS_TABLE = tuple(float(v) for v in fit_widths[:, 1, RMS].ravel())
-    for label, media, widths in (("fit", fit_media, fit_widths), ("held-out", held_media, held_widths)):
+    sets = [("fit", fit_media, fit_widths)] + [("held-out", held_media, held_widths)] * (held_media.size > 0)
+    for label, media, widths in sets:
         for quantity, tally in WHAT.items():
             b, g, x, w = flat(media, widths[:, tally, RMS])
             report(label, quantity, b, g, x, width_model(quantity, b, g, x) / w - 1.0)
-    for tally, name in ((0, "fluence_fwhm"), (1, "events_fwhm")):
+    for tally, name in ((0, "fluence_fwhm"), (1, "events_fwhm")) if held_media.size else ():
         for degree in (4, 5):
             b, g, x, w = flat(fit_media, fit_widths[:, tally, FWHM])
             c = fit_coefficients(b, g, x, np.log(w / x), degree)

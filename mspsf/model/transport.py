@@ -64,12 +64,15 @@ frequencies on the default grid (N = 800), 1-2 with 16 polar nodes per panel (N 
 class TransportDiscretisation:
     """Orders of the solver: polar nodes per panel, azimuthal modes, lateral frequencies.
 
+    The defaults are the common media's (g <= 0.9, b >= 0.2 /mm); :meth:`for_medium` raises them
+    where a medium needs it, and is what the solver uses when given no discretisation.
+
     Attributes
     ----------
     nodes : int
         Gauss-Legendre nodes per polar panel and hemisphere (default 4: widths within about 0.1 % of
-        8 nodes up to g = 0.9, but the narrow cores at b <= 0.1 /mm, g = 0.9 (0.13-1.5 %); at g = 0.95
-        widths move by up to 5.5 % and about 8 nodes are needed: docs/transport.md).
+        8 nodes up to g = 0.9 at b >= 0.2 /mm; the narrow cores at b <= 0.1 /mm moved by 0.13-1.5 %,
+        and at g = 0.95 widths by up to 5.5 %: see :meth:`for_medium`, docs/transport.md).
     modes : int
         Highest azimuthal cosine mode (default 24: at b = 0.2 /mm, g = 0.9, x = 30 mm the scattered
         fluence of the first annulus is 22 % too high with 8 modes, 2 % with 16, 0.2 % with 24).
@@ -138,15 +141,18 @@ class TransportDiscretisation:
 
         The default, with ``ceil(0.4 / (1 - |g|))`` polar nodes per panel above |g| = 0.9 (8 at
         g = 0.95, where the phase function's peak, about (1 - g) rad wide, falls between the default's
-        4 nodes per 12.5-degree panel), and for b < 0.2 /mm, where the cores are a few mm wide, at
-        least 8 nodes on the cone and on the panel after it (``axis_split``) and 8 frequencies per
-        decade above the split (``k_per_decade_high``). Measured: docs/transport.md "Convergence".
+        4 nodes per 12.5-degree panel); below b = 0.4 /mm, where the filtered events' r50 near the
+        entry is 1-2 mm, 8 frequencies per decade above the split (``k_per_decade_high``; at b = 0.2
+        /mm, g = 0.9 the events' r50 at 30 mm moved by 0.133 % with 4 when they were doubled, 0.054 %
+        with 8; 1.3x the cost); below b = 0.2 /mm, where the cores are a few mm wide, also at least 8
+        nodes on the cone and on the panel after it (``axis_split``). Measured: docs/transport.md
+        "Convergence", fifth pass.
         """
         g = abs(check_medium(medium).phase.mean_cosine)
         nodes = 4 if g <= 0.9 else math.ceil(0.4 / (1.0 - g) - 1e-9)
-        if medium.scattering >= 0.2:
-            return cls(nodes=nodes)
-        return cls(nodes=nodes, axis_split=math.ceil(8 / nodes), k_per_decade_high=8)
+        b = medium.scattering
+        axis_split = math.ceil(8 / nodes) if b < 0.2 else 1
+        return cls(nodes=nodes, axis_split=axis_split, k_per_decade_high=8 if b < 0.4 else 4)
 
     def refined(self, factor: int = 2) -> TransportDiscretisation:
         """Every order multiplied by ``factor`` (the convergence study's doubling), k_max included."""

@@ -314,12 +314,14 @@ def test_polar_nodes_converge_at_g_0_9_with_panels_of_at_most_12_5_degrees(cappe
 
 
 def test_for_medium_raises_the_orders_only_in_forward_and_thin_media() -> None:
-    """The default at g <= 0.9 and b >= 0.2 /mm (the cost benchmark's medium); 8 polar nodes per panel at
-    g = 0.95; the panels next to the axis halved and 8 frequencies per decade above the split at
-    b < 0.2 /mm, unless the nodes already put 8 on them."""
+    """The default at g <= 0.9 and b >= 0.4 /mm; 8 polar nodes per panel at g = 0.95; 8 frequencies per
+    decade above the split at b < 0.4 /mm (the cost benchmark's b = 0.2); the panels next to the axis
+    halved at b < 0.2 /mm, unless the nodes already put 8 on them."""
     chosen = TransportDiscretisation.for_medium
-    assert chosen(Medium(0.0003, 0.2, HenyeyGreenstein(0.9))) == TransportDiscretisation()
+    assert chosen(Medium(0.0003, 0.4611, HenyeyGreenstein(0.9))) == TransportDiscretisation()
     assert chosen(Medium(0.0003, 1.0, HenyeyGreenstein(0.5))) == TransportDiscretisation()
+    benchmark = chosen(Medium(0.0003, 0.2, HenyeyGreenstein(0.9)))
+    assert benchmark == TransportDiscretisation(k_per_decade_high=8)
     assert chosen(Medium(0.0003, 1.0, HenyeyGreenstein(0.95))) == TransportDiscretisation(nodes=8)
     thin = chosen(Medium(0.0003, 0.05, HenyeyGreenstein(0.9)))
     assert (thin.nodes, thin.axis_split, thin.k_per_decade_high) == (4, 2, 8)

@@ -30,8 +30,11 @@ run's error is still above the PSF's, the speed-up is more than its seconds over
 if not, volpath is run again at half the spp until its error is above the PSF's, and the speed-up is
 where the measured runs cross. Writes tradeoff_bound_WIDTH.json.
 
+``--sphere MM`` gives the scenes' point lights a reference sphere of that radius (the room's is 15 mm)
+instead of the scene's: a different scene, whose volpath references are rendered and cached anew.
+
 Usage: python benchmarks/render_tradeoff.py [--scenes room,haze,spot,cloud,plume,enclosure] [--width 64]
-    [--ref-spp 512,spot:4096] [--out reports/render]
+    [--ref-spp 512,spot:4096] [--out reports/render] [--spp 4] [--sphere MM]
     python benchmarks/render_tradeoff.py --width 256 --grid 64 --spp 8 --bound 60
     [--ref-spp 512,spot:4096,cloud:128]
 """
@@ -39,6 +42,7 @@ Usage: python benchmarks/render_tradeoff.py [--scenes room,haze,spot,cloud,plume
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import time
@@ -108,6 +112,20 @@ def _measured_speedup(vol: list[dict], point: dict) -> float:
     crossing, or the PSF's error unresolved) the measured lower bound (:func:`_measured_lower_bound`)."""
     crossing = _first_crossing(vol, point["rel_rmse"]) if point["rel_rmse_resolved"] else None
     return crossing / point["seconds"] if crossing is not None else _measured_lower_bound(vol, point)
+
+
+def _scene(name: str, args: argparse.Namespace):
+    """Scene ``name`` at the benchmark's size; with ``--sphere`` its point lights' reference spheres of
+    that radius (mm) instead of the scene's."""
+    scene = build_scene(name, args.width, args.width, args.grid)
+    if args.sphere is None:
+        return scene
+    spheres = [getattr(light, "reference_radius", 0) > 0 for light in scene.lights]
+    lights = tuple(
+        dataclasses.replace(lt, reference_radius=args.sphere) if sphere else lt
+        for lt, sphere in zip(scene.lights, spheres, strict=True)
+    )
+    return dataclasses.replace(scene, lights=lights)
 
 
 def _reference_spp(text: str, name: str) -> int:
@@ -226,6 +244,7 @@ def main() -> None:
     p.add_argument("--out", type=Path, default=Path("reports/render"))
     p.add_argument("--spp", type=int, default=4, help="the PSF renderer's samples per pixel")
     p.add_argument("--bound", type=float, default=0.0, help="measure a lower bound: volpath FACTOR x the PSF")
+    p.add_argument("--sphere", type=float, default=None, help="point lights' reference sphere, mm")
     args = p.parse_args()
     if args.bound > 0:
         return _bound_main(args)
@@ -238,7 +257,7 @@ def main() -> None:
     fig, axes = plt.subplots(1, len(names), figsize=(5.5 * len(names), 4.2), squeeze=False)
     summary = {}
     for ax, name in zip(axes[0], names, strict=True):
-        scene = build_scene(name, args.width, args.width, args.grid)
+        scene = _scene(name, args)
         ref_spp = _reference_spp(args.ref_spp, name)
         ref = reference(scene, ref_spp, args.ref_batches, max_depth=-1, seed=1)
         probe = Renderer(scene, RenderSettings(resolution=16, spp=4, multiple=False)).render()
@@ -332,7 +351,7 @@ def _bound_main(args: argparse.Namespace) -> None:
     """``--bound``: every scene's measured lower bound (or crossing) at the PSF renderer's default."""
     summary = {}
     for name in args.scenes.split(","):
-        scene = build_scene(name, args.width, args.width, args.grid)
+        scene = _scene(name, args)
         ref = reference(scene, _reference_spp(args.ref_spp, name), args.ref_batches, max_depth=-1, seed=1)
         probe = Renderer(scene, RenderSettings(resolution=16, spp=4, multiple=False)).render()
         settings = RenderSettings(resolution=64, spp=args.spp)

@@ -8,15 +8,15 @@
 ``variants``: the room's whole-image relative RMSE (reference noise subtracted) and multiple-scattering
 bias (volpath full minus ``max_depth = 2``, independent seeds, errors in quadrature) against the cached
 references of ``$MSPSF_STORE`` (those of ``mspsf render room --compare``), per variant of the settings
-(``auto`` the default; ``orderN``, ``dirsN``, ``gridN`` joined with ``+``). ``noise``: at 64x64 and the
-trade-off's fast setting (light grid 32^3, diffuse grid 16, step x2) the renderer's own noise at each
-``--spp-list`` spp with random and with stratified pixel samples side by side (``--seeds`` renders
-against one at 1024 spp, relative to the reference's norm; single and multiple scattering apart), the
-RMSE against the 4 x 4096 spp reference and the seconds, then the fixed-step march's own part of the
-single scattering's error (the same rays at the default step and at 0.25 mm: what equiangular or any
-other sampling along the rays could remove). ``spheres``: the
-renderer's single scattering (256 spp) at 64x64 against volpath ``max_depth = 2`` (4 x 512 spp, cached)
-with the reference's sphere light of the room's point light at each radius (mm), the same pixels masked.
+(``auto`` the default; ``random``, ``orderN``, ``dirsN``, ``gridN`` joined with ``+``). ``noise``: at
+64x64 and the trade-off's fast setting (light grid 32^3, diffuse grid 16, step x2) the renderer's own
+noise at each ``--spp-list`` spp with random and with stratified pixel samples side by side (``--seeds``
+renders against one at 1024 spp, relative to the reference's norm; single and multiple scattering apart),
+the RMSE against the 4 x 4096 spp reference and the seconds, then the fixed-step march's own part of the
+single scattering's error (the same rays at the default step and at 0.25 mm: what equiangular or any other
+sampling along the rays could remove). ``spheres``: the renderer's single scattering (256 spp) at 64x64
+against volpath ``max_depth = 2`` (4 x 512 spp, cached) with the reference's sphere light of the room's
+point light at each radius (mm), the same pixels masked.
 """
 
 from __future__ import annotations
@@ -38,13 +38,16 @@ NAMES = {"order": "split_order", "dirs": "directions", "grid": "diffuse_resoluti
 
 
 def _settings(text: str, spp: int) -> RenderSettings:
-    """The settings a variant's text names (``auto``, ``orderN``, ``dirsN``, ``gridN``, joined with +)."""
-    values: dict[str, int] = {}
+    """The settings a variant's text names (``auto``, ``random`` (the pixel samples unstratified),
+    ``orderN``, ``dirsN``, ``gridN``, joined with +)."""
+    values: dict[str, int | bool] = {}
     for part in text.split("+"):
         prefix = part.rstrip("0123456789")
-        if part != "auto" and (prefix not in NAMES or prefix == part):
-            raise SystemExit(f"variant part {part!r}; valid: auto, orderN, dirsN, gridN")
-        if part != "auto":
+        if part not in ("auto", "random") and (prefix not in NAMES or prefix == part):
+            raise SystemExit(f"variant part {part!r}; valid: auto, random, orderN, dirsN, gridN")
+        if part == "random":
+            values["stratified"] = False
+        elif part != "auto":
             values[NAMES[prefix]] = int(part[len(prefix) :])
     return RenderSettings(resolution=64, spp=spp, **values)
 

@@ -128,6 +128,16 @@ def _scene(name: str, args: argparse.Namespace):
     return dataclasses.replace(scene, lights=lights)
 
 
+def _sphere_mask(scene) -> np.ndarray:
+    """The pixels scored (as in ``mspsf render-report``: those seeing a light sphere, and their
+    neighbours, out), from a 4 spp probe with the random positions that every trade-off run before the
+    stratified pixel samples used: the mask does not change with the renderer's sampling (stratified,
+    the room's 64x64 probe masks 12 pixels instead of 14, and the two it lets in, the brightest next to
+    the sphere, raise the 16 spp PSF's error from 0.043 to 0.045; docs/renderer.md)."""
+    probe = RenderSettings(resolution=16, spp=4, multiple=False, stratified=False)
+    return light_mask(Renderer(scene, probe).render().emission)
+
+
 def _reference_spp(text: str, name: str) -> int:
     """The spp per batch of ``name``'s reference from ``--ref-spp`` ("512" or "512,spot:4096")."""
     items = [item.split(":") for item in text.split(",") if item]
@@ -260,8 +270,7 @@ def main() -> None:
         scene = _scene(name, args)
         ref_spp = _reference_spp(args.ref_spp, name)
         ref = reference(scene, ref_spp, args.ref_batches, max_depth=-1, seed=1)
-        probe = Renderer(scene, RenderSettings(resolution=16, spp=4, multiple=False)).render()
-        mask = light_mask(probe.emission)  # as in mspsf render-report: pixels seeing a light sphere out
+        mask = _sphere_mask(scene)
         psf = []
         for res in (32, 64):
             for diffuse in (16, 32):
@@ -353,9 +362,8 @@ def _bound_main(args: argparse.Namespace) -> None:
     for name in args.scenes.split(","):
         scene = _scene(name, args)
         ref = reference(scene, _reference_spp(args.ref_spp, name), args.ref_batches, max_depth=-1, seed=1)
-        probe = Renderer(scene, RenderSettings(resolution=16, spp=4, multiple=False)).render()
         settings = RenderSettings(resolution=64, spp=args.spp)
-        summary[name] = _bound_scene(scene, ref, light_mask(probe.emission), settings, args.bound)
+        summary[name] = _bound_scene(scene, ref, _sphere_mask(scene), settings, args.bound)
         print(_bound_line(name, summary[name]), flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / f"tradeoff_bound_{args.width}.json"

@@ -44,11 +44,11 @@ X_EDGES = np.arange(0.0, LENGTH + DX / 2, DX)
 X = 0.5 * (X_EDGES[1:] + X_EDGES[:-1])
 TARGET = 10.0
 """The issue's cost bound for one medium, all distances (s)."""
-PRECISION = 0.00133
+PRECISION = 0.00065
 """The solver's width precision at b = 0.2 /mm, g = 0.9 (``--precision`` for another medium): the
-largest change of an rms radius, r50 or r90 when an order is doubled (issue 25's fourth pass,
-frequencies: slice r50 at 30 mm 0.133 %; polar nodes 0.039 %; studies/transport_convergence.py,
-docs/transport.md)."""
+largest change of an rms radius, r50 or r90 when an order of the chosen discretisation is doubled
+(issue 25's fifth pass: slice r50 0.065 % with the polar nodes, 0.054 % with the frequencies;
+studies/transport_convergence.py --chosen, docs/transport.md)."""
 
 
 def solver_widths(medium: Medium, disc: TransportDiscretisation) -> tuple[np.ndarray, float]:

@@ -52,13 +52,14 @@ def window_columns(x: np.ndarray, distances) -> np.ndarray:
 def compare_medium(
     name: str,
     photons: int,
-    disc: TransportDiscretisation,
+    disc: TransportDiscretisation | None,
     r_limit: float,
     width: float = WIDTH,
     b_factor: float = 1.0,
 ) -> list[dict]:
     """Rows (one per variable and distance) of bin and width comparisons for one medium; the solver
-    gets the medium's b times ``b_factor`` (1: the same medium; else a deliberately wrong one)."""
+    gets the medium's b times ``b_factor`` (1: the same medium; else a deliberately wrong one) and
+    ``disc`` (None: the one chosen for the medium)."""
     medium = MEDIA[name]
     ds = mc_dataset(medium, photons, width)
     solver_medium = Medium(medium.absorption, b_factor * medium.scattering, medium.phase)
@@ -131,14 +132,16 @@ def main() -> int:
     parser.add_argument("--nodes", type=int, default=TransportDiscretisation().nodes)
     parser.add_argument("--modes", type=int, default=TransportDiscretisation().modes)
     parser.add_argument("--k-per-decade", type=int, default=TransportDiscretisation().k_per_decade)
+    parser.add_argument("--chosen", action="store_true", help="the discretisation chosen per medium")
     parser.add_argument("--r-limit", type=float, default=500.0, help="outer radius of the comparison, mm")
     parser.add_argument("--width", type=float, default=WIDTH, help="the Monte Carlo tank's width, mm")
     parser.add_argument(
         "--b-factor", type=float, default=1.0, help="solver's b / the Monte Carlo's (a check)"
     )
     args = parser.parse_args()
-    disc = TransportDiscretisation(nodes=args.nodes, modes=args.modes, k_per_decade=args.k_per_decade)
-    print(f"discretisation: {disc}; photons per medium {args.photons:.3g} (8 batches), tank {args.width} mm")
+    disc = None if args.chosen else TransportDiscretisation(args.nodes, args.modes, args.k_per_decade)
+    label = disc or "chosen per medium (for_medium)"
+    print(f"discretisation: {label}; photons per medium {args.photons:.3g} (8 batches), tank {args.width} mm")
     for name in args.only:
         rows = compare_medium(name, int(args.photons), disc, args.r_limit, args.width, args.b_factor)
         print(f"\n{name}: solver {rows[0]['seconds']:.1f} s")

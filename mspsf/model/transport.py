@@ -64,7 +64,7 @@ frequencies on the default grid (N = 800), 1-2 with 16 polar nodes per panel (N 
 class TransportDiscretisation:
     """Orders of the solver: polar nodes per panel, azimuthal modes, lateral frequencies.
 
-    The defaults are the common media's (g <= 0.9, b >= 0.2 /mm); :meth:`for_medium` raises them
+    The defaults are the common media's (g <= 0.9, b >= 0.4 /mm); :meth:`for_medium` raises them
     where a medium needs it, and is what the solver uses when given no discretisation.
 
     Attributes
@@ -137,7 +137,8 @@ class TransportDiscretisation:
 
     @classmethod
     def for_medium(cls, medium: Medium) -> TransportDiscretisation:
-        """The discretisation whose widths move by under 0.1 % when any order is doubled (issue 25).
+        """The discretisation whose widths move by under 0.1 % when any order is doubled (issue 25;
+        measured at ten media over b 0.01-1 /mm, g 0.5-0.95, with the exceptions in the docs).
 
         The default, with ``ceil(0.4 / (1 - |g|))`` polar nodes per panel above |g| = 0.9 (8 at
         g = 0.95, where the phase function's peak, about (1 - g) rad wide, falls between the default's

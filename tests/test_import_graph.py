@@ -131,6 +131,18 @@ def _closure(start: str, graph: dict[str, set[str]]) -> set[str]:
     return seen
 
 
+def _passes_on_keywords(function: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
+    """Whether ``function`` hands its ``**kwargs`` to a call: a keyword chain, whatever its length."""
+    kwarg = function.args.kwarg
+    return kwarg is not None and any(
+        isinstance(node, ast.Call)
+        and any(
+            k.arg is None and isinstance(k.value, ast.Name) and k.value.id == kwarg.arg for k in node.keywords
+        )
+        for node in ast.walk(function)
+    )
+
+
 def _long_signatures(path: Path) -> list[str]:
     out = []
     for node in ast.walk(ast.parse(path.read_text())):
@@ -138,15 +150,19 @@ def _long_signatures(path: Path) -> list[str]:
             args = node.args
             names = [a.arg for a in [*args.posonlyargs, *args.args, *args.kwonlyargs]]
             named = [n for n in names if n not in ("self", "cls", "options")]
+            where = f"{path.relative_to(PACKAGE.parent)}:{node.lineno} {node.name}"
             if len(named) > MAX_PARAMETERS:
-                out.append(f"{path.relative_to(PACKAGE.parent)}:{node.lineno} {node.name} ({len(named)})")
+                out.append(f"{where} ({len(named)})")
+            if _passes_on_keywords(node):
+                out.append(f"{where} (passes **{args.kwarg.arg} on)")
     return out
 
 
 def test_no_function_on_the_validation_path_takes_more_than_six_parameters():
-    """Settings travel in one options object, not in keyword chains. Before issue 22's fix this failed
-    on seven functions (fit_shift_factor 10, gaussian_fit 9, fit_attenuation 9, saa_table 9,
-    plane_tallies 9, saa_profiles 7, with_refit_intervals 7)."""
+    """Settings travel in one options object, not in keyword chains (nor ``**kwargs`` handed on). Before
+    issue 22's fix this failed on seven functions (fit_shift_factor 10, gaussian_fit 9, fit_attenuation
+    9, saa_table 9, plane_tallies 9, saa_profiles 7, with_refit_intervals 7) and on
+    on two that handed their ``**kwargs`` on (transport_fwhm_for_dataset, with_refit_intervals)."""
     modules, graph = _modules(), _graph()
     path = sorted(
         m for m in _closure(VALIDATION_JOB, graph) if m.startswith(("mspsf.validate", "mspsf.runs"))

@@ -212,11 +212,11 @@ def simulate_on_cluster(
     specs: Iterable[RunSpec],
     store: Store,
     backend: str | None = None,
-    on_batch: Callable[[], None] | None = None,
+    on_done: Callable[[], None] | None = None,
 ) -> None:
     """Every batch of ``specs`` that ``store`` lacks, simulated as tasks (:func:`batch_task`) on the
-    Dask cluster of ``client`` and saved in ``store`` as each comes back (unless a worker that shares
-    the store saved it there already). ``on_batch()`` is called as each finishes; a task's error is
+    Dask cluster of ``client`` and saved in ``store`` as each comes back (not fetched when a worker that
+    shares the store saved it there). ``on_done()`` is called as each finishes; a task's error is
     raised here and the others are cancelled. Read the runs afterwards with :func:`run_batches`."""
     from distributed import as_completed
 
@@ -235,12 +235,15 @@ def simulate_on_cluster(
     try:
         for task in as_completed(list(tasks)):
             key, seed = tasks[task]
-            dataset = task.result()
+            if store.has("mc", key):  # saved by a worker that shares the store: nothing to send
+                if (error := task.exception()) is not None:
+                    raise error
+            else:
+                dataset = task.result()
+                store.obtain("mc", key, lambda data=dataset: data, meta={"seed": seed})
             task.release()
-            if not store.has("mc", key):
-                store.save("mc", key, dataset, meta={"seed": seed})
-            if on_batch is not None:
-                on_batch()
+            if on_done is not None:
+                on_done()
     except BaseException:
         client.cancel(list(tasks))
         raise

@@ -54,7 +54,7 @@ def transport_point(
     discretisation: TransportDiscretisation | None = None,
 ) -> xr.Dataset:
     """The transport FWHMs and the theories' at ``spec``'s distances for one medium (b 1/mm, HG g);
-    ``discretisation`` defaults to the solver's."""
+    ``discretisation`` defaults to the solver's choice for the medium."""
     point = SweepPoint((0,), {**spec.fixed, "b": float(b), "g": float(g)})
     run = spec.run_spec(point)
     tank, grid = run.tank, run.grid.resolve(run.tank)
@@ -179,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
         "--nodes",
         type=int,
         default=None,
-        help="polar nodes per panel (default the solver's; 3 is 2.4x cheaper)",
+        help="polar nodes per panel for every medium (default: chosen per medium by the solver)",
     )
     parser.add_argument("--store", default=None, help="result cache folder (default $MSPSF_STORE or ./store)")
     parser.add_argument("--out", default=None, help="output folder (default reports/sweep-<name>-transport)")
@@ -191,13 +191,15 @@ def main(argv: list[str] | None = None) -> int:
     g = np.linspace(args.g[0], args.g[1], int(args.g[2]))
     g = np.unique(np.round(np.concatenate([g, args.train_g]), 6))
     store = Store(cli_checks.store_folder(args.store))
-    disc = TransportDiscretisation() if args.nodes is None else TransportDiscretisation(nodes=args.nodes)
+    disc = None if args.nodes is None else TransportDiscretisation(nodes=args.nodes)
     ds = transport_sweep(
         spec, b, g, train_g=tuple(args.train_g), store=store, discretisation=disc, progress=True
     )
     out = Path(args.out or f"reports/sweep-{spec.name}-transport")
     out.mkdir(parents=True, exist_ok=True)
-    ds.attrs["discretisation"] = repr(disc)
+    ds.attrs["discretisation"] = (
+        "chosen per medium (TransportDiscretisation.for_medium)" if disc is None else repr(disc)
+    )
     ds.to_netcdf(out / "transport_sweep.nc", engine="h5netcdf")
     figure_transport_maps(ds).savefig(out / "sweep_transport_theories.png", dpi=120)
     print("\n".join(holding_table(ds)))

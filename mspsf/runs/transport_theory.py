@@ -19,7 +19,6 @@ import dataclasses
 import functools
 import json
 import math
-from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -118,16 +117,18 @@ def plane_tallies(
     The slab is the tank's medium over its length (its width and height are not used: the slab is
     laterally infinite). ``bins`` are the Monte Carlo tally's (x and z centres, the plane's thickness
     dy, mm); only the x bins the profiles at ``distances`` (mm) average are solved (a contiguous run
-    of them). Stored
-    in ``store`` (kind :data:`TRANSPORT_KIND`) when given and kept in this process (the last 16);
-    per launched photon like the Monte Carlo's; ``discretisation`` defaults to the solver's.
+    of them). Stored in ``store`` (kind :data:`TRANSPORT_KIND`) when given and kept in this process
+    (the last 16); per launched photon like the Monte Carlo's; ``discretisation`` defaults to the
+    solver's choice for the medium (:meth:`~mspsf.model.transport.TransportDiscretisation.for_medium`).
     """
+    if tank.density is not None:
+        raise ValueError("the tank has a density grid; the transport solution is for a homogeneous slab")
     medium, length, dy = tank.medium, float(tank.length), float(bins.dy)
     xx, zz = np.asarray(bins.x, dtype=np.float64), np.asarray(bins.z, dtype=np.float64)
     solved = _solved_bins(xx, zz, np.atleast_1d(np.asarray(distances, dtype=np.float64)))
     x_edges = bin_edges(xx)[solved.start : solved.stop + 1]
     r_edges = _r_edges(zz, dy)
-    disc = TransportDiscretisation() if discretisation is None else discretisation
+    disc = TransportDiscretisation.for_medium(medium) if discretisation is None else discretisation
 
     def solve() -> xr.Dataset:
         t = transport_tallies(medium, length, r_edges, x_edges, max_angle, disc)
@@ -165,10 +166,13 @@ def plane_tallies(
 
 
 def _setting(ds: xr.Dataset) -> tuple[Tank, float | None]:
-    """The tank and the filter half-angle (rad, None: no filter) of a Monte Carlo dataset."""
+    """The tank and the filter half-angle (rad, None: no filter) of a Monte Carlo dataset; ValueError
+    for a tank with a density grid (the transport solution is for a homogeneous slab)."""
     tank = json.loads(ds.attrs["tank"]) if isinstance(ds.attrs["tank"], str) else dict(ds.attrs["tank"])
+    if tank.get("density") is not None:
+        raise ValueError("the tank has a density grid; the transport solution is for a homogeneous slab")
     angle = float(ds.attrs["max_angle_deg"])
-    return tank_from_dict({**tank, "density": None}), None if math.isnan(angle) else math.radians(angle)
+    return tank_from_dict(tank), None if math.isnan(angle) else math.radians(angle)
 
 
 def plane_tallies_for_dataset(
@@ -203,7 +207,10 @@ def unsolved_reason(ds: xr.Dataset, distances: ArrayLike) -> str:
     except ValueError as error:  # a profile the Monte Carlo cannot read either: its reason
         return str(error)
     edges = bin_edges(x)[bins.start : bins.stop + 1]
-    length = _setting(ds)[0].length
+    try:
+        length = _setting(ds)[0].length
+    except ValueError as error:
+        return str(error)
     if edges[0] < 0 or edges[-1] > length:
         return (
             f"the tally's x bins span {edges[0]:g} to {edges[-1]:g} mm, beyond the tank's 0 to {length:g} mm"
@@ -215,8 +222,15 @@ def transport_fwhm_for_dataset(
     ds: xr.Dataset,
     distances: ArrayLike,
     variable: str = "fluence_scattered",
-    **options: Any,
+    *,
+    medium: Medium | None = None,
+    discretisation: TransportDiscretisation | None = None,
+    store: Store | None = None,
 ) -> NDArray[np.float64]:
     """The transport solution's FWHM (mm) of ``variable`` (``"fluence_scattered"`` or ``"slice"``) at
-    ``distances``, read like the Monte Carlo's; ``options`` go to :func:`plane_tallies_for_dataset`."""
-    return plane_fwhm(plane_tallies_for_dataset(ds, distances, **options), distances, variable)
+    ``distances``, read like the Monte Carlo's, of :func:`plane_tallies_for_dataset` (``medium``,
+    ``discretisation`` and ``store`` as there)."""
+    tallies = plane_tallies_for_dataset(
+        ds, distances, medium=medium, discretisation=discretisation, store=store
+    )
+    return plane_fwhm(tallies, distances, variable)

@@ -238,7 +238,7 @@ def simulate_specs_on_cluster(
     """:func:`mspsf.runs.mc_batches.simulate_on_cluster` with a progress bar over the batches sent."""
     description = "Monte Carlo batches on the cluster"
     with tqdm(desc=description, unit="batch", disable=not progress, file=sys.stderr) as bar:
-        simulate_on_cluster(client, specs, store, backend, on_batch=bar.update)
+        simulate_on_cluster(client, specs, store, backend, on_done=bar.update)
 
 
 def _fwhm_distances(ds: xr.Dataset) -> np.ndarray:

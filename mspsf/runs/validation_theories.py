@@ -28,7 +28,14 @@ from mspsf.runs.transport_theory import transport_fwhm_for_dataset, unsolved_rea
 from mspsf.store import Store
 from mspsf.validate.small_angle import saa_table_for_dataset
 
-__all__ = ["section", "theory_rows", "theory_section"]
+__all__ = ["TABLE_DISCRETISATION", "section", "theory_rows", "theory_section"]
+
+TABLE_DISCRETISATION = TransportDiscretisation()
+"""The transport orders of the table: the solver's base orders, not its choice for the medium
+(:meth:`~mspsf.model.transport.TransportDiscretisation.for_medium`). At the validation's media (g 0.9,
+b 0.05-0.4611 /mm) the two FWHMs differ by at most 0.7 % (b 0.05 /mm, 60 mm: 5.752 against 5.711 mm;
+0 at b 0.4611), below the Monte Carlo's intervals, and the choice for the medium costs 1.4x the solves
+(71.7 against 98.5 s for the four b values, one process, load 5.5; 2026-12-24)."""
 
 
 def theory_rows(
@@ -42,8 +49,8 @@ def theory_rows(
     """The section's rows of one b (one per check distance) from its main run ``main``, with the Monte
     Carlo's ``c_eff_over_c``; and why the transport column is empty (a note), else ``""``.
 
-    The transport solution is stored in ``store`` when given (about 10 s a solve), with the solver's
-    default orders unless ``discretisation`` is given."""
+    The transport solution is stored in ``store`` when given (about 10 s a solve), with
+    :data:`TABLE_DISCRETISATION` unless ``discretisation`` is given."""
     distances = list(config.check_distances)
     medium = config.medium(b)
     fit_range = va.scene_fit_range(config.absorption + b, config.length)
@@ -57,7 +64,8 @@ def theory_rows(
         transport = np.full(len(distances), np.nan)
         note = f"transport at b = {b:g} /mm not solved: {unsolved}"
     else:
-        transport = transport_fwhm_for_dataset(main, distances, discretisation=discretisation, store=store)
+        disc = TABLE_DISCRETISATION if discretisation is None else discretisation
+        transport = transport_fwhm_for_dataset(main, distances, discretisation=disc, store=store)
         note = ""
     rows = [
         {

@@ -216,6 +216,10 @@ def fit_attenuation(
     e = check_series("energy", energy, x)
     err = None if energy_err is None else check_series("energy_err", energy_err, x)
     level = options.level
+    if fit_range is not None and len(fit_range) != 2:
+        raise ValueError(
+            f"fit_range = {fit_range!r} is not valid; expected (low, high) or (start, None) in mm"
+        )
     if fit_range is None or fit_range[1] is None:
         start = None if fit_range is None else fit_range[0]
         mask, range_reason = attenuation_range(x, e, extinction=c, start=start, decades=options.decades)

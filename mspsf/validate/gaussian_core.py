@@ -3,11 +3,12 @@
 Takes the profiles of :mod:`mspsf.validate.half_maximum` (z in mm, bin averages). Choices, and why:
 
 * **Gaussian sigma**: least-squares fit (``scipy.optimize.curve_fit``) of a Gaussian on a constant
-  pedestal to the *core*: the contiguous bins around the peak down to ``floor`` (default 0.15) of the
-  peak height, where the profile is "mostly Gaussian" (the paper); the wide, low, non-Gaussian
-  component dominates below ~10-20 % of the peak and would widen the fit. The pedestal takes the
-  wide component's nearly flat height under the core. With ``binned=True`` (default) the model is the
-  Gaussian averaged over each bin (erf differences), so coarse binning does not bias sigma.
+  pedestal to the *core*: the contiguous bins around the peak down to ``SlabOptions.gaussian_floor``
+  (default 0.15) of the peak height, where the profile is "mostly Gaussian" (the paper); the wide,
+  low, non-Gaussian component dominates below ~10-20 % of the peak and would widen the fit. The
+  pedestal takes the wide component's nearly flat height under the core. With ``binned=True``
+  (default) the model is the Gaussian averaged over each bin (erf differences), so coarse binning does
+  not bias sigma.
 * **Missed fraction**: ``1 - (integral of the fitted Gaussian) / (integral of the profile)``, both
   over the profile's whole z range, the pedestal not counted as Gaussian: the share of the profile the
   Gaussian misses (the paper's wide low component). For a mixture of a core and a wide part of weight
@@ -134,7 +135,8 @@ def gaussian_fit(
     binned: bool = True,
     options: SlabOptions = SlabOptions(),
 ) -> GaussianFit:
-    """Fit a Gaussian to the core of a profile (the contiguous bins around the peak above ``floor``).
+    """Fit a Gaussian to the core of a profile (the contiguous bins around the peak above
+    ``options.gaussian_floor`` of its height).
 
     The model is ``amplitude * exp(-(z - center)^2 / (2 sigma^2)) + pedestal`` (bin-averaged by
     default). The constant pedestal stands in for the wide low component under the core: that

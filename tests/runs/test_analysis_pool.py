@@ -30,6 +30,7 @@ def test_an_error_in_a_worker_is_raised_here_and_the_rest_is_not_waited_for():
         with pytest.raises(ValueError, match="math domain error"):
             with AnalysisPool(2) as pool:
                 workers = list(pool._pool._processes.values())
+                assert len(workers) == 2
                 pool.map(operator.call, calls)
     finally:
         signal.signal(signal.SIGTERM, previous)

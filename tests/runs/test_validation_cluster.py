@@ -78,30 +78,36 @@ def test_an_unreachable_scheduler_is_named_before_any_work(tmp_path):
 
 
 def test_batches_simulated_by_workers_with_their_own_disks_come_back_to_this_store(tmp_path, monkeypatch):
-    """A worker whose store at the same path is another folder (its own disk): the batches it
-    simulates come back and are saved in this process's store, which then serves the run without
-    simulating anything here; one key per batch, the sweep's."""
+    """A worker whose store at the same path is another folder (its own disk): each batch is simulated
+    once, there, comes back and is saved in this process's store with its seed, which then serves the
+    run without simulating anything here."""
+    import json
+
     from mspsf.mc import TallyGrid
-    from mspsf.runs.mc_batches import RunSpec, batch_task, batch_task_key, run_batches, simulate_on_cluster
+    from mspsf.runs.mc_batches import RunSpec, batch_task, run_batches, simulate_batch, simulate_on_cluster
     from mspsf.scene import HenyeyGreenstein, Medium, Tank
     from mspsf.store import Store
 
-    elsewhere = tmp_path / "worker-disk"
-    monkeypatch.setattr(
-        mspsf.runs.mc_batches, "batch_task", lambda root, *args, **kw: batch_task(str(elsewhere), *args, **kw)
-    )
+    elsewhere, simulated = tmp_path / "worker-disk", []
+
+    def counted(spec, index, backend=None):
+        simulated.append(index)
+        return simulate_batch(spec, index, backend)
+
+    def on_its_own_disk(root, *args, **kwargs):
+        return batch_task(str(elsewhere), *args, **kwargs)
+
+    monkeypatch.setattr(mspsf.runs.mc_batches, "simulate_batch", counted)  # the worker threads see it
+    monkeypatch.setattr(mspsf.runs.mc_batches, "batch_task", on_its_own_disk)
     tank = Tank(Medium(0.0003, 0.2, HenyeyGreenstein(0.9)), length=20.0, width=10.0, height=10.0)
     spec = RunSpec(tank, 300, 3, 1, ("slice",), 5.0, TallyGrid())
     here = Store(tmp_path / "store")
     with distributed.LocalCluster(n_workers=1, processes=False, dashboard_address=":0") as cluster:
         with distributed.Client(cluster) as client:
             simulate_on_cluster(client, [spec], here)
-            assert batch_task_key(spec, 0) == f"mspsf-mc-{spec.batch_key(0)}"
+    assert sorted(simulated) == [0, 1, 2]
     assert all(Store(elsewhere).has("mc", spec.batch_key(i)) for i in range(3))
-    assert all(here.has("mc", spec.batch_key(i)) for i in range(3))
-
-    def not_here(*args, **kwargs):
-        raise AssertionError("a batch was simulated again in this process")
-
-    monkeypatch.setattr(mspsf.runs.mc_batches, "simulate_batch", not_here)
-    assert run_batches(spec, here).sizes["batch"] == 3
+    for i in range(3):
+        sidecar = json.loads(here.path("mc", spec.batch_key(i)).with_suffix(".json").read_text())
+        assert sidecar["meta"] == {"seed": spec.batch_seed(i)}
+    assert run_batches(spec, here).sizes["batch"] == 3 and sorted(simulated) == [0, 1, 2]

@@ -1,4 +1,4 @@
-"""The validation run end to end on a tiny configuration: report, caching, tolerance check."""
+"""The validation run end to end on a tiny configuration: report, caching, regression check."""
 
 import json
 import math

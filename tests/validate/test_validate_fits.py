@@ -98,9 +98,7 @@ def test_nan_widths_are_dropped_and_counted() -> None:
     assert fit.s0.value == pytest.approx(8.0, abs=1e-4)
 
 
-def test_missing_model_inputs_raise() -> None:
-    with pytest.raises(TypeError, match="w1_squared"):
-        fit_shift_factor([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], scattering=0.4)  # type: ignore[call-arg]
+def test_bad_model_inputs_raise() -> None:
     with pytest.raises(ValueError, match="scattering"):
         fit_shift_factor([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], scattering=0.0, w1_squared=w1_for(0.4))
     with pytest.raises(ValueError, match="fwhm"):
@@ -111,10 +109,9 @@ def test_missing_model_inputs_raise() -> None:
         )
 
 
-def test_theta2_path_uses_the_model_package() -> None:
-    model = pytest.importorskip("mspsf.model")
-    if not hasattr(model, "spread_variance_coefficients"):
-        pytest.skip("mspsf.model.spread_variance_coefficients is not written yet")
+def test_the_model_packages_w1_squared_recovers_the_curve() -> None:
+    """``raw_spread_variance`` (mspsf.model's eq. 1 with absorption) fits the curve made from the same
+    closed form (``fwhm_curve``, the tests' own copy): s0 = 8, k = 2/3 back."""
     b = 0.4611
     s = np.linspace(1.0, 184.0, 61)
     y = fwhm_curve(s, 8.0, 2 / 3, A, b, THETA2)
@@ -165,6 +162,33 @@ def test_attenuation_intervals_cover() -> None:
     assert 0.87 <= hits / 80 <= 1.0
 
 
+def test_the_options_reach_the_leaf_fits() -> None:
+    """``options.decades`` ends the default c_eff range, ``(start, None)`` starts it, ``options.level``
+    sets every interval's probability and ``options.min_mfp`` starts the s0/k range: each changes the
+    fit as its definition says (a setting that did not reach the fit would leave it as the default's)."""
+    c = 0.4614
+    x = np.arange(0.5, 184.0, 1.0)
+    e = 3.0 * np.exp(-0.45 * c * x)
+    two = fit_attenuation(x, e, extinction=c, options=SlabOptions(decades=2.0))
+    assert two.fit_range[1] <= 7.5 + 2 * math.log(10) / (0.45 * c) < two.fit_range[1] + 1.0
+    late = fit_attenuation(x, e, extinction=c, fit_range=(20.0, None))
+    assert late.fit_range[0] == 20.5 and late.fit_range[1] <= 20.5 + 3 * math.log(10) / (0.45 * c)
+    noisy = e * (1 + 0.03 * np.random.default_rng(1).normal(size=x.size))
+    wide, narrow = (
+        fit_attenuation(x, noisy, extinction=c, options=SlabOptions(level=p)).c_eff for p in (0.99, 0.68)
+    )
+    assert (
+        wide.level == 0.99 and narrow.level == 0.68 and wide.high - wide.low > 2 * (narrow.high - narrow.low)
+    )
+    b = 0.4611
+    s = np.linspace(1.0, 184.0, 61)
+    y = fwhm_curve(s, 8.0, 2 / 3, A, b, THETA2)
+    w1 = raw_spread_variance(A, b, THETA2)
+    for mfp in (10.0, 20.0):
+        fit = fit_shift_factor(s, y, scattering=b, w1_squared=w1, options=SlabOptions(min_mfp=mfp))
+        assert fit.fit_range[0] == pytest.approx(mfp / b)
+
+
 def test_attenuation_bad_inputs() -> None:
     x = np.arange(0.5, 10.0, 1.0)
     fit = fit_attenuation(x, np.zeros_like(x), extinction=0.4614)
@@ -173,6 +197,8 @@ def test_attenuation_bad_inputs() -> None:
         fit_attenuation(x, np.ones_like(x), extinction=-1.0)
     with pytest.raises(ValueError, match="energy"):
         fit_attenuation(x, np.ones(3), extinction=0.4)
+    with pytest.raises(ValueError, match="fit_range"):
+        fit_attenuation(x, np.ones_like(x), extinction=0.4, fit_range=(1.0,))
 
 
 # --- batched pipelines with bootstrap ------------------------------------------------------------------

@@ -50,6 +50,8 @@ _SOLVED: dict[str, xr.Dataset] = {}
 _SOLVED_MAX): a second validation in one process (e.g. the test suite's, each with its own store)
 does not solve again; a store given then gets the entry."""
 _SOLVED_MAX = 16
+_HETEROGENEOUS = "the tank has a density grid; the transport solution is for a homogeneous slab"
+"""Why a tank with a density grid has no transport solution here."""
 
 
 def _r_edges(z: NDArray[np.float64], dy: float) -> NDArray[np.float64]:
@@ -122,7 +124,7 @@ def plane_tallies(
     solver's choice for the medium (:meth:`~mspsf.model.transport.TransportDiscretisation.for_medium`).
     """
     if tank.density is not None:
-        raise ValueError("the tank has a density grid; the transport solution is for a homogeneous slab")
+        raise ValueError(_HETEROGENEOUS)
     medium, length, dy = tank.medium, float(tank.length), float(bins.dy)
     xx, zz = np.asarray(bins.x, dtype=np.float64), np.asarray(bins.z, dtype=np.float64)
     solved = _solved_bins(xx, zz, np.atleast_1d(np.asarray(distances, dtype=np.float64)))
@@ -170,7 +172,7 @@ def _setting(ds: xr.Dataset) -> tuple[Tank, float | None]:
     for a tank with a density grid (the transport solution is for a homogeneous slab)."""
     tank = json.loads(ds.attrs["tank"]) if isinstance(ds.attrs["tank"], str) else dict(ds.attrs["tank"])
     if tank.get("density") is not None:
-        raise ValueError("the tank has a density grid; the transport solution is for a homogeneous slab")
+        raise ValueError(_HETEROGENEOUS)
     angle = float(ds.attrs["max_angle_deg"])
     return tank_from_dict(tank), None if math.isnan(angle) else math.radians(angle)
 

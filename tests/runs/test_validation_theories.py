@@ -3,6 +3,7 @@ each column is the quantity it names, computed by the function that defines it, 
 column agrees with the Monte Carlo where a perturbed medium does not."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -139,3 +140,23 @@ def test_bins_beyond_the_tank_leave_the_transport_column_empty_with_the_reason(r
     assert all(np.isnan(row["transport"]) for row in section["rows"])
     assert "transport at b = 0.2 /mm not solved: the tally's x bins span" in section["text"]
     assert transport_theory.unsolved_reason(ds, config.check_distances) == ""
+
+
+def test_a_tank_with_a_density_grid_is_refused_not_solved_as_a_uniform_slab(run):
+    """The transport solution is for a homogeneous slab: a heterogeneous tank is refused by the solve
+    and named as the transport column's reason, before any solve (a dropped check would solve the
+    medium's uniform slab and give a column that looks valid)."""
+    from mspsf.scene import DensityGrid
+    from mspsf.validate.profiles import PlaneBins
+
+    ds = run[1]
+    tank, angle = transport_theory._setting(ds)
+    lumpy = dataclasses.replace(tank, density=DensityGrid(np.ones((2, 2, 2))))
+    with pytest.raises(ValueError, match="density grid"):
+        transport_theory.plane_tallies(
+            lumpy, angle, PlaneBins.of_dataset(ds), DISTANCES, discretisation=COARSE
+        )
+    heterogeneous = ds.assign_attrs(
+        tank=json.dumps({**json.loads(ds.attrs["tank"]), "density": {"sha256": "0"}})
+    )
+    assert transport_theory.unsolved_reason(heterogeneous, DISTANCES) == transport_theory._HETEROGENEOUS

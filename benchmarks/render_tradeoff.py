@@ -1,5 +1,6 @@
 """The trade, measured: relative RMSE vs seconds for volpath at rising spp, the PSF renderer at several
-step scales, light-volume and diffusion-grid resolutions, and single scattering alone, against one
+step scales, light-volume and diffusion-grid resolutions and samples per pixel (``--spp 4,16``), and
+single scattering alone, against one
 high-spp volpath reference per scene (cached; the same as `mspsf render-report`'s with the same
 arguments; ``--ref-spp 512,spot:4096`` gives a scene its own spp per batch).
 The PSF setting reported is the one with the largest measured speed-up (below) among those whose
@@ -34,7 +35,7 @@ where the measured runs cross. Writes tradeoff_bound_WIDTH.json.
 instead of the scene's: a different scene, whose volpath references are rendered and cached anew.
 
 Usage: python benchmarks/render_tradeoff.py [--scenes room,haze,spot,cloud,plume,enclosure] [--width 64]
-    [--ref-spp 512,spot:4096] [--out reports/render] [--spp 4] [--sphere MM]
+    [--ref-spp 512,spot:4096] [--out reports/render] [--spp 4[,16]] [--sphere MM]
     python benchmarks/render_tradeoff.py --width 256 --grid 64 --spp 8 --bound 60
     [--ref-spp 512,spot:4096,cloud:128]
 """
@@ -43,6 +44,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import itertools
 import json
 import math
 import time
@@ -148,6 +150,15 @@ def _reference_spp(text: str, name: str) -> int:
     return named.get(name, default[0])
 
 
+def _spp_list(text: str) -> list[int]:
+    """The PSF renderer's samples per pixel from ``--spp`` ("4" or "4,16": each swept with the grids and
+    steps)."""
+    spps = [int(item) for item in text.split(",") if item]
+    if not spps or min(spps) < 1:
+        raise SystemExit(f"--spp {text!r}; valid: one or more positive spp, comma-separated (4,16)")
+    return spps
+
+
 def _psf_point(scene, ref, settings, mask, part="total"):
     r = Renderer(scene, settings)
     r.render()  # warm-up: Dr.Jit compiles the kernels once per process
@@ -220,7 +231,8 @@ def _summary_line(name: str, row: dict) -> str:
     t_equal, t_crossing = row["volpath_seconds_at_best_psf_error"], row["volpath_seconds_measured_crossing"]
     head = (
         f"{name}: best PSF setting (grids {best['resolution']} / {best['diffuse_resolution']}, "
-        f"step x{best['step_scale']}) rel RMSE {rmse_text(best)} in {best['seconds']:.2f} s; "
+        f"step x{best['step_scale']}, {best['spp']} spp) rel RMSE {rmse_text(best)} in "
+        f"{best['seconds']:.2f} s; "
     )
     if not row["psf_error_resolved"]:
         return head + (
@@ -252,7 +264,7 @@ def main() -> None:
     p.add_argument("--ref-spp", default="512", help="spp per batch, then scene:spp items (512,spot:4096)")
     p.add_argument("--ref-batches", type=int, default=4)
     p.add_argument("--out", type=Path, default=Path("reports/render"))
-    p.add_argument("--spp", type=int, default=4, help="the PSF renderer's samples per pixel")
+    p.add_argument("--spp", default="4", help="the PSF renderer's samples per pixel; a list is swept (4,16)")
     p.add_argument("--bound", type=float, default=0.0, help="measure a lower bound: volpath FACTOR x the PSF")
     p.add_argument("--sphere", type=float, default=None, help="point lights' reference sphere, mm")
     args = p.parse_args()
@@ -263,7 +275,7 @@ def main() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    names = args.scenes.split(",")
+    names, spps = args.scenes.split(","), _spp_list(args.spp)
     fig, axes = plt.subplots(1, len(names), figsize=(5.5 * len(names), 4.2), squeeze=False)
     summary = {}
     for ax, name in zip(axes[0], names, strict=True):
@@ -272,18 +284,14 @@ def main() -> None:
         ref = reference(scene, ref_spp, args.ref_batches, max_depth=-1, seed=1)
         mask = _sphere_mask(scene)
         psf = []
-        for res in (32, 64):
-            for diffuse in (16, 32):
-                for scale in (0.5, 1.0, 2.0, 4.0):
-                    s = RenderSettings(
-                        resolution=res, spp=args.spp, step_scale=scale, diffuse_resolution=diffuse
-                    )
-                    point = _psf_point(scene, ref, s, mask)
-                    psf.append(
-                        {"resolution": res, "diffuse_resolution": diffuse, "step_scale": scale, **point}
-                    )
+        for spp, res, diffuse, scale in itertools.product(spps, (32, 64), (16, 32), (0.5, 1.0, 2.0, 4.0)):
+            s = RenderSettings(resolution=res, spp=spp, step_scale=scale, diffuse_resolution=diffuse)
+            point = _psf_point(scene, ref, s, mask)
+            psf.append(
+                {"spp": spp, "resolution": res, "diffuse_resolution": diffuse, "step_scale": scale, **point}
+            )
         ss = _psf_point(
-            scene, ref, RenderSettings(resolution=64, spp=args.spp, multiple=False), mask, "single"
+            scene, ref, RenderSettings(resolution=64, spp=spps[0], multiple=False), mask, "single"
         )
         smallest = min(_upper_error(q) for q in psf)
         vol = _volpath_curve(scene, ref, mask, smallest)
@@ -293,9 +301,9 @@ def main() -> None:
         amp = float(np.exp(np.mean(np.log(e[ok]) + 0.5 * np.log(t[ok]))))  # e = A / sqrt(t)
         resolved = [q for q in psf if q["rel_rmse_resolved"]]
         chosen = max(resolved or psf, key=lambda q: _measured_speedup(vol, q))  # unresolved: a lower bound
-        # timed again on its own: picking the fastest of 16 by the same timings would favour it
-        retimed = RenderSettings(**{k: chosen[k] for k in ("resolution", "diffuse_resolution", "step_scale")},
-                                 spp=args.spp, seed=100)  # fmt: skip
+        # timed again on its own: picking the fastest of the sweep by the same timings would favour it
+        keys = ("resolution", "diffuse_resolution", "step_scale", "spp")
+        retimed = RenderSettings(**{k: chosen[k] for k in keys}, seed=100)
         best = {**chosen, **_psf_point(scene, ref, retimed, mask)}
         t_equal = (amp / max(_upper_error(best), 1e-12)) ** 2  # a lower bound where it is unresolved
         t_crossing = _first_crossing(vol, best["rel_rmse"]) if best["rel_rmse_resolved"] else None
@@ -323,7 +331,7 @@ def main() -> None:
                 [q["seconds"] for q in pts],
                 [q["rel_rmse"] for q in pts],
                 marker,
-                label=f"PSF {res}^3, diffuse {diffuse}^3, step x0.5..4",
+                label=f"PSF {res}^3, diffuse {diffuse}^3, step x0.5..4, {args.spp} spp",
             )
         ax.loglog([ss["seconds"]], [ss["rel_rmse"]], "kx", label="single scattering only")
         ax.set_title(
@@ -341,7 +349,8 @@ def main() -> None:
         b = row["best_psf"]
         crossing = row["speedup_measured_crossing"]
         print(
-            f"{name}: grids {b['resolution']} / {b['diffuse_resolution']}, step x{b['step_scale']}; "
+            f"{name}: grids {b['resolution']} / {b['diffuse_resolution']}, step x{b['step_scale']}, "
+            f"{b['spp']} spp; "
             f"{rmse_text(b)} in {b['seconds']:.2f} s; "
             + (f"{crossing:.3g}x" if crossing is not None else "no crossing")
             + f" / >= {row['speedup_measured_lower_bound']:.3g}x / "
@@ -358,11 +367,14 @@ def main() -> None:
 
 def _bound_main(args: argparse.Namespace) -> None:
     """``--bound``: every scene's measured lower bound (or crossing) at the PSF renderer's default."""
+    spps = _spp_list(args.spp)
+    if len(spps) != 1:
+        raise SystemExit(f"--bound takes one --spp (the default's), not {args.spp!r}")
+    settings = RenderSettings(resolution=64, spp=spps[0])
     summary = {}
     for name in args.scenes.split(","):
         scene = _scene(name, args)
         ref = reference(scene, _reference_spp(args.ref_spp, name), args.ref_batches, max_depth=-1, seed=1)
-        settings = RenderSettings(resolution=64, spp=args.spp)
         summary[name] = _bound_scene(scene, ref, _sphere_mask(scene), settings, args.bound)
         print(_bound_line(name, summary[name]), flush=True)
     args.out.mkdir(parents=True, exist_ok=True)

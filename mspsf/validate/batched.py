@@ -11,6 +11,7 @@ weights are not re-derived per replicate), which keeps replicates comparable and
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import replace
@@ -23,7 +24,14 @@ from mspsf.validate.attenuation import AttenuationFit, FitRange, fit_attenuation
 from mspsf.validate.estimate import Estimate, estimate_columns
 from mspsf.validate.gaussian_core import gaussian_fit
 from mspsf.validate.half_maximum import fwhm
-from mspsf.validate.jackknife import jackknife_estimate, replicate_means, replicate_stderr
+from mspsf.validate.jackknife import (
+    MIN_BATCHES,
+    Statistic,
+    jackknife_estimate,
+    jackknife_table,
+    replicate_means,
+    too_few_batches,
+)
 from mspsf.validate.options import FitWeights, SlabOptions
 from mspsf.validate.profiles import check_axis
 from mspsf.validate.quantities import FWHM, quantity_name
@@ -41,7 +49,6 @@ __all__ = [
 
 WIDTH_STATISTICS = ("fwhm", "gaussian_sigma", "rms_width", "missed_fraction")
 """Statistics :func:`width_table` can compute; units mm, mm, mm and dimensionless."""
-ONE_BATCH = "one batch: an interval needs >= 2 independent batches"
 _UNITS = {"fwhm": "mm", "gaussian_sigma": "mm", "rms_width": "mm", "missed_fraction": "1"}
 
 
@@ -77,21 +84,31 @@ def fit_errors(
     return np.where(np.isfinite(stderr), floor * fwhm, np.nan)
 
 
-def _width_values(
-    z: NDArray[np.float64], profile: NDArray[np.float64], statistics: Sequence[str], options: SlabOptions
-) -> list[Estimate]:
-    out: list[Estimate] = []
-    fit = None
-    for stat in statistics:
-        if stat == "fwhm":
-            out.append(fwhm(z, profile, peak=options.peak))
-        elif stat == "rms_width":
-            out.append(rms_width(z, profile, window=options.rms_window, center=options.center))
-        else:
-            if fit is None:
-                fit = gaussian_fit(z, profile, options=options)
-            out.append(fit.sigma if stat == "gaussian_sigma" else fit.missed_fraction)
-    return out
+_GAUSSIAN_FIELDS = {"gaussian_sigma": "sigma", "missed_fraction": "missed_fraction"}
+
+
+def slab_estimators(
+    z: NDArray[np.float64], statistics: Sequence[str], options: SlabOptions
+) -> dict[str | tuple[str, ...], Statistic]:
+    """The width estimators of a laser-plane profile on bin centres ``z`` (mm) by name, for
+    :func:`mspsf.validate.jackknife.jackknife_table`; the Gaussian core's two statistics come from one
+    fit."""
+    chosen: dict[str | tuple[str, ...], Statistic] = {}
+    if "fwhm" in statistics:
+        chosen["fwhm"] = functools.partial(fwhm, z, peak=options.peak)
+    if "rms_width" in statistics:
+        chosen["rms_width"] = functools.partial(
+            rms_width, z, window=options.rms_window, center=options.center
+        )
+    gaussian = tuple(s for s in statistics if s in _GAUSSIAN_FIELDS)
+    if gaussian:
+
+        def core(profile: NDArray[np.float64]) -> tuple[Estimate, ...]:
+            fit = gaussian_fit(z, profile, options=options)
+            return tuple(getattr(fit, _GAUSSIAN_FIELDS[s]) for s in gaussian)
+
+        chosen[gaussian] = core
+    return chosen
 
 
 def width_table(
@@ -130,7 +147,7 @@ def width_table(
         Dimension ``distance``. For each statistic ``s``: ``s`` (value of the batch mean), ``s_low``,
         ``s_high``, ``s_stderr`` (jackknife standard error) and ``s_reason`` (empty string when fine);
         attributes give units, the confidence level, the method, the batch count and the settings.
-        With one batch the intervals are NaN and the reason says so.
+        With fewer than 3 batches the intervals are NaN and the reason says so.
 
     Examples
     --------
@@ -157,34 +174,21 @@ def width_table(
     if reasons is not None and len(reasons) != d.size:
         raise ValueError(f"reasons has {len(reasons)} entries; expected one per distance ({d.size})")
     level = options.level
-
-    def stats_of(mean: NDArray[np.float64]) -> list[list[Estimate]]:
-        return [_width_values(zz, mean[i], statistics, options) for i in range(d.size)]
-
-    central = stats_of(p.mean(axis=0))
+    table = jackknife_table(p, slab_estimators(zz, statistics, options), level=level)
     nb = p.shape[0]
-    reps = None
-    if nb >= 2:
-        reps = np.array([[[e.value for e in row] for row in stats_of(m)] for m in replicate_means(p)])
     data: dict[str, tuple[str, np.ndarray, dict]] = {}
-    for j, stat in enumerate(statistics):
-        ests = []
-        for i in range(d.size):
-            est = central[i][j]
-            if reps is not None:
-                est = jackknife_estimate(est.value, reps[:, i, j], level=level, reason=est.reason)
-            elif est.ok:
-                est = Estimate(est.value, reason=ONE_BATCH)
-            if reasons is not None and reasons[i]:
-                est = Estimate.failed(reasons[i])
-            ests.append(est)
-        data.update(estimate_columns(stat, ests, {"units": _UNITS[stat]}))
+    for stat in statistics:
+        estimates = [
+            Estimate.failed(reasons[i]) if reasons is not None and reasons[i] else e
+            for i, e in enumerate(table[stat].estimates)
+        ]
+        data.update(estimate_columns(stat, estimates, {"units": _UNITS[stat]}))
     return xr.Dataset(
         {name: xr.Variable(*spec) for name, spec in data.items()},
         coords={"distance": ("distance", d, {"units": "mm", "long_name": "distance from the entry face"})},
         attrs={
             "confidence_level": level,
-            "interval_method": "jackknife-t" if nb >= 2 else "none",
+            "interval_method": "jackknife-t" if nb >= MIN_BATCHES else "none",
             "n_batches": nb,
             "gaussian_floor": options.gaussian_floor,
             "peak": options.peak,
@@ -243,7 +247,7 @@ def shift_factor_from_profiles(
 ) -> ShiftFactorFit:
     """FWHM of batched profiles at each distance, the s0/k fit, and its interval over batches.
 
-    The FWHM at each distance is that of the batch-mean profile; with >= 2 batches its standard error
+    The FWHM at each distance is that of the batch-mean profile; with >= 3 batches its standard error
     from the replicates weights the fit (``options.fit_weighted``), and the whole chain (mean profile ->
     FWHM -> fit) is repeated for each delete-one replicate to give ``s0_interval`` and ``k_interval``.
     ``options.weights="relative"`` weights each FWHM by ``f FWHM`` alone (where its replicates are finite), so
@@ -268,7 +272,7 @@ def shift_factor_from_profiles(
     Returns
     -------
     ShiftFactorFit
-        With ``s0_interval`` / ``k_interval`` (NaN interval and a reason for a single batch).
+        With ``s0_interval`` / ``k_interval`` (NaN interval and a reason below 3 batches).
 
     Examples
     --------
@@ -290,27 +294,22 @@ def shift_factor_from_profiles(
             f"profiles has shape {p.shape}; expected (n_batches, {s.size}, {zz.size}) for distance "
             f"of shape {s.shape} and {zz.size} z bins"
         )
-    nb = p.shape[0]
-
-    def widths(mean: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.array([fwhm(zz, mean[i], peak=options.peak).value for i in range(s.size)])
-
-    central_fwhm = widths(p.mean(axis=0))
+    widths = jackknife_table(p, {"fwhm": functools.partial(fwhm, zz, peak=options.peak)}, level=options.level)
+    central_fwhm = widths["fwhm"].values
     kwargs = {"scattering": scattering, "w1_squared": w1_squared, "options": options}
-    if nb < 2:
+    if widths["fwhm"].replicates.shape[0] == 0:
         fit = fit_shift_factor(s, central_fwhm, None, fit_range=fit_range, **kwargs)
-        reason = fit.reason or ONE_BATCH
+        reason = fit.reason or too_few_batches(p.shape[0])
         return replace(
             fit,
             s0_interval=Estimate(fit.s0.value, reason=reason),
             k_interval=Estimate(fit.k.value, reason=reason),
         )
-    reps = np.array([widths(m) for m in replicate_means(p)])
-    err = fit_errors(replicate_stderr(reps), central_fwhm, options.relative_error_floor, options.weights)
+    err = fit_errors(widths["fwhm"].stderr, central_fwhm, options.relative_error_floor, options.weights)
     if not options.fit_weighted:
         err = None
     fit = fit_shift_factor(s, central_fwhm, err, fit_range=fit_range, **kwargs)
-    return with_refit_intervals(fit, s, reps, err, options=options) if fit.ok else fit
+    return with_refit_intervals(fit, s, widths["fwhm"].replicates, err, options=options) if fit.ok else fit
 
 
 def attenuation_from_batches(
@@ -324,7 +323,7 @@ def attenuation_from_batches(
 ) -> AttenuationFit:
     """The c_eff fit of the batch-mean axial energy density, with its interval over batches.
 
-    With >= 2 batches the fit is weighted (``options.attenuation_weighted``) by the standard error of
+    With >= 3 batches the fit is weighted (``options.attenuation_weighted``) by the standard error of
     the mean at each distance (``std / sqrt(n_batches)``) and each delete-one replicate is refitted over
     the central fit's range (``options.decades``: the default range rule).
     See :func:`mspsf.validate.attenuation.fit_attenuation` for the model, the parameters and the range rule.
@@ -356,9 +355,9 @@ def attenuation_from_batches(
     nb = e.shape[0]
     kwargs = {"extinction": extinction, "scattering": scattering, "options": options}
     mean = e.mean(axis=0)
-    if nb < 2:
+    if nb < MIN_BATCHES:
         fit = fit_attenuation(x, mean, None, fit_range=fit_range, **kwargs)
-        reason = fit.reason or ONE_BATCH
+        reason = fit.reason or too_few_batches(nb)
         return replace(
             fit,
             c_eff_interval=Estimate(fit.c_eff.value, reason=reason),

@@ -18,7 +18,8 @@ approximation when the statistic is close to linear over the batch-to-batch scat
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -27,14 +28,18 @@ from numpy.typing import ArrayLike, NDArray
 from mspsf.validate.estimate import Estimate, t_quantile
 
 __all__ = [
+    "MIN_BATCHES",
+    "JackknifeColumn",
     "as_batches",
     "as_scalar",
     "jackknife",
     "jackknife_estimate",
     "jackknife_interval",
+    "jackknife_table",
     "replicate_means",
     "replicate_stderr",
     "standard_error",
+    "too_few_batches",
 ]
 
 
@@ -100,37 +105,108 @@ def standard_error(
     )
 
 
-def jackknife(
-    batches: ArrayLike,
-    statistic: Callable[[NDArray[np.float64]], Any],
+Statistic = Callable[[NDArray[np.float64]], Any]
+"""An estimator on one profile (its bins bound beforehand): ``f(profile) -> Estimate`` or a float; one
+that returns a tuple of them fills the columns its key names (a tuple of names), from one evaluation."""
+MIN_BATCHES = 3
+"""The fewest batches that give a jackknife interval."""
+
+
+def too_few_batches(n: int) -> str:
+    """The reason a statistic of ``n`` batches has no interval."""
+    return f"{n} batch{'es' if n != 1 else ''}: no interval (the jackknife needs >= {MIN_BATCHES})"
+
+
+@dataclass(frozen=True, eq=False)
+class JackknifeColumn:
+    """One statistic at each row of a batched table: its estimates, and its value on each delete-one
+    replicate mean, shape (batches, rows) (no batches below :data:`MIN_BATCHES`)."""
+
+    estimates: tuple[Estimate, ...]
+    replicates: NDArray[np.float64]
+
+    @property
+    def values(self) -> NDArray[np.float64]:
+        return np.array([e.value for e in self.estimates])
+
+    @property
+    def stderr(self) -> NDArray[np.float64]:
+        """The jackknife standard errors (units of the statistic), NaN without an interval."""
+        return np.array([e.stderr for e in self.estimates])
+
+
+def jackknife_table(
+    profiles: ArrayLike,
+    statistics: Mapping[str | tuple[str, ...], Statistic],
     *,
     level: float = 0.95,
-    what: str = "jackknife replicates",
-) -> Estimate:
-    """Statistic of the batch mean with a delete-one jackknife interval over the batches.
+    replicates: bool = True,
+) -> dict[str, JackknifeColumn]:
+    """Each statistic of each row's batch-mean profile, with its delete-one jackknife interval.
 
-    ``theta_i`` is the statistic of the mean of all batches but i; ``stderr = sqrt((n - 1) / n
-    sum_i (theta_i - mean theta)^2)`` and the interval is ``value +- t * stderr`` with Student t at
-    ``n - 1`` degrees of freedom. Every replicate is computed on a profile almost as clean as the
-    combined one, so a nonlinear statistic's bias on one noisy batch does not enter its error. A
-    statistic that returns an :class:`Estimate` keeps its note; ``what`` names the replicates in the
-    reason of a NaN one.
+    ``profiles`` has shape (batches, rows, bins); the replicate means (all batches but one,
+    :func:`replicate_means`) are made once for every statistic. ``value = f(mean)``, ``theta_i =
+    f(mean without batch i)``, interval ``value +- t_{n-1} stderr`` (:func:`jackknife_interval`); a
+    statistic's note is kept. Below :data:`MIN_BATCHES` batches, or with ``replicates=False``, the
+    values come without an interval.
+
+    >>> t = jackknife_table([[[1.0]], [[2.0]], [[3.0]], [[4.0]]], {"mean": lambda p: float(p[0])})
+    >>> t["mean"].values.tolist(), round(t["mean"].estimates[0].stderr, 4)  # the mean's standard error
+    ([2.5], 0.6455)
+    """
+    batches = as_batches(profiles)
+    if batches.ndim != 3:
+        raise ValueError(f"profiles has shape {batches.shape}; expected (batches, rows, bins)")
+    n, rows = batches.shape[:2]
+    central = batches.mean(axis=0)
+    means = list(replicate_means(batches)) if replicates and n >= MIN_BATCHES else []
+    table: dict[str, JackknifeColumn] = {}
+    for key, statistic in statistics.items():
+        names = key if isinstance(key, tuple) else (key,)
+        centres = [_evaluate(statistic, central[j], len(names)) for j in range(rows)]
+        reps = np.array(
+            [
+                [[as_scalar(v)[0] for v in _evaluate(statistic, m[j], len(names))] for j in range(rows)]
+                for m in means
+            ]
+        )
+        reps = reps.reshape(len(means), rows, len(names))
+        for k, name in enumerate(names):
+            estimates = tuple(
+                _with_interval(centres[j][k], reps[:, j, k], level, n if replicates else None)
+                for j in range(rows)
+            )
+            table[name] = JackknifeColumn(estimates, reps[:, :, k])
+    return table
+
+
+def _evaluate(statistic: Statistic, profile: NDArray[np.float64], count: int) -> tuple[Any, ...]:
+    result = statistic(profile)
+    return tuple(result) if count > 1 else (result,)
+
+
+def _with_interval(centre: Any, replicates: NDArray[np.float64], level: float, n: int | None) -> Estimate:
+    value, reason = as_scalar(centre)
+    note = centre.note if isinstance(centre, Estimate) else ""
+    if not math.isfinite(value):
+        return Estimate.failed(reason or "statistic is NaN on the combined estimate")
+    if replicates.size == 0:
+        return Estimate(value, reason=too_few_batches(n) if n is not None else "", note=note)
+    return jackknife_interval(value, replicates, level=level, note=note)
+
+
+def jackknife(batches: ArrayLike, statistic: Statistic, *, level: float = 0.95) -> Estimate:
+    """Statistic of the batch mean with a delete-one jackknife interval over the batches (axis 0): one
+    row of :func:`jackknife_table`.
 
     >>> e = jackknife([1.0, 2.0, 3.0, 4.0], lambda m: float(m))
     >>> e.value, round(e.stderr, 4)  # the mean's jackknife error is its plain standard error
     (2.5, 0.6455)
     """
     array = as_batches(batches)
-    n = array.shape[0]
-    if n < 3:
-        raise ValueError(f"batches has {n} batches; the jackknife needs >= 3")
-    centre = statistic(array.mean(axis=0))
-    value, reason = as_scalar(centre)
-    if not math.isfinite(value):
-        return Estimate.failed(reason or "statistic is NaN on the combined estimate")
-    replicates = np.array([as_scalar(statistic(mean))[0] for mean in replicate_means(array)])
-    note = centre.note if isinstance(centre, Estimate) else ""
-    return jackknife_interval(value, replicates, level=level, what=what, note=note)
+    flat = array.reshape(array.shape[0], 1, -1)
+    column = jackknife_table(flat, {"s": lambda p: statistic(p.reshape(array.shape[1:]))}, level=level)
+    return column["s"].estimates[0]
 
 
 def jackknife_interval(
@@ -138,7 +214,7 @@ def jackknife_interval(
     replicates: ArrayLike,
     *,
     level: float = 0.95,
-    what: str = "jackknife replicates",
+    what: str = "leave-one-out replicates",
     note: str = "",
 ) -> Estimate:
     """``value`` with the delete-one jackknife interval of its ``replicates`` (one per left-out batch).

@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import optimize
 
 from mspsf.validate.estimate import Estimate
-from mspsf.validate.jackknife import jackknife
+from mspsf.validate.jackknife import jackknife_table
 
 __all__ = [
     "RADIAL_STATISTICS",
@@ -47,6 +47,7 @@ __all__ = [
     "fwhm_naive",
     "fwhm_smooth",
     "laser_plane_profile",
+    "radial_estimators",
     "radial_width_table",
     "second_moment_radius",
 ]
@@ -688,6 +689,22 @@ RADIAL_STATISTICS: dict[str, Statistic] = {
 """The statistics of :func:`radial_width_table` by name, each ``f(r_edges, density) -> Estimate`` (mm)."""
 
 
+def radial_estimators(
+    r_edges: NDArray[np.float64], statistics: Sequence[str] | Mapping[str, Statistic]
+) -> dict[str, Callable[[NDArray[np.float64]], Estimate]]:
+    """The radial estimators by name (from :data:`RADIAL_STATISTICS`, or a mapping of names to
+    ``f(r_edges, density)``), each bound to ``r_edges`` (mm) for
+    :func:`mspsf.validate.jackknife.jackknife_table`."""
+    if isinstance(statistics, Mapping):
+        chosen = dict(statistics)
+    else:
+        unknown = [name for name in statistics if name not in RADIAL_STATISTICS]
+        if unknown:
+            raise ValueError(f"statistics {unknown!r} are unknown; valid: {sorted(RADIAL_STATISTICS)}")
+        chosen = {name: RADIAL_STATISTICS[name] for name in statistics}
+    return {name: functools.partial(stat, r_edges) for name, stat in chosen.items()}
+
+
 def radial_width_table(
     r_edges: ArrayLike,
     density_batches: ArrayLike,
@@ -695,24 +712,10 @@ def radial_width_table(
     statistics: Sequence[str] | Mapping[str, Statistic] = tuple(RADIAL_STATISTICS),
     level: float = 0.95,
 ) -> dict[str, Estimate]:
-    """Each statistic of the batch-mean profile, with a delete-one jackknife interval over batches.
-
-    ``density_batches`` has shape ``(B, nr)``: one profile per independent seed batch. For each
-    statistic, ``value = stat(mean of all batches)``; ``theta_i = stat(mean of all batches but i)``;
-    ``stderr = sqrt((B - 1) / B sum_i (theta_i - mean theta)^2)``; interval ``value -+ t_{B-1} stderr``
-    (method ``"jackknife-t"``). Unlike the standard error of per-batch statistics, every replicate is
-    computed on a profile almost as clean as the final one, so a nonlinear statistic's noise bias on a
-    single noisy batch does not enter; unlike a percentile bootstrap over 8-16 batch means, the t
-    quantile accounts for the few batches. Coverage measured on synthetic runs: ``docs/radial_widths.md``
-    (the naive FWHM, a non-smooth statistic, is not covered reliably).
-
-    Parameters
-    ----------
-    statistics
-        Names from :data:`RADIAL_STATISTICS`, or a mapping of names to ``f(r_edges, density)``.
-    level
-        Probability content of the intervals.
-    """
+    """Each statistic of the batch-mean profile ``density_batches`` (shape ``(B, nr)``, one profile per
+    independent seed batch) with its delete-one jackknife interval over the batches
+    (:func:`mspsf.validate.jackknife.jackknife_table`; coverage measured in ``docs/radial_widths.md``:
+    the naive FWHM, a non-smooth statistic, is not covered reliably)."""
     edges = _check_edges(r_edges)
     batches = np.asarray(density_batches, dtype=np.float64)
     if batches.ndim != 2 or batches.shape[1] != edges.size - 1:
@@ -722,23 +725,5 @@ def radial_width_table(
         )
     if not 0.0 < level < 1.0:
         raise ValueError(f"level = {level!r} is outside the valid range 0 < level < 1")
-    if isinstance(statistics, Mapping):
-        chosen = dict(statistics)
-    else:
-        unknown = [name for name in statistics if name not in RADIAL_STATISTICS]
-        if unknown:
-            raise ValueError(f"statistics {unknown!r} are unknown; valid: {sorted(RADIAL_STATISTICS)}")
-        chosen = {name: RADIAL_STATISTICS[name] for name in statistics}
-    n = batches.shape[0]
-    if n < 3:
-        mean = batches.mean(axis=0)
-        reason = f"{n} batch{'es' if n > 1 else ''}: no interval (the jackknife needs >= 3)"
-        return {name: _without_interval(stat(edges, mean), reason) for name, stat in chosen.items()}
-    return {
-        name: jackknife(batches, functools.partial(stat, edges), level=level, what="leave-one-out replicates")
-        for name, stat in chosen.items()
-    }
-
-
-def _without_interval(estimate: Estimate, reason: str) -> Estimate:
-    return estimate if not estimate.ok else Estimate(estimate.value, reason=reason, note=estimate.note)
+    table = jackknife_table(batches[:, np.newaxis], radial_estimators(edges, statistics), level=level)
+    return {name: column.estimates[0] for name, column in table.items()}

@@ -11,6 +11,7 @@ naive half-maximum crossing of a flat halo is not. Its interval is the jackknife
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -21,10 +22,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from mspsf.scene import Medium
 from mspsf.validate.batched import fit_errors
-from mspsf.validate.estimate import Estimate, estimate_columns
-from mspsf.validate.jackknife import jackknife_interval
+from mspsf.validate.estimate import estimate_columns
+from mspsf.validate.jackknife import jackknife_table
 from mspsf.validate.options import DEFAULT_ERROR_FLOOR, DEFAULT_MIN_MFP, FitWeights
-from mspsf.validate.radial import fwhm_conditioning, fwhm_smooth, radial_width_table
+from mspsf.validate.radial import fwhm_conditioning, fwhm_smooth, radial_estimators
 from mspsf.validate.radial_profiles import ORDERS, radial_profiles
 from mspsf.validate.shift_factor import (
     ShiftFactorFit,
@@ -134,20 +135,14 @@ def radial_widths_from_dataset(
     """
     edges = radial_edges(ds)
     profiles = radial_profiles_from_dataset(ds, distances, options)
-    estimates: dict[str, list] = {}
-    conditions: dict[str, list] = {}
-    for j in range(len(distances)):
-        table = radial_width_table(edges, profiles[:, j], statistics=tuple(statistics), level=options.level)
-        for stat, estimate in table.items():
-            estimates.setdefault(stat, []).append(estimate)
-        conditioning = fwhm_conditioning(edges, profiles[:, j].mean(axis=0))
-        conditions.setdefault("fwhm_shift_bins", []).append(conditioning.shift_bins)
-        conditions.setdefault("fwhm_ill_conditioned", []).append(conditioning.ill_conditioned)
-        conditions.setdefault("fwhm_conditioning", []).append(conditioning.reason)
+    table = jackknife_table(profiles, radial_estimators(edges, statistics), level=options.level)
     data: dict[str, tuple] = {}
-    for stat, values in estimates.items():
-        data.update(estimate_columns(stat, values))
-    data.update({name: ("distance", np.asarray(values)) for name, values in conditions.items()})
+    for stat, column in table.items():
+        data.update(estimate_columns(stat, column.estimates))
+    conditioning = [fwhm_conditioning(edges, mean) for mean in profiles.mean(axis=0)]
+    for name in ("shift_bins", "ill_conditioned", "reason"):
+        column_name = "fwhm_conditioning" if name == "reason" else f"fwhm_{name}"
+        data[column_name] = ("distance", np.array([getattr(c, name) for c in conditioning]))
     return xr.Dataset(
         data,
         coords={"distance": ("distance", np.asarray(distances, dtype=float), {"units": "mm"})},
@@ -160,10 +155,6 @@ def radial_widths_from_dataset(
             "units": "mm",
         },
     )
-
-
-def _fwhm_row(edges: NDArray[np.float64], profiles: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.array([fwhm_smooth(edges, p).value for p in profiles])
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,23 +182,10 @@ def radial_fwhm_curve(
     edges = radial_edges(ds)
     d = np.asarray(distances, dtype=np.float64)
     profiles = radial_profiles_from_dataset(ds, d, options)
-    n = profiles.shape[0]
-    total = profiles.sum(axis=0)
-    central = _fwhm_row(edges, total / n)
-    nan = np.full(d.size, np.nan)
-    if not replicates:
-        return FwhmCurve(d, central, np.empty((0, d.size)), nan, nan, nan, options)
-    if n < 3:
-        raise ValueError(f"the dataset has {n} batches; the jackknife needs >= 3")
-    reps = np.array([_fwhm_row(edges, (total - profiles[i]) / (n - 1)) for i in range(n)])
-    estimates = [
-        jackknife_interval(value, reps[:, j], level=options.level) if np.isfinite(value) else Estimate(value)
-        for j, value in enumerate(central)
-    ]
-    stderr, low, high = (
-        np.array([getattr(e, name) for e in estimates]) for name in ("stderr", "low", "high")
-    )
-    return FwhmCurve(d, central, reps, stderr, low, high, options)
+    fwhm = functools.partial(fwhm_smooth, edges)
+    column = jackknife_table(profiles, {"fwhm": fwhm}, level=options.level, replicates=replicates)["fwhm"]
+    low, high = (np.array([getattr(e, name) for e in column.estimates]) for name in ("low", "high"))
+    return FwhmCurve(d, column.values, column.replicates, column.stderr, low, high, options)
 
 
 def radial_shift_factor(

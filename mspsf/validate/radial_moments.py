@@ -15,6 +15,7 @@ intervals over the batches (:mod:`mspsf.validate.jackknife`).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -23,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from mspsf.validate.dataset import profiles_from_dataset
 from mspsf.validate.estimate import Estimate, estimate_columns
-from mspsf.validate.jackknife import jackknife_estimate, replicate_means
+from mspsf.validate.jackknife import jackknife
 from mspsf.validate.profiles import check_axis
 
 __all__ = ["CONE_FILL", "fills_cone", "radial_second_moment", "second_moment_table"]
@@ -78,14 +79,6 @@ def radial_second_moment(z: ArrayLike, profile: ArrayLike, *, window: float | No
     return Estimate(math.sqrt(moment))
 
 
-def _values(
-    z: NDArray[np.float64], profiles: NDArray[np.float64], cones: list[float | None]
-) -> NDArray[np.float64]:
-    return np.array(
-        [radial_second_moment(z, p, window=c).value for p, c in zip(profiles, cones, strict=True)]
-    )
-
-
 def second_moment_table(
     ds: xr.Dataset,
     distances: ArrayLike,
@@ -113,18 +106,12 @@ def second_moment_table(
     batches = np.asarray(prof.values, dtype=np.float64)  # (batch, distance, z)
     nb = batches.shape[0]
     cones = [float(v) if cone else None for v in prof["distance"].values]
-    central = [radial_second_moment(z, p, window=c) for p, c in zip(batches.mean(axis=0), cones, strict=True)]
-    reps = None
-    if nb >= 2:
-        reps = np.array([_values(z, mean, cones) for mean in replicate_means(batches)])
-    estimates = []
-    for i, est in enumerate(central):
-        reason = str(prof["reason"].values[i])
-        if reason:
-            est = Estimate.failed(reason)
-        elif reps is not None:
-            est = jackknife_estimate(est.value, reps[:, i], level=level, reason=est.reason)
-        estimates.append(est)
+    estimates = [
+        Estimate.failed(str(reason))
+        if reason
+        else jackknife(batches[:, j], functools.partial(radial_second_moment, z, window=c), level=level)
+        for j, (c, reason) in enumerate(zip(cones, prof["reason"].values, strict=True))
+    ]
     mm = {"units": "mm"}
     return xr.Dataset(
         estimate_columns("r2", estimates, mm),

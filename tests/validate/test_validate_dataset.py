@@ -109,9 +109,9 @@ def test_dataset_without_batch_dimension() -> None:
     ds = beam_dataset(n_batches=1, batch_dim=False, x_max=40.0)
     table = widths_from_dataset(ds, [30.5], statistics=("fwhm", "rms_width"))
     assert table.attrs["n_batches"] == 1 and math.isfinite(table.fwhm.item())
-    assert math.isnan(table.fwhm_low.item()) and "one batch" in table.fwhm_reason.item()
+    assert math.isnan(table.fwhm_low.item()) and "1 batch: no interval" in table.fwhm_reason.item()
     fit = attenuation_from_dataset(ds)
-    assert fit.ok and "one batch" in fit.c_eff_interval.reason
+    assert fit.ok and "1 batch: no interval" in fit.c_eff_interval.reason
 
 
 def test_default_distances_do_not_overlap() -> None:

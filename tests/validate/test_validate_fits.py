@@ -265,7 +265,7 @@ def test_shift_factor_from_one_batch_has_no_bootstrap() -> None:
     profiles, _ = cross_sections(tally[0], x, z, x, window=0.0)
     fit = shift_factor_from_profiles(x, z, profiles, scattering=b, w1_squared=w1_for(b))
     assert fit.ok and fit.s0.has_interval
-    assert not fit.s0_interval.has_interval and "one batch" in fit.s0_interval.reason
+    assert not fit.s0_interval.has_interval and "1 batch: no interval" in fit.s0_interval.reason
     # no interval over batches: the quantity has none either (the covariance one only on request)
     assert fit.quantities()["s0[b=0.4611]"] is fit.s0_interval
     assert fit.quantities("covariance")["s0[b=0.4611]"] is fit.s0

@@ -1,6 +1,7 @@
 """Cost of the transport solver beside the Monte Carlo's for the same precision, one medium, all distances.
 
     OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python benchmarks/transport_cost.py
+    OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python benchmarks/transport_cost.py --baseline /tmp/wt
 
 Both run side by side in one process on the tank of ``studies/transport_media.py`` (``--medium``,
 default b = 0.2 /mm, g = 0.9; a = 0.0003 /mm, 184 mm, 1 mm annuli to 500 mm, 4 mm x bins over the whole
@@ -13,6 +14,10 @@ in 8 seed batches (timed, fresh seeds, a temporary store); the photons it would 
 jackknife half-width equal to that precision on the worst of the same widths follow from the
 1/sqrt(N) law, and its time from the measured seconds. Seconds on this machine; the last line sums it
 up with the load averages (1, 5, 15 min) before and after and whether the issue's 10 s is met.
+
+``--baseline TREE`` (a checkout of older code, e.g. ``git worktree add /tmp/wt HEAD``) times the
+solve of that tree's package beside this one's, alternating, each solve in a fresh process with the
+package first on its path, best of ``--repeats`` each, and prints the ratio (no Monte Carlo).
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -85,6 +91,38 @@ def mc_half_widths(medium: Medium, photons: int) -> tuple[np.ndarray, float]:
     return out, seconds
 
 
+def solve_seconds(medium_name: str, tree: Path) -> float:
+    """Seconds of one solve (as :func:`solver_widths`) by the package of ``tree``, in a fresh process."""
+    child = subprocess.run(
+        [sys.executable, __file__, "--medium", medium_name, "--solve-once"],
+        env={**os.environ, "PYTHONPATH": str(tree)},
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return float(child.stdout.split()[-1])
+
+
+def side_by_side(medium_name: str, baseline: Path, repeats: int) -> None:
+    """Alternating solves of ``baseline``'s package and this tree's; best of ``repeats`` each, the ratio."""
+    trees = {"baseline": baseline.resolve(), "this tree": Path(__file__).resolve().parents[1]}
+    times: dict[str, list[float]] = {name: [] for name in trees}
+    load_before = os.getloadavg()
+    for _ in range(repeats):
+        for name, tree in trees.items():
+            times[name].append(solve_seconds(medium_name, tree))
+    for name, tree in trees.items():
+        listed = ", ".join(f"{t:.2f}" for t in times[name])
+        print(f"{name} ({tree}): best {min(times[name]):.2f} s (all {listed})")
+    loads = "/".join(f"{v:.1f}" for v in (*load_before, *os.getloadavg()))
+    ratio = min(times["baseline"]) / min(times["this tree"])
+    print(
+        f"RESULT transport solve ({medium_name}, all distances), alternating, best of {repeats}: baseline "
+        f"{min(times['baseline']):.2f} s, this tree {min(times['this tree']):.2f} s ({ratio:.2f}x faster); "
+        f"load before/after (1/5/15 min) {loads}"
+    )
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--photons", type=float, default=1e7, help="Monte Carlo photons (8 batches)")
@@ -93,9 +131,17 @@ def main() -> int:
     parser.add_argument(
         "--precision", type=float, default=PRECISION, help="the solver's relative width precision"
     )
+    parser.add_argument("--baseline", type=Path, help="a tree of older code to time beside this one")
+    parser.add_argument("--solve-once", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    load_before = os.getloadavg()
     medium = ALL_MEDIA[args.medium]
+    if args.solve_once:
+        print(solver_widths(medium, TransportDiscretisation.for_medium(medium))[1])
+        return 0
+    if args.baseline is not None:
+        side_by_side(args.medium, args.baseline, args.repeats)
+        return 0
+    load_before = os.getloadavg()
     base = TransportDiscretisation.for_medium(medium)
     times = []
     for _ in range(args.repeats):

@@ -55,9 +55,6 @@ SOLVER_REVISION = 3
 """Bump when the solver's results change for the same discretisation, so stored solutions are redone."""
 _K_NODES, _K_WEIGHTS = np.polynomial.legendre.leggauss(8)
 """Gauss-Legendre nodes per k panel of the Hankel sums (16 before: bins within 9e-6, 20 % slower)."""
-_CHUNK_BYTES = 2**28
-"""Bytes of one complex (frequencies, N, N) array of the eigen solves (256 MiB): chunks of 16-31
-frequencies on the default grid (N = 800), 1-2 with 16 polar nodes per panel (N = 3200)."""
 
 
 @dataclass(frozen=True)
@@ -341,51 +338,92 @@ def _solve_modes(
     names: tuple[str, ...],
     outs: list[NDArray[np.float64]],
 ) -> None:
-    """:func:`_solve_all_orders` for the frequencies ``k[indices]`` on modes 0..modes, into ``outs``."""
+    """:func:`_solve_all_orders` for the frequencies ``k[indices]`` on modes 0..modes, into ``outs``.
+
+    One frequency at a time: stacked, the (frequencies, N, N) complex arrays of the eigenvectors left
+    the cache on every elementwise step (1.35x the time at b = 0.2 /mm, g = 0.9).
+    """
     alpha0, coupling, beta = slab.operators(modes)
     q_plus, q_minus = slab.sources(modes)
-    g, m1 = slab.grid, modes + 1
-    inv_mu = np.repeat(1.0 / g.mu, m1)
+    inv_mu = np.repeat(1.0 / slab.grid.mu, modes + 1)[:, None]
     c, length = slab.medium.extinction, slab.length
     nn = inv_mu.size
-    readouts = [slab.readouts(modes)[name] for name in names]
-    eye = np.eye(nn)
-    per_chunk = max(1, min(16, _CHUNK_BYTES // (16 * nn * nn)))
-    for chunk in np.array_split(indices, max(1, indices.size // per_chunk)):
-        kk = k[chunk][:, None, None]
-        xmat = inv_mu[:, None] * (alpha0[None] + kk * coupling[None])
-        ymat = np.broadcast_to(inv_mu[:, None] * beta, xmat.shape)
-        minus, plus = xmat - ymat, xmat + ymat
+    readout = np.stack([slab.readouts(modes)[name] for name in names], axis=1)  # (2, names, N)
+    minus0, plus0, scaled = inv_mu * (alpha0 - beta), inv_mu * (alpha0 + beta), inv_mu * coupling
+    q_sum, q_diff = inv_mu[:, 0] * (q_plus + q_minus), inv_mu[:, 0] * (q_plus - q_minus)
+    shift = c**2 * np.eye(nn)
+    beam = np.exp(-c * x)
+    for i in indices:
+        minus, plus = minus0 + k[i] * scaled, plus0 + k[i] * scaled  # X - Y, X + Y
         product = minus @ plus
         lam2, v = np.linalg.eig(product)
-        lam = np.sqrt(lam2.astype(complex))
-        u = (plus @ v.real + 1j * (plus @ v.imag)) / lam[:, None, :]  # two real products, not one complex
+        lam, basis = _conjugate_pairs(lam2)
+        # (X + Y) v / lam from one real product: v's columns are real or conjugate pairs
+        u = _from_real_basis(plus @ _real_basis(v, basis), basis) / lam
         gp_plus, gp_minus = (v + u) / 2.0, (v - u) / 2.0  # modes exp(-lam x)
-        decay = np.exp(-lam * length)
         # Particular solution Z exp(-c x) of [[X - c, Y], [Y, X + c]] Z = [q+/mu, q-/mu] in the sum S and
         # difference D of its halves: ((X - Y)(X + Y) - c^2) S = (X - Y)(q+ + q-)/mu + c (q+ - q-)/mu,
         # (X - Y) D = (q+ - q-)/mu + c S.
-        q_sum, q_diff = inv_mu * (q_plus + q_minus), inv_mu * (q_plus - q_minus)
-        z_sum = np.linalg.solve(product - c**2 * eye, (minus @ q_sum + c * q_diff)[..., None])[..., 0]
-        z_diff = np.linalg.solve(minus, (q_diff + c * z_sum)[..., None])[..., 0]
-        z = np.concatenate([z_sum + z_diff, z_sum - z_diff], axis=1) / 2.0
+        z_sum = np.linalg.solve(product - shift, minus @ q_sum + c * q_diff)
+        z_diff = np.linalg.solve(minus, q_diff + c * z_sum)
+        z_plus, z_minus = (z_sum + z_diff) / 2.0, (z_sum - z_diff) / 2.0
         # Boundary conditions L+(0) = 0, L-(length) = 0 on the modes exp(-lam x) (A) and exp(-lam (L - x))
-        # (B): [[G+, G- E], [G- E, G+]] [A, B] = [r+, r-], solved for A + B and A - B.
-        shifted = gp_minus * decay[:, None, :]
-        r_plus, r_minus = -z[:, :nn], -z[:, nn:] * math.exp(-c * length)
-        a_plus_b = np.linalg.solve(gp_plus + shifted, (r_plus + r_minus)[..., None].astype(complex))[..., 0]
-        a_minus_b = np.linalg.solve(gp_plus - shifted, (r_plus - r_minus)[..., None].astype(complex))[..., 0]
+        # (B): [[G+, G- E], [G- E, G+]] [A, B] = [r+, r-], solved for A + B and A - B; A and B are real
+        # or conjugate pairs like the columns, so each system is solved as a real one.
+        r_plus, r_minus = -z_plus, -z_minus * math.exp(-c * length)
+        shifted = gp_minus * np.exp(-lam * length)
+        a_plus_b = _solve_paired(gp_plus + shifted, r_plus + r_minus, basis)
+        a_minus_b = _solve_paired(gp_plus - shifted, r_plus - r_minus, basis)
         a_coef, b_coef = (a_plus_b + a_minus_b) / 2.0, (a_plus_b - a_minus_b) / 2.0
-        for readout, out in zip(readouts, outs, strict=True):
-            ra = readout[0] @ gp_plus + readout[1] @ gp_minus  # (nk, modes): modes exp(-lam x)
-            rb = readout[0] @ gp_minus + readout[1] @ gp_plus  # modes exp(-lam (L - x))
-            rz = z[:, :nn] @ readout[0] + z[:, nn:] @ readout[1]
-            value = (
-                np.einsum("kj,kjx->kx", a_coef * ra, np.exp(-lam[:, :, None] * x[None, None, :]))
-                + np.einsum("kj,kjx->kx", b_coef * rb, np.exp(-lam[:, :, None] * (length - x)[None, None, :]))
-                + rz[:, None] * np.exp(-c * x)[None, :]
-            )
-            out[chunk] = value.real
+        ra = readout[0] @ gp_plus + readout[1] @ gp_minus  # (names, modes): modes exp(-lam x)
+        rb = readout[0] @ gp_minus + readout[1] @ gp_plus  # modes exp(-lam (L - x))
+        value = (
+            (a_coef * ra) @ np.exp(-lam[:, None] * x) + (b_coef * rb) @ np.exp(-lam[:, None] * (length - x))
+        ).real
+        value += np.outer(readout[0] @ z_plus + readout[1] @ z_minus, beam)
+        for n, out in enumerate(outs):
+            out[i] = value[n]
+
+
+def _conjugate_pairs(lam2: NDArray[np.complex128]) -> tuple[NDArray[np.complex128], NDArray[np.int64]]:
+    """The decay rates ``sqrt(lam2)`` (Re > 0) of a real matrix's eigenvalues, and the first column of
+    each conjugate pair (LAPACK returns a pair as adjacent columns, positive imaginary part first).
+
+    Raises RuntimeError where an eigenvalue is real and not positive (a mode that does not decay):
+    the real forms below would not hold.
+    """
+    first = np.flatnonzero(lam2.imag > 0)
+    lone = lam2.imag == 0
+    if np.any(lam2.real[lone] <= 0) or np.any(lam2[first + 1] != np.conj(lam2[first])):
+        raise RuntimeError("the slab's eigenvalues are not positive or conjugate pairs: a mode does not decay")
+    return np.sqrt(lam2.astype(complex)), first
+
+
+def _real_basis(v: NDArray[np.complex128], first: NDArray[np.int64]) -> NDArray[np.float64]:
+    """Real columns spanning ``v``: a real column as it is, a pair (j, j + 1) as Re v_j, Im v_j."""
+    real = np.ascontiguousarray(v.real)
+    real[:, first + 1] = v.imag[:, first]
+    return real
+
+
+def _from_real_basis(w: NDArray[np.float64], first: NDArray[np.int64]) -> NDArray[np.complex128]:
+    """The complex columns back from :func:`_real_basis`'s (after a real linear map)."""
+    out = w.astype(complex)
+    out[:, first] += 1j * w[:, first + 1]
+    out[:, first + 1] = np.conj(out[:, first])
+    return out
+
+
+def _solve_paired(matrix: NDArray[np.complex128], rhs: NDArray[np.float64], first: NDArray[np.int64]):
+    """``matrix^-1 rhs`` for a real ``rhs`` and a complex ``matrix`` whose columns are real or conjugate
+    pairs (j, j + 1), so the solution is real or conjugate on the same pairs: the real system in
+    ``Re a_j, Im a_j`` (``M_j a_j + conj(M_j) conj(a_j) = 2 Re M_j Re a_j - 2 Im M_j Im a_j``), one real
+    factorisation instead of a complex one (4x the work)."""
+    real = matrix.real.copy()
+    real[:, first] *= 2.0
+    real[:, first + 1] = -2.0 * matrix.imag[:, first]
+    y = np.linalg.solve(real, rhs)
+    return _from_real_basis(y[None, :], first)[0]
 
 
 def _solve_first_order(slab: _Slab, k: NDArray[np.float64], x: NDArray[np.float64]):
@@ -548,10 +586,12 @@ def annulus_means(k: NDArray[np.float64], transform: NDArray[np.float64], r_edge
     weights = (_K_WEIGHTS * (hi - lo) / 2.0).ravel()
     first = k[positive][0]
     power = np.zeros((r_edges.size, *transform.shape[1:]))
+    trailing = (1,) * (transform.ndim - 1)
     for part in np.array_split(np.arange(nodes.size), max(1, nodes.size * r_edges.size // 2_000_000)):
         values = spline(np.log(np.maximum(nodes[part], first)))
-        bessel = r_edges[None, :] * special.j1(nodes[part, None] * r_edges[None, :])  # (nodes, edges)
-        power += np.tensordot(bessel * weights[part, None], values, axes=(0, 0))  # (edges, ...)
+        values *= weights[part].reshape(-1, *trailing)
+        power += np.tensordot(special.j1(np.outer(nodes[part], r_edges)), values, axes=(0, 0))  # (edges, ...)
+    power *= r_edges.reshape(-1, *trailing)
     power += np.multiply.outer(np.where(r_edges > 0, special.j0(k[-1] * r_edges), 0.0), transform[-1])
     return np.diff(power, axis=0) / (math.pi * np.diff(r_edges**2))[:, None]
 

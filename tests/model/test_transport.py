@@ -359,3 +359,38 @@ def test_polar_nodes_converge_at_g_0_95_with_the_chosen_nodes(chosen: bool) -> N
     base = TransportDiscretisation.for_medium(medium) if chosen else TransportDiscretisation()
     change = np.max(np.abs(_g95_widths(replace(base, nodes=2 * base.nodes)) / _g95_widths(base) - 1.0))
     assert (change < 1e-3) == chosen, change
+
+
+def _paired_system(seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A complex 12 x 12 matrix whose columns are 4 real ones and 4 conjugate pairs, a real right-hand
+    side, and the pairs' first columns."""
+    rng = np.random.default_rng(seed)
+    first = np.array([4, 6, 8, 10])
+    matrix = rng.standard_normal((12, 12)).astype(complex)
+    matrix[:, first] += 1j * rng.standard_normal((12, first.size))
+    matrix[:, first + 1] = np.conj(matrix[:, first])
+    return matrix, rng.standard_normal(12), first
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_paired_solve_is_the_complex_solve(seed: int) -> None:
+    """The boundary systems solved as real ones in (Re, Im) of the paired unknowns (issue 25's sixth
+    pass) give numpy's complex solve; for a matrix whose second columns are not the conjugates (off by
+    1e-2) they do not."""
+    matrix, rhs, first = _paired_system(seed)
+    expected = np.linalg.solve(matrix, rhs)
+    assert np.allclose(transport._solve_paired(matrix, rhs, first), expected, rtol=1e-10, atol=1e-12)
+    unpaired = matrix.copy()
+    unpaired[:, first + 1] += 1e-2
+    assert not np.allclose(
+        transport._solve_paired(unpaired, rhs, first), np.linalg.solve(unpaired, rhs), rtol=1e-4
+    )
+
+
+def test_conjugate_pairs_refuse_a_mode_that_does_not_decay() -> None:
+    """A real eigenvalue of (X - Y)(X + Y) at or below 0 has no decaying rate: refused, not solved."""
+    lam2 = np.array([2.0 + 1.0j, 2.0 - 1.0j, 0.5 + 0.0j])
+    rates, first = transport._conjugate_pairs(lam2)
+    assert first.tolist() == [0] and np.all(rates.real > 0)
+    with pytest.raises(RuntimeError, match="not positive"):
+        transport._conjugate_pairs(np.array([2.0 + 1.0j, 2.0 - 1.0j, -0.5 + 0.0j]))

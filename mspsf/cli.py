@@ -209,6 +209,10 @@ def _command_sweep(args: argparse.Namespace) -> int:
 
 
 def _command_validate(args: argparse.Namespace) -> int:
+    if args.update_reference:
+        from mspsf.runs.reference_update import main_update_reference
+
+        return main_update_reference(args)
     from mspsf.runs.validate_job import main_validate
 
     return main_validate(args)

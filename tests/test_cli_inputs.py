@@ -17,11 +17,13 @@ import pytest
 import mspsf.mc
 import mspsf.mc.mitsuba_export
 import mspsf.render.renderer
+import mspsf.runs.reference_update
 import mspsf.runs.render_comparison
 import mspsf.runs.sweep
 import mspsf.runs.validate_job
 from mspsf.cli import main
-from mspsf.validate import Estimate, ReferenceEntry, Source, check, write_reference_file
+from mspsf.validate import Estimate, ReferenceEntry, Source, check
+from mspsf.validate.reference_making import write_reference_file
 
 UNWRITABLE = "/etc/passwd/x"
 MISSING = "/nonexistent/input"
@@ -203,7 +205,7 @@ def test_update_reference_from_few_photons_warns_before_work(capsys, tmp_path, m
 
 
 def test_update_reference_needs_a_path_where_the_package_is_not_writable(capsys, monkeypatch):
-    monkeypatch.setattr(mspsf.runs.validate_job, "REFERENCE_FILE", Path("/proc/x/reference.toml"))
+    monkeypatch.setattr(mspsf.runs.reference_update, "REFERENCE_FILE", Path("/proc/x/reference.toml"))
     _refused(capsys, [*VALIDATE, "--update-reference"], "is not writable", "give --reference PATH")
     _refused(capsys, [*VALIDATE, "--update-reference", "--reference", f"{UNWRITABLE}/t.toml"], "--reference")
 

@@ -257,13 +257,13 @@ def _check(status: str) -> CheckResult:
 
 
 def test_the_verdict_is_one_line_with_counts_and_the_report():
-    summary = {"passed": True, "failures": [], "seconds": 12.0}
-    line = mspsf.runs.validate_job.verdict_line(summary, [_check("pass")] * 3, Path("r/index.html"))
+    job = mspsf.runs.validate_job
+    summary = {"verdict": job.verdict_counts([_check("pass")] * 3, []), "seconds": 12.0}
+    line = job.verdict_line(summary, Path("r/index.html"))
     assert line == "PASS: 3 of 3 checked quantities as the reference run; report: r/index.html (12 s)"
-    failed = {"passed": False, "failures": ["a", "DISAGREEMENT"], "seconds": 12.0}
     checks = [_check("pass"), _check("fail"), _check("informational")]
-    line = mspsf.runs.validate_job.verdict_line(failed, checks, Path("r/index.html"))
-    assert line.startswith("FAIL: 1 of 2 checked quantities") and "1 disagreement of the" in line
+    verdict = job.verdict_counts(checks, ["a", "DISAGREEMENT"])
+    assert verdict.startswith("FAIL: 1 of 2 checked quantities") and "1 disagreement of the" in verdict
 
 
 def test_fewer_photons_say_which_entries_will_not_resolve(capsys):

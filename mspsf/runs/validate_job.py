@@ -13,30 +13,25 @@ the exit code.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import datetime as dt
 import importlib.resources
 import json
 import math
-import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
-
-from tqdm import tqdm
 
 from mspsf import cli_checks, job_budget
 from mspsf import validate as va
 from mspsf.model.paper_values import PAPER_VALUES
 from mspsf.runs.analysis_pool import AnalysisPool, default_workers
 from mspsf.runs.claims import compact_rows
-from mspsf.runs.interval_coverage import seed_measurements
 from mspsf.runs.run_folders import claim_run_folder
 from mspsf.runs.validation import (
     QUICK_PHOTONS,
     REFERENCE_FILE,
-    REFERENCE_PHOTONS,
     ValidationAnalysis,
     ValidationConfig,
     analyse,
@@ -45,7 +40,6 @@ from mspsf.runs.validation import (
 )
 from mspsf.store import Store, content_key
 from mspsf.validate.reference_file import predicted_unresolved
-from mspsf.validate.regression import calibration_failures
 from mspsf.version import code_version
 
 
@@ -140,8 +134,6 @@ CALIBRATION_RUNS = 20
 """Independent quick-default runs ``--update-reference`` measures: entries they do not resolve (or whose
 errors they show to understate the scatter) are informational with the reason; a run that fails the new
 file's check is a false alarm, counted and printed, never silenced (the target: at most 2 of 20)."""
-CALIBRATION_SEED = 2000
-"""The first calibration run's seed (main runs only; the job's own runs use seed to seed + 5)."""
 REGRESSION_SECTION = "The regression check: this run against the reference run"
 """Title of the report section with the regression check (printed to the terminal too)."""
 PASS_MEANING = (
@@ -159,84 +151,6 @@ def _paper_value(name: str) -> float | None:
         if base == key or base.startswith(f"{key}_"):
             return value
     return None
-
-
-def _check_photons(config: ValidationConfig) -> int:
-    """The photon count the reference file is made to check: the quick default, or less."""
-    return min(QUICK_PHOTONS, config.photons)
-
-
-def calibration_runs(
-    config: ValidationConfig,
-    runs: int,
-    store: Store,
-    backend: str | None,
-    progress: bool,
-    pool: AnalysisPool | None = None,
-) -> list[dict[str, va.Estimate]]:
-    """The checked quantities of ``runs`` independent main runs at the check's photon count (seeds
-    :data:`CALIBRATION_SEED` and up: no other run of the job uses them), cached in ``store``, measured
-    on ``pool``'s workers (default: here); a bar for the Monte Carlo and one for the analysis."""
-    check = dataclasses.replace(config, photons=_check_photons(config))
-    seeds = range(CALIBRATION_SEED, CALIBRATION_SEED + runs)
-    bars = {
-        stage: tqdm(total=runs, desc=f"calibration runs {stage}", disable=not progress, file=sys.stderr)
-        for stage in ("simulated", "measured")
-    }
-    try:
-        measured = seed_measurements(
-            check, seeds, store, backend, on_seed=lambda stage, _: bars[stage].update(), pool=pool
-        )
-    finally:
-        for bar in bars.values():
-            bar.close()
-    return list(measured.values())
-
-
-def reference_entries(
-    measured: dict[str, va.Estimate],
-    config: ValidationConfig,
-    run_id: str,
-    calibration: list[dict[str, va.Estimate]] = (),
-) -> dict[str, va.ReferenceEntry]:
-    """Reference entries with this run's values and standard errors; informational (with the reason)
-    where the reference has no value, where the quick default (or this run's photon count, if smaller)
-    is predicted not to resolve them (checked from the photon count that does), or where the
-    calibration runs show it cannot be trusted to
-    (:func:`mspsf.validate.reference_file.reference_entries_from_measured`). A calibration run that fails the
-    check silences nothing: it counts as a false alarm."""
-    source = va.Source(run_id, config.photons, dt.date.today().isoformat(), code_version())
-    return va.reference_entries_from_measured(
-        measured,
-        source=source,
-        dof=config.batches - 1,
-        check_photons=_check_photons(config),
-        calibration=calibration,
-    )
-
-
-def false_alarm_lines(
-    references: dict[str, va.ReferenceEntry],
-    calibration: list[dict[str, va.Estimate]],
-    config: ValidationConfig,
-) -> list[str]:
-    """The new reference file's false alarms on its calibration runs: a count, then one line per run
-    with a failure (:func:`mspsf.validate.regression.calibration_failures`), then the entries whose runs
-    scatter beyond their errors or sit off the reference (:func:`mspsf.validate.calibration_warnings`)."""
-    if not calibration:
-        return []
-    failures = calibration_failures(
-        references, calibration, run_dof=config.batches - 1, photons=_check_photons(config)
-    )
-    lines = [
-        f"false alarms of the new reference file: {sum(bool(f) for f in failures)} of {len(failures)} "
-        f"calibration runs at {_check_photons(config):.2g} photons fail the check"
-    ]
-    for seed, failed in zip(range(CALIBRATION_SEED, CALIBRATION_SEED + len(failures)), failures, strict=True):
-        if failed:
-            lines.append(f"  seed {seed}: {', '.join(failed)}")
-    warnings = va.calibration_warnings(references, calibration, dof=config.batches - 1)
-    return lines + [f"calibration warning: {line}" for line in warnings]
 
 
 def _disagreement(row: dict[str, Any]) -> str:
@@ -280,7 +194,7 @@ def claims_sections(claims: list[dict]) -> list[dict[str, Any]]:
     ]
 
 
-def _verdict_counts(checks: list[va.CheckResult], failures: list[str]) -> str:
+def verdict_counts(checks: list[va.CheckResult], failures: list[str]) -> str:
     """The report's verdict line: PASS or FAIL and the counts behind it."""
     checked = [c for c in checks if c.status != "informational"]
     failed = sum(not c.passed for c in checks)
@@ -334,7 +248,7 @@ def _summary(
         "created": dt.datetime.now().isoformat(timespec="seconds"),
         "config": config.to_dict(),
         "passed": not failures,
-        "verdict": _verdict_counts(checks, failures),
+        "verdict": verdict_counts(checks, failures),
         "pass_meaning": PASS_MEANING,
         "failures": failures,
         "quantities": {name: estimate.to_dict() for name, estimate in measured.items()},
@@ -426,20 +340,9 @@ def _print_table(summary: dict[str, Any]) -> None:
         print(f"{row['quantity']:<40}{row['value']:>11.4g}{interval:>24}{paper:>9}{shown:>8}  {status}")
 
 
-def verdict_line(summary: dict[str, Any], checks: list[va.CheckResult], report: Path) -> str:
+def verdict_line(summary: dict[str, Any], report: Path) -> str:
     """The run's verdict in one line: PASS or FAIL, the counts behind it, the report's path and the time."""
-    checked = [c for c in checks if c.status != "informational"]
-    failed = sum(not c.passed for c in checks)
-    others = len(summary["failures"]) - failed
-    counts = (
-        f"{len(checked) - failed} of {len(checked)} checked quantities as the reference run"
-        if checks
-        else "not checked (--no-check)"
-    )
-    if others:
-        counts += f", {others} disagreement{'s' if others > 1 else ''} of the Monte Carlo references"
-    verdict = "PASS" if summary["passed"] else "FAIL"
-    return f"{verdict}: {counts}; report: {report} ({summary['seconds']:.0f} s)"
+    return f"{summary['verdict']}; report: {report} ({summary['seconds']:.0f} s)"
 
 
 def _say_unresolved(references: dict[str, va.ReferenceEntry], photons: int) -> None:
@@ -462,28 +365,6 @@ def _b_label(name: str) -> str | None:
     """The ``b=...`` label of a quantity name (``"s0_slice[b=0.2]"`` -> ``"0.2"``), None without one."""
     labels = name.partition("[")[2].rstrip("]").split(",")
     return next((label[2:] for label in labels if label.startswith("b=")), None)
-
-
-def _reference_target(args: argparse.Namespace, config: ValidationConfig) -> Path:
-    """Where ``--update-reference`` writes: ``--reference``, else the package's file if it is writable."""
-    if args.reference is not None:
-        target = Path(args.reference)
-    elif isinstance(REFERENCE_FILE, Path) and os.access(REFERENCE_FILE, os.W_OK):
-        target = REFERENCE_FILE
-    else:
-        raise ValueError(
-            f"--update-reference: the package's reference file {REFERENCE_FILE} is not writable; "
-            "give --reference PATH to write the new references to"
-        )
-    target = cli_checks.writable_file(target, "--reference")
-    print(f"mspsf: --update-reference rewrites {target} when the run ends", file=sys.stderr)
-    if config.photons < REFERENCE_PHOTONS:
-        print(
-            f"mspsf: warning: --update-reference from {config.photons:.1e} photons per b, fewer than the "
-            f"reference's {REFERENCE_PHOTONS:.0e}: the new references carry that run's noise",
-            file=sys.stderr,
-        )
-    return target
 
 
 def _load_references(
@@ -515,20 +396,39 @@ def _load_references(
     return str(path), chosen
 
 
-def main_validate(args: argparse.Namespace) -> int:
-    """Run ``mspsf validate``; returns 0 when the run passes (:data:`PASS_MEANING`), else 1.
+ReferenceStep = Callable[
+    [dict[str, va.Estimate], str, AnalysisPool], tuple[dict[str, va.ReferenceEntry], str]
+]
+"""What a job does with the run's quantities before the check: ``(measured, run_id, store, pool) ->
+(references, note)``: the references to check against and the report's line about them."""
 
-    Every input (options, the store, the reports folder, the reference file) is checked before any work.
-    """
+
+def main_validate(args: argparse.Namespace) -> int:
+    """Run ``mspsf validate`` (without ``--update-reference``); returns 0 when the run passes
+    (:data:`PASS_MEANING`), else 1. Every input is checked before any work."""
+    if args.no_check and args.reference is not None:
+        raise ValueError("--no-check does not go with --reference or --update-reference; give one of them")
+    if args.calibration_runs != CALIBRATION_RUNS:
+        raise ValueError("--calibration-runs goes with --update-reference only")
+    config = config_from_args(args)
+    if args.no_check:
+        return run_validation(
+            args, config, lambda *_: ({}, "Not checked against reference values (--no-check).")
+        )
+    reference_name, references = _load_references(args, config)
+    _say_unresolved(references, config.photons)
+    note = f"References from {reference_name} ({len(references)} quantities for the b values of this run)."
+    return run_validation(args, config, lambda *_: (references, note))
+
+
+def run_validation(
+    args: argparse.Namespace, config: ValidationConfig, references: ReferenceStep, calibration_runs: int = 0
+) -> int:
+    """The job: the Monte Carlo (or its stored batches), the analysis, ``references`` (which may run
+    more: the calibration runs of ``--update-reference``, ``calibration_runs`` of them, in the job's
+    estimate), the check (none with ``--no-check``), the report and the verdict line; 0 on a pass."""
     from mspsf.reports.html import write_report
 
-    if args.no_check and (args.update_reference or args.reference is not None):
-        raise ValueError("--no-check does not go with --reference or --update-reference; give one of them")
-    config = config_from_args(args)
-    if args.calibration_runs != CALIBRATION_RUNS and not args.update_reference:
-        raise ValueError("--calibration-runs goes with --update-reference only")
-    if args.calibration_runs == 1 or not 0 <= args.calibration_runs <= 100:
-        raise ValueError(f"--calibration-runs = {args.calibration_runs} is not valid; valid: 0 or 2-100")
     workers = (
         default_workers() if args.workers is None else cli_checks.count(args.workers, "--workers", high=256)
     )
@@ -538,46 +438,20 @@ def main_validate(args: argparse.Namespace) -> int:
         cli_checks.scheduler(args.scheduler)
     store = Store(cli_checks.store_folder(args.store))
     reports = cli_checks.writable_folder(args.reports, "--reports")
-    if args.update_reference:
-        target = _reference_target(args, config)
-    elif not args.no_check:
-        reference_name, references = _load_references(args, config)
     run_dir = claim_run_folder(reports, content_key(config.to_dict())[:8])
-    run_id = run_dir.name
-    if not (args.no_check or args.update_reference):
-        _say_unresolved(references, config.photons)
-    calibration_count = args.calibration_runs if args.update_reference else 0
-    job_budget.announce(job_estimate(config, store, calibration_count), go_on=args.yes)
+    job_budget.announce(job_estimate(config, store, calibration_runs), go_on=args.yes)
     start = time.perf_counter()
     progress = not args.quiet
     with AnalysisPool(workers, args.scheduler) as pool:  # workers start while the Monte Carlo runs
         runs = simulate_all(config, store, args.backend, progress=progress, client=pool.client)
         result = analyse(config, runs, args.backend, progress=progress, store=store, pool=pool)
-        measured = result.measured
-        if args.update_reference:
-            calibration = calibration_runs(config, args.calibration_runs, store, args.backend, progress, pool)
-            references = reference_entries(measured, config, run_id, calibration)
-            va.write_reference_file(target, references)
-            note = "\n".join(
-                [
-                    f"Reference values written to {target} from this run.",
-                    *false_alarm_lines(references, calibration, config),
-                ]
-            )
-        elif args.no_check:
-            references = {}
-            note = "Not checked against reference values (--no-check)."
-        else:
-            note = (
-                f"References from {reference_name} ({len(references)} quantities for the b values of this "
-                "run)."
-            )
+        entries, note = references(result.measured, run_dir.name, store, pool)
         checks = (
             []
             if args.no_check
-            else va.check(measured, references, run_dof=config.batches - 1, photons=config.photons)
+            else va.check(result.measured, entries, run_dof=config.batches - 1, photons=config.photons)
         )
-        summary = _summary(config, run_id, result, checks, references, note)
+        summary = _summary(config, run_dir.name, result, checks, entries, note)
         summary["seconds"] = time.perf_counter() - start
         result.dataset.to_netcdf(run_dir / "analysis.nc", engine="h5netcdf")
         report = write_report(run_dir, summary, result.dataset, progress=progress, map_pieces=pool.map)
@@ -585,5 +459,5 @@ def main_validate(args: argparse.Namespace) -> int:
     for message in summary["failures"]:
         print(message, file=sys.stderr)
     print(note)
-    print(verdict_line(summary, checks, report))
+    print(verdict_line(summary, report))
     return 0 if summary["passed"] else 1

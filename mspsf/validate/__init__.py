@@ -20,8 +20,10 @@ the shift s0 in mean free paths (1/b). Modules, one job each:
 * :mod:`~mspsf.validate.options` - :class:`SlabOptions`, every setting of the slab analysis in one object;
 * :mod:`~mspsf.validate.quantities` - names of checked quantities (``"s0[b=0.4611]"``);
 * :mod:`~mspsf.validate.reference_file` - reference files (values with standard errors);
+* :mod:`~mspsf.validate.reference_making` - making one from a reference run and its calibration runs;
 * :mod:`~mspsf.validate.regression` - the regression check against them;
-* :mod:`~mspsf.validate.examples` - a small synthetic dataset with known answers, for examples.
+* :mod:`~mspsf.validate.examples` - a small synthetic dataset with known answers, for the docstrings'
+  examples (not imported here).
 
 Bad data (an empty profile, too few points, a distance outside the tally) gives NaN with a reason,
 never an exception; programmer errors (wrong shapes or dims) raise ValueError naming the parameter.
@@ -44,7 +46,6 @@ from mspsf.validate.dataset import (
     widths_from_dataset,
 )
 from mspsf.validate.estimate import Estimate
-from mspsf.validate.examples import example_dataset
 from mspsf.validate.gaussian_core import GaussianFit, gaussian_fit, missed_fraction
 from mspsf.validate.half_maximum import GAUSSIAN_FWHM, fwhm, peak_height
 from mspsf.validate.jackknife import jackknife, jackknife_estimate, jackknife_interval, standard_error
@@ -54,10 +55,7 @@ from mspsf.validate.quantities import collect_quantities, quantity_name
 from mspsf.validate.reference_file import (
     ReferenceEntry,
     Source,
-    calibration_warnings,
     load_reference_file,
-    reference_entries_from_measured,
-    write_reference_file,
 )
 from mspsf.validate.regression import FAILING, CheckResult, all_passed, check, summarize
 from mspsf.validate.rms import rms_width
@@ -81,13 +79,11 @@ __all__ = [
     "attenuation_from_dataset",
     "attenuation_range",
     "bin_edges",
-    "calibration_warnings",
     "check",
     "collect_quantities",
     "cross_section",
     "cross_sections",
     "default_distances",
-    "example_dataset",
     "fit_attenuation",
     "fit_shift_factor",
     "fwhm",
@@ -102,7 +98,6 @@ __all__ = [
     "peak_height",
     "profiles_from_dataset",
     "quantity_name",
-    "reference_entries_from_measured",
     "rms_width",
     "scene_fit_range",
     "shift_factor_from_dataset",
@@ -113,5 +108,4 @@ __all__ = [
     "width_quantities",
     "width_table",
     "widths_from_dataset",
-    "write_reference_file",
 ]

@@ -37,21 +37,20 @@ it would have had and never fails the job. A quantity the reference could not me
 informational NaN entry, never dropped.
 
 Quantity names follow :func:`mspsf.validate.quantities.quantity_name`. Reading uses :mod:`tomllib`
-(Python >= 3.11) or ``tomli`` (3.10); writing uses ``tomli-w``.
+(Python >= 3.11) or ``tomli`` (3.10). Making a file from a reference run (``--update-reference``):
+:mod:`mspsf.validate.reference_making`.
 """
 
 from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from mspsf.validate.estimate import Estimate, as_estimate, critical_value, t_quantile, welch_dof
+from mspsf.validate.estimate import Estimate, t_quantile
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -59,24 +58,19 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 __all__ = [
-    "CALIBRATION_MARGIN",
     "DEFAULT_UNITS",
     "FORMAT_VERSION",
-    "MAX_SCATTER_RATIO",
     "RESOLUTION",
     "RESOLUTION_FLOORS",
     "RESOLUTION_MARGIN",
     "ReferenceEntry",
     "Source",
     "base_name",
-    "calibration_warnings",
     "load_reference_file",
     "predicted_half_width",
     "predicted_unresolved",
-    "reference_entries_from_measured",
     "resolution_limit",
     "stderr_of",
-    "write_reference_file",
 ]
 
 FORMAT_VERSION = 2
@@ -84,13 +78,6 @@ RESOLUTION = 0.10
 """A measured value is resolved when its interval's half-width is at most this share of the value..."""
 RESOLUTION_FLOORS = {"missed_fraction": 0.01}
 """...or at most this absolute floor (the quantity's unit), for families whose values can approach 0."""
-CALIBRATION_MARGIN = 1.2
-"""An entry is informational when the widest half-width of its calibration runs exceeds
-``resolution_limit / CALIBRATION_MARGIN`` (the widest of 20 runs is already the upper tail)."""
-MAX_SCATTER_RATIO = 2.0
-""":func:`calibration_warnings` names an entry whose calibration runs scatter by more than this many
-times their standard errors (for honest errors the ratio over 20 runs lies within 0.6-1.4 in 98 % of
-cases)."""
 RESOLUTION_MARGIN = 1.7
 """``reference_entries_from_measured`` marks an entry informational when its predicted half-width at the
 check's photon count exceeds ``resolution_limit / RESOLUTION_MARGIN``: a jackknife standard error over
@@ -341,33 +328,6 @@ def load_reference_file(path: str | Path) -> dict[str, ReferenceEntry]:
     return out
 
 
-def write_reference_file(
-    path: str | Path, entries: Mapping[str, ReferenceEntry] | list[ReferenceEntry]
-) -> None:
-    """Write a reference file (``tomli-w``). A source shared by all quantities goes to ``[source]``.
-
-    Examples
-    --------
-    >>> import tempfile, os
-    >>> src = Source("r1", 10**6, "2025-01-07", "0.1.0")
-    >>> tol = {"k[b=0.4611]": ReferenceEntry("k[b=0.4611]", 0.667, 0.01, 7, source=src)}
-    >>> with tempfile.TemporaryDirectory() as d:
-    ...     write_reference_file(os.path.join(d, "t.toml"), tol)
-    ...     load_reference_file(os.path.join(d, "t.toml")) == tol
-    True
-    """
-    import tomli_w
-
-    items = list(entries.values()) if isinstance(entries, Mapping) else list(entries)
-    sources = {t.source for t in items}
-    shared = sources.pop() if len(sources) == 1 else None
-    data: dict[str, Any] = {"format": FORMAT_VERSION}
-    if shared is not None:
-        data["source"] = shared.to_dict()
-    data["quantities"] = {t.name: t.to_dict(with_source=shared is None) for t in items}
-    Path(path).write_text(tomli_w.dumps(data), encoding="utf-8")
-
-
 def stderr_of(estimate: Estimate, dof: float) -> float:
     """The estimate's standard error, else its half-width over the t quantile of its level."""
     if math.isfinite(estimate.stderr):
@@ -375,88 +335,6 @@ def stderr_of(estimate: Estimate, dof: float) -> float:
     if estimate.has_interval and math.isfinite(estimate.level):
         return estimate.half_width / t_quantile(estimate.level, dof)
     return math.nan
-
-
-def _calibration_reason(
-    name: str, reference: Estimate, runs: list[Estimate], photons: int
-) -> tuple[str, int]:
-    """Why the calibration runs (independent runs at the check's photon count) make an entry
-    informational, or "" (the rules: see :func:`reference_entries_from_measured`), and the photons from
-    which it is checked (0: never)."""
-    k = len(runs)
-    bad = sum(not (e.ok and e.has_interval) for e in runs)
-    if bad:
-        return f"NaN or no interval in {bad} of {k} calibration runs at {photons:.2g} photons", 0
-    widest = max(e.half_width for e in runs)
-    limit = resolution_limit(name, reference.value)
-    if widest > limit / CALIBRATION_MARGIN:
-        resolves_at = resolving_photons(photons, widest * CALIBRATION_MARGIN, limit)
-        return (
-            f"(nearly) unresolved at {photons:.2g} photons: the widest 95 % half-width of {k} calibration "
-            f"runs is {widest:.3g}, the limit {limit:.3g} / {CALIBRATION_MARGIN:g}; checked from "
-            f"{resolves_at:.2g} photons"
-        ), resolves_at
-    return "", 0
-
-
-def calibration_warnings(
-    references: Mapping[str, ReferenceEntry],
-    calibration: Sequence[Mapping[str, Estimate]],
-    *,
-    dof: float,
-) -> list[str]:
-    """Reference entries whose calibration runs (standard errors at ``dof`` degrees of freedom) show
-    a problem the check will meet, one line each: runs that scatter by more than
-    :data:`MAX_SCATTER_RATIO` times their rms standard error (the interval undercovers), or whose mean
-    differs from the reference beyond the Bonferroni critical value of the combined error (the value
-    depends on the photon count). They stay checked: such an entry is a cause to find, not one to
-    silence.
-
-    >>> source = Source("r1", 10**7, "2026-12-21", "0")
-    >>> ref = {"k[b=1]": ReferenceEntry("k[b=1]", 10.0, 0.08, 7, source=source)}
-    >>> runs = [{"k[b=1]": Estimate(v, v - 0.2, v + 0.2, stderr=0.08)} for v in (10.0, 10.1, 12.0, 9.9)]
-    >>> calibration_warnings(ref, runs, dof=7)[0][:40]
-    'k[b=1]: its standard errors understate t'
-    """
-    lines = []
-    k = len(calibration)
-    for name, entry in references.items():
-        runs = [as_estimate(run.get(name, Estimate.failed("not measured"))) for run in calibration]
-        if k < 2 or not math.isfinite(entry.reference) or not all(e.ok and e.has_interval for e in runs):
-            continue
-        values = np.array([e.value for e in runs])
-        spread = float(values.std(ddof=1))
-        typical = float(np.sqrt(np.mean([stderr_of(e, dof) ** 2 for e in runs])))
-        if spread > MAX_SCATTER_RATIO * typical:
-            lines.append(
-                f"{name}: its standard errors understate the scatter between runs: {k} calibration runs "
-                f"scatter by {spread:.3g}, their standard errors are {typical:.3g}"
-            )
-            continue
-        offset = float(values.mean()) - entry.reference
-        se = math.hypot(spread / math.sqrt(k), entry.stderr)
-        crit = critical_value(
-            len(references), welch_dof(spread / math.sqrt(k), k - 1, entry.stderr, entry.dof)
-        )
-        if abs(offset) > crit * se:
-            lines.append(
-                f"{name}: its value depends on the photon count: the mean of {k} calibration runs is "
-                f"{values.mean():.4g}, the reference {entry.reference:.4g} "
-                f"({offset / se:+.1f} standard errors)"
-            )
-    return lines
-
-
-def resolving_photons(photons: int, half_width: float, limit: float) -> int:
-    """Photons per b at which a half-width of ``half_width`` at ``photons`` shrinks to ``limit``
-    (half-widths fall as 1 / sqrt(photons)), rounded up to two significant digits.
-
-    >>> resolving_photons(10**7, 2.0, 1.0)
-    40000000
-    """
-    needed = photons * (half_width / limit) ** 2
-    scale = 10 ** max(0, math.floor(math.log10(needed)) - 1)
-    return int(math.ceil(needed / scale) * scale)
 
 
 def predicted_half_width(
@@ -482,83 +360,4 @@ def predicted_unresolved(references: Mapping[str, ReferenceEntry], photons: floa
                 predicted_half_width(tol.stderr, tol.dof, tol.source.photons, 1.0) * RESOLUTION_MARGIN / limit
             )
             out[name] = float(ratio**2)
-    return out
-
-
-def reference_entries_from_measured(
-    measured: Mapping[str, Estimate | float],
-    *,
-    source: Source,
-    dof: float,
-    check_photons: int | None = None,
-    calibration: Sequence[Mapping[str, Estimate]] = (),
-    level: float = 0.95,
-) -> dict[str, ReferenceEntry]:
-    """Reference entries from a reference run's measurements, one per quantity, none dropped.
-
-    Parameters
-    ----------
-    measured : mapping
-        Quantity name -> Estimate from the reference run (``stderr`` from its batches).
-    source : Source
-        Provenance of the reference run (``source.photons`` photons per b).
-    dof : float
-        Degrees of freedom of the standard errors (seed batches - 1), of the reference and of the
-        calibration runs.
-    check_photons : int, optional
-        The photon count per b of the runs the file will check (default ``source.photons``).
-    calibration : sequence of mappings
-        Independent runs at ``check_photons`` (other seeds than the reference's and than any run the
-        file is then shown to pass), each ``{name: Estimate}``; at least 2 to be used.
-
-    An entry is informational, with the reason, when
-
-    * it is NaN, or has no standard error, in the reference run;
-    * its predicted ``level`` half-width at ``check_photons``, ``t stderr sqrt(photons /
-      check_photons)``, exceeds ``resolution_limit / RESOLUTION_MARGIN``;
-    * with calibration runs: one of them has it NaN or without an interval; or their widest half-width
-      exceeds ``resolution_limit / CALIBRATION_MARGIN`` (checked from the photons that shrink it
-      below the limit).
-
-    Nothing else makes an entry informational: what else the calibration runs show
-    (:func:`calibration_warnings`) or fail (:func:`mspsf.validate.regression.calibration_failures`)
-    is reported, never silenced.
-
-    >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
-    >>> t = reference_entries_from_measured({"s0[b=0.2]": Estimate(7.1, 7.0, 7.2, stderr=0.04),
-    ...     "k[b=0.2]": Estimate(0.7, 0.5, 0.9, stderr=0.08), "k[b=0.05]": Estimate.failed("empty")},
-    ...     source=src, dof=7, check_photons=10**7)
-    >>> [bool(e.informational) for e in t.values()], t["k[b=0.05]"].informational
-    ([False, True, True], 'NaN in the reference run: empty')
-    """
-    check = source.photons if check_photons is None else int(check_photons)
-    if not check > 0:
-        raise ValueError(f"check_photons = {check_photons!r} is not valid; expected > 0")
-    if len(calibration) == 1:
-        raise ValueError("calibration has 1 run; give none or at least 2 (their scatter is compared)")
-    out: dict[str, ReferenceEntry] = {}
-    for name, value in measured.items():
-        est = as_estimate(value)
-        stderr = stderr_of(est, dof)
-        reason, resolves_at = "", 0
-        if not est.ok:
-            reason = f"NaN in the reference run: {est.reason or 'no reason given'}"
-        elif not math.isfinite(stderr):
-            reason = f"no interval in the reference run: {est.reason or 'no reason given'}"
-        elif (half := predicted_half_width(stderr, dof, source.photons, check, level)) > resolution_limit(
-            name, est.value
-        ) / RESOLUTION_MARGIN:
-            limit = resolution_limit(name, est.value)
-            resolves_at = resolving_photons(check, half * RESOLUTION_MARGIN, limit)
-            reason = (
-                f"may be unresolved at {check:.2g} photons: predicted {level:.0%} half-width "
-                f"{half:.3g}, above the limit {limit:.3g} / {RESOLUTION_MARGIN:g}; checked from "
-                f"{resolves_at:.2g} photons"
-            )
-        elif calibration:
-            runs = [as_estimate(run.get(name, Estimate.failed("not measured"))) for run in calibration]
-            reason, resolves_at = _calibration_reason(name, est, runs, check)
-        out[name] = ReferenceEntry(
-            name, est.value, stderr, dof, source=source, informational=reason, resolves_at=resolves_at
-        )
     return out

@@ -18,9 +18,8 @@ gives is measured in ``docs/validation.md``.
   which has no interval, is ``"unresolved"`` at the run's photon count, and fails.
 * an informational entry (the file gives the reason: NaN in the reference, or a value or an interval
   the quick default cannot be trusted to resolve, see
-  :func:`~mspsf.validate.reference_file.reference_entries_from_measured`) is ``"informational"`` whatever its
-  outcome: reported with the outcome it would have had, never a
-  failure.
+  :func:`~mspsf.validate.reference_making.reference_entries_from_measured`) is ``"informational"``
+  whatever its outcome: reported with the outcome it would have had, never a failure.
 """
 
 from __future__ import annotations
@@ -45,7 +44,6 @@ __all__ = [
     "FAMILY_WISE_ALPHA",
     "CheckResult",
     "all_passed",
-    "calibration_failures",
     "check",
     "critical_value",
     "summarize",
@@ -294,33 +292,3 @@ def summarize(results: list[CheckResult]) -> str:
         counts[r.status] = counts.get(r.status, 0) + 1
     head = f"{len(results)} checked: " + ", ".join(f"{n} {s}" for s, n in counts.items())
     return "\n".join([head, *(r.message for r in results if not r.passed)])
-
-
-def calibration_failures(
-    references: Mapping[str, ReferenceEntry],
-    calibration: list[Mapping[str, Estimate]],
-    *,
-    run_dof: float,
-    photons: int,
-    alpha: float = FAMILY_WISE_ALPHA,
-) -> list[list[str]]:
-    """What fails :func:`check` in each calibration run (an independent run at the photon count the
-    file will check), one list of ``"name (+5.1 sigma)"`` per run. Nothing is silenced by it: the runs
-    measure the new file's false-alarm rate (runs with a failure / runs), which
-    ``--update-reference`` prints.
-
-    >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
-    >>> tol = {"k[b=1]": ReferenceEntry("k[b=1]", 0.5, 0.001, 7, source=src)}
-    >>> runs = [{"k[b=1]": Estimate(v, v - 0.01, v + 0.01, stderr=0.004)} for v in (0.5, 0.7)]
-    >>> calibration_failures(tol, runs, run_dof=7, photons=10**7)
-    [[], ['k[b=1] (+48.5 sigma)']]
-    """
-    out = []
-    for run in calibration:
-        failed = []
-        for result in check(run, references, run_dof=run_dof, photons=photons, alpha=alpha):
-            if result.name in references and not result.passed:
-                shown = f"{result.score:+.1f} sigma" if math.isfinite(result.score) else result.status
-                failed.append(f"{result.name} ({shown})")
-        out.append(failed)
-    return out

@@ -9,6 +9,7 @@ import pytest
 
 import mspsf.runs.mc_batches
 from mspsf.cli import build_parser
+from mspsf.runs.reference_update import main_update_reference
 from mspsf.runs.validate_job import main_validate
 
 distributed = pytest.importorskip("distributed")
@@ -62,7 +63,7 @@ def test_the_reference_update_and_its_calibration_runs_go_to_the_cluster(tmp_pat
         options = ["--update-reference", "--calibration-runs", "2", "--reference", str(reference)]
         args = _args(tmp_path, "--scheduler", cluster.scheduler_address, *options)
         args.no_check = False
-        assert main_validate(args) == 0
+        assert main_update_reference(args) == 0
     assert reference.stat().st_size > 1000
 
 

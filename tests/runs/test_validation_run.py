@@ -9,9 +9,11 @@ import xarray as xr
 import mspsf.mc
 from mspsf.cli import build_parser
 from mspsf.reports.figures import ALL_FIGURES
+from mspsf.runs.reference_update import main_update_reference
 from mspsf.runs.validate_job import main_validate
 from mspsf.runs.validation import ValidationConfig
-from mspsf.validate import load_reference_file, write_reference_file
+from mspsf.validate import load_reference_file
+from mspsf.validate.reference_making import write_reference_file
 
 
 def _args(tmp_path, *extra, quiet=True):
@@ -48,7 +50,9 @@ def reference_run(tmp_path_factory):
     """One tiny run that writes its own reference tolerances (b = 0.01: c_eff's fit range starts at
     3 / c = 291 mm, beyond the 184 mm tank), its b values analysed on two worker processes."""
     tmp_path = tmp_path_factory.mktemp("validate")
-    status = main_validate(_args(tmp_path, "--update-reference", "--calibration-runs", "2", "--workers", "2"))
+    status = main_update_reference(
+        _args(tmp_path, "--update-reference", "--calibration-runs", "2", "--workers", "2")
+    )
     return tmp_path, status
 
 

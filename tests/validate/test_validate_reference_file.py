@@ -14,16 +14,19 @@ from mspsf.validate import (
     ReferenceEntry,
     Source,
     all_passed,
-    calibration_warnings,
     check,
     load_reference_file,
     quantity_name,
-    reference_entries_from_measured,
     summarize,
-    write_reference_file,
 )
 from mspsf.validate.estimate import t_quantile
-from mspsf.validate.regression import calibration_failures, critical_value
+from mspsf.validate.reference_making import (
+    calibration_failures,
+    calibration_warnings,
+    reference_entries_from_measured,
+    write_reference_file,
+)
+from mspsf.validate.regression import critical_value
 
 SRC = Source("20261215-ref", 30_000_000, "2026-12-15", "0.1.0+gabc123def456")
 T7 = t_quantile(0.95, 7)

@@ -1,0 +1,172 @@
+"""`mspsf validate --update-reference`: the validation run, then a new reference file from it.
+
+The job runs as ``mspsf validate`` does (:func:`mspsf.runs.validate_job.run_validation`); before the
+check it measures the calibration runs (independent main runs at the quick default's photon count, on
+the job's analysis pool), makes the reference entries from this run and them
+(:mod:`mspsf.validate.reference_making`), writes the file and checks the run against it. The report
+says the new file's false alarms on its calibration runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime as dt
+import os
+import sys
+from pathlib import Path
+
+from tqdm import tqdm
+
+from mspsf import cli_checks
+from mspsf import validate as va
+from mspsf.runs.analysis_pool import AnalysisPool
+from mspsf.runs.interval_coverage import seed_measurements
+from mspsf.runs.validate_job import config_from_args, run_validation
+from mspsf.runs.validation import QUICK_PHOTONS, REFERENCE_FILE, REFERENCE_PHOTONS, ValidationConfig
+from mspsf.store import Store
+from mspsf.validate.reference_making import (
+    calibration_failures,
+    calibration_warnings,
+    reference_entries_from_measured,
+    write_reference_file,
+)
+from mspsf.version import code_version
+
+__all__ = [
+    "CALIBRATION_SEED",
+    "calibration_runs",
+    "false_alarm_lines",
+    "main_update_reference",
+    "reference_entries",
+]
+
+CALIBRATION_SEED = 2000
+"""The first calibration run's seed (main runs only; the job's own runs use seed to seed + 5)."""
+
+
+def _check_photons(config: ValidationConfig) -> int:
+    """The photon count the reference file is made to check: the quick default, or less."""
+    return min(QUICK_PHOTONS, config.photons)
+
+
+def calibration_runs(
+    config: ValidationConfig,
+    runs: int,
+    store: Store,
+    backend: str | None,
+    progress: bool,
+    pool: AnalysisPool | None = None,
+) -> list[dict[str, va.Estimate]]:
+    """The checked quantities of ``runs`` independent main runs at the check's photon count (seeds
+    :data:`CALIBRATION_SEED` and up: no other run of the job uses them), cached in ``store``, measured
+    on ``pool``'s workers (default: here); a bar for the Monte Carlo and one for the analysis."""
+    check = dataclasses.replace(config, photons=_check_photons(config))
+    seeds = range(CALIBRATION_SEED, CALIBRATION_SEED + runs)
+    bars = {
+        stage: tqdm(total=runs, desc=f"calibration runs {stage}", disable=not progress, file=sys.stderr)
+        for stage in ("simulated", "measured")
+    }
+    try:
+        measured = seed_measurements(
+            check, seeds, store, backend, on_seed=lambda stage, _: bars[stage].update(), pool=pool
+        )
+    finally:
+        for bar in bars.values():
+            bar.close()
+    return list(measured.values())
+
+
+def reference_entries(
+    measured: dict[str, va.Estimate],
+    config: ValidationConfig,
+    run_id: str,
+    calibration: list[dict[str, va.Estimate]] = (),
+) -> dict[str, va.ReferenceEntry]:
+    """Reference entries with this run's values and standard errors; informational (with the reason)
+    where the reference has no value, where the quick default (or this run's photon count, if smaller)
+    is predicted not to resolve them (checked from the photon count that does), or where the
+    calibration runs show it cannot be trusted to
+    (:func:`mspsf.validate.reference_file.reference_entries_from_measured`). A calibration run that fails the
+    check silences nothing: it counts as a false alarm."""
+    source = va.Source(run_id, config.photons, dt.date.today().isoformat(), code_version())
+    return reference_entries_from_measured(
+        measured,
+        source=source,
+        dof=config.batches - 1,
+        check_photons=_check_photons(config),
+        calibration=calibration,
+    )
+
+
+def false_alarm_lines(
+    references: dict[str, va.ReferenceEntry],
+    calibration: list[dict[str, va.Estimate]],
+    config: ValidationConfig,
+) -> list[str]:
+    """The new reference file's false alarms on its calibration runs: a count, then one line per run
+    with a failure (:func:`mspsf.validate.regression.calibration_failures`), then the entries whose runs
+    scatter beyond their errors or sit off the reference (:func:`mspsf.validate.calibration_warnings`)."""
+    if not calibration:
+        return []
+    failures = calibration_failures(
+        references, calibration, run_dof=config.batches - 1, photons=_check_photons(config)
+    )
+    lines = [
+        f"false alarms of the new reference file: {sum(bool(f) for f in failures)} of {len(failures)} "
+        f"calibration runs at {_check_photons(config):.2g} photons fail the check"
+    ]
+    for seed, failed in zip(range(CALIBRATION_SEED, CALIBRATION_SEED + len(failures)), failures, strict=True):
+        if failed:
+            lines.append(f"  seed {seed}: {', '.join(failed)}")
+    warnings = calibration_warnings(references, calibration, dof=config.batches - 1)
+    return lines + [f"calibration warning: {line}" for line in warnings]
+
+
+def _reference_target(args: argparse.Namespace, config: ValidationConfig) -> Path:
+    """Where ``--update-reference`` writes: ``--reference``, else the package's file if it is writable."""
+    if args.reference is not None:
+        target = Path(args.reference)
+    elif isinstance(REFERENCE_FILE, Path) and os.access(REFERENCE_FILE, os.W_OK):
+        target = REFERENCE_FILE
+    else:
+        raise ValueError(
+            f"--update-reference: the package's reference file {REFERENCE_FILE} is not writable; "
+            "give --reference PATH to write the new references to"
+        )
+    target = cli_checks.writable_file(target, "--reference")
+    print(f"mspsf: --update-reference rewrites {target} when the run ends", file=sys.stderr)
+    if config.photons < REFERENCE_PHOTONS:
+        print(
+            f"mspsf: warning: --update-reference from {config.photons:.1e} photons per b, fewer than the "
+            f"reference's {REFERENCE_PHOTONS:.0e}: the new references carry that run's noise",
+            file=sys.stderr,
+        )
+    return target
+
+
+def main_update_reference(args: argparse.Namespace) -> int:
+    """Run ``mspsf validate --update-reference``: 0 when the run passes the check against the file it
+    wrote, else 1. Every input is checked before any work."""
+    if args.no_check:
+        raise ValueError("--no-check does not go with --reference or --update-reference; give one of them")
+    if args.calibration_runs == 1 or not 0 <= args.calibration_runs <= 100:
+        raise ValueError(f"--calibration-runs = {args.calibration_runs} is not valid; valid: 0 or 2-100")
+    config = config_from_args(args)
+    target = _reference_target(args, config)
+
+    def make_references(
+        measured: dict[str, va.Estimate], run_id: str, store: Store, pool: AnalysisPool
+    ) -> tuple[dict[str, va.ReferenceEntry], str]:
+        calibration = calibration_runs(
+            config, args.calibration_runs, store, args.backend, not args.quiet, pool
+        )
+        references = reference_entries(measured, config, run_id, calibration)
+        write_reference_file(target, references)
+        lines = [
+            f"Reference values written to {target} from this run.",
+            *false_alarm_lines(references, calibration, config),
+        ]
+        return references, "\n".join(lines)
+
+    return run_validation(args, config, make_references, calibration_runs=args.calibration_runs)

@@ -151,6 +151,14 @@ def profiles_from_dataset(
     )
 
 
+def _profiles_at(
+    ds: xr.Dataset, distances: ArrayLike | None, variable: str, window: float | None
+) -> xr.DataArray:
+    """:func:`profiles_from_dataset` at ``distances`` (mm), or at :func:`default_distances`."""
+    at = default_distances(ds["x"].values, window) if distances is None else distances
+    return profiles_from_dataset(ds, at, variable=variable, window=window)
+
+
 def widths_from_dataset(
     ds: xr.Dataset,
     distances: ArrayLike | None = None,
@@ -169,13 +177,7 @@ def widths_from_dataset(
     >>> round(t.fwhm.item(), 1), round(t.gaussian_sigma.item(), 1)  # known sigma(40.5 mm) = 7.61 mm
     (17.9, 7.6)
     """
-    window = options.window
-    prof = profiles_from_dataset(
-        ds,
-        default_distances(ds["x"].values, window) if distances is None else distances,
-        variable=variable,
-        window=window,
-    )
+    prof = _profiles_at(ds, distances, variable, options.window)
     table = width_table(
         prof["z"].values,
         prof.values,
@@ -224,13 +226,7 @@ def shift_factor_from_dataset(
     medium = medium_from_dataset(ds)
     if medium.scattering <= 0:
         raise ValueError("the dataset's medium has scattering = 0; the shift/factor fit needs b > 0")
-    window = options.window
-    prof = profiles_from_dataset(
-        ds,
-        default_distances(ds["x"].values, window) if distances is None else distances,
-        variable=variable,
-        window=window,
-    )
+    prof = _profiles_at(ds, distances, variable, options.window)
     w1 = w1_squared if w1_squared is not None else _w1_for(medium, theta2)
     return shift_factor_from_profiles(
         prof["distance"].values,

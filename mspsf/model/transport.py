@@ -395,7 +395,9 @@ def _conjugate_pairs(lam2: NDArray[np.complex128]) -> tuple[NDArray[np.complex12
     first = np.flatnonzero(lam2.imag > 0)
     lone = lam2.imag == 0
     if np.any(lam2.real[lone] <= 0) or np.any(lam2[first + 1] != np.conj(lam2[first])):
-        raise RuntimeError("the slab's eigenvalues are not positive or conjugate pairs: a mode does not decay")
+        raise RuntimeError(
+            "the slab's eigenvalues are not positive or conjugate pairs: a mode does not decay"
+        )
     return np.sqrt(lam2.astype(complex)), first
 
 
@@ -414,7 +416,9 @@ def _from_real_basis(w: NDArray[np.float64], first: NDArray[np.int64]) -> NDArra
     return out
 
 
-def _solve_paired(matrix: NDArray[np.complex128], rhs: NDArray[np.float64], first: NDArray[np.int64]):
+def _solve_paired(
+    matrix: NDArray[np.complex128], rhs: NDArray[np.float64], first: NDArray[np.int64]
+) -> NDArray[np.complex128]:
     """``matrix^-1 rhs`` for a real ``rhs`` and a complex ``matrix`` whose columns are real or conjugate
     pairs (j, j + 1), so the solution is real or conjugate on the same pairs: the real system in
     ``Re a_j, Im a_j`` (``M_j a_j + conj(M_j) conj(a_j) = 2 Re M_j Re a_j - 2 Im M_j Im a_j``), one real

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import mspsf.cli
 import mspsf.mc
 import mspsf.mc.mitsuba_export
 import mspsf.render.renderer
@@ -204,6 +205,22 @@ def test_update_reference_from_few_photons_warns_before_work(capsys, tmp_path, m
     assert "warning: --update-reference from 1.0e+05 photons per b, fewer than the reference's 3e+07" in err
 
 
+def test_the_update_checks_every_input_before_it_announces_its_target(capsys, tmp_path):
+    """A bad --workers or --reports is refused before --update-reference says what it will rewrite (or
+    creates the target's folder)."""
+    target = tmp_path / "new" / "t.toml"
+    update = [*VALIDATE, "--update-reference", "--reference", str(target)]
+    _refused(capsys, [*update, "--workers", "0"], "--workers = 0")
+    _refused(capsys, [*update, "--reports", f"{UNWRITABLE}/r"], "--reports")
+    assert not target.parent.exists()
+
+
+def test_the_check_job_does_not_take_the_update():
+    args = mspsf.cli.build_parser().parse_args(["validate", "--update-reference"])
+    with pytest.raises(ValueError, match="--update-reference is its own job"):
+        mspsf.runs.validate_job.main_validate(args)
+
+
 def test_update_reference_needs_a_path_where_the_package_is_not_writable(capsys, monkeypatch):
     monkeypatch.setattr(mspsf.runs.reference_update, "REFERENCE_FILE", Path("/proc/x/reference.toml"))
     _refused(capsys, [*VALIDATE, "--update-reference"], "is not writable", "give --reference PATH")
@@ -219,6 +236,7 @@ def test_update_reference_needs_a_path_where_the_package_is_not_writable(capsys,
         (["validate", "--seed", "-3"], "--seed = -3"),
         (["validate", "--batches", "2"], "--batches = 2"),
         (["validate", "--calibration-runs", "3"], "--calibration-runs goes with --update-reference"),
+        (["validate", "--calibration-runs", "20"], "--calibration-runs goes with --update-reference"),
         (["validate", "--update-reference", "--calibration-runs", "1"], "--calibration-runs = 1"),
         (["validate", "-b", "0.2", "-1"], "--scatterings"),
         (["render-report", "--scenes", ""], "--scenes = ''"),

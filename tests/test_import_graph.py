@@ -113,9 +113,9 @@ def test_nothing_below_the_orchestration_imports_it():
     assert upward == [], f"imports up to mspsf.runs: {upward}"
 
 
-VALIDATION_JOB = "mspsf.runs.validate_job"
-"""The command ``mspsf validate``: its imports within ``validate`` and ``runs`` are the path from
-stored batches to the verdict (issue 22)."""
+VALIDATION_JOBS = ("mspsf.runs.validate_job", "mspsf.runs.reference_update")
+"""The command ``mspsf validate`` (the check, and ``--update-reference``): their imports within
+``validate`` and ``runs`` are the path from stored batches to the verdict (issue 22)."""
 MAX_PARAMETERS = 6
 """The most parameters a function on that path takes besides ``self``, ``cls`` and ``options`` (the
 frozen options object that carries every setting)."""
@@ -165,8 +165,11 @@ def test_no_function_on_the_validation_path_takes_more_than_six_parameters():
     on two that handed their ``**kwargs`` on (transport_fwhm_for_dataset, with_refit_intervals)."""
     modules, graph = _modules(), _graph()
     path = sorted(
-        m for m in _closure(VALIDATION_JOB, graph) if m.startswith(("mspsf.validate", "mspsf.runs"))
+        m
+        for job in VALIDATION_JOBS
+        for m in _closure(job, graph)
+        if m.startswith(("mspsf.validate", "mspsf.runs"))
     )
-    assert len(path) > 20 and "mspsf.validate.shift_factor" in path  # the closure is the real one
+    assert len(path) > 20 and {"mspsf.validate.shift_factor", "mspsf.validate.reference_making"} <= set(path)
     long = [line for name in path for line in _long_signatures(modules[name])]
     assert long == [], f"functions with more than {MAX_PARAMETERS} parameters: {long}"

@@ -22,7 +22,7 @@ from mspsf import cli_checks
 from mspsf import validate as va
 from mspsf.runs.analysis_pool import AnalysisPool
 from mspsf.runs.interval_coverage import seed_measurements
-from mspsf.runs.validate_job import config_from_args, run_validation
+from mspsf.runs.validate_job import CALIBRATION_RUNS, checked_inputs, config_from_args, run_validation
 from mspsf.runs.validation import QUICK_PHOTONS, REFERENCE_FILE, REFERENCE_PHOTONS, ValidationConfig
 from mspsf.store import Store
 from mspsf.validate.reference_making import (
@@ -87,8 +87,8 @@ def reference_entries(
     where the reference has no value, where the quick default (or this run's photon count, if smaller)
     is predicted not to resolve them (checked from the photon count that does), or where the
     calibration runs show it cannot be trusted to
-    (:func:`mspsf.validate.reference_file.reference_entries_from_measured`). A calibration run that fails the
-    check silences nothing: it counts as a false alarm."""
+    (:func:`mspsf.validate.reference_making.reference_entries_from_measured`). A calibration run that
+    fails the check silences nothing: it counts as a false alarm."""
     source = va.Source(run_id, config.photons, dt.date.today().isoformat(), code_version())
     return reference_entries_from_measured(
         measured,
@@ -105,8 +105,9 @@ def false_alarm_lines(
     config: ValidationConfig,
 ) -> list[str]:
     """The new reference file's false alarms on its calibration runs: a count, then one line per run
-    with a failure (:func:`mspsf.validate.regression.calibration_failures`), then the entries whose runs
-    scatter beyond their errors or sit off the reference (:func:`mspsf.validate.calibration_warnings`)."""
+    with a failure (:func:`mspsf.validate.reference_making.calibration_failures`), then the entries
+    whose runs scatter beyond their errors or sit off the reference
+    (:func:`mspsf.validate.reference_making.calibration_warnings`)."""
     if not calibration:
         return []
     failures = calibration_failures(
@@ -150,17 +151,17 @@ def main_update_reference(args: argparse.Namespace) -> int:
     wrote, else 1. Every input is checked before any work."""
     if args.no_check:
         raise ValueError("--no-check does not go with --reference or --update-reference; give one of them")
-    if args.calibration_runs == 1 or not 0 <= args.calibration_runs <= 100:
-        raise ValueError(f"--calibration-runs = {args.calibration_runs} is not valid; valid: 0 or 2-100")
+    runs = CALIBRATION_RUNS if args.calibration_runs is None else args.calibration_runs
+    if runs == 1 or not 0 <= runs <= 100:
+        raise ValueError(f"--calibration-runs = {runs} is not valid; valid: 0 or 2-100")
     config = config_from_args(args)
+    inputs = checked_inputs(args)
     target = _reference_target(args, config)
 
     def make_references(
         measured: dict[str, va.Estimate], run_id: str, store: Store, pool: AnalysisPool
     ) -> tuple[dict[str, va.ReferenceEntry], str]:
-        calibration = calibration_runs(
-            config, args.calibration_runs, store, args.backend, not args.quiet, pool
-        )
+        calibration = calibration_runs(config, runs, store, args.backend, not args.quiet, pool)
         references = reference_entries(measured, config, run_id, calibration)
         write_reference_file(target, references)
         lines = [
@@ -169,4 +170,4 @@ def main_update_reference(args: argparse.Namespace) -> int:
         ]
         return references, "\n".join(lines)
 
-    return run_validation(args, config, make_references, calibration_runs=args.calibration_runs)
+    return run_validation(args, config, inputs, make_references, calibration_runs=runs)

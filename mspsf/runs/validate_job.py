@@ -20,6 +20,7 @@ import math
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -88,9 +89,9 @@ def add_validate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--calibration-runs",
         type=int,
-        default=CALIBRATION_RUNS,
+        default=None,
         help="with --update-reference: independent runs at the quick default's photon count whose "
-        "scatter decides which entries are informational (0: none, else >= 2)",
+        f"scatter decides which entries are informational (0: none, else 2-100; default {CALIBRATION_RUNS})",
     )
     parser.add_argument("--backend", choices=["llvm", "cuda"], default=None)
     parser.add_argument(
@@ -397,38 +398,25 @@ def _load_references(
 
 
 ReferenceStep = Callable[
-    [dict[str, va.Estimate], str, AnalysisPool], tuple[dict[str, va.ReferenceEntry], str]
+    [dict[str, va.Estimate], str, Store, AnalysisPool], tuple[dict[str, va.ReferenceEntry] | None, str]
 ]
 """What a job does with the run's quantities before the check: ``(measured, run_id, store, pool) ->
-(references, note)``: the references to check against and the report's line about them."""
+(references, note)``: the references to check against (None: no check) and the report's line about
+them."""
 
 
-def main_validate(args: argparse.Namespace) -> int:
-    """Run ``mspsf validate`` (without ``--update-reference``); returns 0 when the run passes
-    (:data:`PASS_MEANING`), else 1. Every input is checked before any work."""
-    if args.no_check and args.reference is not None:
-        raise ValueError("--no-check does not go with --reference or --update-reference; give one of them")
-    if args.calibration_runs != CALIBRATION_RUNS:
-        raise ValueError("--calibration-runs goes with --update-reference only")
-    config = config_from_args(args)
-    if args.no_check:
-        return run_validation(
-            args, config, lambda *_: ({}, "Not checked against reference values (--no-check).")
-        )
-    reference_name, references = _load_references(args, config)
-    _say_unresolved(references, config.photons)
-    note = f"References from {reference_name} ({len(references)} quantities for the b values of this run)."
-    return run_validation(args, config, lambda *_: (references, note))
+@dataclass(frozen=True)
+class JobInputs:
+    """The job's checked inputs: its worker processes, its store and its reports folder."""
+
+    workers: int
+    store: Store
+    reports: Path
 
 
-def run_validation(
-    args: argparse.Namespace, config: ValidationConfig, references: ReferenceStep, calibration_runs: int = 0
-) -> int:
-    """The job: the Monte Carlo (or its stored batches), the analysis, ``references`` (which may run
-    more: the calibration runs of ``--update-reference``, ``calibration_runs`` of them, in the job's
-    estimate), the check (none with ``--no-check``), the report and the verdict line; 0 on a pass."""
-    from mspsf.reports.html import write_report
-
+def checked_inputs(args: argparse.Namespace) -> JobInputs:
+    """``--workers`` / ``--scheduler``, ``--store`` and ``--reports``, checked before any work (a folder
+    is created and written to, a scheduler reached); ValueError naming the option."""
     workers = (
         default_workers() if args.workers is None else cli_checks.count(args.workers, "--workers", high=256)
     )
@@ -437,21 +425,60 @@ def run_validation(
             raise ValueError("give --workers (processes here) or --scheduler (a Dask cluster), not both")
         cli_checks.scheduler(args.scheduler)
     store = Store(cli_checks.store_folder(args.store))
-    reports = cli_checks.writable_folder(args.reports, "--reports")
-    run_dir = claim_run_folder(reports, content_key(config.to_dict())[:8])
+    return JobInputs(workers, store, cli_checks.writable_folder(args.reports, "--reports"))
+
+
+def main_validate(args: argparse.Namespace) -> int:
+    """Run ``mspsf validate`` (the check; ``--update-reference`` is
+    :func:`mspsf.runs.reference_update.main_update_reference`); returns 0 when the run passes
+    (:data:`PASS_MEANING`), else 1. Every input is checked before any work."""
+    if args.update_reference:
+        raise ValueError(
+            "--update-reference is its own job: mspsf.runs.reference_update.main_update_reference "
+            "(the mspsf command sends it there)"
+        )
+    if args.no_check and args.reference is not None:
+        raise ValueError("--no-check does not go with --reference or --update-reference; give one of them")
+    if args.calibration_runs is not None:
+        raise ValueError("--calibration-runs goes with --update-reference only")
+    config = config_from_args(args)
+    inputs = checked_inputs(args)
+    if args.no_check:
+        unchecked = "Not checked against reference values (--no-check)."
+        return run_validation(args, config, inputs, lambda *_: (None, unchecked))
+    reference_name, references = _load_references(args, config)
+    _say_unresolved(references, config.photons)
+    note = f"References from {reference_name} ({len(references)} quantities for the b values of this run)."
+    return run_validation(args, config, inputs, lambda *_: (references, note))
+
+
+def run_validation(
+    args: argparse.Namespace,
+    config: ValidationConfig,
+    inputs: JobInputs,
+    references: ReferenceStep,
+    calibration_runs: int = 0,
+) -> int:
+    """The job on checked ``inputs``: the Monte Carlo (or its stored batches), the analysis,
+    ``references`` (which may run more: the ``calibration_runs`` of ``--update-reference``, counted in the
+    job's estimate), the check, the report and the verdict line; 0 on a pass."""
+    from mspsf.reports.html import write_report
+
+    store = inputs.store
+    run_dir = claim_run_folder(inputs.reports, content_key(config.to_dict())[:8])
     job_budget.announce(job_estimate(config, store, calibration_runs), go_on=args.yes)
     start = time.perf_counter()
     progress = not args.quiet
-    with AnalysisPool(workers, args.scheduler) as pool:  # workers start while the Monte Carlo runs
+    with AnalysisPool(inputs.workers, args.scheduler) as pool:  # workers start while the Monte Carlo runs
         runs = simulate_all(config, store, args.backend, progress=progress, client=pool.client)
         result = analyse(config, runs, args.backend, progress=progress, store=store, pool=pool)
         entries, note = references(result.measured, run_dir.name, store, pool)
         checks = (
             []
-            if args.no_check
+            if entries is None
             else va.check(result.measured, entries, run_dof=config.batches - 1, photons=config.photons)
         )
-        summary = _summary(config, run_dir.name, result, checks, entries, note)
+        summary = _summary(config, run_dir.name, result, checks, entries or {}, note)
         summary["seconds"] = time.perf_counter() - start
         result.dataset.to_netcdf(run_dir / "analysis.nc", engine="h5netcdf")
         report = write_report(run_dir, summary, result.dataset, progress=progress, map_pieces=pool.map)

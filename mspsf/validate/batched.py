@@ -147,7 +147,7 @@ def width_table(
         Dimension ``distance``. For each statistic ``s``: ``s`` (value of the batch mean), ``s_low``,
         ``s_high``, ``s_stderr`` (jackknife standard error) and ``s_reason`` (empty string when fine);
         attributes give units, the confidence level, the method, the batch count and the settings.
-        With fewer than 3 batches the intervals are NaN and the reason says so.
+        With one batch the intervals are NaN and the reason says so.
 
     Examples
     --------
@@ -247,7 +247,7 @@ def shift_factor_from_profiles(
 ) -> ShiftFactorFit:
     """FWHM of batched profiles at each distance, the s0/k fit, and its interval over batches.
 
-    The FWHM at each distance is that of the batch-mean profile; with >= 3 batches its standard error
+    The FWHM at each distance is that of the batch-mean profile; with >= 2 batches its standard error
     from the replicates weights the fit (``options.fit_weighted``), and the whole chain (mean profile ->
     FWHM -> fit) is repeated for each delete-one replicate to give ``s0_interval`` and ``k_interval``.
     ``options.weights="relative"`` weights each FWHM by ``f FWHM`` alone (where its replicates are finite), so
@@ -272,7 +272,7 @@ def shift_factor_from_profiles(
     Returns
     -------
     ShiftFactorFit
-        With ``s0_interval`` / ``k_interval`` (NaN interval and a reason below 3 batches).
+        With ``s0_interval`` / ``k_interval`` (NaN interval and a reason for one batch).
 
     Examples
     --------
@@ -323,7 +323,7 @@ def attenuation_from_batches(
 ) -> AttenuationFit:
     """The c_eff fit of the batch-mean axial energy density, with its interval over batches.
 
-    With >= 3 batches the fit is weighted (``options.attenuation_weighted``) by the standard error of
+    With >= 2 batches the fit is weighted (``options.attenuation_weighted``) by the standard error of
     the mean at each distance (``std / sqrt(n_batches)``) and each delete-one replicate is refitted over
     the central fit's range (``options.decades``: the default range rule).
     See :func:`mspsf.validate.attenuation.fit_attenuation` for the model, the parameters and the range rule.

@@ -108,7 +108,7 @@ def standard_error(
 Statistic = Callable[[NDArray[np.float64]], Any]
 """An estimator on one profile (its bins bound beforehand): ``f(profile) -> Estimate`` or a float; one
 that returns a tuple of them fills the columns its key names (a tuple of names), from one evaluation."""
-MIN_BATCHES = 3
+MIN_BATCHES = 2
 """The fewest batches that give a jackknife interval."""
 
 
@@ -160,18 +160,17 @@ def jackknife_table(
     n, rows = batches.shape[:2]
     central = batches.mean(axis=0)
     means = list(replicate_means(batches)) if replicates and n >= MIN_BATCHES else []
+    names = [name for key in statistics for name in (key if isinstance(key, tuple) else (key,))]
+    if len(set(names)) != len(names):
+        raise ValueError(f"statistics name a column twice: {names}")
     table: dict[str, JackknifeColumn] = {}
     for key, statistic in statistics.items():
-        names = key if isinstance(key, tuple) else (key,)
-        centres = [_evaluate(statistic, central[j], len(names)) for j in range(rows)]
+        centres = [_evaluate(statistic, central[j], key) for j in range(rows)]
+        width = len(key) if isinstance(key, tuple) else 1
         reps = np.array(
-            [
-                [[as_scalar(v)[0] for v in _evaluate(statistic, m[j], len(names))] for j in range(rows)]
-                for m in means
-            ]
-        )
-        reps = reps.reshape(len(means), rows, len(names))
-        for k, name in enumerate(names):
+            [[[as_scalar(v)[0] for v in _evaluate(statistic, m[j], key)] for j in range(rows)] for m in means]
+        ).reshape(len(means), rows, width)
+        for k, name in enumerate(key if isinstance(key, tuple) else (key,)):
             estimates = tuple(
                 _with_interval(centres[j][k], reps[:, j, k], level, n if replicates else None)
                 for j in range(rows)
@@ -180,9 +179,16 @@ def jackknife_table(
     return table
 
 
-def _evaluate(statistic: Statistic, profile: NDArray[np.float64], count: int) -> tuple[Any, ...]:
+def _evaluate(
+    statistic: Statistic, profile: NDArray[np.float64], key: str | tuple[str, ...]
+) -> tuple[Any, ...]:
+    """The statistic's values on one profile, one per name of ``key``."""
     result = statistic(profile)
-    return tuple(result) if count > 1 else (result,)
+    if not isinstance(key, tuple):
+        return (result,)
+    if not isinstance(result, tuple | list) or len(result) != len(key):
+        raise ValueError(f"the statistic of {key} returned {result!r}; expected {len(key)} values")
+    return tuple(result)
 
 
 def _with_interval(centre: Any, replicates: NDArray[np.float64], level: float, n: int | None) -> Estimate:

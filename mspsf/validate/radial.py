@@ -712,10 +712,21 @@ def radial_width_table(
     statistics: Sequence[str] | Mapping[str, Statistic] = tuple(RADIAL_STATISTICS),
     level: float = 0.95,
 ) -> dict[str, Estimate]:
-    """Each statistic of the batch-mean profile ``density_batches`` (shape ``(B, nr)``, one profile per
-    independent seed batch) with its delete-one jackknife interval over the batches
-    (:func:`mspsf.validate.jackknife.jackknife_table`; coverage measured in ``docs/radial_widths.md``:
-    the naive FWHM, a non-smooth statistic, is not covered reliably)."""
+    """Each statistic of the batch-mean profile with its delete-one jackknife interval over the batches.
+
+    ``density_batches`` has shape ``(B, nr)``: one profile per independent seed batch. For each
+    statistic ``value = stat(mean of all batches)``, ``theta_i = stat(mean of all batches but i)``,
+    ``stderr = sqrt((B - 1) / B sum_i (theta_i - mean theta)^2)``, interval ``value -+ t_{B-1} stderr``
+    (:func:`mspsf.validate.jackknife.jackknife_table`). Coverage measured on synthetic runs:
+    ``docs/radial_widths.md`` (the naive FWHM, a non-smooth statistic, is not covered reliably).
+
+    Parameters
+    ----------
+    statistics
+        Names from :data:`RADIAL_STATISTICS`, or a mapping of names to ``f(r_edges, density)``.
+    level
+        Probability content of the intervals.
+    """
     edges = _check_edges(r_edges)
     batches = np.asarray(density_batches, dtype=np.float64)
     if batches.ndim != 2 or batches.shape[1] != edges.size - 1:

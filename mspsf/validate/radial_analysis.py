@@ -14,7 +14,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import xarray as xr
@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from mspsf.scene import Medium
 from mspsf.validate.batched import fit_errors
-from mspsf.validate.estimate import estimate_columns
+from mspsf.validate.estimate import Estimate, estimate_columns
 from mspsf.validate.jackknife import jackknife_table
 from mspsf.validate.options import DEFAULT_ERROR_FLOOR, DEFAULT_MIN_MFP, FitWeights
 from mspsf.validate.radial import fwhm_conditioning, fwhm_smooth, radial_estimators
@@ -199,7 +199,8 @@ def radial_shift_factor(
 
     Each FWHM's error is :func:`mspsf.validate.batched.fit_errors` of its jackknife error (that of
     ``weights_from`` when given, e.g. a curve computed without replicates fitted with another's
-    errors) under ``options.weights``; with replicates
+    errors) under ``options.weights``; a curve with neither (one batch) is fitted unweighted, without
+    intervals; with replicates
     the fit is repeated on the widths of every delete-one replicate with the same weights and range,
     and the jackknife of those refits gives ``s0_interval`` / ``k_interval`` (named so for
     :meth:`ShiftFactorFit.quantities`; their method says ``jackknife-t``).
@@ -207,16 +208,22 @@ def radial_shift_factor(
     from mspsf.model import mean_square_angle
 
     options = curve.options
+    alone = weights_from is None and curve.replicates.shape[0] == 0
     se = (weights_from or curve).stderr
-    err = fit_errors(se, curve.value, options.relative_error_floor, options.weights)
+    err = None if alone else fit_errors(se, curve.value, options.relative_error_floor, options.weights)
     th2 = mean_square_angle(medium.phase) if theta2 is None else theta2
     w1 = raw_spread_variance(medium.absorption, medium.scattering, th2)
     fit = fit_shift_factor(
         curve.distance, curve.value, err, scattering=medium.scattering, w1_squared=w1, options=options
     )
+    if alone:
+        reason = fit.reason or "no interval: the curve has no leave-one-out replicates (one batch)"
+        return replace(
+            fit,
+            s0_interval=Estimate(fit.s0.value, reason=reason),
+            k_interval=Estimate(fit.k.value, reason=reason),
+        )
     if not fit.ok or curve.replicates.shape[0] == 0:
         return fit
     note = f"fit of the smooth-core FWHM of {options.label}"
-    return with_refit_intervals(
-        fit, curve.distance, curve.replicates, err, what="jackknife refits", note=note, options=options
-    )
+    return with_refit_intervals(fit, curve.distance, curve.replicates, err, note=note, options=options)

@@ -195,7 +195,7 @@ def reference_entries_from_measured(
       below the limit).
 
     Nothing else makes an entry informational: what else the calibration runs show
-    (:func:`calibration_warnings`) or fail (:func:`mspsf.validate.regression.calibration_failures`)
+    (:func:`calibration_warnings`) or fail (:func:`calibration_failures`)
     is reported, never silenced.
 
     >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")

@@ -378,23 +378,22 @@ def with_refit_intervals(
     replicates: ArrayLike,
     fwhm_err: ArrayLike | None,
     *,
-    what: str = "jackknife replicates",
     note: str = "",
     options: FitSettings = SlabOptions(),
 ) -> ShiftFactorFit:
     """``fit`` (the s0/k fit of the combined batches' widths) with the delete-one jackknife intervals
     of its refits: :func:`fit_shift_factor` repeated on each row of ``replicates`` (the widths of one
     delete-one replicate at ``distance``, mm) with the same errors, b, w1^2, fit range and ``options``;
-    ``what`` and ``note`` go to :func:`mspsf.validate.jackknife.jackknife_interval`."""
+    ``note`` goes to :func:`mspsf.validate.jackknife.jackknife_interval`."""
     settings = {"scattering": fit.scattering, "w1_squared": fit.w1_squared, "fit_range": fit.fit_range}
     refits = [fit_shift_factor(distance, row, fwhm_err, options=options, **settings) for row in replicates]
     level = options.level
     return replace(
         fit,
         s0_interval=jackknife_interval(
-            fit.s0.value, [f.s0.value for f in refits], level=level, what=what, note=note
+            fit.s0.value, [f.s0.value for f in refits], level=level, what="leave-one-out refits", note=note
         ),
         k_interval=jackknife_interval(
-            fit.k.value, [f.k.value for f in refits], level=level, what=what, note=note
+            fit.k.value, [f.k.value for f in refits], level=level, what="leave-one-out refits", note=note
         ),
     )

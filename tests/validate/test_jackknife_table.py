@@ -64,7 +64,7 @@ def test_a_tuple_key_fills_each_named_column_from_one_evaluation():
 
 def test_what_has_no_interval_says_why():
     """A NaN central value keeps its reason; a NaN replicate leaves the value without an interval and
-    counts them; fewer than 3 batches say so; ``replicates=False`` gives values only; a note stays."""
+    counts them; one batch says so; ``replicates=False`` gives values only; a note stays."""
     batches = np.random.default_rng(7).normal(1.0, 0.1, size=(5, 1, 4))
 
     def failing(p):
@@ -82,9 +82,9 @@ def test_what_has_no_interval_says_why():
     assert not only_central["s"].estimates[0].has_interval
     assert only_central["s"].estimates[0].reason == "5 of 5 leave-one-out replicates are NaN: no interval"
 
-    two = jackknife_table(batches[:2], {"s": lambda p: float(p.sum())})
-    assert two["s"].estimates[0].reason == "2 batches: no interval (the jackknife needs >= 3)"
-    assert two["s"].replicates.shape == (0, 1)
+    one = jackknife_table(batches[:1], {"s": lambda p: float(p.sum())})
+    assert one["s"].estimates[0].reason == "1 batch: no interval (the jackknife needs >= 2)"
+    assert one["s"].replicates.shape == (0, 1)
     quiet = jackknife_table(batches, {"s": lambda p: float(p.sum())}, replicates=False)
     assert quiet["s"].estimates[0].ok and not quiet["s"].estimates[0].has_interval
     assert quiet["s"].estimates[0].reason == ""
@@ -93,3 +93,29 @@ def test_what_has_no_interval_says_why():
 def test_a_table_needs_batches_rows_and_bins():
     with pytest.raises(ValueError, match="expected \\(batches, rows, bins\\)"):
         jackknife_table(np.ones((4, 5)), {"s": lambda p: 1.0})
+
+
+def test_a_one_name_tuple_and_a_wrong_count_of_values():
+    """A one-name tuple key unpacks its one value (the slab table asked for the Gaussian sigma alone
+    crashed on it once); a statistic returning another count than its key names, or two keys naming one
+    column, is refused."""
+    batches = np.random.default_rng(9).normal(1.0, 0.1, size=(4, 2, 5))
+    one = jackknife_table(batches, {("a",): lambda p: (float(p.sum()),)})
+    plain = jackknife_table(batches, {"a": lambda p: float(p.sum())})
+    assert one["a"].values.tolist() == plain["a"].values.tolist()
+    with pytest.raises(ValueError, match="expected 2 values"):
+        jackknife_table(batches, {("a", "b"): lambda p: (1.0,)})
+    with pytest.raises(ValueError, match="name a column twice"):
+        jackknife_table(batches, {"a": lambda p: 1.0, ("a", "b"): lambda p: (1.0, 2.0)})
+
+
+@pytest.mark.parametrize("statistic", ["gaussian_sigma", "missed_fraction"])
+def test_the_slab_table_gives_one_gaussian_statistic_alone_as_with_the_other(statistic):
+    from mspsf.validate.batched import width_table
+
+    z = np.linspace(-10, 10, 81)
+    batches = np.random.default_rng(2).normal(np.exp(-(z**2) / 8), 0.01, size=(5, 2, z.size))
+    alone = width_table(z, batches, [30.0, 60.0], statistics=[statistic])
+    both = width_table(z, batches, [30.0, 60.0], statistics=["gaussian_sigma", "missed_fraction"])
+    assert alone[statistic].values.tolist() == both[statistic].values.tolist()
+    assert alone[f"{statistic}_stderr"].values.tolist() == both[f"{statistic}_stderr"].values.tolist()

@@ -17,7 +17,8 @@ up with the load averages (1, 5, 15 min) before and after and whether the issue'
 
 ``--baseline TREE`` (a checkout of older code, e.g. ``git worktree add /tmp/wt HEAD``) times the
 solve of that tree's package beside this one's, alternating, each solve in a fresh process with the
-package first on its path, best of ``--repeats`` each, and prints the ratio (no Monte Carlo).
+package first on its path, best of ``--repeats`` each, and prints the ratios of the wall and of the
+process CPU seconds (no Monte Carlo).
 """
 
 from __future__ import annotations
@@ -91,8 +92,9 @@ def mc_half_widths(medium: Medium, photons: int) -> tuple[np.ndarray, float]:
     return out, seconds
 
 
-def solve_seconds(medium_name: str, tree: Path) -> float:
-    """Seconds of one solve (as :func:`solver_widths`) by the package of ``tree``, in a fresh process."""
+def solve_seconds(medium_name: str, tree: Path) -> tuple[float, float]:
+    """Wall and CPU seconds of one solve (as :func:`solver_widths`) by the package of ``tree``, in a
+    fresh process."""
     child = subprocess.run(
         [sys.executable, __file__, "--medium", medium_name, "--solve-once"],
         env={**os.environ, "PYTHONPATH": str(tree)},
@@ -100,25 +102,29 @@ def solve_seconds(medium_name: str, tree: Path) -> float:
         text=True,
         check=True,
     )
-    return float(child.stdout.split()[-1])
+    wall, cpu = child.stdout.split()[-2:]
+    return float(wall), float(cpu)
 
 
 def side_by_side(medium_name: str, baseline: Path, repeats: int) -> None:
-    """Alternating solves of ``baseline``'s package and this tree's; best of ``repeats`` each, the ratio."""
+    """Alternating solves of ``baseline``'s package and this tree's; best of ``repeats`` each, the ratios
+    of the wall seconds and of the process's CPU seconds (the less sensitive to the other jobs)."""
     trees = {"baseline": baseline.resolve(), "this tree": Path(__file__).resolve().parents[1]}
-    times: dict[str, list[float]] = {name: [] for name in trees}
+    times: dict[str, list[tuple[float, float]]] = {name: [] for name in trees}
     load_before = os.getloadavg()
     for _ in range(repeats):
         for name, tree in trees.items():
             times[name].append(solve_seconds(medium_name, tree))
+    best = {name: np.min(np.asarray(t), axis=0) for name, t in times.items()}
     for name, tree in trees.items():
-        listed = ", ".join(f"{t:.2f}" for t in times[name])
-        print(f"{name} ({tree}): best {min(times[name]):.2f} s (all {listed})")
+        listed = ", ".join(f"{w:.2f}/{c:.2f}" for w, c in times[name])
+        print(f"{name} ({tree}): best {best[name][0]:.2f} s wall, {best[name][1]:.2f} s CPU (all {listed})")
     loads = "/".join(f"{v:.1f}" for v in (*load_before, *os.getloadavg()))
-    ratio = min(times["baseline"]) / min(times["this tree"])
+    (old_wall, old_cpu), (new_wall, new_cpu) = best["baseline"], best["this tree"]
     print(
         f"RESULT transport solve ({medium_name}, all distances), alternating, best of {repeats}: baseline "
-        f"{min(times['baseline']):.2f} s, this tree {min(times['this tree']):.2f} s ({ratio:.2f}x faster); "
+        f"{old_wall:.2f} s ({old_cpu:.2f} s CPU), this tree {new_wall:.2f} s ({new_cpu:.2f} s CPU): "
+        f"{old_wall / new_wall:.2f}x faster ({old_cpu / new_cpu:.2f}x in CPU); "
         f"load before/after (1/5/15 min) {loads}"
     )
 
@@ -136,7 +142,9 @@ def main() -> int:
     args = parser.parse_args()
     medium = ALL_MEDIA[args.medium]
     if args.solve_once:
-        print(solver_widths(medium, TransportDiscretisation.for_medium(medium))[1])
+        cpu = time.process_time()
+        wall = solver_widths(medium, TransportDiscretisation.for_medium(medium))[1]
+        print(wall, time.process_time() - cpu)
         return 0
     if args.baseline is not None:
         side_by_side(args.medium, args.baseline, args.repeats)

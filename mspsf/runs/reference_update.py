@@ -22,7 +22,13 @@ from mspsf import cli_checks
 from mspsf import validate as va
 from mspsf.runs.analysis_pool import AnalysisPool
 from mspsf.runs.interval_coverage import seed_measurements
-from mspsf.runs.validate_job import CALIBRATION_RUNS, checked_inputs, config_from_args, run_validation
+from mspsf.runs.validate_job import (
+    CALIBRATION_RUNS,
+    NO_CHECK_CONFLICT,
+    checked_inputs,
+    config_from_args,
+    run_validation,
+)
 from mspsf.runs.validation import QUICK_PHOTONS, REFERENCE_FILE, REFERENCE_PHOTONS, ValidationConfig
 from mspsf.store import Store
 from mspsf.validate.reference_making import (
@@ -150,7 +156,7 @@ def main_update_reference(args: argparse.Namespace) -> int:
     """Run ``mspsf validate --update-reference``: 0 when the run passes the check against the file it
     wrote, else 1. Every input is checked before any work."""
     if args.no_check:
-        raise ValueError("--no-check does not go with --reference or --update-reference; give one of them")
+        raise ValueError(NO_CHECK_CONFLICT)
     runs = CALIBRATION_RUNS if args.calibration_runs is None else args.calibration_runs
     if runs == 1 or not 0 <= runs <= 100:
         raise ValueError(f"--calibration-runs = {runs} is not valid; valid: 0 or 2-100")

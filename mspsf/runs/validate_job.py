@@ -135,6 +135,8 @@ CALIBRATION_RUNS = 20
 """Independent quick-default runs ``--update-reference`` measures: entries they do not resolve (or whose
 errors they show to understate the scatter) are informational with the reason; a run that fails the new
 file's check is a false alarm, counted and printed, never silenced (the target: at most 2 of 20)."""
+NO_CHECK_CONFLICT = "--no-check does not go with --reference or --update-reference; give one of them"
+"""The refusal of ``--no-check`` beside a reference file to read or write."""
 REGRESSION_SECTION = "The regression check: this run against the reference run"
 """Title of the report section with the regression check (printed to the terminal too)."""
 PASS_MEANING = (
@@ -438,7 +440,7 @@ def main_validate(args: argparse.Namespace) -> int:
             "(the mspsf command sends it there)"
         )
     if args.no_check and args.reference is not None:
-        raise ValueError("--no-check does not go with --reference or --update-reference; give one of them")
+        raise ValueError(NO_CHECK_CONFLICT)
     if args.calibration_runs is not None:
         raise ValueError("--calibration-runs goes with --update-reference only")
     config = config_from_args(args)

@@ -299,12 +299,7 @@ def shift_factor_from_profiles(
     kwargs = {"scattering": scattering, "w1_squared": w1_squared, "options": options}
     if widths["fwhm"].replicates.shape[0] == 0:
         fit = fit_shift_factor(s, central_fwhm, None, fit_range=fit_range, **kwargs)
-        reason = fit.reason or too_few_batches(p.shape[0])
-        return replace(
-            fit,
-            s0_interval=Estimate(fit.s0.value, reason=reason),
-            k_interval=Estimate(fit.k.value, reason=reason),
-        )
+        return fit.without_batch_intervals(too_few_batches(p.shape[0]))
     err = fit_errors(widths["fwhm"].stderr, central_fwhm, options.relative_error_floor, options.weights)
     if not options.fit_weighted:
         err = None

@@ -14,7 +14,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from mspsf.scene import Medium
 from mspsf.validate.batched import fit_errors
-from mspsf.validate.estimate import Estimate, estimate_columns
+from mspsf.validate.estimate import estimate_columns
 from mspsf.validate.jackknife import jackknife_table
 from mspsf.validate.options import DEFAULT_ERROR_FLOOR, DEFAULT_MIN_MFP, FitWeights
 from mspsf.validate.radial import fwhm_conditioning, fwhm_smooth, radial_estimators
@@ -217,11 +217,8 @@ def radial_shift_factor(
         curve.distance, curve.value, err, scattering=medium.scattering, w1_squared=w1, options=options
     )
     if alone:
-        reason = fit.reason or "no interval: the curve has no leave-one-out replicates (one batch)"
-        return replace(
-            fit,
-            s0_interval=Estimate(fit.s0.value, reason=reason),
-            k_interval=Estimate(fit.k.value, reason=reason),
+        return fit.without_batch_intervals(
+            "no interval: the curve has no leave-one-out replicates (one batch)"
         )
     if not fit.ok or curve.replicates.shape[0] == 0:
         return fit

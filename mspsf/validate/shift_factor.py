@@ -181,6 +181,16 @@ class ShiftFactorFit:
         """The shift in mm, s0 / b."""
         return self.s0.value / self.scattering
 
+    def without_batch_intervals(self, reason: str) -> ShiftFactorFit:
+        """This fit with its batch intervals left out (one batch, no replicates): ``s0_interval`` and
+        ``k_interval`` carry the values and the fit's own reason, else ``reason``."""
+        why = self.reason or reason
+        return replace(
+            self,
+            s0_interval=Estimate(self.s0.value, reason=why),
+            k_interval=Estimate(self.k.value, reason=why),
+        )
+
     def predict(self, distance: ArrayLike) -> NDArray[np.float64]:
         """The fitted FWHM curve at ``distance`` (mm), in mm."""
         if self.w1_squared is None or not self.ok:

@@ -1,8 +1,7 @@
-"""The root-mean-square width of one cross-section profile (z in mm, bin averages).
+"""The root-mean-square width (mm) of one cross-section profile: z in mm, values bin averages.
 
-* **rms width**: the square root of the second central moment, within an optional window around the
-  centre, with Sheppard's correction ``dz^2 / 12`` for bin averaging (so a pure Gaussian gives its
-  sigma). It weights the tails strongly, so it measures the wide component too.
+:func:`rms_width` returns an :class:`~mspsf.validate.estimate.Estimate`; the method (window, Sheppard's
+correction) is in docs/estimators.md.
 """
 
 from __future__ import annotations
@@ -26,32 +25,13 @@ def rms_width(
     center: float | None = None,
     sheppard: bool = True,
 ) -> Estimate:
-    """Root-mean-square lateral width (second central moment), mm.
+    """Root-mean-square lateral width (second central moment), mm, of ``profile`` on bin centres ``z`` (mm).
 
-    Parameters
-    ----------
-    z : array_like, shape (nz,)
-        Lateral bin centres, mm.
-    profile : array_like, shape (nz,)
-        The profile (bin averages); negative values (noise after a subtraction) are kept.
-    window : float, optional
-        Half-width in mm of the window around the centre (``|z - center| <= window``); default: the
-        whole profile. A window cuts the tails and so lowers the result (a Gaussian cut at 3 sigma
-        gives 0.986 sigma).
-    center : float, optional
-        The centre in mm (e.g. 0, the beam axis). Default: the centroid of the profile, recomputed once
-        inside the window.
-    sheppard : bool
-        Subtract ``dz^2 / 12`` (dz the median bin width) from the variance, the bias of bin averaging.
+    ``window`` (mm, optional): half-width kept around the centre, else the whole profile; ``center`` (mm):
+    default the centroid, recomputed once inside the window; ``sheppard``: subtract ``dz^2 / 12``. NaN
+    with a reason when the profile has no signal, the window holds < 3 bins or the variance is not
+    positive (negative bins are kept); ValueError for a window that is not > 0.
 
-    Returns
-    -------
-    Estimate
-        NaN with a reason when the profile has no signal, the window holds fewer than 3 bins, or the
-        variance is not positive.
-
-    Examples
-    --------
     >>> z = np.linspace(-20, 20, 401)
     >>> round(rms_width(z, np.exp(-(z**2) / (2 * 2.0**2)), sheppard=False).value, 4)
     2.0

@@ -1,13 +1,9 @@
 """`mspsf validate`: run the validation, check it against the reference run, write the report.
 
-The reference file (``mspsf/data/reference.toml``) holds every checked quantity of a high-photon
-reference run with its standard error. A run passes when it is the same as the reference run within
-both runs' statistics (:mod:`mspsf.validate.regression`: a Student-t test per quantity, Bonferroni
-over the entries, 5 % family-wise), when every entry is resolved or informational, and when the two
-Monte Carlo references and the volpath spot check agree. ``--update-reference`` writes the file from
-this run; entries it predicts unresolved at the quick default are marked informational with the
-prediction as the reason. Whether the paper's claims hold is reported, not checked: it does not change
-the exit code.
+Each quantity is checked against ``mspsf/data/reference.toml`` (a high-photon run's values and standard
+errors) by :mod:`mspsf.validate.regression`; the exit code is :data:`PASS_MEANING`'s. The paper's claims
+are reported, never checked. ``--update-reference``: :mod:`mspsf.runs.reference_update`. See
+docs/validation.md.
 """
 
 from __future__ import annotations
@@ -132,9 +128,7 @@ def config_from_args(args: argparse.Namespace) -> ValidationConfig:
 
 
 CALIBRATION_RUNS = 20
-"""Independent quick-default runs ``--update-reference`` measures: entries they do not resolve (or whose
-errors they show to understate the scatter) are informational with the reason; a run that fails the new
-file's check is a false alarm, counted and printed, never silenced (the target: at most 2 of 20)."""
+"""Default ``--calibration-runs``: quick-default runs whose scatter picks the informational entries."""
 NO_CHECK_CONFLICT = "--no-check does not go with --reference or --update-reference; give one of them"
 """The refusal of ``--no-check`` beside a reference file to read or write."""
 REGRESSION_SECTION = "The regression check: this run against the reference run"
@@ -180,9 +174,8 @@ EVERY_CLAIM_TEXT = (
 
 
 def claims_sections(claims: list[dict]) -> list[dict[str, Any]]:
-    """The report's two claim sections from the rows of :func:`mspsf.runs.claims.claims_rows`: the
-    compact table (:func:`mspsf.runs.claims.compact_rows`, the report's first screen) and every row
-    (folded in the report)."""
+    """The report's two claim sections from :func:`mspsf.runs.claims.claims_rows`' rows: the compact
+    table (:func:`mspsf.runs.claims.compact_rows`, the first screen) and every row (folded)."""
     compact = compact_rows(claims)
     columns = ["claim", "b [1/mm]", "paper", "measured", "verdict"]
     every = list(dict.fromkeys(key for row in claims for key in row))
@@ -349,8 +342,8 @@ def verdict_line(summary: dict[str, Any], report: Path) -> str:
 
 
 def _say_unresolved(references: dict[str, va.ReferenceEntry], photons: int) -> None:
-    """Before any work: the checked entries the reference file predicts unresolved at ``photons`` per b
-    (each fails the check), and the photons per b that would resolve them all."""
+    """Warn on stderr of the checked entries predicted unresolved (so failing) at ``photons`` per b,
+    and of the photons per b that resolve them all."""
     unresolved = predicted_unresolved(references, photons)
     if not unresolved:
         return
@@ -373,11 +366,8 @@ def _b_label(name: str) -> str | None:
 def _load_references(
     args: argparse.Namespace, config: ValidationConfig
 ) -> tuple[str, dict[str, va.ReferenceEntry]]:
-    """The reference file's name and its entries for the b values of this run, checked before any work.
-
-    A missing or malformed file is a ValueError naming it, and so is a run with a b value the file has
-    no references for (its quantities could not be checked; ``--no-check`` runs unchecked).
-    """
+    """The reference file's name and its entries for this run's b values, before any work; ValueError
+    naming the file when it is missing or malformed or lacks a b of the run."""
     with importlib.resources.as_file(REFERENCE_FILE) as default:
         path = default if args.reference is None else cli_checks.readable_file(args.reference, "--reference")
         try:
@@ -402,9 +392,8 @@ def _load_references(
 ReferenceStep = Callable[
     [dict[str, va.Estimate], str, Store, AnalysisPool], tuple[dict[str, va.ReferenceEntry] | None, str]
 ]
-"""What a job does with the run's quantities before the check: ``(measured, run_id, store, pool) ->
-(references, note)``: the references to check against (None: no check) and the report's line about
-them."""
+"""``(measured, run_id, store, pool) -> (references, note)``, run before the check: the references
+(None: no check) and the report's line about them."""
 
 
 @dataclass(frozen=True)
@@ -417,8 +406,8 @@ class JobInputs:
 
 
 def checked_inputs(args: argparse.Namespace) -> JobInputs:
-    """``--workers`` / ``--scheduler``, ``--store`` and ``--reports``, checked before any work (a folder
-    is created and written to, a scheduler reached); ValueError naming the option."""
+    """``--workers``/``--scheduler``, ``--store`` and ``--reports`` checked before any work (folder
+    written to, scheduler reached); ValueError naming the option."""
     workers = (
         default_workers() if args.workers is None else cli_checks.count(args.workers, "--workers", high=256)
     )
@@ -431,9 +420,8 @@ def checked_inputs(args: argparse.Namespace) -> JobInputs:
 
 
 def main_validate(args: argparse.Namespace) -> int:
-    """Run ``mspsf validate`` (the check; ``--update-reference`` is
-    :func:`mspsf.runs.reference_update.main_update_reference`); returns 0 when the run passes
-    (:data:`PASS_MEANING`), else 1. Every input is checked before any work."""
+    """Run ``mspsf validate`` (``--update-reference`` is :mod:`mspsf.runs.reference_update`'s):
+    0 on a pass (:data:`PASS_MEANING`), else 1; every input is checked before any work."""
     if args.update_reference:
         raise ValueError(
             "--update-reference is its own job: mspsf.runs.reference_update.main_update_reference "
@@ -461,9 +449,8 @@ def run_validation(
     references: ReferenceStep,
     calibration_runs: int = 0,
 ) -> int:
-    """The job on checked ``inputs``: the Monte Carlo (or its stored batches), the analysis,
-    ``references`` (which may run more: the ``calibration_runs`` of ``--update-reference``, counted in the
-    job's estimate), the check, the report and the verdict line; 0 on a pass."""
+    """The job on checked ``inputs``: Monte Carlo, analysis, ``references`` (which may run the
+    ``calibration_runs``, counted in the estimate), check, report and verdict line; 0 on a pass."""
     from mspsf.reports.html import write_report
 
     store = inputs.store

@@ -1,18 +1,9 @@
 """The Gaussian core of one cross-section profile and the share of the profile it misses.
 
-Takes the profiles of :mod:`mspsf.validate.half_maximum` (z in mm, bin averages). Choices, and why:
-
-* **Gaussian sigma**: least-squares fit (``scipy.optimize.curve_fit``) of a Gaussian on a constant
-  pedestal to the *core*: the contiguous bins around the peak down to ``SlabOptions.gaussian_floor``
-  (default 0.15) of the peak height, where the profile is "mostly Gaussian" (the paper); the wide,
-  low, non-Gaussian component dominates below ~10-20 % of the peak and would widen the fit. The
-  pedestal takes the wide component's nearly flat height under the core. With ``binned=True``
-  (default) the model is the Gaussian averaged over each bin (erf differences), so coarse binning does
-  not bias sigma.
-* **Missed fraction**: ``1 - (integral of the fitted Gaussian) / (integral of the profile)``, both
-  over the profile's whole z range, the pedestal not counted as Gaussian: the share of the profile the
-  Gaussian misses (the paper's wide low component). For a mixture of a core and a wide part of weight
-  f that is >= 5 times wider, it recovers f within about 0.01; for a pure Gaussian it is 0.
+:func:`gaussian_fit` fits a Gaussian on a constant pedestal to the bins around the peak of a profile
+(z in mm, bin averages, as :mod:`mspsf.validate.half_maximum` takes them); :func:`missed_fraction` (1)
+is the share of the profile outside that Gaussian, the paper's wide low component. Why the window, the
+pedestal and the bin-averaged model: ``docs/estimators.md``.
 """
 
 from __future__ import annotations
@@ -64,31 +55,12 @@ def _gauss_integral(lo: float, hi: float, amplitude: float, center: float, sigma
 
 @dataclass(frozen=True)
 class GaussianFit:
-    """A Gaussian ``amplitude * exp(-(z - center)^2 / (2 sigma^2))`` (+ pedestal) fitted to a core.
+    """A Gaussian ``amplitude exp(-(z - center)^2 / (2 sigma^2))`` (+ ``pedestal``) fitted to a core.
 
-    Attributes
-    ----------
-    sigma : Estimate
-        Standard deviation in mm with its covariance interval (Student t, ``n_points - n_params``
-        degrees of freedom).
-    amplitude : float
-        Peak height of the Gaussian (profile unit).
-    center : float
-        Centre in mm (the fixed value when the centre was not fitted).
-    pedestal : float
-        Fitted constant under the core (profile unit; 0 when not fitted).
-    window : tuple of float
-        Centres (mm) of the first and last bin fitted.
-    floor : float
-        The window's lower end as a fraction of the peak height.
-    n_points : int
-        Number of bins fitted.
-    binned : bool
-        Whether the model was averaged over bins.
-    missed_fraction : Estimate
-        ``1 - integral(Gaussian) / integral(profile)`` over the profile's z range (no interval).
-    reason : str
-        Why the fit failed; empty when it worked.
+    ``sigma`` (mm) has a covariance interval (Student t, ``n_points - n_params`` dof); ``amplitude`` and
+    ``pedestal`` in the profile's unit (pedestal 0 when not fitted); ``center`` (mm) the fixed value when
+    not fitted; ``window`` the centres (mm) of the first and last bin fitted, ``floor`` its lower end as
+    a fraction of the peak; ``missed_fraction`` (1) has no interval; ``reason`` is empty when it worked.
     """
 
     sigma: Estimate
@@ -135,46 +107,16 @@ def gaussian_fit(
     binned: bool = True,
     options: SlabOptions = SlabOptions(),
 ) -> GaussianFit:
-    """Fit a Gaussian to the core of a profile (the contiguous bins around the peak above
-    ``options.gaussian_floor`` of its height).
+    """Fit ``amplitude exp(-(z - center)^2 / (2 sigma^2)) + pedestal`` to the core of a profile.
 
-    The model is ``amplitude * exp(-(z - center)^2 / (2 sigma^2)) + pedestal`` (bin-averaged by
-    default). The constant pedestal stands in for the wide low component under the core: that
-    component is several times wider than the core, so across the core window it is nearly flat.
-    With it, sigma is the core's and :func:`missed_fraction` recovers the wide component's weight
-    (within 0.01 for a wide part >= 5 times wider than the core, weight <= 0.3); without it
-    (``pedestal=False``) the Gaussian absorbs the wide part's height under the core and sigma and the
-    missed fraction are biased (0.15 instead of 0.2 for weight 0.2, 8 times wider).
+    ``z`` (mm) bin centres, ``profile`` their averages; ``errors`` (optional, same shape) weights
+    1/errors^2 and an absolute covariance, else unweighted. The core: the contiguous bins around the peak
+    (``options.peak``) above ``options.gaussian_floor`` of its height (0 <= floor < 1, else ValueError),
+    widened to ``n_params + 2`` bins if fewer; ``options.center`` (mm) fixes the centre. ``pedestal`` is
+    unbounded (noise can make it, and the missed fraction, slightly negative); ``binned`` fits bin
+    averages. NaN sigma with a reason: no signal, a window too small, errors there not finite and > 0,
+    no convergence.
 
-    Parameters
-    ----------
-    z : array_like, shape (nz,)
-        Lateral bin centres, mm.
-    profile : array_like, shape (nz,)
-        The profile (bin averages).
-    errors : array_like, optional
-        Standard errors of the profile values; weights ``1 / errors^2`` and an absolute covariance.
-        Without them the fit is unweighted and the covariance is scaled by the residual variance.
-    pedestal : bool
-        Fit a constant pedestal with the Gaussian (default True). It is not bounded: noise can make it
-        slightly negative, and the missed fraction then slightly negative too.
-    binned : bool
-        Fit the bin-averaged Gaussian (default) rather than its values at bin centres.
-    options : SlabOptions
-        ``gaussian_floor``: the fit window's lower end as a fraction of the peak height,
-        0 <= floor < 1 (default 0.15: the core, where the profile is mostly Gaussian; if fewer than
-        ``n_params + 2`` bins pass, the window is widened symmetrically around the peak to that many,
-        for coarse binning); ``center``: a fixed centre (mm; e.g. 0, the beam axis) instead of a fitted
-        one; ``peak``: the peak-height estimate of the window; ``level``: the interval's probability.
-
-    Returns
-    -------
-    GaussianFit
-        NaN sigma with a reason for a profile without signal, a window that cannot hold
-        ``n_params + 2`` bins, or a fit that does not converge.
-
-    Examples
-    --------
     >>> z = np.linspace(-10, 10, 41)
     >>> fit = gaussian_fit(z, 3.0 * np.exp(-(z**2) / (2 * 1.7**2)), binned=False)
     >>> round(fit.sigma.value, 6), round(fit.amplitude, 6), round(fit.missed_fraction.value, 4)
@@ -295,18 +237,12 @@ def gaussian_fit(
 
 
 def missed_fraction(z: ArrayLike, profile: ArrayLike, fit: GaussianFit) -> Estimate:
-    """``1 - integral(Gaussian) / integral(profile)`` over the profile's z range (dimensionless).
+    """``1 - integral(Gaussian) / integral(profile)`` over the bin edges of ``z`` (1), pedestal not counted;
+    NaN with a reason for a failed fit, a profile without signal or a non-positive profile integral.
 
-    Integrals run over the bin edges of ``z``; the profile's as the sum of bin averages times bin
-    widths, the Gaussian's exactly (erf). A positive value is the share of the profile outside the
-    fitted Gaussian, the paper's wide low component.
-
-    Examples
-    --------
     >>> z = np.linspace(-20, 20, 81)
     >>> core = np.exp(-(z**2) / 2)
-    >>> fit = gaussian_fit(z, core, binned=False)
-    >>> round(missed_fraction(z, 1.25 * core, fit).value, 3)  # profile 25 % larger than the Gaussian
+    >>> round(missed_fraction(z, 1.25 * core, gaussian_fit(z, core, binned=False)).value, 3)
     0.2
     """
     zz, p = check_profile(z, profile)

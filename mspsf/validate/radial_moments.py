@@ -1,16 +1,8 @@
-"""The radial second-moment radius of a beam from its laser-plane profile, with jackknife intervals.
+"""The radial second-moment radius (mm) of a round beam from its laser-plane profile, with intervals.
 
-A laser-plane profile ``f(z)`` of a beam that is round about the axis samples its radial profile,
-``f(z) = E(r = |z|)`` (for a plane of thickness dy, ``E`` averaged over ``|y| < dy/2``). The
-power-weighted radial second moment ``<rho^2> = int r^2 E 2 pi r dr / int E 2 pi r dr`` is then
-
-    <rho^2> = sum |z_i|^3 f_i / sum |z_i| f_i
-
-over the bins (the 2 pi and the two halves of the plane cancel), and the second-moment radius is
-its square root, in mm. It is twice the variance of the beam in one lateral coordinate. It weights
-the wings by ``|z|^3``, so a profile cut off by the tally's lateral range (or by a tank wall) gives a
-lower radius than the unbounded beam. Tallies with a leading batch axis get delete-one jackknife
-intervals over the batches (:mod:`mspsf.validate.jackknife`).
+:func:`radial_second_moment` reads one profile ``f(z) = E(r = |z|)``; :func:`second_moment_table` a
+dataset's profiles, with delete-one jackknife intervals over batches (:mod:`mspsf.validate.jackknife`).
+The formula and its bias from a cut-off profile: docs/estimators.md.
 """
 
 from __future__ import annotations
@@ -34,10 +26,8 @@ CONE_FILL = 0.8
 
 
 def fills_cone(radius: ArrayLike, depth: ArrayLike) -> NDArray[np.bool_]:
-    """Where a second-moment radius within ``|z| <= depth`` (mm) is set by the window, not the beam.
-
-    A profile flat across the window gives ``depth / sqrt(2)``; above :data:`CONE_FILL` of that the
-    beam fills the cone and the radius says little about its width.
+    """Where a second-moment radius (mm) within ``|z| <= depth`` (mm) exceeds :data:`CONE_FILL` of the
+    flat profile's ``depth / sqrt(2)``: set by the window, not the beam.
 
     >>> fills_cone([10.0, 40.0], [60.0, 60.0]).tolist()
     [False, True]
@@ -50,13 +40,11 @@ def fills_cone(radius: ArrayLike, depth: ArrayLike) -> NDArray[np.bool_]:
 def radial_second_moment(z: ArrayLike, profile: ArrayLike, *, window: float | None = None) -> Estimate:
     """``sqrt(sum |z|^3 f / sum |z| f)``, the radial second-moment radius (mm) of a laser-plane profile.
 
-    ``window``: only bins with ``|z| <= window`` mm (e.g. the depth: the cone of 45 degrees from the
-    entry point, which leaves out light that travels sideways). NaN with a reason when the profile has
-    non-finite values or no positive weight.
+    ``window`` (mm): only bins with ``|z| <= window`` (the depth: the 45 degree cone). NaN with a reason
+    for non-finite values or no positive weight; ValueError for a bad shape or window.
 
     >>> z = np.arange(-300.0, 301.0)
-    >>> sigma = 10.0  # per coordinate: a round Gaussian has <rho^2> = 2 sigma^2
-    >>> round(radial_second_moment(z, np.exp(-(z**2) / (2 * sigma**2))).value, 2)  # sqrt(2) sigma, 1 mm bins
+    >>> round(radial_second_moment(z, np.exp(-(z**2) / 200.0)).value, 2)  # sigma 10 mm: sqrt(2) sigma
     14.15
     """
     zz = check_axis("z", z, min_size=3)
@@ -88,13 +76,10 @@ def second_moment_table(
     cone: bool = False,
     level: float = 0.95,
 ) -> xr.Dataset:
-    """Second-moment radius (mm) of a dataset's profiles at ``distances`` (mm), with its delete-one
-    jackknife interval over batches.
+    """Second-moment radius (mm) of a dataset's profiles at ``distances`` (mm), jackknife over batches.
 
-    Profiles as in :func:`mspsf.validate.dataset.profiles_from_dataset` (default window 3 x bins).
-    ``cone=True`` keeps only ``|z| <= distance`` (the 45 degree cone, see :func:`radial_second_moment`).
-    Returns variables ``r2``, ``r2_low``, ``r2_high``, ``r2_stderr`` and ``r2_reason`` over
-    ``distance``.
+    Profiles of :func:`mspsf.validate.dataset.profiles_from_dataset`; ``cone=True`` keeps ``|z| <=
+    distance``. Variables ``r2``, ``r2_low``, ``r2_high``, ``r2_stderr``, ``r2_reason`` over ``distance``.
 
     >>> from mspsf.validate.examples import example_dataset
     >>> t = second_moment_table(example_dataset(), [30.5], variable="fluence_scattered")

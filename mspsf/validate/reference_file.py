@@ -1,44 +1,11 @@
-"""Reference files: the reference run's value and standard error of every checked quantity.
+"""Reference files: per quantity, the reference run's value, standard error and provenance (TOML).
 
-A reference file (TOML, format 2) holds, for every quantity the report checks, the value a
-high-photon reference run measured, that value's standard error and its degrees of freedom (seed
-batches - 1), the unit, and where it came from. The check itself is :mod:`mspsf.validate.regression`::
-
-    format = 2
-
-    [source]                      # default provenance for quantities without their own
-    run_id = "20261215-160349-441a6f3a"
-    photons = 30000000
-    date = "2026-12-15"
-    code_version = "0.1.0+g1234abcd5678"
-
-    [quantities."s0_radial_slice[b=0.4611]"]
-    reference = 6.22
-    stderr = 0.028
-    dof = 7
-    unit = "mean free paths"
-
-    [quantities."fwhm_slice[b=0.2,x=180]"]
-    reference = 61.3
-    stderr = 9.1
-    dof = 7
-    unit = "mm"
-    informational = "unresolved at the quick default: predicted 95 % half-width 57 % of the value"
-
-    [quantities."s0_slice[b=0.05]"]
-    reference = nan               # NaN only with a reason
-    stderr = nan
-    dof = 7
-    informational = "NaN in the reference run: fit range [200, 174] mm is empty"
-
-An ``informational`` entry carries the reason it cannot be trusted (NaN in the reference, predicted or
-found unresolved at the quick default, or failing calibration runs): it is reported with the outcome
-it would have had and never fails the job. A quantity the reference could not measure is kept as an
-informational NaN entry, never dropped.
-
-Quantity names follow :func:`mspsf.validate.quantities.quantity_name`. Reading uses :mod:`tomllib`
-(Python >= 3.11) or ``tomli`` (3.10). Making a file from a reference run (``--update-reference``):
-:mod:`mspsf.validate.reference_making`.
+Format 2: each ``[quantities."<name>"]`` table has ``reference``, ``stderr``, ``dof`` (seed batches - 1)
+and optionally ``unit``, ``description``, ``informational`` (why the entry never fails; required with a
+NaN reference) and ``resolves_at`` (photons per b from which it is checked); ``[source]`` is the default
+provenance. Names: :func:`mspsf.validate.quantities.quantity_name`. Making a file:
+:mod:`mspsf.validate.reference_making`; the check: :mod:`mspsf.validate.regression`; an example file:
+``docs/estimators.md``.
 """
 
 from __future__ import annotations
@@ -75,14 +42,11 @@ __all__ = [
 
 FORMAT_VERSION = 2
 RESOLUTION = 0.10
-"""A measured value is resolved when its interval's half-width is at most this share of the value..."""
+"""A value is resolved when its interval's half-width is at most this share of it..."""
 RESOLUTION_FLOORS = {"missed_fraction": 0.01}
-"""...or at most this absolute floor (the quantity's unit), for families whose values can approach 0."""
+"""...or at most this floor (the quantity's unit), for families whose values can approach 0."""
 RESOLUTION_MARGIN = 1.7
-"""``reference_entries_from_measured`` marks an entry informational when its predicted half-width at the
-check's photon count exceeds ``resolution_limit / RESOLUTION_MARGIN``: a jackknife standard error over
-8 batches scatters like ``sqrt(chi2_7 / 7)``, which exceeds 1.7 in 0.5 % of runs, so an entry predicted
-resolved is seldom found unresolved by chance."""
+"""An entry is made informational when its predicted half-width exceeds ``resolution_limit / this``."""
 
 DEFAULT_UNITS = {
     "s0": "mean free paths",
@@ -113,8 +77,7 @@ def _family_key(name: str, table: Mapping[str, Any]) -> str | None:
 
 
 def resolution_limit(name: str, value: float) -> float:
-    """The largest interval half-width at which ``value`` of quantity ``name`` counts as resolved:
-    ``max(RESOLUTION |value|, floor)`` with the family's floor from :data:`RESOLUTION_FLOORS` (0 if none).
+    """Largest half-width at which ``value`` counts as resolved: ``max(RESOLUTION |value|, family floor)``.
 
     >>> resolution_limit("s0_slice[b=0.2]", 8.0), resolution_limit("missed_fraction[b=0.2,x=60]", 0.05)
     (0.8, 0.01)
@@ -126,21 +89,9 @@ def resolution_limit(name: str, value: float) -> float:
 
 @dataclass(frozen=True)
 class Source:
-    """Where a reference value came from.
-
-    Attributes
-    ----------
-    run_id : str
-        Identifier of the reference run (e.g. its report folder or store key).
-    photons : int
-        Photons launched per b in the reference run (all batches together).
-    date : str
-        ISO date of the run.
-    code_version : str
-        :func:`mspsf.version.code_version` of the run.
-    note : str
-        Anything else worth knowing (machine, backend, ...).
-    """
+    """Where a reference value came from: ``run_id`` (report folder or store key), ``photons`` per b (all
+    batches), ISO ``date``, :func:`mspsf.version.code_version`, a free ``note``. ValueError for an empty
+    ``run_id`` or photons that are not an integer >= 0."""
 
     run_id: str
     photons: int
@@ -185,10 +136,8 @@ class Source:
 
 @dataclass(frozen=True)
 class ReferenceEntry:
-    """The reference of one quantity: value, standard error, degrees of freedom, provenance.
-
-    ``reference`` and ``stderr`` must be finite (``stderr >= 0``) unless ``informational`` gives the
-    reason they are not.
+    """One quantity's reference value, standard error (its unit), dof and ``source``; ValueError unless
+    ``reference`` and ``stderr >= 0`` are finite (or ``informational`` says why not), ``dof > 0``.
 
     >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
     >>> t = ReferenceEntry("k_radial_slice[b=0.4611]", 0.445, stderr=0.0025, dof=7, source=src)
@@ -205,8 +154,7 @@ class ReferenceEntry:
     description: str = ""
     informational: str = ""
     resolves_at: int = 0
-    """Photons per b from which an entry informational only because it is unresolved at fewer is
-    checked (0: never)."""
+    """Photons per b from which an entry informational as unresolved is checked (0: never)."""
 
     def __post_init__(self) -> None:
         for key in ("reference", "stderr", "dof"):
@@ -241,12 +189,11 @@ class ReferenceEntry:
 
     @property
     def checked(self) -> bool:
-        """False for an informational entry (reported; compared only when both runs resolve it)."""
+        """False for an informational entry."""
         return not self.informational
 
     def checked_at(self, photons: float | None) -> bool:
-        """Whether a run of ``photons`` per b is checked against this entry: a checked entry always, an
-        informational one from its ``resolves_at`` photons on."""
+        """Whether a run of ``photons`` per b is checked against it (informational: from ``resolves_at``)."""
         return self.checked or bool(self.resolves_at and photons is not None and photons >= self.resolves_at)
 
     def to_dict(self, with_source: bool = True) -> dict[str, Any]:
@@ -270,25 +217,13 @@ def _source_from(data: Mapping[str, Any] | None, default: Source | None, where: 
 def load_reference_file(path: str | Path) -> dict[str, ReferenceEntry]:
     """Read a reference file; ValueError naming the quantity and key for any bad entry.
 
-    Examples
-    --------
-    >>> import tempfile, os
-    >>> text = '''
-    ... format = 2
-    ... [source]
-    ... run_id = "r1"
-    ... photons = 30000000
-    ... date = 2026-12-15
-    ... code_version = "0.1.0"
-    ... [quantities."s0_radial_slice[b=0.4611]"]
-    ... reference = 6.22
-    ... stderr = 0.028
-    ... dof = 7
-    ... '''
+    >>> import os, tempfile
+    >>> text = '''format = 2
+    ... source = {run_id = "r1", photons = 30000000, date = 2026-12-15, code_version = "0.1.0"}
+    ... quantities."s0_radial_slice[b=0.4611]" = {reference = 6.22, stderr = 0.028, dof = 7}'''
     >>> with tempfile.TemporaryDirectory() as d:
-    ...     p = os.path.join(d, "reference.toml")
-    ...     _ = open(p, "w").write(text)
-    ...     tol = load_reference_file(p)
+    ...     _ = open(os.path.join(d, "reference.toml"), "w").write(text)
+    ...     tol = load_reference_file(os.path.join(d, "reference.toml"))
     >>> tol["s0_radial_slice[b=0.4611]"].stderr, tol["s0_radial_slice[b=0.4611]"].source.date
     (0.028, '2026-12-15')
     """
@@ -340,16 +275,14 @@ def stderr_of(estimate: Estimate, dof: float) -> float:
 def predicted_half_width(
     stderr: float, dof: float, photons: float, at_photons: float, level: float = 0.95
 ) -> float:
-    """The ``level`` interval half-width expected at ``at_photons`` photons of a quantity whose standard
-    error is ``stderr`` at ``photons`` (``dof`` degrees of freedom): ``t stderr sqrt(photons /
-    at_photons)``."""
+    """Expected ``level`` half-width at ``at_photons`` of a standard error ``stderr`` at ``photons``:
+    ``t stderr sqrt(photons / at_photons)``."""
     return t_quantile(level, dof) * stderr * math.sqrt(photons / at_photons)
 
 
 def predicted_unresolved(references: Mapping[str, ReferenceEntry], photons: float) -> dict[str, float]:
-    """The checked entries predicted unresolved at ``photons`` per b (their predicted 95 % half-width
-    above :func:`resolution_limit`), each with the photons per b that would resolve it with
-    :data:`RESOLUTION_MARGIN` to spare."""
+    """Checked entries whose predicted 95 % half-width at ``photons`` per b exceeds the limit, each with
+    the photons per b that resolve it with :data:`RESOLUTION_MARGIN` to spare."""
     out = {}
     for name, tol in references.items():
         if not tol.checked or tol.source is None:

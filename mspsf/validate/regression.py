@@ -1,25 +1,11 @@
-"""The regression check: is this run the same as the reference run, within both runs' statistics?
+"""The regression check: each quantity of this run against the reference file, within both runs' errors.
 
-**Rule.** Quantity i passes when ``|value_i - reference_i| <= t* sqrt(se_run,i^2 + se_ref,i^2)``, with
-both standard errors from their runs' seed batches (so a run with more photons is judged more
-tightly). ``t*`` is the Student-t quantile at ``1 - alpha / (2 m)`` for the Welch-Satterthwaite degrees
-of freedom of the two standard errors, ``m`` the number of checked (not informational) entries in the
-reference file (Bonferroni): when nothing changed, the probability that any of the m entries fails is
-at most ``alpha`` (5 %), whatever their correlation. Informational entries never fail, so counting them
-would only loosen the bound. ``alpha`` was fixed before any run was compared; the false-alarm rate it
-gives is measured in ``docs/validation.md``.
-
-**Before the comparison**, in this order:
-
-* a quantity in the file but not measured is ``"missing"``; one measured but not in the file is
-  ``"unreferenced"``; a measured NaN is ``"nan"``. All three fail and name the quantity.
-* a measured value whose interval half-width exceeds
-  :func:`~mspsf.validate.reference_file.resolution_limit` (10 % of the value, or the family's floor), or
-  which has no interval, is ``"unresolved"`` at the run's photon count, and fails.
-* an informational entry (the file gives the reason: NaN in the reference, or a value or an interval
-  the quick default cannot be trusted to resolve, see
-  :func:`~mspsf.validate.reference_making.reference_entries_from_measured`) is ``"informational"``
-  whatever its outcome: reported with the outcome it would have had, never a failure.
+Quantity i passes when ``|value_i - reference_i| <= t* sqrt(se_run,i^2 + se_ref,i^2)``, ``t*`` the
+Student-t quantile for the Welch degrees of freedom, Bonferroni over the entries checked at this run's
+photons (family-wise ``alpha``). Before that, a missing, unreferenced, NaN or unresolved quantity (no
+interval, or a half-width above :func:`~mspsf.validate.reference_file.resolution_limit`) fails; an
+informational entry is reported with the outcome it would have had and never fails. The rule and its
+false-alarm rate: ``docs/validation.md``, "The reference file and the regression check".
 """
 
 from __future__ import annotations
@@ -51,7 +37,7 @@ __all__ = [
 ]
 
 FAMILY_WISE_ALPHA = 0.05
-"""The probability, when nothing changed, that one or more entries fail (Bonferroni bound)."""
+"""Bound on the chance that any entry fails when nothing changed."""
 Status = Literal["pass", "fail", "nan", "missing", "unreferenced", "unresolved", "informational"]
 FAILING = ("fail", "nan", "missing", "unreferenced", "unresolved")
 """The statuses that fail the job."""
@@ -59,30 +45,10 @@ FAILING = ("fail", "nan", "missing", "unreferenced", "unresolved")
 
 @dataclass(frozen=True)
 class CheckResult:
-    """The outcome of checking one quantity.
-
-    Attributes
-    ----------
-    name : str
-        The quantity.
-    status : str
-        One of ``"pass"``, ``"fail"``, ``"nan"``, ``"missing"``, ``"unreferenced"``, ``"unresolved"``,
-        ``"informational"`` (see the module docstring); :data:`FAILING` fail the job.
-    reference : float
-        The reference value (NaN when unreferenced).
-    measured : Estimate
-        This run's value with its interval (NaN estimate when missing).
-    deviation : float
-        ``measured - reference`` (NaN when not compared).
-    allowed : float
-        ``t* sqrt(se_run^2 + se_ref^2)``, the largest ``|deviation|`` that passes (NaN when not compared).
-    score : float
-        ``deviation / sqrt(se_run^2 + se_ref^2)`` (NaN when not compared).
-    critical : float
-        ``t*`` (NaN when not compared).
-    message : str
-        One line naming the quantity and what happened.
-    """
+    """One quantity's outcome. ``status``: :data:`FAILING` ones fail the job. ``reference`` (NaN when
+    unreferenced) and ``measured`` (a NaN estimate when missing) in the quantity's unit; NaN when not
+    compared: ``deviation`` (measured - reference), ``allowed`` (``t* sqrt(se_run^2 + se_ref^2)``, the
+    largest passing ``|deviation|``), ``score`` (deviation over that root), ``critical`` (``t*``)."""
 
     name: str
     status: Status
@@ -115,8 +81,7 @@ def _shown(est: Estimate, unit: str) -> str:
 
 @dataclass(frozen=True)
 class _Setting:
-    """What every entry of one check shares: the entries checked (Bonferroni), this run's degrees of
-    freedom, the family-wise false-alarm probability and this run's photons (as the messages say it)."""
+    """What all entries of one check share: Bonferroni count, run dof, alpha, photons as shown."""
 
     n_entries: int
     run_dof: float
@@ -127,8 +92,7 @@ class _Setting:
 def _outcome(
     name: str, tol: ReferenceEntry, est: Estimate, setting: _Setting
 ) -> tuple[Status, str, tuple[float, ...]]:
-    """The status, message and (deviation, allowed, score, critical) of one quantity, as if the entry
-    were checked (an informational entry is turned into ``"informational"`` by the caller)."""
+    """Status, message and (deviation, allowed, score, critical) of one quantity, as if checked."""
     n_entries, run_dof, alpha, photons = setting.n_entries, setting.run_dof, setting.alpha, setting.photons
     if not est.ok:
         return "nan", f"FAILED {name}: measured NaN ({est.reason or 'no reason given'})", ()
@@ -164,8 +128,7 @@ def _outcome(
 
 
 def _one(name: str, tol: ReferenceEntry, est: Estimate, setting: _Setting, checked: bool) -> CheckResult:
-    """Check one measured quantity against its reference entry; one not ``checked`` (informational at
-    this photon count) never fails."""
+    """Check one quantity against its entry; one not ``checked`` is ``"informational"``."""
     status, message, numbers = _outcome(name, tol, est, setting)
     if not checked:
         detail = message.split(": ", 1)[1]
@@ -185,28 +148,12 @@ def check(
     photons: int | None = None,
     alpha: float = FAMILY_WISE_ALPHA,
 ) -> list[CheckResult]:
-    """Check measured quantities against the reference file; one result per quantity on either side.
+    """Check ``measured`` (name -> Estimate) against the reference entries (or the file's path).
 
-    Parameters
-    ----------
-    measured : mapping
-        Quantity name -> :class:`Estimate` of this run.
-    references : mapping or path
-        From :func:`mspsf.validate.reference_file.load_reference_file` (or the file's path).
-    run_dof : float
-        Degrees of freedom of this run's standard errors (seed batches - 1).
-    photons : int, optional
-        This run's photons per b (named in the unresolved messages).
-    alpha : float
-        Family-wise false-alarm probability (default :data:`FAMILY_WISE_ALPHA`).
+    ``run_dof``: this run's seed batches - 1 (ValueError unless > 0); ``photons`` per b decides which
+    informational entries are checked (``resolves_at``). Returns one result per quantity on either
+    side: the file's order, then the unreferenced ones.
 
-    Returns
-    -------
-    list of CheckResult
-        In the file's order, then the unreferenced quantities in the measured order.
-
-    Examples
-    --------
     >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
     >>> tol = {"s0[b=0.4611]": ReferenceEntry("s0[b=0.4611]", 6.2, 0.03, 7, source=src)}
     >>> [r.status for r in check({"s0[b=0.4611]": Estimate(6.25, 6.1, 6.4, stderr=0.06)}, tol, run_dof=7)]

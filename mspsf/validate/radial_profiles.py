@@ -1,12 +1,7 @@
-"""Radial profiles of an (order, r, x) tally around the beam axis, and their map onto the laser plane.
+"""Radial profiles of an (order, r, x) tally at given distances, and their map onto the laser plane.
 
-For a homogeneous tank with the beam on its axis the tallies are symmetric about the axis, so the
-density in an annulus ``r_lo <= r < r_hi`` (per unit volume) is the density at every point of it: the
-laser-plane density at lateral offset z is the radial density at ``r = |z|``. The radial tally sees
-every event, where the laser-plane slab ``|y| < dy / 2`` sees only ``(2 / pi) arcsin(dy / (2 r))`` of
-those at radius r (1/24 at r = 30 mm for dy = 4 mm). Orders are kept apart: order 0 is the uncollided
-flight (its events are the first collisions, all on the axis for a pencil beam), order 1 the rest.
-Lengths in mm.
+Lengths in mm. Order 0 is the uncollided flight (its events the first collisions), order 1 the rest; why
+the radial density at ``r = |z|`` is the laser-plane density: docs/validation.md (radial tallies).
 """
 
 from __future__ import annotations
@@ -21,8 +16,7 @@ from mspsf.validate.profiles import DEFAULT_WINDOW_BINS, bin_edges, check_axis
 __all__ = ["ORDERS", "radial_profiles", "slab_weights"]
 
 ORDERS = {"all": (0, 1), "scattered": (1,), "first": (0,)}
-"""Which orders a profile contains: ``"all"`` (the paper's profiles: every event), ``"scattered"``
-(first collisions or the uncollided flight left out), ``"first"`` (only those)."""
+"""Orders summed: ``"all"`` (the paper's profiles), ``"scattered"`` (order 0 left out), ``"first"``."""
 
 
 def radial_profiles(
@@ -35,27 +29,11 @@ def radial_profiles(
 ) -> NDArray[np.float64]:
     """Radial profiles at ``distances`` (mm): the mean of the x columns within ``window / 2``.
 
-    Parameters
-    ----------
-    tally : array_like, shape (..., 2, nr, nx)
-        An (order, r, x) tally (leading axes such as seed batches are kept).
-    x : array_like, shape (nx,)
-        Bin centres along the beam, mm.
-    distances : sequence of float
-        Distances from the entry face, mm; one outside the tally gives a NaN profile.
-    orders : {"all", "scattered", "first"}
-        Which orders are summed (see :data:`ORDERS`).
-    window : float, optional
-        Full width of the averaging window along x, mm; default 3 bins.
+    ``tally`` (..., 2, nr, nx), leading axes (batches) kept; ``x`` (mm) bin centres; ``window`` (mm) full
+    width along x, default 3 bins; ``orders`` a key of :data:`ORDERS`. Returns (..., n_distances, nr);
+    a distance outside the tally gives NaN; ValueError for bad shapes or orders.
 
-    Returns
-    -------
-    ndarray, shape (..., n_distances, nr)
-
-    Examples
-    --------
-    >>> tally = np.ones((2, 4, 10))
-    >>> radial_profiles(tally, np.arange(10.0) + 0.5, [5.0, 50.0], orders="all")[:, 0]
+    >>> radial_profiles(np.ones((2, 4, 10)), np.arange(10.0) + 0.5, [5.0, 50.0], orders="all")[:, 0]
     array([ 2., nan])
     """
     if orders not in ORDERS:
@@ -91,14 +69,10 @@ def _area_inside(radius: float, z_lo: float, z_hi: float, half_y: float, samples
 
 
 def slab_weights(r_edges: ArrayLike, z: ArrayLike, dy: float, *, samples: int = 2000) -> NDArray[np.float64]:
-    """The laser-plane slab bins as averages of the annuli: ``slab = W @ radial``.
+    """Weights ``W`` (n_z, n_annuli) with ``slab = W @ radial``: the share of slab bin i in annulus j.
 
-    ``W[i, j]`` is the share of slab bin i (``|y| < dy / 2``, the z bin with centre ``z[i]``) that lies
-    in annulus j, so that for a density constant within each annulus the slab bin's mean density is
-    ``sum_j W[i, j] density[j]``. The slab beyond the last annulus gets no weight (rows then sum to
-    less than one). Areas by the midpoint rule over ``samples`` points per z bin (exact to ~1e-6 of a
-    bin for the default). ``z`` must be evenly spaced (the bin edges are the midpoints): a ValueError
-    names a gap or an uneven spacing.
+    ``r_edges``, ``z`` (evenly spaced bin centres) and the slab thickness ``dy`` in mm; rows sum to less
+    than one where the slab runs past the last annulus. ValueError for a gap or uneven spacing in ``z``.
 
     >>> w = slab_weights(np.arange(0.0, 11.0), [0.0, 5.0], 2.0)
     >>> np.round(w.sum(axis=1), 6)

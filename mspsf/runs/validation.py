@@ -1,11 +1,8 @@
 """The validation run: Monte Carlo per b -> widths and fits -> report and the reference check.
 
-This module alone calls the engine and the analysis together. For each b it runs the tank in seed
-batches (cached in the store), measures the FWHM of the ``slice`` tally (the paper's estimator) and of
-the scattered fluence, fits the shift s0 and factor k of the model and the effective attenuation,
-repeats the fit for other direction filters (recorded from the main run's photons) and a doubled
-cross-section, and writes ``reports/<run-id>/`` with ``index.html``, ``summary.json``, the figures and
-``analysis.nc`` (everything the figures are drawn from).
+The one module that calls the engine and the analysis together: runs every b's tanks in seed batches
+(cached in the store) and measures the checked quantities, the sensitivity fits, the engine cross-check
+and the theories for the report (``reports/<run-id>/``). The estimators: docs/validation.md.
 """
 
 from __future__ import annotations
@@ -47,7 +44,7 @@ REFERENCE_PHOTONS = 30_000_000
 REFERENCE_FILE = importlib.resources.files("mspsf") / "data" / "reference.toml"
 """The reference file shipped with the package (package data, ``mspsf/data/reference.toml``)."""
 SLICE_IMAGE_HALF = 100.0
-"""Half the lateral range of the stored laser-plane images (mm): where the beam is."""
+"""Half the lateral range (mm) of the stored laser-plane images."""
 WIDTH_TALLIES = {"slice": "slice (paper's estimator)", "fluence_scattered": "scattered fluence"}
 
 
@@ -65,7 +62,7 @@ class ValidationConfig:
     max_angle: float | None = 5.0
     max_angle_sweep: tuple[float | None, ...] = (2.0, 10.0, None)
     sensitivity_fraction: float = 0.5
-    """The wider tank's photons, a fraction of ``photons`` (the other filters come from the main run)."""
+    """The wider tank's photons, a fraction of ``photons``."""
     cross_section_factor: float = 2.0
     check_distances: tuple[float, ...] = (60.0, 120.0, 180.0)
     profile_distance: float = 120.0
@@ -109,9 +106,7 @@ class ValidationConfig:
         )
 
     def slab_options(self) -> va.SlabOptions:
-        """The settings of every slab width and fit of the run: the s0/k fits' model error, and the
-        c_eff fit unweighted (the local decay rate drifts along the axis, and weights by the statistical
-        errors let the precise points near the entry decide it: docs/validation.md)."""
+        """The slab widths' and fits' settings: the s0/k model error floor, c_eff unweighted."""
         return va.SlabOptions(relative_error_floor=self.fwhm_error_floor, attenuation_weighted=False)
 
     def to_dict(self) -> dict[str, Any]:
@@ -125,8 +120,8 @@ def _grid(config: ValidationConfig) -> Any:
 
 
 def main_run_spec(config: ValidationConfig, b: float) -> RunSpec:
-    """The main run of one b: every tally the checked quantities come from, and the slice of each
-    filter of ``config.max_angle_sweep`` from the same photons; seed ``config.seed``."""
+    """The main run of one b (seed ``config.seed``): every checked quantity's tally, and the slice of
+    each ``config.max_angle_sweep`` filter from the same photons."""
     filters = ("slice_filters",) if config.max_angle_sweep else ()
     return RunSpec(
         config.tank(b),
@@ -141,8 +136,7 @@ def main_run_spec(config: ValidationConfig, b: float) -> RunSpec:
 
 
 def with_filter(main: xr.Dataset, angle: float | None) -> xr.Dataset:
-    """The main run with its ``slice`` tally replaced by the one of direction filter ``angle`` (degrees;
-    None: no filter), which the run recorded from the same photons (its ``slice_filters`` tally)."""
+    """The main run with its ``slice`` replaced by that of filter ``angle`` (degrees; None: none)."""
     label = NO_FILTER if angle is None else angle
     filtered = main.assign(slice=main["slice_filters"].sel(filter=label, drop=True))
     filtered.attrs["max_angle_deg"] = math.nan if angle is None else float(angle)
@@ -171,16 +165,14 @@ def _specs(config: ValidationConfig) -> dict[tuple[str, float, Any], RunSpec]:
 
 
 ANALYSIS_SECONDS_PER_B = 10.0
-"""Analysis of one b (profiles, widths, fits, the engines' comparison, the transport solve), s, on this
-2-core machine with a worker per core (the quick default's 4 b: 28 s measured, transport solved)."""
+"""Estimated analysis time of one b, s, on the 2-core machine with a worker per core."""
 VOLPATH_SECONDS_PER_SPP = 7.0e-4
-"""The volpath spot check's renders, s per sample per pixel (16 renders of 16384 spp: 9.3 s measured)."""
+"""Estimated volpath render time, s per sample per pixel."""
 
 
 def job_estimate(config: ValidationConfig, store: Store, calibration_runs: int = 0) -> job_budget.JobEstimate:
-    """The validation's estimated wall time: the Monte Carlo batches not yet in ``store``
-    (:func:`mspsf.job_budget.mc_seconds`), the volpath renders not yet in it, the analysis of every b, and
-    ``calibration_runs`` main runs of every b with their analysis (``--update-reference``)."""
+    """Estimated wall time: the Monte Carlo batches and volpath renders ``store`` lacks, the analysis
+    of every b, and ``calibration_runs`` main runs per b with their analysis."""
     seconds = (
         VOLPATH_SECONDS_PER_SPP
         * config.volpath_spp
@@ -205,11 +197,8 @@ def job_estimate(config: ValidationConfig, store: Store, calibration_runs: int =
 def simulate_all(
     config: ValidationConfig, store: Store, backend: str | None, progress: bool, client: Any = None
 ) -> dict:
-    """Run (or load) every batch of every run, with one progress bar over all batches that counts the
-    batches simulated here and those loaded from the store (saved earlier or meanwhile by another run).
-    With a Dask ``client`` the batches the store lacks are simulated on its cluster first
-    (:func:`mspsf.runs.mc_batches.simulate_on_cluster`), then read. Log messages (e.g. a corrupted
-    store entry) print on their own line above the bar."""
+    """Every run (keyed by (purpose, b, setting)) loaded from ``store`` or simulated, one progress bar
+    over all batches; with a Dask ``client`` the missing batches run on its cluster first."""
     specs = _specs(config)
     if client is not None:
         simulate_specs_on_cluster(client, list(specs.values()), store, backend, progress)
@@ -262,8 +251,7 @@ class MainMeasurement:
 
 
 def measure_main(config: ValidationConfig, b: float, main: xr.Dataset) -> MainMeasurement:
-    """The checked quantities of one b from its main run (slab and radial widths, s0/k, c_eff, the
-    missed fraction), each with its jackknife interval over the seed batches."""
+    """The checked quantities of one b from its main run, each with its jackknife interval."""
     distances = _fwhm_distances(main)
     options = config.slab_options()
     measured: dict[str, va.Estimate] = {}
@@ -313,10 +301,8 @@ class AnalysisOfB:
 
 
 def analyse_b(config: ValidationConfig, b: float, runs: dict, store_root: str | None = None) -> AnalysisOfB:
-    """The analysis of one b from its runs (``runs`` keyed as :func:`simulate_all`'s, this b's at
-    least): the checked quantities, the sensitivity fits, the radial tables, the figure data and the
-    two engines side by side (their permutation tests), and the theories' rows (their transport solve
-    stored in the store at ``store_root`` when given)."""
+    """The analysis of one b from ``runs`` (keyed as :func:`simulate_all`'s); the transport solve is
+    cached in the store at ``store_root`` when given."""
     main = runs[("main", b, config.max_angle)]
     distances = _fwhm_distances(main)
     options = config.slab_options()
@@ -363,10 +349,9 @@ class ValidationAnalysis:
     measured: dict[str, va.Estimate]
     """The checked quantities."""
     tables: dict[str, list[dict]]
-    """The report's tables: ``"claims"``, ``"sensitivity"``, ``"radial_widths"``, ``"first_order"``,
-    ``"runs"`` (photons, seeds and times of every run)."""
+    """``"claims"``, ``"sensitivity"``, ``"radial_widths"``, ``"first_order"``, ``"runs"``."""
     agreement: list[dict]
-    """The rows of the two Monte Carlo engines side by side, and the volpath spot check's."""
+    """The engine cross-check's rows and the volpath spot check's."""
     theories: dict[str, Any]
     """The theories' section (:func:`mspsf.runs.validation_theories.theory_section`)."""
 
@@ -409,10 +394,8 @@ def analyse(
     store: Store | None = None,
     pool: AnalysisPool | None = None,
 ) -> ValidationAnalysis:
-    """The analysis of every run: each b by :func:`analyse_b`, on ``pool``'s workers (default: in this
-    process), then the claims, the volpath spot check and the theories' section (its transport
-    solutions cached in ``store`` when given); ``progress`` shows a bar per stage on stderr (the b
-    values, the volpath renders)."""
+    """The analysis of every run: :func:`analyse_b` per b on ``pool`` (default: here), then the claims,
+    the volpath spot check and the theories (cached in ``store``); ``progress``: bars on stderr."""
     root = None if store is None else str(store.root)
     with _stage("fits and engine cross-check per b", len(config.scatterings), progress) as bar:
         per_b = analyse_every_b(config, runs, root, pool or AnalysisPool(1), on_done=lambda _: bar.update())
@@ -471,9 +454,8 @@ def _sensitivity_row(setting: str, value: str, b: float, fit: Any) -> dict:
 
 
 def _fit_reason(fit: Any) -> str:
-    """Why a fit's numbers mean little: its own reason, else its jackknife's, else a k interval (the
-    jackknife's, else the covariance one) that reaches 0: the data do not fix the factor, and s0 runs
-    off along their correlation."""
+    """Why a fit's numbers mean little (its reason, its jackknife's, or a k interval reaching 0:
+    the FWHM does not fix k); empty when none."""
     reasons = [fit.reason, fit.s0_interval.reason, fit.k_interval.reason]
     k = fit.k_interval if fit.k_interval.has_interval else fit.k
     if fit.ok and k.has_interval and k.low <= 0:

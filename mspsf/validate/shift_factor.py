@@ -1,25 +1,10 @@
 """The shift s0 and factor k of the measured FWHM curve (the paper's 8/b shift and 2/3 factor).
 
-**Shift and factor** (:func:`fit_shift_factor`). The Monte Carlo FWHM at distance ``S`` (mm) is
-modelled as
-
-    FWHM(S) = 2.35482 sqrt(k * w1^2(S - s0 / b)),    w1^2 = 0 where S - s0 / b <= 0,
-
-with ``w1^2`` the *raw* eq. 1 variance (mm^2, no 2/3 factor), ``b`` the scattering coefficient (1/mm),
-``s0`` the shift in mean free paths and ``k`` the variance factor. The paper's claims are s0 = 8 and
-k = 2/3. The fit is weighted nonlinear least squares (``scipy.optimize.least_squares``, started from the
-best point of a grid over s0 on which the optimal k has a closed form, so it does not depend on a
-good initial guess).
-
-*Default fit range*: distances from ``min_mfp`` = 10 mean free paths (``10 / b`` mm) to the largest
-distance given. Below the shift (8 mfp expected) the model is identically zero while the measured
-FWHM is a finite, binning-limited width of the first-scatter core: such points say nothing about k and
-drag s0. Starting a little past the expected shift keeps only points where the model is non-zero and
-still constrains s0 through the steep ``(S - s0/b)^1.5`` onset. Points with a NaN FWHM (profile not
-
-Intervals from the covariance: :mod:`mspsf.validate.fit_common`. The jackknife intervals over seed
-batches: :func:`with_refit_intervals` (called by :mod:`mspsf.validate.batched` and
-:mod:`mspsf.validate.radial_analysis`).
+:func:`fit_shift_factor` fits ``FWHM(S) = 2.35482 sqrt(k w1^2(S - s0 / b))`` (S in mm, b in 1/mm, s0 in
+mean free paths, k in 1; ``w1^2`` the raw Premoze et al. 2004 eq. 1 variance in mm^2, without the 2/3
+factor, zero where ``S <= s0 / b``) by weighted least squares, by default from 10/b mm to the last S.
+:func:`with_refit_intervals` adds the jackknife intervals of the refits over seed batches; covariance
+intervals come from :mod:`mspsf.validate.fit_common`. The fit range and start: ``docs/estimators.md``.
 """
 
 from __future__ import annotations
@@ -64,10 +49,8 @@ GRID_POINTS = 200
 
 
 def raw_spread_variance(absorption: float, scattering: float, theta2: float) -> W1Squared:
-    """The raw eq. 1 variance ``w1^2(S)`` (mm^2) as a function of path length S (mm), from mspsf.model.
-
-    Imports :func:`mspsf.model.spread_variance_coefficients` lazily, with ``correction=1.0`` (the raw
-    form; the fits measure the correction factor k themselves) and ``form="paper"``.
+    """The raw eq. 1 variance ``w1^2(S)`` (mm^2) of path length S (mm): lazily imported
+    :func:`mspsf.model.spread_variance_coefficients` with ``correction=1.0`` and ``form="paper"``.
 
     >>> w1sq = raw_spread_variance(0.0, 0.5, 0.2)  # a = 0: b <theta^2> S^3 / 16
     >>> float(w1sq(np.array([10.0]))[0])
@@ -87,23 +70,9 @@ def raw_spread_variance(absorption: float, scattering: float, theta2: float) -> 
 def fwhm_model(
     distance: ArrayLike, s0: float, k: float, *, scattering: float, w1_squared: W1Squared
 ) -> NDArray[np.float64]:
-    """``2.35482 sqrt(k w1^2(S - s0 / b))`` in mm, zero where ``S - s0 / b <= 0``.
+    """``2.35482 sqrt(k w1^2(S - s0 / b))`` in mm at path lengths ``distance`` S (mm), zero where
+    ``S <= s0 / b``; s0 in mean free paths, k in 1, ``scattering`` b in 1/mm, ``w1_squared`` mm -> mm^2.
 
-    Parameters
-    ----------
-    distance : array_like
-        Path lengths S from the entry face, mm.
-    s0 : float
-        Shift in mean free paths.
-    k : float
-        Factor on the raw variance.
-    scattering : float
-        b in 1/mm.
-    w1_squared : callable
-        Raw eq. 1 variance w1^2(S) in mm^2 for S > 0 mm.
-
-    Examples
-    --------
     >>> w1sq = lambda s: 0.1 * s**3 / 16  # b <theta^2> = 0.1 /mm, no absorption
     >>> fwhm_model([10.0, 50.0], 8.0, 2 / 3, scattering=0.4, w1_squared=w1sq).round(3)
     array([ 0.   , 24.977])
@@ -121,33 +90,13 @@ def fwhm_model(
 
 @dataclass(frozen=True, eq=False)
 class ShiftFactorFit:
-    """Result of :func:`fit_shift_factor` for one scattering coefficient.
+    """Result of :func:`fit_shift_factor` for one b (``scattering``, 1/mm).
 
-    Attributes
-    ----------
-    s0 : Estimate
-        Shift in mean free paths, covariance interval.
-    k : Estimate
-        Factor on the raw eq. 1 variance (dimensionless), covariance interval.
-    s0_interval, k_interval : Estimate
-        The same values with intervals over seed batches, the delete-one jackknife by default (NaN with a
-        reason when not computed).
-    scattering : float
-        b in 1/mm.
-    fit_range : tuple of float
-        (low, high) distances in mm that were eligible.
-    fit_range_reason : str
-        Why this range.
-    distance, fwhm, fwhm_err : ndarray
-        The points fitted (mm); ``fwhm_err`` is None for an unweighted fit.
-    n_points, dof : int
-        Points fitted and degrees of freedom.
-    chi2 : float
-        Weighted sum of squared residuals at the optimum (mm^2 if unweighted).
-    correlation : float
-        Correlation of s0 and k from the covariance.
-    reason, note : str
-        Why the fit failed (empty if it worked); non-fatal remarks.
+    ``s0`` (mean free paths) and ``k`` (1) with covariance intervals; ``s0_interval``, ``k_interval`` the
+    same values with intervals over seed batches (NaN with a reason when not computed); ``fit_range``
+    (mm) the eligible distances, ``fit_range_reason`` why; ``distance``, ``fwhm``, ``fwhm_err`` (mm) the
+    points fitted (``fwhm_err`` None if unweighted); ``chi2`` weighted (mm^2 if unweighted);
+    ``correlation`` of s0 and k; ``reason`` why the fit failed (empty if it worked), ``note`` remarks.
     """
 
     s0: Estimate
@@ -200,13 +149,9 @@ class ShiftFactorFit:
         )
 
     def quantities(self, interval: str = "batches") -> dict[str, Estimate]:
-        """``{"s0[b=...]": ..., "k[b=...]": ...}`` for :func:`mspsf.validate.reference_file.check`.
-
-        ``interval="batches"`` gives the intervals over seed batches where they were computed (a
-        value without one, with its reason, where they failed: the covariance interval would claim a
-        precision the batches did not show); ``"covariance"`` the fit's covariance intervals (a fit
-        without batches).
-        """
+        """``{"s0[b=...]": ..., "k[b=...]": ...}`` for :func:`mspsf.validate.reference_file.check`:
+        ``interval="batches"`` the batch intervals (where they failed, the value and their reason, not
+        the covariance interval); ``"covariance"`` the fit's covariance intervals."""
         batched = uses_batch_intervals(interval, self.s0_interval)
         s0 = self.s0_interval if batched else self.s0
         k = self.k_interval if batched else self.k
@@ -223,35 +168,14 @@ def fit_shift_factor(
     fit_range: tuple[float, float] | None = None,
     options: FitSettings = SlabOptions(),
 ) -> ShiftFactorFit:
-    """Fit the shift s0 (mean free paths) and factor k of ``FWHM = 2.35482 sqrt(k w1^2(S - s0/b))``.
+    """Fit the shift s0 (mean free paths) and factor k (1) of ``FWHM = 2.35482 sqrt(k w1^2(S - s0/b))``.
 
-    Parameters
-    ----------
-    distance : array_like, shape (n,)
-        Distances S from the entry face, mm.
-    fwhm : array_like, shape (n,)
-        Measured FWHM, mm (NaN where not measured; such points are dropped).
-    fwhm_err : array_like, shape (n,), optional
-        Standard errors of ``fwhm`` (mm); weights ``1 / fwhm_err^2``. Points with a non-finite or
-        non-positive error are dropped.
-    scattering : float
-        b in 1/mm.
-    w1_squared : callable
-        Raw eq. 1 variance ``w1^2(S)`` in mm^2 (S in mm), e.g. :func:`raw_spread_variance`.
-    fit_range : (float, float), optional
-        Eligible distances in mm. Default: ``options.min_mfp / b`` to the largest distance (module
-        docstring).
-    options : SlabOptions or RadialOptions
-        ``min_mfp`` (the default range's start in mean free paths, default 10) and ``level`` (the
-        intervals' probability content, default 0.95).
+    ``distance`` S and ``fwhm`` (mm; NaN FWHMs dropped, counted in ``note``); ``fwhm_err`` (mm, optional)
+    weights 1/fwhm_err^2, points without a finite positive error dropped; ``scattering`` b (1/mm);
+    ``w1_squared`` mm -> mm^2, e.g. :func:`raw_spread_variance`; ``fit_range`` (mm) defaults to
+    ``options.min_mfp / b`` to the largest distance. NaN estimates with a reason when fewer than 3 points
+    are usable or the fit fails; ValueError for a non-positive b or mismatched shapes.
 
-    Returns
-    -------
-    ShiftFactorFit
-        NaN estimates with a reason when fewer than 3 points are usable or the fit fails.
-
-    Examples
-    --------
     >>> b, theta2 = 0.2, 0.24
     >>> w1sq = lambda s: b * theta2 * s**3 / 16  # raw eq. 1 without absorption, mm^2
     >>> S = np.linspace(60.0, 180.0, 13)
@@ -391,10 +315,9 @@ def with_refit_intervals(
     note: str = "",
     options: FitSettings = SlabOptions(),
 ) -> ShiftFactorFit:
-    """``fit`` (the s0/k fit of the combined batches' widths) with the delete-one jackknife intervals
-    of its refits: :func:`fit_shift_factor` repeated on each row of ``replicates`` (the widths of one
-    delete-one replicate at ``distance``, mm) with the same errors, b, w1^2, fit range and ``options``;
-    ``note`` goes to :func:`mspsf.validate.jackknife.jackknife_interval`."""
+    """``fit`` (of the combined batches' widths) with the jackknife intervals of its refits: one
+    :func:`fit_shift_factor` per row of ``replicates`` (one delete-one replicate's widths at ``distance``,
+    mm), same errors, b, w1^2, fit range and options; ``note`` goes to the intervals."""
     settings = {"scattering": fit.scattering, "w1_squared": fit.w1_squared, "fit_range": fit.fit_range}
     refits = [fit_shift_factor(distance, row, fwhm_err, options=options, **settings) for row in replicates]
     level = options.level

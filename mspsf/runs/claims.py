@@ -1,13 +1,8 @@
 """The paper's claims judged against the measurements: findings for the report, never a job failure.
 
-Each row states a claim (s0 = 8 mean free paths, k = 2/3, c_eff / c about 0.45 for the densest
-medium, the model's FWHM at each checked distance), the measured value with its 95 % interval, the
-definition used, and a verdict: ``consistent`` when the claimed value lies inside the interval,
-``inconsistent`` when it does not, ``unresolved`` (with the reason) when the run has no value, no
-interval, or one too wide to tell the claimed value from one 10 % away (:func:`verdict`). Rows
-with other choices a reader could make (estimator, direction filter, fit range) follow the default
-row of the same claim, so the report shows how the verdict moves. The exit code of ``mspsf
-validate`` stays about regressions (:mod:`mspsf.validate.reference_file`).
+One row per claim (s0 = 8 mean free paths, k = 2/3, c_eff / c about 0.45 for the densest medium, the
+model FWHM at each check distance) and per choice (estimator, filter, fit range), the default first:
+the measured value with its 95 % interval, the definition, and its :func:`verdict`.
 """
 
 from __future__ import annotations
@@ -32,22 +27,15 @@ __all__ = [
 ]
 
 CLAIM_RESOLUTION = 0.10
-"""The largest interval half-width, as a share of the paper's value, at which a claim is judged: the
-interval then tells the paper's value from one 10 % away (the same share as the regression check's
-resolution limit, :data:`mspsf.validate.reference_file.RESOLUTION`)."""
+"""Largest interval half-width, as a share of the paper's value, at which a claim is judged."""
 DECADES = (1.0, 2.0, 3.0)
-"""Ranges of the axial signal for c_eff, in decades below its first bin (the paper: Beer-Lambert
-fits 'for the first several orders of magnitude')."""
+"""c_eff's alternative fit ranges, decades of the axial signal below its first bin."""
 
 
 def verdict(estimate: va.Estimate, claimed: float) -> str:
-    """``"consistent"``, ``"inconsistent"`` or ``"unresolved: <why>"`` for ``claimed`` against
-    ``estimate``'s interval.
-
-    A claim is judged only where the interval can tell the paper's value from one
-    :data:`CLAIM_RESOLUTION` away from it: its half-width at most that share of the paper's value (of
-    the measured value where the paper's is 0, e.g. a model FWHM before the 8/b onset). A wider
-    interval is ``"unresolved: interval +-X ..."``, so that no claim is called consistent on noise.
+    """``"consistent"``, ``"inconsistent"`` or ``"unresolved: <why>"`` for ``claimed`` against ``estimate``;
+    unresolved also when the half-width exceeds :data:`CLAIM_RESOLUTION` of the paper's value (of the
+    measured one where the paper's is 0).
 
     >>> verdict(va.Estimate(0.7, 0.68, 0.72), 2 / 3)
     'inconsistent'
@@ -163,8 +151,7 @@ def _fwhm_rows(config: Any, measured: dict[str, va.Estimate], b: float) -> list[
 def claims_rows(
     config: Any, runs: dict, measured: dict[str, va.Estimate], sensitivity: list[dict]
 ) -> list[dict]:
-    """Every claim row of a validation run (see the module docstring); ``config`` is the run's
-    :class:`~mspsf.runs.validation.ValidationConfig`."""
+    """Every claim row of a run; ``config`` is its :class:`~mspsf.runs.validation.ValidationConfig`."""
     rows: list[dict] = []
     for b in config.scatterings:
         rows += _fit_rows(b, measured, sensitivity)
@@ -183,8 +170,8 @@ def _decimals(half_width: float) -> int:
 
 
 def interval_text(row: dict) -> str:
-    """A claim row's measurement as ``"value [low, high]"``, to the precision of its interval; a value
-    without an interval says so; no value is ``"no value"``."""
+    """A claim row's ``"value [low, high]"`` to its interval's precision, else ``"... (no interval)"`` or
+    ``"no value"``."""
     value, low, high = row["measured"], row["low"], row["high"]
     if not math.isfinite(value):
         return "no value"
@@ -199,8 +186,7 @@ def _no_value_line(row: dict) -> str:
 
 
 def _fwhm_compact(claim: str, b: float, rows: list[dict]) -> dict:
-    """One compact row for the model FWHM claim at one b: the distances joined with ``/`` (the claim's
-    parenthesis, the model's definition, left to the full table)."""
+    """One compact row for the model FWHM claim at one b, the distances joined with ``/``."""
     distances = " / ".join(f"{row['x [mm]']:g}" for row in rows)
     head = {"claim": f"{claim.split(' (')[0]} at x = {distances} mm", "b [1/mm]": f"{b:g}"}
     if not any(math.isfinite(row["measured"]) for row in rows):
@@ -213,11 +199,8 @@ def _fwhm_compact(claim: str, b: float, rows: list[dict]) -> dict:
 
 
 def compact_rows(rows: list[dict]) -> list[dict]:
-    """The report's first table: one row per claim and b from the default-estimator rows of
-    :func:`claims_rows`, as text (columns ``claim``, ``b [1/mm]``, ``paper``, ``measured`` with its 95 %
-    interval, ``verdict``). A claim without a value is one ``line`` saying why instead of the last three
-    columns; the model FWHM's distances share one row per b (``/`` between them, their reasons in the
-    full table).
+    """The report's first table: one text row per claim and b from the default rows (``claim``,
+    ``b [1/mm]``, ``paper``, ``measured``, ``verdict``; a ``line`` with the reason where there is no value).
 
     >>> row = {"claim": "k = 2/3", "b [1/mm]": 0.2, "paper": 2 / 3, "measured": 0.7075, "low": 0.6871,
     ...        "high": 0.7279, "verdict": "inconsistent", "definition": "radial (default)"}

@@ -1,17 +1,9 @@
 """The small-angle approximation read like the Monte Carlo: the same bins, the same estimators.
 
-:mod:`mspsf.model.small_angle` gives the SAA irradiance of a pencil beam. The Monte Carlo's
-``fluence_scattered`` profile at a distance is the mean of the x columns of its laser-plane tally
-around that distance (:func:`mspsf.validate.profiles.cross_section`), each bin being the mean over
-``dx x dy x dz`` of the fluence of photons that have scattered at least once (the once-scattered
-light included; the first flight up to the first collision is ``fluence_uncollided``). Here the
-SAA's scattered irradiance is averaged over the same bins
-(:func:`mspsf.model.small_angle.rectangle_mean` in y and z, 3-point Gauss-Legendre per x bin), and
-the same estimators run on it: :func:`mspsf.validate.half_maximum.fwhm`,
-:func:`mspsf.validate.radial_moments.radial_second_moment`, and for the axis tally (uncollided plus
-scattered within ``axis_radius``) :func:`mspsf.validate.attenuation.fit_attenuation`, unweighted, over the
-caller's range. The SAA gives irradiance, the Monte Carlo fluence; the two agree where the light
-travels within small angles of the axis, which is the SAA's own premise.
+The SAA's scattered irradiance (:mod:`mspsf.model.small_angle`) averaged over the Monte Carlo's
+laser-plane bins and x window, then measured with the Monte Carlo's FWHM, radial second moment and
+c_eff fit; :func:`saa_table` returns them as a table over distance (mm). Details and what differs
+(irradiance against fluence): docs/small_angle.md, "Read like the Monte Carlo".
 """
 
 from __future__ import annotations
@@ -58,16 +50,10 @@ def saa_profiles(
     window: float | None = None,
     angles: saa.Angles = "sphere",
 ) -> NDArray[np.float64]:
-    """SAA scattered irradiance on the Monte Carlo's laser-plane bins, shape (n_distances, nz), 1/mm^2.
+    """SAA scattered irradiance (1/mm^2) on the Monte Carlo's laser-plane ``bins`` (mm), (n_distances, nz).
 
-    Parameters
-    ----------
-    bins : PlaneBins
-        The tally's bins (x and z centres, the plane's thickness dy), mm.
-    distances : array_like
-        Where the profiles are taken, mm (as in :func:`mspsf.validate.profiles.cross_sections`).
-    window : float, optional
-        The averaging window along x, as in ``cross_section`` (default 3 bins).
+    ``distances`` (mm) and ``window`` (mm, default 3 bins) as in
+    :func:`mspsf.validate.profiles.cross_section`; ValueError for a distance it cannot average.
     """
     xx = np.asarray(bins.x, dtype=np.float64)
     zz = np.asarray(bins.z, dtype=np.float64)
@@ -89,10 +75,10 @@ def saa_attenuation(
     fit_range: tuple[float, float],
     angles: saa.Angles = "sphere",
 ) -> AttenuationFit:
-    """The c_eff fit of the SAA's axis reading: ``(e^{-cz} + W(axis_radius)) / (pi R^2)`` per x bin.
+    """The c_eff fit of the SAA's axis reading ``(e^{-cz} + W(axis_radius)) / (pi R^2)`` per x bin.
 
-    The same fit as the Monte Carlo's (:func:`mspsf.validate.attenuation.fit_attenuation`, unweighted, over
-    ``fit_range`` in mm); each bin is the mean over its x extent (3-point Gauss-Legendre).
+    ``x``, ``axis_radius`` and ``fit_range`` in mm; the Monte Carlo's unweighted
+    :func:`mspsf.validate.attenuation.fit_attenuation`.
     """
     xx = np.asarray(x, dtype=np.float64)
     dx = float(np.median(np.diff(xx)))
@@ -117,14 +103,11 @@ def saa_table(
     window: float | None = None,
     angles: saa.Angles = "sphere",
 ) -> xr.Dataset:
-    """The SAA's widths and attenuation on the Monte Carlo's definitions (see the module docstring),
-    on the tally's ``bins`` (mm; the axis reading within ``bins.axis_radius``) at ``distances`` (mm).
+    """The SAA's widths and attenuation on the Monte Carlo's ``bins`` (mm) at ``distances`` (mm).
 
-    Variables over ``distance`` (mm): ``fwhm`` and ``r2`` of the binned scattered profile, ``r2_cone``
-    (the same within ``|z| <= distance``, the 45 degree cone),
-    ``r2_exact`` (the unbinned, unbounded closed form over the scattered light), ``r50`` and ``r90``
-    (radii holding 50 % and 90 % of the scattered power); scalar ``c_eff_over_c`` (NaN without
-    ``fit_range``) with ``attenuation_reason``.
+    Variables over ``distance``, mm: ``fwhm`` (with ``fwhm_reason``) and ``r2`` of the binned profile,
+    ``r2_cone`` (within ``|z| <= distance``), ``r2_exact`` (unbinned closed form), ``r50``, ``r90``;
+    scalar ``c_eff_over_c`` (1; NaN without ``fit_range``) with ``attenuation_reason``.
     """
     d = np.atleast_1d(np.asarray(distances, dtype=np.float64))
     zz = np.asarray(bins.z, dtype=np.float64)
@@ -165,11 +148,8 @@ def saa_table_for_dataset(
     fit_range: tuple[float, float] | None = None,
     angles: saa.Angles = "sphere",
 ) -> xr.Dataset:
-    """:func:`saa_table` for the medium, tally grid and bins of a Monte Carlo dataset.
-
-    ``fit_range`` defaults to the validation's c_eff range
-    (:func:`mspsf.validate.attenuation.scene_fit_range`).
-    """
+    """:func:`saa_table` for a Monte Carlo dataset's medium and bins; ``fit_range`` (mm) defaults to
+    :func:`mspsf.validate.attenuation.scene_fit_range`."""
     tank = json.loads(ds.attrs["tank"]) if isinstance(ds.attrs["tank"], str) else dict(ds.attrs["tank"])
     medium = Medium.from_dict(tank["medium"])
     if fit_range is None:

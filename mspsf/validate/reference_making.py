@@ -1,12 +1,10 @@
-"""Making a reference file from a reference run (``mspsf validate --update-reference``).
+"""Making a reference file from a reference run and its calibration runs (``--update-reference``).
 
-Each quantity's entry is the reference run's value and standard error; it is informational, with the
-reason, where the reference cannot be trusted at the photon count the file will check
-(:func:`reference_entries_from_measured`). Independent calibration runs at that photon count decide
-which entries they do not resolve, name the entries whose errors understate their scatter
-(:func:`calibration_warnings`) and measure the new file's false alarms (:func:`calibration_failures`):
-what they show is reported, never silenced. The file's format and reading:
-:mod:`mspsf.validate.reference_file`; the check: :mod:`mspsf.validate.regression`.
+:func:`reference_entries_from_measured` makes one entry per quantity, informational (with the reason)
+where the check's photon count cannot be trusted to resolve it; :func:`calibration_warnings` and
+:func:`calibration_failures` report what the calibration runs show and silence nothing;
+:func:`write_reference_file` writes it (format: :mod:`mspsf.validate.reference_file`). The rules and
+today's file: ``docs/validation.md``, "The reference file and the regression check".
 """
 
 from __future__ import annotations
@@ -41,21 +39,16 @@ __all__ = [
 ]
 
 CALIBRATION_MARGIN = 1.2
-"""An entry is informational when the widest half-width of its calibration runs exceeds
-``resolution_limit / CALIBRATION_MARGIN`` (the widest of 20 runs is already the upper tail)."""
+"""Informational when the calibration runs' widest half-width exceeds ``resolution_limit / this``."""
 MAX_SCATTER_RATIO = 2.0
-""":func:`calibration_warnings` names an entry whose calibration runs scatter by more than this many
-times their standard errors (for honest errors the ratio over 20 runs lies within 0.6-1.4 in 98 % of
-cases)."""
+""":func:`calibration_warnings` names an entry whose runs scatter by more than this times their errors."""
 
 
 def write_reference_file(
     path: str | Path, entries: Mapping[str, ReferenceEntry] | list[ReferenceEntry]
 ) -> None:
-    """Write a reference file (``tomli-w``). A source shared by all quantities goes to ``[source]``.
+    """Write a reference file (``tomli-w``); a source shared by all quantities goes to ``[source]``.
 
-    Examples
-    --------
     >>> import tempfile, os
     >>> from mspsf.validate.reference_file import load_reference_file
     >>> src = Source("r1", 10**6, "2025-01-07", "0.1.0")
@@ -78,8 +71,8 @@ def write_reference_file(
 
 
 def resolving_photons(photons: int, half_width: float, limit: float) -> int:
-    """Photons per b at which a half-width of ``half_width`` at ``photons`` shrinks to ``limit``
-    (half-widths fall as 1 / sqrt(photons)), rounded up to two significant digits.
+    """Photons per b at which ``half_width`` at ``photons`` shrinks to ``limit`` (as 1 / sqrt(photons)),
+    rounded up to two significant digits.
 
     >>> resolving_photons(10**7, 2.0, 1.0)
     40000000
@@ -92,9 +85,7 @@ def resolving_photons(photons: int, half_width: float, limit: float) -> int:
 def _calibration_reason(
     name: str, reference: Estimate, runs: list[Estimate], photons: int
 ) -> tuple[str, int]:
-    """Why the calibration runs (independent runs at the check's photon count) make an entry
-    informational, or "" (the rules: see :func:`reference_entries_from_measured`), and the photons from
-    which it is checked (0: never)."""
+    """Why the calibration runs make an entry informational (or ""), and its ``resolves_at`` (0: never)."""
     k = len(runs)
     bad = sum(not (e.ok and e.has_interval) for e in runs)
     if bad:
@@ -117,12 +108,9 @@ def calibration_warnings(
     *,
     dof: float,
 ) -> list[str]:
-    """Reference entries whose calibration runs (standard errors at ``dof`` degrees of freedom) show
-    a problem the check will meet, one line each: runs that scatter by more than
-    :data:`MAX_SCATTER_RATIO` times their rms standard error (the interval undercovers), or whose mean
-    differs from the reference beyond the Bonferroni critical value of the combined error (the value
-    depends on the photon count). They stay checked: such an entry is a cause to find, not one to
-    silence.
+    """One line per entry whose calibration runs (errors at ``dof``) scatter by more than
+    :data:`MAX_SCATTER_RATIO` times their rms standard error, or whose mean is off the reference beyond
+    the Bonferroni critical value; such entries stay checked.
 
     >>> source = Source("r1", 10**7, "2026-12-21", "0")
     >>> ref = {"k[b=1]": ReferenceEntry("k[b=1]", 10.0, 0.08, 7, source=source)}
@@ -168,35 +156,14 @@ def reference_entries_from_measured(
     calibration: Sequence[Mapping[str, Estimate]] = (),
     level: float = 0.95,
 ) -> dict[str, ReferenceEntry]:
-    """Reference entries from a reference run's measurements, one per quantity, none dropped.
+    """Reference entries from a reference run's ``measured`` estimates, one per quantity, none dropped.
 
-    Parameters
-    ----------
-    measured : mapping
-        Quantity name -> Estimate from the reference run (``stderr`` from its batches).
-    source : Source
-        Provenance of the reference run (``source.photons`` photons per b).
-    dof : float
-        Degrees of freedom of the standard errors (seed batches - 1), of the reference and of the
-        calibration runs.
-    check_photons : int, optional
-        The photon count per b of the runs the file will check (default ``source.photons``).
-    calibration : sequence of mappings
-        Independent runs at ``check_photons`` (other seeds than the reference's and than any run the
-        file is then shown to pass), each ``{name: Estimate}``; at least 2 to be used.
-
-    An entry is informational, with the reason, when
-
-    * it is NaN, or has no standard error, in the reference run;
-    * its predicted ``level`` half-width at ``check_photons``, ``t stderr sqrt(photons /
-      check_photons)``, exceeds ``resolution_limit / RESOLUTION_MARGIN``;
-    * with calibration runs: one of them has it NaN or without an interval; or their widest half-width
-      exceeds ``resolution_limit / CALIBRATION_MARGIN`` (checked from the photons that shrink it
-      below the limit).
-
-    Nothing else makes an entry informational: what else the calibration runs show
-    (:func:`calibration_warnings`) or fail (:func:`calibration_failures`)
-    is reported, never silenced.
+    ``source.photons`` per b; ``dof``: seed batches - 1 of the reference and calibration runs;
+    ``check_photons`` (> 0, default ``source.photons``) the runs the file will check; ``calibration``: no
+    or at least 2 independent runs at ``check_photons`` (ValueError for 1). Informational, with the reason:
+    NaN or no standard error in the reference; a predicted ``level`` half-width at ``check_photons``
+    above ``resolution_limit / RESOLUTION_MARGIN``; a calibration run NaN or without an interval, or
+    their widest half-width above ``resolution_limit / CALIBRATION_MARGIN``. Nothing else.
 
     >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
     >>> t = reference_entries_from_measured({"s0[b=0.2]": Estimate(7.1, 7.0, 7.2, stderr=0.04),
@@ -246,10 +213,8 @@ def calibration_failures(
     photons: int,
     alpha: float = FAMILY_WISE_ALPHA,
 ) -> list[list[str]]:
-    """What fails :func:`check` in each calibration run (an independent run at the photon count the
-    file will check), one list of ``"name (+5.1 sigma)"`` per run. Nothing is silenced by it: the runs
-    measure the new file's false-alarm rate (runs with a failure / runs), which
-    ``--update-reference`` prints.
+    """What fails :func:`check` in each calibration run, one list of ``"name (+5.1 sigma)"`` per run
+    (the new file's false alarms, which ``--update-reference`` prints).
 
     >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
     >>> tol = {"k[b=1]": ReferenceEntry("k[b=1]", 0.5, 0.001, 7, source=src)}

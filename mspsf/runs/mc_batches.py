@@ -1,16 +1,8 @@
 """Monte Carlo runs split into independent seed batches, each cached in the store.
 
-A *run* is one tank simulated with ``photons`` photons in ``batches`` batches of equal size; batch
-``i`` uses the seed ``seed * SEED_STRIDE + i``. Every finished batch is saved to the store at once
-under a key made of everything that determines it, so an interrupted run resumes where it stopped
-and a repeated configuration costs nothing. Runs that share a store at the same time (two ``mspsf
-validate``, a sweep's Dask workers) simulate each batch once between them: see :mod:`mspsf.store`.
-
-Once every batch of a run is there, the stacked run is stored too (kind ``mc_run``, keyed by its
-batches' keys), so a run read again is one file instead of one per batch: the quick default's 272
-batch files (it had 34 runs then) took 13 s to read and stack, its run files about 1 s. The batch
-files stay (so every run is on disk twice, about 7 MB a run of the quick default): a run with other
-batches (a resumed one, another process's) is still made of them.
+A :class:`RunSpec` is one tank in ``batches`` equal batches (batch ``i``: seed ``seed * SEED_STRIDE + i``),
+each stored (kind ``mc``) under a key of all that determines it, the stacked run too (kind ``mc_run``);
+processes sharing a store simulate each batch once (:mod:`mspsf.store`; docs/architecture.md).
 """
 
 from __future__ import annotations
@@ -36,8 +28,8 @@ STACK_REVISION = 1
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One Monte Carlo run: tank, photons in total (split into ``batches``), seed, tallies, filter,
-    tally grid, engine (``"custom"`` or ``"mitsuba"``) and the extra filters of ``slice_filters``."""
+    """One Monte Carlo run: tank, photons in all (split into ``batches``), seed, tallies, filter, tally
+    grid, engine (``"custom"`` or ``"mitsuba"``); ValueError for batches < 1 or photons < batches."""
 
     tank: Tank
     photons: int
@@ -48,7 +40,7 @@ class RunSpec:
     grid: object  # mspsf.mc.TallyGrid; typed loosely so this module does not import the engine
     engine: str = "custom"
     filter_angles: tuple[float | None, ...] = ()
-    """The ``slice_filters`` tally's half-angles (degrees; None: no filter), when it is requested."""
+    """``slice_filters``' half-angles (degrees; None: no filter)."""
 
     def __post_init__(self) -> None:
         if self.batches < 1:
@@ -64,14 +56,13 @@ class RunSpec:
         return self.seed * SEED_STRIDE + index
 
     def run_key(self) -> str:
-        """Content key of the whole run: the keys of its batches, in order."""
+        """Content key of the whole run (its batches' keys, in order)."""
         return content_key(
             {"batches": [self.batch_key(i) for i in range(self.batches)], "stacking": STACK_REVISION}
         )
 
     def batch_key(self, index: int) -> str:
-        """Content key of batch ``index``: scene, photons, seed, tallies, filters, grid, engine revision
-        (the extra filters only when there are some, so the keys of runs without them stay as they were)."""
+        """Content key of batch ``index``: everything that determines it, the engine revision included."""
         described = {
             "tank": self.tank.to_dict(),
             "photons": self.photons_per_batch,
@@ -108,10 +99,8 @@ def simulate_batch(spec: RunSpec, index: int, backend: str | None = None) -> xr.
 def batch_dataset(
     spec: RunSpec, index: int, store: Store, backend: str | None = None
 ) -> tuple[xr.Dataset, bool]:
-    """Batch ``index`` of ``spec`` from the store, or simulated and saved at once; also whether it was
-    stored already. Another process simulating the same batch is waited for, not repeated
-    (:meth:`Store.obtain`); the store write is atomic with a checksum sidecar, so a batch is either
-    complete on disk or absent."""
+    """Batch ``index`` from the store, else simulated and saved (another process's simulation of it
+    waited for); and whether it was stored already."""
     return store.obtain(
         "mc",
         spec.batch_key(index),
@@ -121,7 +110,7 @@ def batch_dataset(
 
 
 def stack_batches(spec: RunSpec, datasets: list[xr.Dataset]) -> xr.Dataset:
-    """The batches of ``spec`` (index order) stacked along a new ``batch`` dimension, with run attributes."""
+    """The batches (index order) stacked along a new ``batch`` dimension, with the run's attributes."""
     stacked = xr.concat(datasets, dim="batch", compat="override", combine_attrs="override", coords="minimal")
     stacked.attrs["photons"] = spec.photons_per_batch * spec.batches
     stacked.attrs["batches"] = spec.batches
@@ -138,14 +127,8 @@ def run_batches(
     backend: str | None = None,
     on_batch: Callable[[xr.Dataset, bool], None] | None = None,
 ) -> xr.Dataset:
-    """All batches of ``spec`` stacked along a new ``batch`` dimension (loaded from or saved to the store).
-
-    Batches that another process is simulating at the time (:meth:`Store.busy`) are left to the end,
-    then waited for and loaded, so runs sharing a store divide the batches instead of repeating them.
-    ``on_batch(dataset, cached)`` is called after each batch, e.g. to advance a progress bar. A run
-    stored whole (kind ``mc_run``) is read as one file, its batches reported as loaded; otherwise
-    the stacked run is stored whole once its batches are there.
-    """
+    """All batches of ``spec`` stacked along ``batch``, loaded from or saved to the store (batches busy
+    elsewhere waited for last); ``on_batch(dataset, cached)`` after each, e.g. for a progress bar."""
     whole = store.load("mc_run", spec.run_key())
     if whole is not None:
         if on_batch is not None:
@@ -193,17 +176,14 @@ def set_threads(threads: int | None) -> None:
 def batch_task(
     root: str, spec: RunSpec, index: int, backend: str | None = None, threads: int | None = None
 ) -> xr.Dataset:
-    """Task, the validation's and the sweep's on a Dask cluster: batch ``index`` of ``spec`` from the
-    store at ``root`` as the worker sees it, or simulated there (on ``threads`` Dr.Jit threads when
-    given) and saved. The batch goes back to whoever asked, so workers that do not share the job's
-    store still serve it (their copies are then caches on their own disks)."""
+    """Dask task: batch ``index`` from the store at ``root`` (as the worker sees it), else simulated
+    there (``threads`` Dr.Jit threads) and saved; the batch is returned."""
     set_threads(threads)
     return batch_dataset(spec, index, Store(root), backend)[0]
 
 
 def batch_task_key(spec: RunSpec, index: int) -> str:
-    """The Dask key of :func:`batch_task` for batch ``index`` of ``spec``: one task per batch on a
-    cluster, whichever job (a validation, a sweep) asks for it."""
+    """The Dask key of :func:`batch_task`: one task per batch, whichever job asks."""
     return f"mspsf-mc-{spec.batch_key(index)}"
 
 
@@ -214,10 +194,8 @@ def simulate_on_cluster(
     backend: str | None = None,
     on_done: Callable[[], None] | None = None,
 ) -> None:
-    """Every batch of ``specs`` that ``store`` lacks, simulated as tasks (:func:`batch_task`) on the
-    Dask cluster of ``client`` and saved in ``store`` as each comes back (not fetched when a worker that
-    shares the store saved it there). ``on_done()`` is called as each finishes; a task's error is
-    raised here and the others are cancelled. Read the runs afterwards with :func:`run_batches`."""
+    """Every batch ``store`` lacks simulated as :func:`batch_task` on ``client``'s cluster and saved
+    as it comes back; ``on_done()`` after each; a task's error is raised here, the rest cancelled."""
     from distributed import as_completed
 
     futures = {}

@@ -1,12 +1,8 @@
 """Batched analysis: tallies with a leading seed-batch axis in, estimates with intervals out.
 
-The combined estimate of a tally is its mean over batches; every statistic (width, fitted parameter)
-is computed from that mean, and its interval from the same statistic of the delete-one replicate
-means (:mod:`mspsf.validate.jackknife`: the mean of all batches but one, Student t at ``n - 1``
-degrees of freedom), so the widths and the fits see the same replicates.
-
-Fits inside the replicates keep the central fit's range and weights fixed (the range rule and the
-weights are not re-derived per replicate), which keeps replicates comparable and cheap.
+Each statistic (width, fit) is computed on the mean over batches, its interval from the same statistic
+of the delete-one replicate means (:mod:`mspsf.validate.jackknife`); fits on the replicates keep the
+central fit's range and weights. Details: ``docs/estimators.md``.
 """
 
 from __future__ import annotations
@@ -66,9 +62,9 @@ def _with_batch_axis(array: ArrayLike, name: str, core_ndim: int) -> NDArray[np.
 def fit_errors(
     stderr: NDArray[np.float64], fwhm: NDArray[np.float64], floor: float, weights: FitWeights
 ) -> NDArray[np.float64]:
-    """The error of each FWHM in the s0/k fit (mm): ``sqrt(stderr^2 + (floor fwhm)^2)`` for
-    ``"statistical"``, ``floor fwhm`` for ``"relative"``; NaN where ``stderr`` is NaN (a failed
-    replicate leaves the point out either way).
+    """The error of each FWHM (mm) in the s0/k fit: ``sqrt(stderr^2 + (floor fwhm)^2)`` for
+    ``"statistical"``, ``floor fwhm`` for ``"relative"`` (needs floor > 0); NaN where ``stderr`` is NaN.
+    ValueError for a negative floor or unknown weights.
 
     >>> fit_errors(np.array([1.0, np.nan]), np.array([10.0, 20.0]), 0.1, "relative").tolist()
     [1.0, nan]
@@ -90,9 +86,8 @@ _GAUSSIAN_FIELDS = {"gaussian_sigma": "sigma", "missed_fraction": "missed_fracti
 def slab_estimators(
     z: NDArray[np.float64], statistics: Sequence[str], options: SlabOptions
 ) -> dict[str | tuple[str, ...], Statistic]:
-    """The width estimators of a laser-plane profile on bin centres ``z`` (mm) by name, for
-    :func:`mspsf.validate.jackknife.jackknife_table`; the Gaussian core's two statistics come from one
-    fit."""
+    """The width estimators (by name, for :func:`mspsf.validate.jackknife.jackknife_table`) of a profile
+    on bin centres ``z`` (mm); the Gaussian core's two statistics come from one fit."""
     chosen: dict[str | tuple[str, ...], Statistic] = {}
     if "fwhm" in statistics:
         chosen["fwhm"] = functools.partial(fwhm, z, peak=options.peak)
@@ -120,41 +115,18 @@ def width_table(
     statistics: Sequence[str] = WIDTH_STATISTICS,
     options: SlabOptions = SlabOptions(),
 ) -> xr.Dataset:
-    """Widths of cross-section profiles at several distances, with intervals over seed batches.
+    """Widths of cross-section profiles at several distances, with jackknife intervals over seed batches.
 
-    Parameters
-    ----------
-    z : array_like, shape (nz,)
-        Lateral bin centres, mm.
-    profiles : array_like, shape (n_batches, n_distances, nz) or (n_distances, nz)
-        Profiles per batch (see :func:`mspsf.validate.profiles.cross_sections`).
-    distances : array_like, shape (n_distances,)
-        Distances along the beam, mm (the ``distance`` coordinate of the result).
-    reasons : sequence of str, optional
-        Per-distance reasons a profile is NaN (from ``cross_sections``); they replace the generic ones.
-    statistics : sequence of str
-        Any of ``"fwhm"``, ``"gaussian_sigma"``, ``"rms_width"``, ``"missed_fraction"`` (default all).
-        The Gaussian fit is the slow one (about 1-2 ms per profile per replicate).
-    options : SlabOptions
-        ``peak``, ``gaussian_floor``, ``rms_window``, ``center`` (see
-        :func:`mspsf.validate.gaussian_core.gaussian_fit` and :func:`mspsf.validate.rms.rms_width`;
-        ``center`` also fixes the Gaussian centre when given) and ``level``, the intervals'
-        probability content.
+    ``z`` (mm) bin centres; ``profiles`` shape (n_batches, n_distances, nz) or (n_distances, nz);
+    ``distances`` (mm); ``reasons`` (optional, one per distance, from ``cross_sections``) replace the
+    generic NaN reasons; ``statistics`` any of :data:`WIDTH_STATISTICS`. Returns a Dataset on
+    ``distance`` with ``s``, ``s_low``, ``s_high``, ``s_stderr``, ``s_reason`` per statistic and the
+    units, level, method and settings as attributes; one batch gives NaN intervals with a reason.
+    ValueError for mismatched shapes or an unknown statistic.
 
-    Returns
-    -------
-    xarray.Dataset
-        Dimension ``distance``. For each statistic ``s``: ``s`` (value of the batch mean), ``s_low``,
-        ``s_high``, ``s_stderr`` (jackknife standard error) and ``s_reason`` (empty string when fine);
-        attributes give units, the confidence level, the method, the batch count and the settings.
-        With one batch the intervals are NaN and the reason says so.
-
-    Examples
-    --------
     >>> z = np.linspace(-10, 10, 81)
-    >>> rng = np.random.default_rng(0)
-    >>> batches = rng.normal(np.exp(-(z**2) / 8), 0.01, size=(20, 1, z.size))  # sigma = 2 mm
-    >>> t = width_table(z, batches, [30.0], statistics=["fwhm"])
+    >>> batches = np.random.default_rng(0).normal(np.exp(-(z**2) / 8), 0.01, size=(20, 1, z.size))
+    >>> t = width_table(z, batches, [30.0], statistics=["fwhm"])  # sigma = 2 mm
     >>> bool(abs(t.fwhm.item() - 2.35482 * 2) < 0.05), t.fwhm.attrs["units"]
     (True, 'mm')
     """
@@ -245,37 +217,13 @@ def shift_factor_from_profiles(
     fit_range: tuple[float, float] | None = None,
     options: SlabOptions = SlabOptions(),
 ) -> ShiftFactorFit:
-    """FWHM of batched profiles at each distance, the s0/k fit, and its interval over batches.
+    """The s0/k fit of the FWHMs of batch-mean profiles, with jackknife intervals over the batches.
 
-    The FWHM at each distance is that of the batch-mean profile; with >= 2 batches its standard error
-    from the replicates weights the fit (``options.fit_weighted``), and the whole chain (mean profile ->
-    FWHM -> fit) is repeated for each delete-one replicate to give ``s0_interval`` and ``k_interval``.
-    ``options.weights="relative"`` weights each FWHM by ``f FWHM`` alone (where its replicates are finite), so
-    no weight is derived from the data's noise and the jackknife of the refits sees the whole
-    estimator (the validation's choice: with statistical weights the s0 and k intervals covered 77 %
-    over independent seeds, with relative ones 90-92 %, ``docs/validation.md``).
-    ``options.relative_error_floor`` f adds a model error in quadrature, ``sqrt(err^2 + (f FWHM)^2)``: where
-    the model's shape does not fit the data exactly, it keeps the few most precise points (the
-    narrow profiles near the entry) from deciding the fit alone.
-    See :func:`mspsf.validate.shift_factor.fit_shift_factor` for the model, the parameters and the default
-    fit range.
+    ``distance`` (mm), ``z`` (mm), ``profiles`` shape (n_batches, n_distances, nz) or (n_distances, nz).
+    Each FWHM's error (:func:`fit_errors`, ``options.weights`` and ``relative_error_floor``) weights
+    the fit if ``options.fit_weighted``; the whole chain is refitted on each delete-one replicate.
+    One batch: NaN intervals, a reason. Model, range: :func:`mspsf.validate.shift_factor.fit_shift_factor`.
 
-    Parameters
-    ----------
-    distance : array_like, shape (n_distances,)
-        Distances along the beam, mm.
-    z : array_like, shape (nz,)
-        Lateral bin centres, mm.
-    profiles : array_like, shape (n_batches, n_distances, nz) or (n_distances, nz)
-        Cross-section profiles per batch.
-
-    Returns
-    -------
-    ShiftFactorFit
-        With ``s0_interval`` / ``k_interval`` (NaN interval and a reason for one batch).
-
-    Examples
-    --------
     >>> from mspsf.validate.examples import example_dataset
     >>> from mspsf.validate.profiles import cross_sections
     >>> ds = example_dataset()
@@ -316,29 +264,15 @@ def attenuation_from_batches(
     fit_range: FitRange | None = None,
     options: SlabOptions = SlabOptions(),
 ) -> AttenuationFit:
-    """The c_eff fit of the batch-mean axial energy density, with its interval over batches.
+    """The c_eff fit of the batch-mean axial energy density, with its jackknife interval over batches.
 
-    With >= 2 batches the fit is weighted (``options.attenuation_weighted``) by the standard error of
-    the mean at each distance (``std / sqrt(n_batches)``) and each delete-one replicate is refitted over
-    the central fit's range (``options.decades``: the default range rule).
-    See :func:`mspsf.validate.attenuation.fit_attenuation` for the model, the parameters and the range rule.
+    ``distance`` (mm), ``energy`` shape (n_batches, nx) or (nx,). With >= 2 batches the fit is weighted
+    by the standard error of the mean if ``options.attenuation_weighted``, and each replicate is refitted
+    over the central range; one batch: NaN intervals with a reason. See
+    :func:`mspsf.validate.attenuation.fit_attenuation`.
 
-    Parameters
-    ----------
-    distance : array_like, shape (nx,)
-        Distances along the beam, mm.
-    energy : array_like, shape (n_batches, nx) or (nx,)
-        Axial energy density (or fluence) per batch.
-
-    Returns
-    -------
-    AttenuationFit
-
-    Examples
-    --------
     >>> x = np.arange(0.0, 60.0)
-    >>> rng = np.random.default_rng(3)
-    >>> e = np.exp(-0.2 * x) * rng.normal(1.0, 0.02, size=(16, x.size))
+    >>> e = np.exp(-0.2 * x) * np.random.default_rng(3).normal(1.0, 0.02, size=(16, x.size))
     >>> fit = attenuation_from_batches(x, e, extinction=0.4614)
     >>> bool(fit.c_eff_interval.low < 0.2 < fit.c_eff_interval.high)
     True

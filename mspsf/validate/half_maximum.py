@@ -1,31 +1,9 @@
 """The peak height and the FWHM of one cross-section profile, and the checks every width shares.
 
-Every function takes lateral bin centres ``z`` (mm, strictly increasing) and a 1-D profile of the same
-length (any unit: a tally per mm^3 or a fluence per mm^2), and returns an :class:`Estimate` whose
-value is NaN with a reason when the profile has no usable signal. Profile values are taken as bin
-averages, as Monte Carlo tallies are.
-
-Choices, and why:
-
-* **Peak height** (``peak="quadratic"``, the default): when at least 5 bins form the top of the peak
-  (the [1, 2, 1]-smoothed profile >= 75 % of its maximum), the vertex of a least-squares parabola
-  fitted to ``log(profile)`` over them (exact for a Gaussian; averaging over many bins removes the
-  upward bias of picking the largest noisy bin, about +2 noise standard deviations); otherwise the
-  vertex of the parabola through the maximum bin and its two neighbours, falling back to the maximum
-  itself when that parabola is not concave or its vertex lies outside the three bins. The latter
-  removes most of the peak-between-bins error of the raw maximum: for a bin-averaged Gaussian of
-  sigma = 1.5 bins centred on a bin edge it gives 0.971 of the unbinned peak where the raw maximum
-  gives 0.931. ``peak="max"`` takes the raw maximum.
-  ``peak="smoothed"`` takes the maximum of the profile smoothed with the [1, 2, 1] / 4 kernel: robust
-  to one noisy bin, but biased low by the smoothing (0.85 at sigma = 1.5 bins, 0.97 at 3 bins), so
-  only for well-resolved profiles.
-* **FWHM**: linear interpolation of the half-maximum crossings, using the *outermost* crossings on
-  each side (a noise dip inside the core does not shorten it). For profiles many bins wide the
-  crossings are taken on a running mean over 5 % of the raw FWHM, because on a long noisy flank the
-  outermost raw crossing is a noise excursion (an upward bias of several percent at 5 % noise per
-  bin). NaN when the profile does not fall below half maximum before either end of ``z``. For a
-  bin-averaged Gaussian the FWHM is 2.35482 sigma within +2 % for sigma >= 2 bins and +5 % for
-  sigma >= 1.5 bins (bin averaging plus linear interpolation; both widen it).
+Each function takes lateral bin centres ``z`` (mm, strictly increasing) and a 1-D profile of bin averages
+of the same length (any unit), and returns an :class:`~mspsf.validate.estimate.Estimate`: NaN with a
+reason when the profile has no usable signal. The peak methods and the FWHM's crossings, with their
+measured biases: docs/estimators.md.
 """
 
 from __future__ import annotations
@@ -54,7 +32,7 @@ GAUSSIAN_FWHM = 2.0 * math.sqrt(2.0 * math.log(2.0))
 
 PeakMethod = Literal["quadratic", "smoothed", "max"]
 TOP_FRACTION = 0.75
-"""The "top" of a peak: bins where the [1, 2, 1]-smoothed profile is >= this fraction of its maximum."""
+"""The peak's top: bins where the [1, 2, 1]-smoothed profile is >= this fraction of its maximum."""
 MIN_TOP_BINS = 5
 """Fewest top bins for the log-parabola peak fit; narrower peaks use the three-point parabola."""
 DEFAULT_SMOOTHING = 0.05
@@ -97,7 +75,7 @@ def _smooth121(p: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def peak_estimate(z: NDArray[np.float64], p: NDArray[np.float64], method: str) -> tuple[float, int]:
-    """The peak height by ``method`` (module docstring) and the index of the bin nearest the peak."""
+    """The peak height by ``method`` (a :data:`PeakMethod`) and the index of the bin nearest the peak."""
     if method == "max":
         i = int(np.argmax(p))
         return float(p[i]), i
@@ -134,10 +112,9 @@ def peak_estimate(z: NDArray[np.float64], p: NDArray[np.float64], method: str) -
 
 
 def peak_height(z: ArrayLike, profile: ArrayLike, *, peak: PeakMethod = "quadratic") -> Estimate:
-    """The peak height of a profile (in the profile's unit), estimated as described in the module doc.
+    """The peak height of a profile (in the profile's unit) by ``peak`` (``"quadratic"``, ``"smoothed"``,
+    ``"max"``); ValueError for another method.
 
-    Examples
-    --------
     >>> z = np.arange(-5.0, 5.0) + 0.5  # the peak (1 at z = 0) lies between two bins
     >>> p = np.exp(-(z**2) / 8)
     >>> round(peak_height(z, p).value, 3), round(peak_height(z, p, peak="max").value, 3)
@@ -173,35 +150,12 @@ def _boxcar(p: NDArray[np.float64], n: int) -> NDArray[np.float64]:
 def fwhm(
     z: ArrayLike, profile: ArrayLike, *, peak: PeakMethod = "quadratic", smoothing: float = DEFAULT_SMOOTHING
 ) -> Estimate:
-    """Full width at half maximum of a profile, mm.
+    """Full width at half maximum (mm) from the outermost half-maximum crossings, no interval.
 
-    Half maximum is half the :func:`peak_height`; the crossings are linearly interpolated between
-    the bins on either side of the outermost bins at or above half maximum. For a profile many bins
-    wide the crossings are found on a lightly smoothed copy: a running mean over ``smoothing`` times
-    the raw FWHM (rounded down to an odd number of bins; no smoothing below 3 bins). On a noisy flank
-    spanning many bins the outermost raw crossing is a noise excursion and biases the FWHM upwards
-    (by several percent for a profile ~500 bins wide at 5 % noise per bin); the running mean removes that
-    and widens a Gaussian's FWHM by only ``(smoothing * 2.35482)^2 / 24``, under 0.1 % at 0.05.
+    ``peak``: how the peak is estimated (:func:`peak_height`); ``smoothing``: running-mean width for the
+    crossings as a fraction of the raw FWHM (0 off; ValueError outside [0, 1)). NaN with a reason for a
+    profile without signal or one that does not fall below half maximum before either end of ``z``.
 
-    Parameters
-    ----------
-    z : array_like, shape (nz,)
-        Lateral bin centres, mm.
-    profile : array_like, shape (nz,)
-        The profile (bin averages).
-    peak : {"quadratic", "smoothed", "max"}
-        How the peak height is estimated (see the module docstring).
-    smoothing : float
-        Running-mean width as a fraction of the raw FWHM (default 0.05; 0 turns it off).
-
-    Returns
-    -------
-    Estimate
-        The FWHM in mm, without an interval (see :mod:`mspsf.validate.jackknife` for one). NaN with a
-        reason for a profile without signal or one that does not fall below half maximum within z.
-
-    Examples
-    --------
     >>> z = np.linspace(-10, 10, 201)
     >>> round(fwhm(z, np.exp(-(z**2) / 2)).value, 3)  # sigma = 1 mm: 2.35482 mm
     2.355

@@ -1,16 +1,8 @@
 """The transport solution read like the Monte Carlo's laser-plane tallies, solved once per medium and cached.
 
-:func:`mspsf.model.transport.transport_tallies` gives the scattered fluence and the filtered event
-density of the tank's beam in a laterally infinite slab as annulus means. Here they are mapped onto a
-Monte Carlo dataset's laser-plane bins (``|y| < dy / 2``, its z bins, its x bins around the asked
-distances) with :func:`mspsf.validate.radial_profiles.slab_weights`, on annuli of 0.25 mm up to 4 mm
-and 1 mm beyond (the slab's first-collision line falls wholly in the z = 0 bin), and read with the
-Monte Carlo's own estimator (:func:`mspsf.validate.half_maximum.fwhm` of the same 3-bin window
-mean). The walls of the Monte Carlo's tank are not in the slab (docs/transport.md: 0.2-0.5 % on the
-fluence's rms radius in the 1000 mm tank). The plane tallies are stored (kind ``transport``) under
-the content key of the medium, slab, filter, bins, discretisation and
-:data:`~mspsf.model.transport.SOLVER_REVISION`, and so are the slab weights of a grid (4-8 s to
-compute). Lengths in mm, coefficients in 1/mm.
+:func:`mspsf.model.transport.transport_tallies`' annulus means mapped onto a Monte Carlo dataset's
+laser-plane bins and read with its FWHM estimator; stored (kind ``transport``) by content key. Lengths in
+mm, coefficients in 1/mm. Method: docs/transport.md (the theories' table).
 """
 
 from __future__ import annotations
@@ -46,9 +38,7 @@ TRANSPORT_KIND = "transport"
 """The store's kind of the transport solution's plane tallies."""
 _FINE_RADIUS, _FINE_STEP = 4.0, 0.25  # mm: annuli of 0.25 mm up to 4 mm, 1 mm beyond
 _SOLVED: dict[str, xr.Dataset] = {}
-"""Plane tallies solved or loaded in this process, by content key (the oldest dropped beyond
-_SOLVED_MAX): a second validation in one process (e.g. the test suite's, each with its own store)
-does not solve again; a store given then gets the entry."""
+"""Plane tallies solved or loaded in this process by content key (the last ``_SOLVED_MAX``)."""
 _SOLVED_MAX = 16
 _HETEROGENEOUS = "the tank has a density grid; the transport solution is for a homogeneous slab"
 """Why a tank with a density grid has no transport solution here."""
@@ -63,7 +53,7 @@ def _r_edges(z: NDArray[np.float64], dy: float) -> NDArray[np.float64]:
 
 @functools.lru_cache(maxsize=4)
 def _folded_weights(r_edges: tuple[float, ...], z: tuple[float, ...], dy: float) -> NDArray[np.float64]:
-    """``slab_weights`` on the z axis (nz, nr), computed once per |z| when the axis is symmetric about 0."""
+    """``slab_weights`` on the z axis (nz, nr), computed once per |z| for an axis symmetric about 0."""
     zz = np.asarray(z)
     folded = np.unique(np.abs(zz))
     dz = float(np.median(np.diff(zz)))
@@ -79,8 +69,7 @@ def _folded_weights(r_edges: tuple[float, ...], z: tuple[float, ...], dy: float)
 def _weights(
     r_edges: NDArray[np.float64], z: NDArray[np.float64], dy: float, store: Store | None
 ) -> NDArray[np.float64]:
-    """:func:`_folded_weights` (4-8 s for 999 z bins and 513 annuli on the shared cores), once per
-    process and, with a store, once per store."""
+    """:func:`_folded_weights`, once per process and, with a store, once per store."""
 
     def compute() -> xr.Dataset:
         return xr.Dataset({"weights": (("z", "r"), _folded_weights(tuple(r_edges), tuple(z), float(dy)))})
@@ -92,7 +81,7 @@ def _weights(
 
 
 def _solved_bins(x: NDArray[np.float64], z: NDArray[np.float64], distances: NDArray[np.float64]) -> slice:
-    """The contiguous x bins (a slice of x) holding every bin that the profiles at ``distances`` average."""
+    """The contiguous x bins (a slice) holding every bin the profiles at ``distances`` average."""
     dummy = np.zeros((z.size, x.size))
     lows, highs = [], []
     for d in distances:
@@ -113,15 +102,11 @@ def plane_tallies(
     discretisation: TransportDiscretisation | None = None,
     store: Store | None = None,
 ) -> xr.Dataset:
-    """The transport solution on laser-plane bins: ``fluence_scattered`` (1/mm^2) and ``slice`` (1/mm^3,
-    events at rate b of photons within ``max_angle`` rad of +x, first collisions included), dims (z, x).
+    """The transport solution on laser-plane bins, dims (z, x), per launched photon: ``fluence_scattered``
+    (1/mm^2) and ``slice`` (1/mm^3, events of photons within ``max_angle`` rad of +x, first collisions in).
 
-    The slab is the tank's medium over its length (its width and height are not used: the slab is
-    laterally infinite). ``bins`` are the Monte Carlo tally's (x and z centres, the plane's thickness
-    dy, mm); only the x bins the profiles at ``distances`` (mm) average are solved (a contiguous run
-    of them). Stored in ``store`` (kind :data:`TRANSPORT_KIND`) when given and kept in this process
-    (the last 16); per launched photon like the Monte Carlo's; ``discretisation`` defaults to the
-    solver's choice for the medium (:meth:`~mspsf.model.transport.TransportDiscretisation.for_medium`).
+    The tank's medium in a laterally infinite slab of its length; ``bins`` the tally's (mm), only the x bins
+    the profiles at ``distances`` (mm) average solved. ValueError for a tank with a density grid.
     """
     if tank.density is not None:
         raise ValueError(_HETEROGENEOUS)
@@ -168,8 +153,7 @@ def plane_tallies(
 
 
 def _setting(ds: xr.Dataset) -> tuple[Tank, float | None]:
-    """The tank and the filter half-angle (rad, None: no filter) of a Monte Carlo dataset; ValueError
-    for a tank with a density grid (the transport solution is for a homogeneous slab)."""
+    """The tank and filter half-angle (rad; None: none) of a dataset; ValueError for a density grid."""
     tank = json.loads(ds.attrs["tank"]) if isinstance(ds.attrs["tank"], str) else dict(ds.attrs["tank"])
     if tank.get("density") is not None:
         raise ValueError(_HETEROGENEOUS)
@@ -194,15 +178,15 @@ def plane_tallies_for_dataset(
 
 
 def plane_fwhm(plane: xr.Dataset, distances: ArrayLike, variable: str) -> NDArray[np.float64]:
-    """FWHM (mm) of a plane tally's ``variable`` at ``distances``, read like the Monte Carlo's (the
-    3-bin window mean, :func:`mspsf.validate.half_maximum.fwhm`); NaN where it has none."""
+    """FWHM (mm) of a plane tally's ``variable`` at ``distances``, read like the Monte Carlo's; NaN where
+    it has none."""
     profiles = profiles_from_dataset(plane, distances, variable=variable)[0]
     return np.array([fwhm(plane["z"].values, p).value for p in profiles.values])
 
 
 def unsolved_reason(ds: xr.Dataset, distances: ArrayLike) -> str:
     """Why the transport solution cannot be read on a dataset's bins at ``distances`` (mm): a profile
-    outside the tally, or x bins reaching beyond the tank (a wrong bin centre); empty when it can."""
+    outside the tally, x bins beyond the tank, a density grid; empty when it can."""
     x, z = ds["x"].values.astype(np.float64), ds["z"].values.astype(np.float64)
     try:
         bins = _solved_bins(x, z, np.atleast_1d(np.asarray(distances, dtype=np.float64)))
@@ -230,8 +214,7 @@ def transport_fwhm_for_dataset(
     store: Store | None = None,
 ) -> NDArray[np.float64]:
     """The transport solution's FWHM (mm) of ``variable`` (``"fluence_scattered"`` or ``"slice"``) at
-    ``distances``, read like the Monte Carlo's, of :func:`plane_tallies_for_dataset` (``medium``,
-    ``discretisation`` and ``store`` as there)."""
+    ``distances``, read like the Monte Carlo's; arguments as :func:`plane_tallies_for_dataset`'s."""
     tallies = plane_tallies_for_dataset(
         ds, distances, medium=medium, discretisation=discretisation, store=store
     )

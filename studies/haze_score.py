@@ -1,36 +1,63 @@
-"""The haze scored against volpath on a small image with enough samples to resolve its error.
+"""The haze scored against volpath with references long enough to resolve its error.
 
     .venv/bin/python studies/haze_score.py --width 16 --ref-spp 262144 --ms-spp 32768
+    .venv/bin/python studies/haze_score.py --width 256 --spp 8 --ref-spp 16384 --batches 16 \
+        --direct-spp 0 --ms-spp 0              # the whole image at the render report's 256x256 setting
+    .venv/bin/python studies/haze_score.py --width 256 --spp 8 --ref-spp 16384 --batches 16 \
+        --direct-spp 0 --ms-spp 16384 --ms-batches 8   # and its multiple scattering
 
 The haze (the room at 1/250 of its density, optical depth 0.0022 across) has too little light per
-camera sample for `mspsf render-report`'s references (at 64x64 with 4 x 8192 spp its whole-image error
-was below the reference noise). Here the image is small and the references long: volpath full and
-``max_depth = 2`` (cached, independent seeds, ``--batches`` batches each) and the multiple scattering
-alone by the same-seed difference (:func:`mspsf.render.mitsuba_ref.multiple_reference`, not cached;
-at 65536 spp per batch its same-path check fails on this scene, so the default is 32768). The PSF
-renders at ``--spp`` (64: at 8 its own jitter noise is 0.10 of the image on 16x16 pixels).
-Printed: the default reading's whole-image relative RMSE (reference noise subtracted) and bias, the
-single-scattering image against ``max_depth = 2``, and the multiple scattering with the renderer's
-skip (the default: below 0.01 expected events the term is skipped) and without it, each with its
-bias and its share of the image. Mean relative bias errors are one standard error.
+camera sample for `mspsf render-report`'s references (at 256x256 with 4 x 512 spp their noise is 0.61
+of the image, five times the PSF's error). Here the references are long: volpath full and
+``max_depth = 2`` (cached, independent seeds 1 and 2, ``--batches`` batches each; ``--direct-spp 0``
+skips the second) and the multiple scattering alone by the same-seed difference
+(:func:`mspsf.render.mitsuba_ref.multiple_reference`, not cached, ``--ms-batches``; at 65536 spp per
+batch its same-path check fails on this scene, so use batches of at most 32768; ``--ms-spp 0`` skips
+it). The PSF renders at ``--spp`` with the render report's settings (light grid 64^3, the default
+diffuse grid; 8 spp at 256x256; at 16x16 use 64: at 8 its own jitter noise is 0.10 of the image).
+Printed: the default reading's whole-image relative RMSE (reference noise subtracted, with one standard
+error of that estimate: :func:`mspsf.render.compare.rmse_standard_error`) and bias, the single-
+scattering image against ``max_depth = 2``, and the multiple scattering with the renderer's skip (the
+default: below 0.01 expected events the term is skipped) and without it (``ms_skip = 0``), each with its
+bias, a 95 % interval (1.96 standard errors of the reference) and its verdict against issue 24's +-5 %,
+the spp that interval would need, and volpath's multiple scattering as a share of the image. ``--out
+FILE`` writes the numbers as JSON.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 
-from mspsf.render.compare import image_metrics, rmse_text
+from mspsf.render.compare import image_metrics, rmse_standard_error, rmse_text
 from mspsf.render.mitsuba_ref import multiple_reference, reference
 from mspsf.render.renderer import Renderer, RenderSettings
 from mspsf.render.scenes import build_scene
 from mspsf.render.side_by_side import light_mask
 
-MS_BOUND = 0.25
-"""Issue 13's bound on the multiple-scattering bias: resolved only if two standard errors are inside."""
+MS_BOUND = 0.05
+"""Issue 24's bound on the multiple-scattering bias at 256x256 (relative): resolved only if the 95 %
+interval's half-width is inside it."""
+
+Z95 = 1.96
+"""Standard errors in a two-sided 95 % interval (normal)."""
+
+
+def ms_verdict(metrics: dict, ms_spp: int) -> dict:
+    """The multiple-scattering bias's 95 % interval, resolved or not against :data:`MS_BOUND`, and the
+    total spp per pixel (``ms_spp``: the reference's batches x spp) the interval would need."""
+    half = Z95 * metrics["rel_bias_err"]
+    return {
+        "bias": metrics["rel_bias"],
+        "half_width_95": half,
+        "resolved": bool(half <= MS_BOUND),
+        "spp_needed": int(np.ceil(ms_spp * (half / MS_BOUND) ** 2)),
+    }
 
 
 def _line(label: str, metrics: dict) -> str:
@@ -40,41 +67,78 @@ def _line(label: str, metrics: dict) -> str:
     )
 
 
-def main() -> None:
+def _arguments() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--width", type=int, default=16, help="image width and height, pixels (>= 4)")
     parser.add_argument("--ref-spp", type=int, default=262144, help="volpath spp per batch (>= 1)")
-    parser.add_argument("--ms-spp", type=int, default=32768, help="spp per batch of the MS reference")
-    parser.add_argument("--batches", type=int, default=4, help="batches per reference (>= 2)")
+    parser.add_argument("--direct-spp", type=int, default=None, help="max_depth = 2 spp per batch (0 skips)")
+    parser.add_argument("--ms-spp", type=int, default=32768, help="MS reference spp per batch (0 skips)")
+    parser.add_argument("--batches", type=int, default=4, help="batches per volpath reference (>= 2)")
+    parser.add_argument("--ms-batches", type=int, default=None, help="batches of the MS reference (>= 2)")
     parser.add_argument("--spp", type=int, default=64, help="PSF camera samples per pixel (>= 1)")
     parser.add_argument("--store", default=None, help="reference cache folder (default $MSPSF_STORE)")
+    parser.add_argument("--out", type=Path, default=None, help="write the numbers to this JSON file")
     args = parser.parse_args()
-    if args.width < 4 or min(args.ref_spp, args.ms_spp, args.spp) < 1 or args.batches < 2:
-        parser.error("valid: --width >= 4, --ref-spp, --ms-spp, --spp >= 1, --batches >= 2")
+    args.direct_spp = args.ref_spp if args.direct_spp is None else args.direct_spp
+    args.ms_batches = args.batches if args.ms_batches is None else args.ms_batches
+    if args.width < 4 or min(args.ref_spp, args.spp) < 1 or min(args.direct_spp, args.ms_spp) < 0:
+        parser.error("valid: --width >= 4, --ref-spp, --spp >= 1, --direct-spp, --ms-spp >= 0")
+    if min(args.batches, args.ms_batches) < 2:
+        parser.error("valid: --batches, --ms-batches >= 2")
+    return args
+
+
+def main() -> None:
+    args = _arguments()
     if args.store:
         os.environ["MSPSF_STORE"] = args.store
     scene = build_scene("haze", args.width, args.width, 32)
-    t = time.perf_counter()
-    full = reference(scene, args.ref_spp, args.batches, max_depth=-1, seed=1)
-    direct = reference(scene, args.ref_spp, args.batches, max_depth=2, seed=2)
-    ms_ref = multiple_reference(scene, args.ms_spp, args.batches, seed=3)
-    spp = f"{args.batches} x {args.ref_spp} spp, MS {args.batches} x {args.ms_spp}"
-    print(f"references: {time.perf_counter() - t:.0f} s ({spp})")
     results = {}
     for skip in (0.01, 0.0):
         results[skip] = Renderer(scene, RenderSettings(resolution=64, spp=args.spp, ms_skip=skip)).render()
     psf = results[0.01]
     mask = light_mask(psf.emission)
-    print(_line("whole image, default", image_metrics(psf.total, full.mean, full.stderr, mask)))
-    single = psf.emission + psf.single
-    single_metrics = image_metrics(single, direct.mean, direct.stderr, mask)
-    print(_line("single scattering vs max_depth = 2", single_metrics))
+    out: dict = {"width": args.width, "psf_spp": args.spp, "batches": args.batches}
+    t = time.perf_counter()
+    full = reference(scene, args.ref_spp, args.batches, max_depth=-1, seed=1)
+    print(f"full reference: {time.perf_counter() - t:.0f} s ({args.batches} x {args.ref_spp} spp)")
+    whole = image_metrics(psf.total, full.mean, full.stderr, mask)
+    whole["rel_rmse_err"] = rmse_standard_error(psf.total, full.mean, full.stderr, full.batches, mask)
+    out |= {"ref_spp": args.ref_spp, "ref_seconds": full.seconds, "whole": whole}
+    print(_line("whole image, default", whole) + f"; RMSE's standard error {whole['rel_rmse_err']:.3f}")
+    if args.direct_spp:
+        direct = reference(scene, args.direct_spp, args.batches, max_depth=2, seed=2)
+        out["single"] = image_metrics(psf.emission + psf.single, direct.mean, direct.stderr, mask)
+        print(_line("single scattering vs max_depth = 2", out["single"]))
+    if not args.ms_spp:
+        _write(args.out, out)
+        return
+    t = time.perf_counter()
+    ms_ref = multiple_reference(scene, args.ms_spp, args.ms_batches, seed=3)
+    ms_total = args.ms_spp * args.ms_batches
+    print(f"MS reference: {time.perf_counter() - t:.0f} s ({args.ms_batches} x {args.ms_spp} spp)")
     share = float(np.sum(ms_ref.mean[mask]) / np.sum(full.mean[mask]))
-    print(f"volpath's multiple scattering: {share:.4f} of the image")
+    share_err = float(np.sqrt(np.sum(ms_ref.stderr[mask] ** 2)) / np.sum(full.mean[mask]))
+    out |= {"ms_spp": args.ms_spp, "ms_batches": args.ms_batches, "ms_seconds": ms_ref.seconds}
+    out |= {"ms_share": share, "ms_share_err": share_err}
+    print(f"volpath's multiple scattering: {share:.5f} +- {share_err:.5f} of the image")
     for skip, res in results.items():
         m = image_metrics(res.multiple, ms_ref.mean, ms_ref.stderr, mask)
-        verdict = "unresolved" if 2 * m["rel_bias_err"] > MS_BOUND else "resolved"
-        print(_line(f"multiple scattering, ms_skip {skip}", m) + f"; {verdict} against +-{MS_BOUND:.0%}")
+        verdict = ms_verdict(m, ms_total)
+        out[f"multiple_ms_skip_{skip}"] = m | verdict
+        print(
+            _line(f"multiple scattering, ms_skip {skip}", m)
+            + f"; 95 % interval +-{verdict['half_width_95']:.3f}: "
+            + ("resolved" if verdict["resolved"] else "unresolved")
+            + f" against +-{MS_BOUND:.0%} (+-{MS_BOUND:.0%} would need {verdict['spp_needed']} spp)"
+        )
+    _write(args.out, out)
+
+
+def _write(path: Path | None, out: dict) -> None:
+    if path is not None:
+        path.write_text(json.dumps(out, indent=2, default=float))
+        print(f"wrote {path}")
 
 
 if __name__ == "__main__":

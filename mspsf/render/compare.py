@@ -10,14 +10,15 @@ standard error and the sums over the used pixels:
   which any bound would read as perfect), ``rel_rmse_resolved`` False and ``rel_rmse_bound`` the
   reference noise it is below (:func:`rmse_text` then says "unresolved (< bound)"; a check that needs the
   number must fail or ask for a less noisy reference: :func:`resolved_rmse`);
-- mean relative bias: ``sum (x - r) / sum r`` with its standard error ``sqrt(sum e^2) / sum r``.
+- mean relative bias: ``sum (x - r) / sum r`` with its standard error ``sqrt(sum e^2) / sum r``;
+- the noise-corrected relative RMSE's own standard error (:func:`rmse_standard_error`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["image_metrics", "resolved_rmse", "rmse_text"]
+__all__ = ["image_metrics", "resolved_rmse", "rmse_standard_error", "rmse_text"]
 
 
 def image_metrics(
@@ -66,3 +67,27 @@ def resolved_rmse(metrics: dict, what: str = "image") -> float:
             "more samples)"
         )
     return float(metrics["rel_rmse"])
+
+
+def rmse_standard_error(
+    image: np.ndarray, reference: np.ndarray, stderr: np.ndarray, batches: int, mask: np.ndarray | None = None
+) -> float:
+    """One standard error (dimensionless) of :func:`image_metrics`'s noise-corrected relative RMSE when
+    ``stderr`` is the standard error of a mean of ``batches`` Gaussian batches per pixel. With ``d`` the
+    image's true difference and ``e`` the reference's error, ``S = sum (x - r)^2`` has variance
+    ``sum 4 d^2 e^2 + 2 e^4`` and the noise ``sum e^2`` estimated from the batches ``sum 2 e^4 /
+    (batches - 1)``; ``e^4`` is estimated by ``stderr^4 (B - 1) / (B + 1)`` and ``d^2 e^2`` by
+    ``(x - r)^2 stderr^2 - e^4`` (both unbiased), and the sum propagated through ``sqrt((S - sum e^2) /
+    sum r^2)``. NaN where the RMSE is unresolved."""
+    if batches < 2:
+        raise ValueError(f"batches = {batches}; valid: >= 2")
+    m = np.ones(np.shape(reference), bool) if mask is None else np.asarray(mask, bool)
+    x, r = np.asarray(image, np.float64)[m], np.asarray(reference, np.float64)[m]
+    e2 = np.asarray(stderr, np.float64)[m] ** 2
+    d2 = (x - r) ** 2
+    corrected = float(np.sum(d2 - e2))
+    if corrected <= 0:
+        return float("nan")
+    e4 = e2 * e2 * (batches - 1) / (batches + 1)
+    var = float(np.sum(4 * (d2 * e2 - e4) + 2 * e4 * (1 + 1 / (batches - 1))))
+    return float(np.sqrt(max(var, 0.0)) / (2 * np.sqrt(corrected * np.sum(r * r))))

@@ -1,9 +1,8 @@
 """The value every analysis step returns: a number, its interval, and why it is NaN when it is.
 
-Analysis of Monte Carlo tallies must not crash a whole validation run on one empty profile or one
-fit with too few points. Such cases return an :class:`Estimate` whose ``value`` is NaN and whose
-``reason`` says, in words, what went wrong. Programmer errors (wrong shapes, wrong dimension names)
-still raise :class:`ValueError` naming the parameter.
+Bad data (an empty profile, a fit with too few points) gives an :class:`Estimate` with a NaN ``value``
+and a ``reason`` in words, never an exception; programmer errors (wrong shapes or dimension names)
+raise ValueError naming the parameter.
 """
 
 from __future__ import annotations
@@ -22,9 +21,7 @@ NAN = float("nan")
 
 
 def t_quantile(level: float, dof: float) -> float:
-    """Two-sided Student-t quantile for a central interval of probability ``level``.
-
-    ``dof`` = inf gives the normal quantile (1.96 for level 0.95).
+    """Student-t quantile of a central interval of probability ``level`` (``dof`` = inf: the normal).
 
     >>> round(t_quantile(0.95, math.inf), 3)
     1.96
@@ -65,29 +62,11 @@ def critical_value(n_entries: int, dof: float, alpha: float = 0.05) -> float:
 
 @dataclass(frozen=True)
 class Estimate:
-    """A measured number with a central interval ``[low, high]`` at probability ``level``.
+    """A number in its quantity's unit (mm, mean free paths, 1/mm, 1), with ``stderr`` and a central
+    interval ``[low, high]`` of probability ``level`` (NaN bounds and level: no interval); ``reason``
+    says why the value (or interval) is NaN, else "". ``method``: ``"covariance"``, ``"jackknife-t"``,
+    ``"standard-error"`` or ``""``; ``note``: a non-fatal remark (e.g. which fit an interval is from).
 
-    Attributes
-    ----------
-    value : float
-        The estimate (NaN when it could not be computed; ``reason`` then says why). Its unit is the
-        unit of the quantity (mm for widths, mean free paths for the shift, 1/mm for coefficients).
-    low, high : float
-        Interval bounds (NaN when there is no interval, e.g. a single batch).
-    stderr : float
-        Standard error (covariance, jackknife, or standard error across batches).
-    level : float
-        Probability content of ``[low, high]`` (NaN when there is no interval).
-    method : str
-        How the interval was made: ``"covariance"``, ``"jackknife-t"``, ``"standard-error"`` or ``""``
-        (no interval).
-    reason : str
-        Why ``value`` (or the interval) is NaN; empty when everything could be computed.
-    note : str
-        A non-fatal remark (e.g. which fit a jackknife interval comes from).
-
-    Examples
-    --------
     >>> e = Estimate(2.0, 1.5, 2.5, stderr=0.25, level=0.95, method="covariance")
     >>> e.ok, e.half_width
     (True, 0.5)
@@ -180,10 +159,9 @@ def as_estimate(value: Any) -> Estimate:
 def estimate_columns(
     name: str, estimates: Sequence[Estimate], attrs: dict[str, Any] | None = None, dim: str = "distance"
 ) -> dict[str, tuple[str, np.ndarray, dict[str, Any]]]:
-    """A table's columns for ``estimates`` along ``dim``, as xarray variable tuples: ``name``,
-    ``name_low``, ``name_high`` and ``name_stderr`` (each with ``attrs``, e.g. the unit) and
-    ``name_reason`` (the strings, empty where the value is fine), which
-    :func:`mspsf.validate.width_quantities` reads back."""
+    """xarray variable tuples along ``dim``: ``name``, ``name_low``, ``name_high``, ``name_stderr`` (with
+    ``attrs``, e.g. the unit) and ``name_reason`` ("" where fine); read back by
+    :func:`mspsf.validate.width_quantities`."""
     attrs = attrs or {}
     columns = {
         f"{name}{suffix}": (dim, np.array([getattr(e, field) for e in estimates], dtype=float), attrs)

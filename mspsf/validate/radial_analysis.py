@@ -1,12 +1,9 @@
 """Widths and the s0/k fit from a run's radial tallies, with delete-one jackknife intervals over batches.
 
-A run's dataset (:func:`mspsf.runs.mc_batches.run_batches`) holds each radial variable with dims
-``(batch, order, r, x)``. At each distance the profile is the batch mean of the x columns within the
-averaging window (:func:`mspsf.validate.radial_profiles.radial_profiles`), with the orders the options
-name; every width is a statistic of that mean with a jackknife interval (:mod:`mspsf.validate.radial`).
-The s0/k fit uses the FWHM of the smooth core (``fwhm_smooth``): it is well conditioned where the
-naive half-maximum crossing of a flat halo is not. Its interval is the jackknife of the whole chain
-(delete one batch -> profiles -> widths -> fit). Lengths in mm, s0 in mean free paths.
+Reads a run's dataset (radial variables with dims ``(batch, order, r, x)``), makes the batch-mean radial
+profile at each distance and returns the widths of :mod:`mspsf.validate.radial` and the s0/k fit of the
+smooth-core FWHM, its interval the jackknife of the whole chain. Lengths in mm, s0 in mean free paths;
+the method: docs/validation.md and docs/estimators.md.
 """
 
 from __future__ import annotations
@@ -46,33 +43,18 @@ __all__ = [
 ]
 
 RADIAL_WIDTH_STATISTICS = ("fwhm_smooth", "rms_radius", "r50", "r90")
-"""The widths reported per distance: smooth-core FWHM, second-moment radius, 50 % and 90 % encircled
-radii (mm). The naive FWHM (``fwhm_naive``) can be asked for by name."""
+"""The widths (mm) reported per distance; ``fwhm_naive`` can be asked for by name."""
 
 
 @dataclass(frozen=True)
 class RadialOptions:
-    """What a radial width means: which tally variable, which orders, the interval level, the fit.
+    """What a radial width means: the tally variable, the orders, the interval level, the s0/k fit.
 
-    Attributes
-    ----------
-    variable : str
-        ``"radial_slice"`` (the paper's direction-filtered event density, default),
-        ``"radial_slice_track_length"`` or ``"radial_fluence"``.
-    orders : {"scattered", "all", "first"}
-        ``"scattered"`` (default) leaves the first collisions (or the uncollided flight) out; the
-        paper's profiles contain every event (``"all"``).
-    level : float
-        Probability content of the intervals (default 0.95).
-    relative_error_floor : float
-        Model error of each FWHM in the s0/k fit, relative (default 0.03, as for the slab fit: the
-        model's shape does not match the curve exactly).
-    weights : {"relative", "statistical"}
-        ``"relative"`` (default): each FWHM's error in the fit is ``relative_error_floor * FWHM``;
-        ``"statistical"``: its jackknife error with the floor in quadrature
-        (:func:`mspsf.validate.batched.fit_errors`).
-    min_mfp : float
-        Start of the default fit range in mean free paths (default 10).
+    ``variable``: ``"radial_slice"`` (the paper's direction-filtered density), ``"radial_slice_track_length"``
+    or ``"radial_fluence"``; ``orders`` a key of :data:`~mspsf.validate.radial_profiles.ORDERS`;
+    ``relative_error_floor`` (1) the model error of each FWHM in the fit; ``weights`` ``"relative"``
+    (floor x FWHM) or ``"statistical"`` (jackknife error, floor in quadrature); ``min_mfp`` start of the
+    fit range (mean free paths). ValueError for bad orders, level or floor.
     """
 
     variable: str = "radial_slice"
@@ -124,14 +106,11 @@ def radial_widths_from_dataset(
     options: RadialOptions = RadialOptions(),
     statistics: Sequence[str] = RADIAL_WIDTH_STATISTICS,
 ) -> xr.Dataset:
-    """Widths at each distance with jackknife intervals, and the conditioning of the FWHM.
+    """Widths (mm) at ``distances`` (mm) with jackknife intervals, and the FWHM's conditioning.
 
-    Returns a dataset on ``distance`` with, per statistic, ``<stat>``, ``<stat>_low``,
-    ``<stat>_high``, ``<stat>_stderr`` and ``<stat>_reason``, and ``fwhm_shift_bins``,
-    ``fwhm_ill_conditioned`` and ``fwhm_conditioning`` (the report's sentence) from
-    :func:`mspsf.validate.radial.fwhm_conditioning` on the batch-mean profile. Attributes name the
-    variable, the orders and the interval (``confidence_level`` and ``interval_method`` as
-    :func:`mspsf.validate.width_quantities` reads them).
+    Per statistic ``<stat>``, ``_low``, ``_high``, ``_stderr``, ``_reason`` on ``distance``, plus
+    ``fwhm_shift_bins``, ``fwhm_ill_conditioned`` and ``fwhm_conditioning`` (the report's sentence) of
+    the batch-mean profile; attrs ``confidence_level`` and ``interval_method`` for ``width_quantities``.
     """
     edges = radial_edges(ds)
     profiles = radial_profiles_from_dataset(ds, distances, options)
@@ -159,10 +138,10 @@ def radial_widths_from_dataset(
 
 @dataclass(frozen=True, eq=False)
 class FwhmCurve:
-    """The smooth-core FWHM (mm) at each distance, with its delete-one replicates and jackknife error.
+    """The smooth-core FWHM (mm) at each distance (mm), with its delete-one replicates and jackknife error.
 
-    ``replicates`` has shape (batches, n_distances) (empty when not computed); ``stderr``, ``low``
-    and ``high`` are NaN where a replicate failed.
+    ``replicates`` (batches, n_distances), empty when not computed; ``stderr``, ``low``, ``high`` NaN
+    where a replicate failed.
     """
 
     distance: NDArray[np.float64]
@@ -177,8 +156,7 @@ class FwhmCurve:
 def radial_fwhm_curve(
     ds: xr.Dataset, distances: ArrayLike, options: RadialOptions = RadialOptions(), *, replicates: bool = True
 ) -> FwhmCurve:
-    """The smooth-core FWHM of the radial profiles at ``distances`` (mm), with jackknife intervals
-    over batches (``replicates=False``: the central values only, NaN errors)."""
+    """The smooth-core FWHM curve at ``distances`` (mm); ``replicates=False``: central values, NaN errors."""
     edges = radial_edges(ds)
     d = np.asarray(distances, dtype=np.float64)
     profiles = radial_profiles_from_dataset(ds, d, options)
@@ -197,13 +175,10 @@ def radial_shift_factor(
 ) -> ShiftFactorFit:
     """The s0/k fit of ``FWHM = 2.35482 sqrt(k w1^2(S - s0/b))`` to a smooth-core FWHM curve.
 
-    Each FWHM's error is :func:`mspsf.validate.batched.fit_errors` of its jackknife error (that of
-    ``weights_from`` when given, e.g. a curve computed without replicates fitted with another's
-    errors) under ``options.weights``; a curve with neither (one batch) is fitted unweighted, without
-    intervals; with replicates
-    the fit is repeated on the widths of every delete-one replicate with the same weights and range,
-    and the jackknife of those refits gives ``s0_interval`` / ``k_interval`` (named so for
-    :meth:`ShiftFactorFit.quantities`; their method says ``jackknife-t``).
+    Errors from the jackknife errors of ``weights_from`` (else of ``curve``) under ``options.weights``;
+    without either (one batch) unweighted and without intervals. With replicates, ``s0_interval`` and
+    ``k_interval`` are the jackknife (``jackknife-t``) of refits on every delete-one replicate.
+    ``theta2`` (rad^2) defaults to the phase function's mean square angle.
     """
     from mspsf.model import mean_square_angle
 

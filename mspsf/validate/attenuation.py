@@ -1,15 +1,9 @@
 """The effective attenuation c_eff of the axial energy density (the paper's Fig. 5, about 0.45 c).
 
-
-**Effective attenuation** (:func:`fit_attenuation`). A log-linear fit ``log E(x) = const - c_eff x``
-of the axial energy density. *Default fit range*: from ``start`` = 3 mean free paths (``3 / c`` mm),
-where the uncollided beam has fallen to e^-3 = 5 % of the launched power (before it, the axial tally
-changes slope from c towards c_eff and one exponential does not describe it), to the last point before
-E falls ``decades`` = 3 decades below E(start), or before the first non-positive or NaN value (no
-signal left). The paper reports Beer-Lambert-like decay "for several orders of magnitude" with
-
-Intervals from the covariance: :mod:`mspsf.validate.fit_common`; jackknife intervals over seed
-batches are added by :mod:`mspsf.validate.batched`.
+:func:`fit_attenuation` fits ``log E(x) = const - c_eff x`` (x in mm, c_eff in 1/mm) over a range from
+:func:`scene_fit_range` (the validation's) or :func:`attenuation_range` (the default rule). Covariance
+intervals: :mod:`mspsf.validate.fit_common`; batch intervals: :mod:`mspsf.validate.batched`. The
+ranges' why: ``docs/validation.md`` (step 4) and ``docs/estimators.md``.
 """
 
 from __future__ import annotations
@@ -53,28 +47,11 @@ FitRange = tuple[float, float | None]
 class AttenuationFit:
     """Result of :func:`fit_attenuation`.
 
-    Attributes
-    ----------
-    c_eff : Estimate
-        Effective attenuation coefficient, 1/mm (covariance interval).
-    ratio : Estimate
-        c_eff / c (dimensionless).
-    c_eff_interval, ratio_interval : Estimate
-        Same values with intervals over seed batches, the delete-one jackknife by default (NaN with a
-        reason when not computed).
-    extinction : float
-        c = a + b in 1/mm.
-    scattering : float
-        b in 1/mm (NaN when not given; used to name the quantities).
-    log_amplitude : float
-        The fitted ``const`` (log of E extrapolated to x = 0).
-    fit_range : tuple of float
-        First and last distance fitted, mm.
-    fit_range_reason : str
-        Why this range.
-    n_points, dof : int
-    chi2 : float
-    reason, note : str
+    ``c_eff`` (1/mm) and ``ratio`` c_eff / c (1) with covariance intervals; ``c_eff_interval``,
+    ``ratio_interval`` the same values with intervals over seed batches (NaN with a reason when not
+    computed); ``extinction`` c and ``scattering`` b (1/mm; b NaN when not given, used for the names);
+    ``log_amplitude`` the fitted ``const``; ``fit_range`` (mm) the first and last distance fitted,
+    ``fit_range_reason`` why; ``reason`` why the fit failed (empty if it worked), ``note`` remarks.
     """
 
     c_eff: Estimate
@@ -111,16 +88,8 @@ class AttenuationFit:
 
 
 def scene_fit_range(extinction: float, length: float) -> tuple[float, float]:
-    """The c_eff fit range of a tank, in mm, for extinction c = a + b (1/mm) and the tank's length
-    (mm): from 3 to 23 mean free paths (1/c), ending 10 mm before the exit.
-
-    It starts where the uncollided beam has fallen to e^-3 of the launched power and spans 20 mean
-    free paths (two to three decades of the axial energy density). The range is fixed by the scene,
-    not by the data, and the log-linear fit is unweighted (every distance counts the same): the local
-    decay rate drifts along the axis, so a fit weighted by the statistical errors is decided by the
-    few most precise bins near the entry and moved c_eff/c by 0.06 between independent runs, while
-    the unweighted fit agreed to 0.002.
-    """
+    """The c_eff fit range (mm) of a tank of ``length`` mm at extinction c (1/mm): 3 to 23 mean free
+    paths, cut 10 mm before the exit; for an unweighted fit (why: ``docs/validation.md``, step 4)."""
     return 3.0 / extinction, min(23.0 / extinction, length - 10.0)
 
 
@@ -132,10 +101,9 @@ def attenuation_range(
     start: float | None = None,
     decades: float = DEFAULT_DECADES,
 ) -> tuple[NDArray[np.bool_], str]:
-    """The default attenuation fit range as a mask over ``distance``, with its description.
-
-    From the first distance >= ``start`` (default 3 / c mm) with a positive E, through the last point
-    before E falls ``decades`` below that value or stops being positive and finite.
+    """The default fit range as a mask over ``distance`` (mm), with its description: from the first
+    distance >= ``start`` (default 3 / c mm) with a positive E, through the last point before E falls
+    ``decades`` below that value or stops being positive and finite.
 
     >>> x = np.arange(0.5, 50.0)
     >>> mask, why = attenuation_range(x, np.exp(-0.5 * x), extinction=0.5, decades=2.0)
@@ -179,32 +147,12 @@ def fit_attenuation(
 ) -> AttenuationFit:
     """Fit ``log E(x) = const - c_eff x`` to the axial energy density (or fluence) E.
 
-    Parameters
-    ----------
-    distance : array_like, shape (n,)
-        Distances x along the beam, mm.
-    energy : array_like, shape (n,)
-        Axial energy density or fluence (any unit; only its logarithmic slope matters).
-    energy_err : array_like, shape (n,), optional
-        Standard errors of ``energy``; the log fit is weighted by ``(E / err)^2``.
-    extinction : float
-        c = a + b in 1/mm (for the default range and the ratio c_eff / c).
-    scattering : float, optional
-        b in 1/mm, used only to name the quantities.
-    fit_range : (float, float) or (float, None), optional
-        Explicit (low, high) in mm instead of the default rule (non-positive E there is dropped), or
-        (start, None): the default rule from ``start`` mm instead of ``3 / c``.
-    options : SlabOptions
-        ``decades``: the default range's extent in decades below E(start) (default 3); ``level``: the
-        intervals' probability content.
+    ``distance`` x (mm); ``energy`` in any unit; ``energy_err`` (optional) weights the log fit by
+    ``(E / err)^2``; ``extinction`` c (1/mm) sets the default range and the ratio; ``scattering`` b
+    (1/mm) only names the quantities. ``fit_range`` (mm): (low, high), or (start, None) for the default
+    rule (``options.decades``) from ``start``. NaN estimates with a reason when fewer than 3 points are
+    usable or the range is empty; ValueError for invalid inputs.
 
-    Returns
-    -------
-    AttenuationFit
-        NaN estimates with a reason when fewer than 3 points are usable.
-
-    Examples
-    --------
     >>> x = np.arange(0.0, 100.0, 1.0)
     >>> fit = fit_attenuation(x, 5.0 * np.exp(-0.2 * x), extinction=0.4614, scattering=0.4611)
     >>> round(fit.c_eff.value, 6), round(fit.ratio.value, 4), fit.fit_range

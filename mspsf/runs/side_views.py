@@ -1,18 +1,8 @@
 """The paper's Fig. 1 analog: side views of the laser in the tank at rising b, with a volpath spot check.
 
-The side views are the custom engine's ``side_view`` tally (radiance seen by an orthographic camera
-at +y, per unit launched power) of a 184 x 200 x 200 mm tank with a 1 mm beam, cached in the store
-like every Monte Carlo batch. As a spot check, the first 40 mm of a wide (5 mm) beam in the
-b = 0.05 /mm tank are also rendered, in 4 mm pixels, with Mitsuba's stock ``volpath`` (a
-camera-side estimator sharing no code with either light tracer) and compared with the tracer's
-batches. volpath converges slowly on this view: the camera sees the beam at 90 degrees, where HG 0.9
-scatters little, and its pixel values are right-skewed (rare camera paths that reach the beam close
-to its direction carry up to ~2400x the weight of a 90-degree connection). Per pixel a render's value
-is then far from normal, and any cut on the data's own spread drops exactly the pixels that caught
-such a path (a coefficient-of-variation cut made volpath look ~10 % low). So the renders are compared
-on the strip's total (every pixel, none selected) with Welch's test from :data:`VOLPATH_RENDERS`
-independent renders against the tracer's batches (:func:`mspsf.runs.engine_crosscheck.totals_agreement_row`);
-``docs/validation.md`` gives its measured false-alarm rate and power.
+The side views are the custom engine's ``side_view`` tally (radiance at +y per unit launched power,
+cached like every batch); the spot check compares Mitsuba's ``volpath`` with the tracer on the strip's
+total (Welch's test, :func:`spot_check_row`). Why no pixel is selected: docs/validation.md.
 """
 
 from __future__ import annotations
@@ -35,7 +25,7 @@ BEAM_RADIUS = 1.0  # mm, the Fig. 1 beam
 VOLPATH_B = FIG1_B[1]
 VOLPATH_BEAM_RADIUS = 5.0  # mm; volpath needs a beam of finite width (a plate with a hole)
 VOLPATH_RENDERS = 16
-"""Independent volpath renders of ``config.volpath_spp`` each: the totals' spread comes from them."""
+"""Independent volpath renders of ``config.volpath_spp`` each, the source of the totals' spread."""
 VOLPATH_PIXEL = 4.0  # mm: larger pixels than the figure's, since both estimators are noisy here
 CROP_COLUMNS = 10  # the first 40 mm along the beam
 CROP_ROWS = 3  # |z| <= 6 mm
@@ -138,10 +128,8 @@ def volpath_spot_renders(
     on_render: Callable[[], Any] | None = None,
     store: Store | None = None,
 ) -> np.ndarray:
-    """:data:`VOLPATH_RENDERS` independent volpath renders of the spot-check window, ``config.volpath_spp``
-    spp each (renders, strip_z, strip_x), 1/(mm^2 sr) per unit power, cached in ``store`` (kind
-    ``volpath``) when given. Render i has the seed ``VOLPATH_RENDERS * config.seed + i`` (modulo 2^32,
-    Mitsuba's seed range), so runs with different seeds use different renders."""
+    """:data:`VOLPATH_RENDERS` volpath renders of the spot-check window (renders, strip_z, strip_x),
+    1/(mm^2 sr) per unit power, seeds ``VOLPATH_RENDERS * config.seed + i`` mod 2^32, cached in ``store``."""
     images = []
     for seed in _volpath_seeds(config):
         if store is None:
@@ -182,10 +170,8 @@ def side_view_analysis(
     on_render: Callable[[], Any] | None = None,
     store: Store | None = None,
 ) -> tuple[xr.Dataset, dict[str, Any]]:
-    """The side views (fig1_b, view_z, view_x) and every batch of them (float32, for their errors), the
-    volpath strip beside the tracer's (means, and every render / batch for their errors), the ratio of
-    the strips' totals with its 95 % interval, and the agreement row; ``on_render`` is called after
-    each volpath render (progress); the renders are cached in ``store`` when given."""
+    """The side views (fig1_b, view_z, view_x) with their batches, the volpath and tracer strips with
+    their renders / batches, the totals' ratio (95 %) and the agreement row; ``on_render()`` per render."""
     batches = xr.concat([runs[("side_view", b, BEAM_RADIUS)]["side_view"] for b in FIG1_B], dim="fig1_b")
     batches = batches.assign_coords(fig1_b=list(FIG1_B))
     views = batches.mean("batch", keep_attrs=True)

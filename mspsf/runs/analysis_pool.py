@@ -1,15 +1,7 @@
 """The analysis of independent pieces (one b, one seed) on several processes.
 
-The Monte Carlo runs on every core by itself (Dr.Jit's threads); the analysis (fits, permutation
-tests) is single-threaded numpy/scipy, so its pieces run in worker processes, one per core by
-default. The workers are spawned, not forked (the parent holds Dr.Jit's threads), and import only
-the analysis (no Dr.Jit); each runs its BLAS on one thread (with two threads per worker on this
-2-core machine the transport solves took 4-7x longer). Results come back in the order of the calls
-whatever order they finish in, so the numbers do not depend on the worker count. On an error in a
-piece, or Ctrl-C, the workers are killed at once (SIGKILL: a worker inherits the signals its
-parent ignores, so a job started with SIGTERM ignored would keep them running; what they were running
-is lost, which is only analysis: the Monte Carlo is in the store); they ignore Ctrl-C themselves, so
-it is said once.
+Spawned workers, one per core by default, each with one BLAS thread; results come back in call order, so
+the numbers do not depend on the worker count; an error or Ctrl-C kills the workers at once.
 """
 
 from __future__ import annotations
@@ -29,7 +21,7 @@ Result = TypeVar("Result")
 ONE_THREAD = {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
 """What the workers' environment sets: one BLAS thread each (they are started with it)."""
 WARM_IMPORTS = ("mspsf.runs.validation", "mspsf.reports.figures")
-"""What each worker imports as it starts (the analysis and the figures: about 1.5 s of start-up)."""
+"""What each worker imports as it starts."""
 
 
 def default_workers() -> int:
@@ -44,12 +36,9 @@ def _warm_up() -> None:
 
 
 class AnalysisPool:
-    """Worker processes for independent pieces, started when the pool is entered and reused by every
-    stage of a job (the analysis of each b, the figures), so they start while the parent reads or
-    simulates the Monte Carlo. ``workers <= 1`` runs every piece in this process. With ``scheduler``
-    (``tcp://HOST:PORT``) the pieces run on that Dask cluster's workers instead (``workers`` is then
-    not used), and :attr:`client` lets the job send its Monte Carlo batches there too
-    (:func:`mspsf.runs.mc_batches.simulate_on_cluster`), the task path of the sweep.
+    """Worker processes started on entering the pool and reused by every stage of a job; ``workers <= 1``
+    runs here. With ``scheduler`` (``tcp://HOST:PORT``) the pieces run on that Dask cluster, and
+    :attr:`client` serves the job's Monte Carlo batches too. ValueError for ``workers`` not an int >= 1.
 
     >>> with AnalysisPool(1) as pool:
     ...     pool.map(pow, [(2, 10), (3, 2)])
@@ -95,11 +84,9 @@ class AnalysisPool:
         calls: Sequence[tuple[Any, ...]],
         on_done: Callable[[int], Any] | None = None,
     ) -> list[Result]:
-        """``[function(*args) for args in calls]`` on the workers (here for one call or no workers);
-        ``on_done(i)`` is called as call ``i`` finishes (progress). An exception in a piece is raised
-        here (leaving the pool then stops the workers). ``function`` must be importable (a module-level
-        function), and a script that enters a pool of ``workers > 1`` needs the ``if __name__ ==
-        "__main__":`` guard (the workers import the main module)."""
+        """``[function(*args) for args in calls]`` on the workers; ``on_done(i)`` as call ``i`` finishes; a
+        piece's exception is raised here. ``function`` must be module-level, and a script entering a pool of
+        ``workers > 1`` needs the ``if __name__ == "__main__":`` guard."""
         if self.client is not None:
             return self._map_on_cluster(function, calls, on_done)
         if self._pool is None or len(calls) <= 1:
@@ -132,9 +119,8 @@ def _results(
     cancel: Callable[[list[Any]], Any],
     on_done: Callable[[int], Any] | None,
 ) -> list[Any]:
-    """The results of ``futures`` in their order, waited for in the order ``completed`` yields them
-    (``concurrent.futures.as_completed`` or Dask's), calling ``on_done(i)`` as future ``i`` finishes; an
-    error in one (or Ctrl-C) cancels what has not started and is raised here."""
+    """The results of ``futures`` in their order, ``on_done(i)`` as each finishes; an error (or Ctrl-C)
+    cancels the rest and is raised here."""
     position = {id(future): index for index, future in enumerate(futures)}
     try:
         for future in completed(futures):

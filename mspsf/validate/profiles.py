@@ -1,10 +1,8 @@
 """Cross-section profiles of a (z, x) tally at given distances along the beam.
 
-A tally holds one value per (z, x) bin, ``x`` running along the beam (mm from the entry face) and
-``z`` across it (mm from the beam axis). A cross-section profile at distance ``d`` is the mean of the
-x columns whose bin centres lie within ``window / 2`` of ``d``. Averaging a few columns lowers the
-noise; it also mixes slightly different widths (the width grows roughly like ``x^1.5``), which for a
-window of 3 bins at distances of tens of bins is a sub-percent effect.
+A tally holds one value per (z, x) bin: ``x`` along the beam (mm from the entry face), ``z`` across it
+(mm from the axis). The profile at distance ``d`` is the mean of the x columns whose centres lie within
+``window / 2`` of ``d`` (default 3 bins). Why a window: ``docs/estimators.md``.
 """
 
 from __future__ import annotations
@@ -28,9 +26,8 @@ __all__ = [
 
 @dataclass(frozen=True, eq=False)
 class PlaneBins:
-    """The bins of the Monte Carlo's laser-plane tally (mm): the centres along the beam (``x``) and
-    across it (``z``), the plane's thickness (the tally's ``|y| < dy / 2``) and the axis tally's radius.
-    A :class:`mspsf.mc.tallies.ResolvedGrid` has the same attributes."""
+    """The laser-plane tally's bins (mm): centres along (``x``) and across (``z``) the beam, the plane's
+    thickness ``dy`` and the axis tally's radius (the attributes of :class:`mspsf.mc.tallies.ResolvedGrid`)."""
 
     x: NDArray[np.float64]
     z: NDArray[np.float64]
@@ -83,22 +80,9 @@ def bin_edges(centres: ArrayLike) -> NDArray[np.float64]:
 
 @dataclass(frozen=True, eq=False)
 class Profile:
-    """A cross-section profile at one distance along the beam.
-
-    Attributes
-    ----------
-    z : ndarray, shape (nz,)
-        Lateral bin centres in mm.
-    values : ndarray, shape (..., nz)
-        The profile (leading axes, e.g. seed batches, as in the tally). All NaN when ``reason`` is set.
-    distance : float
-        Requested distance from the entry face, mm.
-    x_low, x_high : float
-        Centres of the first and last x bins averaged, mm (NaN when none).
-    n_bins : int
-        Number of x bins averaged (0 when the distance is outside the tally).
-    reason : str
-        Why the profile is NaN; empty otherwise.
+    """A cross-section profile at ``distance`` (mm): ``values`` shape (..., nz) on bin centres ``z`` (mm),
+    leading axes as in the tally; ``x_low``, ``x_high`` (mm) the first and last x bin averaged and
+    ``n_bins`` their count; ``reason`` set (values all NaN, x_low/x_high NaN, n_bins 0) when it failed.
     """
 
     z: NDArray[np.float64]
@@ -132,31 +116,12 @@ def cross_section(
     *,
     window: float | None = None,
 ) -> Profile:
-    """The cross-section profile of a (…, z, x) tally at ``distance`` mm along the beam.
+    """The cross-section profile of a (..., nz, nx) tally at ``distance`` mm; leading axes are kept.
 
-    Parameters
-    ----------
-    tally : array_like, shape (..., nz, nx)
-        The tally; leading axes (e.g. seed batches) are kept.
-    x : array_like, shape (nx,)
-        Bin centres along the beam, mm (strictly increasing).
-    z : array_like, shape (nz,)
-        Lateral bin centres, mm (strictly increasing).
-    distance : float
-        Distance from the entry face, mm.
-    window : float, optional
-        Full width in mm of the averaging window along x: the columns whose centres lie within
-        ``window / 2`` of ``distance`` are averaged (the nearest column if none does). Default:
-        3 bins (``3 * median(diff(x))``).
+    ``x``, ``z`` (mm) strictly increasing bin centres; ``window`` (mm) the full width of the x window
+    (the nearest column if none lies in it; default 3 bins). NaN values with a reason for a distance
+    outside the x bin edges or not finite; ValueError for bad axes, shapes or window.
 
-    Returns
-    -------
-    Profile
-        With ``values`` all NaN and ``reason`` set when ``distance`` lies outside the tally's x range
-        (the bin edges) or is not finite.
-
-    Examples
-    --------
     >>> x = np.arange(10.0) + 0.5
     >>> z = np.linspace(-2.0, 2.0, 5)
     >>> tally = np.outer(np.exp(-(z**2) / 2), x)  # width constant, amplitude growing with x
@@ -199,9 +164,6 @@ def cross_section(
 def subtract_uncollided(total: ArrayLike, uncollided: ArrayLike) -> NDArray[np.float64]:
     """The scattered-only part of a tally: ``total - uncollided`` (same shapes, same units).
 
-    The FWHM of a total-fluence profile jumps once the unscattered core falls below half the
-    scattered halo; widths of the scattered part alone change smoothly with distance.
-
     >>> subtract_uncollided([3.0, 5.0], [1.0, 4.0])
     array([2., 1.])
     """
@@ -220,10 +182,8 @@ def cross_sections(
     *,
     window: float | None = None,
 ) -> tuple[NDArray[np.float64], tuple[str, ...]]:
-    """Profiles at several distances: values of shape (..., n_distances, nz) and one reason each.
-
-    See :func:`cross_section` for the parameters; a distance outside the tally gives a NaN profile
-    and a non-empty reason.
+    """Profiles at several distances (mm): values of shape (..., n_distances, nz) and one reason each
+    (empty when fine); parameters as in :func:`cross_section`.
 
     >>> x = np.arange(10.0) + 0.5
     >>> z = np.linspace(-2.0, 2.0, 5)

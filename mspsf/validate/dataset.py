@@ -1,18 +1,11 @@
 """Thin xarray wrappers: a Monte Carlo run's dataset in, profiles, width tables and fits out.
 
-The dataset (one run, or seed batches stacked along a leading ``batch`` dimension) has coordinates
-``x`` (bin centres along the beam, mm) and ``z`` (lateral bin centres, mm), variables
-
-* ``slice`` (z, x): weight at scattering events with direction within ``max_angle_deg`` of +x, in the
-  laser plane, per launched photon per mm^3 (the paper's density estimate, section 3.3);
-* ``fluence_uncollided``, ``fluence_scattered`` (z, x): collision-estimator fluence, 1/mm^2 per unit
-  launched power;
-* ``axis`` (x): energy density / fluence along the beam axis (``axis_uncollided``: its uncollided part);
-
-and the attribute ``tank`` (JSON of :meth:`mspsf.scene.Tank.to_dict`). Two derived names are
-understood: ``"fluence_total"`` = ``fluence_uncollided + fluence_scattered`` and
-``"axis_scattered"`` = ``axis - axis_uncollided``. ``"fluence_scattered"`` is the scattered-only
-variant whose FWHM does not jump when the unscattered core falls below half the halo.
+The dataset (one run, or seed batches along a leading ``batch`` dimension) has bin-centre coordinates
+``x`` (along the beam) and ``z`` (lateral) in mm; (z, x) variables ``slice`` (event density within
+``max_angle_deg`` of +x in the laser plane, per launched photon per mm^3; Premoze et al. 2004, section
+3.3), ``fluence_uncollided`` and ``fluence_scattered`` (1/mm^2 per unit launched power); (x) variables
+``axis`` (energy density on the beam axis) and ``axis_uncollided``; derived ``fluence_total`` and
+``axis_scattered`` (:data:`DERIVED`); the attribute ``tank`` (JSON of :meth:`mspsf.scene.Tank.to_dict`).
 """
 
 from __future__ import annotations
@@ -85,9 +78,7 @@ def _variable(ds: xr.Dataset, variable: str) -> xr.DataArray:
 def tally(
     ds: xr.Dataset, variable: str = "slice"
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """``(values, x, z)`` of a (batch?, z, x) variable: values of shape (n_batches, nz, nx), mm coords.
-
-    A dataset without a ``batch`` dimension counts as one batch.
+    """``(values, x, z)`` of a (batch?, z, x) variable: values (n_batches, nz, nx) (no ``batch``: 1), mm.
 
     >>> from mspsf.validate.examples import example_dataset
     >>> values, x, z = tally(example_dataset(), "fluence_total")
@@ -109,9 +100,7 @@ def tally(
 
 
 def default_distances(x: ArrayLike, window: float | None = None) -> NDArray[np.float64]:
-    """Distances at the centres of consecutive, non-overlapping averaging windows along ``x`` (mm).
-
-    Non-overlapping windows keep the profiles, and so the FWHM errors in a weighted fit, independent.
+    """Centres (mm) of consecutive, non-overlapping windows along ``x`` (``window`` mm, default 3 bins).
 
     >>> default_distances(np.arange(10.0) + 0.5)
     array([1.5, 4.5, 7.5])
@@ -125,10 +114,8 @@ def default_distances(x: ArrayLike, window: float | None = None) -> NDArray[np.f
 def profiles_from_dataset(
     ds: xr.Dataset, distances: ArrayLike, *, variable: str = "slice", window: float | None = None
 ) -> xr.DataArray:
-    """Cross-section profiles at ``distances`` (mm): dims (batch, distance, z), a ``reason`` coordinate.
-
-    See :func:`mspsf.validate.profiles.cross_section` for the averaging window (full width in mm,
-    default 3 x bins).
+    """Cross-section profiles at ``distances`` (mm), averaged over ``window`` (full width, mm; default 3
+    bins): dims (batch, distance, z), a ``reason`` coordinate ("" or why that distance has none).
 
     >>> from mspsf.validate.examples import example_dataset
     >>> prof = profiles_from_dataset(example_dataset(), [30.5, 99.0])
@@ -167,10 +154,8 @@ def widths_from_dataset(
     statistics: tuple[str, ...] = WIDTH_STATISTICS,
     options: SlabOptions = SlabOptions(),
 ) -> xr.Dataset:
-    """:func:`mspsf.validate.batched.width_table` of a dataset's profiles at ``distances`` (mm).
-
-    ``distances`` defaults to :func:`default_distances`; the profiles are averaged over
-    ``options.window``. The result's attributes add ``variable``, ``window_mm`` and the ``tank`` JSON.
+    """:func:`mspsf.validate.batched.width_table` of the profiles at ``distances`` (mm; default
+    :func:`default_distances`), averaged over ``options.window``; attrs add variable, window_mm, tank.
 
     >>> from mspsf.validate.examples import example_dataset
     >>> t = widths_from_dataset(example_dataset(), [40.5], options=SlabOptions(window=1.0))
@@ -214,9 +199,8 @@ def shift_factor_from_dataset(
 ) -> ShiftFactorFit:
     """The s0/k fit (:func:`mspsf.validate.batched.shift_factor_from_profiles`) of a dataset.
 
-    b and a come from ``ds.attrs["tank"]``. Without ``w1_squared`` the raw eq. 1 variance comes from
-    :mod:`mspsf.model` with ``theta2`` (default: ``mspsf.model.mean_square_angle`` of the phase
-    function, the exact eq. 2 moment, 0.2433 for HG g = 0.9).
+    b and a from ``ds.attrs["tank"]`` (ValueError for b = 0); without ``w1_squared``, the raw eq. 1
+    variance with ``theta2`` (default the phase function's exact eq. 2 moment, 0.2433 for HG g = 0.9).
 
     >>> from mspsf.validate.examples import example_dataset
     >>> fit = shift_factor_from_dataset(example_dataset(), options=SlabOptions(window=1.0))
@@ -246,9 +230,8 @@ def attenuation_from_dataset(
     fit_range: FitRange | None = None,
     options: SlabOptions = SlabOptions(),
 ) -> AttenuationFit:
-    """The c_eff fit (:func:`mspsf.validate.batched.attenuation_from_batches`) of a dataset's ``axis``.
-
-    ``variable`` is a (batch?, x) variable; c = a + b comes from ``ds.attrs["tank"]``.
+    """The c_eff fit (:func:`mspsf.validate.batched.attenuation_from_batches`) of a (batch?, x)
+    ``variable``; c = a + b from ``ds.attrs["tank"]``.
 
     >>> from mspsf.validate.examples import example_dataset
     >>> fit = attenuation_from_dataset(example_dataset(c_eff=0.45 * 0.4614))

@@ -1,15 +1,8 @@
 """The validation report's theory columns: the paper's model, the SAA, diffusion and transport beside the MC.
 
-:func:`theory_rows` measures one b (the validation makes it in that b's worker), :func:`section` turns
-the rows of every b into a report section (the dict :func:`mspsf.reports.html.write_report` draws as
-a table), and :func:`theory_section` does both for a run's datasets: per b and check distance the Monte
-Carlo's scattered-fluence FWHM with its 95 % jackknife interval, the paper's closed form
-(:func:`mspsf.model.spread_fwhm`), the small-angle approximation read on the same bins
-(:func:`mspsf.validate.small_angle.saa_table_for_dataset`), slab diffusion
-(:func:`mspsf.model.diffusion.diffusion_fwhm`) and the transport equation solved for the laterally
-infinite slab on the same bins (:func:`mspsf.runs.transport_theory.transport_fwhm_for_dataset`, one
-solve per b, cached in the store when given), and c_eff / c of the Monte Carlo and the SAA over the
-validation's own range. See docs/small_angle.md and docs/transport.md.
+Per b and check distance the Monte Carlo's scattered-fluence FWHM (95 % jackknife interval) beside the
+paper's closed form, the small-angle approximation, slab diffusion and the transport solution (the last
+two read on the Monte Carlo's bins), and c_eff / c. See docs/small_angle.md and docs/transport.md.
 """
 
 from __future__ import annotations
@@ -31,11 +24,7 @@ from mspsf.validate.small_angle import saa_table_for_dataset
 __all__ = ["TABLE_DISCRETISATION", "section", "theory_rows", "theory_section"]
 
 TABLE_DISCRETISATION = TransportDiscretisation()
-"""The transport orders of the table: the solver's base orders, not its choice for the medium
-(:meth:`~mspsf.model.transport.TransportDiscretisation.for_medium`). At the validation's media (g 0.9,
-b 0.05-0.4611 /mm) the two FWHMs differ by at most 0.7 % (b 0.05 /mm, 60 mm: 5.752 against 5.711 mm;
-0 at b 0.4611), below the Monte Carlo's intervals, and the choice for the medium costs 1.4x the solves
-(71.7 against 98.5 s for the four b values, one process, load 5.5; 2026-12-24)."""
+"""The table's transport orders: the solver's base orders, not its choice for the medium."""
 
 
 def theory_rows(
@@ -46,11 +35,8 @@ def theory_rows(
     store: Store | None = None,
     discretisation: TransportDiscretisation | None = None,
 ) -> tuple[list[dict], str]:
-    """The section's rows of one b (one per check distance) from its main run ``main``, with the Monte
-    Carlo's ``c_eff_over_c``; and why the transport column is empty (a note), else ``""``.
-
-    The transport solution is stored in ``store`` when given (about 10 s a solve), with
-    :data:`TABLE_DISCRETISATION` unless ``discretisation`` is given."""
+    """The section's rows of one b (one per check distance) from its main run and the Monte Carlo's
+    ``c_eff_over_c``, and why the transport column is empty, else ``""``; the solve is cached in ``store``."""
     distances = list(config.check_distances)
     medium = config.medium(b)
     fit_range = va.scene_fit_range(config.absorption + b, config.length)
@@ -88,8 +74,7 @@ def theory_rows(
 
 
 def section(rows: list[dict], notes: list[str]) -> dict[str, Any]:
-    """Report section: FWHM of the scattered fluence by the four theories against the Monte Carlo, from
-    the :func:`theory_rows` of every b and their notes."""
+    """The report section (a table for :func:`~mspsf.reports.html.write_report`) of every b's rows, notes."""
     return {
         "title": "Four theories beside the Monte Carlo: the paper's model, the SAA, diffusion and transport",
         "text": (
@@ -114,8 +99,8 @@ def theory_section(
     store: Store | None = None,
     discretisation: TransportDiscretisation | None = None,
 ) -> dict[str, Any]:
-    """:func:`section` of :func:`theory_rows` for every b of ``config``: ``runs`` keyed
-    ``("main", b, max_angle)``, ``measured`` the checked quantities (for the MC's c_eff / c)."""
+    """:func:`section` of :func:`theory_rows` for every b: ``runs`` keyed ``("main", b, max_angle)``,
+    ``measured`` the checked quantities (for the MC's c_eff / c)."""
     pieces = [
         theory_rows(
             config,

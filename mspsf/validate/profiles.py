@@ -26,8 +26,8 @@ __all__ = [
 
 @dataclass(frozen=True, eq=False)
 class PlaneBins:
-    """The laser-plane tally's bins (mm): centres along (``x``) and across (``z``) the beam, the plane's
-    thickness ``dy`` and the axis tally's radius (the attributes of :class:`mspsf.mc.tallies.ResolvedGrid`)."""
+    """The laser-plane tally's bins (mm): centres along (``x``) and across (``z``) the beam, the
+    plane's thickness ``dy`` and the axis tally's radius, as :class:`mspsf.mc.tallies.ResolvedGrid` has."""
 
     x: NDArray[np.float64]
     z: NDArray[np.float64]

@@ -1,10 +1,7 @@
-"""The engine cross-check: the two Monte Carlo references side by side, the custom engine and the
-Mitsuba 3 light tracer.
+"""The engine cross-check: the custom engine and the Mitsuba 3 light tracer on the same tanks, side by side.
 
-For each b both engines simulate the same tank with the same photons in 8 independent seed batches
-each. Per tally the batches are compared bin by bin (:func:`mspsf.mc.mitsuba_compare.compare_batches`:
-max |z| against a Bonferroni bound and a permutation test of the chi-square, both at 99.9 %), and the
-FWHM curves of the scattered fluence are put side by side.
+Per b and tally the batches are compared bin by bin (:func:`mspsf.mc.mitsuba_compare.compare_batches`,
+99.9 %), and both engines' scattered-fluence FWHM curves are kept for the figure.
 """
 
 from __future__ import annotations
@@ -42,8 +39,8 @@ def crosscheck_specs(config: Any, grid: Any) -> dict[tuple[str, float, str], Run
 
 
 def agreement_row(b: float, tally: str, a: np.ndarray, b_batches: np.ndarray, note: str = "") -> dict:
-    """One report row comparing per-batch tallies ``a`` and ``b_batches`` (K, bins) with
-    :func:`compare_batches`; a comparison that cannot be made is a row that does not agree, with why."""
+    """One report row comparing per-batch tallies ``a`` and ``b_batches`` (K, bins) bin by bin; a
+    comparison that cannot be made is a row that does not agree, with why."""
     row: dict[str, Any] = {"b [1/mm]": b, "tally": tally}
     try:
         result = compare_batches(a, b_batches)
@@ -64,15 +61,10 @@ def agreement_row(b: float, tally: str, a: np.ndarray, b_batches: np.ndarray, no
 def totals_agreement_row(
     b: float, tally: str, a: np.ndarray, b_batches: np.ndarray, note: str = "", alpha: float = 1e-3
 ) -> dict:
-    """One report row comparing the totals over all bins of ``a`` and ``b_batches`` (K, bins) with
-    :func:`~mspsf.mc.mitsuba_compare.compare_totals` (for skewed estimators: no bin is selected).
-
-    The columns are those of :func:`agreement_row`, read for one summed bin: ``chi2/dof`` is z^2 (one
-    degree of freedom), ``max |z|`` is |z| against the two-sided normal bound at ``1 - alpha``, and
-    ``permutation p`` is NaN (the two estimators' batches are not exchangeable, so no permutation
-    test); the signed ``z`` and ``ratio`` with its 95 % interval (``ratio low``, ``ratio high``) are
-    added, the ratio also in the note.
-    """
+    """One report row comparing the totals over all bins of ``a`` and ``b_batches`` (K, bins) by Welch's
+    test (:func:`~mspsf.mc.mitsuba_compare.compare_totals`; for skewed estimators), in :func:`agreement_row`'s
+    columns for one summed bin (``chi2/dof`` = z^2, ``permutation p`` NaN), plus ``z`` and the ``ratio``
+    with its 95 % ``ratio low`` / ``ratio high``."""
     row: dict[str, Any] = {"b [1/mm]": b, "tally": tally}
     try:
         result = compare_totals(a, b_batches, alpha=alpha)
@@ -108,7 +100,7 @@ def _features(ds: xr.Dataset, tally: str) -> np.ndarray:
 def compare_engines(
     config: Any, b: float, runs: dict, distances: np.ndarray
 ) -> tuple[list[dict], xr.Dataset]:
-    """Agreement rows of one b for the report, and the FWHM curves of both engines (dims engine, b, x)."""
+    """Agreement rows of one b, and both engines' FWHM curves (dims engine, b, x; mm)."""
     custom, mitsuba = (runs[("reference", b, engine)] for engine in ENGINES)
     rows = [
         agreement_row(b, tally, _features(custom, tally), _features(mitsuba, tally))

@@ -1,11 +1,9 @@
 """The radial estimators in the validation run: widths at the check distances, the s0/k fit, the first
 order in or out, and how the widths converge with photons.
 
-The radial tallies (``radial_slice``: the paper's direction-filtered event density; ``radial_fluence``:
-the fluence) are the run's default estimators: they see every event where the laser-plane slab sees a
-sliver, and their widths are measured on smooth representations (:mod:`mspsf.validate.radial`).
-Quantity names carry the variable: ``fwhm_core_radial_slice[b=0.2,x=120]``, ``s0_radial_slice[b=0.2]``.
-Lengths in mm.
+The radial tallies (``radial_slice``, ``radial_fluence``) are the run's default estimators
+(:mod:`mspsf.validate.radial`; docs/radial_widths.md). Names carry the variable, e.g.
+``fwhm_core_radial_slice[b=0.2,x=120]``. Lengths in mm.
 """
 
 from __future__ import annotations
@@ -136,14 +134,9 @@ CONVERGENCE_STATISTICS = ("fwhm_smooth", "rms_radius", "r50", "r90")
 def radial_convergence(
     main: xr.Dataset, distances: Sequence[float], group_sizes: Sequence[int] = (1, 2, 4, 8, 16, 32)
 ) -> xr.Dataset:
-    """Relative standard error of each radial width vs photons, per distance (not averaged).
-
-    Groups of m consecutive batches (m from ``group_sizes``, keeping those with at least 2 groups)
-    are averaged; each group's statistic is measured and their spread (std over groups) is the
-    standard error at m batches' photons. Returns ``convergence_rel_error`` (statistic, distance, photons) and
-    ``convergence_seconds`` (photons), for ``radial_slice`` with first collisions left out; the statistics
-    are named as in the quantities and tables (:data:`QUANTITY_PREFIX`: ``fwhm_core``, ``rms_radius`` ...).
-    """
+    """Relative standard error of each radial width of ``radial_slice`` (first collisions out) vs
+    photons, per distance: the spread over groups of m consecutive batches (m in ``group_sizes``, at least
+    2 groups); ``convergence_rel_error`` (statistic, distance, photons), ``convergence_seconds`` (photons)."""
     n = main.sizes["batch"]
     edges = radial_edges(main)
     profiles = radial_profiles_from_dataset(main, distances, RadialOptions())

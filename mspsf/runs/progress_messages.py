@@ -12,13 +12,8 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 @contextmanager
 def messages_above_bars() -> Iterator[None]:
-    """While the block runs, log messages reach the console through ``tqdm.write``: the bars on
-    stderr are cleared, the message printed on its own line, the bars drawn again.
-
-    The root logger's console handlers are redirected (tqdm's ``logging_redirect_tqdm``); with no
-    handler configured at all (the ``mspsf`` command), the one Python would fall back to (warnings and
-    worse to stderr) is put in place for the time of the block, redirected the same way.
-    """
+    """While the block runs, log messages print through ``tqdm.write`` on their own line above the bars
+    (with no handler configured, Python's fallback, warnings and worse to stderr, is put in place)."""
     root = logging.getLogger()
     fallback = None
     if not root.handlers:

@@ -1,10 +1,7 @@
 """`mspsf validate --update-reference`: the validation run, then a new reference file from it.
 
-The job runs as ``mspsf validate`` does (:func:`mspsf.runs.validate_job.run_validation`); before the
-check it measures the calibration runs (independent main runs at the quick default's photon count, on
-the job's analysis pool), makes the reference entries from this run and them
-(:mod:`mspsf.validate.reference_making`), writes the file and checks the run against it. The report
-says the new file's false alarms on its calibration runs.
+Runs as :func:`mspsf.runs.validate_job.run_validation`, with the calibration runs before the check: the
+entries (:mod:`mspsf.validate.reference_making`) are written, then the run is checked against them.
 """
 
 from __future__ import annotations
@@ -65,8 +62,7 @@ def calibration_runs(
     pool: AnalysisPool | None = None,
 ) -> list[dict[str, va.Estimate]]:
     """The checked quantities of ``runs`` independent main runs at the check's photon count (seeds
-    :data:`CALIBRATION_SEED` and up: no other run of the job uses them), cached in ``store``, measured
-    on ``pool``'s workers (default: here); a bar for the Monte Carlo and one for the analysis."""
+    :data:`CALIBRATION_SEED` and up), cached in ``store``, measured on ``pool`` (default: here)."""
     check = dataclasses.replace(config, photons=_check_photons(config))
     seeds = range(CALIBRATION_SEED, CALIBRATION_SEED + runs)
     bars = {
@@ -89,12 +85,8 @@ def reference_entries(
     run_id: str,
     calibration: list[dict[str, va.Estimate]] = (),
 ) -> dict[str, va.ReferenceEntry]:
-    """Reference entries with this run's values and standard errors; informational (with the reason)
-    where the reference has no value, where the quick default (or this run's photon count, if smaller)
-    is predicted not to resolve them (checked from the photon count that does), or where the
-    calibration runs show it cannot be trusted to
-    (:func:`mspsf.validate.reference_making.reference_entries_from_measured`). A calibration run that
-    fails the check silences nothing: it counts as a false alarm."""
+    """Reference entries from this run's values and standard errors; informational, with the reason,
+    where there is no value, the check's photons would not resolve it, or ``calibration`` distrusts it."""
     source = va.Source(run_id, config.photons, dt.date.today().isoformat(), code_version())
     return reference_entries_from_measured(
         measured,
@@ -110,10 +102,8 @@ def false_alarm_lines(
     calibration: list[dict[str, va.Estimate]],
     config: ValidationConfig,
 ) -> list[str]:
-    """The new reference file's false alarms on its calibration runs: a count, then one line per run
-    with a failure (:func:`mspsf.validate.reference_making.calibration_failures`), then the entries
-    whose runs scatter beyond their errors or sit off the reference
-    (:func:`mspsf.validate.reference_making.calibration_warnings`)."""
+    """The new file's false alarms on its calibration runs: a count, a line per failing run, then the
+    calibration warnings (entries scattering beyond their errors or off the reference)."""
     if not calibration:
         return []
     failures = calibration_failures(

@@ -1,26 +1,10 @@
-"""Widths of a radial profile: rms and encircled-power radii, smooth and naive FWHM, their conditioning.
+"""Widths (mm) of one radial profile: rms and encircled-power radii, smooth and naive FWHM, conditioning.
 
-For a homogeneous tank with the beam on its axis a tally in (x, r = sqrt(y^2 + z^2)) bins sees every
-event, where the laser-plane slab |y| < dy/2 sees only a sliver of those far from the axis. Every
-function here takes one cross-section of such a tally:
-
-* ``r_edges`` (mm, shape ``(nr + 1,)``): radial bin edges, starting at 0, strictly increasing;
-* ``density`` (shape ``(nr,)``, or ``(batches, nr)`` for :func:`radial_width_table` and any leading
-  axes for :func:`laser_plane_profile`): the bin-average density per unit volume, i.e. the tally of
-  each annulus divided by its volume ``pi (r_hi^2 - r_lo^2) dx``. Any unit; widths are in mm.
-
-By symmetry the laser-plane profile at lateral offset ``z`` is ``density(r = |z|)``
-(:func:`laser_plane_profile`), so its FWHM is ``2 r_half`` with ``density(r_half) = density(0) / 2``.
-The density is taken as constant within each bin (as a bin average is): the power of bin k is
-``density_k pi (r_hi^2 - r_lo^2)`` per mm along the beam, which is exact for the tally. In the
-variable ``u = r^2`` an annulus average is a plain average over ``[r_lo^2, r_hi^2]``; the smooth fit
-uses that.
-
-Width functions return an :class:`~mspsf.validate.estimate.Estimate`: NaN with a reason for data that
-cannot be measured (no signal, no half-maximum crossing, a failed fit), never an exception; wrong
-shapes or arguments raise ValueError. :func:`radial_width_table` adds delete-one jackknife intervals
-over seed batches (Student t at ``B - 1`` degrees of freedom, method ``"jackknife-t"``); the coverage
-of those intervals was measured on synthetic runs, see ``docs/radial_widths.md``.
+Input: ``r_edges`` (mm, ``(nr + 1,)``, from 0, strictly increasing) and ``density`` (``(nr,)``), the
+bin-average density per unit volume (any unit), read as constant within each bin; the laser-plane profile
+at offset ``z`` is ``density(r = |z|)``, its FWHM ``2 r_half``. A width is an
+:class:`~mspsf.validate.estimate.Estimate`, NaN with a reason when it cannot be measured (never raised);
+bad shapes or arguments raise ValueError. Methods, bias and coverage: docs/radial_widths.md.
 """
 
 from __future__ import annotations
@@ -106,18 +90,9 @@ def _bin_power(edges: NDArray[np.float64], rho: NDArray[np.float64]) -> NDArray[
 
 
 def second_moment_radius(r_edges: ArrayLike, density: ArrayLike, *, r_max: float | None = None) -> Estimate:
-    """The rms radius sqrt(<r^2>) of the power within ``r_max`` (default: the last edge), mm.
+    """The rms radius sqrt(<r^2>) (mm) of the power within ``r_max`` (mm, in (0, last edge]; default all).
 
-    Each bin contributes ``density_k * int r^2 2 pi r dr = density_k pi (r_hi^4 - r_lo^4) / 2`` over
-    its (clipped) range: exact for a density constant within each bin; for a smooth profile the
-    within-bin variation makes an error of second order in the bin width (+0.08 % for a Gaussian of
-    sigma = 10 bins). For a rotationally symmetric Gaussian with per-coordinate standard deviation
-    sigma (the laser-plane profile's sigma), ``<r^2> = 2 sigma^2``, so the result is ``sqrt(2) sigma``;
-    truncated at ``R`` it is ``sqrt(2) sigma sqrt(1 - t e^-t / (1 - e^-t))`` with ``t = R^2 / (2 sigma^2)``
-    (-1.0 % at R = 3.5 sigma). It weights the halo strongly.
-
-    >>> edges = np.linspace(0.0, 10.0, 11)
-    >>> round(second_moment_radius(edges, np.ones(10)).value, 4)  # uniform disc: R / sqrt(2)
+    >>> round(second_moment_radius(np.linspace(0.0, 10.0, 11), np.ones(10)).value, 4)  # disc: R / sqrt(2)
     7.0711
     """
     edges, rho = _check_profile(r_edges, density)
@@ -137,23 +112,9 @@ def second_moment_radius(r_edges: ArrayLike, density: ArrayLike, *, r_max: float
 
 
 def encircled_radius(r_edges: ArrayLike, density: ArrayLike, fraction: float) -> Estimate:
-    """The radius (mm) holding ``fraction`` of the power within the last edge ``R = r_edges[-1]``.
+    """The radius (mm) holding ``fraction`` (0-1) of the power within the range ``r_edges[-1]``.
 
-    The cumulative power is exact at the edges and, for a density constant within each bin,
-    ``C(r) = C(r_lo) + density_k pi (r^2 - r_lo^2)`` inside bin k, solved for ``r`` exactly. For a
-    bin-averaged Gaussian this differs from the continuous answer only by the within-bin curvature of
-    ``C`` against ``r^2``: +0.08 % (f = 0.5) and +0.13 % (f = 0.9) at sigma = 10 bins, falling as the
-    bin width squared.
-
-    The result depends on the radial range: it is a fraction of the power *within R*. A Gaussian of
-    per-coordinate sigma holds ``1 - exp(-R^2 / (2 sigma^2))`` of its power within R (it loses 1.1 %
-    at R = 3 sigma, 0.034 % at R = 4 sigma) and its untruncated radius is
-    ``sigma sqrt(-2 ln(1 - f))`` (1.1774 sigma for f = 0.5, 2.1460 sigma for f = 0.9); truncated, ``f``
-    is effectively ``f (1 - exp(-R^2 / (2 sigma^2)))``. A wide halo that the range cuts off shrinks the
-    90 % radius much more than the 50 % one.
-
-    >>> edges = np.linspace(0.0, 10.0, 11)
-    >>> round(encircled_radius(edges, np.ones(10), 0.25).value, 4)  # uniform disc: R sqrt(f)
+    >>> round(encircled_radius(np.linspace(0.0, 10.0, 11), np.ones(10), 0.25).value, 4)  # disc: R sqrt(f)
     5.0
     """
     edges, rho = _check_profile(r_edges, density)
@@ -179,20 +140,9 @@ def encircled_radius(r_edges: ArrayLike, density: ArrayLike, fraction: float) ->
 class SmoothCoreFit:
     """A smooth core ``peak * exp(c1 u + c2 u^2 + ...)``, ``u = r^2``, fitted to a radial profile.
 
-    Attributes
-    ----------
-    peak : float
-        The model at r = 0 (the density's unit): the core's peak, extrapolated over the left-out bins.
-    r_half : float
-        Radius where the model falls to ``peak / 2``, mm (the laser-plane FWHM is ``2 r_half``).
-    coefficients : tuple of float
-        ``(c1, c2, ...)`` in units of mm^-2, mm^-4, ...
-    window : tuple of float
-        Inner and outer radii of the bins fitted, mm.
-    n_bins : int
-        Number of bins fitted.
-    reason : str
-        Why the fit failed (``peak`` and ``r_half`` NaN); empty when it worked.
+    ``peak`` (density unit) the model at r = 0; ``r_half`` (mm) where it falls to ``peak / 2``;
+    ``coefficients`` in mm^-2, mm^-4, ...; ``window`` (mm) the radii fitted, over ``n_bins`` bins;
+    ``reason`` why the fit failed (``peak``, ``r_half`` NaN), else empty. Callable on radii (mm).
     """
 
     peak: float
@@ -220,11 +170,9 @@ def _core_nll(
     counts: NDArray[np.float64],
     share: NDArray[np.float64],
 ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
-    """Poisson (quasi-)likelihood of bin powers ``counts`` under the bin-integrated model, each bin's
-    term weighted by the ``share`` of it inside the fit window.
+    """Share-weighted Poisson quasi-likelihood of ``counts`` under the bin-integrated model, and derivatives.
 
-    ``design`` (bins, nodes, params) holds ``u^j`` at quadrature nodes, ``weights`` (bins, nodes) the
-    quadrature weights in u; the model power of bin k is ``sum_q weights_kq exp(design_kq . theta)``.
+    ``design`` (bins, nodes, params): ``u^j`` at the quadrature nodes; ``weights`` (bins, nodes): theirs in u.
     """
     with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
         terms = weights * np.exp(np.clip(design @ theta, -700.0, 700.0))
@@ -249,8 +197,7 @@ def _fit_core_window(
     degree: int,
     start: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64] | str:
-    """Coefficients of the log model (in u = r^2, mm^-2j) over the bins with a positive ``share`` in
-    the window, started from ``start`` (same units) when given; or why it failed."""
+    """Log-model coefficients (u = r^2, mm^-2j) over the bins inside ``share``, from ``start``; or why not."""
     bins = np.flatnonzero(share > 0)
     share = share[bins]
     u_scale = edges[bins[-1] + 1] ** 2
@@ -335,8 +282,7 @@ def _half_radius(coefficients: Sequence[float], level: float) -> float:
 def _monotone_profile(
     edges: NDArray[np.float64], rho: NDArray[np.float64], first: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The bins from ``first`` on: their centres (mm) and the profile's best non-increasing fit
-    (weighted least squares, ``scipy.optimize.isotonic_regression``, weights = annulus areas)."""
+    """The bins from ``first`` on: centres (mm) and the area-weighted non-increasing (isotonic) fit."""
     centres = 0.5 * (edges[first:-1] + edges[first + 1 :])
     monotone = optimize.isotonic_regression(
         rho[first:], weights=np.diff(edges[first:] ** 2), increasing=False
@@ -345,8 +291,7 @@ def _monotone_profile(
 
 
 def _blocks(centres: NDArray[np.float64], monotone: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
-    """A non-increasing step profile as a strictly decreasing curve: each run of equal values (a block
-    of the isotonic fit) becomes one point at its bins' mean radius (mm)."""
+    """The isotonic fit as a strictly decreasing curve: one point per block, at its bins' mean radius (mm)."""
     starts = np.flatnonzero(np.r_[True, np.diff(monotone) != 0])
     ends = np.r_[starts[1:], monotone.size]
     radii = np.array([centres[a:b].mean() for a, b in zip(starts, ends, strict=True)])
@@ -354,8 +299,7 @@ def _blocks(centres: NDArray[np.float64], monotone: NDArray[np.float64]) -> tupl
 
 
 def _falls_below(curve: tuple[NDArray, NDArray], inner: float, level: float) -> float:
-    """The radius (mm, at least ``inner``) where the decreasing ``curve`` (:func:`_blocks`), linear
-    between its points, falls to ``level``; its last point if it never does."""
+    """Radius (mm, >= ``inner``) where ``curve`` (:func:`_blocks`) falls to ``level``; else its last point."""
     radii, values = curve
     if level <= values[-1]:
         return float(radii[-1])
@@ -363,10 +307,7 @@ def _falls_below(curve: tuple[NDArray, NDArray], inner: float, level: float) -> 
 
 
 def _relaxed(step: float, last: float) -> float:
-    """A step of the window's fixed-point iteration, given the last raw one: halved when it reverses it
-    (an overshoot, which undamped cycles between two windows), extrapolated geometrically (Aitken, at
-    most 10x) when it shrinks by less than 10 % in the same direction (a contraction near 1, which
-    would take hundreds of refits), else as it is."""
+    """A step of the window's iteration: halved on reversal, Aitken-extrapolated (<= 10x) when slow."""
     if step * last < 0:
         return 0.5 * step
     ratio = step / last if last else 0.0
@@ -449,45 +390,10 @@ def fit_smooth_core(
 ) -> SmoothCoreFit:
     """Fit ``log density = ln(peak) + c1 r^2 + ... + c_degree r^(2 degree)`` over the core of a profile.
 
-    The model is smooth and even in ``z`` on the axis, so it bridges the singular parts there (every
-    first collision in the first bin; a ~1/r cusp of once-scattered light around the axis): the part of
-    the profile inside ``r_min`` is left out and the peak is the model's value at r = 0. By default
-    ``r_min = max(second edge, INNER_FRACTION r_half)``, so in u = r^2 the window spans about
-    ``[0.25, 2.7] u_half`` (floor 0.15): the extrapolation to the axis is short, and a cusp confined to
-    r < r_half / 2 does not enter. The window runs out to where the profile's best non-increasing fit
-    (``scipy.optimize.isotonic_regression``, weights = annulus areas; each of its flat blocks one
-    point at the block's mean radius, linear between them) falls to ``floor`` of the fitted peak: a
-    noisy tail crosses that level once and without a jump, so the end moves continuously with the
-    data and the refits settle (crossing the raw bins' steps made some refits cycle between two
-    windows). Both ends are refitted until
-    they move by less than 1e-5 of the outer radius, each fit started from the last; a step that
-    reverses the last one is halved and one that shrinks slowly is extrapolated (:func:`_relaxed`:
-    undamped, the ends cycled between two windows in some replicates, or crept for hundreds of
-    refits).
-
-    The window's ends are continuous radii, not whole bins: a bin the window cuts counts with the share
-    of it inside (in u) in the likelihood, so the estimate moves continuously with the data. (A window
-    of whole bins jumped when a bin entered or left it, and between self-consistent windows: on the
-    scattered fluence near the entry its jackknife replicates chose different windows, which made its
-    standard error, and its value between seeds, jump; see ``docs/validation.md``.) The fit maximises
-    the Poisson likelihood of the bin powers (density x annulus area) under the model *integrated over
-    each annulus* (4-point Gauss-Legendre in u), so bin size does not bias it and the noisier inner
-    bins (small areas) get their proper low weight; only its score equations matter, so the density's
-    unit does not (quasi-Poisson).
-
-    Parameters
-    ----------
-    r_edges, density
-        One radial profile (see the module docstring).
-    r_min : float, optional
-        Inner radius of the fit window, mm (a bin it cuts counts with its share outside); default as
-        above.
-        ``r_min = r_edges[1]`` keeps more bins (about 2.5x less noise, see ``docs/radial_widths.md``)
-        when the singular parts are known to be absent.
-    floor : float
-        Outer end of the window as a fraction of the peak (0 < floor < 0.5; default 0.15).
-    degree : int
-        Degree of the polynomial in r^2 (1: Gaussian; default 2, which follows a halo's curvature).
+    ``r_min`` (mm): inner end of the window, default ``max(r_edges[1], 0.5 r_half)`` (leaves out first
+    collisions and a cusp at the axis; ``r_edges[1]`` keeps more bins where neither exists). ``floor``
+    (0-0.5): the window ends where the profile falls to this fraction of the peak; ``degree`` 1-3 (1 a
+    Gaussian). A failed fit has NaN ``peak`` and ``r_half`` and a reason; ValueError for bad arguments.
     """
     edges, rho = _check_profile(r_edges, density)
     if not 0.0 < floor < 0.5:
@@ -510,16 +416,10 @@ def fwhm_smooth(
     floor: float = DEFAULT_FLOOR,
     degree: int = DEFAULT_DEGREE,
 ) -> Estimate:
-    """Laser-plane FWHM ``2 r_half`` (mm) of the smooth core fitted by :func:`fit_smooth_core`.
+    """Laser-plane FWHM ``2 r_half`` (mm) of the core fitted by :func:`fit_smooth_core` (same arguments).
 
-    Bias measured with the defaults on bin-averaged synthetic profiles (``docs/radial_widths.md``; the
-    tests check the bounds): noise-free, under 2e-5 for a Gaussian of sigma = 3-100 bins (the model
-    holds it), -0.79 % of the exact FWHM for a Gaussian on a 5 %, 4x wider halo, -0.64 % of the core's
-    FWHM with a 1/r cusp and every first collision on the axis; with Poisson noise of 1.3-5 % per bin
-    at half maximum the mean error stays within 1 % and one profile's scatter is about that noise
-    (1.3 % at 1.3 %). Needs ``degree + 3`` bins in the window (sigma >= 3 bins at the defaults);
-    fails with a reason on a profile without a monotone core, e.g. a small core on a flat halo.
-    The value carries the window and peak in ``note``; no interval (see :func:`radial_width_table`).
+    Needs ``degree + 3`` bins in the window (sigma >= 3 bins at the defaults); NaN with a reason on a profile
+    without a monotone core (a small core on a flat halo). Window and peak in ``note``; no interval.
     """
     fit = fit_smooth_core(r_edges, density, r_min=r_min, floor=floor, degree=degree)
     if not fit.ok:
@@ -534,13 +434,9 @@ def fwhm_smooth(
 def fwhm_naive(r_edges: ArrayLike, density: ArrayLike) -> Estimate:
     """The naive laser-plane FWHM (mm): twice the first half-maximum crossing of the raw bins.
 
-    Peak = the largest bin; the crossing is linearly interpolated between the mid-radii of the last bin
-    at or above half the peak (counting outwards from the peak bin) and the next one. Biased upwards in
-    the peak by noise (the maximum of noisy bins) and at the mercy of first collisions in the first bin;
-    kept for comparison with :func:`fwhm_smooth`.
+    Peak the largest bin, crossing interpolated between mid-radii; biased, kept for comparison.
 
-    >>> edges = np.linspace(0.0, 4.0, 5)
-    >>> fwhm_naive(edges, np.array([4.0, 3.0, 1.0, 0.5])).value  # crossing at r = 2.0 (1.5 + 0.5)
+    >>> fwhm_naive(np.linspace(0.0, 4.0, 5), np.array([4.0, 3.0, 1.0, 0.5])).value  # crossing at r = 2.0
     4.0
     """
     edges, rho = _check_profile(r_edges, density)
@@ -562,21 +458,9 @@ def fwhm_naive(r_edges: ArrayLike, density: ArrayLike) -> Estimate:
 class FwhmConditioning:
     """How far the half-maximum radius moves when the peak estimate moves by ``peak_change``.
 
-    Attributes
-    ----------
-    shift : float
-        The larger of the moves for peak x (1 - change) and x (1 + change), mm (inf when a crossing
-        leaves the radial range).
-    shift_bins : float
-        ``shift`` in units of the width of the bin holding the half maximum.
-    r_half : float
-        The half-maximum radius at the given peak, mm.
-    peak : float
-        The peak estimate used (density unit).
-    ill_conditioned : bool
-        ``shift_bins > 1``: where the half maximum falls hardly depends on the data.
-    reason : str
-        One line for the report: the numbers and the verdict (or why it could not be measured).
+    ``shift`` (mm) the larger move for peak x (1 -+ change), inf off the range; ``shift_bins`` in widths of
+    the half maximum's bin; ``r_half`` (mm), ``peak`` (density unit) as used; ``ill_conditioned`` is
+    ``shift_bins > 1``; ``reason`` the report's line.
     """
 
     shift: float
@@ -602,19 +486,11 @@ def fwhm_conditioning(
     peak_change: float = PEAK_CHANGE,
     r_min: float | None = None,
 ) -> FwhmConditioning:
-    """Whether a FWHM of this profile is well conditioned: the half-maximum move per 1 % of peak.
+    """Whether a FWHM of this profile is well conditioned: the half-maximum move per ``peak_change``.
 
-    The profile is represented without a model by its best non-increasing fit (weighted least squares,
-    ``scipy.optimize.isotonic_regression``, weights = annulus areas, bins from ``r_min``, default the
-    second edge), a piecewise-linear curve through the mid-radii of its blocks; the half-maximum radius
-    is where that curve crosses ``peak / 2``. ``peak`` defaults to the smooth core fit's peak
-    (:func:`fit_smooth_core`), else the monotone fit's first value. The check moves the peak by
-    ``-+ peak_change`` and reports the larger move of the crossing. A flat stretch of the profile near
-    half maximum (a broad, flat halo whose level is close to half of a small core's peak) makes the
-    crossing jump: a stretch of ``n`` bins over which the profile changes by ``2 peak_change`` of half
-    the peak is flagged once ``n > 2``. A Gaussian moves by about ``peak_change sigma^2 / r_half``, i.e.
-    ``peak_change / (2 ln 2)`` = 0.72 % of ``r_half`` per 1 %, so it is flagged only beyond about 120
-    bins per sigma.
+    Measured on the profile's best non-increasing fit from ``r_min`` (mm, default ``r_edges[1]``).
+    ``peak`` (density unit) defaults to the smooth core fit's, else the monotone fit's first value: pass
+    the peak your FWHM used. Not measurable: NaNs and the reason; ValueError for bad arguments.
     """
     edges, rho = _check_profile(r_edges, density)
     if not 0.0 < peak_change < 0.5:
@@ -655,10 +531,7 @@ def fwhm_conditioning(
 def laser_plane_profile(r_edges: ArrayLike, density: ArrayLike, z_centres: ArrayLike) -> NDArray[np.float64]:
     """The laser-plane profile at lateral offsets ``z_centres`` (mm): ``density`` of the bin holding |z|.
 
-    ``density`` may carry leading axes (shape ``(..., nr)``; the result has shape ``(..., nz)``). The
-    value is the radial bin's average (the same piecewise-constant reading as every width here); NaN
-    where ``|z| >= r_edges[-1]``. A slab tally's bin at z averages the density over its own (z, y)
-    rectangle instead, which differs where the profile curves over a bin (near the axis above all).
+    ``density`` (..., nr) gives (..., nz); NaN where ``|z| >= r_edges[-1]``.
 
     >>> laser_plane_profile([0.0, 1.0, 2.0], [5.0, 3.0], [-1.5, -0.5, 0.5, 1.5, 2.5])
     array([ 3.,  5.,  5.,  3., nan])
@@ -692,9 +565,9 @@ RADIAL_STATISTICS: dict[str, Statistic] = {
 def radial_estimators(
     r_edges: NDArray[np.float64], statistics: Sequence[str] | Mapping[str, Statistic]
 ) -> dict[str, Callable[[NDArray[np.float64]], Estimate]]:
-    """The radial estimators by name (from :data:`RADIAL_STATISTICS`, or a mapping of names to
-    ``f(r_edges, density)``), each bound to ``r_edges`` (mm) for
-    :func:`mspsf.validate.jackknife.jackknife_table`."""
+    """The estimators of ``statistics`` (names of :data:`RADIAL_STATISTICS` or a mapping to
+    ``f(r_edges, density)``) bound to ``r_edges`` (mm); ValueError for an unknown name.
+    """
     if isinstance(statistics, Mapping):
         chosen = dict(statistics)
     else:
@@ -714,18 +587,8 @@ def radial_width_table(
 ) -> dict[str, Estimate]:
     """Each statistic of the batch-mean profile with its delete-one jackknife interval over the batches.
 
-    ``density_batches`` has shape ``(B, nr)``: one profile per independent seed batch. For each
-    statistic ``value = stat(mean of all batches)``, ``theta_i = stat(mean of all batches but i)``,
-    ``stderr = sqrt((B - 1) / B sum_i (theta_i - mean theta)^2)``, interval ``value -+ t_{B-1} stderr``
-    (:func:`mspsf.validate.jackknife.jackknife_table`). Coverage measured on synthetic runs:
-    ``docs/radial_widths.md`` (the naive FWHM, a non-smooth statistic, is not covered reliably).
-
-    Parameters
-    ----------
-    statistics
-        Names from :data:`RADIAL_STATISTICS`, or a mapping of names to ``f(r_edges, density)``.
-    level
-        Probability content of the intervals.
+    ``density_batches`` (B, nr): one profile per seed batch; ``statistics`` as in :func:`radial_estimators`;
+    ``level`` the intervals' probability content. ValueError for a bad shape or level.
     """
     edges = _check_edges(r_edges)
     batches = np.asarray(density_batches, dtype=np.float64)

@@ -1,15 +1,7 @@
 """Do the 95 % intervals cover 95 %? The validation's quantities over independent seeds.
 
-Each seed runs the main Monte Carlo of every b of a :class:`~mspsf.runs.validation.ValidationConfig`
-(its own seed batches) and measures the checked quantities with
-:func:`~mspsf.runs.validation.measure_main`, each with its jackknife-t interval over the batches. For
-each quantity the target is the mean of its values over all seeds; an interval covers when it holds
-that mean. Coverage is counted per family (widths, s0, k, c_eff, the missed fraction) with a
-Clopper-Pearson 95 % interval on the share. ``studies/interval_coverage.py`` prints the table of
-``docs/validation.md``.
-
-The all-seeds mean carries its own error, 1/sqrt(n_seeds) of one seed's; with the seed's own value in
-it the expected coverage of an exact 95 % interval moves by well under a percent for 20 seeds.
+An interval covers when it holds the all-seeds mean; coverage per family with a Clopper-Pearson 95 %
+interval. ``studies/interval_coverage.py`` prints docs/validation.md's table.
 """
 
 from __future__ import annotations
@@ -49,7 +41,7 @@ FAMILIES = {
 
 
 def family(name: str) -> str:
-    """The family of a quantity: ``"k_radial_slice[b=0.2]"`` -> ``"k"``.
+    """The family of a quantity (``"k_radial_slice[b=0.2]"`` -> ``"k"``); ValueError for none.
 
     >>> family("fwhm_core_radial_slice[b=0.2,x=60]"), family("c_eff_over_c[b=0.2]")
     ('widths', 'c_eff')
@@ -79,12 +71,8 @@ def seed_measurements(
     on_seed: Callable[[str, int], Any] | None = None,
     pool: AnalysisPool | None = None,
 ) -> dict[int, dict[str, Estimate]]:
-    """The checked quantities of the main runs of every b, for each seed (runs cached in ``store``).
-
-    The Monte Carlo runs first, here (it uses every core) or on the cluster of ``pool`` (a Dask
-    scheduler's); then each run is measured on ``pool``'s workers (default: in this process), reading it
-    from the store. ``on_seed(stage, seed)`` is called once a seed's runs are all simulated
-    (``"simulated"``), and once they are all measured (``"measured"``)."""
+    """The checked quantities of every b's main run per seed (Monte Carlo cached in ``store``, measured on
+    ``pool``); ``on_seed(stage, seed)`` once a seed's runs are all ``"simulated"``, then ``"measured"``."""
     pool = pool or AnalysisPool(1)
     seeded = [dataclasses.replace(config, seed=seed) for seed in dict.fromkeys(int(s) for s in seeds)]
     specs = {run.seed: [main_run_spec(run, b) for b in run.scatterings] for run in seeded}
@@ -136,8 +124,7 @@ class QuantityCoverage(NamedTuple):
 
 
 def quantity_coverage(measurements: dict[int, dict[str, Estimate]]) -> dict[str, QuantityCoverage]:
-    """Per quantity finite in every seed (and with an interval in at least two): its coverage of the
-    all-seeds mean and the scatter of its values against their standard errors.
+    """Per quantity finite in every seed: its coverage of the all-seeds mean, scatter vs stderr.
 
     >>> m = {s: {"k[b=1]": Estimate(v, v - 0.5, v + 0.5, stderr=0.25)} for s, v in enumerate([1.0, 1.2, 0.9])}
     >>> quantity_coverage(m)["k[b=1]"].share
@@ -160,9 +147,7 @@ def quantity_coverage(measurements: dict[int, dict[str, Estimate]]) -> dict[str,
 
 
 def coverage_rows(measurements: dict[int, dict[str, Estimate]]) -> list[dict[str, Any]]:
-    """One row per family: quantities, cases (seed x quantity with an interval), the share covering the
-    all-seeds mean with its 95 % interval, and the median over its quantities of the ratio of the
-    seeds' scatter to the median standard error (1 for honest errors); from :func:`quantity_coverage`.
+    """One row per family of :func:`quantity_coverage`: cases, covered share (95 %), median scatter / stderr.
 
     >>> m = {s: {"k[b=1]": Estimate(v, v - 0.5, v + 0.5, stderr=0.25)} for s, v in enumerate([1.0, 1.2, 0.9])}
     >>> row = coverage_rows(m)[0]

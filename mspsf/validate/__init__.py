@@ -1,32 +1,10 @@
 """Analysis of Monte Carlo tallies: profiles -> widths -> fits -> reference check (arrays in, numbers out).
 
-Pure numpy/scipy/xarray; never imports Dr.Jit or Mitsuba. Lengths are in mm, coefficients in 1/mm,
-the shift s0 in mean free paths (1/b). Modules, one job each:
-
-* :mod:`~mspsf.validate.estimate` - :class:`Estimate`, a value with its interval and a reason when NaN;
-* :mod:`~mspsf.validate.profiles` - cross-section profiles of a (z, x) tally at given distances;
-* :mod:`~mspsf.validate.half_maximum` - peak height and FWHM of one profile, the checks widths share;
-* :mod:`~mspsf.validate.gaussian_core` - the Gaussian core of one profile and the missed fraction;
-* :mod:`~mspsf.validate.rms` - the rms width of one profile;
-* :mod:`~mspsf.validate.jackknife` - the delete-one jackknife over seed batches (the analysis'
-  intervals) and the plain standard error;
-* :mod:`~mspsf.validate.shift_factor` - the shift/factor fit of FWHM(S);
-* :mod:`~mspsf.validate.attenuation` - the c_eff fit of the axial decay;
-* :mod:`~mspsf.validate.fit_common` - the input checks and covariance intervals both fits share;
-* :mod:`~mspsf.validate.radial_profiles`, :mod:`~mspsf.validate.radial`,
-  :mod:`~mspsf.validate.radial_analysis` - the radial tallies' profiles, widths and fits;
-* :mod:`~mspsf.validate.batched` - the above over batched arrays, with jackknife intervals;
-* :mod:`~mspsf.validate.dataset` - thin wrappers taking a Monte Carlo run's xarray dataset;
-* :mod:`~mspsf.validate.options` - :class:`SlabOptions`, every setting of the slab analysis in one object;
-* :mod:`~mspsf.validate.quantities` - names of checked quantities (``"s0[b=0.4611]"``);
-* :mod:`~mspsf.validate.reference_file` - reference files (values with standard errors);
-* :mod:`~mspsf.validate.reference_making` - making one from a reference run and its calibration runs;
-* :mod:`~mspsf.validate.regression` - the regression check against them;
-* :mod:`~mspsf.validate.examples` - a small synthetic dataset with known answers, for the docstrings'
-  examples (not imported here).
-
-Bad data (an empty profile, too few points, a distance outside the tally) gives NaN with a reason,
-never an exception; programmer errors (wrong shapes or dims) raise ValueError naming the parameter.
+Pure numpy/scipy/xarray, never Dr.Jit or Mitsuba. Lengths in mm, coefficients in 1/mm, the shift s0 in
+mean free paths (1/b). Bad data (an empty profile, too few points, a distance outside the tally) gives a
+NaN :class:`Estimate` with a reason; programmer errors (shapes, dims) raise ValueError naming the
+parameter. Each module's one job: ``docs/architecture.md``; :mod:`~mspsf.validate.examples` (a
+synthetic dataset with known answers, for the examples) is not imported here.
 """
 
 from mspsf.validate.attenuation import AttenuationFit, attenuation_range, fit_attenuation, scene_fit_range

@@ -1,10 +1,7 @@
-"""Input checks and covariance intervals shared by the fits of :mod:`~mspsf.validate.shift_factor` and
-:mod:`~mspsf.validate.attenuation` (lengths in mm).
-
-*Intervals from the covariance*: ``value +- t * stderr`` with Student t at ``n - 2`` degrees of freedom.
-With standard errors given, the covariance is ``(J^T W J)^-1`` scaled by ``max(1, chi2 / dof)`` (a
-model that does not fit as well as the errors say widens the interval, never narrows it); without
-them it is scaled by ``chi2 / dof`` (unweighted least squares).
+"""Input checks and covariance intervals shared by the s0/k (:mod:`~mspsf.validate.shift_factor`) and
+c_eff (:mod:`~mspsf.validate.attenuation`) fits; lengths in mm. Intervals are ``value +- t stderr``, t at
+``n - 2`` dof, from ``(J^T W J)^-1`` scaled by ``max(1, chi2 / dof)`` when weighted (a poor fit widens
+them, never narrows), by ``chi2 / dof`` when unweighted.
 """
 
 from __future__ import annotations
@@ -40,9 +37,8 @@ def not_computed(reason: str = NOT_COMPUTED) -> Estimate:
 
 
 def uses_batch_intervals(interval: str, batch_estimate: Estimate) -> bool:
-    """Whether a fit's ``quantities(interval)`` reports its intervals over seed batches: for
-    ``"batches"`` when they were computed (even if they failed, so that a failed one is not replaced
-    by the covariance interval), never for ``"covariance"``; ValueError for any other ``interval``.
+    """Whether ``quantities(interval)`` reports batch intervals: for ``"batches"`` when computed (even if
+    failed, never replaced by the covariance's), never for ``"covariance"``; ValueError for others.
 
     >>> uses_batch_intervals("batches", not_computed()), uses_batch_intervals("covariance", Estimate(1.0))
     (False, False)
@@ -90,7 +86,8 @@ def empty_range(fit_range: tuple[float, float]) -> bool:
 def covariance_estimates(
     jac: NDArray[np.float64], chi2: float, dof: int, weighted: bool, values: NDArray[np.float64], level: float
 ) -> tuple[list[Estimate], float, str]:
-    """Estimates of the parameters from the Jacobian of the weighted residuals at the optimum."""
+    """(estimates, correlation, reason) of the parameters from the weighted residuals' Jacobian at the
+    optimum; a singular covariance gives estimates without intervals, NaN correlation and the reason."""
     scale = max(1.0, chi2 / dof) if weighted else chi2 / dof
     jtj = jac.T @ jac
     try:

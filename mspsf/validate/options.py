@@ -1,10 +1,8 @@
-"""How a run's slab tallies are measured: one frozen object carried from the run to every estimator.
+"""How a run's slab tallies are measured: one frozen :class:`SlabOptions` carried to every estimator.
 
-:class:`SlabOptions` holds every setting of the cross-section profiles, the widths and the fits of
-:mod:`mspsf.validate.batched` and :mod:`mspsf.validate.dataset`, so a setting is named once (here)
-and travels as one argument instead of a chain of keywords. Its defaults are the validation's, but for
-the c_eff fit's weights (the validation fits the axial decay unweighted,
-:meth:`mspsf.runs.validation.ValidationConfig.slab_options`). Lengths in mm.
+It holds every setting of the profiles, widths and fits of :mod:`mspsf.validate.batched` and
+:mod:`mspsf.validate.dataset`. Defaults are the validation's, except the c_eff fit's weights
+(:meth:`mspsf.runs.validation.ValidationConfig.slab_options` fits it unweighted). Lengths in mm.
 """
 
 from __future__ import annotations
@@ -29,19 +27,16 @@ DEFAULT_FLOOR = 0.15
 DEFAULT_DECADES = 3.0
 """Default extent of the attenuation fit range, in decades of E below E(start)."""
 DEFAULT_MIN_MFP = 10.0
-"""Start of the default s0/k fit range, in mean free paths (1/b); see :mod:`mspsf.validate.shift_factor`."""
+"""Start of the default s0/k fit range, in mean free paths (1/b)."""
 
 DEFAULT_ERROR_FLOOR = 0.03
-"""The model error of each FWHM in the s0/k fits, relative (the model's shape does not match the
-measured curve exactly: chi^2/dof up to 40 with statistical errors alone)."""
+"""The model error of each FWHM in the s0/k fits, relative (1)."""
 FitWeights = Literal["statistical", "relative"]
-"""How the s0/k fits weight each FWHM: by its statistical error with the model floor in quadrature, or
-by the model floor alone (relative least squares)."""
+"""s0/k fit weights: statistical error with the model floor in quadrature, or the floor alone."""
 
 
 class FitSettings(Protocol):
-    """What the s0/k fit reads of an options object (:class:`SlabOptions` and the radial analysis's
-    ``RadialOptions`` both have it)."""
+    """What the s0/k fit reads of an options object (:class:`SlabOptions`, ``RadialOptions``)."""
 
     @property
     def min_mfp(self) -> float:

@@ -1,9 +1,6 @@
-"""Names of the checked quantities (shared by the fits, the width tables and the reference file) and of
-the claims' default rows.
-
-A quantity is named ``"<name>[<label>=<value>,...]"``, e.g. ``"s0[b=0.4611]"`` (fitted shift for
-scattering coefficient b = 0.4611 /mm) or ``"fwhm[b=0.4611,x=50]"`` (FWHM at x = 50 mm). Numbers are
-written with ``:g`` (6 significant digits), so the same float always gives the same name.
+"""Names of the checked quantities (the fits, width tables and reference file share them) and of the
+claims' default rows: ``"<name>[<label>=<value>,...]"``, e.g. ``"s0[b=0.4611]"`` (b in /mm) or
+``"fwhm[b=0.4611,x=50]"`` (x in mm); numbers with ``:g``, so the same float always gives the same name.
 """
 
 from __future__ import annotations
@@ -33,8 +30,7 @@ C_EFF_RATIO = "c_eff_over_c"
 FWHM = "fwhm"
 """FWHM of the cross-section at a distance x (mm), in mm."""
 DEFAULT_MARK = "(default)"
-"""How a claim row's definition ends when it uses the default estimator (the row the compact table
-and the claims figure show)."""
+"""How a claim row's definition ends when it uses the default estimator (the compact table's row)."""
 
 
 def is_default(row: dict) -> bool:
@@ -64,13 +60,8 @@ def quantity_name(name: str, **labels: float | str) -> str:
 
 
 def collect_quantities(*parts: Any, interval: str = "batches") -> dict[str, Any]:
-    """Merge measured quantities into one ``{name: Estimate}`` dict for the regression check.
-
-    Each part is a mapping of names to estimates (e.g. from
-    :func:`mspsf.validate.batched.width_quantities`) or a fit result with a ``quantities(interval)``
-    method (:class:`~mspsf.validate.shift_factor.ShiftFactorFit`,
-    :class:`~mspsf.validate.attenuation.AttenuationFit`).
-    A name given twice raises ValueError.
+    """Merge ``{name: Estimate}`` mappings and fit results (their ``quantities(interval)``) into one
+    dict for the regression check; ValueError for a name given twice.
 
     >>> collect_quantities({"s0[b=0.1]": 8.0}, {"k[b=0.1]": 0.66})
     {'s0[b=0.1]': 8.0, 'k[b=0.1]': 0.66}

@@ -1,10 +1,9 @@
-"""Reference files: per quantity, the reference run's value, standard error and provenance (TOML).
+"""Reference files (TOML, format 2): per quantity, the reference run's value, standard error, provenance.
 
-Format 2: each ``[quantities."<name>"]`` table has ``reference``, ``stderr``, ``dof`` (seed batches - 1)
-and optionally ``unit``, ``description``, ``informational`` (why the entry never fails; required with a
-NaN reference) and ``resolves_at`` (photons per b from which it is checked); ``[source]`` is the default
-provenance. Names: :func:`mspsf.validate.quantities.quantity_name`. Making a file:
-:mod:`mspsf.validate.reference_making`; the check: :mod:`mspsf.validate.regression`; an example file:
+Each ``[quantities."<name>"]`` has ``reference``, ``stderr``, ``dof`` (seed batches - 1), optional ``unit``,
+``description``, ``informational`` (why it never fails; required with a NaN) and ``resolves_at`` (photons
+per b from which it is checked); ``[source]`` is the default provenance. Making a file:
+:mod:`mspsf.validate.reference_making`; the check: :mod:`mspsf.validate.regression`; an example:
 ``docs/estimators.md``.
 """
 

@@ -1,10 +1,8 @@
 """Making a reference file from a reference run and its calibration runs (``--update-reference``).
 
-:func:`reference_entries_from_measured` makes one entry per quantity, informational (with the reason)
-where the check's photon count cannot be trusted to resolve it; :func:`calibration_warnings` and
-:func:`calibration_failures` report what the calibration runs show and silence nothing;
-:func:`write_reference_file` writes it (format: :mod:`mspsf.validate.reference_file`). The rules and
-today's file: ``docs/validation.md``, "The reference file and the regression check".
+:func:`reference_entries_from_measured` makes the entries; :func:`calibration_warnings` and
+:func:`calibration_failures` report what the calibration runs show, silencing nothing;
+:func:`write_reference_file` writes them. The rules: ``docs/validation.md`` (the reference file).
 """
 
 from __future__ import annotations
@@ -108,9 +106,8 @@ def calibration_warnings(
     *,
     dof: float,
 ) -> list[str]:
-    """One line per entry whose calibration runs (errors at ``dof``) scatter by more than
-    :data:`MAX_SCATTER_RATIO` times their rms standard error, or whose mean is off the reference beyond
-    the Bonferroni critical value; such entries stay checked.
+    """One line per entry whose calibration runs (errors at ``dof``) scatter over :data:`MAX_SCATTER_RATIO`
+    times their rms standard error, or whose mean is off the reference; such entries stay checked.
 
     >>> source = Source("r1", 10**7, "2026-12-21", "0")
     >>> ref = {"k[b=1]": ReferenceEntry("k[b=1]", 10.0, 0.08, 7, source=source)}

@@ -1,11 +1,8 @@
 """The regression check: each quantity of this run against the reference file, within both runs' errors.
 
-Quantity i passes when ``|value_i - reference_i| <= t* sqrt(se_run,i^2 + se_ref,i^2)``, ``t*`` the
-Student-t quantile for the Welch degrees of freedom, Bonferroni over the entries checked at this run's
-photons (family-wise ``alpha``). Before that, a missing, unreferenced, NaN or unresolved quantity (no
-interval, or a half-width above :func:`~mspsf.validate.reference_file.resolution_limit`) fails; an
-informational entry is reported with the outcome it would have had and never fails. The rule and its
-false-alarm rate: ``docs/validation.md``, "The reference file and the regression check".
+A quantity passes when ``|value - reference| <= t* sqrt(se_run^2 + se_ref^2)``, ``t*`` Bonferroni over the
+entries checked at this run's photons at the Welch dof; a missing, unreferenced, NaN or unresolved one
+fails; an informational entry never fails. The rule: ``docs/validation.md`` (the regression check).
 """
 
 from __future__ import annotations
@@ -150,9 +147,8 @@ def check(
 ) -> list[CheckResult]:
     """Check ``measured`` (name -> Estimate) against the reference entries (or the file's path).
 
-    ``run_dof``: this run's seed batches - 1 (ValueError unless > 0); ``photons`` per b decides which
-    informational entries are checked (``resolves_at``). Returns one result per quantity on either
-    side: the file's order, then the unreferenced ones.
+    ``run_dof``: seed batches - 1 (ValueError unless > 0); ``photons`` per b picks the informational entries
+    checked (``resolves_at``). One result per quantity: the file's order, then the unreferenced ones.
 
     >>> src = Source("r1", 3 * 10**7, "2026-12-15", "0.1.0")
     >>> tol = {"s0[b=0.4611]": ReferenceEntry("s0[b=0.4611]", 6.2, 0.03, 7, source=src)}

@@ -1,18 +1,8 @@
 """Uncertainties from independent seed batches: the delete-one jackknife (the analysis' intervals).
 
-A Monte Carlo run is split into ``n`` batches with independent seeds and equal photon counts; the
-combined estimate of any tally is the mean over batches, and a derived statistic (a FWHM, a fitted
-shift) is computed from that mean. The jackknife leaves out one batch at a time
-(:func:`replicate_means`), recomputes the statistic on each mean of the other ``n - 1``, and gives a
-Student-t interval at ``n - 1`` degrees of freedom (:func:`jackknife_interval`). Every replicate is
-computed on a profile almost as clean as the combined one, so a nonlinear statistic's bias on one
-noisy batch does not enter its error. With 8 batches a percentile bootstrap over batches
-(``scipy.stats.bootstrap``, ``benchmarks/radial_width_accuracy.py``) covered the truth in only 86-90 %
-of cases where the jackknife covered 95 % (``docs/validation.md``).
-
-:func:`standard_error` is the plain alternative: the statistic is computed per batch and its spread
-divided by ``sqrt(n)``, with a Student-t interval around the statistic of the mean (a fair
-approximation when the statistic is close to linear over the batch-to-batch scatter).
+A statistic is computed on the mean of all batches and on each mean of all but one
+(:func:`replicate_means`), with a Student-t interval at ``n - 1`` degrees of freedom
+(:func:`jackknife_interval`, :func:`jackknife_table`). Why the jackknife: ``docs/estimators.md``.
 """
 
 from __future__ import annotations
@@ -67,14 +57,10 @@ def standard_error(
     *,
     level: float = 0.95,
 ) -> Estimate:
-    """Statistic of the batch mean with the plain standard error across batches.
+    """Statistic of the batch mean with the standard error ``std(ddof=1) / sqrt(n)`` of its finite
+    per-batch values, interval ``value +- t_{n-1} stderr`` (none, with a reason, below 2 such values).
+    Without ``statistic`` the batches are scalars and the statistic is their mean.
 
-    ``stderr = std(statistic(batch_i), ddof=1) / sqrt(n)`` over the batches whose statistic is finite;
-    the interval is ``value +- t * stderr`` with Student t at ``n - 1`` degrees of freedom. Without a
-    statistic the batches must be scalars and the statistic is the identity (the mean).
-
-    Examples
-    --------
     >>> e = standard_error([1.0, 2.0, 3.0, 4.0])
     >>> e.value, round(e.stderr, 4)
     (2.5, 0.6455)
@@ -144,11 +130,9 @@ def jackknife_table(
 ) -> dict[str, JackknifeColumn]:
     """Each statistic of each row's batch-mean profile, with its delete-one jackknife interval.
 
-    ``profiles`` has shape (batches, rows, bins); the replicate means (all batches but one,
-    :func:`replicate_means`) are made once for every statistic. ``value = f(mean)``, ``theta_i =
-    f(mean without batch i)``, interval ``value +- t_{n-1} stderr`` (:func:`jackknife_interval`); a
-    statistic's note is kept. Below :data:`MIN_BATCHES` batches, or with ``replicates=False``, the
-    values come without an interval.
+    ``profiles`` shape (batches, rows, bins); the replicate means are made once; a statistic's note is
+    kept. Below :data:`MIN_BATCHES` batches, or with ``replicates=False``, no intervals. ValueError for
+    another shape or a column named twice.
 
     >>> t = jackknife_table([[[1.0]], [[2.0]], [[3.0]], [[4.0]]], {"mean": lambda p: float(p[0])})
     >>> t["mean"].values.tolist(), round(t["mean"].estimates[0].stderr, 4)  # the mean's standard error
@@ -202,8 +186,7 @@ def _with_interval(centre: Any, replicates: NDArray[np.float64], level: float, n
 
 
 def jackknife(batches: ArrayLike, statistic: Statistic, *, level: float = 0.95) -> Estimate:
-    """Statistic of the batch mean with a delete-one jackknife interval over the batches (axis 0): one
-    row of :func:`jackknife_table`.
+    """Statistic of the batch mean (axis 0) with its jackknife interval: one row of :func:`jackknife_table`.
 
     >>> e = jackknife([1.0, 2.0, 3.0, 4.0], lambda m: float(m))
     >>> e.value, round(e.stderr, 4)  # the mean's jackknife error is its plain standard error
@@ -223,14 +206,10 @@ def jackknife_interval(
     what: str = "leave-one-out replicates",
     note: str = "",
 ) -> Estimate:
-    """``value`` with the delete-one jackknife interval of its ``replicates`` (one per left-out batch).
+    """``value`` with the jackknife interval ``+- t_{n-1} stderr`` of its ``replicates`` (one per left-out
+    batch; :func:`replicate_stderr`). A NaN replicate: no interval, a reason counting them (``what``).
 
-    ``stderr = sqrt((n - 1) / n sum_i (theta_i - mean theta)^2)``, interval ``value +- t * stderr`` with
-    Student t at ``n - 1`` degrees of freedom. A NaN replicate leaves the value without an interval,
-    with a reason that counts them (``what`` names the replicates in it).
-
-    >>> e = jackknife_interval(2.5, [2.0 + 2 / 3, 2.0 + 1 / 3, 3.0, 2.0])
-    >>> round(e.stderr, 4)
+    >>> round(jackknife_interval(2.5, [2.0 + 2 / 3, 2.0 + 1 / 3, 3.0, 2.0]).stderr, 4)
     0.6455
     """
     reps = np.asarray(replicates, dtype=np.float64)

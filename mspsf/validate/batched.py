@@ -1,8 +1,7 @@
 """Batched analysis: tallies with a leading seed-batch axis in, estimates with intervals out.
 
-Each statistic (width, fit) is computed on the mean over batches, its interval from the same statistic
-of the delete-one replicate means (:mod:`mspsf.validate.jackknife`); fits on the replicates keep the
-central fit's range and weights. Details: ``docs/estimators.md``.
+Statistics are computed on the batch mean, intervals from the delete-one replicate means
+(:mod:`mspsf.validate.jackknife`); refits keep the central fit's range and weights (``docs/estimators.md``).
 """
 
 from __future__ import annotations
@@ -117,12 +116,11 @@ def width_table(
 ) -> xr.Dataset:
     """Widths of cross-section profiles at several distances, with jackknife intervals over seed batches.
 
-    ``z`` (mm) bin centres; ``profiles`` shape (n_batches, n_distances, nz) or (n_distances, nz);
-    ``distances`` (mm); ``reasons`` (optional, one per distance, from ``cross_sections``) replace the
-    generic NaN reasons; ``statistics`` any of :data:`WIDTH_STATISTICS`. Returns a Dataset on
-    ``distance`` with ``s``, ``s_low``, ``s_high``, ``s_stderr``, ``s_reason`` per statistic and the
-    units, level, method and settings as attributes; one batch gives NaN intervals with a reason.
-    ValueError for mismatched shapes or an unknown statistic.
+    ``z`` (mm) bin centres; ``profiles`` (n_batches, n_distances, nz) or (n_distances, nz); ``distances``
+    (mm); ``reasons`` (optional, one per distance, from ``cross_sections``) replace the generic NaN reasons.
+    A Dataset on ``distance``: per statistic ``s``, ``s_low``, ``s_high``, ``s_stderr``, ``s_reason``, and
+    units, level, method, settings as attributes; one batch: no intervals, a reason. ValueError for
+    mismatched shapes or an unknown statistic.
 
     >>> z = np.linspace(-10, 10, 81)
     >>> batches = np.random.default_rng(0).normal(np.exp(-(z**2) / 8), 0.01, size=(20, 1, z.size))
@@ -175,9 +173,8 @@ def width_quantities(
 ) -> dict[str, Estimate]:
     """``{"fwhm[b=...,x=...]": Estimate}`` from a :func:`width_table`, for the regression check.
 
-    >>> t = xr.Dataset({"fwhm": ("distance", [2.0]), "fwhm_low": ("distance", [1.9]),
-    ...                 "fwhm_high": ("distance", [2.1]), "fwhm_stderr": ("distance", [0.05]),
-    ...                 "fwhm_reason": ("distance", [""])}, coords={"distance": [50.0]},
+    >>> cols = {"fwhm": 2.0, "fwhm_low": 1.9, "fwhm_high": 2.1, "fwhm_stderr": 0.05, "fwhm_reason": ""}
+    >>> t = xr.Dataset({k: ("distance", [v]) for k, v in cols.items()}, coords={"distance": [50.0]},
     ...                attrs={"confidence_level": 0.95, "interval_method": "jackknife-t"})
     >>> list(width_quantities(t, scattering=0.4611))
     ['fwhm[b=0.4611,x=50]']
@@ -219,10 +216,9 @@ def shift_factor_from_profiles(
 ) -> ShiftFactorFit:
     """The s0/k fit of the FWHMs of batch-mean profiles, with jackknife intervals over the batches.
 
-    ``distance`` (mm), ``z`` (mm), ``profiles`` shape (n_batches, n_distances, nz) or (n_distances, nz).
-    Each FWHM's error (:func:`fit_errors`, ``options.weights`` and ``relative_error_floor``) weights
-    the fit if ``options.fit_weighted``; the whole chain is refitted on each delete-one replicate.
-    One batch: NaN intervals, a reason. Model, range: :func:`mspsf.validate.shift_factor.fit_shift_factor`.
+    ``distance``, ``z`` (mm); ``profiles`` (n_batches, n_distances, nz) or (n_distances, nz). Each FWHM's
+    :func:`fit_errors` weights the fit if ``options.fit_weighted``; each delete-one replicate is refitted
+    (one batch: no intervals, a reason). Model, range: :func:`mspsf.validate.shift_factor.fit_shift_factor`.
 
     >>> from mspsf.validate.examples import example_dataset
     >>> from mspsf.validate.profiles import cross_sections
@@ -266,10 +262,9 @@ def attenuation_from_batches(
 ) -> AttenuationFit:
     """The c_eff fit of the batch-mean axial energy density, with its jackknife interval over batches.
 
-    ``distance`` (mm), ``energy`` shape (n_batches, nx) or (nx,). With >= 2 batches the fit is weighted
-    by the standard error of the mean if ``options.attenuation_weighted``, and each replicate is refitted
-    over the central range; one batch: NaN intervals with a reason. See
-    :func:`mspsf.validate.attenuation.fit_attenuation`.
+    ``distance`` (mm); ``energy`` (n_batches, nx) or (nx,). The fit is weighted by the standard error of the
+    mean if ``options.attenuation_weighted``; each replicate is refitted over the central range (one batch:
+    no intervals, a reason). See :func:`mspsf.validate.attenuation.fit_attenuation`.
 
     >>> x = np.arange(0.0, 60.0)
     >>> e = np.exp(-0.2 * x) * np.random.default_rng(3).normal(1.0, 0.02, size=(16, x.size))

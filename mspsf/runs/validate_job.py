@@ -1,9 +1,7 @@
 """`mspsf validate`: run the validation, check it against the reference run, write the report.
 
-Each quantity is checked against ``mspsf/data/reference.toml`` (a high-photon run's values and standard
-errors) by :mod:`mspsf.validate.regression`; the exit code is :data:`PASS_MEANING`'s. The paper's claims
-are reported, never checked. ``--update-reference``: :mod:`mspsf.runs.reference_update`. See
-docs/validation.md.
+Checked against ``mspsf/data/reference.toml`` by :mod:`mspsf.validate.regression`, exit code per
+:data:`PASS_MEANING`; the paper's claims are reported, never checked. See docs/validation.md.
 """
 
 from __future__ import annotations
@@ -130,7 +128,6 @@ def config_from_args(args: argparse.Namespace) -> ValidationConfig:
 CALIBRATION_RUNS = 20
 """Default ``--calibration-runs``: quick-default runs whose scatter picks the informational entries."""
 NO_CHECK_CONFLICT = "--no-check does not go with --reference or --update-reference; give one of them"
-"""The refusal of ``--no-check`` beside a reference file to read or write."""
 REGRESSION_SECTION = "The regression check: this run against the reference run"
 """Title of the report section with the regression check (printed to the terminal too)."""
 PASS_MEANING = (
@@ -174,8 +171,7 @@ EVERY_CLAIM_TEXT = (
 
 
 def claims_sections(claims: list[dict]) -> list[dict[str, Any]]:
-    """The report's two claim sections from :func:`mspsf.runs.claims.claims_rows`' rows: the compact
-    table (:func:`mspsf.runs.claims.compact_rows`, the first screen) and every row (folded)."""
+    """The report's two claim sections from :func:`~mspsf.runs.claims.claims_rows`: compact, every row."""
     compact = compact_rows(claims)
     columns = ["claim", "b [1/mm]", "paper", "measured", "verdict"]
     every = list(dict.fromkeys(key for row in claims for key in row))
@@ -342,8 +338,7 @@ def verdict_line(summary: dict[str, Any], report: Path) -> str:
 
 
 def _say_unresolved(references: dict[str, va.ReferenceEntry], photons: int) -> None:
-    """Warn on stderr of the checked entries predicted unresolved (so failing) at ``photons`` per b,
-    and of the photons per b that resolve them all."""
+    """Warn of the entries predicted unresolved at ``photons`` per b, and of the photons that resolve them."""
     unresolved = predicted_unresolved(references, photons)
     if not unresolved:
         return
@@ -392,8 +387,7 @@ def _load_references(
 ReferenceStep = Callable[
     [dict[str, va.Estimate], str, Store, AnalysisPool], tuple[dict[str, va.ReferenceEntry] | None, str]
 ]
-"""``(measured, run_id, store, pool) -> (references, note)``, run before the check: the references
-(None: no check) and the report's line about them."""
+"""``(measured, run_id, store, pool) -> (references, note)`` before the check (references None: no check)."""
 
 
 @dataclass(frozen=True)
@@ -406,8 +400,7 @@ class JobInputs:
 
 
 def checked_inputs(args: argparse.Namespace) -> JobInputs:
-    """``--workers``/``--scheduler``, ``--store`` and ``--reports`` checked before any work (folder
-    written to, scheduler reached); ValueError naming the option."""
+    """``--workers``/``--scheduler``, ``--store``, ``--reports`` checked before any work; ValueError."""
     workers = (
         default_workers() if args.workers is None else cli_checks.count(args.workers, "--workers", high=256)
     )

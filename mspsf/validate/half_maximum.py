@@ -1,9 +1,8 @@
 """The peak height and the FWHM of one cross-section profile, and the checks every width shares.
 
-Each function takes lateral bin centres ``z`` (mm, strictly increasing) and a 1-D profile of bin averages
-of the same length (any unit), and returns an :class:`~mspsf.validate.estimate.Estimate`: NaN with a
-reason when the profile has no usable signal. The peak methods and the FWHM's crossings, with their
-measured biases: docs/estimators.md.
+Each takes lateral bin centres ``z`` (mm, strictly increasing) and a profile of bin averages of the same
+length (any unit) and returns an :class:`~mspsf.validate.estimate.Estimate`, NaN with a reason when the
+profile has no usable signal. The methods and their measured biases: docs/estimators.md.
 """
 
 from __future__ import annotations
@@ -112,8 +111,7 @@ def peak_estimate(z: NDArray[np.float64], p: NDArray[np.float64], method: str) -
 
 
 def peak_height(z: ArrayLike, profile: ArrayLike, *, peak: PeakMethod = "quadratic") -> Estimate:
-    """The peak height of a profile (in the profile's unit) by ``peak`` (``"quadratic"``, ``"smoothed"``,
-    ``"max"``); ValueError for another method.
+    """The peak height (profile's unit) by ``peak``: "quadratic", "smoothed" or "max" (else ValueError).
 
     >>> z = np.arange(-5.0, 5.0) + 0.5  # the peak (1 at z = 0) lies between two bins
     >>> p = np.exp(-(z**2) / 8)

@@ -565,9 +565,7 @@ RADIAL_STATISTICS: dict[str, Statistic] = {
 def radial_estimators(
     r_edges: NDArray[np.float64], statistics: Sequence[str] | Mapping[str, Statistic]
 ) -> dict[str, Callable[[NDArray[np.float64]], Estimate]]:
-    """The estimators of ``statistics`` (names of :data:`RADIAL_STATISTICS` or a mapping to
-    ``f(r_edges, density)``) bound to ``r_edges`` (mm); ValueError for an unknown name.
-    """
+    """The ``statistics`` (names in :data:`RADIAL_STATISTICS` or a mapping) bound to ``r_edges`` (mm)."""
     if isinstance(statistics, Mapping):
         chosen = dict(statistics)
     else:
@@ -587,8 +585,7 @@ def radial_width_table(
 ) -> dict[str, Estimate]:
     """Each statistic of the batch-mean profile with its delete-one jackknife interval over the batches.
 
-    ``density_batches`` (B, nr): one profile per seed batch; ``statistics`` as in :func:`radial_estimators`;
-    ``level`` the intervals' probability content. ValueError for a bad shape or level.
+    ``density_batches`` (B, nr): one profile per seed batch; ``statistics`` as for :func:`radial_estimators`.
     """
     edges = _check_edges(r_edges)
     batches = np.asarray(density_batches, dtype=np.float64)

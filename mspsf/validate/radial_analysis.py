@@ -1,9 +1,8 @@
 """Widths and the s0/k fit from a run's radial tallies, with delete-one jackknife intervals over batches.
 
-Reads a run's dataset (radial variables with dims ``(batch, order, r, x)``), makes the batch-mean radial
-profile at each distance and returns the widths of :mod:`mspsf.validate.radial` and the s0/k fit of the
-smooth-core FWHM, its interval the jackknife of the whole chain. Lengths in mm, s0 in mean free paths;
-the method: docs/validation.md and docs/estimators.md.
+Reads a run's dataset (radial variables ``(batch, order, r, x)``) and returns the widths of the
+batch-mean profile at each distance and the s0/k fit of the smooth-core FWHM, its interval the jackknife
+of the whole chain. Lengths in mm, s0 in mean free paths; method: docs/validation.md, docs/estimators.md.
 """
 
 from __future__ import annotations
@@ -108,9 +107,9 @@ def radial_widths_from_dataset(
 ) -> xr.Dataset:
     """Widths (mm) at ``distances`` (mm) with jackknife intervals, and the FWHM's conditioning.
 
-    Per statistic ``<stat>``, ``_low``, ``_high``, ``_stderr``, ``_reason`` on ``distance``, plus
-    ``fwhm_shift_bins``, ``fwhm_ill_conditioned`` and ``fwhm_conditioning`` (the report's sentence) of
-    the batch-mean profile; attrs ``confidence_level`` and ``interval_method`` for ``width_quantities``.
+    ``<stat>``, ``_low``, ``_high``, ``_stderr``, ``_reason`` per statistic on ``distance``;
+    ``fwhm_shift_bins``, ``fwhm_ill_conditioned``, ``fwhm_conditioning`` (the report's sentence) of the
+    batch-mean profile; attrs ``confidence_level``, ``interval_method`` as ``width_quantities`` reads them.
     """
     edges = radial_edges(ds)
     profiles = radial_profiles_from_dataset(ds, distances, options)
@@ -138,10 +137,8 @@ def radial_widths_from_dataset(
 
 @dataclass(frozen=True, eq=False)
 class FwhmCurve:
-    """The smooth-core FWHM (mm) at each distance (mm), with its delete-one replicates and jackknife error.
-
-    ``replicates`` (batches, n_distances), empty when not computed; ``stderr``, ``low``, ``high`` NaN
-    where a replicate failed.
+    """The smooth-core FWHM (mm) at each distance (mm), its jackknife error and replicates (batches,
+    n_distances; empty when not computed); ``stderr``, ``low``, ``high`` NaN where a replicate failed.
     """
 
     distance: NDArray[np.float64]
@@ -175,10 +172,9 @@ def radial_shift_factor(
 ) -> ShiftFactorFit:
     """The s0/k fit of ``FWHM = 2.35482 sqrt(k w1^2(S - s0/b))`` to a smooth-core FWHM curve.
 
-    Errors from the jackknife errors of ``weights_from`` (else of ``curve``) under ``options.weights``;
-    without either (one batch) unweighted and without intervals. With replicates, ``s0_interval`` and
-    ``k_interval`` are the jackknife (``jackknife-t``) of refits on every delete-one replicate.
-    ``theta2`` (rad^2) defaults to the phase function's mean square angle.
+    Errors from the jackknife errors of ``weights_from`` (else ``curve``) under ``options.weights``; with
+    neither (one batch) unweighted, no intervals. ``s0_interval``, ``k_interval``: jackknife of the refits
+    on every delete-one replicate. ``theta2`` (rad^2) defaults to the phase function's mean square angle.
     """
     from mspsf.model import mean_square_angle
 

@@ -1,8 +1,7 @@
 """The radial second-moment radius (mm) of a round beam from its laser-plane profile, with intervals.
 
-:func:`radial_second_moment` reads one profile ``f(z) = E(r = |z|)``; :func:`second_moment_table` a
-dataset's profiles, with delete-one jackknife intervals over batches (:mod:`mspsf.validate.jackknife`).
-The formula and its bias from a cut-off profile: docs/estimators.md.
+:func:`radial_second_moment` reads one profile, :func:`second_moment_table` a dataset's, with delete-one
+jackknife intervals over batches. The formula and its bias on a cut-off profile: docs/estimators.md.
 """
 
 from __future__ import annotations
@@ -26,8 +25,7 @@ CONE_FILL = 0.8
 
 
 def fills_cone(radius: ArrayLike, depth: ArrayLike) -> NDArray[np.bool_]:
-    """Where a second-moment radius (mm) within ``|z| <= depth`` (mm) exceeds :data:`CONE_FILL` of the
-    flat profile's ``depth / sqrt(2)``: set by the window, not the beam.
+    """Where a cone radius (mm) within ``|z| <= depth`` (mm) exceeds :data:`CONE_FILL` x ``depth / sqrt(2)``.
 
     >>> fills_cone([10.0, 40.0], [60.0, 60.0]).tolist()
     [False, True]

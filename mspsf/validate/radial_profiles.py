@@ -29,9 +29,8 @@ def radial_profiles(
 ) -> NDArray[np.float64]:
     """Radial profiles at ``distances`` (mm): the mean of the x columns within ``window / 2``.
 
-    ``tally`` (..., 2, nr, nx), leading axes (batches) kept; ``x`` (mm) bin centres; ``window`` (mm) full
-    width along x, default 3 bins; ``orders`` a key of :data:`ORDERS`. Returns (..., n_distances, nr);
-    a distance outside the tally gives NaN; ValueError for bad shapes or orders.
+    ``tally`` (..., 2, nr, nx), leading axes kept; ``x`` (mm) bin centres; ``window`` (mm) full width, default
+    3 bins. Returns (..., n_distances, nr), NaN outside the tally; ValueError for bad shapes or orders.
 
     >>> radial_profiles(np.ones((2, 4, 10)), np.arange(10.0) + 0.5, [5.0, 50.0], orders="all")[:, 0]
     array([ 2., nan])
@@ -69,13 +68,12 @@ def _area_inside(radius: float, z_lo: float, z_hi: float, half_y: float, samples
 
 
 def slab_weights(r_edges: ArrayLike, z: ArrayLike, dy: float, *, samples: int = 2000) -> NDArray[np.float64]:
-    """Weights ``W`` (n_z, n_annuli) with ``slab = W @ radial``: the share of slab bin i in annulus j.
+    """Weights ``W`` (n_z, n_annuli), ``slab = W @ radial``: the share of slab bin i in annulus j.
 
-    ``r_edges``, ``z`` (evenly spaced bin centres) and the slab thickness ``dy`` in mm; rows sum to less
-    than one where the slab runs past the last annulus. ValueError for a gap or uneven spacing in ``z``.
+    ``r_edges``, ``z`` (evenly spaced centres, else ValueError) and ``dy`` in mm; rows sum to < 1 past the
+    last annulus.
 
-    >>> w = slab_weights(np.arange(0.0, 11.0), [0.0, 5.0], 2.0)
-    >>> np.round(w.sum(axis=1), 6)
+    >>> np.round(slab_weights(np.arange(0.0, 11.0), [0.0, 5.0], 2.0).sum(axis=1), 6)
     array([1., 1.])
     """
     edges = check_axis("r_edges", r_edges)

@@ -1,7 +1,6 @@
 """The root-mean-square width (mm) of one cross-section profile: z in mm, values bin averages.
 
-:func:`rms_width` returns an :class:`~mspsf.validate.estimate.Estimate`; the method (window, Sheppard's
-correction) is in docs/estimators.md.
+The method (window, Sheppard's correction): docs/estimators.md.
 """
 
 from __future__ import annotations
@@ -27,10 +26,9 @@ def rms_width(
 ) -> Estimate:
     """Root-mean-square lateral width (second central moment), mm, of ``profile`` on bin centres ``z`` (mm).
 
-    ``window`` (mm, optional): half-width kept around the centre, else the whole profile; ``center`` (mm):
-    default the centroid, recomputed once inside the window; ``sheppard``: subtract ``dz^2 / 12``. NaN
-    with a reason when the profile has no signal, the window holds < 3 bins or the variance is not
-    positive (negative bins are kept); ValueError for a window that is not > 0.
+    ``window`` (mm): half-width kept around ``center`` (mm; default the centroid, recomputed in the window);
+    ``sheppard``: subtract ``dz^2 / 12``. NaN with a reason for no signal, < 3 bins in the window or a
+    variance <= 0 (negative bins are kept); ValueError for a window that is not > 0.
 
     >>> z = np.linspace(-20, 20, 401)
     >>> round(rms_width(z, np.exp(-(z**2) / (2 * 2.0**2)), sheppard=False).value, 4)

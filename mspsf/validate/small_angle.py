@@ -1,9 +1,7 @@
 """The small-angle approximation read like the Monte Carlo: the same bins, the same estimators.
 
-The SAA's scattered irradiance (:mod:`mspsf.model.small_angle`) averaged over the Monte Carlo's
-laser-plane bins and x window, then measured with the Monte Carlo's FWHM, radial second moment and
-c_eff fit; :func:`saa_table` returns them as a table over distance (mm). Details and what differs
-(irradiance against fluence): docs/small_angle.md, "Read like the Monte Carlo".
+The SAA's scattered irradiance on the Monte Carlo's laser-plane bins, measured by the Monte Carlo's FWHM,
+radial second moment and c_eff fit (:func:`saa_table`, over distance in mm). Details: docs/small_angle.md.
 """
 
 from __future__ import annotations
@@ -52,8 +50,7 @@ def saa_profiles(
 ) -> NDArray[np.float64]:
     """SAA scattered irradiance (1/mm^2) on the Monte Carlo's laser-plane ``bins`` (mm), (n_distances, nz).
 
-    ``distances`` (mm) and ``window`` (mm, default 3 bins) as in
-    :func:`mspsf.validate.profiles.cross_section`; ValueError for a distance it cannot average.
+    ``distances``, ``window`` (mm) as in :func:`mspsf.validate.profiles.cross_section`, else ValueError.
     """
     xx = np.asarray(bins.x, dtype=np.float64)
     zz = np.asarray(bins.z, dtype=np.float64)
@@ -75,10 +72,8 @@ def saa_attenuation(
     fit_range: tuple[float, float],
     angles: saa.Angles = "sphere",
 ) -> AttenuationFit:
-    """The c_eff fit of the SAA's axis reading ``(e^{-cz} + W(axis_radius)) / (pi R^2)`` per x bin.
-
-    ``x``, ``axis_radius`` and ``fit_range`` in mm; the Monte Carlo's unweighted
-    :func:`mspsf.validate.attenuation.fit_attenuation`.
+    """The c_eff fit (:func:`~mspsf.validate.attenuation.fit_attenuation`, unweighted) of the SAA's axis
+    reading ``(e^{-cz} + W(axis_radius)) / (pi R^2)`` per x bin; ``x``, ``axis_radius``, ``fit_range`` in mm.
     """
     xx = np.asarray(x, dtype=np.float64)
     dx = float(np.median(np.diff(xx)))
@@ -105,9 +100,9 @@ def saa_table(
 ) -> xr.Dataset:
     """The SAA's widths and attenuation on the Monte Carlo's ``bins`` (mm) at ``distances`` (mm).
 
-    Variables over ``distance``, mm: ``fwhm`` (with ``fwhm_reason``) and ``r2`` of the binned profile,
-    ``r2_cone`` (within ``|z| <= distance``), ``r2_exact`` (unbinned closed form), ``r50``, ``r90``;
-    scalar ``c_eff_over_c`` (1; NaN without ``fit_range``) with ``attenuation_reason``.
+    Over ``distance``, mm: ``fwhm`` (with ``fwhm_reason``), ``r2`` of the binned profile, ``r2_cone``
+    (within ``|z| <= distance``), ``r2_exact`` (unbinned closed form), ``r50``, ``r90``; scalar
+    ``c_eff_over_c`` (NaN without ``fit_range``) with ``attenuation_reason``.
     """
     d = np.atleast_1d(np.asarray(distances, dtype=np.float64))
     zz = np.asarray(bins.z, dtype=np.float64)

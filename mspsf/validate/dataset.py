@@ -199,8 +199,8 @@ def shift_factor_from_dataset(
 ) -> ShiftFactorFit:
     """The s0/k fit (:func:`mspsf.validate.batched.shift_factor_from_profiles`) of a dataset.
 
-    b and a from ``ds.attrs["tank"]`` (ValueError for b = 0); without ``w1_squared``, the raw eq. 1
-    variance with ``theta2`` (default the phase function's exact eq. 2 moment, 0.2433 for HG g = 0.9).
+    b and a from ``ds.attrs["tank"]`` (ValueError for b = 0); without ``w1_squared``, the raw variance of
+    Premoze et al. 2004, eq. 1 with ``theta2`` (default: eq. 2's exact moment, 0.2433 for HG g = 0.9).
 
     >>> from mspsf.validate.examples import example_dataset
     >>> fit = shift_factor_from_dataset(example_dataset(), options=SlabOptions(window=1.0))

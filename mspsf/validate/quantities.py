@@ -22,7 +22,7 @@ __all__ = [
 S0 = "s0"
 """Fitted shift of the model curve, mean free paths (the paper: 8)."""
 K = "k"
-"""Fitted factor on the raw eq. 1 variance (the paper: 2/3)."""
+"""Fitted factor on the raw variance of Premoze et al. 2004, eq. 1 (the paper: 2/3)."""
 C_EFF = "c_eff"
 """Effective axial attenuation coefficient, 1/mm."""
 C_EFF_RATIO = "c_eff_over_c"

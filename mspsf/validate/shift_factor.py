@@ -1,10 +1,8 @@
 """The shift s0 and factor k of the measured FWHM curve (the paper's 8/b shift and 2/3 factor).
 
 :func:`fit_shift_factor` fits ``FWHM(S) = 2.35482 sqrt(k w1^2(S - s0 / b))`` (S in mm, b in 1/mm, s0 in
-mean free paths, k in 1; ``w1^2`` the raw Premoze et al. 2004 eq. 1 variance in mm^2, without the 2/3
-factor, zero where ``S <= s0 / b``) by weighted least squares, by default from 10/b mm to the last S.
-:func:`with_refit_intervals` adds the jackknife intervals of the refits over seed batches; covariance
-intervals come from :mod:`mspsf.validate.fit_common`. The fit range and start: ``docs/estimators.md``.
+mean free paths, k in 1; ``w1^2`` (mm^2) the raw Premoze et al. 2004 eq. 1 variance, no 2/3 factor);
+:func:`with_refit_intervals` adds jackknife intervals over seed batches. Range, start: ``docs/estimators.md``.
 """
 
 from __future__ import annotations
@@ -92,11 +90,10 @@ def fwhm_model(
 class ShiftFactorFit:
     """Result of :func:`fit_shift_factor` for one b (``scattering``, 1/mm).
 
-    ``s0`` (mean free paths) and ``k`` (1) with covariance intervals; ``s0_interval``, ``k_interval`` the
-    same values with intervals over seed batches (NaN with a reason when not computed); ``fit_range``
-    (mm) the eligible distances, ``fit_range_reason`` why; ``distance``, ``fwhm``, ``fwhm_err`` (mm) the
-    points fitted (``fwhm_err`` None if unweighted); ``chi2`` weighted (mm^2 if unweighted);
-    ``correlation`` of s0 and k; ``reason`` why the fit failed (empty if it worked), ``note`` remarks.
+    ``s0`` (mean free paths), ``k`` (1): covariance intervals; ``s0_interval``, ``k_interval``: intervals
+    over seed batches (NaN with a reason if not computed); ``fit_range`` (mm, eligible) and its reason;
+    ``distance``, ``fwhm``, ``fwhm_err`` (mm; err None if unweighted) the points fitted; ``chi2`` weighted
+    (mm^2 if unweighted); ``correlation`` of s0 and k; ``reason`` why it failed (else empty), ``note``.
     """
 
     s0: Estimate
@@ -149,9 +146,8 @@ class ShiftFactorFit:
         )
 
     def quantities(self, interval: str = "batches") -> dict[str, Estimate]:
-        """``{"s0[b=...]": ..., "k[b=...]": ...}`` for :func:`mspsf.validate.reference_file.check`:
-        ``interval="batches"`` the batch intervals (where they failed, the value and their reason, not
-        the covariance interval); ``"covariance"`` the fit's covariance intervals."""
+        """``{"s0[b=...]": ..., "k[b=...]": ...}`` for :func:`mspsf.validate.reference_file.check`: the
+        batch intervals (where they failed, no interval and their reason); ``"covariance"``: the fit's own."""
         batched = uses_batch_intervals(interval, self.s0_interval)
         s0 = self.s0_interval if batched else self.s0
         k = self.k_interval if batched else self.k
@@ -170,14 +166,12 @@ def fit_shift_factor(
 ) -> ShiftFactorFit:
     """Fit the shift s0 (mean free paths) and factor k (1) of ``FWHM = 2.35482 sqrt(k w1^2(S - s0/b))``.
 
-    ``distance`` S and ``fwhm`` (mm; NaN FWHMs dropped, counted in ``note``); ``fwhm_err`` (mm, optional)
-    weights 1/fwhm_err^2, points without a finite positive error dropped; ``scattering`` b (1/mm);
-    ``w1_squared`` mm -> mm^2, e.g. :func:`raw_spread_variance`; ``fit_range`` (mm) defaults to
-    ``options.min_mfp / b`` to the largest distance. NaN estimates with a reason when fewer than 3 points
-    are usable or the fit fails; ValueError for a non-positive b or mismatched shapes.
+    ``distance`` S, ``fwhm`` and ``fwhm_err`` (mm; weights 1/err^2; points with a NaN FWHM or error dropped,
+    counted in ``note``); ``scattering`` b (1/mm); ``w1_squared`` mm -> mm^2; ``fit_range`` (mm) defaults to
+    ``options.min_mfp / b`` to the largest S. NaN estimates with a reason when fewer than 3 points are usable
+    or the fit fails; ValueError for a non-positive b or mismatched shapes.
 
-    >>> b, theta2 = 0.2, 0.24
-    >>> w1sq = lambda s: b * theta2 * s**3 / 16  # raw eq. 1 without absorption, mm^2
+    >>> b, w1sq = 0.2, lambda s: 0.2 * 0.24 * s**3 / 16  # raw eq. 1 without absorption, mm^2
     >>> S = np.linspace(60.0, 180.0, 13)
     >>> y = fwhm_model(S, 8.0, 2 / 3, scattering=b, w1_squared=w1sq)
     >>> fit = fit_shift_factor(S, y, 0.01 * y, scattering=b, w1_squared=w1sq)
@@ -315,9 +309,8 @@ def with_refit_intervals(
     note: str = "",
     options: FitSettings = SlabOptions(),
 ) -> ShiftFactorFit:
-    """``fit`` (of the combined batches' widths) with the jackknife intervals of its refits: one
-    :func:`fit_shift_factor` per row of ``replicates`` (one delete-one replicate's widths at ``distance``,
-    mm), same errors, b, w1^2, fit range and options; ``note`` goes to the intervals."""
+    """``fit`` with the jackknife intervals of its refits: :func:`fit_shift_factor` on each row of
+    ``replicates`` (a replicate's widths at ``distance``, mm), with ``fwhm_err`` and fit's b, w1^2, range."""
     settings = {"scattering": fit.scattering, "w1_squared": fit.w1_squared, "fit_range": fit.fit_range}
     refits = [fit_shift_factor(distance, row, fwhm_err, options=options, **settings) for row in replicates]
     level = options.level

@@ -1,8 +1,7 @@
 """The validation run: Monte Carlo per b -> widths and fits -> report and the reference check.
 
-The one module that calls the engine and the analysis together: runs every b's tanks in seed batches
-(cached in the store) and measures the checked quantities, the sensitivity fits, the engine cross-check
-and the theories for the report (``reports/<run-id>/``). The estimators: docs/validation.md.
+The one module calling the engine and the analysis together: every b's runs in seed batches (cached in
+the store), then the checked quantities and the report's tables. Estimators: docs/validation.md.
 """
 
 from __future__ import annotations
@@ -120,8 +119,7 @@ def _grid(config: ValidationConfig) -> Any:
 
 
 def main_run_spec(config: ValidationConfig, b: float) -> RunSpec:
-    """The main run of one b (seed ``config.seed``): every checked quantity's tally, and the slice of
-    each ``config.max_angle_sweep`` filter from the same photons."""
+    """The main run of one b: the checked quantities' tallies and ``slice_filters`` of ``max_angle_sweep``."""
     filters = ("slice_filters",) if config.max_angle_sweep else ()
     return RunSpec(
         config.tank(b),
@@ -171,8 +169,7 @@ VOLPATH_SECONDS_PER_SPP = 7.0e-4
 
 
 def job_estimate(config: ValidationConfig, store: Store, calibration_runs: int = 0) -> job_budget.JobEstimate:
-    """Estimated wall time: the Monte Carlo batches and volpath renders ``store`` lacks, the analysis
-    of every b, and ``calibration_runs`` main runs per b with their analysis."""
+    """The job's estimate: the batches and renders ``store`` lacks, the analysis, ``calibration_runs``."""
     seconds = (
         VOLPATH_SECONDS_PER_SPP
         * config.volpath_spp
@@ -301,8 +298,7 @@ class AnalysisOfB:
 
 
 def analyse_b(config: ValidationConfig, b: float, runs: dict, store_root: str | None = None) -> AnalysisOfB:
-    """The analysis of one b from ``runs`` (keyed as :func:`simulate_all`'s); the transport solve is
-    cached in the store at ``store_root`` when given."""
+    """One b's analysis from ``runs`` (keyed as :func:`simulate_all`'s); transport kept at ``store_root``."""
     main = runs[("main", b, config.max_angle)]
     distances = _fwhm_distances(main)
     options = config.slab_options()
@@ -454,8 +450,7 @@ def _sensitivity_row(setting: str, value: str, b: float, fit: Any) -> dict:
 
 
 def _fit_reason(fit: Any) -> str:
-    """Why a fit's numbers mean little (its reason, its jackknife's, or a k interval reaching 0:
-    the FWHM does not fix k); empty when none."""
+    """Why a fit's numbers mean little (its, its jackknife's reason, a k interval reaching 0); else ``""``."""
     reasons = [fit.reason, fit.s0_interval.reason, fit.k_interval.reason]
     k = fit.k_interval if fit.k_interval.has_interval else fit.k
     if fit.ok and k.has_interval and k.low <= 0:

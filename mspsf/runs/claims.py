@@ -1,8 +1,7 @@
 """The paper's claims judged against the measurements: findings for the report, never a job failure.
 
-One row per claim (s0 = 8 mean free paths, k = 2/3, c_eff / c about 0.45 for the densest medium, the
-model FWHM at each check distance) and per choice (estimator, filter, fit range), the default first:
-the measured value with its 95 % interval, the definition, and its :func:`verdict`.
+One row per claim (s0, k, c_eff / c, the model FWHM) and per choice of estimator, filter or fit range,
+the default first: the measured value with its 95 % interval, the definition and its :func:`verdict`.
 """
 
 from __future__ import annotations
@@ -34,8 +33,7 @@ DECADES = (1.0, 2.0, 3.0)
 
 def verdict(estimate: va.Estimate, claimed: float) -> str:
     """``"consistent"``, ``"inconsistent"`` or ``"unresolved: <why>"`` for ``claimed`` against ``estimate``;
-    unresolved also when the half-width exceeds :data:`CLAIM_RESOLUTION` of the paper's value (of the
-    measured one where the paper's is 0).
+    unresolved also for a half-width above :data:`CLAIM_RESOLUTION` of the paper's value (measured's if 0).
 
     >>> verdict(va.Estimate(0.7, 0.68, 0.72), 2 / 3)
     'inconsistent'
@@ -170,8 +168,7 @@ def _decimals(half_width: float) -> int:
 
 
 def interval_text(row: dict) -> str:
-    """A claim row's ``"value [low, high]"`` to its interval's precision, else ``"... (no interval)"`` or
-    ``"no value"``."""
+    """A claim row's ``"value [low, high]"`` at its interval's precision (or says no interval, no value)."""
     value, low, high = row["measured"], row["low"], row["high"]
     if not math.isfinite(value):
         return "no value"
@@ -199,8 +196,7 @@ def _fwhm_compact(claim: str, b: float, rows: list[dict]) -> dict:
 
 
 def compact_rows(rows: list[dict]) -> list[dict]:
-    """The report's first table: one text row per claim and b from the default rows (``claim``,
-    ``b [1/mm]``, ``paper``, ``measured``, ``verdict``; a ``line`` with the reason where there is no value).
+    """The report's first table: a text row per claim and b of the default rows (a ``line`` if no value).
 
     >>> row = {"claim": "k = 2/3", "b [1/mm]": 0.2, "paper": 2 / 3, "measured": 0.7075, "low": 0.6871,
     ...        "high": 0.7279, "verdict": "inconsistent", "definition": "radial (default)"}

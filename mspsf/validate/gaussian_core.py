@@ -1,9 +1,8 @@
 """The Gaussian core of one cross-section profile and the share of the profile it misses.
 
-:func:`gaussian_fit` fits a Gaussian on a constant pedestal to the bins around the peak of a profile
-(z in mm, bin averages, as :mod:`mspsf.validate.half_maximum` takes them); :func:`missed_fraction` (1)
-is the share of the profile outside that Gaussian, the paper's wide low component. Why the window, the
-pedestal and the bin-averaged model: ``docs/estimators.md``.
+:func:`gaussian_fit` fits a Gaussian on a constant pedestal to the bins around a profile's peak (z in mm,
+bin averages); :func:`missed_fraction` (1) is the share outside it, the paper's wide low component. Why
+this window, the pedestal and the bin-averaged model: ``docs/estimators.md``.
 """
 
 from __future__ import annotations
@@ -109,13 +108,12 @@ def gaussian_fit(
 ) -> GaussianFit:
     """Fit ``amplitude exp(-(z - center)^2 / (2 sigma^2)) + pedestal`` to the core of a profile.
 
-    ``z`` (mm) bin centres, ``profile`` their averages; ``errors`` (optional, same shape) weights
-    1/errors^2 and an absolute covariance, else unweighted. The core: the contiguous bins around the peak
-    (``options.peak``) above ``options.gaussian_floor`` of its height (0 <= floor < 1, else ValueError),
-    widened to ``n_params + 2`` bins if fewer; ``options.center`` (mm) fixes the centre. ``pedestal`` is
-    unbounded (noise can make it, and the missed fraction, slightly negative); ``binned`` fits bin
-    averages. NaN sigma with a reason: no signal, a window too small, errors there not finite and > 0,
-    no convergence.
+    ``z`` (mm) bin centres, ``profile`` their averages; ``errors`` (optional, same shape) weights 1/errors^2
+    with an absolute covariance. The core: the contiguous bins around the peak above
+    ``options.gaussian_floor`` of its height (0 <= floor < 1, else ValueError), at least ``n_params + 2``;
+    ``options.center`` (mm) fixes the centre. ``pedestal`` fits a constant (unbounded, may come out < 0);
+    ``binned`` fits bin averages. NaN sigma with a reason for no signal, too small a window, errors there
+    not finite > 0, or no convergence.
 
     >>> z = np.linspace(-10, 10, 41)
     >>> fit = gaussian_fit(z, 3.0 * np.exp(-(z**2) / (2 * 1.7**2)), binned=False)

@@ -1,8 +1,7 @@
 """Monte Carlo runs split into independent seed batches, each cached in the store.
 
-A :class:`RunSpec` is one tank in ``batches`` equal batches (batch ``i``: seed ``seed * SEED_STRIDE + i``),
-each stored (kind ``mc``) under a key of all that determines it, the stacked run too (kind ``mc_run``);
-processes sharing a store simulate each batch once (:mod:`mspsf.store`; docs/architecture.md).
+A :class:`RunSpec` is a tank in equal batches (seeds ``seed * SEED_STRIDE + i``), each stored (kind ``mc``),
+the stacked run too (``mc_run``); runs sharing a store simulate a batch once (docs/architecture.md).
 """
 
 from __future__ import annotations
@@ -99,8 +98,7 @@ def simulate_batch(spec: RunSpec, index: int, backend: str | None = None) -> xr.
 def batch_dataset(
     spec: RunSpec, index: int, store: Store, backend: str | None = None
 ) -> tuple[xr.Dataset, bool]:
-    """Batch ``index`` from the store, else simulated and saved (another process's simulation of it
-    waited for); and whether it was stored already."""
+    """Batch ``index`` from the store, else simulated and saved; and whether it was stored already."""
     return store.obtain(
         "mc",
         spec.batch_key(index),
@@ -176,8 +174,7 @@ def set_threads(threads: int | None) -> None:
 def batch_task(
     root: str, spec: RunSpec, index: int, backend: str | None = None, threads: int | None = None
 ) -> xr.Dataset:
-    """Dask task: batch ``index`` from the store at ``root`` (as the worker sees it), else simulated
-    there (``threads`` Dr.Jit threads) and saved; the batch is returned."""
+    """Dask task: batch ``index`` from the store at ``root``, else simulated (``threads``) and saved."""
     set_threads(threads)
     return batch_dataset(spec, index, Store(root), backend)[0]
 

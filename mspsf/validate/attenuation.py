@@ -1,9 +1,8 @@
 """The effective attenuation c_eff of the axial energy density (the paper's Fig. 5, about 0.45 c).
 
-:func:`fit_attenuation` fits ``log E(x) = const - c_eff x`` (x in mm, c_eff in 1/mm) over a range from
-:func:`scene_fit_range` (the validation's) or :func:`attenuation_range` (the default rule). Covariance
-intervals: :mod:`mspsf.validate.fit_common`; batch intervals: :mod:`mspsf.validate.batched`. The
-ranges' why: ``docs/validation.md`` (step 4) and ``docs/estimators.md``.
+:func:`fit_attenuation` fits ``log E(x) = const - c_eff x`` (x in mm, c_eff in 1/mm) over
+:func:`scene_fit_range` (the validation's) or :func:`attenuation_range` (the default rule); batch
+intervals: :mod:`mspsf.validate.batched`. Why these ranges: ``docs/validation.md``, ``docs/estimators.md``.
 """
 
 from __future__ import annotations
@@ -47,11 +46,10 @@ FitRange = tuple[float, float | None]
 class AttenuationFit:
     """Result of :func:`fit_attenuation`.
 
-    ``c_eff`` (1/mm) and ``ratio`` c_eff / c (1) with covariance intervals; ``c_eff_interval``,
-    ``ratio_interval`` the same values with intervals over seed batches (NaN with a reason when not
-    computed); ``extinction`` c and ``scattering`` b (1/mm; b NaN when not given, used for the names);
-    ``log_amplitude`` the fitted ``const``; ``fit_range`` (mm) the first and last distance fitted,
-    ``fit_range_reason`` why; ``reason`` why the fit failed (empty if it worked), ``note`` remarks.
+    ``c_eff`` (1/mm) and ``ratio`` c_eff / c (1) with covariance intervals; ``c_eff_interval`` and
+    ``ratio_interval`` with intervals over seed batches (NaN with a reason if not computed); ``extinction``
+    c, ``scattering`` b (1/mm; NaN if not given); ``log_amplitude`` the fitted ``const``; ``fit_range`` (mm)
+    the first and last distance fitted, and its reason; ``reason`` why the fit failed (else empty), ``note``.
     """
 
     c_eff: Estimate
@@ -145,13 +143,12 @@ def fit_attenuation(
     fit_range: FitRange | None = None,
     options: SlabOptions = SlabOptions(),
 ) -> AttenuationFit:
-    """Fit ``log E(x) = const - c_eff x`` to the axial energy density (or fluence) E.
+    """Fit ``log E(x) = const - c_eff x`` to the axial energy density (or fluence) E, in any unit.
 
-    ``distance`` x (mm); ``energy`` in any unit; ``energy_err`` (optional) weights the log fit by
-    ``(E / err)^2``; ``extinction`` c (1/mm) sets the default range and the ratio; ``scattering`` b
-    (1/mm) only names the quantities. ``fit_range`` (mm): (low, high), or (start, None) for the default
-    rule (``options.decades``) from ``start``. NaN estimates with a reason when fewer than 3 points are
-    usable or the range is empty; ValueError for invalid inputs.
+    ``distance`` x (mm); ``energy_err`` (optional) weights by ``(E / err)^2``; ``extinction`` c (1/mm) sets
+    the default range and the ratio; ``scattering`` b (1/mm) only names the quantities; ``fit_range`` (mm)
+    (low, high), or (start, None) for the default rule from ``start``. NaN estimates with a reason when
+    fewer than 3 points are usable or the range is empty; ValueError for invalid inputs.
 
     >>> x = np.arange(0.0, 100.0, 1.0)
     >>> fit = fit_attenuation(x, 5.0 * np.exp(-0.2 * x), extinction=0.4614, scattering=0.4611)

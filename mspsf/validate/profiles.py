@@ -1,8 +1,7 @@
 """Cross-section profiles of a (z, x) tally at given distances along the beam.
 
-A tally holds one value per (z, x) bin: ``x`` along the beam (mm from the entry face), ``z`` across it
-(mm from the axis). The profile at distance ``d`` is the mean of the x columns whose centres lie within
-``window / 2`` of ``d`` (default 3 bins). Why a window: ``docs/estimators.md``.
+``x`` runs along the beam (mm from the entry face), ``z`` across it (mm from the axis); the profile at
+distance ``d`` is the mean of the x columns within ``window / 2`` of ``d`` (``docs/estimators.md``).
 """
 
 from __future__ import annotations
@@ -80,10 +79,9 @@ def bin_edges(centres: ArrayLike) -> NDArray[np.float64]:
 
 @dataclass(frozen=True, eq=False)
 class Profile:
-    """A cross-section profile at ``distance`` (mm): ``values`` shape (..., nz) on bin centres ``z`` (mm),
-    leading axes as in the tally; ``x_low``, ``x_high`` (mm) the first and last x bin averaged and
-    ``n_bins`` their count; ``reason`` set (values all NaN, x_low/x_high NaN, n_bins 0) when it failed.
-    """
+    """A cross-section profile at ``distance`` (mm): ``values`` (..., nz) on bin centres ``z`` (mm), leading
+    axes as in the tally; ``x_low``, ``x_high`` (mm) the first and last x bin averaged, ``n_bins`` their
+    count; on failure ``reason`` is set, values and x_low/x_high NaN, n_bins 0."""
 
     z: NDArray[np.float64]
     values: NDArray[np.float64]
@@ -122,8 +120,7 @@ def cross_section(
     (the nearest column if none lies in it; default 3 bins). NaN values with a reason for a distance
     outside the x bin edges or not finite; ValueError for bad axes, shapes or window.
 
-    >>> x = np.arange(10.0) + 0.5
-    >>> z = np.linspace(-2.0, 2.0, 5)
+    >>> x, z = np.arange(10.0) + 0.5, np.linspace(-2.0, 2.0, 5)
     >>> tally = np.outer(np.exp(-(z**2) / 2), x)  # width constant, amplitude growing with x
     >>> p = cross_section(tally, x, z, 4.5)
     >>> p.n_bins, p.x_low, p.x_high, float(p.values[2])
@@ -185,8 +182,7 @@ def cross_sections(
     """Profiles at several distances (mm): values of shape (..., n_distances, nz) and one reason each
     (empty when fine); parameters as in :func:`cross_section`.
 
-    >>> x = np.arange(10.0) + 0.5
-    >>> z = np.linspace(-2.0, 2.0, 5)
+    >>> x, z = np.arange(10.0) + 0.5, np.linspace(-2.0, 2.0, 5)
     >>> values, reasons = cross_sections(np.ones((2, 5, 10)), x, z, [2.0, 50.0])
     >>> values.shape, reasons[0] == "", bool(np.isnan(values[:, 1]).all())
     ((2, 2, 5), True, True)

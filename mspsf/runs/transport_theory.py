@@ -1,8 +1,7 @@
 """The transport solution read like the Monte Carlo's laser-plane tallies, solved once per medium and cached.
 
-:func:`mspsf.model.transport.transport_tallies`' annulus means mapped onto a Monte Carlo dataset's
-laser-plane bins and read with its FWHM estimator; stored (kind ``transport``) by content key. Lengths in
-mm, coefficients in 1/mm. Method: docs/transport.md (the theories' table).
+:func:`mspsf.model.transport.transport_tallies` on a Monte Carlo dataset's laser-plane bins, read with its
+FWHM estimator, stored (kind ``transport``). Lengths in mm, 1/mm. Method: docs/transport.md.
 """
 
 from __future__ import annotations
@@ -41,7 +40,6 @@ _SOLVED: dict[str, xr.Dataset] = {}
 """Plane tallies solved or loaded in this process by content key (the last ``_SOLVED_MAX``)."""
 _SOLVED_MAX = 16
 _HETEROGENEOUS = "the tank has a density grid; the transport solution is for a homogeneous slab"
-"""Why a tank with a density grid has no transport solution here."""
 
 
 def _r_edges(z: NDArray[np.float64], dy: float) -> NDArray[np.float64]:
@@ -102,12 +100,10 @@ def plane_tallies(
     discretisation: TransportDiscretisation | None = None,
     store: Store | None = None,
 ) -> xr.Dataset:
-    """The transport solution on laser-plane bins, dims (z, x), per launched photon: ``fluence_scattered``
-    (1/mm^2) and ``slice`` (1/mm^3, events of photons within ``max_angle`` rad of +x, first collisions in).
-
-    The tank's medium in a laterally infinite slab of its length; ``bins`` the tally's (mm), only the x bins
-    the profiles at ``distances`` (mm) average solved. ValueError for a tank with a density grid.
-    """
+    """The transport solution on laser-plane ``bins`` (mm), dims (z, x), per launched photon:
+    ``fluence_scattered`` (1/mm^2), ``slice`` (1/mm^3, within ``max_angle`` rad of +x, first collisions in)
+    on the x bins the profiles at ``distances`` average, for an infinite slab; ValueError for a density
+    grid."""
     if tank.density is not None:
         raise ValueError(_HETEROGENEOUS)
     medium, length, dy = tank.medium, float(tank.length), float(bins.dy)
@@ -178,8 +174,7 @@ def plane_tallies_for_dataset(
 
 
 def plane_fwhm(plane: xr.Dataset, distances: ArrayLike, variable: str) -> NDArray[np.float64]:
-    """FWHM (mm) of a plane tally's ``variable`` at ``distances``, read like the Monte Carlo's; NaN where
-    it has none."""
+    """FWHM (mm) of a plane tally's ``variable`` at ``distances``, read like the Monte Carlo's; NaN: none."""
     profiles = profiles_from_dataset(plane, distances, variable=variable)[0]
     return np.array([fwhm(plane["z"].values, p).value for p in profiles.values])
 
@@ -213,8 +208,7 @@ def transport_fwhm_for_dataset(
     discretisation: TransportDiscretisation | None = None,
     store: Store | None = None,
 ) -> NDArray[np.float64]:
-    """The transport solution's FWHM (mm) of ``variable`` (``"fluence_scattered"`` or ``"slice"``) at
-    ``distances``, read like the Monte Carlo's; arguments as :func:`plane_tallies_for_dataset`'s."""
+    """Transport FWHM (mm) of ``"fluence_scattered"`` or ``"slice"`` at ``distances``, read like ``ds``'s."""
     tallies = plane_tallies_for_dataset(
         ds, distances, medium=medium, discretisation=discretisation, store=store
     )

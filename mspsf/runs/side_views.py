@@ -1,8 +1,7 @@
 """The paper's Fig. 1 analog: side views of the laser in the tank at rising b, with a volpath spot check.
 
-The side views are the custom engine's ``side_view`` tally (radiance at +y per unit launched power,
-cached like every batch); the spot check compares Mitsuba's ``volpath`` with the tracer on the strip's
-total (Welch's test, :func:`spot_check_row`). Why no pixel is selected: docs/validation.md.
+The custom engine's ``side_view`` tally (radiance at +y per unit power); the spot check compares Mitsuba's
+``volpath`` with it on the strip's total (:func:`spot_check_row`; why: docs/validation.md).
 """
 
 from __future__ import annotations

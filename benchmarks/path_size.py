@@ -34,11 +34,12 @@ def docstring_lines(tree: ast.Module) -> set[int]:
 
 
 def module_size(path: Path) -> tuple[int, int, int, int]:
-    """(all, code, docstring, blank) lines of one source file; comments count as neither code nor doc."""
+    """(all, code, docstring, blank) lines of one source file: a blank line inside a docstring counts as
+    docstring, a comment line as neither code nor docstring nor blank."""
     text = path.read_text()
     lines = text.splitlines()
     docs = docstring_lines(ast.parse(text))
-    blank = sum(1 for line in lines if not line.strip())
+    blank = sum(1 for i, line in enumerate(lines, 1) if not line.strip() and i not in docs)
     comments = sum(1 for i, line in enumerate(lines, 1) if line.strip().startswith("#") and i not in docs)
     return len(lines), len(lines) - blank - comments - len(docs), len(docs), blank
 

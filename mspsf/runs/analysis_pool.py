@@ -36,9 +36,9 @@ def _warm_up() -> None:
 
 
 class AnalysisPool:
-    """Worker processes started on entering the pool and reused by every stage of a job; ``workers <= 1``
-    runs here. With ``scheduler`` (``tcp://HOST:PORT``) the pieces run on that Dask cluster, and
-    :attr:`client` serves the job's Monte Carlo batches too. ValueError for ``workers`` not an int >= 1.
+    """Worker processes, started on entering and reused by every stage of a job (``workers`` 1: here;
+    ValueError below 1); with ``scheduler`` (``tcp://HOST:PORT``) a Dask cluster's, whose :attr:`client`
+    takes the Monte Carlo too.
 
     >>> with AnalysisPool(1) as pool:
     ...     pool.map(pow, [(2, 10), (3, 2)])
@@ -84,9 +84,8 @@ class AnalysisPool:
         calls: Sequence[tuple[Any, ...]],
         on_done: Callable[[int], Any] | None = None,
     ) -> list[Result]:
-        """``[function(*args) for args in calls]`` on the workers; ``on_done(i)`` as call ``i`` finishes; a
-        piece's exception is raised here. ``function`` must be module-level, and a script entering a pool of
-        ``workers > 1`` needs the ``if __name__ == "__main__":`` guard."""
+        """``[function(*args) for args in calls]`` on the workers, ``on_done(i)`` as call ``i`` ends, errors
+        raised here; ``function`` module-level, a script guarded by ``if __name__ == "__main__":``."""
         if self.client is not None:
             return self._map_on_cluster(function, calls, on_done)
         if self._pool is None or len(calls) <= 1:
@@ -119,8 +118,7 @@ def _results(
     cancel: Callable[[list[Any]], Any],
     on_done: Callable[[int], Any] | None,
 ) -> list[Any]:
-    """The results of ``futures`` in their order, ``on_done(i)`` as each finishes; an error (or Ctrl-C)
-    cancels the rest and is raised here."""
+    """The results of ``futures`` in order, ``on_done(i)`` as each ends; an error cancels the rest, raised."""
     position = {id(future): index for index, future in enumerate(futures)}
     try:
         for future in completed(futures):

@@ -61,10 +61,9 @@ def agreement_row(b: float, tally: str, a: np.ndarray, b_batches: np.ndarray, no
 def totals_agreement_row(
     b: float, tally: str, a: np.ndarray, b_batches: np.ndarray, note: str = "", alpha: float = 1e-3
 ) -> dict:
-    """One report row comparing the totals over all bins of ``a`` and ``b_batches`` (K, bins) by Welch's
-    test (:func:`~mspsf.mc.mitsuba_compare.compare_totals`; for skewed estimators), in :func:`agreement_row`'s
-    columns for one summed bin (``chi2/dof`` = z^2, ``permutation p`` NaN), plus ``z`` and the ``ratio``
-    with its 95 % ``ratio low`` / ``ratio high``."""
+    """One row comparing the totals over all bins of ``a`` and ``b_batches`` (K, bins) by Welch's test (for
+    skewed estimators), in :func:`agreement_row`'s columns (``chi2/dof`` = z^2, ``permutation p`` NaN) plus
+    ``z``, ``ratio``, ``ratio low``, ``ratio high`` (95 %)."""
     row: dict[str, Any] = {"b [1/mm]": b, "tally": tally}
     try:
         result = compare_totals(a, b_batches, alpha=alpha)

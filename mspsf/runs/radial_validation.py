@@ -1,9 +1,7 @@
-"""The radial estimators in the validation run: widths at the check distances, the s0/k fit, the first
-order in or out, and how the widths converge with photons.
+"""The radial estimators in the validation run: widths, s0/k fits, the first order in or out, convergence.
 
-The radial tallies (``radial_slice``, ``radial_fluence``) are the run's default estimators
-(:mod:`mspsf.validate.radial`; docs/radial_widths.md). Names carry the variable, e.g.
-``fwhm_core_radial_slice[b=0.2,x=120]``. Lengths in mm.
+The run's default estimators (``radial_slice``, ``radial_fluence``; docs/validation.md); names carry the
+variable, e.g. ``fwhm_core_radial_slice[b=0.2,x=120]``. Lengths in mm.
 """
 
 from __future__ import annotations
@@ -134,9 +132,8 @@ CONVERGENCE_STATISTICS = ("fwhm_smooth", "rms_radius", "r50", "r90")
 def radial_convergence(
     main: xr.Dataset, distances: Sequence[float], group_sizes: Sequence[int] = (1, 2, 4, 8, 16, 32)
 ) -> xr.Dataset:
-    """Relative standard error of each radial width of ``radial_slice`` (first collisions out) vs
-    photons, per distance: the spread over groups of m consecutive batches (m in ``group_sizes``, at least
-    2 groups); ``convergence_rel_error`` (statistic, distance, photons), ``convergence_seconds`` (photons)."""
+    """Relative standard error of each ``radial_slice`` width (first collisions out) vs photons, per distance,
+    from groups of m batches (``group_sizes``): ``convergence_rel_error``, ``convergence_seconds``."""
     n = main.sizes["batch"]
     edges = radial_edges(main)
     profiles = radial_profiles_from_dataset(main, distances, RadialOptions())

@@ -102,8 +102,7 @@ def false_alarm_lines(
     calibration: list[dict[str, va.Estimate]],
     config: ValidationConfig,
 ) -> list[str]:
-    """The new file's false alarms on its calibration runs: a count, a line per failing run, then the
-    calibration warnings (entries scattering beyond their errors or off the reference)."""
+    """The new file's false alarms on its calibration runs: a count, the failing runs, the warnings."""
     if not calibration:
         return []
     failures = calibration_failures(
@@ -143,8 +142,8 @@ def _reference_target(args: argparse.Namespace, config: ValidationConfig) -> Pat
 
 
 def main_update_reference(args: argparse.Namespace) -> int:
-    """Run ``mspsf validate --update-reference``: 0 when the run passes the check against the file it
-    wrote, else 1. Every input is checked before any work."""
+    """Run ``mspsf validate --update-reference``: 0 if the run passes the new file's check, else 1; every
+    input is checked before any work."""
     if args.no_check:
         raise ValueError(NO_CHECK_CONFLICT)
     runs = CALIBRATION_RUNS if args.calibration_runs is None else args.calibration_runs

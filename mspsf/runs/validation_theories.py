@@ -1,8 +1,7 @@
 """The validation report's theory columns: the paper's model, the SAA, diffusion and transport beside the MC.
 
-Per b and check distance the Monte Carlo's scattered-fluence FWHM (95 % jackknife interval) beside the
-paper's closed form, the small-angle approximation, slab diffusion and the transport solution (the last
-two read on the Monte Carlo's bins), and c_eff / c. See docs/small_angle.md and docs/transport.md.
+Per b and check distance the Monte Carlo's scattered-fluence FWHM beside the paper's closed form, the SAA,
+slab diffusion and transport (on its bins), and c_eff / c. See docs/small_angle.md, docs/transport.md.
 """
 
 from __future__ import annotations
@@ -99,8 +98,7 @@ def theory_section(
     store: Store | None = None,
     discretisation: TransportDiscretisation | None = None,
 ) -> dict[str, Any]:
-    """:func:`section` of :func:`theory_rows` for every b: ``runs`` keyed ``("main", b, max_angle)``,
-    ``measured`` the checked quantities (for the MC's c_eff / c)."""
+    """:func:`section` of :func:`theory_rows` for every b; ``runs`` keyed ``("main", b, max_angle)``."""
     pieces = [
         theory_rows(
             config,

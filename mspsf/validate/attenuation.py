@@ -44,13 +44,11 @@ FitRange = tuple[float, float | None]
 
 @dataclass(frozen=True, eq=False)
 class AttenuationFit:
-    """Result of :func:`fit_attenuation`.
-
-    ``c_eff`` (1/mm) and ``ratio`` c_eff / c (1) with covariance intervals; ``c_eff_interval`` and
-    ``ratio_interval`` with intervals over seed batches (NaN with a reason if not computed); ``extinction``
-    c, ``scattering`` b (1/mm; NaN if not given); ``log_amplitude`` the fitted ``const``; ``fit_range`` (mm)
-    the first and last distance fitted, and its reason; ``reason`` why the fit failed (else empty), ``note``.
-    """
+    """Result of :func:`fit_attenuation`: ``c_eff`` (1/mm) and ``ratio`` c_eff / c (1) with covariance
+    intervals; ``c_eff_interval`` and ``ratio_interval`` with intervals over seed batches (NaN with a reason
+    if not computed); ``extinction`` c, ``scattering`` b (1/mm; NaN if not given); ``log_amplitude`` the
+    fitted ``const``; ``fit_range`` (mm) the first and last distance fitted, and its reason; ``reason`` why
+    the fit failed (else empty), ``note``."""
 
     c_eff: Estimate
     ratio: Estimate
@@ -99,9 +97,8 @@ def attenuation_range(
     start: float | None = None,
     decades: float = DEFAULT_DECADES,
 ) -> tuple[NDArray[np.bool_], str]:
-    """The default fit range as a mask over ``distance`` (mm), with its description: from the first
-    distance >= ``start`` (default 3 / c mm) with a positive E, through the last point before E falls
-    ``decades`` below that value or stops being positive and finite.
+    """The default fit range over ``distance`` (mm) as a mask, with its description: from the first positive
+    E at >= ``start`` (default 3 / c mm) to before E falls ``decades`` below it or stops being positive.
 
     >>> x = np.arange(0.5, 50.0)
     >>> mask, why = attenuation_range(x, np.exp(-0.5 * x), extinction=0.5, decades=2.0)
@@ -146,9 +143,9 @@ def fit_attenuation(
     """Fit ``log E(x) = const - c_eff x`` to the axial energy density (or fluence) E, in any unit.
 
     ``distance`` x (mm); ``energy_err`` (optional) weights by ``(E / err)^2``; ``extinction`` c (1/mm) sets
-    the default range and the ratio; ``scattering`` b (1/mm) only names the quantities; ``fit_range`` (mm)
-    (low, high), or (start, None) for the default rule from ``start``. NaN estimates with a reason when
-    fewer than 3 points are usable or the range is empty; ValueError for invalid inputs.
+    the default range and the ratio; ``scattering`` b (1/mm) names the quantities; ``fit_range`` (mm) is
+    (low, high) or (start, None), the default rule from ``start``. NaN estimates with a reason when fewer
+    than 3 points are usable or the range is empty; ValueError for invalid inputs.
 
     >>> x = np.arange(0.0, 100.0, 1.0)
     >>> fit = fit_attenuation(x, 5.0 * np.exp(-0.2 * x), extinction=0.4614, scattering=0.4611)

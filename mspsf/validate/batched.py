@@ -61,9 +61,8 @@ def _with_batch_axis(array: ArrayLike, name: str, core_ndim: int) -> NDArray[np.
 def fit_errors(
     stderr: NDArray[np.float64], fwhm: NDArray[np.float64], floor: float, weights: FitWeights
 ) -> NDArray[np.float64]:
-    """The error of each FWHM (mm) in the s0/k fit: ``sqrt(stderr^2 + (floor fwhm)^2)`` for
-    ``"statistical"``, ``floor fwhm`` for ``"relative"`` (needs floor > 0); NaN where ``stderr`` is NaN.
-    ValueError for a negative floor or unknown weights.
+    """The error (mm) of each FWHM in the s0/k fit: ``hypot(stderr, floor fwhm)`` for ``"statistical"``,
+    ``floor fwhm`` for ``"relative"`` (floor > 0); NaN where ``stderr`` is NaN; else ValueError.
 
     >>> fit_errors(np.array([1.0, np.nan]), np.array([10.0, 20.0]), 0.1, "relative").tolist()
     [1.0, nan]
@@ -117,10 +116,9 @@ def width_table(
     """Widths of cross-section profiles at several distances, with jackknife intervals over seed batches.
 
     ``z`` (mm) bin centres; ``profiles`` (n_batches, n_distances, nz) or (n_distances, nz); ``distances``
-    (mm); ``reasons`` (optional, one per distance, from ``cross_sections``) replace the generic NaN reasons.
-    A Dataset on ``distance``: per statistic ``s``, ``s_low``, ``s_high``, ``s_stderr``, ``s_reason``, and
-    units, level, method, settings as attributes; one batch: no intervals, a reason. ValueError for
-    mismatched shapes or an unknown statistic.
+    (mm); ``reasons`` (optional, per distance, from ``cross_sections``) replace the generic NaN reasons.
+    A Dataset on ``distance``: per statistic ``s``, ``s_low``, ``s_high``, ``s_stderr``, ``s_reason``, with
+    units and settings as attributes; one batch: no intervals, a reason. ValueError for bad shapes or names.
 
     >>> z = np.linspace(-10, 10, 81)
     >>> batches = np.random.default_rng(0).normal(np.exp(-(z**2) / 8), 0.01, size=(20, 1, z.size))
@@ -262,9 +260,8 @@ def attenuation_from_batches(
 ) -> AttenuationFit:
     """The c_eff fit of the batch-mean axial energy density, with its jackknife interval over batches.
 
-    ``distance`` (mm); ``energy`` (n_batches, nx) or (nx,). The fit is weighted by the standard error of the
-    mean if ``options.attenuation_weighted``; each replicate is refitted over the central range (one batch:
-    no intervals, a reason). See :func:`mspsf.validate.attenuation.fit_attenuation`.
+    ``distance`` (mm); ``energy`` (n_batches, nx) or (nx,), weighted by its standard error of the mean if
+    ``options.attenuation_weighted``; one batch: no intervals, a reason. Model: :func:`fit_attenuation`.
 
     >>> x = np.arange(0.0, 60.0)
     >>> e = np.exp(-0.2 * x) * np.random.default_rng(3).normal(1.0, 0.02, size=(16, x.size))

@@ -54,13 +54,11 @@ def _gauss_integral(lo: float, hi: float, amplitude: float, center: float, sigma
 
 @dataclass(frozen=True)
 class GaussianFit:
-    """A Gaussian ``amplitude exp(-(z - center)^2 / (2 sigma^2))`` (+ ``pedestal``) fitted to a core.
-
-    ``sigma`` (mm) has a covariance interval (Student t, ``n_points - n_params`` dof); ``amplitude`` and
-    ``pedestal`` in the profile's unit (pedestal 0 when not fitted); ``center`` (mm) the fixed value when
-    not fitted; ``window`` the centres (mm) of the first and last bin fitted, ``floor`` its lower end as
-    a fraction of the peak; ``missed_fraction`` (1) has no interval; ``reason`` is empty when it worked.
-    """
+    """A Gaussian ``amplitude exp(-(z - center)^2 / (2 sigma^2))`` (+ ``pedestal``) fitted to a core:
+    ``sigma`` (mm) with a covariance interval (Student t, ``n_points - n_params`` dof); ``amplitude``,
+    ``pedestal`` in the profile's unit (pedestal 0 if not fitted); ``center`` (mm), the fixed one if given;
+    ``window`` (mm) the first and last bin centre fitted, ``floor`` its lower end as a fraction of the
+    peak; ``missed_fraction`` (1) without interval; ``reason`` empty when the fit worked."""
 
     sigma: Estimate
     amplitude: float = math.nan
@@ -109,11 +107,10 @@ def gaussian_fit(
     """Fit ``amplitude exp(-(z - center)^2 / (2 sigma^2)) + pedestal`` to the core of a profile.
 
     ``z`` (mm) bin centres, ``profile`` their averages; ``errors`` (optional, same shape) weights 1/errors^2
-    with an absolute covariance. The core: the contiguous bins around the peak above
-    ``options.gaussian_floor`` of its height (0 <= floor < 1, else ValueError), at least ``n_params + 2``;
-    ``options.center`` (mm) fixes the centre. ``pedestal`` fits a constant (unbounded, may come out < 0);
-    ``binned`` fits bin averages. NaN sigma with a reason for no signal, too small a window, errors there
-    not finite > 0, or no convergence.
+    with an absolute covariance. The core: the bins around the peak above ``options.gaussian_floor`` of its
+    height (0 <= floor < 1, else ValueError), at least ``n_params + 2``; ``options.center`` (mm) fixes the
+    centre; ``pedestal`` fits a constant (unbounded); ``binned`` fits bin averages. NaN sigma with a reason
+    for no signal, too small a window, errors there not finite > 0, or no convergence.
 
     >>> z = np.linspace(-10, 10, 41)
     >>> fit = gaussian_fit(z, 3.0 * np.exp(-(z**2) / (2 * 1.7**2)), binned=False)

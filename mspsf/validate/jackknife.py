@@ -1,8 +1,7 @@
 """Uncertainties from independent seed batches: the delete-one jackknife (the analysis' intervals).
 
-A statistic is computed on the mean of all batches and on each mean of all but one
-(:func:`replicate_means`), with a Student-t interval at ``n - 1`` degrees of freedom
-(:func:`jackknife_interval`, :func:`jackknife_table`). Why the jackknife: ``docs/estimators.md``.
+A statistic on the mean of all batches, its Student-t interval (``n - 1`` degrees of freedom) from the
+means of all but one (:func:`replicate_means`). Why the jackknife: ``docs/estimators.md``.
 """
 
 from __future__ import annotations
@@ -57,9 +56,8 @@ def standard_error(
     *,
     level: float = 0.95,
 ) -> Estimate:
-    """Statistic of the batch mean with the standard error ``std(ddof=1) / sqrt(n)`` of its finite
-    per-batch values, interval ``value +- t_{n-1} stderr`` (none, with a reason, below 2 such values).
-    Without ``statistic`` the batches are scalars and the statistic is their mean.
+    """Statistic of the batch mean, +- t_{n-1} times the standard error ``std(ddof=1) / sqrt(n)`` of its
+    finite per-batch values (no interval below 2); no ``statistic``: scalar batches and their mean.
 
     >>> e = standard_error([1.0, 2.0, 3.0, 4.0])
     >>> e.value, round(e.stderr, 4)
@@ -92,8 +90,8 @@ def standard_error(
 
 
 Statistic = Callable[[NDArray[np.float64]], Any]
-"""An estimator on one profile (its bins bound beforehand): ``f(profile) -> Estimate`` or a float; one
-that returns a tuple of them fills the columns its key names (a tuple of names), from one evaluation."""
+"""An estimator on one profile (bins bound beforehand), ``f(profile) -> Estimate | float``, or a tuple
+of them for a key that is a tuple of column names (one evaluation fills them all)."""
 MIN_BATCHES = 2
 """The fewest batches that give a jackknife interval."""
 
@@ -130,9 +128,8 @@ def jackknife_table(
 ) -> dict[str, JackknifeColumn]:
     """Each statistic of each row's batch-mean profile, with its delete-one jackknife interval.
 
-    ``profiles`` shape (batches, rows, bins); the replicate means are made once; a statistic's note is
-    kept. Below :data:`MIN_BATCHES` batches, or with ``replicates=False``, no intervals. ValueError for
-    another shape or a column named twice.
+    ``profiles`` (batches, rows, bins), the replicate means made once; no intervals below :data:`MIN_BATCHES`
+    batches or with ``replicates=False``; ValueError for another shape or a column named twice.
 
     >>> t = jackknife_table([[[1.0]], [[2.0]], [[3.0]], [[4.0]]], {"mean": lambda p: float(p[0])})
     >>> t["mean"].values.tolist(), round(t["mean"].estimates[0].stderr, 4)  # the mean's standard error
@@ -227,8 +224,7 @@ def jackknife_interval(
 def jackknife_estimate(
     value: float, replicates: ArrayLike, *, level: float = 0.95, reason: str = ""
 ) -> Estimate:
-    """:func:`jackknife_interval` of a statistic whose value on the combined estimate is ``value``; NaN
-    with ``reason`` (or a generic one) when that value is NaN.
+    """:func:`jackknife_interval` of ``value``, or NaN with ``reason`` (or a generic one) if ``value`` is NaN.
 
     >>> e = jackknife_estimate(2.0, [2.5, 2.0, 1.5])
     >>> e.method, round(e.stderr, 4)
@@ -254,8 +250,7 @@ def replicate_means(batches: NDArray[np.float64]) -> Iterator[NDArray[np.float64
 
 
 def replicate_stderr(replicates: ArrayLike) -> NDArray[np.float64]:
-    """Jackknife standard error per component (axis 0 = the :func:`replicate_means` replicates):
-    ``sqrt((n - 1) / n sum (theta_i - mean)^2)``, NaN where a replicate is NaN.
+    """Jackknife standard error along axis 0 (the replicates): ``sqrt((n - 1) / n sum (theta_i - mean)^2)``.
 
     >>> float(replicate_stderr(np.array([2.5, 2.0, 1.5])).round(4))
     0.5774

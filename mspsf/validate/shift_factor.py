@@ -47,7 +47,7 @@ GRID_POINTS = 200
 
 
 def raw_spread_variance(absorption: float, scattering: float, theta2: float) -> W1Squared:
-    """The raw eq. 1 variance ``w1^2(S)`` (mm^2) of path length S (mm): lazily imported
+    """The raw eq. 1 variance ``w1^2(S)`` (mm^2, S in mm) for a, b (1/mm) and ``theta2`` <theta^2> (rad^2):
     :func:`mspsf.model.spread_variance_coefficients` with ``correction=1.0`` and ``form="paper"``.
 
     >>> w1sq = raw_spread_variance(0.0, 0.5, 0.2)  # a = 0: b <theta^2> S^3 / 16
@@ -88,13 +88,11 @@ def fwhm_model(
 
 @dataclass(frozen=True, eq=False)
 class ShiftFactorFit:
-    """Result of :func:`fit_shift_factor` for one b (``scattering``, 1/mm).
-
-    ``s0`` (mean free paths), ``k`` (1): covariance intervals; ``s0_interval``, ``k_interval``: intervals
-    over seed batches (NaN with a reason if not computed); ``fit_range`` (mm, eligible) and its reason;
-    ``distance``, ``fwhm``, ``fwhm_err`` (mm; err None if unweighted) the points fitted; ``chi2`` weighted
-    (mm^2 if unweighted); ``correlation`` of s0 and k; ``reason`` why it failed (else empty), ``note``.
-    """
+    """Result of :func:`fit_shift_factor` for one b (``scattering``, 1/mm): ``s0`` (mean free paths) and
+    ``k`` (1) with covariance intervals; ``s0_interval``, ``k_interval`` with intervals over seed batches
+    (NaN with a reason if not computed); ``fit_range`` (mm, eligible) and its reason; ``distance``,
+    ``fwhm``, ``fwhm_err`` (mm; err None if unweighted) the points fitted; ``chi2`` weighted (mm^2 if
+    unweighted); ``correlation`` of s0 and k; ``reason`` why it failed (else empty), ``note``."""
 
     s0: Estimate
     k: Estimate
@@ -128,8 +126,7 @@ class ShiftFactorFit:
         return self.s0.value / self.scattering
 
     def without_batch_intervals(self, reason: str) -> ShiftFactorFit:
-        """This fit with its batch intervals left out (one batch, no replicates): ``s0_interval`` and
-        ``k_interval`` carry the values and the fit's own reason, else ``reason``."""
+        """This fit without batch intervals: the values, with the fit's reason (else ``reason``)."""
         why = self.reason or reason
         return replace(
             self,
@@ -166,10 +163,10 @@ def fit_shift_factor(
 ) -> ShiftFactorFit:
     """Fit the shift s0 (mean free paths) and factor k (1) of ``FWHM = 2.35482 sqrt(k w1^2(S - s0/b))``.
 
-    ``distance`` S, ``fwhm`` and ``fwhm_err`` (mm; weights 1/err^2; points with a NaN FWHM or error dropped,
-    counted in ``note``); ``scattering`` b (1/mm); ``w1_squared`` mm -> mm^2; ``fit_range`` (mm) defaults to
-    ``options.min_mfp / b`` to the largest S. NaN estimates with a reason when fewer than 3 points are usable
-    or the fit fails; ValueError for a non-positive b or mismatched shapes.
+    ``distance`` S, ``fwhm``, ``fwhm_err`` (mm; weights 1/err^2; NaN points dropped, counted in ``note``);
+    ``scattering`` b (1/mm); ``w1_squared`` mm -> mm^2; ``fit_range`` (mm), default ``options.min_mfp / b``
+    to the largest S. NaN estimates with a reason when fewer than 3 points are usable or the fit fails;
+    ValueError for a non-positive b or mismatched shapes.
 
     >>> b, w1sq = 0.2, lambda s: 0.2 * 0.24 * s**3 / 16  # raw eq. 1 without absorption, mm^2
     >>> S = np.linspace(60.0, 180.0, 13)

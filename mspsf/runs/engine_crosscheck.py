@@ -39,8 +39,7 @@ def crosscheck_specs(config: Any, grid: Any) -> dict[tuple[str, float, str], Run
 
 
 def agreement_row(b: float, tally: str, a: np.ndarray, b_batches: np.ndarray, note: str = "") -> dict:
-    """One report row comparing per-batch tallies ``a`` and ``b_batches`` (K, bins) bin by bin; a
-    comparison that cannot be made is a row that does not agree, with why."""
+    """A report row comparing per-batch tallies (K, bins) bin by bin; one that cannot be made disagrees."""
     row: dict[str, Any] = {"b [1/mm]": b, "tally": tally}
     try:
         result = compare_batches(a, b_batches)

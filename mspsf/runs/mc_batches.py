@@ -125,8 +125,7 @@ def run_batches(
     backend: str | None = None,
     on_batch: Callable[[xr.Dataset, bool], None] | None = None,
 ) -> xr.Dataset:
-    """All batches of ``spec`` stacked along ``batch``, loaded from or saved to the store (batches busy
-    elsewhere waited for last); ``on_batch(dataset, cached)`` after each, e.g. for a progress bar."""
+    """All batches of ``spec`` along ``batch`` (stored or simulated); ``on_batch(ds, cached)`` after each."""
     whole = store.load("mc_run", spec.run_key())
     if whole is not None:
         if on_batch is not None:

@@ -12,8 +12,7 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 @contextmanager
 def messages_above_bars() -> Iterator[None]:
-    """While the block runs, log messages print through ``tqdm.write`` on their own line above the bars
-    (with no handler configured, Python's fallback, warnings and worse to stderr, is put in place)."""
+    """While the block runs, log messages print on their own line above the tqdm bars (``tqdm.write``)."""
     root = logging.getLogger()
     fallback = None
     if not root.handlers:

@@ -194,8 +194,7 @@ def job_estimate(config: ValidationConfig, store: Store, calibration_runs: int =
 def simulate_all(
     config: ValidationConfig, store: Store, backend: str | None, progress: bool, client: Any = None
 ) -> dict:
-    """Every run (keyed by (purpose, b, setting)) loaded from ``store`` or simulated, one progress bar
-    over all batches; with a Dask ``client`` the missing batches run on its cluster first."""
+    """Every run, keyed (purpose, b, setting), from ``store`` or simulated (on ``client``'s cluster first)."""
     specs = _specs(config)
     if client is not None:
         simulate_specs_on_cluster(client, list(specs.values()), store, backend, progress)
@@ -390,8 +389,7 @@ def analyse(
     store: Store | None = None,
     pool: AnalysisPool | None = None,
 ) -> ValidationAnalysis:
-    """The analysis of every run: :func:`analyse_b` per b on ``pool`` (default: here), then the claims,
-    the volpath spot check and the theories (cached in ``store``); ``progress``: bars on stderr."""
+    """Every b's :func:`analyse_b` on ``pool`` (default: here), then the claims, volpath and theories."""
     root = None if store is None else str(store.root)
     with _stage("fits and engine cross-check per b", len(config.scatterings), progress) as bar:
         per_b = analyse_every_b(config, runs, root, pool or AnalysisPool(1), on_done=lambda _: bar.update())

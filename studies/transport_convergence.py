@@ -7,7 +7,8 @@ For each medium of :mod:`transport_media` and the width model's corners (:data:`
 30-180 mm are computed with a base :class:`~mspsf.model.transport.TransportDiscretisation` (the
 default, or with ``--chosen`` the one chosen from the medium, ``TransportDiscretisation.for_medium``)
 and with each of its orders doubled alone (polar nodes, azimuthal modes, frequencies per decade, the
-highest frequency k_max, x nodes per bin; ``--orders``), and with all doubled; the table prints the
+highest frequency k_max, x nodes per bin, the panels next to the axis (``axis``: twice ``axis_split``,
+the polar nodes doubled there only); ``--orders``), and with all doubled; the table prints the
 largest relative change of each statistic over the distances, and the solve times. Lengths in mm.
 """
 
@@ -15,8 +16,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 from transport_media import ABSORPTION, DX, LENGTH, MAX_ANGLE, MEDIA
@@ -34,8 +37,16 @@ CORNERS = {
 ALL_MEDIA = MEDIA | CORNERS
 
 
-def widths(medium, disc: TransportDiscretisation, r_max: float = 500.0) -> tuple[np.ndarray, float]:
-    """Widths (variable, statistic, distance) at DISTANCES (one 4 mm x bin each) and the solve's seconds."""
+def widths(
+    medium, disc: TransportDiscretisation, r_max: float = 500.0, cache: Path | None = None
+) -> tuple[np.ndarray, float]:
+    """Widths (variable, statistic, distance) at DISTANCES (one 4 mm x bin each) and the solve's seconds.
+
+    With ``cache`` (a JSON file) a solve already in it is read back with its seconds, a new one added."""
+    key = repr((medium.to_dict(), dataclasses.asdict(disc), r_max))
+    stored = json.loads(cache.read_text()) if cache is not None and cache.exists() else {}
+    if key in stored:
+        return np.array(stored[key]["widths"]), stored[key]["seconds"]
     r_edges = np.arange(0.0, r_max + 0.5)
     x_edges = np.sort(np.concatenate([np.asarray(DISTANCES) - DX / 2, np.asarray(DISTANCES) + DX / 2]))
     start = time.perf_counter()
@@ -47,6 +58,10 @@ def widths(medium, disc: TransportDiscretisation, r_max: float = 500.0) -> tuple
         for s, stat in enumerate(STATISTICS):
             for d in range(len(DISTANCES)):
                 out[v, s, d] = RADIAL_STATISTICS[stat](r_edges, profiles[:, d]).value
+    if cache is not None:
+        stored = json.loads(cache.read_text()) if cache.exists() else {}
+        stored[key] = {"widths": out.tolist(), "seconds": seconds}
+        cache.write_text(json.dumps(stored))
     return out, seconds
 
 
@@ -65,6 +80,7 @@ def doubled(
         ),
         "kmax x2": dataclasses.replace(base, k_max=2 * base.k_max),
         "x x2": dataclasses.replace(base, x_nodes=2 * base.x_nodes),
+        "axis x2": dataclasses.replace(base, axis_split=2 * base.axis_split),
     }
     variants = {label: disc for label, disc in variants.items() if label.split()[0] in orders}
     if every:
@@ -79,21 +95,30 @@ def main() -> int:
     parser.add_argument("--modes", type=int, default=TransportDiscretisation().modes)
     parser.add_argument("--k-per-decade", type=int, default=TransportDiscretisation().k_per_decade)
     parser.add_argument("--chosen", action="store_true", help="base: the discretisation chosen per medium")
+    parser.add_argument(
+        "--set",
+        nargs="+",
+        default=[],
+        metavar="ORDER=N",
+        help="base orders changed, e.g. modes=36 axis_split=3",
+    )
+    parser.add_argument("--cache", type=Path, help="JSON file of solved widths, read and extended")
     parser.add_argument("--all", action="store_true", help="also double every order at once")
     parser.add_argument(
         "--orders",
-        nargs="+",
-        choices=("nodes", "modes", "k", "kmax", "x"),
+        nargs="*",
+        choices=("nodes", "modes", "k", "kmax", "x", "axis"),
         default=["nodes", "modes", "k", "kmax", "x"],
     )
     args = parser.parse_args()
     fixed = TransportDiscretisation(nodes=args.nodes, modes=args.modes, k_per_decade=args.k_per_decade)
     for name in args.only:
         base = TransportDiscretisation.for_medium(ALL_MEDIA[name]) if args.chosen else fixed
-        ref, seconds = widths(ALL_MEDIA[name], base)
+        base = dataclasses.replace(base, **{k: int(v) for k, v in (item.split("=") for item in args.set)})
+        ref, seconds = widths(ALL_MEDIA[name], base, cache=args.cache)
         print(f"\n{name}: base {base}, {seconds:.1f} s")
         for label, disc in doubled(base, args.orders, args.all).items():
-            other, sec = widths(ALL_MEDIA[name], disc)
+            other, sec = widths(ALL_MEDIA[name], disc, cache=args.cache)
             change = np.abs(other / ref - 1.0)
             cells = []
             for v, variable in enumerate(("fluence", "slice")):

@@ -56,6 +56,21 @@ SOLVER_REVISION = 3
 _K_NODES, _K_WEIGHTS = np.polynomial.legendre.leggauss(8)
 """Gauss-Legendre nodes per k panel of the Hankel sums (16 before: bins within 9e-6, 20 % slower)."""
 
+CORE_FREQUENCY = 0.75
+"""Lateral frequency (1/mm) up to which :meth:`TransportDiscretisation.for_medium` gives every frequency
+the modes of :meth:`~TransportDiscretisation.modes_at`'s law: the transform of a 5 mm FWHM core (the
+narrowest the validation resolves: the filtered events at b 0.05 /mm, g 0.9, 90 mm) falls to 1/e near
+0.67 /mm. At b = 0.2 /mm the law gives 24 there, the default's modes."""
+MAX_CHOSEN_MODES = 48
+"""The most modes :meth:`TransportDiscretisation.for_medium` chooses (b < 0.017 /mm; 48 is the highest
+count measured to converge: 36 -> 48 moved every width at b 0.05 /mm, g 0.9 by at most 0.013 %)."""
+
+
+def _modes_law(k: NDArray[np.float64], extinction: float) -> NDArray[np.int64]:
+    """``ceil(4 + 8 log2(1 + k / c))``: the azimuthal modes frequency ``k`` (1/mm) needs (see
+    :meth:`TransportDiscretisation.modes_at`)."""
+    return np.ceil(4.0 + 8.0 * np.log2(1.0 + k / extinction)).astype(np.int64)
+
 
 @dataclass(frozen=True)
 class TransportDiscretisation:
@@ -134,23 +149,37 @@ class TransportDiscretisation:
 
     @classmethod
     def for_medium(cls, medium: Medium) -> TransportDiscretisation:
-        """The discretisation whose widths move by under 0.1 % when any order is doubled (issue 25;
+        """The discretisation whose widths move by under 0.1 % when an order is doubled (issue 25;
         measured at ten media over b 0.01-1 /mm, g 0.5-0.95, with the exceptions in the docs).
 
-        The default, with ``ceil(0.4 / (1 - |g|))`` polar nodes per panel above |g| = 0.9 (8 at
-        g = 0.95, where the phase function's peak, about (1 - g) rad wide, falls between the default's
-        4 nodes per 12.5-degree panel); below b = 0.4 /mm, where the filtered events' r50 near the
-        entry is 1-2 mm, 8 frequencies per decade above the split (``k_per_decade_high``; at b = 0.2
-        /mm, g = 0.9 the events' r50 at 30 mm moved by 0.133 % with 4 when they were doubled, 0.054 %
-        with 8; 1.3x the cost); below b = 0.2 /mm, where the cores are a few mm wide, also at least 8
-        nodes on the cone and on the panel after it (``axis_split``). Measured: docs/transport.md
-        "Convergence", fifth pass.
+        The default, raised where the medium needs it:
+
+        * polar nodes: ``ceil(0.4 / (1 - |g|))`` per panel above |g| = 0.9 (8 at g = 0.95, where the
+          phase function's peak, about (1 - g) rad wide, falls between the default's 4 nodes per
+          12.5-degree panel);
+        * frequencies: below b = 0.4 /mm, where the filtered events' r50 near the entry is 1-2 mm,
+          8 per decade above the split (``k_per_decade_high``; at b = 0.2 /mm, g = 0.9 the events' r50
+          at 30 mm moved by 0.133 % with 4 when they were doubled, 0.054 % with 8);
+        * azimuthal modes: every frequency up to :data:`CORE_FREQUENCY` (the narrowest cores', 5-10 mm
+          FWHM) gets the modes of :meth:`modes_at`'s law, at most :data:`MAX_CHOSEN_MODES`: 24 from
+          b = 0.17 /mm up, 29 at b = 0.1, 36 at b = 0.05, 48 below b = 0.017 (with 24, doubling them
+          moved a core FWHM by 0.20 % at b 0.1 and 0.05, g 0.9, 1.17 % at b 0.05, g 0.5 and 0.66 % at
+          b 0.01, g 0.5);
+        * the panels next to the axis: below b = 0.2 /mm, where the cores are a few mm wide, at least
+          8 nodes on the cone and on the panel after it (``axis_split``), 12 below b = 0.1 /mm at
+          |g| >= 0.9 (at b = 0.05 /mm, g = 0.9 the events' 5 mm core at 90 mm moved by 0.197 % from
+          8 to 12), unless the panels carry 8 nodes already (g >= 0.95).
+
+        Measured: docs/transport.md "Convergence", fifth and seventh passes.
         """
         g = abs(check_medium(medium).phase.mean_cosine)
         nodes = 4 if g <= 0.9 else math.ceil(0.4 / (1.0 - g) - 1e-9)
-        b = medium.scattering
-        axis_split = math.ceil(8 / nodes) if b < 0.2 else 1
-        return cls(nodes=nodes, axis_split=axis_split, k_per_decade_high=8 if b < 0.4 else 4)
+        b, c = medium.scattering, medium.extinction
+        core_modes = int(_modes_law(np.array([CORE_FREQUENCY]), c)[0])
+        modes = min(MAX_CHOSEN_MODES, max(cls.modes, core_modes))
+        axis_nodes = 12 if b < 0.1 and g >= 0.9 else 8 if b < 0.2 else 1
+        axis_split = 1 if nodes >= 8 else math.ceil(axis_nodes / nodes)
+        return cls(nodes=nodes, modes=modes, axis_split=axis_split, k_per_decade_high=8 if b < 0.4 else 4)
 
     def refined(self, factor: int = 2) -> TransportDiscretisation:
         """Every order multiplied by ``factor`` (the convergence study's doubling), k_max included."""
@@ -176,8 +205,7 @@ class TransportDiscretisation:
         """
         if not self.adaptive_modes:
             return np.full(k.shape, self.modes)
-        wanted = np.ceil(4.0 + 8.0 * np.log2(1.0 + k / extinction))
-        return np.minimum(self.modes, wanted).astype(np.int64)
+        return np.minimum(self.modes, _modes_law(k, extinction))
 
     def frequencies(self, extinction: float) -> NDArray[np.float64]:
         """The lateral frequencies solved (1/mm) in a medium of extinction c (1/mm): 0, then log-spaced

@@ -12,6 +12,7 @@ that it fails.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import replace
 
@@ -315,20 +316,65 @@ def test_polar_nodes_converge_at_g_0_9_with_panels_of_at_most_12_5_degrees(cappe
 
 def test_for_medium_raises_the_orders_only_in_forward_and_thin_media() -> None:
     """The default at g <= 0.9 and b >= 0.4 /mm; 8 polar nodes per panel at g = 0.95; 8 frequencies per
-    decade above the split at b < 0.4 /mm (the cost benchmark's b = 0.2); the panels next to the axis
-    halved at b < 0.2 /mm, unless the nodes already put 8 on them."""
+    decade above the split at b < 0.4 /mm (the cost benchmark's b = 0.2); the modes of ``modes_at``'s
+    law at the cores' 0.75 /mm below b = 0.17 /mm (29 at b = 0.1, 36 at 0.05, at most 48); the panels
+    next to the axis cut for 8 nodes at b < 0.2 /mm and 12 at b < 0.1 /mm, g >= 0.9, unless the
+    nodes already put 8 on them."""
     chosen = TransportDiscretisation.for_medium
     assert chosen(Medium(0.0003, 0.4611, HenyeyGreenstein(0.9))) == TransportDiscretisation()
     assert chosen(Medium(0.0003, 1.0, HenyeyGreenstein(0.5))) == TransportDiscretisation()
     benchmark = chosen(Medium(0.0003, 0.2, HenyeyGreenstein(0.9)))
     assert benchmark == TransportDiscretisation(k_per_decade_high=8)
     assert chosen(Medium(0.0003, 1.0, HenyeyGreenstein(0.95))) == TransportDiscretisation(nodes=8)
-    thin = chosen(Medium(0.0003, 0.05, HenyeyGreenstein(0.9)))
-    assert (thin.nodes, thin.axis_split, thin.k_per_decade_high) == (4, 2, 8)
-    forward_thin = chosen(Medium(0.0003, 0.01, HenyeyGreenstein(0.95)))
-    assert (forward_thin.nodes, forward_thin.axis_split, forward_thin.k_per_decade_high) == (8, 1, 8)
+    expected = {  # (b, g): nodes, modes, axis_split, k_per_decade_high
+        (0.17, 0.9): (4, 24, 2, 8),
+        (0.1, 0.9): (4, 29, 2, 8),
+        (0.1, 0.8): (4, 29, 2, 8),
+        (0.05, 0.9): (4, 36, 3, 8),
+        (0.05, 0.5): (4, 36, 2, 8),
+        (0.01, 0.5): (4, 48, 2, 8),
+        (0.01, 0.95): (8, 48, 1, 8),
+    }
+    for (b, g), orders in expected.items():
+        d = chosen(Medium(0.0003, b, HenyeyGreenstein(g)))
+        assert (d.nodes, d.modes, d.axis_split, d.k_per_decade_high) == orders, (b, g)
     degrees = np.degrees(transport.polar_panels(CONE, 2))
     assert np.allclose(degrees[:6], [0.0, 2.5, 5.0, 10.0, 15.0, 27.5])
+
+
+NARROW_MEDIUM = Medium(0.0003, 0.05, HenyeyGreenstein(0.9))
+OLD_NARROW = replace(TransportDiscretisation.for_medium(NARROW_MEDIUM), modes=24, axis_split=2)
+"""The fifth pass's choice at b = 0.05 /mm, g = 0.9 (24 modes, 8 nodes on the cone)."""
+
+
+@functools.lru_cache(maxsize=4)
+def _narrow_core_fwhms(disc: TransportDiscretisation) -> np.ndarray:
+    """Smooth-core FWHMs (mm) at b = 0.05 /mm, g = 0.9: the scattered fluence's at 60 mm (9.8 mm) and
+    the filtered events' at 90 mm (5.1 mm), the narrowest cores of the convergence media."""
+    r_edges = np.arange(0.0, 501.0)
+    t = transport_tallies(NARROW_MEDIUM, 184.0, r_edges, np.array([58.0, 62.0, 88.0, 92.0]), CONE, disc)
+    fwhm = RADIAL_STATISTICS["fwhm_smooth"]
+    return np.array(
+        [fwhm(r_edges, t.radial_fluence[1, :, 0]).value, fwhm(r_edges, t.radial_slice[1, :, 2]).value]
+    )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("order", ["modes", "axis_split"])
+@pytest.mark.parametrize("chosen", [True, False])
+def test_narrow_cores_converge_with_the_chosen_modes_and_axis_nodes(order: str, chosen: bool) -> None:
+    """At b = 0.05 /mm, g = 0.9 doubling the azimuthal modes (36 -> 72) or the nodes next to the axis
+    (``axis_split`` 3 -> 6) of ``for_medium``'s discretisation moves neither core FWHM by 0.1 %;
+    doubling them from the fifth pass's choice (24 modes, ``axis_split`` 2) does.
+
+    Measured (studies/transport_convergence.py, the same widths): chosen, modes 0.034 / 0.022 %
+    (fluence / events); the old choice, modes 24 -> 48 0.203 %, axis 2 -> 3 0.197 % (events).
+    About 8x, 3x the chosen solve (87 s at a load of 4 for the base).
+    """
+    base = TransportDiscretisation.for_medium(NARROW_MEDIUM) if chosen else OLD_NARROW
+    doubled = replace(base, **{order: 2 * getattr(base, order)})
+    change = np.max(np.abs(_narrow_core_fwhms(doubled) / _narrow_core_fwhms(base) - 1.0))
+    assert (change < 1e-3) == chosen, change
 
 
 def _g95_widths(disc: TransportDiscretisation) -> np.ndarray:

@@ -164,7 +164,8 @@ class TransportDiscretisation:
           FWHM) gets the modes of :meth:`modes_at`'s law, at most :data:`MAX_CHOSEN_MODES`: 24 from
           b = 0.17 /mm up, 29 at b = 0.1, 36 at b = 0.05, 48 below b = 0.017 (with 24, doubling them
           moved a core FWHM by 0.20 % at b 0.1 and 0.05, g 0.9, 1.17 % at b 0.05, g 0.5 and 0.66 % at
-          b 0.01, g 0.5);
+          b 0.01, g 0.5; with the rule's modes doubled 0.034 % at b 0.05, g 0.9, 0.090 % at b 0.1,
+          g 0.8, but still 0.22 % at b 0.1, g 0.9 and b 0.05, g 0.5 and 0.34 % at b 0.01, g 0.5);
         * the panels next to the axis: below b = 0.2 /mm, where the cores are a few mm wide, at least
           8 nodes on the cone and on the panel after it (``axis_split``), 12 below b = 0.1 /mm at
           |g| >= 0.9 (at b = 0.05 /mm, g = 0.9 the events' 5 mm core at 90 mm moved by 0.197 % from

@@ -367,9 +367,10 @@ def test_narrow_cores_converge_with_the_chosen_modes_and_axis_nodes(order: str, 
     (``axis_split`` 3 -> 6) of ``for_medium``'s discretisation moves neither core FWHM by 0.1 %;
     doubling them from the fifth pass's choice (24 modes, ``axis_split`` 2) does.
 
-    Measured (studies/transport_convergence.py, the same widths): chosen, modes 0.034 / 0.022 %
-    (fluence / events); the old choice, modes 24 -> 48 0.203 %, axis 2 -> 3 0.197 % (events).
-    About 8x, 3x the chosen solve (87 s at a load of 4 for the base).
+    Measured (studies/transport_convergence.py, the same solves): chosen, modes 0.034 / 0.016 %
+    (fluence / events), axis 0.002 / 0.014 %; the old choice, modes 24 -> 48 0.203 % (fluence), axis
+    2 -> 3 0.197 % (events). The doubled solves cost about 3x the chosen one (127 s at a load of 5);
+    the old choice's two cases took 212 s at a load of 5.
     """
     base = TransportDiscretisation.for_medium(NARROW_MEDIUM) if chosen else OLD_NARROW
     doubled = replace(base, **{order: 2 * getattr(base, order)})

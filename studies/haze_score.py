@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mspsf import cli_checks
 from mspsf.render.compare import image_metrics, rmse_standard_error, rmse_text
 from mspsf.render.mitsuba_ref import multiple_reference, reference
 from mspsf.render.renderer import Renderer, RenderSettings
@@ -85,6 +86,11 @@ def _arguments() -> argparse.Namespace:
         parser.error("valid: --width >= 4, --ref-spp, --spp >= 1, --direct-spp, --ms-spp >= 0")
     if min(args.batches, args.ms_batches) < 2:
         parser.error("valid: --batches, --ms-batches >= 2")
+    if args.out is not None:
+        try:
+            cli_checks.writable_file(args.out, "--out")
+        except ValueError as error:
+            parser.error(str(error))
     return args
 
 
@@ -93,10 +99,11 @@ def main() -> None:
     if args.store:
         os.environ["MSPSF_STORE"] = args.store
     scene = build_scene("haze", args.width, args.width, 32)
-    results = {}
-    for skip in (0.01, 0.0):
-        results[skip] = Renderer(scene, RenderSettings(resolution=64, spp=args.spp, ms_skip=skip)).render()
-    psf = results[0.01]
+
+    def psf_render(ms_skip: float):
+        return Renderer(scene, RenderSettings(resolution=64, spp=args.spp, ms_skip=ms_skip)).render()
+
+    psf = psf_render(0.01)
     mask = light_mask(psf.emission)
     out: dict = {"width": args.width, "psf_spp": args.spp, "batches": args.batches}
     t = time.perf_counter()
@@ -122,7 +129,7 @@ def main() -> None:
     out |= {"ms_spp": args.ms_spp, "ms_batches": args.ms_batches, "ms_seconds": ms_ref.seconds}
     out |= {"ms_share": share, "ms_share_err": share_err}
     print(f"volpath's multiple scattering: {share:.5f} +- {share_err:.5f} of the image")
-    for skip, res in results.items():
+    for skip, res in ((0.01, psf), (0.0, psf_render(0.0))):  # the second only when the MS is scored
         m = image_metrics(res.multiple, ms_ref.mean, ms_ref.stderr, mask)
         verdict = ms_verdict(m, ms_total)
         out[f"multiple_ms_skip_{skip}"] = m | verdict

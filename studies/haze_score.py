@@ -51,13 +51,15 @@ Z95 = 1.96
 
 def ms_verdict(metrics: dict, ms_spp: int) -> dict:
     """The multiple-scattering bias's 95 % interval, resolved or not against :data:`MS_BOUND`, and the
-    total spp per pixel (``ms_spp``: the reference's batches x spp) the interval would need."""
+    total spp per pixel (``ms_spp``: the reference's batches x spp) the interval would need (None when
+    the reference has no multiple scattering to give an error: unresolved)."""
     half = Z95 * metrics["rel_bias_err"]
+    needed = int(np.ceil(ms_spp * (half / MS_BOUND) ** 2)) if np.isfinite(half) else None
     return {
         "bias": metrics["rel_bias"],
         "half_width_95": half,
         "resolved": bool(half <= MS_BOUND),
-        "spp_needed": int(np.ceil(ms_spp * (half / MS_BOUND) ** 2)),
+        "spp_needed": needed,
     }
 
 
@@ -137,7 +139,12 @@ def main() -> None:
             _line(f"multiple scattering, ms_skip {skip}", m)
             + f"; 95 % interval +-{verdict['half_width_95']:.3f}: "
             + ("resolved" if verdict["resolved"] else "unresolved")
-            + f" against +-{MS_BOUND:.0%} (+-{MS_BOUND:.0%} would need {verdict['spp_needed']} spp)"
+            + f" against +-{MS_BOUND:.0%} ("
+            + (
+                f"+-{MS_BOUND:.0%} would need {verdict['spp_needed']} spp)"
+                if verdict["spp_needed"] is not None
+                else "no multiple scattering in the reference: more spp)"
+            )
         )
     _write(args.out, out)
 

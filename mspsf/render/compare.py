@@ -21,15 +21,21 @@ import numpy as np
 __all__ = ["image_metrics", "resolved_rmse", "rmse_standard_error", "rmse_text"]
 
 
+def _used_pixels(
+    image: np.ndarray, reference: np.ndarray, stderr: np.ndarray | None, mask: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The image, reference and reference error (zero if None) at the pixels ``mask`` keeps (all if None)."""
+    r = np.asarray(reference, dtype=np.float64)
+    e = np.zeros_like(r) if stderr is None else np.asarray(stderr, dtype=np.float64)
+    m = np.ones(r.shape, bool) if mask is None else np.asarray(mask, bool)
+    return np.asarray(image, dtype=np.float64)[m], r[m], e[m]
+
+
 def image_metrics(
     image: np.ndarray, reference: np.ndarray, stderr: np.ndarray | None = None, mask: np.ndarray | None = None
 ) -> dict[str, float]:
     """Relative RMSE (raw and noise-corrected) and mean relative bias (with its error) of ``image``."""
-    x = np.asarray(image, dtype=np.float64)
-    r = np.asarray(reference, dtype=np.float64)
-    e = np.zeros_like(r) if stderr is None else np.asarray(stderr, dtype=np.float64)
-    m = np.ones(r.shape, bool) if mask is None else np.asarray(mask, bool)
-    x, r, e = x[m], r[m], e[m]
+    x, r, e = _used_pixels(image, reference, stderr, mask)
     norm = float(np.sum(r * r))
     total = float(np.sum(r))
     sq = float(np.sum((x - r) ** 2))
@@ -81,9 +87,8 @@ def rmse_standard_error(
     sum r^2)``. NaN where the RMSE is unresolved."""
     if batches < 2:
         raise ValueError(f"batches = {batches}; valid: >= 2")
-    m = np.ones(np.shape(reference), bool) if mask is None else np.asarray(mask, bool)
-    x, r = np.asarray(image, np.float64)[m], np.asarray(reference, np.float64)[m]
-    e2 = np.asarray(stderr, np.float64)[m] ** 2
+    x, r, e = _used_pixels(image, reference, stderr, mask)
+    e2 = e * e
     d2 = (x - r) ** 2
     corrected = float(np.sum(d2 - e2))
     if corrected <= 0:

@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from width_model_fit import TOLERANCE  # the cross-check's: the interval widened by 5 % each side
 
 from mspsf.mc import TallyGrid
 from mspsf.model.width_model import width_model
@@ -38,8 +39,6 @@ DR = 1.0
 """Annulus width of the radial tallies, mm (the width models' Monte Carlo reading)."""
 RESOLVED = 0.10
 """A width is resolved when its 95 % interval's half-width is at most this fraction of it."""
-TOLERANCE = 0.05
-"""Issue 25: the model within the Monte Carlo's interval widened by 5 % on each side."""
 MODELS = {
     "fluence rms": (
         "radial_fluence",
@@ -70,7 +69,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("sweep", nargs="?", default=str(DEFAULT_SWEEP), help="sweep file (TOML)")
     args = parser.parse_args()
-    spec = load_sweep(args.sweep)
+    try:
+        spec = load_sweep(args.sweep)
+    except ValueError as error:
+        parser.error(str(error))
     store = Store()
     distances = list(spec.distances)
     counts = {name: {"ok": 0, "OUT": 0, "unresolved": 0} for name in MODELS}

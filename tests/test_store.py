@@ -55,3 +55,28 @@ def test_truncated_file_without_sidecar_is_not_data(store):
     path.write_bytes(b"\x89HDF\r\n")  # a write interrupted before its checksum was recorded
     assert store.load("demo", key) is None
     assert not path.exists()
+
+
+def _typed_dataset(events: int) -> xr.Dataset:
+    """A Monte Carlo batch's kinds of data: int64 counters, string coordinates, float-array attributes."""
+    return xr.Dataset(
+        {"escaped": ("face", np.linspace(0.1, 0.6, 2)), "events": ((), np.int64(events))},
+        coords={"face": ["x-", "x+"]},
+        attrs={"photons": np.int64(50_000), "batch_seconds": np.array([0.25, 0.5]), "tank": "{}"},
+    )
+
+
+@pytest.mark.parametrize(("events", "magic"), [(4_297_177, b"CDF"), (2**40, b"\x89HD")])
+def test_entries_read_back_with_the_dtypes_written(store, events, magic):
+    """netCDF3 (the default format) gives int32, objects and big-endian attributes back; the store restores
+    int64, fixed-width strings and native order, and writes HDF5 where an integer needs 64 bits."""
+    written = _typed_dataset(events)
+    store.save("demo", "ef" * 32, written)
+    assert store.path("demo", "ef" * 32).read_bytes()[:3] == magic
+    back = store.load("demo", "ef" * 32)
+    xr.testing.assert_identical(back, written)
+    assert {name: back[name].dtype for name in back.variables} == {
+        name: written[name].dtype for name in written.variables
+    }
+    for name, value in written.attrs.items():
+        assert np.asarray(back.attrs[name]).dtype == np.asarray(value).dtype, name

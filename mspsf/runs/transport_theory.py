@@ -7,7 +7,6 @@ FWHM estimator, stored (kind ``transport``). Lengths in mm, 1/mm. Method: docs/t
 from __future__ import annotations
 
 import dataclasses
-import functools
 import json
 import math
 
@@ -49,35 +48,6 @@ def _r_edges(z: NDArray[np.float64], dy: float) -> NDArray[np.float64]:
     return np.concatenate([np.arange(0.0, _FINE_RADIUS, _FINE_STEP), np.arange(_FINE_RADIUS, reach + 0.5)])
 
 
-@functools.lru_cache(maxsize=4)
-def _folded_weights(r_edges: tuple[float, ...], z: tuple[float, ...], dy: float) -> NDArray[np.float64]:
-    """``slab_weights`` on the z axis (nz, nr), computed once per |z| for an axis symmetric about 0."""
-    zz = np.asarray(z)
-    folded = np.unique(np.abs(zz))
-    dz = float(np.median(np.diff(zz)))
-    symmetric = np.allclose(np.diff(folded), dz) and (
-        np.isclose(folded[0], 0) or np.isclose(folded[0], dz / 2)
-    )
-    if not symmetric:
-        return slab_weights(np.asarray(r_edges), zz, dy)
-    half = slab_weights(np.asarray(r_edges), folded, dy)
-    return half[np.searchsorted(folded, np.abs(zz))]
-
-
-def _weights(
-    r_edges: NDArray[np.float64], z: NDArray[np.float64], dy: float, store: Store | None
-) -> NDArray[np.float64]:
-    """:func:`_folded_weights`, once per process and, with a store, once per store."""
-
-    def compute() -> xr.Dataset:
-        return xr.Dataset({"weights": (("z", "r"), _folded_weights(tuple(r_edges), tuple(z), float(dy)))})
-
-    if store is None:
-        return compute()["weights"].values
-    key = content_key({"slab_weights": {"r_edges": r_edges.tolist(), "z": z.tolist(), "dy": dy}})
-    return store.get_or_compute(TRANSPORT_KIND, key, compute)["weights"].values
-
-
 def _solved_bins(x: NDArray[np.float64], z: NDArray[np.float64], distances: NDArray[np.float64]) -> slice:
     """The contiguous x bins (a slice) holding every bin the profiles at ``distances`` average."""
     dummy = np.zeros((z.size, x.size))
@@ -115,7 +85,7 @@ def plane_tallies(
 
     def solve() -> xr.Dataset:
         t = transport_tallies(medium, length, r_edges, x_edges, max_angle, disc)
-        w = _weights(r_edges, zz, dy, store)
+        w = slab_weights(r_edges, zz, dy)
         dims = ("z", "x")
         return xr.Dataset(
             {
@@ -133,6 +103,7 @@ def plane_tallies(
         "z": zz.tolist(),
         "dy": dy,
         "r_edges": r_edges.tolist(),
+        "slab_weights": "closed form",  # were a midpoint rule (within 6e-6): solutions stored then are redone
         "discretisation": dataclasses.asdict(disc),
         "solver_revision": SOLVER_REVISION,
     }

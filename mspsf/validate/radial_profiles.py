@@ -60,20 +60,29 @@ def radial_profiles(
     return np.stack(out, axis=-2)
 
 
-def _area_inside(radius: float, z_lo: float, z_hi: float, half_y: float, samples: int) -> float:
-    """Area of the disc ``r < radius`` inside the rectangle z_lo..z_hi, |y| < half_y (mm^2), midpoint rule."""
-    z = z_lo + (np.arange(samples) + 0.5) * (z_hi - z_lo) / samples
-    chord = np.sqrt(np.clip(radius**2 - z**2, 0.0, None))
-    return float(np.sum(2.0 * np.minimum(half_y, chord)) * (z_hi - z_lo) / samples)
+def _strip_integral(radius: ArrayLike, z: ArrayLike, half_y: float) -> NDArray[np.float64]:
+    """``int_0^z min(half_y, sqrt(radius^2 - t^2)) dt`` (mm^2; zero chord beyond the radius), odd in z:
+    a quarter of the disc ``r < radius`` inside the strip ``|y| < half_y`` between 0 and z, in closed
+    form (``h u`` where the chord reaches ``h``, the circle's ``(u sqrt(R^2 - u^2) + R^2 asin(u / R)) / 2``
+    beyond). Broadcasts ``radius`` against ``z``."""
+    r = np.asarray(radius, dtype=np.float64)
+    u = np.minimum(np.abs(np.asarray(z, dtype=np.float64)), r)
+    reach = np.sqrt(np.clip(r**2 - half_y**2, 0.0, None))  # |z| below which the chord exceeds half_y
+
+    def circle(v: NDArray[np.float64]) -> NDArray[np.float64]:
+        ratio = np.divide(v, r, out=np.zeros(np.broadcast(v, r).shape), where=r > 0)
+        return (v * np.sqrt(np.clip(r**2 - v**2, 0.0, None)) + r**2 * np.arcsin(np.clip(ratio, -1, 1))) / 2
+
+    return np.sign(z) * (half_y * np.minimum(u, reach) + circle(np.maximum(u, reach)) - circle(reach))
 
 
-def slab_weights(r_edges: ArrayLike, z: ArrayLike, dy: float, *, samples: int = 2000) -> NDArray[np.float64]:
-    """Weights ``W`` (n_z, n_annuli), ``slab = W @ radial``: the share of slab bin i in annulus j.
+def slab_weights(r_edges: ArrayLike, z: ArrayLike, dy: float) -> NDArray[np.float64]:
+    """Weights ``W`` (n_z, n_annuli), ``slab = W @ radial``: the share of slab bin i in annulus j, exact.
 
     ``r_edges``, ``z`` (evenly spaced centres, else ValueError) and ``dy`` in mm; rows sum to < 1 past the
     last annulus.
 
-    >>> np.round(slab_weights(np.arange(0.0, 11.0), [0.0, 5.0], 2.0).sum(axis=1), 6)
+    >>> np.round(slab_weights(np.arange(0.0, 11.0), [0.0, 5.0], 2.0).sum(axis=1), 12)
     array([1., 1.])
     """
     edges = check_axis("r_edges", r_edges)
@@ -88,9 +97,6 @@ def slab_weights(r_edges: ArrayLike, z: ArrayLike, dy: float, *, samples: int = 
     if not (np.isfinite(dy) and dy > 0):
         raise ValueError(f"dy = {dy!r} is not valid; expected a slab thickness > 0 mm")
     z_edges = bin_edges(zc)
-    weights = np.zeros((zc.size, edges.size - 1))
-    for i in range(zc.size):
-        lo, hi = float(z_edges[i]), float(z_edges[i + 1])
-        inside = np.array([_area_inside(float(r), lo, hi, dy / 2.0, samples) for r in edges])
-        weights[i] = np.diff(inside) / ((hi - lo) * dy)
-    return weights
+    strip = _strip_integral(edges[None, :], z_edges[:, None], dy / 2.0)  # (n_z + 1, n_edges)
+    inside = 2.0 * (strip[1:] - strip[:-1])  # area of r < edge inside each slab bin (mm^2)
+    return np.diff(inside, axis=1) / (np.diff(z_edges)[:, None] * dy)

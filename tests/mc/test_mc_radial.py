@@ -21,6 +21,7 @@ docstrings are over the test's seeds and six seed bases drawn at random (5801586
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -186,3 +187,29 @@ def test_slab_weights_refuse_a_z_axis_with_a_gap_or_uneven_spacing():
         slab_weights(np.arange(0.0, 11.0), [0.0, 1.0, 3.0], 4.0)
     whole = slab_weights(np.arange(0.0, 11.0), z, 4.0)[np.abs(z) >= 2]
     np.testing.assert_allclose(whole.sum(axis=1), 1.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("z", [np.arange(-6.0, 7.0), np.arange(-5.5, 6.0), np.arange(-3.0, 9.0) * 0.5])
+def test_slab_weights_are_the_annulus_areas_inside_each_slab_bin(z):
+    """Each weight is the area of annulus j inside slab bin i (|y| < dy / 2) over the bin's area, here
+    integrated numerically (scipy's quad of the chord) on annuli 0.7 mm wide straddling the bins'
+    corners: within 1e-9. The half-width taken as dy (a plausible slip) is off by up to 0.5."""
+    from scipy.integrate import quad
+
+    dy, r_edges = 4.0, np.arange(0.0, 12.0, 0.7)
+    z_edges = np.concatenate([z - 0.5 * (z[1] - z[0]), [z[-1] + 0.5 * (z[1] - z[0])]])
+
+    def area_inside(radius: float, low: float, high: float, half_y: float) -> float:
+        def chord(t: float) -> float:
+            return 2.0 * min(half_y, math.sqrt(max(radius**2 - t**2, 0.0)))
+
+        reach = math.sqrt(max(radius**2 - half_y**2, 0.0))  # the kinks: where the chord meets the edges
+        kinks = [p for p in (-radius, -reach, reach, radius) if low < p < high]
+        return quad(chord, low, high, points=kinks or None, epsabs=1e-13)[0]
+
+    def weights(half_y: float) -> np.ndarray:
+        inside = np.array([[area_inside(r, lo, hi, half_y) for r in r_edges] for lo, hi in pairwise(z_edges)])
+        return np.diff(inside, axis=1) / (np.diff(z_edges)[:, None] * dy)
+
+    np.testing.assert_allclose(slab_weights(r_edges, z, dy), weights(dy / 2.0), rtol=0, atol=1e-9)
+    assert np.abs(slab_weights(r_edges, z, dy) - weights(dy)).max() > 0.1

@@ -19,7 +19,6 @@ from mspsf.runs.transport_theory import plane_tallies_for_dataset, transport_fwh
 from mspsf.runs.validation import ValidationConfig
 from mspsf.runs.validation_theories import theory_section
 from mspsf.store import Store
-from mspsf.validate.radial_profiles import slab_weights
 from mspsf.validate.small_angle import saa_table_for_dataset
 
 DISTANCES = [60.0, 120.0]
@@ -111,19 +110,6 @@ def test_plane_tallies_are_solved_once_per_store_and_process(tmp_path, monkeypat
     other = Store(tmp_path / "other")  # a solve kept in the process fills a new store without solving
     plane_tallies_for_dataset(ds, DISTANCES, discretisation=COARSE, store=other)
     assert len(list((tmp_path / "other" / transport_theory.TRANSPORT_KIND).rglob("*.nc"))) == 1
-
-
-@pytest.mark.parametrize("z", [np.arange(-6.0, 7.0), np.arange(-5.5, 6.0), np.arange(-3.0, 9.0)])
-def test_folded_slab_weights_equal_the_whole_axis(z):
-    """The weights computed once per |z| (odd and even symmetric axes) or, for an axis not symmetric
-    about 0, on the whole axis, equal slab_weights on the whole axis."""
-    r_edges = transport_theory._r_edges(z, 4.0)
-    np.testing.assert_allclose(
-        transport_theory._folded_weights(tuple(r_edges), tuple(z), 4.0),
-        slab_weights(r_edges, z, 4.0),
-        rtol=1e-12,
-        atol=1e-15,
-    )
 
 
 def test_bins_beyond_the_tank_leave_the_transport_column_empty_with_the_reason(run):

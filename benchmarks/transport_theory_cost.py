@@ -5,8 +5,8 @@
 For each b of the default :class:`~mspsf.runs.validation.ValidationConfig` (the validation's tank,
 bins and check distances; a 10,000-photon Monte Carlo only for its dataset's bins and attributes)
 the transport column of the theory table (:func:`mspsf.runs.transport_theory.transport_fwhm_for_dataset`)
-is computed twice with a fresh temporary store: the first call solves (the first b also maps the grid's
-slab weights, stored too), the second loads. Seconds on this machine.
+is computed twice with a fresh temporary store: the first call solves (and maps the annuli onto the
+laser-plane bins, 0.05 s), the second loads. Seconds on this machine.
 """
 
 from __future__ import annotations

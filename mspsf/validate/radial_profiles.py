@@ -63,17 +63,21 @@ def radial_profiles(
 def _strip_integral(radius: ArrayLike, z: ArrayLike, half_y: float) -> NDArray[np.float64]:
     """``int_0^z min(half_y, sqrt(radius^2 - t^2)) dt`` (mm^2; zero chord beyond the radius), odd in z:
     a quarter of the disc ``r < radius`` inside the strip ``|y| < half_y`` between 0 and z, in closed
-    form (``h u`` where the chord reaches ``h``, the circle's ``(u sqrt(R^2 - u^2) + R^2 asin(u / R)) / 2``
-    beyond). Broadcasts ``radius`` against ``z``."""
+    form: ``h u`` up to ``reach``, where the chord falls below ``h``, then the circle's
+    ``(v sqrt(R^2 - v^2) + R^2 asin(v / R)) / 2`` from ``reach`` to v, its arcsines' difference taken as
+    one arctan2 (about 1e-12 at R = 500 mm, where the two arcsines lost 1e-9). Broadcasts ``radius``
+    against ``z``."""
     r = np.asarray(radius, dtype=np.float64)
-    u = np.minimum(np.abs(np.asarray(z, dtype=np.float64)), r)
-    reach = np.sqrt(np.clip(r**2 - half_y**2, 0.0, None))  # |z| below which the chord exceeds half_y
-
-    def circle(v: NDArray[np.float64]) -> NDArray[np.float64]:
-        ratio = np.divide(v, r, out=np.zeros(np.broadcast(v, r).shape), where=r > 0)
-        return (v * np.sqrt(np.clip(r**2 - v**2, 0.0, None)) + r**2 * np.arcsin(np.clip(ratio, -1, 1))) / 2
-
-    return np.sign(z) * (half_y * np.minimum(u, reach) + circle(np.maximum(u, reach)) - circle(reach))
+    zz = np.asarray(z, dtype=np.float64)
+    u = np.minimum(np.abs(zz), r)
+    reach = np.sqrt(np.clip((r - half_y) * (r + half_y), 0.0, None))
+    v = np.maximum(u, reach)
+    chord_v = np.sqrt(np.clip((r - v) * (r + v), 0.0, None))
+    chord_reach = np.minimum(r, half_y)  # sqrt(r^2 - reach^2)
+    angle = np.arctan2(v * chord_reach - reach * chord_v, chord_v * chord_reach + v * reach)
+    return np.sign(zz) * (
+        half_y * np.minimum(u, reach) + (v * chord_v - reach * chord_reach + r**2 * angle) / 2
+    )
 
 
 def slab_weights(r_edges: ArrayLike, z: ArrayLike, dy: float) -> NDArray[np.float64]:

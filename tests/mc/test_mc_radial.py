@@ -189,14 +189,24 @@ def test_slab_weights_refuse_a_z_axis_with_a_gap_or_uneven_spacing():
     np.testing.assert_allclose(whole.sum(axis=1), 1.0, atol=1e-6)
 
 
-@pytest.mark.parametrize("z", [np.arange(-6.0, 7.0), np.arange(-5.5, 6.0), np.arange(-3.0, 9.0) * 0.5])
-def test_slab_weights_are_the_annulus_areas_inside_each_slab_bin(z):
+@pytest.mark.parametrize(
+    ("z", "r_edges", "atol"),
+    [
+        (np.arange(-6.0, 7.0), np.arange(0.0, 12.0, 0.7), 1e-9),
+        (np.arange(-5.5, 6.0), np.arange(0.0, 12.0, 0.7), 1e-9),
+        (np.arange(-3.0, 9.0) * 0.5, np.arange(0.0, 12.0, 0.7), 1e-9),
+        (np.arange(480.0, 500.0), np.arange(478.0, 501.0, 0.5), 1e-11),
+    ],
+)
+def test_slab_weights_are_the_annulus_areas_inside_each_slab_bin(z, r_edges, atol):
     """Each weight is the area of annulus j inside slab bin i (|y| < dy / 2) over the bin's area, here
     integrated numerically (scipy's quad of the chord) on annuli 0.7 mm wide straddling the bins'
-    corners: within 1e-9. The half-width taken as dy (a plausible slip) is off by up to 0.5."""
+    corners, and 0.5 mm wide at the validation's largest radii (where the circle's two arcsines, taken
+    apart, lost 1.1e-9 to rounding: the last case). The half-width taken as dy (a plausible slip) is off
+    by up to 0.5."""
     from scipy.integrate import quad
 
-    dy, r_edges = 4.0, np.arange(0.0, 12.0, 0.7)
+    dy = 4.0
     z_edges = np.concatenate([z - 0.5 * (z[1] - z[0]), [z[-1] + 0.5 * (z[1] - z[0])]])
 
     def area_inside(radius: float, low: float, high: float, half_y: float) -> float:
@@ -211,5 +221,5 @@ def test_slab_weights_are_the_annulus_areas_inside_each_slab_bin(z):
         inside = np.array([[area_inside(r, lo, hi, half_y) for r in r_edges] for lo, hi in pairwise(z_edges)])
         return np.diff(inside, axis=1) / (np.diff(z_edges)[:, None] * dy)
 
-    np.testing.assert_allclose(slab_weights(r_edges, z, dy), weights(dy / 2.0), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(slab_weights(r_edges, z, dy), weights(dy / 2.0), rtol=0, atol=atol)
     assert np.abs(slab_weights(r_edges, z, dy) - weights(dy)).max() > 0.1

@@ -1,6 +1,6 @@
 """A content-addressed cache of results on disk, safe to share between processes.
 
-Each result is an xarray Dataset saved as NetCDF (classic netCDF3; HDF5 where that cannot hold it)
+Each result is an xarray Dataset saved as NetCDF (classic netCDF3; HDF5 where that would change it)
 under a key that is the SHA-256 of a canonical JSON description of what produced it (scene, photons,
 seed, tallies, engine revision). Files are written atomically (temporary file, fsync, rename) and
 listed with their own SHA-256 in a small JSON sidecar written after the data, so an interrupted write
@@ -69,20 +69,48 @@ def _write_atomically(path: Path, write: Callable[[Path], None]) -> None:
         tmp.unlink(missing_ok=True)
 
 
+_INT32 = np.iinfo(np.int32)
+
+
+def _within_int32(array: np.ndarray) -> bool:
+    return array.size == 0 or bool(_INT32.min <= array.min() and array.max() <= _INT32.max)
+
+
+def _classic_attribute(value: Any) -> bool:
+    """A string, a float64 or an int64 within 32 bits (scalar or array): what netCDF3 gives back."""
+    if isinstance(value, str):
+        return True
+    if isinstance(value, bool | np.bool_):
+        return False
+    array = np.asarray(value)
+    return array.dtype == np.float64 or (array.dtype == np.int64 and _within_int32(array))
+
+
+def _classic(dataset: xr.Dataset) -> bool:
+    """True when netCDF3 holds ``dataset`` exactly (with :func:`_read_netcdf`'s restoring): variables of
+    float64, int64 within 32 bits, bool or strings, attributes as :func:`_classic_attribute`. Anything
+    else (other integer widths, unsigned, float32, complex, times, string-list attributes) would come back
+    changed or fail."""
+    for variable in dataset.variables.values():
+        dtype = variable.dtype
+        fits = dtype in (np.float64, np.bool_) or dtype.kind in "UO"
+        if not (fits or (dtype == np.int64 and _within_int32(variable.values))):
+            return False
+    items = (dataset, *dataset.variables.values())
+    return all(_classic_attribute(value) for item in items for value in item.attrs.values())
+
+
 def _write_netcdf(dataset: xr.Dataset, path: Path) -> None:
-    """``dataset`` to ``path`` as classic netCDF3, or as HDF5 where netCDF3 cannot hold it (an integer
-    beyond 32 bits). netCDF3 (scipy's writer) takes a fifth of HDF5's time per Monte Carlo batch
-    (0.008 against 0.042 s here; 219 files in an empty store's validation) and a seventh to read."""
-    try:
-        dataset.to_netcdf(path, engine="scipy")
-    except ValueError:
-        dataset.to_netcdf(path, engine="h5netcdf")
+    """``dataset`` to ``path`` as classic netCDF3 where that holds it exactly (:func:`_classic`), else as
+    HDF5. netCDF3 (scipy's writer) takes a fifth of HDF5's time per Monte Carlo batch (0.008 against
+    0.042 s here; 219 files in an empty store's validation) and a seventh to read."""
+    dataset.to_netcdf(path, engine="scipy" if _classic(dataset) else "h5netcdf")
 
 
 def _read_netcdf(path: Path) -> xr.Dataset:
     """The Dataset of a file :func:`_write_netcdf` wrote (either format, found from its first bytes),
     loaded; from netCDF3, the dtypes HDF5 keeps restored: 32-bit integers (variables and attributes)
-    widened back to the int64 written, strings from objects back to fixed width."""
+    widened back to the int64 written, strings from objects back to fixed width, native byte order."""
     with open(path, "rb") as handle:
         classic = handle.read(3) == b"CDF"
     with xr.open_dataset(path, engine="scipy" if classic else "h5netcdf") as ds:
@@ -92,17 +120,18 @@ def _read_netcdf(path: Path) -> xr.Dataset:
     for item in (dataset, *dataset.variables.values()):
         for name, value in item.attrs.items():
             if isinstance(value, np.ndarray | np.number):
-                item.attrs[name] = value.astype(_as_hdf5(value.dtype))[()]
+                item.attrs[name] = value.astype(_as_written(value.dtype))[()]
     for name, variable in list(dataset.variables.items()):
-        if _as_hdf5(variable.dtype) != variable.dtype:
-            dataset[name] = variable.astype(_as_hdf5(variable.dtype))
+        if _as_written(variable.dtype) != variable.dtype:
+            dataset[name] = variable.astype(_as_written(variable.dtype))
     return dataset
 
 
-def _as_hdf5(dtype: np.dtype) -> np.dtype:
-    """The dtype HDF5 gives for netCDF3's ``dtype``: int32 as the int64 written, objects (strings) as
-    fixed-width strings, big-endian in the native order."""
-    if dtype == np.int32:
+def _as_written(dtype: np.dtype) -> np.dtype:
+    """The dtype written for netCDF3's ``dtype`` (:func:`_classic` lets no other integers through): a
+    32-bit integer (either byte order) as int64, objects (strings) as fixed-width strings, big-endian as
+    native."""
+    if dtype.kind == "i" and dtype.itemsize == 4:
         return np.dtype(np.int64)
     if dtype.kind == "O":
         return np.dtype(str)

@@ -66,11 +66,38 @@ def _typed_dataset(events: int) -> xr.Dataset:
     )
 
 
-@pytest.mark.parametrize(("events", "magic"), [(4_297_177, b"CDF"), (2**40, b"\x89HD")])
-def test_entries_read_back_with_the_dtypes_written(store, events, magic):
-    """netCDF3 (the default format) gives int32, objects and big-endian attributes back; the store restores
-    int64, fixed-width strings and native order, and writes HDF5 where an integer needs 64 bits."""
-    written = _typed_dataset(events)
+def _other_dtypes(case: str) -> xr.Dataset:
+    """Data netCDF3 would change (a 64-bit integer, an int32 or unsigned value, a list of strings)."""
+    dataset = _typed_dataset(4_297_177)
+    if case == "64-bit integer":
+        dataset["events"] = ((), np.int64(2**40))
+    elif case == "int32 variable":
+        dataset["events"] = ((), np.int32(7))
+    elif case == "unsigned attribute":
+        dataset.attrs["photons"] = np.uint16(7)
+    elif case == "string-list attribute":
+        dataset.attrs["tallies"] = ["slice", "fluence"]
+    return dataset
+
+
+@pytest.mark.parametrize(
+    ("case", "magic"),
+    [
+        ("batch", b"CDF"),
+        ("int array attribute", b"CDF"),
+        ("64-bit integer", b"\x89HD"),
+        ("int32 variable", b"\x89HD"),
+        ("unsigned attribute", b"\x89HD"),
+        ("string-list attribute", b"\x89HD"),
+    ],
+)
+def test_entries_read_back_with_the_dtypes_written(store, case, magic):
+    """netCDF3 (the default format) gives int32, objects and big-endian arrays back; the store restores
+    int64, fixed-width strings and native order, and writes HDF5 for data netCDF3 would change or
+    refuse (its writer raised KeyError on a list of strings)."""
+    written = _other_dtypes(case)
+    if case == "int array attribute":
+        written.attrs["counts"] = np.array([3, 4], dtype=np.int64)
     store.save("demo", "ef" * 32, written)
     assert store.path("demo", "ef" * 32).read_bytes()[:3] == magic
     back = store.load("demo", "ef" * 32)

@@ -3,7 +3,7 @@
     .venv/bin/python studies/render_thin_room.py variants [--width 256 --grid 64 --spp 8 --ref-spp 512]
         [--variants auto,order5+dirs128,order2+dirs32]
     .venv/bin/python studies/render_thin_room.py noise [--seeds 8 --spp-list 4,16]
-    .venv/bin/python studies/render_thin_room.py spheres [--radii 15,5,2]
+    .venv/bin/python studies/render_thin_room.py spheres [--radii 15,5,2 --scene haze --ref-spp 32768]
 
 ``variants``: the room's whole-image relative RMSE (reference noise subtracted) and multiple-scattering
 bias (volpath full minus ``max_depth = 2``, independent seeds, errors in quadrature) against the cached
@@ -15,8 +15,9 @@ renders against one at 1024 spp, relative to the reference's norm; single and mu
 the RMSE against the 4 x 4096 spp reference and the seconds, then the fixed-step march's own part of the
 single scattering's error (the same rays at the default step and at 0.25 mm: what equiangular or any other
 sampling along the rays could remove). ``spheres``: the renderer's single scattering (256 spp) at 64x64
-against volpath ``max_depth = 2`` (4 x 512 spp, cached) with the reference's sphere light of the room's
-point light at each radius (mm), the same pixels masked.
+against volpath ``max_depth = 2`` (4 x ``--ref-spp`` spp, cached; 512 suits the room, the haze needs about
+64 times more) with the reference's sphere light of the scene's point light at each radius (mm), the same
+pixels masked, over all of them and over the brightest 1 % of the reference.
 """
 
 from __future__ import annotations
@@ -119,18 +120,23 @@ def noise(a: argparse.Namespace) -> None:
 
 
 def spheres(a: argparse.Namespace) -> None:
-    base = build_scene("room", 64, 64, 32)
+    base = build_scene(a.scene, 64, 64, 32)
     settings = RenderSettings(resolution=64, spp=256, multiple=False, seed=5)
     mask = light_mask(Renderer(base, settings).render().emission)
     for radius in (float(v) for v in a.radii.split(",")):
         scene = dataclasses.replace(
             base, lights=(dataclasses.replace(base.lights[0], reference_radius=radius),)
         )
-        d2 = reference(scene, 512, 4, max_depth=2, seed=2)
+        start = time.perf_counter()
+        d2 = reference(scene, a.ref_spp, 4, max_depth=2, seed=2)
         out = Renderer(scene, settings).render()
-        m = image_metrics(out.emission + out.single, d2.mean, d2.stderr, mask & light_mask(out.emission))
-        print(f"sphere {radius:g} mm: single scattering bias {m['rel_bias']:+.4f} +- {m['rel_bias_err']:.4f} "
-              "(volpath max_depth = 2, 4 x 512 spp)", flush=True)  # fmt: skip
+        used = mask & light_mask(out.emission)
+        bright = used & (d2.mean >= np.quantile(d2.mean[used], 0.99))
+        for label, pixels in (("all pixels", used), ("brightest 1 %", bright)):
+            m = image_metrics(out.emission + out.single, d2.mean, d2.stderr, pixels)
+            print(f"{a.scene}, sphere {radius:g} mm, {label}: single scattering bias {m['rel_bias']:+.4f} +- "
+                  f"{m['rel_bias_err']:.4f} (volpath max_depth = 2, 4 x {a.ref_spp} spp; "
+                  f"{time.perf_counter() - start:.0f} s)", flush=True)  # fmt: skip
 
 
 def main() -> None:
@@ -144,6 +150,7 @@ def main() -> None:
     p.add_argument("--seeds", type=int, default=8)
     p.add_argument("--spp-list", default="4,16", help="noise: the spp to measure at")
     p.add_argument("--radii", default="15,5,2")
+    p.add_argument("--scene", choices=["room", "haze"], default="room", help="spheres: the scene")
     a = p.parse_args()
     {"variants": variants, "noise": noise, "spheres": spheres}[a.what](a)
 

@@ -67,9 +67,12 @@ def _typed_dataset(events: int) -> xr.Dataset:
 
 
 def _other_dtypes(case: str) -> xr.Dataset:
-    """Data netCDF3 would change (a 64-bit integer, an int32 or unsigned value, a list of strings)."""
+    """A batch with one more kind of data: an int64 array attribute (netCDF3 gives it back as >i4), or
+    what netCDF3 would change (a 64-bit integer, an int32 or unsigned value, a list of strings)."""
     dataset = _typed_dataset(4_297_177)
-    if case == "64-bit integer":
+    if case == "int array attribute":
+        dataset.attrs["counts"] = np.array([3, 4], dtype=np.int64)
+    elif case == "64-bit integer":
         dataset["events"] = ((), np.int64(2**40))
     elif case == "int32 variable":
         dataset["events"] = ((), np.int32(7))
@@ -96,8 +99,6 @@ def test_entries_read_back_with_the_dtypes_written(store, case, magic):
     int64, fixed-width strings and native order, and writes HDF5 for data netCDF3 would change or
     refuse (its writer raised KeyError on a list of strings)."""
     written = _other_dtypes(case)
-    if case == "int array attribute":
-        written.attrs["counts"] = np.array([3, 4], dtype=np.int64)
     store.save("demo", "ef" * 32, written)
     assert store.path("demo", "ef" * 32).read_bytes()[:3] == magic
     back = store.load("demo", "ef" * 32)

@@ -1,26 +1,27 @@
 """The haze scored against volpath with references long enough to resolve its error.
 
-    .venv/bin/python studies/haze_score.py --width 16 --ref-spp 262144 --ms-spp 32768
+    .venv/bin/python studies/haze_score.py --width 16 --ref-spp 262144
     .venv/bin/python studies/haze_score.py --width 256 --spp 8 --ref-spp 16384 --batches 16 \
         --direct-spp 0 --ms-spp 0              # the whole image at the render report's 256x256 setting
     .venv/bin/python studies/haze_score.py --width 256 --spp 8 --ref-spp 16384 --batches 16 \
-        --direct-spp 0 --ms-spp 16384 --ms-batches 8   # and its multiple scattering
+        --direct-spp 0 --ms-spp 1024 --ms-batches 16   # and its multiple scattering
 
 The haze (the room at 1/250 of its density, optical depth 0.0022 across) has too little light per
 camera sample for `mspsf render-report`'s references (at 256x256 with 4 x 512 spp their noise is 0.61
 of the image, five times the PSF's error). Here the references are long: volpath full and
 ``max_depth = 2`` (cached, independent seeds 1 and 2, ``--batches`` batches each; ``--direct-spp 0``
-skips the second) and the multiple scattering alone by the same-seed difference
-(:func:`mspsf.render.mitsuba_ref.multiple_reference`, not cached, ``--ms-batches``; at 65536 spp per
-batch its same-path check fails on this scene, so use batches of at most 32768; ``--ms-spp 0`` skips
-it). The PSF renders at ``--spp`` with the render report's settings (light grid 64^3, the default
-diffuse grid; 8 spp at 256x256; at 16x16 use 64: at 8 its own jitter noise is 0.10 of the image).
+skips the second). The multiple scattering alone comes from the forced-collision path tracer
+(:func:`mspsf.render.collision_reference.forced_collision_orders`, orders 1-3, seed 3, ``--ms-spp``
+per batch, ``--ms-batches``; ``--ms-spp 0`` skips it): volpath's same-seed difference gave +-101 % at
+8 x 4096 spp here, since its second scattering events are rare and bright. The PSF renders at
+``--spp`` with the render report's settings (light grid 64^3, the default diffuse grid; 8 spp at
+256x256; at 16x16 use 64: at 8 its own jitter noise is 0.10 of the image).
 Printed: the default reading's whole-image relative RMSE (reference noise subtracted, with one standard
 error of that estimate: :func:`mspsf.render.compare.rmse_standard_error`) and bias, the single-
 scattering image against ``max_depth = 2``, and the multiple scattering with the renderer's skip (the
 default: below 0.01 expected events the term is skipped) and without it (``ms_skip = 0``), each with its
 bias, a 95 % interval (1.96 standard errors of the reference) and its verdict against issue 24's +-5 %,
-the spp that interval would need, and volpath's multiple scattering as a share of the image. ``--out
+the spp that interval would need, and the multiple scattering's share of the image. ``--out
 FILE`` writes the numbers as JSON.
 """
 
@@ -33,11 +34,14 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy import stats
 
 from mspsf import cli_checks
+from mspsf.render.collision_reference import forced_collision_orders
 from mspsf.render.compare import image_metrics, rmse_standard_error, rmse_text
-from mspsf.render.mitsuba_ref import multiple_reference, reference
+from mspsf.render.mitsuba_ref import reference
 from mspsf.render.renderer import Renderer, RenderSettings
+from mspsf.render.scene import RenderScene
 from mspsf.render.scenes import build_scene
 from mspsf.render.side_by_side import light_mask
 
@@ -45,15 +49,13 @@ MS_BOUND = 0.05
 """Issue 24's bound on the multiple-scattering bias at 256x256 (relative): resolved only if the 95 %
 interval's half-width is inside it."""
 
-Z95 = 1.96
-"""Standard errors in a two-sided 95 % interval (normal)."""
 
-
-def ms_verdict(metrics: dict, ms_spp: int) -> dict:
-    """The multiple-scattering bias's 95 % interval, resolved or not against :data:`MS_BOUND`, and the
-    total spp per pixel (``ms_spp``: the reference's batches x spp) the interval would need (None when
-    the reference has no multiple scattering to give an error: unresolved)."""
-    half = Z95 * metrics["rel_bias_err"]
+def ms_verdict(metrics: dict, ms_spp: int, batches: int) -> dict:
+    """The multiple-scattering bias's 95 % interval (Student t at ``batches - 1`` degrees of freedom),
+    resolved or not against :data:`MS_BOUND`, and the total spp per pixel (``ms_spp``: the reference's
+    batches x spp) the interval would need (None when the reference has no multiple scattering to give
+    an error: unresolved)."""
+    half = stats.t.ppf(0.975, batches - 1) * metrics["rel_bias_err"]
     needed = int(np.ceil(ms_spp * (half / MS_BOUND) ** 2)) if np.isfinite(half) else None
     return {
         "bias": metrics["rel_bias"],
@@ -75,9 +77,12 @@ def _arguments() -> argparse.Namespace:
     parser.add_argument("--width", type=int, default=16, help="image width and height, pixels (>= 4)")
     parser.add_argument("--ref-spp", type=int, default=262144, help="volpath spp per batch (>= 1)")
     parser.add_argument("--direct-spp", type=int, default=None, help="max_depth = 2 spp per batch (0 skips)")
-    parser.add_argument("--ms-spp", type=int, default=32768, help="MS reference spp per batch (0 skips)")
+    parser.add_argument("--ms-spp", type=int, default=1024, help="forced-collision spp per batch (0 skips)")
     parser.add_argument("--batches", type=int, default=4, help="batches per volpath reference (>= 2)")
     parser.add_argument("--ms-batches", type=int, default=None, help="batches of the MS reference (>= 2)")
+    parser.add_argument(
+        "--ms-repeats", type=int, default=0, help="more MS references (new seeds) for the interval's coverage"
+    )
     parser.add_argument("--spp", type=int, default=64, help="PSF camera samples per pixel (>= 1)")
     parser.add_argument("--store", default=None, help="reference cache folder (default $MSPSF_STORE)")
     parser.add_argument("--out", type=Path, default=None, help="write the numbers to this JSON file")
@@ -86,6 +91,8 @@ def _arguments() -> argparse.Namespace:
     args.ms_batches = args.batches if args.ms_batches is None else args.ms_batches
     if args.width < 4 or min(args.ref_spp, args.spp) < 1 or min(args.direct_spp, args.ms_spp) < 0:
         parser.error("valid: --width >= 4, --ref-spp, --spp >= 1, --direct-spp, --ms-spp >= 0")
+    if args.ms_repeats < 0:
+        parser.error(f"--ms-repeats {args.ms_repeats}: valid >= 0")
     if min(args.batches, args.ms_batches) < 2:
         parser.error("valid: --batches, --ms-batches >= 2")
     if args.out is not None:
@@ -123,17 +130,24 @@ def main() -> None:
         _write(args.out, out)
         return
     t = time.perf_counter()
-    ms_ref = multiple_reference(scene, args.ms_spp, args.ms_batches, seed=3)
+    orders = forced_collision_orders(scene, args.ms_spp, args.ms_batches, orders=3, seed=3)
+    ms_ref = orders.multiple()
     ms_total = args.ms_spp * args.ms_batches
-    print(f"MS reference: {time.perf_counter() - t:.0f} s ({args.ms_batches} x {args.ms_spp} spp)")
+    third = float(np.sum(orders.mean[2][mask]) / np.sum(orders.mean[1][mask]))
+    print(
+        f"MS reference (forced collisions): {time.perf_counter() - t:.0f} s ({args.ms_batches} x "
+        f"{args.ms_spp} spp); the third order is {third:.2e} of the second"
+    )
     share = float(np.sum(ms_ref.mean[mask]) / np.sum(full.mean[mask]))
     share_err = float(np.sqrt(np.sum(ms_ref.stderr[mask] ** 2)) / np.sum(full.mean[mask]))
     out |= {"ms_spp": args.ms_spp, "ms_batches": args.ms_batches, "ms_seconds": ms_ref.seconds}
+    out["third_over_second_order"] = third
     out |= {"ms_share": share, "ms_share_err": share_err}
-    print(f"volpath's multiple scattering: {share:.5f} +- {share_err:.5f} of the image")
-    for skip, res in ((0.01, psf), (0.0, psf_render(0.0))):  # the second only when the MS is scored
+    print(f"multiple scattering (forced collisions): {share:.5f} +- {share_err:.5f} of the image")
+    computed = psf_render(0.0)
+    for skip, res in ((0.01, psf), (0.0, computed)):
         m = image_metrics(res.multiple, ms_ref.mean, ms_ref.stderr, mask)
-        verdict = ms_verdict(m, ms_total)
+        verdict = ms_verdict(m, ms_total, args.ms_batches)
         out[f"multiple_ms_skip_{skip}"] = m | verdict
         print(
             _line(f"multiple scattering, ms_skip {skip}", m)
@@ -146,7 +160,29 @@ def main() -> None:
                 else "no multiple scattering in the reference: more spp)"
             )
         )
+    if args.ms_repeats:
+        out["coverage"] = interval_coverage(scene, computed.multiple, mask, args, out["multiple_ms_skip_0.0"])
     _write(args.out, out)
+
+
+def interval_coverage(
+    scene: RenderScene, multiple: np.ndarray, mask: np.ndarray, args: argparse.Namespace, first: dict
+) -> dict:
+    """How often the 95 % intervals of ``args.ms_repeats`` more MS references (seeds 4, 5, ...) and the
+    first one (``first``) cover the pooled bias of all of them (the renderer's ``multiple`` fixed)."""
+    runs = [(first["bias"], first["half_width_95"])]
+    for seed in range(4, 4 + args.ms_repeats):
+        ref = forced_collision_orders(scene, args.ms_spp, args.ms_batches, orders=3, seed=seed).multiple()
+        verdict = ms_verdict(image_metrics(multiple, ref.mean, ref.stderr, mask), 1, args.ms_batches)
+        runs.append((verdict["bias"], verdict["half_width_95"]))
+    biases, halves = np.array(runs).T
+    pooled = float(biases.mean())
+    covered = int(np.sum(np.abs(biases - pooled) <= halves))
+    print(
+        f"coverage of the 95 % intervals: {covered} of {len(runs)} references cover the pooled bias "
+        f"{pooled:+.4f} (biases {biases.min():+.4f} to {biases.max():+.4f})"
+    )
+    return {"pooled_bias": pooled, "covered": covered, "runs": len(runs), "biases": biases.tolist()}
 
 
 def _write(path: Path | None, out: dict) -> None:

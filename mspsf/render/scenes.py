@@ -7,7 +7,9 @@ Lengths in mm, coefficients in 1/mm.
 - ``room`` (Fig. 10): a 1 m room of thin homogeneous haze (optical depth 0.5 across, HG g = 0.9) with
   a small light (reference sphere 15 mm) and a black table; the camera is inside the medium.
 - ``haze``: the same room at 1/250 of the density (optical depth 0.0022 across), where multiple
-  scattering is negligible and the renderer skips it.
+  scattering is negligible and the renderer skips it. Its reference draws the light as a 2 mm sphere:
+  the room's 15 mm sphere made the haze's single scattering 2.2 % dark against the point light
+  (4.6 % in the brightest 1 % of pixels), and volpath is not noisier with the smaller one here.
 - ``spot`` (Fig. 14): a spotlight above the box (outside the medium, so that volpath converges)
   shining down into a homogeneous medium (optical depth 2 across) onto a black block; camera outside;
   a second spot above it aims up, away from the medium (the renderer skips it).
@@ -49,12 +51,13 @@ def _noise(n: int, seed: int, smooth: float) -> np.ndarray:
     return field / max(np.abs(field).max(), 1e-12)
 
 
-def _room(medium: Medium, name: str, width: int, height: int) -> RenderScene:
+def _room(medium: Medium, name: str, width: int, height: int, light_radius: float) -> RenderScene:
+    light = PointLight((500.0, 600.0, 700.0), intensity=1.0e5, reference_radius=light_radius)
     return RenderScene(
         medium,
         (0.0, 0.0, 0.0),
         (1000.0, 1000.0, 1000.0),
-        lights=(PointLight((500.0, 600.0, 700.0), intensity=1.0e5, reference_radius=15.0),),
+        lights=(light,),
         camera=Camera((500.0, 30.0, 450.0), (500.0, 600.0, 600.0), fov=70.0, width=width, height=height),
         occluders=(Occluder((350.0, 450.0, 380.0), (650.0, 750.0, 420.0)),),
         name=name,
@@ -63,12 +66,12 @@ def _room(medium: Medium, name: str, width: int, height: int) -> RenderScene:
 
 def room(width: int = 64, height: int = 64, resolution: int = 32) -> RenderScene:
     medium = Medium(absorption=0.00005, scattering=0.0005, phase=HenyeyGreenstein(0.9))
-    return _room(medium, "room", width, height)
+    return _room(medium, "room", width, height, light_radius=15.0)
 
 
 def haze(width: int = 64, height: int = 64, resolution: int = 32) -> RenderScene:
     medium = Medium(absorption=0.0000002, scattering=0.000002, phase=HenyeyGreenstein(0.9))
-    return _room(medium, "haze", width, height)
+    return _room(medium, "haze", width, height, light_radius=2.0)
 
 
 def spot(width: int = 64, height: int = 64, resolution: int = 32) -> RenderScene:

@@ -1,0 +1,183 @@
+"""A second reference for thin homogeneous media: a path tracer that forces every collision.
+
+Volpath samples free flights, so in the haze (optical depth 0.0022 across) about one camera sample
+in 200,000 reaches a second scattering event, and its multiple scattering comes in rare bright
+paths: millions of spp would not resolve it. Here every path scatters at every order instead:
+
+- vertex ``k + 1`` lies on the segment of length ``L`` that leaves vertex ``k`` (the camera ray,
+  then a direction drawn from the phase function about the previous one), at a distance drawn from
+  the exponential truncated to the segment; the path's weight gains the probability of scattering
+  there, ``(b / c) (1 - exp(-c L))`` (b scattering, c extinction, 1/mm);
+- every vertex takes the light by next-event estimation at a second point of its segment, drawn
+  equiangularly about each point or spot light (pdf proportional to ``1 / r^2``: the light's
+  ``1 / r^2`` cancels; Kulla and Fajardo 2012), or from the truncated exponential for a directional
+  light; the light arrives through the medium (``exp(-c s)`` inside the box) unless an occluder
+  blocks it.
+
+Each order is unbiased for the scene the PSF renderer draws: point lights as points (not the
+reference spheres volpath needs), black occluders, vacuum outside the box. Radiance per pixel, by
+scattering order 1 ... ``orders``; mean and standard error over seed batches
+(:class:`mspsf.render.mitsuba_ref.Reference` holds the orders 2 and up, as
+:func:`mspsf.render.mitsuba_ref.multiple_reference` does). Homogeneous media only.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mspsf.render.kernels import Kernels
+from mspsf.render.mitsuba_ref import Reference
+from mspsf.render.scene import DirectionalLight, RenderScene
+
+__all__ = ["OrderImages", "forced_collision_orders"]
+
+_MIN_IMPACT = 1e-3
+"""Smallest distance (mm) of a segment's line from a light taken in the equiangular pdf."""
+
+
+@dataclass(frozen=True)
+class OrderImages:
+    """Radiance by scattering order of ``batches`` seed batches of ``spp`` camera samples per pixel:
+    ``batch_images`` is batches x orders x H x W (order 1, the single scattering, first)."""
+
+    batch_images: np.ndarray
+    spp: int
+    seconds: float
+
+    @property
+    def mean(self) -> np.ndarray:
+        """Per order, the mean over the batches (orders x H x W)."""
+        return self.batch_images.mean(axis=0)
+
+    @property
+    def stderr(self) -> np.ndarray:
+        """Per order, the standard error of :attr:`mean` over the batches (orders x H x W)."""
+        return self.batch_images.std(axis=0, ddof=1) / math.sqrt(len(self.batch_images))
+
+    def multiple(self) -> Reference:
+        """The orders 2 and up as one :class:`~mspsf.render.mitsuba_ref.Reference` (max_depth -1)."""
+        summed = self.batch_images[:, 1:].sum(axis=1)
+        batches = len(summed)
+        stderr = summed.std(axis=0, ddof=1) / math.sqrt(batches)
+        return Reference(summed.mean(axis=0), stderr, self.spp, batches, -1, self.seconds)
+
+
+class _Tracer:
+    """One batch's Dr.Jit code over one lane per camera sample."""
+
+    def __init__(self, scene: RenderScene, backend: str | None) -> None:
+        self.k = Kernels(scene, backend)
+        self.dr, self.m = self.k.dr, self.k.m
+        medium = scene.medium
+        self.b = medium.scattering
+        self.c = medium.absorption + medium.scattering
+        self.g = getattr(medium.phase, "g", 0.0)
+
+    def segment_length(self, x: Any, w: Any) -> Any:
+        """Distance from ``x`` along ``w`` to the box's far side or the first occluder (mm)."""
+        k = self.k
+        inv = k._safe_inv(w)
+        _, t_far = k.slab(x, inv, k.box_min, k.box_max)
+        return self.dr.maximum(k.first_occluder(x, inv, t_far), 0.0)
+
+    def collide(self, rng: Any, length: Any) -> tuple[Any, Any]:
+        """(distance drawn from the exponential truncated to [0, length], the probability of scattering
+        within the segment, ``(b / c) (1 - exp(-c length))``)."""
+        dr = self.dr
+        reach = 1.0 - dr.exp(-self.c * length)
+        s = -dr.log(1.0 - rng.next_float32() * reach) / self.c
+        return dr.minimum(s, length), (self.b / self.c) * reach
+
+    def scatter(self, rng: Any, w: Any) -> Any:
+        """A direction drawn from the phase function about ``w`` (HG, or isotropic for g = 0)."""
+        dr, m = self.dr, self.m
+        u1, u2 = rng.next_float32(), rng.next_float32()
+        g = self.g
+        if abs(g) < 1e-6:
+            cos_t = 1.0 - 2.0 * u1
+        else:
+            sq = (1.0 - g * g) / (1.0 - g + 2.0 * g * u1)
+            cos_t = dr.clip((1.0 + g * g - sq * sq) / (2.0 * g), -1.0, 1.0)
+        sin_t = dr.safe_sqrt(1.0 - cos_t * cos_t)
+        phi = 2.0 * math.pi * u2
+        helper = dr.select(dr.abs(w[0]) > 0.9, m.Array3f(0.0, 1.0, 0.0), m.Array3f(1.0, 0.0, 0.0))
+        t1 = dr.normalize(dr.cross(helper, w))
+        t2 = dr.cross(w, t1)
+        return dr.normalize(w * cos_t + t1 * (sin_t * dr.cos(phi)) + t2 * (sin_t * dr.sin(phi)))
+
+    def light_point(self, rng: Any, light: Any, x: Any, w: Any, length: Any) -> tuple[Any, Any]:
+        """(distance s along the segment, ``b exp(-c s) / pdf(s)``) for the next-event point of ``light``:
+        equiangular about a point or spot light, the truncated exponential for a directional one."""
+        dr = self.dr
+        if isinstance(light, DirectionalLight):
+            s, scatter = self.collide(rng, length)
+            return s, scatter
+        centre = self.k.vec(light.position)
+        along = dr.dot(centre - x, w)
+        impact = dr.maximum(dr.norm(x + w * along - centre), _MIN_IMPACT)
+        theta_a = dr.atan2(-along, impact)
+        theta_b = dr.atan2(length - along, impact)
+        s = along + impact * dr.tan(theta_a + rng.next_float32() * (theta_b - theta_a))
+        s = dr.clip(s, 0.0, length)
+        r2 = impact * impact + (s - along) * (s - along)
+        return s, self.b * dr.exp(-self.c * s) * (theta_b - theta_a) * r2 / impact
+
+    def next_event(self, rng: Any, x: Any, w: Any, length: Any, towards: Any) -> Any:
+        """Radiance leaving the segment ``x + s w`` (0 < s < length) back along ``-w`` after one
+        scattering of every light's unscattered light there (per unit path weight)."""
+        dr, k = self.dr, self.k
+        total = self.m.Float(0.0)
+        for light in k.scene.lights:
+            s, weight = self.light_point(rng, light, x, w, length)
+            y = x + w * s
+            d_light, dist, irradiance = k.light_at(light, y)
+            to_light = -d_light
+            inv = k._safe_inv(to_light)
+            _, t_far = k.slab(y, inv, k.box_min, k.box_max)
+            inside = dr.clip(dr.minimum(t_far, dist), 0.0, 1e30)
+            arrives = irradiance * dr.exp(-self.c * inside) * k.visible(y, to_light, dist)
+            total += weight * arrives * k.phase_pdf(dr.dot(d_light, towards))
+        return dr.select(length > 0, total, 0.0)
+
+    def trace(self, spp: int, seed: int, orders: int) -> list[np.ndarray]:
+        """Per order 1 ... ``orders``, the pixel means of one batch (H x W)."""
+        dr, k = self.dr, self.k
+        o, w, rng = k.camera_rays(spp, seed)
+        t0, t1, _ = k.ray_span(o, w)
+        x = o + w * t0
+        length = dr.maximum(t1 - t0, 0.0)
+        towards = -w
+        weight = self.m.Float(1.0)
+        images = []
+        for _ in range(orders):
+            radiance = weight * self.next_event(rng, x, w, length, towards)
+            dr.eval(radiance)
+            images.append(k.reduce_pixels(radiance, spp))
+            s, scatter = self.collide(rng, length)
+            weight = weight * dr.select(length > 0, scatter, 0.0)
+            x = x + w * s
+            w = self.scatter(rng, w)
+            towards = -w
+            length = self.segment_length(x, w)
+        return images
+
+
+def forced_collision_orders(
+    scene: RenderScene, spp: int, batches: int = 4, orders: int = 3, seed: int = 0, backend: str | None = None
+) -> OrderImages:
+    """Radiance of ``scene`` by scattering order (1 ... ``orders``), ``batches`` independent batches of
+    ``spp`` camera samples per pixel (seeds ``seed * 1000 + batch``); ValueError for a heterogeneous
+    medium, spp < 1, batches < 2 or orders < 2."""
+    if scene.density is not None:
+        raise ValueError(f"scene {scene.name!r} has a density grid; valid: a homogeneous medium only")
+    if spp < 1 or batches < 2 or orders < 2:
+        raise ValueError(f"spp = {spp}, batches = {batches}, orders = {orders}; valid: >= 1, >= 2, >= 2")
+    tracer = _Tracer(scene, backend)
+    start = time.perf_counter()
+    stack = np.stack([tracer.trace(spp, seed * 1000 + b, orders) for b in range(batches)])
+    return OrderImages(stack, spp, time.perf_counter() - start)

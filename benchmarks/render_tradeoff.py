@@ -137,7 +137,7 @@ def _sphere_mask(scene) -> np.ndarray:
     the room's 64x64 probe masks 12 pixels instead of 14, and the two it lets in, the brightest next to
     the sphere, raise the 16 spp PSF's error from 0.043 to 0.045; docs/renderer.md)."""
     probe = RenderSettings(resolution=16, spp=4, multiple=False, stratified=False)
-    return light_mask(Renderer(scene, probe).render().emission)
+    return light_mask(Renderer(scene, probe).render().emission, scene)
 
 
 def _reference_spp(text: str, name: str) -> int:

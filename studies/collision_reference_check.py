@@ -6,9 +6,9 @@ For each scene: :func:`mspsf.render.collision_reference.forced_collision_orders`
 ``--batches``, ``--orders``) against volpath's cached references (``--ref-spp`` x 4, full depth seed 1
 and ``max_depth = 2`` seed 2, as the render report renders them): the single scattering against
 ``max_depth = 2`` and the orders >= 2 against the difference of the two, each as a whole-image bias
-with one standard error (both estimates' errors in quadrature), over the pixels the render report
-scores (``light_mask``). The room's reference draws its point light as a 15 mm sphere (the haze's
-as a 2 mm one), the forced collisions as a point: their single scattering differs by the sphere's
+with one standard error (both estimates' errors in quadrature), over the pixels that no reference
+sphere covers (``sphere_footprint``). The room's reference draws its point light as a 15 mm sphere
+(the haze's as a 2 mm one), the forced collisions as a point: their single scattering differs by the sphere's
 share (docs/renderer.md, error budget). No pass/fail.
 """
 
@@ -21,23 +21,15 @@ import numpy as np
 
 from mspsf.render.collision_reference import forced_collision_orders
 from mspsf.render.compare import image_metrics
-from mspsf.render.kernels import Kernels
 from mspsf.render.mitsuba_ref import reference
 from mspsf.render.scene import RenderScene
 from mspsf.render.scenes import SCENES, build_scene
-from mspsf.render.side_by_side import light_mask
+from mspsf.render.side_by_side import sphere_footprint
 
 
 def _bias(mine: np.ndarray, mine_err: np.ndarray, theirs: np.ndarray, theirs_err: np.ndarray, mask) -> str:
     m = image_metrics(mine, theirs, np.hypot(mine_err, theirs_err), mask)
     return f"{m['rel_bias']:+.2%} +- {m['rel_bias_err']:.2%}"
-
-
-def _sphere_pixels(scene: RenderScene) -> np.ndarray:
-    """The radiance of the reference spheres the camera sees through each pixel's centre (H x W)."""
-    kernels = Kernels(scene)
-    origins, directions, _ = kernels.camera_rays(1, 0, stratified=False)
-    return kernels.reduce_pixels(kernels.sphere_hit(origins, directions)[1], 1)
 
 
 def check(scene: RenderScene, spp: int, batches: int, orders: int, ref_spp: int) -> None:
@@ -47,7 +39,7 @@ def check(scene: RenderScene, spp: int, batches: int, orders: int, ref_spp: int)
     seconds = time.perf_counter() - start
     full = reference(scene, ref_spp, 4, max_depth=-1, seed=1)
     single = reference(scene, ref_spp, 4, max_depth=2, seed=2)
-    mask = light_mask(_sphere_pixels(scene))
+    mask = ~sphere_footprint(scene)
     multiple = forced.multiple()
     last = float(forced.mean[-1][mask].sum() / forced.mean[0][mask].sum())
     print(
@@ -78,10 +70,10 @@ def main() -> None:
         parser.error("valid: --width >= 4, --spp, --ref-spp >= 1, --batches, --orders >= 2")
     for name in names:
         scene = build_scene(name, args.width, args.width, 32)
-        try:
-            check(scene, args.spp, args.batches, args.orders, args.ref_spp)
-        except ValueError as error:
-            print(f"{name}: {error}")
+        if scene.density is not None:
+            print(f"{name}: skipped (a density grid; the forced collisions need a homogeneous medium)")
+            continue
+        check(scene, args.spp, args.batches, args.orders, args.ref_spp)
 
 
 if __name__ == "__main__":

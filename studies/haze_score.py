@@ -113,7 +113,7 @@ def main() -> None:
         return Renderer(scene, RenderSettings(resolution=64, spp=args.spp, ms_skip=ms_skip)).render()
 
     psf = psf_render(0.01)
-    mask = light_mask(psf.emission)
+    mask = light_mask(psf.emission, scene)
     out: dict = {"width": args.width, "psf_spp": args.spp, "batches": args.batches}
     t = time.perf_counter()
     full = reference(scene, args.ref_spp, args.batches, max_depth=-1, seed=1)

@@ -60,7 +60,7 @@ def variants(a: argparse.Namespace) -> None:
     for text in a.variants.split(","):
         r = Renderer(scene, _settings(text, a.spp))
         out = r.render()
-        mask = light_mask(out.emission)
+        mask = light_mask(out.emission, scene)
         w = image_metrics(out.total, full.mean, full.stderr, mask)
         m = image_metrics(out.multiple, ms, ms_err, mask)
         print(f"{text} ({r.directions} directions, order {r.split_order}): whole RMSE {w['rel_rmse']:.3f} "
@@ -94,7 +94,7 @@ def noise(a: argparse.Namespace) -> None:
     ref = reference(scene, 4096, 4, max_depth=-1, seed=1)
     fast = RenderSettings(resolution=32, diffuse_resolution=16, spp=4, step_scale=2.0)
     big = Renderer(scene, dataclasses.replace(fast, spp=1024, seed=99)).render()
-    mask = light_mask(big.emission)
+    mask = light_mask(big.emission, scene)
     m = image_metrics(big.total, ref.mean, ref.stderr, mask)
     print(f"1024 spp: whole RMSE {m['rel_rmse']:.4f}, bias {m['rel_bias']:+.4f} +- {m['rel_bias_err']:.4f} "
           f"(volpath 4 x 4096 spp, noise {m['ref_noise_rmse']:.4f})")  # fmt: skip
@@ -122,7 +122,7 @@ def noise(a: argparse.Namespace) -> None:
 def spheres(a: argparse.Namespace) -> None:
     base = build_scene(a.scene, 64, 64, 32)
     settings = RenderSettings(resolution=64, spp=256, multiple=False, seed=5)
-    mask = light_mask(Renderer(base, settings).render().emission)
+    mask = light_mask(Renderer(base, settings).render().emission, base)
     for radius in (float(v) for v in a.radii.split(",")):
         scene = dataclasses.replace(
             base, lights=(dataclasses.replace(base.lights[0], reference_radius=radius),)
@@ -130,7 +130,7 @@ def spheres(a: argparse.Namespace) -> None:
         start = time.perf_counter()
         d2 = reference(scene, a.ref_spp, 4, max_depth=2, seed=2)
         out = Renderer(scene, settings).render()
-        used = mask & light_mask(out.emission)
+        used = mask & light_mask(out.emission, scene)
         bright = used & (d2.mean >= np.quantile(d2.mean[used], 0.99))
         for label, pixels in (("all pixels", used), ("brightest 1 %", bright)):
             m = image_metrics(out.emission + out.single, d2.mean, d2.stderr, pixels)

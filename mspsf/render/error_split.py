@@ -43,14 +43,8 @@ REGIONS = ("outside", "lit", "deep")
 
 def _pixel_rays(scene: RenderScene) -> tuple[np.ndarray, np.ndarray]:
     cam = scene.camera
-    right, up, forward = cam.frame()
-    tx = np.tan(np.radians(cam.fov) / 2)
-    ty = tx * cam.height / cam.width
     py, px = np.mgrid[0 : cam.height, 0 : cam.width] + 0.5
-    sx = (2.0 * px / cam.width - 1.0) * tx
-    sy = (1.0 - 2.0 * py / cam.height) * ty
-    d = forward + right * sx[..., None] + up * sy[..., None]
-    return np.asarray(cam.origin), d / np.linalg.norm(d, axis=-1, keepdims=True)
+    return np.asarray(cam.origin), cam.directions(px, py)
 
 
 def pixel_regions(scene: RenderScene, column: np.ndarray, grid_h: float, samples: int = 512) -> np.ndarray:
@@ -82,11 +76,16 @@ def pixel_regions(scene: RenderScene, column: np.ndarray, grid_h: float, samples
 
 
 def error_split(
-    psf: RenderResult, full: np.ndarray, depth2: np.ndarray, regions: np.ndarray, noise: np.ndarray
+    psf: RenderResult,
+    full: np.ndarray,
+    depth2: np.ndarray,
+    regions: np.ndarray,
+    noise: np.ndarray,
+    mask: np.ndarray,
 ) -> dict[str, Any]:
-    """The split (module docstring) of ``psf`` against volpath ``full`` and ``depth2`` (H x W); ``noise``
-    the per-pixel standard error of ``full`` (reported in the same units as ``whole``)."""
-    mask = light_mask(psf.emission)
+    """The split (module docstring) of ``psf`` against volpath ``full`` and ``depth2`` (H x W) over the
+    pixels where ``mask`` is true (:func:`mspsf.render.side_by_side.light_mask`); ``noise`` the per-pixel
+    standard error of ``full`` (reported in the same units as ``whole``)."""
     ss_err = psf.emission + psf.single - depth2
     ms_ref = full - depth2
     ms_err = psf.multiple - ms_ref
@@ -135,7 +134,8 @@ def main() -> None:
     depth2 = reference(scene, a.ref_spp, 4, max_depth=2, seed=2)
     data = renderer.prepare_light(0)
     regions = pixel_regions(scene, data.column, data.grid.h)
-    print(json.dumps(error_split(psf, full.mean, depth2.mean, regions, full.stderr), indent=1))
+    mask = light_mask(psf.emission, scene)
+    print(json.dumps(error_split(psf, full.mean, depth2.mean, regions, full.stderr, mask), indent=1))
 
 
 if __name__ == "__main__":

@@ -216,6 +216,17 @@ class Camera:
         up = np.cross(right, forward)
         return right, up, forward
 
+    def directions(self, px: np.ndarray, py: np.ndarray) -> np.ndarray:
+        """Unit directions (... x 3) of the rays through image-plane positions ``px``, ``py`` (pixels: x
+        right from the left edge, y down from the top), as :meth:`mspsf.render.kernels.Kernels.camera_rays`
+        casts them."""
+        right, up, forward = self.frame()
+        tx = math.tan(math.radians(self.fov) / 2)
+        sx = (2.0 * np.asarray(px, np.float64) / self.width - 1.0) * tx
+        sy = (1.0 - 2.0 * np.asarray(py, np.float64) / self.height) * tx * self.height / self.width
+        d = forward + right * sx[..., None] + up * sy[..., None]
+        return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "origin": list(self.origin),

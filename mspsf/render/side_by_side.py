@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -35,9 +36,9 @@ from mspsf.render.compare import image_metrics, rmse_text
 from mspsf.render.images import tonemap, write_exr, write_png
 from mspsf.render.mitsuba_ref import Reference, reference, reference_path
 from mspsf.render.renderer import MSWeight, RenderSettings, render
-from mspsf.render.scene import RenderScene
+from mspsf.render.scene import PointLight, RenderScene
 
-__all__ = ["compare_readings", "compare_scene", "light_mask", "uncached_reference_spp"]
+__all__ = ["compare_readings", "compare_scene", "light_mask", "sphere_footprint", "uncached_reference_spp"]
 
 
 @dataclass
@@ -74,9 +75,37 @@ def uncached_reference_spp(scene: RenderScene, ref_spp: int, ref_batches: int) -
     )
 
 
-def light_mask(emission: np.ndarray) -> np.ndarray:
-    """The pixels used by the metrics: not seeing a reference sphere light, nor next to one."""
-    return ~ndimage.binary_dilation(np.asarray(emission) > 0, iterations=1)
+def sphere_footprint(scene: RenderScene) -> np.ndarray:
+    """The pixels (H x W, bool) whose area a reference sphere light covers in part or whole: those whose
+    centre ray lies within the sphere's angular radius plus the pixel's own half-diagonal of it."""
+    cam = scene.camera
+    py, px = np.mgrid[0 : cam.height, 0 : cam.width]
+    centres = cam.directions(px + 0.5, py + 0.5)
+    half = np.zeros(centres.shape[:2])
+    for corner_x in (0, 1):
+        for corner_y in (0, 1):
+            corner = cam.directions(px + corner_x, py + corner_y)
+            half = np.maximum(half, np.arccos(np.clip(np.sum(corner * centres, axis=-1), -1.0, 1.0)))
+    covered = np.zeros(half.shape, bool)
+    for light in scene.lights:
+        if not isinstance(light, PointLight) or light.reference_radius <= 0:
+            continue
+        to_light = np.subtract(light.position, cam.origin)
+        distance = float(np.linalg.norm(to_light))
+        radius = math.asin(min(1.0, light.reference_radius / distance))
+        angle = np.arccos(np.clip(centres @ (to_light / distance), -1.0, 1.0))
+        covered |= angle <= radius + half
+    return covered
+
+
+def light_mask(emission: np.ndarray, scene: RenderScene) -> np.ndarray:
+    """The pixels used by the metrics: none that a reference sphere light covers (by geometry:
+    :func:`sphere_footprint`), none where the PSF image ``emission`` sees one, nor their neighbours.
+
+    The footprint keeps a sphere out that the render's few samples per pixel missed: the haze's 2 mm
+    sphere at 64x64 covers about 9 % of one pixel, so 4 spp see it in about a third of the renders and
+    volpath's 4096 always, and one such pixel gave the haze's image a relative RMSE of 4.4."""
+    return ~(ndimage.binary_dilation(np.asarray(emission) > 0, iterations=1) | sphere_footprint(scene))
 
 
 def compare_scene(
@@ -95,7 +124,7 @@ def compare_scene(
     psf_seconds = time.perf_counter() - t
     refs = _references(scene, ref_spp, ref_batches, cache)
     full, single, ms_ref = refs.full, refs.single, refs.multiple
-    mask = light_mask(psf.emission)
+    mask = light_mask(psf.emission, scene)
     metrics = {
         "scene": scene.name,
         "pixels": [scene.camera.width, scene.camera.height],
@@ -151,7 +180,7 @@ def compare_readings(
     rows = []
     for weight in readings:
         psf = render(scene, dataclasses.replace(settings, ms_weight=weight, ms_skip=0.0))
-        mask = light_mask(psf.emission)
+        mask = light_mask(psf.emission, scene)
         rows.append({
             "scene": scene.name,
             "reading": weight.label,

@@ -19,7 +19,7 @@ def _images(shape=(6, 6)):
 def test_wrong_multiple_scattering_is_found_in_the_multiple_part_only():
     full, depth2, regions = _images()
     psf = RenderResult(np.zeros_like(full), depth2.copy(), 1.5 * (full - depth2))
-    out = error_split(psf, full, depth2, regions, np.zeros_like(full))
+    out = error_split(psf, full, depth2, regions, np.zeros_like(full), np.ones(full.shape, bool))
     assert out["single_part"] == 0.0
     assert np.isclose(out["ms_bias"], 0.5) and np.isclose(out["multiple_part"], out["whole"])
     assert np.isclose(out["multiple_part_level_matched"], 0.0, atol=1e-12)  # a pure level error
@@ -30,7 +30,7 @@ def test_wrong_multiple_scattering_is_found_in_the_multiple_part_only():
 def test_wrong_single_scattering_is_found_in_the_single_part():
     full, depth2, regions = _images()
     psf = RenderResult(np.zeros_like(full), 0.9 * depth2, full - depth2)
-    out = error_split(psf, full, depth2, regions, np.zeros_like(full))
+    out = error_split(psf, full, depth2, regions, np.zeros_like(full), np.ones(full.shape, bool))
     assert out["multiple_part"] == 0.0 and np.isclose(out["single_part"], out["whole"])
 
 

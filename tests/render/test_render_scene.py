@@ -2,11 +2,14 @@
 
 import numpy as np
 import pytest
+from scipy import ndimage
 
 import mspsf  # noqa: F401  (sets up libLLVM before Dr.Jit)
+from mspsf.render.kernels import Kernels
 from mspsf.render.renderer import RenderSettings
 from mspsf.render.scene import Camera, DirectionalLight, Occluder, PointLight, RenderScene, SpotLight
 from mspsf.render.scenes import SCENES, build_scene
+from mspsf.render.side_by_side import light_mask, sphere_footprint
 from mspsf.scene import Medium
 
 
@@ -61,3 +64,19 @@ def test_scenes_are_deterministic_and_valid(name):
     if a.density is not None:
         assert a.density.shape == (16, 16, 16)
         assert a.density.maximum == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("name, width", [("haze", 64), ("room", 16), ("enclosure", 64)])
+def test_sphere_footprint_holds_every_pixel_a_sample_sees_the_sphere_in(name, width):
+    """Against 1024 random camera samples per pixel: every pixel one of them sees a reference sphere
+    through is in the footprint, and the footprint reaches at most one pixel beyond those pixels (it
+    bounds each pixel by a cone). The haze's 2 mm sphere at 64x64 covers about 9 % of a pixel: a 4 spp
+    probe, the masks' only source before, missed it in the trade-off's run."""
+    scene = build_scene(name, width, width, 8)
+    kernels = Kernels(scene)
+    origins, directions, _ = kernels.camera_rays(1024, seed=2, stratified=False)
+    seen = kernels.reduce_pixels(kernels.sphere_hit(origins, directions)[1] + 0.0 * origins[0], 1024) > 0
+    footprint = sphere_footprint(scene)
+    assert seen.any() and not (seen & ~footprint).any()
+    assert not (footprint & ~ndimage.binary_dilation(seen)).any()
+    assert not light_mask(np.zeros(seen.shape), scene)[seen].any()

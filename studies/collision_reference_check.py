@@ -40,7 +40,7 @@ def check(scene: RenderScene, spp: int, batches: int, orders: int, ref_spp: int)
     full = reference(scene, ref_spp, 4, max_depth=-1, seed=1)
     single = reference(scene, ref_spp, 4, max_depth=2, seed=2)
     mask = ~sphere_footprint(scene)
-    multiple = forced.multiple()
+    multiple = forced.summed(2)
     last = float(forced.mean[-1][mask].sum() / forced.mean[0][mask].sum())
     print(
         f"{scene.name}: forced collisions {batches} x {spp} spp, {orders} orders in {seconds:.1f} s (the "

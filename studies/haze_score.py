@@ -21,7 +21,8 @@ error of that estimate: :func:`mspsf.render.compare.rmse_standard_error`) and bi
 scattering image against ``max_depth = 2``, and the multiple scattering with the renderer's skip (the
 default: below 0.01 expected events the term is skipped) and without it (``ms_skip = 0``), each with its
 bias, a 95 % interval (1.96 standard errors of the reference) and its verdict against issue 24's +-5 %,
-the spp that interval would need, and the multiple scattering's share of the image. ``--out
+the spp that interval would need, the multiple scattering's share of the image, and the whole image
+against the forced collisions' orders 1-3 (a point light: the sphere's pixels are masked). ``--out
 FILE`` writes the numbers as JSON.
 """
 
@@ -131,12 +132,22 @@ def main() -> None:
         return
     t = time.perf_counter()
     orders = forced_collision_orders(scene, args.ms_spp, args.ms_batches, orders=3, seed=3)
-    ms_ref = orders.multiple()
+    ms_ref = orders.summed(2)
     ms_total = args.ms_spp * args.ms_batches
     third = float(np.sum(orders.mean[2][mask]) / np.sum(orders.mean[1][mask]))
     print(
         f"MS reference (forced collisions): {time.perf_counter() - t:.0f} s ({args.ms_batches} x "
         f"{args.ms_spp} spp); the third order is {third:.2e} of the second"
+    )
+    scattered = orders.summed(1)
+    against = image_metrics(psf.total, psf.emission + scattered.mean, scattered.stderr, mask)
+    against["rel_rmse_err"] = rmse_standard_error(
+        psf.total, psf.emission + scattered.mean, scattered.stderr, args.ms_batches, mask
+    )
+    out["whole_against_forced_collisions"] = against
+    print(
+        _line("whole image, default, against the forced collisions", against)
+        + f"; RMSE's standard error {against['rel_rmse_err']:.4f}"
     )
     share = float(np.sum(ms_ref.mean[mask]) / np.sum(full.mean[mask]))
     share_err = float(np.sqrt(np.sum(ms_ref.stderr[mask] ** 2)) / np.sum(full.mean[mask]))
@@ -172,7 +183,7 @@ def interval_coverage(
     first one (``first``) cover the pooled bias of all of them (the renderer's ``multiple`` fixed)."""
     runs = [(first["bias"], first["half_width_95"])]
     for seed in range(4, 4 + args.ms_repeats):
-        ref = forced_collision_orders(scene, args.ms_spp, args.ms_batches, orders=3, seed=seed).multiple()
+        ref = forced_collision_orders(scene, args.ms_spp, args.ms_batches, orders=3, seed=seed).summed(2)
         verdict = ms_verdict(image_metrics(multiple, ref.mean, ref.stderr, mask), 1, args.ms_batches)
         runs.append((verdict["bias"], verdict["half_width_95"]))
     biases, halves = np.array(runs).T

@@ -17,8 +17,8 @@ paths: millions of spp would not resolve it. Here every path scatters at every o
 Each order is unbiased for the scene the PSF renderer draws: point lights as points (not the
 reference spheres volpath needs), black occluders, vacuum outside the box. Radiance per pixel, by
 scattering order 1 ... ``orders``; mean and standard error over seed batches
-(:class:`mspsf.render.mitsuba_ref.Reference` holds the orders 2 and up, as
-:func:`mspsf.render.mitsuba_ref.multiple_reference` does). Homogeneous media only.
+(:meth:`OrderImages.summed` gives the orders from one on as a
+:class:`mspsf.render.mitsuba_ref.Reference`). Homogeneous media only.
 """
 
 from __future__ import annotations
@@ -59,9 +59,11 @@ class OrderImages:
         """Per order, the standard error of :attr:`mean` over the batches (orders x H x W)."""
         return self.batch_images.std(axis=0, ddof=1) / math.sqrt(len(self.batch_images))
 
-    def multiple(self) -> Reference:
-        """The orders 2 and up as one :class:`~mspsf.render.mitsuba_ref.Reference` (max_depth -1)."""
-        summed = self.batch_images[:, 1:].sum(axis=1)
+    def summed(self, first: int = 1) -> Reference:
+        """The orders ``first`` and up as one :class:`~mspsf.render.mitsuba_ref.Reference` (mean and
+        standard error over the batches; max_depth -1): 1 for the whole scattered image, 2 for the
+        multiple scattering alone."""
+        summed = self.batch_images[:, first - 1 :].sum(axis=1)
         batches = len(summed)
         stderr = summed.std(axis=0, ddof=1) / math.sqrt(batches)
         return Reference(summed.mean(axis=0), stderr, self.spp, batches, -1, self.seconds)

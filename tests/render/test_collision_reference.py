@@ -118,7 +118,7 @@ def test_orders_agree_with_volpath(images, name, part):
     if part == "single":
         mine, mine_err, theirs = forced.mean[0], forced.stderr[0], single
     else:
-        ms = forced.multiple()
+        ms = forced.summed(2)
         mine, mine_err, theirs = ms.mean, ms.stderr, multiple
     m = image_metrics(mine, theirs.mean, np.hypot(mine_err, theirs.stderr))
     assert m["rel_bias_err"] < 0.015  # both resolve the part to 1.5 %

@@ -20,7 +20,9 @@ Printed: the default reading's whole-image relative RMSE (reference noise subtra
 error of that estimate: :func:`mspsf.render.compare.rmse_standard_error`) and bias, the single-
 scattering image against ``max_depth = 2``, and the multiple scattering with the renderer's skip (the
 default: below 0.01 expected events the term is skipped) and without it (``ms_skip = 0``), each with its
-bias, a 95 % interval (1.96 standard errors of the reference) and its verdict against issue 24's +-5 %,
+bias, the batches' 95 % interval (Student t at ``--ms-batches - 1`` degrees of freedom; it misses the
+forced collisions' heavy tail: ``--ms-repeats K`` gives the seeds' interval over K + 1 references,
+which is the one to report) and its verdict against issue 24's +-5 %,
 the spp that interval would need, the multiple scattering's share of the image, and the whole image
 against the forced collisions' orders 1-3 (a point light: the sphere's pixels are masked). ``--out
 FILE`` writes the numbers as JSON.
@@ -82,7 +84,7 @@ def _arguments() -> argparse.Namespace:
     parser.add_argument("--batches", type=int, default=4, help="batches per volpath reference (>= 2)")
     parser.add_argument("--ms-batches", type=int, default=None, help="batches of the MS reference (>= 2)")
     parser.add_argument(
-        "--ms-repeats", type=int, default=0, help="more MS references (new seeds) for the interval's coverage"
+        "--ms-repeats", type=int, default=0, help="more MS references (new seeds): the seeds' interval"
     )
     parser.add_argument("--spp", type=int, default=64, help="PSF camera samples per pixel (>= 1)")
     parser.add_argument("--store", default=None, help="reference cache folder (default $MSPSF_STORE)")
@@ -172,28 +174,39 @@ def main() -> None:
             )
         )
     if args.ms_repeats:
-        out["coverage"] = interval_coverage(scene, computed.multiple, mask, args, out["multiple_ms_skip_0.0"])
+        first = out["multiple_ms_skip_0.0"] | {"rmse": against["rel_rmse"]}
+        out["over_seeds"] = seed_interval(scene, (psf, computed), mask, args, first)
     _write(args.out, out)
 
 
-def interval_coverage(
-    scene: RenderScene, multiple: np.ndarray, mask: np.ndarray, args: argparse.Namespace, first: dict
+def seed_interval(
+    scene: RenderScene, renders: tuple, mask: np.ndarray, args: argparse.Namespace, first: dict
 ) -> dict:
-    """How often the 95 % intervals of ``args.ms_repeats`` more MS references (seeds 4, 5, ...) and the
-    first one (``first``) cover the pooled bias of all of them (the renderer's ``multiple`` fixed)."""
-    runs = [(first["bias"], first["half_width_95"])]
+    """Over ``args.ms_repeats`` more forced-collision references (seeds 4, 5, ...) and the first one
+    (``first``), the renders ``(default, ms_skip = 0)`` fixed: the multiple-scattering bias's mean and
+    its 95 % interval from the seeds' spread (Student t), how often each run's batch interval covers
+    the mean of the others, and the default's whole-image RMSE against each."""
+    default, computed = renders
+    runs = [(first["bias"], first["half_width_95"], first["rmse"])]
     for seed in range(4, 4 + args.ms_repeats):
-        ref = forced_collision_orders(scene, args.ms_spp, args.ms_batches, orders=3, seed=seed).summed(2)
-        verdict = ms_verdict(image_metrics(multiple, ref.mean, ref.stderr, mask), 1, args.ms_batches)
-        runs.append((verdict["bias"], verdict["half_width_95"]))
-    biases, halves = np.array(runs).T
-    pooled = float(biases.mean())
-    covered = int(np.sum(np.abs(biases - pooled) <= halves))
+        orders = forced_collision_orders(scene, args.ms_spp, args.ms_batches, orders=3, seed=seed)
+        ref, scattered = orders.summed(2), orders.summed(1)
+        verdict = ms_verdict(image_metrics(computed.multiple, ref.mean, ref.stderr, mask), 1, args.ms_batches)
+        whole = image_metrics(default.total, default.emission + scattered.mean, scattered.stderr, mask)
+        runs.append((verdict["bias"], verdict["half_width_95"], whole["rel_rmse"]))
+    biases, halves, rmses = np.array(runs).T
+    n = len(biases)
+    mean = float(biases.mean())
+    half = float(stats.t.ppf(0.975, n - 1) * biases.std(ddof=1) / np.sqrt(n))
+    others = (biases.sum() - biases) / (n - 1)
+    covered = int(np.sum(np.abs(biases - others) <= halves))
     print(
-        f"coverage of the 95 % intervals: {covered} of {len(runs)} references cover the pooled bias "
-        f"{pooled:+.4f} (biases {biases.min():+.4f} to {biases.max():+.4f})"
+        f"over {n} seeds: bias {mean:+.4f} +- {half:.4f} (95 %, Student t; the runs {biases.min():+.4f} to "
+        f"{biases.max():+.4f}); each run's batch interval covers the mean of the others in {covered} of {n}; "
+        f"the whole image's RMSE against each: {', '.join(f'{r:.3f}' for r in rmses)} (nan: unresolved)"
     )
-    return {"pooled_bias": pooled, "covered": covered, "runs": len(runs), "biases": biases.tolist()}
+    return {"mean_bias": mean, "half_width_95": half, "covered": covered, "biases": list(biases),
+            "rmse": list(rmses)}  # fmt: skip
 
 
 def _write(path: Path | None, out: dict) -> None:

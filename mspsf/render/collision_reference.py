@@ -15,8 +15,8 @@ paths: millions of spp would not resolve it. Here every path scatters at every o
   blocks it.
 
 Each order is unbiased for the scene the PSF renderer draws: point lights as points (not the
-reference spheres volpath needs), black occluders, vacuum outside the box. Radiance per pixel, by
-scattering order 1 ... ``orders``; mean and standard error over seed batches
+reference spheres volpath needs: they stop no ray here), black occluders, vacuum outside the box.
+Radiance per pixel, by scattering order 1 ... ``orders``; mean and standard error over seed batches
 (:meth:`OrderImages.summed` gives the orders from one on as a
 :class:`mspsf.render.mitsuba_ref.Reference`). Homogeneous media only.
 """
@@ -62,7 +62,9 @@ class OrderImages:
     def summed(self, first: int = 1) -> Reference:
         """The orders ``first`` and up as one :class:`~mspsf.render.mitsuba_ref.Reference` (mean and
         standard error over the batches; max_depth -1): 1 for the whole scattered image, 2 for the
-        multiple scattering alone."""
+        multiple scattering alone; ValueError outside 1 ... orders."""
+        if not 1 <= first <= self.batch_images.shape[1]:
+            raise ValueError(f"first = {first!r}; valid: 1 to {self.batch_images.shape[1]} (the orders)")
         summed = self.batch_images[:, first - 1 :].sum(axis=1)
         batches = len(summed)
         stderr = summed.std(axis=0, ddof=1) / math.sqrt(batches)
@@ -89,10 +91,14 @@ class _Tracer:
 
     def collide(self, rng: Any, length: Any) -> tuple[Any, Any]:
         """(distance drawn from the exponential truncated to [0, length], the probability of scattering
-        within the segment, ``(b / c) (1 - exp(-c length))``)."""
+        within the segment, ``(b / c) (1 - exp(-c length))``). Below an optical depth of 1e-3 both use
+        their series, which float32's ``1 - exp`` and ``log(1 - x)`` would round away."""
         dr = self.dr
-        reach = 1.0 - dr.exp(-self.c * length)
-        s = -dr.log(1.0 - rng.next_float32() * reach) / self.c
+        depth = self.c * length
+        small = depth < 1e-3
+        reach = dr.select(small, depth * (1.0 - depth * (0.5 - depth / 6.0)), 1.0 - dr.exp(-depth))
+        drawn = rng.next_float32() * reach
+        s = dr.select(small, drawn * (1.0 + drawn * (0.5 + drawn / 3.0)), -dr.log(1.0 - drawn)) / self.c
         return dr.minimum(s, length), (self.b / self.c) * reach
 
     def scatter(self, rng: Any, w: Any) -> Any:
@@ -129,6 +135,16 @@ class _Tracer:
         r2 = impact * impact + (s - along) * (s - along)
         return s, self.b * dr.exp(-self.c * s) * (theta_b - theta_a) * r2 / impact
 
+    def arriving(self, light: Any, y: Any) -> tuple[Any, Any]:
+        """(the light's propagation direction at ``y``, its unscattered irradiance there: ``light_at``'s
+        times the transmittance of the path's part inside the box, 0 behind an occluder)."""
+        dr, k = self.dr, self.k
+        d_light, dist, irradiance = k.light_at(light, y)
+        to_light = -d_light
+        _, t_far = k.slab(y, k._safe_inv(to_light), k.box_min, k.box_max)
+        inside = dr.clip(dr.minimum(t_far, dist), 0.0, 1e30)
+        return d_light, irradiance * dr.exp(-self.c * inside) * k.visible(y, to_light, dist)
+
     def next_event(self, rng: Any, x: Any, w: Any, length: Any, towards: Any) -> Any:
         """Radiance leaving the segment ``x + s w`` (0 < s < length) back along ``-w`` after one
         scattering of every light's unscattered light there (per unit path weight)."""
@@ -136,23 +152,24 @@ class _Tracer:
         total = self.m.Float(0.0)
         for light in k.scene.lights:
             s, weight = self.light_point(rng, light, x, w, length)
-            y = x + w * s
-            d_light, dist, irradiance = k.light_at(light, y)
-            to_light = -d_light
-            inv = k._safe_inv(to_light)
-            _, t_far = k.slab(y, inv, k.box_min, k.box_max)
-            inside = dr.clip(dr.minimum(t_far, dist), 0.0, 1e30)
-            arrives = irradiance * dr.exp(-self.c * inside) * k.visible(y, to_light, dist)
+            d_light, arrives = self.arriving(light, x + w * s)
             total += weight * arrives * k.phase_pdf(dr.dot(d_light, towards))
         return dr.select(length > 0, total, 0.0)
+
+    def camera_segments(self, spp: int, seed: int) -> tuple[Any, Any, Any, Any]:
+        """(entry point, direction, length in the medium up to the box's far side or the first occluder,
+        RNG) of every camera sample; reference spheres do not stop it (the light is a point here)."""
+        dr, k = self.dr, self.k
+        o, w, rng = k.camera_rays(spp, seed)
+        inv = k._safe_inv(w)
+        t_near, t_far = k.slab(o, inv, k.box_min, k.box_max)
+        t0 = dr.maximum(t_near, 0.0)
+        return o + w * t0, w, dr.maximum(k.first_occluder(o, inv, t_far) - t0, 0.0), rng
 
     def trace(self, spp: int, seed: int, orders: int) -> list[np.ndarray]:
         """Per order 1 ... ``orders``, the pixel means of one batch (H x W)."""
         dr, k = self.dr, self.k
-        o, w, rng = k.camera_rays(spp, seed)
-        t0, t1, _ = k.ray_span(o, w)
-        x = o + w * t0
-        length = dr.maximum(t1 - t0, 0.0)
+        x, w, length, rng = self.camera_segments(spp, seed)
         towards = -w
         weight = self.m.Float(1.0)
         images = []
@@ -166,6 +183,7 @@ class _Tracer:
             w = self.scatter(rng, w)
             towards = -w
             length = self.segment_length(x, w)
+            dr.eval(x, w, towards, length, weight, rng)  # the next order's kernel starts from here
         return images
 
 
@@ -174,11 +192,14 @@ def forced_collision_orders(
 ) -> OrderImages:
     """Radiance of ``scene`` by scattering order (1 ... ``orders``), ``batches`` independent batches of
     ``spp`` camera samples per pixel (seeds ``seed * 1000 + batch``); ValueError for a heterogeneous
-    medium, spp < 1, batches < 2 or orders < 2."""
+    medium, spp < 1, batches outside 2 ... 999 (the seeds must not overlap) or orders < 2."""
     if scene.density is not None:
         raise ValueError(f"scene {scene.name!r} has a density grid; valid: a homogeneous medium only")
-    if spp < 1 or batches < 2 or orders < 2:
-        raise ValueError(f"spp = {spp}, batches = {batches}, orders = {orders}; valid: >= 1, >= 2, >= 2")
+    if spp < 1 or not 2 <= batches < 1000 or orders < 2:
+        raise ValueError(
+            f"spp = {spp}, batches = {batches}, orders = {orders}; valid: spp >= 1, 2 <= batches <= 999, "
+            "orders >= 2"
+        )
     tracer = _Tracer(scene, backend)
     start = time.perf_counter()
     stack = np.stack([tracer.trace(spp, seed * 1000 + b, orders) for b in range(batches)])

@@ -17,7 +17,10 @@ tests), the equiangular weight without ``r^2`` (both next-event tests, the thin 
 direction drawn about ``-w`` (both multiple-scattering tests), no transmittance to the light (all four
 image tests), the albedo dropped (the truncated exponential's test, three image tests), HG sampled with
 ``-g`` (both moment tests, both multiple-scattering tests), no transmittance along the segment to the
-next-event point (both next-event tests, the thin box's images). Unchanged, the copy passes.
+next-event point (both next-event tests, the thin box's images); and three in the haze's geometry
+(a camera inside the medium, a light inside the box, a table), each caught by the geometry tests: the
+light's path taken inside the box to the box's far side instead of the light, occluders ignored at the
+next event, camera rays stopped at the reference sphere. Unchanged, the copy passes.
 """
 
 import math
@@ -30,8 +33,9 @@ import mspsf  # noqa: F401
 from mspsf.render.collision_reference import _Tracer, forced_collision_orders
 from mspsf.render.compare import image_metrics
 from mspsf.render.mitsuba_ref import multiple_reference, reference
-from mspsf.render.scene import PointLight
+from mspsf.render.scene import Camera, Occluder, PointLight, RenderScene
 from mspsf.render.scenes import build_scene, homogeneous_cube, thin_box
+from mspsf.scene import HenyeyGreenstein, Medium
 
 LANES = 200_000
 SEEDS = {"forced": 1, "volpath": 5}
@@ -125,8 +129,53 @@ def test_orders_agree_with_volpath(images, name, part):
     assert abs(m["rel_bias"]) <= 4 * m["rel_bias_err"], (m["rel_bias"], m["rel_bias_err"])
 
 
+def _box_with_a_table(light) -> RenderScene:
+    """A 200 mm box (optical depth 2.2 across) with a light, a table at z 60-70 under its centre and a
+    camera inside the medium: the haze's geometry, denser."""
+    return RenderScene(
+        Medium(0.001, 0.01, HenyeyGreenstein(0.9)), (0.0, 0.0, 0.0), (200.0, 200.0, 200.0),
+        lights=(light,), camera=Camera((100.0, 10.0, 100.0), (100.0, 100.0, 150.0), width=4, height=4),
+        occluders=(Occluder((80.0, 80.0, 60.0), (120.0, 120.0, 70.0)),),
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("height", [150.0, 260.0])  # inside the box, 60 mm above it
+def test_light_arrives_through_the_box_only_and_not_through_the_table(height):
+    light = PointLight((100.0, 100.0, height), 5.0)
+    tracer = _Tracer(_box_with_a_table(light), None)
+    points = np.array([[100.0, 100.0, 20.0], [30.0, 100.0, 20.0], [100.0, 190.0, 190.0]])
+    y = tracer.m.Array3f(*[tracer.m.Float(points[:, i]) for i in range(3)])
+    _, arrives = tracer.arriving(light, y)
+    distance = np.linalg.norm(points - light.position, axis=1)
+    in_box = distance * (1.0 if height < 200 else (200.0 - points[:, 2]) / (height - points[:, 2]))
+    exact = light.intensity / distance**2 * np.exp(-tracer.c * in_box) * np.array([0.0, 1.0, 1.0])
+    assert np.allclose(np.asarray(arrives), exact, rtol=1e-5, atol=0.0)
+
+
+def test_camera_segments_start_at_the_camera_and_stop_at_the_table():
+    scene = _box_with_a_table(PointLight((100.0, 100.0, 150.0), 5.0, reference_radius=15.0))
+    tracer = _Tracer(scene, None)
+    x, w, length, _ = tracer.camera_segments(1, seed=0)
+    x, w, length = np.asarray(x).T, np.asarray(w).T, np.asarray(length)
+    assert np.allclose(x, scene.camera.origin)  # the camera is inside the medium
+    end = x + w * length[:, None]
+    on_wall = np.isclose(end, 0.0, atol=1e-3) | np.isclose(end, 200.0, atol=1e-3)
+    on_table = np.all(
+        (end >= np.array([80, 80, 60]) - 1e-3) & (end <= np.array([120, 120, 70]) + 1e-3), axis=1
+    )
+    assert np.all(on_wall.any(axis=1) | on_table)
+    ray = tracer.m.Array3f(100.0, 100.0, 150.0), tracer.m.Array3f(0.0, 0.0, -1.0)
+    assert float(tracer.segment_length(*ray)[0]) == pytest.approx(
+        80.0, rel=1e-5
+    )  # the light's sphere is no wall
+
+
 def test_rejects_a_density_grid_and_bad_counts():
     with pytest.raises(ValueError, match="homogeneous"):
         forced_collision_orders(build_scene("cloud", 4, 4, 4), 4)
     with pytest.raises(ValueError, match="valid"):
         forced_collision_orders(thin_box(4), 4, batches=1)
+    with pytest.raises(ValueError, match="valid"):
+        forced_collision_orders(thin_box(4), 4, batches=1000)
+    with pytest.raises(ValueError, match="orders"):
+        forced_collision_orders(thin_box(4), 1, batches=2, orders=3).summed(0)

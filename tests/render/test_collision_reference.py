@@ -10,7 +10,7 @@ directional branch). The single scattering against ``max_depth = 2`` and the ord
 ``|bias| <= 4 s``, s the two estimates' standard errors in quadrature; the closed-form tests allow 4
 standard errors of their 200,000 samples too. Measured over five seed sets nobody chose
 (``secrets.randbelow``, 2026-12-25): the images' |bias| / s at most 1.38 (20 comparisons), the closed
-forms' |z| at most 1.95 (35). Mutations of the module, each in a throwaway copy, each failing 2-4 of
+forms' |z| at most 1.95 (35). Mutations of the module, each in a throwaway copy, each failing 1-4 of
 these tests: the next event's outgoing direction reversed (all four image tests), the segment's
 scattering probability without ``1 - exp(-c L)`` (the truncated exponential's test, three image
 tests), the equiangular weight without ``r^2`` (both next-event tests, the thin box's images), the new

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from mspsf.mc.sampling import sample_direction
 from mspsf.render.kernels import Kernels
 from mspsf.render.mitsuba_ref import Reference
 from mspsf.render.scene import DirectionalLight, RenderScene
@@ -80,7 +81,7 @@ class _Tracer:
         medium = scene.medium
         self.b = medium.scattering
         self.c = medium.absorption + medium.scattering
-        self.g = getattr(medium.phase, "g", 0.0)
+        self.phase = medium.phase
 
     def segment_length(self, x: Any, w: Any) -> Any:
         """Distance from ``x`` along ``w`` to the box's far side or the first occluder (mm)."""
@@ -102,29 +103,17 @@ class _Tracer:
         return dr.minimum(s, length), (self.b / self.c) * reach
 
     def scatter(self, rng: Any, w: Any) -> Any:
-        """A direction drawn from the phase function about ``w`` (HG, or isotropic for g = 0)."""
-        dr, m = self.dr, self.m
+        """A direction drawn from the phase function about ``w``: the photon engine's sampler
+        (:func:`mspsf.mc.sampling.sample_direction`, exact HG inversion, precise at small angles)."""
         u1, u2 = rng.next_float32(), rng.next_float32()
-        g = self.g
-        if abs(g) < 1e-6:
-            cos_t = 1.0 - 2.0 * u1
-        else:
-            sq = (1.0 - g * g) / (1.0 - g + 2.0 * g * u1)
-            cos_t = dr.clip((1.0 + g * g - sq * sq) / (2.0 * g), -1.0, 1.0)
-        sin_t = dr.safe_sqrt(1.0 - cos_t * cos_t)
-        phi = 2.0 * math.pi * u2
-        helper = dr.select(dr.abs(w[0]) > 0.9, m.Array3f(0.0, 1.0, 0.0), m.Array3f(1.0, 0.0, 0.0))
-        t1 = dr.normalize(dr.cross(helper, w))
-        t2 = dr.cross(w, t1)
-        return dr.normalize(w * cos_t + t1 * (sin_t * dr.cos(phi)) + t2 * (sin_t * dr.sin(phi)))
+        return self.m.Array3f(*sample_direction(self.phase, (w[0], w[1], w[2]), u1, u2))
 
     def light_point(self, rng: Any, light: Any, x: Any, w: Any, length: Any) -> tuple[Any, Any]:
         """(distance s along the segment, ``b exp(-c s) / pdf(s)``) for the next-event point of ``light``:
         equiangular about a point or spot light, the truncated exponential for a directional one."""
         dr = self.dr
         if isinstance(light, DirectionalLight):
-            s, scatter = self.collide(rng, length)
-            return s, scatter
+            return self.collide(rng, length)
         centre = self.k.vec(light.position)
         along = dr.dot(centre - x, w)
         impact = dr.maximum(dr.norm(x + w * along - centre), _MIN_IMPACT)

@@ -1,26 +1,28 @@
-"""The forced-collision reference (:mod:`mspsf.render.collision_reference`) against closed forms and volpath.
+"""The forced-collision reference (:mod:`mspsf.render.collision_reference`) against closed forms and
+volpath.
 
 Its sampling parts against closed forms: the equiangular next-event weight integrates ``b exp(-c s) /
 r^2`` along a segment (scipy's ``quad``), the truncated exponential has its mean, the phase sampling has
 HG's first two moments (``g`` and ``(1 + 2 g^2) / 3``). Its images against volpath at 16x16 in two
-homogeneous scenes where volpath resolves every order cheaply: ``thin_box`` (a point light outside a
-thin box, optical depth 0.55 across) and the homogeneous cube of optical depth 2.25 (a sun; the
-directional branch). The single scattering against ``max_depth = 2`` and the orders >= 2 against
-:func:`mspsf.render.mitsuba_ref.multiple_reference`; both are unbiased for the same scene, so the bound is
-``|bias| <= 4 s``, s the two estimates' standard errors in quadrature; the closed-form tests allow 4
+homogeneous scenes where volpath resolves every order cheaply: ``thin_box`` (a point light outside a thin
+box, optical depth 0.55 across) and the homogeneous cube of optical depth 2.25 (a sun; the directional
+branch). The single scattering against ``max_depth = 2`` and the orders >= 2 against
+:func:`mspsf.render.mitsuba_ref.multiple_reference`; both are unbiased for the same scene, so the bound
+is ``|bias| <= 4 s``, s the two estimates' standard errors in quadrature; the closed-form tests allow 4
 standard errors of their 200,000 samples too. Measured over five seed sets nobody chose
-(``secrets.randbelow``, 2026-12-25): the images' |bias| / s at most 1.38 (20 comparisons), the closed
-forms' |z| at most 1.95 (35). Mutations of the module, each in a throwaway copy, each failing 1-4 of
-these tests: the next event's outgoing direction reversed (all four image tests), the segment's
-scattering probability without ``1 - exp(-c L)`` (the truncated exponential's test, three image
-tests), the equiangular weight without ``r^2`` (both next-event tests, the thin box's images), the new
-direction drawn about ``-w`` (both multiple-scattering tests), no transmittance to the light (all four
-image tests), the albedo dropped (the truncated exponential's test, three image tests), HG sampled with
-``-g`` (both moment tests, both multiple-scattering tests), no transmittance along the segment to the
-next-event point (both next-event tests, the thin box's images); and three in the haze's geometry
-(a camera inside the medium, a light inside the box, a table), each caught by the geometry tests: the
-light's path taken inside the box to the box's far side instead of the light, occluders ignored at the
-next event, camera rays stopped at the reference sphere. Unchanged, the copy passes.
+(``secrets.randbelow``, 2026-12-25, with the photon engine's HG sampler): the images' |bias| / s at most
+2.03 (20 comparisons), the closed forms' |z| at most 1.67 (35). Mutations of the module, each in a
+throwaway copy, each failing 1-4 of these tests: the next event's outgoing direction reversed (all four
+image tests), the segment's scattering probability without ``1 - exp(-c L)`` (the truncated exponential's
+test, three image tests), the equiangular weight without ``r^2`` (both next-event tests, the thin box's
+images), the new direction drawn about ``-w`` (both moment tests, both multiple-scattering tests), no
+transmittance to the light (all four image tests), the albedo dropped (the truncated exponential's test,
+three image tests), HG sampled with ``-g`` (both moment tests, both multiple-scattering tests), no
+transmittance along the segment to the next-event point (both next-event tests, the thin box's images);
+and three in the haze's geometry (a camera inside the medium, a light inside the box, a table), each
+caught by the geometry tests: the light's path taken inside the box to the box's far side instead of the
+light, occluders ignored at the next event, camera rays stopped at the reference sphere. Unchanged, the
+copy passes.
 """
 
 import math
@@ -93,11 +95,12 @@ def test_truncated_exponential_has_its_mean_and_scattering_probability():
 
 @pytest.mark.parametrize("name", ["haze", "spot"])
 def test_phase_sampling_has_the_hg_moments(name):
-    tracer = _Tracer(build_scene(name, 4, 4, 4), None)
+    scene = build_scene(name, 4, 4, 4)
+    tracer = _Tracer(scene, None)
     m, dr = tracer.m, tracer.dr
     w = dr.normalize(m.Array3f(0.3, -0.5, 0.8))
     cosines = dr.dot(tracer.scatter(_lanes(tracer), w + dr.zeros(m.Array3f, LANES)), w)
-    g = tracer.g
+    g = scene.medium.phase.g  # the scene's, not the tracer's copy
     for power, exact in ((1, g), (2, (1 + 2 * g * g) / 3)):
         mean, error = _mean_and_error(np.asarray(cosines, np.float64) ** power)
         assert abs(mean - exact) <= 4 * error, (power, mean, error, exact)

@@ -76,3 +76,31 @@ def test_the_tests_browser_is_installed_only_where_missing(tmp_path):
     result = _bash("command() { return 1; }; install_test_packages", tmp_path, stubs)
     assert result.returncode == 0, result.stderr
     assert "apt-get install -y -qq chromium" in log.read_text()
+
+
+def _python_stub(tmp_path: Path, uv_installs: bool) -> Path:
+    """A ``.venv/bin/python`` stub that logs its calls; ``pip install uv`` puts a logging ``uv`` stub
+    beside it when ``uv_installs``, else fails (no wheel, no index)."""
+    bin_dir, log = tmp_path / ".venv" / "bin", tmp_path / "install.log"
+    bin_dir.mkdir(parents=True)
+    uv = bin_dir / "uv"
+    make_uv = f"printf '#!/bin/sh\\necho \"uv $*\" >> {log}\\n' > {uv}; chmod +x {uv}; exit 0"
+    python = bin_dir / "python"
+    python.write_text(
+        f'#!/usr/bin/env bash\necho "python $*" >> {log}\n'
+        f'if [ "$*" = "-m pip install -q uv" ]; then {make_uv if uv_installs else "exit 1"}; fi\n'
+    )
+    python.chmod(0o755)
+    return log
+
+
+@pytest.mark.parametrize("uv_installs", [True, False])
+def test_python_packages_install_with_uv_else_pip(tmp_path, uv_installs):
+    """uv installs the package where it can be installed; pip does where it cannot."""
+    log = _python_stub(tmp_path, uv_installs)
+    result = _bash("install_python_packages", tmp_path)
+    assert result.returncode == 0, result.stderr
+    calls = log.read_text().splitlines()
+    with_uv = "uv pip install -q --python .venv/bin/python -e .[test]"
+    with_pip = "python -m pip install -q -e .[test]"
+    assert (with_uv in calls, with_pip in calls) == (uv_installs, not uv_installs), calls

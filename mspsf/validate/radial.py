@@ -15,6 +15,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.polynomial import polynomial
 from numpy.typing import ArrayLike, NDArray
 from scipy import optimize
 
@@ -218,23 +219,28 @@ def _fit_core_window(
         return f"fewer than {degree + 2} bins with positive density in the fit window"
     scale = u_scale ** np.arange(degree + 1)
     mid = 0.5 * (u_lo + u_hi)
-    starts = [
-        np.polynomial.polynomial.polyfit(
+
+    def log_polynomial_start() -> NDArray[np.float64]:
+        return polynomial.polyfit(
             mid[positive],
             np.log(counts[positive] / width[positive]),
             degree,
             w=np.sqrt(share[positive] * counts[positive]),
         )
-    ]
-    if start is not None:  # the last window's fit first, then the log-polynomial fit if that fails
+
+    def warm_start() -> NDArray[np.float64]:
         warm = start * scale
         warm[0] = start[0] - math.log(total)
-        starts.insert(0, warm)
+        return warm
+
+    # the last window's fit first, then the log-polynomial fit if that fails (made only then)
+    starts = [log_polynomial_start] if start is None else [warm_start, log_polynomial_start]
     message = ""
     nll = functools.lru_cache(maxsize=1)(
         lambda key: _core_nll(np.frombuffer(key), design, weights, counts, share)
     )  # the value, gradient and Hessian of one point are asked for in two calls: computed once
-    for theta0 in starts:
+    for make_start in starts:
+        theta0 = make_start()
         # a trial step may overflow the model on some bin: rejected by its value, or (a start far from
         # the data) ending the try, when the next start is taken
         try:
@@ -268,13 +274,13 @@ def _window_share(edges: NDArray[np.float64], r_min: float, r_max: float) -> NDA
 
 def _half_radius(coefficients: Sequence[float], level: float) -> float:
     """Smallest r > 0 where ``sum_j c_j r^(2j) = ln(level)``, the model decreasing up to it; else NaN."""
-    poly = np.polynomial.Polynomial([-math.log(level), *coefficients])
-    roots = poly.roots()
+    coef = np.array([-math.log(level), *coefficients], dtype=np.float64)
+    roots = polynomial.polyroots(coef)
     real = np.sort(roots.real[(np.abs(roots.imag) < 1e-12 * np.abs(roots).max()) & (roots.real > 0)])
     if real.size == 0:
         return math.nan
     u = float(real[0])
-    if poly.deriv()(np.linspace(0.0, u, 33)[1:]).max() >= 0:
+    if polynomial.polyval(np.linspace(0.0, u, 33)[1:], polynomial.polyder(coef)).max() >= 0:
         return math.nan
     return math.sqrt(u)
 
@@ -293,9 +299,8 @@ def _monotone_profile(
 def _blocks(centres: NDArray[np.float64], monotone: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
     """The isotonic fit as a strictly decreasing curve: one point per block, at its bins' mean radius (mm)."""
     starts = np.flatnonzero(np.r_[True, np.diff(monotone) != 0])
-    ends = np.r_[starts[1:], monotone.size]
-    radii = np.array([centres[a:b].mean() for a, b in zip(starts, ends, strict=True)])
-    return radii, monotone[starts]
+    sizes = np.diff(np.r_[starts, monotone.size])
+    return np.add.reduceat(centres, starts) / sizes, monotone[starts]
 
 
 def _falls_below(curve: tuple[NDArray, NDArray], inner: float, level: float) -> float:

@@ -52,14 +52,15 @@ install_test_packages() {
 
 # The Python packages into .venv: uv resolves and installs the same versions as pip from PyPI, about
 # ten times faster (a fresh venv, 2026-12-25: pip 38.7 s with its cache warm, uv 3.9 s with its cache
-# cold); pip itself where uv cannot be installed (no wheel for the platform, no index).
+# cold; uv compiles no bytecode, Python does at the first import). pip where uv cannot be installed or
+# fails (uv reads neither pip.conf nor PIP_* settings: a mirror or certificate only pip knows).
 install_python_packages() {
-  if .venv/bin/python -m pip install -q uv >/dev/null 2>&1 && [ -x .venv/bin/uv ]; then
-    .venv/bin/uv pip install -q --python .venv/bin/python -e '.[test]'
-  else
-    echo "bootstrap: uv not available, installing with pip"
-    .venv/bin/python -m pip install -q -e '.[test]'
+  if .venv/bin/python -m pip install -q uv >/dev/null 2>&1 && [ -x .venv/bin/uv ] \
+    && .venv/bin/uv pip install -q --python .venv/bin/python -e '.[test]'; then
+    return 0
   fi
+  echo "bootstrap: uv not available or failed, installing with pip" >&2
+  .venv/bin/python -m pip install -q -e '.[test]'
 }
 
 # Sourced (e.g. by the tests): define the functions only.

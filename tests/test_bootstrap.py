@@ -78,29 +78,39 @@ def test_the_tests_browser_is_installed_only_where_missing(tmp_path):
     assert "apt-get install -y -qq chromium" in log.read_text()
 
 
-def _python_stub(tmp_path: Path, uv_installs: bool) -> Path:
-    """A ``.venv/bin/python`` stub that logs its calls; ``pip install uv`` puts a logging ``uv`` stub
-    beside it when ``uv_installs``, else fails (no wheel, no index)."""
+def _python_stub(tmp_path: Path, uv: str) -> Path:
+    """A ``.venv/bin/python`` stub that logs its calls. ``pip install uv`` fails when ``uv`` is
+    ``"missing"`` (no wheel, no index), else puts a logging ``uv`` stub beside it, one that exits 1 when
+    ``uv`` is ``"failing"`` (an index only pip is configured for)."""
     bin_dir, log = tmp_path / ".venv" / "bin", tmp_path / "install.log"
     bin_dir.mkdir(parents=True)
-    uv = bin_dir / "uv"
-    make_uv = f"printf '#!/bin/sh\\necho \"uv $*\" >> {log}\\n' > {uv}; chmod +x {uv}; exit 0"
+    uv_path = bin_dir / "uv"
+    status = 1 if uv == "failing" else 0
+    make_uv = (
+        f"printf '#!/bin/sh\\necho \"uv $*\" >> {log}\\nexit {status}\\n' > {uv_path}; "
+        f"chmod +x {uv_path}; exit 0"
+    )
     python = bin_dir / "python"
     python.write_text(
         f'#!/usr/bin/env bash\necho "python $*" >> {log}\n'
-        f'if [ "$*" = "-m pip install -q uv" ]; then {make_uv if uv_installs else "exit 1"}; fi\n'
+        f'if [ "$*" = "-m pip install -q uv" ]; then {"exit 1" if uv == "missing" else make_uv}; fi\n'
     )
     python.chmod(0o755)
     return log
 
 
-@pytest.mark.parametrize("uv_installs", [True, False])
-def test_python_packages_install_with_uv_else_pip(tmp_path, uv_installs):
-    """uv installs the package where it can be installed; pip does where it cannot."""
-    log = _python_stub(tmp_path, uv_installs)
+@pytest.mark.parametrize(
+    ("uv", "tried"), [("works", ["uv"]), ("missing", ["pip"]), ("failing", ["uv", "pip"])]
+)
+def test_python_packages_install_with_uv_else_pip(tmp_path, uv, tried):
+    """uv installs the package where it can be installed and works; pip does where it cannot be
+    installed, and after it where it fails."""
+    log = _python_stub(tmp_path, uv)
     result = _bash("install_python_packages", tmp_path)
     assert result.returncode == 0, result.stderr
-    calls = log.read_text().splitlines()
-    with_uv = "uv pip install -q --python .venv/bin/python -e .[test]"
-    with_pip = "python -m pip install -q -e .[test]"
-    assert (with_uv in calls, with_pip in calls) == (uv_installs, not uv_installs), calls
+    commands = {
+        "uv": "uv pip install -q --python .venv/bin/python -e .[test]",
+        "pip": "python -m pip install -q -e .[test]",
+    }
+    calls = [line for line in log.read_text().splitlines() if line in commands.values()]
+    assert calls == [commands[name] for name in tried], calls

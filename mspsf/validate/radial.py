@@ -299,8 +299,9 @@ def _monotone_profile(
 def _blocks(centres: NDArray[np.float64], monotone: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
     """The isotonic fit as a strictly decreasing curve: one point per block, at its bins' mean radius (mm)."""
     starts = np.flatnonzero(np.r_[True, np.diff(monotone) != 0])
-    sizes = np.diff(np.r_[starts, monotone.size])
-    return np.add.reduceat(centres, starts) / sizes, monotone[starts]
+    ends = np.r_[starts[1:], monotone.size]
+    radii = np.array([centres[a:b].mean() for a, b in zip(starts, ends, strict=True)])
+    return radii, monotone[starts]
 
 
 def _falls_below(curve: tuple[NDArray, NDArray], inner: float, level: float) -> float:

@@ -68,6 +68,10 @@ if [ "${BASH_SOURCE[0]}" != "$0" ]; then return 0; fi
 
 cd "$(dirname "$0")"
 mode="${1:-run}"
+case "$mode" in  # a wrong word is said before anything is installed
+  run|test) ;;
+  *) echo "usage: bash bootstrap.sh run|test [args...] (got '$mode')" >&2; exit 2 ;;
+esac
 install_system_packages
 [ -x .venv/bin/python ] || python3 -m venv .venv
 install_python_packages
@@ -78,5 +82,4 @@ case "$mode" in
         install_test_packages
         .venv/bin/ruff check .
         exec .venv/bin/python -m pytest "$@" ;;
-  *) echo "usage: bash bootstrap.sh run|test [args...]" >&2; exit 2 ;;
 esac

@@ -114,3 +114,18 @@ def test_python_packages_install_with_uv_else_pip(tmp_path, uv, tried):
     }
     calls = [line for line in log.read_text().splitlines() if line in commands.values()]
     assert calls == [commands[name] for name in tried], calls
+
+
+def test_a_wrong_mode_is_refused_before_anything_is_installed(tmp_path):
+    """``bash bootstrap.sh tests`` (for ``test``) says its usage and exits 2 at once: no apt-get, no venv.
+    Before, it installed everything first and said the usage only then."""
+    stubs, log = _apt_stub(tmp_path)
+    copy = tmp_path / "bootstrap.sh"
+    copy.write_text(BOOTSTRAP.read_text())
+    env_path = f"{stubs}:/usr/bin:/bin"
+    result = subprocess.run(
+        ["bash", str(copy), "tests"], capture_output=True, text=True, timeout=60, env={"PATH": env_path}
+    )
+    assert result.returncode == 2, result.stderr
+    assert "usage: bash bootstrap.sh run|test" in result.stderr and "'tests'" in result.stderr
+    assert not log.exists() and not (tmp_path / ".venv").exists()

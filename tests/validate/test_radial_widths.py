@@ -150,6 +150,18 @@ def test_fwhm_smooth_without_enough_core_bins_says_why():
     assert "needs at least" in estimate.reason
 
 
+def test_fwhm_smooth_of_a_ring_says_the_core_does_not_fall():
+    """A profile that rises off the axis before it falls (ln density = 0.004 r^2 - 2e-5 r^4, a ring at
+    r = 10 mm) has no core: its fit crosses half its peak at r = 17.7 mm only after rising, so the
+    FWHM is NaN with the reason. Without the monotonicity check of the half radius 35.3 mm was
+    returned as the FWHM (tried)."""
+    edges = np.arange(0.0, 41.0)
+    u = (0.5 * (edges[1:] + edges[:-1])) ** 2
+    estimate = radial.fwhm_smooth(edges, np.exp(0.004 * u - 2e-5 * u**2))
+    assert not estimate.ok
+    assert "does not fall monotonically" in estimate.reason
+
+
 # -- conditioning ----------------------------------------------------------------------------------
 
 

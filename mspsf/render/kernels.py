@@ -303,14 +303,11 @@ class Kernels:
         return t_best, radiance
 
     def phase_pdf(self, cos_t: Any) -> Any:
-        """The medium's single-scattering phase function per sr (HG or isotropic)."""
-        dr = self.dr
-        phase = self.scene.medium.phase
-        g = getattr(phase, "g", None)
-        if g is None:
-            return self.m.Float(1.0 / (4.0 * math.pi)) + 0.0 * cos_t
-        denom = 1.0 + g * g - 2.0 * g * cos_t
-        return (1.0 - g * g) / (4.0 * math.pi * denom * dr.sqrt(denom))
+        """The medium's single-scattering phase function per sr (HG or isotropic): the photon engine's
+        (:func:`mspsf.mc.sampling.phase_pdf`)."""
+        from mspsf.mc.sampling import phase_pdf
+
+        return phase_pdf(self.scene.medium.phase, cos_t)
 
     def reduce_pixels(self, value: Any, spp: int) -> np.ndarray:
         cam = self.scene.camera

@@ -66,10 +66,9 @@ class OrderImages:
         multiple scattering alone; ValueError outside 1 ... orders."""
         if not 1 <= first <= self.batch_images.shape[1]:
             raise ValueError(f"first = {first!r}; valid: 1 to {self.batch_images.shape[1]} (the orders)")
-        summed = self.batch_images[:, first - 1 :].sum(axis=1)
-        batches = len(summed)
-        stderr = summed.std(axis=0, ddof=1) / math.sqrt(batches)
-        return Reference(summed.mean(axis=0), stderr, self.spp, batches, -1, self.seconds)
+        return Reference.from_batches(
+            self.batch_images[:, first - 1 :].sum(axis=1), self.spp, -1, self.seconds
+        )
 
 
 class _Tracer:

@@ -182,6 +182,13 @@ class Reference:
     max_depth: int
     seconds: float
 
+    @classmethod
+    def from_batches(cls, images: np.ndarray, spp: int, max_depth: int, seconds: float) -> Reference:
+        """The mean and standard error over the first axis of ``images`` (batches x H x W)."""
+        batches = len(images)
+        stderr = images.std(axis=0, ddof=1) / np.sqrt(batches)
+        return cls(images.mean(axis=0), stderr, spp, batches, max_depth, seconds)
+
 
 def reference_cache() -> Path:
     """The folder of the cached volpath references: ``$MSPSF_STORE/render`` (default ``store/render``)."""
@@ -216,16 +223,13 @@ def reference(
     for b in range(batches):
         img = mi.render(mscene, spp=spp, seed=seed * 1000 + b)
         images.append(np.asarray(img, dtype=np.float64)[..., 0])
-    stack = np.stack(images)
-    mean = stack.mean(axis=0)
-    stderr = stack.std(axis=0, ddof=1) / np.sqrt(batches)
-    seconds = time.perf_counter() - t
+    result = Reference.from_batches(np.stack(images), spp, max_depth, time.perf_counter() - t)
     if cache:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(".tmp.npz")
-        np.savez(tmp, mean=mean, stderr=stderr, seconds=seconds)
+        np.savez(tmp, mean=result.mean, stderr=result.stderr, seconds=result.seconds)
         os.replace(tmp, path)
-    return Reference(mean, stderr, spp, batches, max_depth, seconds)
+    return result
 
 
 def multiple_reference(scene: RenderScene, spp: int, batches: int = 4, seed: int = 0) -> Reference:
@@ -246,6 +250,4 @@ def multiple_reference(scene: RenderScene, spp: int, batches: int = 4, seed: int
         if np.any(a - c < -1e-5 * max(float(a.max()), 1e-30)):
             raise RuntimeError("volpath full and max_depth = 2 did not follow the same paths")
         diffs.append(a - c)
-    stack = np.stack(diffs)
-    stderr = stack.std(axis=0, ddof=1) / np.sqrt(batches)
-    return Reference(stack.mean(axis=0), stderr, spp, batches, -1, time.perf_counter() - t)
+    return Reference.from_batches(np.stack(diffs), spp, -1, time.perf_counter() - t)

@@ -191,7 +191,8 @@ def seed_interval(
     for seed in range(4, 4 + args.ms_repeats):
         orders = forced_collision_orders(scene, args.ms_spp, args.ms_batches, orders=3, seed=seed)
         ref, scattered = orders.summed(2), orders.summed(1)
-        verdict = ms_verdict(image_metrics(computed.multiple, ref.mean, ref.stderr, mask), 1, args.ms_batches)
+        metrics = image_metrics(computed.multiple, ref.mean, ref.stderr, mask)
+        verdict = ms_verdict(metrics, args.ms_spp * args.ms_batches, args.ms_batches)
         whole = image_metrics(default.total, default.emission + scattered.mean, scattered.stderr, mask)
         runs.append((verdict["bias"], verdict["half_width_95"], whole["rel_rmse"]))
     biases, halves, rmses = np.array(runs).T

@@ -305,7 +305,7 @@ class Kernels:
     def phase_pdf(self, cos_t: Any) -> Any:
         """The medium's single-scattering phase function per sr (HG or isotropic): the photon engine's
         (:func:`mspsf.mc.sampling.phase_pdf`)."""
-        from mspsf.mc.sampling import phase_pdf
+        from mspsf.mc.sampling import phase_pdf  # here: it imports Dr.Jit, which this module loads lazily
 
         return phase_pdf(self.scene.medium.phase, cos_t)
 

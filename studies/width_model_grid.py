@@ -6,7 +6,7 @@ Media: HG g and scattering b (1/mm) at the tank's absorption (0.0003 /mm) and le
 sets: ``fit`` (a regular grid, log-spaced b 0.01-1 /mm times g 0.5-0.95), ``dense`` (a finer one for
 the core-FWHM model: 13 b times 10 g log-spaced in 1 - g) and ``held_out`` (``HELD_OUT`` media drawn
 uniformly in log b and in g with the seed ``HELD_OUT_SEED``, itself drawn at random). For each medium
-the solver (``GRID_DISCRETISATION``) gives the scattered fluence and the
+the solver (polar nodes ``grid_nodes``) gives the scattered fluence and the
 filtered event density on the Monte Carlo's 1 mm annuli to 500 mm and its 4 mm x bins around 30, 60,
 ..., 180 mm; the widths (smooth-core FWHM, rms radius, r50, r90) of the 12 mm window-averaged profiles
 are stored in ``studies/store/width_model/`` (gitignored), one ``.npz`` per medium, and skipped when
@@ -24,7 +24,12 @@ from pathlib import Path
 import numpy as np
 from transport_media import ABSORPTION, DX, LENGTH, MAX_ANGLE
 
-from mspsf.model.transport import SOLVER_REVISION, TransportDiscretisation, transport_tallies
+from mspsf.model.transport import (
+    SOLVER_REVISION,
+    TransportDiscretisation,
+    forward_peak_nodes,
+    transport_tallies,
+)
 from mspsf.scene import HenyeyGreenstein, Medium
 from mspsf.validate.radial import RADIAL_STATISTICS
 from mspsf.validate.radial_profiles import radial_profiles
@@ -41,9 +46,16 @@ DENSE_G = tuple(float(1.0 - v) for v in np.geomspace(0.5, 0.05, 10))
 HELD_OUT = 110
 HELD_OUT_SEED = 79284636
 """Drawn once from os.urandom (not chosen)."""
-GRID_DISCRETISATION = TransportDiscretisation(nodes=3)
-"""3 polar nodes per panel instead of the default 4 (2.4x cheaper); its widths against the default's:
-docs/transport.md (``--nodes 4`` recomputes a set with the default)."""
+GRID_NODES = 3
+"""Polar nodes per panel up to g = 0.9: 3 instead of the default 4 (2.4x cheaper); its widths against the
+default's: docs/transport.md (``--nodes 4`` recomputes a set with the default). Above g = 0.9 the
+solver's own choice (:func:`~mspsf.model.transport.forward_peak_nodes`: 5-8), since 3 nodes put the
+filtered events' core FWHM at b 0.0316, g 0.95 16 % above 8 nodes' (6.04 against 5.21 mm at 120 mm)."""
+
+
+def grid_nodes(g: float, nodes: int = GRID_NODES) -> int:
+    """Polar nodes per panel of the grid's solve of a medium of HG ``g`` (``nodes`` up to g = 0.9)."""
+    return max(nodes, forward_peak_nodes(g))
 
 
 def media(which: str) -> list[tuple[float, float]]:
@@ -69,11 +81,11 @@ def x_edges() -> np.ndarray:
     return edges[near]
 
 
-def widths(
-    b: float, g: float, disc: TransportDiscretisation = GRID_DISCRETISATION
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+def widths(b: float, g: float, nodes: int = GRID_NODES) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Widths (variable, statistic, distance) in mm of one medium, its scattered profiles and their
-    once-scattered parts (variable, distance, annulus), and the solve's seconds."""
+    once-scattered parts (variable, distance, annulus), and the solve's seconds (polar nodes:
+    :func:`grid_nodes`)."""
+    disc = TransportDiscretisation(nodes=grid_nodes(g, nodes))
     start = time.perf_counter()
     edges = x_edges()
     medium = Medium(ABSORPTION, b, HenyeyGreenstein(g))
@@ -92,14 +104,13 @@ def widths(
     return out, profiles, single, seconds
 
 
-def cache_path(b: float, g: float, nodes: int) -> Path:
-    """The cached solution of one medium, for this :data:`SOLVER_REVISION` (older ones are not read)."""
-    return CACHE / f"b{b:.6f}_g{g:.6f}_n{nodes}_r{SOLVER_REVISION}.npz"
+def cache_path(b: float, g: float, nodes: int = GRID_NODES) -> Path:
+    """The cached solution of one medium (polar nodes: :func:`grid_nodes`), for this
+    :data:`SOLVER_REVISION` (older ones are not read)."""
+    return CACHE / f"b{b:.6f}_g{g:.6f}_n{grid_nodes(g, nodes)}_r{SOLVER_REVISION}.npz"
 
 
-def load(
-    which: str, nodes: int = GRID_DISCRETISATION.nodes, field: str = "widths"
-) -> tuple[np.ndarray, np.ndarray]:
+def load(which: str, nodes: int = GRID_NODES, field: str = "widths") -> tuple[np.ndarray, np.ndarray]:
     """``(media (n, 2): b, g; values (n, ...))`` of the cached media of a set (those not computed yet
     left out): ``field`` ``widths`` (variable, statistic, distance), ``profiles`` or ``single``
     (variable, distance, annulus)."""
@@ -118,17 +129,16 @@ def main() -> int:
     parser.add_argument(
         "--sets", nargs="+", choices=("fit", "dense", "held_out"), default=["fit", "held_out"]
     )
-    parser.add_argument("--nodes", type=int, default=GRID_DISCRETISATION.nodes, help="polar nodes per panel")
+    parser.add_argument("--nodes", type=int, default=GRID_NODES, help="polar nodes per panel up to g = 0.9")
     parser.add_argument("--limit", type=int, default=None, help="at most this many media per set")
     args = parser.parse_args()
-    disc = TransportDiscretisation(nodes=args.nodes)
     CACHE.mkdir(parents=True, exist_ok=True)
     for which in args.sets:
         for b, g in media(which)[: args.limit]:
             path = cache_path(b, g, args.nodes)
             if path.exists():
                 continue
-            values, profiles, single, seconds = widths(b, g, disc)
+            values, profiles, single, seconds = widths(b, g, args.nodes)
             np.savez(path, widths=values, profiles=profiles, single=single, seconds=seconds)
             print(f"{which} b {b:.4f} g {g:.3f}: {seconds:.1f} s", flush=True)
     return 0

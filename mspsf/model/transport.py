@@ -46,6 +46,7 @@ __all__ = [
     "SlabBalance",
     "TransportDiscretisation",
     "TransportTallies",
+    "forward_peak_nodes",
     "slab_balance",
     "transport_tallies",
     "transport_transform",
@@ -70,6 +71,14 @@ def _modes_law(k: NDArray[np.float64], extinction: float) -> NDArray[np.int64]:
     """``ceil(4 + 8 log2(1 + k / c))``: the azimuthal modes frequency ``k`` (1/mm) needs (see
     :meth:`TransportDiscretisation.modes_at`)."""
     return np.ceil(4.0 + 8.0 * np.log2(1.0 + k / extinction)).astype(np.int64)
+
+
+def forward_peak_nodes(g: float) -> int:
+    """Polar nodes per panel that resolve an HG forward peak of mean cosine ``g``: ``ceil(0.4 / (1 - |g|))``
+    above |g| = 0.9 (8 at g = 0.95, where the peak, about (1 - g) rad wide, falls between 4 nodes per
+    12.5-degree panel), else 0 (no need beyond the default's)."""
+    g = abs(g)
+    return math.ceil(0.4 / (1.0 - g) - 1e-9) if g > 0.9 else 0
 
 
 @dataclass(frozen=True)
@@ -174,7 +183,7 @@ class TransportDiscretisation:
         Measured: docs/transport.md "Convergence", fifth and seventh passes.
         """
         g = abs(check_medium(medium).phase.mean_cosine)
-        nodes = 4 if g <= 0.9 else math.ceil(0.4 / (1.0 - g) - 1e-9)
+        nodes = max(cls.nodes, forward_peak_nodes(g))
         b, c = medium.scattering, medium.extinction
         core_modes = int(_modes_law(np.array([CORE_FREQUENCY]), c)[0])
         modes = min(MAX_CHOSEN_MODES, max(cls.modes, core_modes))

@@ -20,7 +20,7 @@ import pytest
 
 from mspsf.model import core_profile
 from mspsf.model import width_model as wm
-from mspsf.model.transport import TransportDiscretisation, transport_tallies
+from mspsf.model.transport import TransportDiscretisation, forward_peak_nodes, transport_tallies
 from mspsf.scene import HenyeyGreenstein, Medium
 from mspsf.validate.core_width import QUANTITIES as CORE_QUANTITIES
 from mspsf.validate.core_width import core_fwhm
@@ -40,7 +40,8 @@ def _transport_widths(b: float, g: float) -> dict[str, np.ndarray]:
     edges = np.arange(0.0, 185.0, 4.0)  # the Monte Carlo's x bins; those within 8 mm of a distance
     x_edges = edges[np.any(np.abs(edges[:, None] - DISTANCES[None, :]) <= 8.0, axis=1)]
     medium = Medium(0.0003, b, HenyeyGreenstein(g))
-    t = transport_tallies(medium, 184.0, R_EDGES, x_edges, math.radians(5.0), TransportDiscretisation())
+    disc = TransportDiscretisation(nodes=max(TransportDiscretisation.nodes, forward_peak_nodes(g)))
+    t = transport_tallies(medium, 184.0, R_EDGES, x_edges, math.radians(5.0), disc)
     centres = 0.5 * (x_edges[1:] + x_edges[:-1])
     out = {}
     for name, tally in (("fluence", t.radial_fluence), ("events", t.radial_slice)):
@@ -57,13 +58,15 @@ def transport_widths() -> list[dict[str, np.ndarray]]:
     return [_transport_widths(b, g) for b, g in HELD_OUT]
 
 
-def _core_errors(widths: list[dict[str, np.ndarray]]) -> dict[str, float]:
+def _core_errors(
+    widths: list[dict[str, np.ndarray]], media: tuple[tuple[float, float], ...] = HELD_OUT
+) -> dict[str, float]:
     """Largest relative error of the core-FWHM model per quantity where the solver resolves a core;
     inf where the model finds none there."""
     out = {}
     for quantity in CORE_QUANTITIES:
         errors = []
-        for (b, g), w in zip(HELD_OUT, widths, strict=True):
+        for (b, g), w in zip(media, widths, strict=True):
             model = np.array([core_fwhm(quantity, b, g, x) for x in DISTANCES])
             resolved = np.isfinite(w[quantity])
             errors.append(np.nan_to_num(np.abs(model[resolved] / w[quantity][resolved] - 1.0), nan=np.inf))
@@ -104,6 +107,21 @@ def test_core_fwhm_model_within_5_percent_of_transport_at_held_out_media(transpo
     """Measured largest errors: fluence 1.6 % (first medium, 30 mm), events 1.3 % (first medium, 60 mm);
     over the 110 held-out media 639/639 and 488/493 resolved FWHMs within 5 % (docs/transport.md)."""
     errors = _core_errors(transport_widths)
+    assert all(e <= 0.05 for e in errors.values()), errors
+
+
+FORWARD_CORNER = (0.0140, 0.9124)
+"""A held-out medium of the draw (its 4 digits) where the table's corner matters: b < 0.02 /mm, g > 0.9,
+narrow cores of 5-21 mm from 90 mm on."""
+
+
+@pytest.mark.slow
+def test_core_fwhm_model_holds_in_the_forward_corner() -> None:
+    """The solver with the polar nodes the forward peak needs (5 per panel at g 0.91; about 20 s).
+    Measured largest errors: fluence 2.5 % (150 mm), events 0.6 % (180 mm). The table built with 3 polar
+    nodes per panel everywhere (before 2026-12-25) gave +32.6 % for the events' 6.1 mm core at 180 mm and
+    fails here."""
+    errors = _core_errors([_transport_widths(*FORWARD_CORNER)], (FORWARD_CORNER,))
     assert all(e <= 0.05 for e in errors.values()), errors
 
 

@@ -4,7 +4,7 @@
 
 Media: HG g and scattering b (1/mm) at the tank's absorption (0.0003 /mm) and length (184 mm), in three
 sets: ``fit`` (a regular grid, log-spaced b 0.01-1 /mm times g 0.5-0.95), ``dense`` (a finer one for
-the core-FWHM model: 13 b times 10 g log-spaced in 1 - g) and ``held_out`` (``HELD_OUT`` media drawn
+the core-FWHM model: 25 b times 10 g log-spaced in 1 - g) and ``held_out`` (``HELD_OUT`` media drawn
 uniformly in log b and in g with the seed ``HELD_OUT_SEED``, itself drawn at random). For each medium
 the solver (polar nodes ``grid_nodes``) gives the scattered fluence and the
 filtered event density on the Monte Carlo's 1 mm annuli to 500 mm and its 4 mm x bins around 30, 60,
@@ -41,7 +41,7 @@ VARIABLES = ("radial_fluence", "radial_slice")
 R_EDGES = np.arange(0.0, 501.0)
 FIT_B = tuple(float(b) for b in np.geomspace(0.01, 1.0, 7))
 FIT_G = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
-DENSE_B = tuple(float(b) for b in np.geomspace(0.01, 1.0, 13))
+DENSE_B = tuple(float(b) for b in np.geomspace(0.01, 1.0, 25))
 DENSE_G = tuple(float(1.0 - v) for v in np.geomspace(0.5, 0.05, 10))
 HELD_OUT = 110
 HELD_OUT_SEED = 79284636

@@ -13,10 +13,10 @@ distance (three 4 mm bins), per launched photon (fluence 1/mm^2, events 1/mm^3):
   about 0.1 s);
 * ``halo``: ``ln halo`` of the transport solution (:mod:`mspsf.model.transport`, 3 polar nodes per
   panel up to g = 0.9 and the forward peak's 5-8 above: ``studies/width_model_grid.py``'s
-  ``grid_nodes``) tabulated at :data:`R_TABLE` on a grid of media and distances (13 b log-spaced over
+  ``grid_nodes``) tabulated at :data:`R_TABLE` on a grid of media and distances (25 b log-spaced over
   0.01-1 /mm x 10 g log-spaced in 1 - g over 0.5-0.95 x x = 30, 60, ..., 180 mm: the ``dense`` set of
   ``studies/width_model_grid.py``), stored in ``core_halo_table.npz`` beside this module
-  (:data:`TABLE_FILE`, 0.3 MB), and interpolated monotonically (PCHIP) in (ln b, ln(1 - g), ln x),
+  (:data:`TABLE_FILE`, 0.65 MB), and interpolated monotonically (PCHIP) in (ln b, ln(1 - g), ln x),
   then linearly in ln r. (On the rms model's 7 x 6 grid the interpolation in the medium left FWHMs up
   to 20 % off.)
 

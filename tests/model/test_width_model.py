@@ -86,15 +86,15 @@ def _errors(widths: list[dict[str, np.ndarray]]) -> dict[str, float]:
 
 
 def test_model_within_5_percent_of_transport_at_held_out_media(transport_widths) -> None:
-    """Measured largest errors: fluence 1.6 %, events 2.8 % (both at the first medium, 30 mm); over the
-    110 held-out media of the fit study 2.3 % and 3.95 % (docs/transport.md)."""
+    """Measured largest errors: fluence 1.6 %, events 2.7 % (both at the first medium, 30 mm); over the
+    110 held-out media of the fit study 2.2 % and 4.0 % (docs/transport.md)."""
     errors = _errors(transport_widths)
     assert all(e <= 0.05 for e in errors.values()), errors
 
 
 def test_a_wrong_coefficient_fails(transport_widths, monkeypatch) -> None:
     """The fluence's constant term raised by ln 1.06 and the events' table 6 % too high are caught
-    (largest errors then 7.7 % and 9.0 %)."""
+    (largest errors then 7.7 % and 8.9 %)."""
     wrong = list(wm.FLUENCE_COEFFICIENTS)
     wrong[0] += math.log(1.06)
     monkeypatch.setattr(wm, "FLUENCE_COEFFICIENTS", tuple(wrong))
@@ -104,8 +104,8 @@ def test_a_wrong_coefficient_fails(transport_widths, monkeypatch) -> None:
 
 
 def test_core_fwhm_model_within_5_percent_of_transport_at_held_out_media(transport_widths) -> None:
-    """Measured largest errors: fluence 1.6 % (first medium, 30 mm), events 1.3 % (first medium, 60 mm);
-    over the 110 held-out media 639/639 and 488/493 resolved FWHMs within 5 % (docs/transport.md)."""
+    """Measured largest errors: fluence 0.2 %, events 0.6 %; over the 110 held-out media 642/642 and
+    489/491 resolved FWHMs within 5 % (docs/transport.md)."""
     errors = _core_errors(transport_widths)
     assert all(e <= 0.05 for e in errors.values()), errors
 
@@ -118,15 +118,14 @@ narrow cores of 5-21 mm from 90 mm on."""
 @pytest.mark.slow
 def test_core_fwhm_model_holds_in_the_forward_corner() -> None:
     """The solver with the polar nodes the forward peak needs (5 per panel at g 0.91; about 20 s).
-    Measured largest errors: fluence 2.5 % (150 mm), events 0.6 % (180 mm). The table built with 3 polar
-    nodes per panel everywhere (before 2026-12-25) gave +32.6 % for the events' 6.1 mm core at 180 mm and
-    fails here."""
+    Measured largest errors: fluence 0.7 %, events 0.6 %. The table built with 3 polar nodes per panel
+    everywhere (before 2026-12-25) gave +32.7 % for the events' 6.1 mm core at 180 mm and fails here."""
     errors = _core_errors([_transport_widths(*FORWARD_CORNER)], (FORWARD_CORNER,))
     assert all(e <= 0.05 for e in errors.values()), errors
 
 
 def test_a_wider_halo_fails_the_core_fwhm_model(transport_widths, monkeypatch) -> None:
-    """The tabulated halo stretched by 6 % in r is caught (largest errors then 6.5 % and 11.5 %)."""
+    """The tabulated halo stretched by 6 % in r is caught (largest errors then 8.7 % and 10.9 %)."""
     monkeypatch.setattr(core_profile, "R_TABLE", 1.06 * core_profile.R_TABLE)
     errors = _core_errors(transport_widths)
     assert all(e > 0.05 for e in errors.values()), errors

@@ -25,7 +25,17 @@ import argparse
 
 import numpy as np
 from width_model_fit import against_mc
-from width_model_grid import DENSE_B, DENSE_G, DISTANCES, FIT_B, FIT_G, R_EDGES, STATISTICS, load
+from width_model_grid import (
+    DENSE_B,
+    DENSE_G,
+    DISTANCES,
+    FIT_B,
+    FIT_G,
+    HELD_OUT_SEEDS,
+    R_EDGES,
+    STATISTICS,
+    load,
+)
 
 from mspsf.model.core_profile import TABLE_FILE, halo_values, profile_from_halo
 from mspsf.validate.core_width import QUANTITIES, core_fwhm
@@ -74,6 +84,9 @@ def main() -> int:
     parser.add_argument("--mc", action="store_true", help="also against the cross-check's Monte Carlo")
     parser.add_argument("--photons", type=float, default=1e7, help="the Monte Carlo's photons (--mc)")
     parser.add_argument("--table-set", choices=tuple(GRIDS), default="dense", help="the table's media")
+    parser.add_argument(
+        "--held-out", choices=tuple(HELD_OUT_SEEDS), default="held_out", help="the held-out draw checked"
+    )
     args = parser.parse_args()
     fit_b, fit_g = GRIDS[args.table_set]
     fit_media, fit_profiles = load(args.table_set, field="profiles")
@@ -101,7 +114,7 @@ def main() -> int:
             ln_halo=np.moveaxis(grid, 3, 2)[:, ::-1].astype(np.float32),
         )
         print(f"wrote {TABLE_FILE}")
-    held_media, held_widths = load("held_out")
+    held_media, held_widths = load(args.held_out)
     if held_media.size and TABLE_FILE.exists():
         model = np.array(
             [core_fwhm(q, b, g, x) for b, g in held_media for q in QUANTITIES for x in DISTANCES]

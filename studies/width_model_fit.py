@@ -5,9 +5,10 @@
 1. Fits the fluence's rms coefficients on the ``fit`` media of ``studies/width_model_grid.py`` (run it
    first), takes the events' rms table from them, and prints both as Python literals for
    :mod:`mspsf.model.width_model`.
-2. Checks the model so made (not the module's literals) on the ``held_out`` media: the largest
-   relative error and how many widths lie within 5 %, per quantity; and the same for the core FWHMs
-   with response surfaces of degree 4 and 5 and with the table (all fail).
+2. Checks the model so made (not the module's literals) on the ``held_out`` media (``--held-out
+   held_out_2``: the second draw): the largest relative error and how many widths lie within 5 %, per
+   quantity; and the same for the core FWHMs with response surfaces of degree 4 and 5 and with the
+   table (all fail).
 3. ``--mc``: against the Monte Carlo's resolved widths of the cross-check media
    (``studies/transport_media.py``, ``--photons``, default 1e8, from the store): each width within its
    95 % jackknife interval widened by 5 % (``[0.95 low, 1.05 high]``).
@@ -27,7 +28,7 @@ from collections.abc import Callable
 
 import numpy as np
 from scipy.interpolate import RegularGridInterpolator
-from width_model_grid import DISTANCES, STATISTICS, load
+from width_model_grid import DISTANCES, HELD_OUT_SEEDS, STATISTICS, load
 
 from mspsf.model import width_model as wm
 from mspsf.model.width_model import fit_coefficients, width_model
@@ -61,11 +62,11 @@ def report(label: str, name: str, b, g, x, rel) -> None:
     )
 
 
-def fit_all() -> None:
+def fit_all(held_out: str = "held_out") -> None:
     """The fluence's coefficients and the events' table from the fit set; the fit and held-out errors;
     the FWHMs' failed attempts; prints the literals for mspsf.model.width_model."""
     fit_media, fit_widths = load("fit")
-    held_media, held_widths = load("held_out")
+    held_media, held_widths = load(held_out)
     print(
         f"fit set: {fit_media.shape[0]} media; held-out: {held_media.shape[0]} media; distances {DISTANCES}"
     )
@@ -193,8 +194,11 @@ def main() -> int:
     parser.add_argument("--mc", action="store_true", help="also against the cross-check's Monte Carlo")
     parser.add_argument("--photons", type=float, default=1e8, help="the Monte Carlo's photons (--mc)")
     parser.add_argument("--paper", action="store_true", help="also refit the paper's s0 and k")
+    parser.add_argument(
+        "--held-out", choices=tuple(HELD_OUT_SEEDS), default="held_out", help="the held-out draw checked"
+    )
     args = parser.parse_args()
-    fit_all()
+    fit_all(args.held_out)
     if args.mc:
         variables = ("radial_fluence", "radial_slice")
         against_mc(

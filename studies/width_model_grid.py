@@ -2,16 +2,16 @@
 
     OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python studies/width_model_grid.py
 
-Media: HG g and scattering b (1/mm) at the tank's absorption (0.0003 /mm) and length (184 mm), in three
-sets: ``fit`` (a regular grid, log-spaced b 0.01-1 /mm times g 0.5-0.95), ``dense`` (a finer one for
-the core-FWHM model: 25 b times 10 g log-spaced in 1 - g) and ``held_out`` (``HELD_OUT`` media drawn
-uniformly in log b and in g with the seed ``HELD_OUT_SEED``, itself drawn at random). For each medium
-the solver (polar nodes ``grid_nodes``) gives the scattered fluence and the
-filtered event density on the Monte Carlo's 1 mm annuli to 500 mm and its 4 mm x bins around 30, 60,
-..., 180 mm; the widths (smooth-core FWHM, rms radius, r50, r90) of the 12 mm window-averaged profiles
-are stored in ``studies/store/width_model/`` (gitignored), one ``.npz`` per medium, and skipped when
-present, beside the profiles themselves (``profiles``: scattered, ``single``: its exact once-scattered
-part; (variable, distance, annulus), for the core-FWHM model). Lengths in mm.
+Media: HG g and scattering b (1/mm) at the tank's absorption (0.0003 /mm) and length (184 mm), in four
+sets: ``fit`` (a regular grid, log-spaced b 0.01-1 /mm times g 0.5-0.95), ``dense`` (a finer one for the
+core-FWHM model: 25 b times 10 g log-spaced in 1 - g), ``held_out`` and ``held_out_2`` (``HELD_OUT``
+media each, drawn uniformly in log b and in g with the seeds ``HELD_OUT_SEEDS``, themselves drawn at
+random). For each medium the solver (polar nodes ``grid_nodes``) gives the scattered fluence and the
+filtered event density on the Monte Carlo's 1 mm annuli to 500 mm and its 4 mm x bins around 30, 60, ...,
+180 mm; the widths (smooth-core FWHM, rms radius, r50, r90) of the 12 mm window-averaged profiles are
+stored in ``studies/store/width_model/`` (gitignored), one ``.npz`` per medium, and skipped when present,
+beside the profiles themselves (``profiles``: scattered, ``single``: its exact once-scattered part;
+(variable, distance, annulus), for the core-FWHM model). Lengths in mm.
 """
 
 from __future__ import annotations
@@ -44,8 +44,10 @@ FIT_G = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
 DENSE_B = tuple(float(b) for b in np.geomspace(0.01, 1.0, 25))
 DENSE_G = tuple(float(1.0 - v) for v in np.geomspace(0.5, 0.05, 10))
 HELD_OUT = 110
-HELD_OUT_SEED = 79284636
-"""Drawn once from os.urandom (not chosen)."""
+HELD_OUT_SEEDS = {"held_out": 79284636, "held_out_2": 613352715}
+"""Each drawn once from os.urandom (not chosen); the second after the core-FWHM table was last refined
+(its 25 b), whose choice had seen the first draw's misses."""
+SETS = ("fit", "dense", *HELD_OUT_SEEDS)
 GRID_NODES = 3
 """Polar nodes per panel up to g = 0.9: 3 instead of the default 4 (2.4x cheaper); its widths against the
 default's: docs/transport.md (``--nodes 4`` recomputes a set with the default). Above g = 0.9 the
@@ -59,17 +61,17 @@ def grid_nodes(g: float, nodes: int = GRID_NODES) -> int:
 
 
 def media(which: str) -> list[tuple[float, float]]:
-    """(b in 1/mm, g) of the ``fit`` or ``dense`` grid or of the ``held_out`` draw."""
+    """(b in 1/mm, g) of the ``fit`` or ``dense`` grid or of a held-out draw (:data:`HELD_OUT_SEEDS`)."""
     if which == "fit":
         return [(b, g) for b in FIT_B for g in FIT_G]
     if which == "dense":
         return [(b, g) for b in DENSE_B for g in DENSE_G]
-    if which == "held_out":
-        rng = np.random.default_rng(HELD_OUT_SEED)
+    if which in HELD_OUT_SEEDS:
+        rng = np.random.default_rng(HELD_OUT_SEEDS[which])
         b = np.exp(rng.uniform(math.log(0.01), math.log(1.0), HELD_OUT))
         g = rng.uniform(0.5, 0.95, HELD_OUT)
         return [(float(bb), float(gg)) for bb, gg in zip(b, g, strict=True)]
-    raise ValueError(f"which = {which!r} is not valid; valid: 'fit', 'dense', 'held_out'")
+    raise ValueError(f"which = {which!r} is not valid; valid: {', '.join(SETS)}")
 
 
 def x_edges() -> np.ndarray:
@@ -126,9 +128,7 @@ def load(which: str, nodes: int = GRID_NODES, field: str = "widths") -> tuple[np
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--sets", nargs="+", choices=("fit", "dense", "held_out"), default=["fit", "held_out"]
-    )
+    parser.add_argument("--sets", nargs="+", choices=SETS, default=["fit", "held_out"])
     parser.add_argument("--nodes", type=int, default=GRID_NODES, help="polar nodes per panel up to g = 0.9")
     parser.add_argument("--limit", type=int, default=None, help="at most this many media per set")
     args = parser.parse_args()

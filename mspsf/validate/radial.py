@@ -47,6 +47,10 @@ PEAK_CHANGE = 0.01
 """Relative peak change of the conditioning check (1 %)."""
 _NODES, _NODE_WEIGHTS = np.polynomial.legendre.leggauss(4)
 _MAX_WINDOW_ITERATIONS = 50
+"""Refits with :func:`_relaxed`'s accelerated steps ..."""
+_MAX_PLAIN_ITERATIONS = 400
+"""... then refits with plain steps (the new window as it comes), where the accelerated ones went round
+in a cycle (seen: a transport profile's fluence at b 0.01, g 0.53, 60 mm, nine steps long)."""
 _WINDOW_TOLERANCE = 1e-5
 """The window's ends have settled when neither moves by more than this fraction of its outer radius."""
 
@@ -333,7 +337,7 @@ def _fit_core(
     need = degree + 3
     theta = None
     last_step = None
-    for _ in range(_MAX_WINDOW_ITERATIONS):
+    for iteration in range(_MAX_WINDOW_ITERATIONS + _MAX_PLAIN_ITERATIONS):
         share = _window_share(edges, inner, outer)
         if np.count_nonzero(share) < need:
             return SmoothCoreFit(
@@ -359,13 +363,15 @@ def _fit_core(
             inner, outer = new_inner, new_outer
             break
         raw = step
-        if last_step is not None:
+        if last_step is not None and iteration < _MAX_WINDOW_ITERATIONS:
             step = tuple(_relaxed(now, before) for now, before in zip(step, last_step, strict=True))
         inner, outer = inner + step[0], outer + step[1]
         last_step = raw
     else:
         return SmoothCoreFit(
-            math.nan, math.nan, reason=f"core window did not settle in {_MAX_WINDOW_ITERATIONS} refits"
+            math.nan,
+            math.nan,
+            reason=f"core window did not settle in {_MAX_WINDOW_ITERATIONS + _MAX_PLAIN_ITERATIONS} refits",
         )
     window = (float(inner), float(outer))
     coefficients = tuple(float(c) for c in theta[1:])

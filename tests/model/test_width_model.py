@@ -24,7 +24,7 @@ from mspsf.model.transport import TransportDiscretisation, forward_peak_nodes, t
 from mspsf.scene import HenyeyGreenstein, Medium
 from mspsf.validate.core_width import QUANTITIES as CORE_QUANTITIES
 from mspsf.validate.core_width import core_fwhm
-from mspsf.validate.radial import RADIAL_STATISTICS
+from mspsf.validate.radial import INNER_FRACTION, RADIAL_STATISTICS, fit_smooth_core
 from mspsf.validate.radial_profiles import radial_profiles
 
 DISTANCES = np.array([30.0, 60.0, 90.0, 120.0, 150.0, 180.0])
@@ -129,6 +129,19 @@ def test_a_wider_halo_fails_the_core_fwhm_model(transport_widths, monkeypatch) -
     monkeypatch.setattr(core_profile, "R_TABLE", 1.06 * core_profile.R_TABLE)
     errors = _core_errors(transport_widths)
     assert all(e > 0.05 for e in errors.values()), errors
+
+
+def test_core_fit_settles_where_its_accelerated_window_steps_cycle() -> None:
+    """The modelled fluence profile at b 0.010026, g 0.5321, 60 mm (a medium of the second held-out draw):
+    the window's accelerated steps went round a cycle of nine and the fit failed ("did not settle in 50
+    refits"), so the model had no core FWHM there; with plain steps after them it settles in 65 refits
+    on 25.585 mm, within 0.01 % of the transport solution's 25.583 mm for that medium (the 3-node grid
+    solve of ``studies/width_model_grid.py``), at the window's own fixed point."""
+    profile = core_profile.model_profile("radial_fluence", 0.010026013, 0.53210133, 60.0)
+    fit = fit_smooth_core(R_EDGES, profile)
+    assert fit.ok, fit.reason
+    assert fit.window[0] == pytest.approx(INNER_FRACTION * fit.r_half, rel=1e-4)
+    assert 2.0 * fit.r_half == pytest.approx(25.583, rel=1e-3)
 
 
 def test_fit_reproduces_an_analytic_surface() -> None:

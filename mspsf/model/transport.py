@@ -76,7 +76,9 @@ def _modes_law(k: NDArray[np.float64], extinction: float) -> NDArray[np.int64]:
 def forward_peak_nodes(g: float) -> int:
     """Polar nodes per panel that resolve an HG forward peak of mean cosine ``g``: ``ceil(0.4 / (1 - |g|))``
     above |g| = 0.9 (8 at g = 0.95, where the peak, about (1 - g) rad wide, falls between 4 nodes per
-    12.5-degree panel), else 0 (no need beyond the default's)."""
+    12.5-degree panel), else 0 (no need beyond the default's); ValueError unless -1 < g < 1."""
+    if not -1.0 < g < 1.0:
+        raise ValueError(f"g = {g!r} is not valid; expected -1 < g < 1")
     g = abs(g)
     return math.ceil(0.4 / (1.0 - g) - 1e-9) if g > 0.9 else 0
 

@@ -21,10 +21,10 @@ left out):
 
 Domain: b 0.01-1 /mm, g 0.5-0.95, x 30-180 mm (:data:`DOMAIN`; outside it the model raises). Both were
 fitted to the transport solution (:mod:`mspsf.model.transport`, revision 3; 3 polar nodes per panel up
-to g = 0.9, the forward peak's 8 at g = 0.95) on a grid of 42 media and checked on 110 held-out media
-drawn at random (``studies/width_model_fit.py``; the errors are in docs/transport.md). They hold only
-for the tank's absorption, length and filter. The core FWHMs are not surfaces or tables of widths
-(neither holds them within 5 %): their model applies the statistic to a modelled profile
+to g = 0.9, the forward peak's 8 at g = 0.95) on a grid of 42 media and checked on two draws of 110
+held-out media drawn at random (``studies/width_model_fit.py``; the errors are in docs/transport.md).
+They hold only for the tank's absorption, length and filter. The core FWHMs are not surfaces or tables
+of widths (neither holds them within 5 %): their model applies the statistic to a modelled profile
 (:mod:`mspsf.model.core_profile`, :mod:`mspsf.validate.core_width`).
 Lengths in mm, coefficients in 1/mm.
 """

@@ -342,6 +342,16 @@ def test_for_medium_raises_the_orders_only_in_forward_and_thin_media() -> None:
     assert np.allclose(degrees[:6], [0.0, 2.5, 5.0, 10.0, 15.0, 27.5])
 
 
+def test_forward_peak_nodes_follow_the_peak_above_g_0_9() -> None:
+    """``ceil(0.4 / (1 - |g|))`` above |g| = 0.9 (the width model's grid and ``for_medium`` use it), none
+    at or below; a g outside (-1, 1) is refused."""
+    nodes = transport.forward_peak_nodes
+    assert [nodes(g) for g in (0.5, 0.9, 0.917, 0.935, 0.95, -0.95)] == [0, 0, 5, 7, 8, 8]
+    for g in (1.0, -1.0, math.nan):
+        with pytest.raises(ValueError, match="g ="):
+            nodes(g)
+
+
 NARROW_MEDIUM = Medium(0.0003, 0.05, HenyeyGreenstein(0.9))
 OLD_NARROW = replace(TransportDiscretisation.for_medium(NARROW_MEDIUM), modes=24, axis_split=2)
 """The fifth pass's choice at b = 0.05 /mm, g = 0.9 (24 modes, 8 nodes on the cone)."""

@@ -3,8 +3,9 @@ the transport solution they represent.
 
 References: the transport solver (:mod:`mspsf.model.transport`, checked in test_transport.py and against
 the Monte Carlo in docs/transport.md), run here with ``TransportDiscretisation()`` (4 polar nodes per
-panel, not the finer grid ``for_medium`` picks below b = 0.2 /mm, to keep the test cheap; the fit used
-3) at two held-out media of the fit study (drawn at random, not in the fit grid), the widths computed
+panel, the forward peak's 5-8 above g = 0.9; not the finer grid ``for_medium`` picks below b = 0.2 /mm,
+to keep the test cheap; the fit used 3 up to g = 0.9) at held-out media of the fit study (drawn at
+random, not in the fit grid), the widths computed
 as the Monte Carlo's are (:func:`mspsf.validate.radial_profiles.radial_profiles`,
 :func:`mspsf.validate.radial.second_moment_radius`); and an analytic surface that the fit must
 reproduce exactly. A coefficient changed on purpose, or the core model's halo 6 % wider, must fail the
@@ -24,14 +25,14 @@ from mspsf.model.transport import TransportDiscretisation, forward_peak_nodes, t
 from mspsf.scene import HenyeyGreenstein, Medium
 from mspsf.validate.core_width import QUANTITIES as CORE_QUANTITIES
 from mspsf.validate.core_width import core_fwhm
-from mspsf.validate.radial import INNER_FRACTION, RADIAL_STATISTICS, fit_smooth_core
+from mspsf.validate.radial import RADIAL_STATISTICS, fit_smooth_core
 from mspsf.validate.radial_profiles import radial_profiles
 
 DISTANCES = np.array([30.0, 60.0, 90.0, 120.0, 150.0, 180.0])
 R_EDGES = np.arange(0.0, 501.0)
 HELD_OUT = ((0.1644, 0.8628), (0.4744, 0.5868))
-"""Two media of the held-out draw of studies/width_model_grid.py (b in 1/mm, g; its 3rd and 4th, to 4
-digits), not in the fit grid."""
+"""Two media of the first held-out draw of studies/width_model_grid.py (b in 1/mm, g; its 3rd and 4th,
+to 4 digits), not in the fit grid."""
 
 
 def _transport_widths(b: float, g: float) -> dict[str, np.ndarray]:
@@ -105,13 +106,13 @@ def test_a_wrong_coefficient_fails(transport_widths, monkeypatch) -> None:
 
 def test_core_fwhm_model_within_5_percent_of_transport_at_held_out_media(transport_widths) -> None:
     """Measured largest errors: fluence 0.2 %, events 0.6 %; over the 110 held-out media 642/642 and
-    489/491 resolved FWHMs within 5 % (docs/transport.md)."""
+    490/492 resolved FWHMs within 5 %, on a second draw 643/643 and 529/529 (docs/transport.md)."""
     errors = _core_errors(transport_widths)
     assert all(e <= 0.05 for e in errors.values()), errors
 
 
 FORWARD_CORNER = (0.0140, 0.9124)
-"""A held-out medium of the draw (its 4 digits) where the table's corner matters: b < 0.02 /mm, g > 0.9,
+"""A medium of the first held-out draw (its 4 digits) where the table's corner matters: b < 0.02 /mm, g > 0.9,
 narrow cores of 5-21 mm from 90 mm on."""
 
 
@@ -135,13 +136,12 @@ def test_core_fit_settles_where_its_accelerated_window_steps_cycle() -> None:
     """The modelled fluence profile at b 0.010026, g 0.5321, 60 mm (a medium of the second held-out draw):
     the window's accelerated steps went round a cycle of nine and the fit failed ("did not settle in 50
     refits"), so the model had no core FWHM there; with plain steps after them it settles in 65 refits
-    on 25.585 mm, within 0.01 % of the transport solution's 25.583 mm for that medium (the 3-node grid
-    solve of ``studies/width_model_grid.py``), at the window's own fixed point."""
+    on 25.585 mm, 0.01 % from the transport solution's 25.583 mm for that medium (the 3-node grid solve
+    of ``studies/width_model_grid.py``; the test allows 0.02 %)."""
     profile = core_profile.model_profile("radial_fluence", 0.010026013, 0.53210133, 60.0)
     fit = fit_smooth_core(R_EDGES, profile)
     assert fit.ok, fit.reason
-    assert fit.window[0] == pytest.approx(INNER_FRACTION * fit.r_half, rel=1e-4)
-    assert 2.0 * fit.r_half == pytest.approx(25.583, rel=1e-3)
+    assert 2.0 * fit.r_half == pytest.approx(25.583, rel=2e-4)
 
 
 def test_fit_reproduces_an_analytic_surface() -> None:

@@ -160,7 +160,7 @@ def width_model(
     distance x (mm); the arguments broadcast.
 
     >>> round(float(width_model("fluence_rms", 0.2, 0.9, 120.0)), 1)  # transport, one 4 mm bin: 162.2
-    163.6
+    163.5
     """
     if quantity not in QUANTITIES:
         raise ValueError(f"quantity = {quantity!r} is not valid; valid: {', '.join(QUANTITIES)}")

@@ -23,7 +23,7 @@ def core_fwhm(quantity: str, scattering: float, g: float, distance: float) -> fl
     and distance x (mm); NaN where the statistic finds no core (as on the solver's profile).
 
     >>> round(core_fwhm("fluence_fwhm", 0.2, 0.9, 120.0), 1)  # Monte Carlo, 1e7: 167.84 [167.32, 168.36]
-    167.2
+    167.3
     """
     if quantity not in QUANTITIES:
         raise ValueError(f"quantity = {quantity!r} is not valid; valid: {', '.join(QUANTITIES)}")

@@ -6,7 +6,8 @@ For each medium of :mod:`transport_media` and the width model's corners (:data:`
 (smooth-core FWHM, rms radius, r50, r90) of the scattered fluence and of the filtered event density at
 30-180 mm are computed with a base :class:`~mspsf.model.transport.TransportDiscretisation` (the
 default, or with ``--chosen`` the one chosen from the medium, ``TransportDiscretisation.for_medium``)
-and with each of its orders doubled alone (polar nodes, azimuthal modes, frequencies per decade, the
+and with each of its orders doubled alone (polar nodes, azimuthal modes (the cap and the law's modes at
+every frequency: ``law_scale``), frequencies per decade, the
 highest frequency k_max, x nodes per bin, the panels next to the axis (``axis``: twice ``axis_split``,
 the polar nodes doubled there only); ``--orders``), and with all doubled; the table prints the
 largest relative change of each statistic over the distances, and the solve times. Lengths in mm.
@@ -71,7 +72,7 @@ def doubled(
     """``base`` with each of ``orders`` doubled alone (and with all of them, if ``every``), by label."""
     variants = {
         "nodes x2": dataclasses.replace(base, nodes=2 * base.nodes),
-        "modes x2": dataclasses.replace(base, modes=2 * base.modes),
+        "modes x2": dataclasses.replace(base, modes=2 * base.modes, law_scale=2 * base.law_scale),
         "k x2": dataclasses.replace(
             base,
             k_per_decade=2 * base.k_per_decade,

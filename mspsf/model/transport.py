@@ -67,10 +67,10 @@ MAX_CHOSEN_MODES = 48
 count measured to converge: 36 -> 48 moved every width at b 0.05 /mm, g 0.9 by at most 0.013 %)."""
 
 
-def _modes_law(k: NDArray[np.float64], extinction: float) -> NDArray[np.int64]:
-    """``ceil(4 + 8 log2(1 + k / c))``: the azimuthal modes frequency ``k`` (1/mm) needs (see
+def _modes_law(k: NDArray[np.float64], extinction: float, scale: int = 1) -> NDArray[np.int64]:
+    """``ceil(scale (4 + 8 log2(1 + k / c)))``: the azimuthal modes frequency ``k`` (1/mm) needs (see
     :meth:`TransportDiscretisation.modes_at`)."""
-    return np.ceil(4.0 + 8.0 * np.log2(1.0 + k / extinction)).astype(np.int64)
+    return np.ceil(scale * (4.0 + 8.0 * np.log2(1.0 + k / extinction))).astype(np.int64)
 
 
 def forward_peak_nodes(g: float) -> int:
@@ -121,6 +121,9 @@ class TransportDiscretisation:
         Trapezoid intervals of the azimuthal kernel integral (default 720).
     adaptive_modes : bool
         Solve frequency k with only ``modes_at(k, c)`` modes (default True; see :meth:`modes_at`).
+    law_scale : int
+        The modes of :meth:`modes_at`'s law multiplied by this (default 1; 2 doubles the modes at every
+        frequency where ``modes`` does not cap them: the convergence study's doubling, with ``modes``).
     axis_split : int
         The cone and the polar panel after it each cut into this many equal panels (default 1; see
         :func:`polar_panels` and :meth:`for_medium`).
@@ -138,15 +141,17 @@ class TransportDiscretisation:
     psi_points: int = 720
     adaptive_modes: bool = True
     axis_split: int = 1
+    law_scale: int = 1
 
     def __post_init__(self) -> None:
         for name, low, high in (
             ("nodes", 1, 64),
-            ("modes", 0, 128),
+            ("modes", 0, 256),
             ("k_per_decade", 2, 200),
             ("k_per_decade_high", 1, 200),
             ("x_nodes", 1, 16),
             ("axis_split", 1, 16),
+            ("law_scale", 1, 8),
         ):
             value = getattr(self, name)
             if not (isinstance(value, int) and low <= value <= high):
@@ -199,6 +204,7 @@ class TransportDiscretisation:
             self,
             nodes=self.nodes * factor,
             modes=self.modes * factor,
+            law_scale=self.law_scale * factor,
             k_per_decade=self.k_per_decade * factor,
             k_per_decade_high=self.k_per_decade_high * factor,
             x_nodes=self.x_nodes * factor,
@@ -209,15 +215,16 @@ class TransportDiscretisation:
     def modes_at(self, k: NDArray[np.float64], extinction: float) -> NDArray[np.int64]:
         """Highest azimuthal mode solved at each frequency ``k`` (1/mm) in a medium of extinction c.
 
-        ``min(modes, ceil(4 + 8 log2(1 + k / c)))``: 4 modes at low k, 9 at ``k / c = 0.5``, 15 at 1.5,
-        24 from 4.7 on (all at every k when ``adaptive_modes`` is False). Measured at b = 0.2 /mm,
-        g = 0.9 against 24 modes: 4 modes leave the transform within 3e-6 of its k = 0 value up to
-        k / c = 0.15, 8 within 4e-7 at 0.5, 16 within 6e-8 at 1.5; beyond, all 24 are needed (16 modes:
-        8e-4 at k / c = 50). The default solve is 2.4-2.7x faster, its bins within 7e-5 of all modes.
+        ``min(modes, ceil(law_scale (4 + 8 log2(1 + k / c))))``: at ``law_scale`` 1, 4 modes at low k, 9
+        at ``k / c = 0.5``, 15 at 1.5, 24 from 4.7 on (all at every k when ``adaptive_modes`` is False).
+        Measured at b = 0.2 /mm, g = 0.9 against 24 modes: 4 modes leave the transform within 3e-6 of its
+        k = 0 value up to k / c = 0.15, 8 within 4e-7 at 0.5, 16 within 6e-8 at 1.5; beyond, all 24 are
+        needed (16 modes: 8e-4 at k / c = 50). The default solve is 2.4-2.7x faster, its bins within 7e-5
+        of all modes. Above k of about 2 /mm the law does not converge: docs/transport.md, ninth pass.
         """
         if not self.adaptive_modes:
             return np.full(k.shape, self.modes)
-        return np.minimum(self.modes, _modes_law(k, extinction))
+        return np.minimum(self.modes, _modes_law(k, extinction, self.law_scale))
 
     def frequencies(self, extinction: float) -> NDArray[np.float64]:
         """The lateral frequencies solved (1/mm) in a medium of extinction c (1/mm): 0, then log-spaced

@@ -233,6 +233,21 @@ def test_adaptive_modes_match_all_modes() -> None:
     assert np.max(np.abs(coarse / full - 1.0)[used]) > 1e-2
 
 
+def test_law_scale_multiplies_the_modes_law_below_the_cap() -> None:
+    """``law_scale`` 2 solves twice the law's modes wherever ``modes`` does not cap them, and ``refined``
+    doubles it with the cap; 0 or 9 is refused. The law at c = 0.1003 /mm, by hand: 4 + 8 log2(1 + k / c)
+    = 4, 31.6 and 65.2 at k = 0, 1 and 20 /mm, rounded up; twice that 8, 63.3 and 130.3."""
+    k, c = np.array([0.0, 1.0, 20.0]), 0.1003
+    base = TransportDiscretisation(modes=256)
+    assert base.modes_at(k, c).tolist() == [4, 32, 66]
+    assert replace(base, law_scale=2).modes_at(k, c).tolist() == [8, 64, 131]
+    assert replace(base, modes=100, law_scale=2).modes_at(k, c).tolist() == [8, 64, 100]
+    assert TransportDiscretisation().refined().law_scale == 2
+    for scale in (0, 9):
+        with pytest.raises(ValueError, match="law_scale"):
+            TransportDiscretisation(law_scale=scale)
+
+
 # --- convergence --------------------------------------------------------------------------------
 
 CONVERGENCE_MEDIUM = Medium(0.0003, 0.05, HenyeyGreenstein(0.5))

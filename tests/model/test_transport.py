@@ -280,8 +280,9 @@ def test_widths_converge_when_an_order_is_doubled(orders: tuple[str, ...], base_
     """Doubling polar nodes, azimuthal modes, frequencies per decade or x nodes moves no width by 0.1 %.
 
     Medium b = 0.05 /mm, g = 0.5 (transport depth 4.5 at 180 mm), coarse base (3 nodes per panel, 8
-    modes, 8 frequencies per decade). Measured largest changes: nodes 0.003 %, modes 0.014 %,
-    frequencies 0.022 % (6 per decade from 1e-3 /mm: 0.13 %, which fails).
+    modes, 8 frequencies per decade; the modes doubled are the cap, so a frequency whose law asks fewer
+    keeps them). Measured largest changes: nodes 0.003 %, modes 0.014 %, frequencies 0.022 % (6 per
+    decade from 1e-3 /mm: 0.13 %, which fails).
     """
     doubled = _widths(replace(CONVERGENCE_BASE, **{o: 2 * getattr(CONVERGENCE_BASE, o) for o in orders}))
     assert np.max(np.abs(doubled / base_widths - 1.0)) < 1e-3
@@ -392,7 +393,8 @@ def test_narrow_cores_converge_with_the_chosen_modes_and_axis_nodes(order: str, 
     (``axis_split`` 3 -> 6) of ``for_medium``'s discretisation moves neither core FWHM by 0.1 %;
     doubling them from the fifth pass's choice (24 modes, ``axis_split`` 2) does.
 
-    Measured (studies/transport_convergence.py, the same solves): chosen, modes 0.034 / 0.016 %
+    Doubled here is the cap ``modes``, not ``law_scale``. Measured (studies/transport_convergence.py,
+    whose "modes x2" then doubled the cap only: the same solves): chosen, modes 0.034 / 0.016 %
     (fluence / events), axis 0.002 / 0.014 %; the old choice, modes 24 -> 48 0.203 % (fluence), axis
     2 -> 3 0.197 % (events). The doubled solves cost about 3x the chosen one (127 s at a load of 5);
     the old choice's two cases took 212 s at a load of 5.

@@ -7,10 +7,10 @@ For each medium of :mod:`transport_media` and the width model's corners (:data:`
 30-180 mm are computed with a base :class:`~mspsf.model.transport.TransportDiscretisation` (the
 default, or with ``--chosen`` the one chosen from the medium, ``TransportDiscretisation.for_medium``)
 and with each of its orders doubled alone (polar nodes, azimuthal modes (the cap and the law's modes at
-every frequency: ``law_scale``), frequencies per decade, the
-highest frequency k_max, x nodes per bin, the panels next to the axis (``axis``: twice ``axis_split``,
-the polar nodes doubled there only); ``--orders``), and with all doubled; the table prints the
-largest relative change of each statistic over the distances, and the solve times. Lengths in mm.
+every frequency: ``law_scale``), frequencies per decade, the highest frequency k_max, x nodes per bin,
+the panels next to the axis (``axis``: twice ``axis_split``, the polar nodes doubled there only);
+``--orders``), and with all doubled; the table prints the largest relative change of each statistic
+over the distances, and the solve times. Lengths in mm.
 """
 
 from __future__ import annotations

@@ -121,12 +121,12 @@ class TransportDiscretisation:
         Trapezoid intervals of the azimuthal kernel integral (default 720).
     adaptive_modes : bool
         Solve frequency k with only ``modes_at(k, c)`` modes (default True; see :meth:`modes_at`).
-    law_scale : int
-        The modes of :meth:`modes_at`'s law multiplied by this (default 1; 2 doubles the modes at every
-        frequency where ``modes`` does not cap them: the convergence study's doubling, with ``modes``).
     axis_split : int
         The cone and the polar panel after it each cut into this many equal panels (default 1; see
         :func:`polar_panels` and :meth:`for_medium`).
+    law_scale : int
+        The modes of :meth:`modes_at`'s law multiplied by this (default 1; 2 doubles the modes at every
+        frequency where ``modes`` does not cap them: the convergence study's doubling, with ``modes``).
     """
 
     nodes: int = 4
